@@ -1,0 +1,47 @@
+# gala: datasets of wrist-frame end-effector point clouds for geometry-aware latent actions.
+cmake_minimum_required(VERSION 3.22)
+project(gala VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
+endif()
+find_program(GALA_CCACHE ccache)
+if(GALA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${GALA_CCACHE})
+endif()
+
+option(GALA_BUILD_TESTS "build the test suite" ON)
+option(GALA_BUILD_BENCHMARKS "build the benchmarks (not part of the test suite)" ON)
+option(GALA_BUILD_TRAINER "build the libtorch reference trainer" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(GalaHelpers)
+include(GalaDependencies)
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+if(GALA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+  add_subdirectory(examples)
+endif()
+if(GALA_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# install + export so that find_package(gala) works downstream
+include(CMakePackageConfigHelpers)
+install(EXPORT galaTargets NAMESPACE gala:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+configure_package_config_file(cmake/galaConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
+  cmake/GalaDependencies.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gala/schemas)

@@ -1,0 +1,1 @@
+# check module: sources registered below

@@ -1,0 +1,1 @@
+# geometry module: sources registered below

@@ -1,0 +1,1 @@
+# shard module: sources registered below

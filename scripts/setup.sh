@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Installs the Debian packages gala needs (idempotent, quick when all are present),
+# then configures and builds the project (Release, ccache when available).
+#
+#   scripts/setup.sh [--no-build] [--build-dir DIR] [-- extra cmake args]
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build_dir="${GALA_BUILD_DIR:-$root/build}"
+do_build=1
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --no-build) do_build=0 ;;
+    --build-dir) build_dir="$2"; shift ;;
+    --) shift; extra=("$@"); break ;;
+    *) echo "setup.sh: error: unknown option '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+# one list, shared with docs/building.md
+packages=(
+  build-essential cmake ninja-build ccache pkg-config git
+  liburdfdom-dev libassimp-dev libeigen3-dev libpcl-dev libopencv-dev libcgal-dev
+  libembree-dev libtorch-dev libhdf5-dev libmujoco-dev libqhull-dev libgl-dev
+  nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
+  libxxhash-dev libnanoflann-dev libopenblas0-pthread
+  python3-numpy python3-h5py
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+else
+  echo "setup: all ${#packages[@]} Debian packages present"
+fi
+
+[ "$do_build" -eq 1 ] || exit 0
+
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+if [ ! -f "$build_dir/CMakeCache.txt" ]; then
+  cmake -S "$root" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "${extra[@]}"
+elif [ ${#extra[@]} -gt 0 ]; then
+  cmake -S "$root" -B "$build_dir" "${extra[@]}"
+fi
+jobs="${GALA_JOBS:-$(nproc)}"
+cmake --build "$build_dir" -j "$jobs"
