@@ -1,5 +1,7 @@
-# One library target per concern area; each module folder registers itself.
-add_subdirectory(core)
-add_subdirectory(geometry)
-add_subdirectory(shard)
-add_subdirectory(check)
+# One library target per concern area (gala::core, gala::geometry, ...); each module
+# folder registers itself with gala_add_module.
+foreach(d core geometry shard check embodiment human io pairs train eval)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()

@@ -1,8 +1,8 @@
 # Tests mirror lib/: one GoogleTest binary per module, plus CLI tests of every tool.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_subdirectory(core)
-add_subdirectory(geometry)
-add_subdirectory(shard)
-add_subdirectory(check)
-add_subdirectory(tools)
+foreach(d core geometry shard check embodiment human io pairs train eval tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()

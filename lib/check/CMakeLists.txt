@@ -1,1 +1,0 @@
-# check module: sources registered below

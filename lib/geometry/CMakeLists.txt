@@ -1,1 +1,0 @@
-# geometry module: sources registered below

@@ -1,1 +1,0 @@
-# shard module: sources registered below
