@@ -1,0 +1,16 @@
+# gala::embodiment: embodiment specs, URDF/MJCF kinematics, link-surface clouds.
+# CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp.
+find_package(urdfdom REQUIRED)
+find_package(console_bridge REQUIRED)
+find_package(assimp REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CGAL 5.5 REQUIRED)
+find_package(embree 3 REQUIRED)
+
+gala_add_module(embodiment
+  SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
+          buried_cull.cpp embodiment.cpp
+  PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
+  PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco yaml-cpp
+               CGAL::CGAL embree)

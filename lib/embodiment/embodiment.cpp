@@ -1,0 +1,226 @@
+// Embodiment loading (spec names checked against the model), joint binding, limits and
+// per-frame clouds.
+#include "embodiment/embodiment.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace gala::embodiment {
+
+namespace {
+
+std::string joint_list(const KinematicModel& m) {
+  std::string out;
+  for (int i = 0; i < m.num_positions(); ++i) out += (i ? ", " : "") + m.position_joint(i).name;
+  return out;
+}
+
+std::string link_list(const KinematicModel& m) {
+  std::string out;
+  for (int i = 0; i < m.num_links(); ++i) out += (i ? ", " : "") + m.link(i).name;
+  return out;
+}
+
+Status spec_error(const EmbodimentSpec& spec, const std::string& field, const std::string& what) {
+  ErrorContext w;
+  w.path = spec.spec_path.string();
+  w.field = field;
+  return invalid_argument("invalid embodiment spec: " + field + ": " + what, w);
+}
+
+}  // namespace
+
+Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path, const LoadOptions& options) {
+  GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path));
+  return from_spec(std::move(spec), options);
+}
+
+Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec spec, const LoadOptions& options) {
+  ModelOptions mo;
+  mo.geometry = spec.geometry;
+  mo.mesh_search_path = spec.mesh_search_path;
+  mo.repair_meshes = options.repair_meshes;
+  auto loaded = load_model(spec.model_path, spec.model_format, mo);
+  if (!loaded.is_ok()) {
+    Status s = loaded.status();
+    if (s.where().path.empty()) s.with_path(spec.model_path.string());
+    return s;
+  }
+  std::shared_ptr<KinematicModel> model = std::move(loaded).value();
+  const KinematicModel& m = *model;
+
+  auto movable = [&](const std::string& joint, const std::string& field) -> Status {
+    const int j = m.find_joint(joint);
+    if (j < 0) return spec_error(spec, field, "unknown joint '" + joint + "' (model joints: " + joint_list(m) + ")");
+    if (m.joints()[j].position < 0) return spec_error(spec, field, "joint '" + joint + "' is fixed");
+    return Status::ok();
+  };
+  for (size_t i = 0; i < spec.joint_map.size(); ++i)
+    GALA_RETURN_IF_ERROR(movable(spec.joint_map[i].joint, fmt::format("/joint_map/{}/joint", i)));
+  for (size_t i = 0; i < spec.couplings.size(); ++i) {
+    const Coupling& c = spec.couplings[i];
+    GALA_RETURN_IF_ERROR(movable(c.joint, fmt::format("/couplings/{}/joint", i)));
+    GALA_RETURN_IF_ERROR(movable(c.follows, fmt::format("/couplings/{}/follows", i)));
+    Status s = model->add_coupling(c.joint, c.follows, c.multiplier, c.offset);
+    if (!s.is_ok()) return spec_error(spec, fmt::format("/couplings/{}", i), s.message());
+  }
+  Embodiment e;
+  if (spec.gripper) {
+    for (size_t i = 0; i < spec.gripper->joints.size(); ++i) {
+      GALA_RETURN_IF_ERROR(movable(spec.gripper->joints[i].joint, fmt::format("/gripper/joints/{}/joint", i)));
+      e.gripper_position_.push_back(m.find_position(spec.gripper->joints[i].joint));
+    }
+  }
+  for (size_t i = 0; i < spec.finger_joints.size(); ++i)
+    GALA_RETURN_IF_ERROR(movable(spec.finger_joints[i], fmt::format("/finger_joints/{}", i)));
+
+  e.num_points_ = options.points > 0 ? options.points : spec.points;
+  for (const Side s : {Side::kLeft, Side::kRight}) {
+    if (!spec.has_side(s)) continue;
+    const SideSpec& side = spec.side(s);
+    const std::string base = std::string("/sides/") + to_string(s);
+    if (m.find_link(side.root_link) < 0)
+      return spec_error(spec, base + "/root_link", "unknown link '" + side.root_link + "' (model links: " + link_list(m) + ")");
+    for (size_t i = 0; i < side.links.size(); ++i) {
+      const int l = m.find_link(side.links[i]);
+      const std::string field = fmt::format("{}/links/{}", base, i);
+      if (l < 0) return spec_error(spec, field, "unknown link '" + side.links[i] + "' (model links: " + link_list(m) + ")");
+      if (m.link(l).surface.empty())
+        return spec_error(spec, field, "link '" + side.links[i] + "' has no " +
+                                           (spec.geometry == GeometrySource::kVisual ? "visual" : "collision") +
+                                           " geometry in " + spec.model_path.string());
+    }
+    for (size_t i = 0; i < side.tip_links.size(); ++i)
+      if (std::find(side.links.begin(), side.links.end(), side.tip_links[i]) == side.links.end())
+        return spec_error(spec, fmt::format("{}/tip_links/{}", base, i),
+                          "tip link '" + side.tip_links[i] + "' is not one of the side's links");
+    auto cloud = EndEffectorCloud::build(m, side, s, spec.name, spec.seed, e.num_points_, options.cloud);
+    if (!cloud.is_ok()) return spec_error(spec, base, cloud.status().message());
+    e.clouds_[int(s)] = std::move(cloud).value();
+  }
+  e.model_ = std::move(model);
+  e.spec_ = std::move(spec);
+  return std::make_shared<const Embodiment>(std::move(e));
+}
+
+std::vector<std::string> Embodiment::required_sources() const {
+  std::vector<std::string> out;
+  if (!spec_.joint_map.empty()) {
+    for (const auto& j : spec_.joint_map) out.push_back(j.source);
+  } else {
+    for (int p = 0; p < model_->num_positions(); ++p)
+      if (model_->position_joint(p).mimic_of < 0) out.push_back(model_->position_joint(p).name);
+  }
+  return out;
+}
+
+Result<JointBinding> Embodiment::bind(const std::vector<std::string>& names) const {
+  JointBinding b;
+  b.neutral_ = neutral();
+  std::vector<JointSource> entries = spec_.joint_map;
+  if (entries.empty())
+    for (const auto& n : required_sources()) entries.push_back({n, n, 1.0, 0.0});
+  std::string missing;
+  for (const auto& e : entries) {
+    const auto it = std::find(names.begin(), names.end(), e.source);
+    if (it == names.end()) {
+      missing += (missing.empty() ? "" : ", ") + e.source;
+      continue;
+    }
+    b.column_.push_back(int(it - names.begin()));
+    b.position_.push_back(model_->find_position(e.joint));
+    b.scale_.push_back(e.scale);
+    b.offset_.push_back(e.offset);
+  }
+  if (!missing.empty()) {
+    ErrorContext w;
+    w.path = spec_.spec_path.string();
+    return not_found("joint sources missing from the log for embodiment '" + spec_.name + "': " + missing, w);
+  }
+  return b;
+}
+
+void JointBinding::apply(std::span<const double> values, std::span<double> q) const {
+  std::copy(neutral_.begin(), neutral_.end(), q.begin());
+  for (size_t i = 0; i < column_.size(); ++i) q[position_[i]] = scale_[i] * values[column_[i]] + offset_[i];
+}
+
+Status Embodiment::apply_gripper(double s, std::span<double> q) const {
+  if (!spec_.gripper) return invalid_argument("embodiment '" + spec_.name + "' has no gripper mapping");
+  for (size_t i = 0; i < gripper_position_.size(); ++i) {
+    const GripperJoint& g = spec_.gripper->joints[i];
+    q[gripper_position_[i]] = g.open + s * (g.closed - g.open);
+  }
+  return Status::ok();
+}
+
+std::vector<LimitViolation> Embodiment::limit_violations(std::span<const double> q, double tolerance) const {
+  std::vector<LimitViolation> out;
+  for (int p = 0; p < model_->num_positions(); ++p) {
+    const JointInfo& j = model_->position_joint(p);
+    if (!j.limited || j.mimic_of >= 0) continue;
+    if (!(q[p] >= j.lower - tolerance && q[p] <= j.upper + tolerance)) out.push_back({j.name, q[p], j.lower, j.upper});
+  }
+  return out;
+}
+
+Status Embodiment::check_limits(std::span<const double> q, double tolerance) const {
+  const auto v = limit_violations(q, tolerance);
+  if (v.empty()) return Status::ok();
+  std::string msg;
+  for (size_t i = 0; i < std::min<size_t>(v.size(), 3); ++i)
+    msg += fmt::format("{}joint '{}' = {:.6g} outside [{:.6g}, {:.6g}]", i ? "; " : "", v[i].joint, v[i].value,
+                       v[i].lower, v[i].upper);
+  if (v.size() > 3) msg += fmt::format(" (and {} more)", v.size() - 3);
+  ErrorContext w;
+  w.field = v[0].joint;
+  return invalid_argument(msg, w);
+}
+
+int Embodiment::clamp_to_limits(std::span<double> q) const {
+  int changed = 0;
+  for (int p = 0; p < model_->num_positions(); ++p) {
+    const JointInfo& j = model_->position_joint(p);
+    if (!j.limited || j.mimic_of >= 0) continue;
+    const double c = std::isnan(q[p]) ? std::clamp(0.0, j.lower, j.upper) : std::clamp(q[p], j.lower, j.upper);
+    if (c != q[p]) {
+      q[p] = c;
+      ++changed;
+    }
+  }
+  return changed;
+}
+
+std::unique_ptr<Embodiment::FrameWorkspace> Embodiment::make_workspace() const {
+  auto ws = std::make_unique<FrameWorkspace>();
+  ws->kinematics = model_->make_workspace();
+  return ws;
+}
+
+void Embodiment::forward(std::span<const double> q, FrameWorkspace& ws) const { model_->forward(q, *ws.kinematics); }
+
+Status Embodiment::cloud_points(Side side, FrameWorkspace& ws, float* xyz, uint8_t* parts) const {
+  if (!has_side(side))
+    return invalid_argument("embodiment '" + spec_.name + "' has no " + to_string(side) + " side");
+  cloud(side).pose(*ws.kinematics, ws.scratch, xyz, parts);
+  return Status::ok();
+}
+
+Status Embodiment::compute_cloud(std::span<const double> q, Side side, FrameWorkspace& ws, float* xyz,
+                                 uint8_t* parts) const {
+  forward(q, ws);
+  return cloud_points(side, ws, xyz, parts);
+}
+
+Eigen::Isometry3d Embodiment::T_common_link(Side side, const FrameWorkspace& ws, int link) const {
+  const EndEffectorCloud& c = cloud(side);
+  const auto& T = ws.kinematics->T_model_link;
+  return (T[c.root_link()] * c.T_root_common()).inverse() * T[link];
+}
+
+Eigen::Isometry3d Embodiment::T_flange_common(Side side) const {
+  return spec_.side(side).T_flange_root * spec_.side(side).T_root_common;
+}
+
+}  // namespace gala::embodiment

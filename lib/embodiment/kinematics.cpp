@@ -1,0 +1,146 @@
+// Tree forward kinematics, mimic rules and name lookups shared by the URDF and MJCF
+// models.
+#include "embodiment/kinematics.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/log.h"
+#include "embodiment/mesh_repair.h"
+#include "embodiment/model_builder.h"
+
+namespace gala::embodiment {
+
+int KinematicModel::find_link(std::string_view name) const {
+  for (int i = 0; i < num_links(); ++i)
+    if (links_[i].name == name) return i;
+  return -1;
+}
+
+int KinematicModel::find_joint(std::string_view name) const {
+  for (int i = 0; i < int(joints_.size()); ++i)
+    if (joints_[i].name == name) return i;
+  return -1;
+}
+
+int KinematicModel::find_position(std::string_view name) const {
+  const int j = find_joint(name);
+  return j < 0 ? -1 : joints_[j].position;
+}
+
+std::vector<double> KinematicModel::neutral() const {
+  std::vector<double> q(num_positions(), 0.0);
+  for (int i = 0; i < num_positions(); ++i) {
+    const JointInfo& j = position_joint(i);
+    if (j.limited) q[i] = std::clamp(0.0, j.lower, j.upper);
+  }
+  apply_mimic(q);
+  return q;
+}
+
+Status KinematicModel::add_coupling(const std::string& joint, const std::string& follows, double multiplier,
+                                    double offset) {
+  const int j = find_joint(joint), f = find_joint(follows);
+  if (j < 0) return not_found("coupling: unknown joint '" + joint + "'");
+  if (f < 0) return not_found("coupling: unknown joint '" + follows + "'");
+  if (joints_[j].position < 0 || joints_[f].position < 0)
+    return invalid_argument("coupling: '" + joint + "' and '" + follows + "' must both be movable joints");
+  joints_[j].mimic_of = joints_[f].position;
+  joints_[j].multiplier = multiplier;
+  joints_[j].offset = offset;
+  return finalize();
+}
+
+Status KinematicModel::finalize() {
+  // depth-first so that a mimic source is always computed before its followers
+  mimic_order_.clear();
+  const int n = num_positions();
+  std::vector<int> state(n, 0);  // 0 new, 1 visiting, 2 done
+  std::vector<int> stack;
+  for (int start = 0; start < n; ++start) {
+    int p = start;
+    stack.clear();
+    while (p >= 0 && state[p] == 0) {
+      state[p] = 1;
+      stack.push_back(p);
+      p = position_joint(p).mimic_of;
+    }
+    if (p >= 0 && state[p] == 1)
+      return invalid_argument("mimic/coupling cycle through joint '" + position_joint(p).name + "'");
+    for (auto it = stack.rbegin(); it != stack.rend(); ++it) {
+      state[*it] = 2;
+      if (position_joint(*it).mimic_of >= 0) mimic_order_.push_back(*it);
+    }
+  }
+  return Status::ok();
+}
+
+void KinematicModel::apply_mimic(std::vector<double>& q) const {
+  for (int p : mimic_order_) {
+    const JointInfo& j = position_joint(p);
+    q[p] = j.multiplier * q[j.mimic_of] + j.offset;
+  }
+}
+
+std::unique_ptr<Workspace> KinematicModel::make_workspace() const {
+  auto ws = std::make_unique<Workspace>();
+  ws->q.assign(num_positions(), 0.0);
+  ws->T_model_link.assign(num_links(), Eigen::Isometry3d::Identity());
+  return ws;
+}
+
+void KinematicModel::forward(std::span<const double> q, Workspace& ws) const {
+  ws.q.assign(q.begin(), q.end());
+  ws.q.resize(num_positions(), 0.0);
+  apply_mimic(ws.q);
+  ws.T_model_link.resize(num_links());
+  ws.T_model_link[0].setIdentity();
+  for (size_t k = 0; k < joints_.size(); ++k) {
+    const JointInfo& j = joints_[k];
+    Eigen::Isometry3d T = ws.T_model_link[j.parent_link] * j.T_parent_joint;
+    if (j.position >= 0) {
+      const double v = ws.q[j.position];
+      if (j.type == JointType::kPrismatic) {
+        T.translate(j.axis * v);
+      } else {
+        T.rotate(Eigen::AngleAxisd(v, j.axis));
+      }
+    }
+    ws.T_model_link[j.child_link] = T;
+  }
+}
+
+Result<std::shared_ptr<KinematicModel>> load_model(const std::filesystem::path& path, ModelFormat format,
+                                                   const ModelOptions& options) {
+  return format == ModelFormat::kMjcf ? load_mjcf(path, options) : load_urdf(path, options);
+}
+
+Status add_link_surface(LinkInfo& link, geometry::TriangleMesh part, const std::string& source, bool from_file,
+                        bool repair) {
+  if (part.empty()) return Status::ok();
+  if (from_file && repair) {
+    MeshRepairReport report;
+    auto fixed = repair_mesh(part, &report);
+    if (!fixed.is_ok()) {
+      log::warn("link '{}': mesh {} could not be repaired ({}); using it as loaded", link.name, source,
+                fixed.status().message());
+    } else {
+      if (report.degenerate_faces_removed)
+        log::warn("link '{}': mesh {}: removed {} degenerate faces", link.name, source, report.degenerate_faces_removed);
+      if (report.orientation_fixed)
+        log::warn("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link.name, source);
+      if (!report.closed)
+        log::warn("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it",
+                  link.name, source);
+      if (!report.closed) link.closed = false;
+      part = std::move(fixed).value();
+    }
+  } else if (from_file) {
+    link.closed = false;  // unchecked
+  }
+  link.surface.append(part);
+  link.sources.push_back(source);
+  return Status::ok();
+}
+
+}  // namespace gala::embodiment

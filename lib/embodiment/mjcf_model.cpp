@@ -1,0 +1,193 @@
+// MJCF → KinematicModel through MuJoCo: bodies are links, geoms their surfaces, and
+// forward() runs mj_kinematics in a per-workspace mjData.
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+
+#include "core/log.h"
+#include "embodiment/kinematics.h"
+#include "embodiment/model_builder.h"
+
+namespace gala::embodiment {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+class MjcfWorkspace : public Workspace {
+ public:
+  explicit MjcfWorkspace(const mjModel* m) : data(mj_makeData(m)) {}
+  ~MjcfWorkspace() override { mj_deleteData(data); }
+  MjcfWorkspace(const MjcfWorkspace&) = delete;
+  MjcfWorkspace& operator=(const MjcfWorkspace&) = delete;
+  mjData* data;
+};
+
+class MjcfModel : public KinematicModel {
+ public:
+  explicit MjcfModel(mjModel* m) : m_(m) {}
+  ~MjcfModel() override { mj_deleteModel(m_); }
+  MjcfModel(const MjcfModel&) = delete;
+  MjcfModel& operator=(const MjcfModel&) = delete;
+
+  std::unique_ptr<Workspace> make_workspace() const override {
+    auto ws = std::make_unique<MjcfWorkspace>(m_);
+    ws->q.assign(num_positions(), 0.0);
+    ws->T_model_link.assign(num_links(), Eigen::Isometry3d::Identity());
+    return ws;
+  }
+
+  void forward(std::span<const double> q, Workspace& ws_base) const override {
+    auto& ws = dynamic_cast<MjcfWorkspace&>(ws_base);
+    ws.q.assign(q.begin(), q.end());
+    ws.q.resize(num_positions(), 0.0);
+    apply_mimic(ws.q);
+    mjData* d = ws.data;
+    for (int i = 0; i < m_->nq; ++i) d->qpos[i] = m_->qpos0[i];
+    for (int p = 0; p < num_positions(); ++p) d->qpos[qpos_adr_[p]] = ws.q[p];
+    mj_kinematics(m_, d);
+    ws.T_model_link.resize(num_links());
+    for (int b = 1; b < m_->nbody; ++b) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = Eigen::Vector3d(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
+      T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * b);
+      ws.T_model_link[b - 1] = T;
+    }
+  }
+
+  mjModel* m_;
+  std::vector<int> qpos_adr_;  // per position
+};
+
+Eigen::Isometry3d pose_of(const mjtNum* pos, const mjtNum* quat) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(pos[0], pos[1], pos[2]);
+  T.linear() = Eigen::Quaterniond(quat[0], quat[1], quat[2], quat[3]).normalized().toRotationMatrix();
+  return T;
+}
+
+// a closed capsule: sphere halves pushed apart along z by the half-length
+geometry::TriangleMesh capsule(double radius, double half_length) {
+  geometry::TriangleMesh s = geometry::TriangleMesh::sphere(radius, 3);
+  for (int v = 0; v < s.num_vertices(); ++v) s.vertices(v, 2) += s.vertices(v, 2) >= 0 ? half_length : -half_length;
+  return s;
+}
+
+Result<geometry::TriangleMesh> geom_mesh(const mjModel* m, int g, std::string* source) {
+  const mjtNum* size = m->geom_size + 3 * g;
+  switch (m->geom_type[g]) {
+    case mjGEOM_SPHERE: *source = "sphere"; return geometry::TriangleMesh::sphere(size[0]);
+    case mjGEOM_CAPSULE: *source = "capsule"; return capsule(size[0], size[1]);
+    case mjGEOM_ELLIPSOID: {
+      *source = "ellipsoid";
+      geometry::TriangleMesh s = geometry::TriangleMesh::sphere(1.0, 3);
+      s.scale({size[0], size[1], size[2]});
+      return s;
+    }
+    case mjGEOM_CYLINDER: *source = "cylinder"; return geometry::TriangleMesh::cylinder(size[0], 2 * size[1]);
+    case mjGEOM_BOX: *source = "box"; return geometry::TriangleMesh::box({2 * size[0], 2 * size[1], 2 * size[2]});
+    case mjGEOM_MESH: {
+      const int id = m->geom_dataid[g];
+      const char* name = m->names + m->name_meshadr[id];
+      *source = std::string("mesh ") + name;
+      geometry::TriangleMesh mesh;
+      const int nv = m->mesh_vertnum[id], nf = m->mesh_facenum[id];
+      mesh.vertices.resize(nv, 3);
+      const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[id];
+      for (int v = 0; v < nv; ++v) mesh.vertices.row(v) << vert[3 * v], vert[3 * v + 1], vert[3 * v + 2];
+      mesh.faces.resize(nf, 3);
+      const int* face = m->mesh_face + 3 * m->mesh_faceadr[id];
+      for (int f = 0; f < nf; ++f) mesh.faces.row(f) << face[3 * f], face[3 * f + 1], face[3 * f + 2];
+      return mesh;
+    }
+    default: return geometry::TriangleMesh{};  // planes and height fields have no end-effector surface
+  }
+}
+
+}  // namespace
+
+Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const ModelOptions& options) {
+  ErrorContext where;
+  where.path = path.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return not_found("MJCF model not found", where);
+  char error[1024] = {0};
+  mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
+  if (!raw) return invalid_argument(std::string("malformed MJCF: ") + error, where);
+  auto model = std::make_shared<MjcfModel>(raw);
+  const mjModel* m = raw;
+  ModelBuilder b{*model};
+  b.format() = ModelFormat::kMjcf;
+  b.source_path() = path;
+
+  auto name_of = [&](int adr) { return std::string(m->names + adr); };
+  for (int body = 1; body < m->nbody; ++body) {
+    LinkInfo info;
+    info.name = name_of(m->name_bodyadr[body]);
+    if (info.name.empty()) info.name = "body" + std::to_string(body);
+    b.links().push_back(std::move(info));
+  }
+  for (int j = 0; j < m->njnt; ++j) {
+    const int type = m->jnt_type[j];
+    const std::string name = name_of(m->name_jntadr[j]);
+    if (type == mjJNT_FREE || type == mjJNT_BALL) {
+      ErrorContext w = where;
+      w.field = "joint " + name;
+      return unsupported("MJCF joint '" + name + "' is a ball or free joint; end-effector models use hinge and slide joints", w);
+    }
+    JointInfo info;
+    info.name = name.empty() ? "joint" + std::to_string(j) : name;
+    info.type = type == mjJNT_SLIDE ? JointType::kPrismatic : (m->jnt_limited[j] ? JointType::kRevolute : JointType::kContinuous);
+    const int body = m->jnt_bodyid[j];
+    info.child_link = body - 1;
+    info.parent_link = m->body_parentid[body] - 1;
+    info.T_parent_joint = pose_of(m->body_pos + 3 * body, m->body_quat + 4 * body);
+    info.T_parent_joint.translate(Eigen::Vector3d(m->jnt_pos[3 * j], m->jnt_pos[3 * j + 1], m->jnt_pos[3 * j + 2]));
+    info.axis = Eigen::Vector3d(m->jnt_axis[3 * j], m->jnt_axis[3 * j + 1], m->jnt_axis[3 * j + 2]).normalized();
+    info.limited = m->jnt_limited[j] != 0;
+    info.lower = m->jnt_range[2 * j];
+    info.upper = m->jnt_range[2 * j + 1];
+    info.position = int(b.position_joint().size());
+    if (b.links()[body - 1].parent_joint < 0) b.links()[body - 1].parent_joint = int(b.joints().size());
+    b.position_joint().push_back(int(b.joints().size()));
+    model->qpos_adr_.push_back(m->jnt_qposadr[j]);
+    b.joints().push_back(info);
+  }
+  // geoms: visual = no contacts (contype = conaffinity = 0), collision = the rest; if the
+  // model has none of the asked kind, all geoms are used
+  auto is_visual = [&](int g) { return m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0; };
+  bool any = false;
+  for (int g = 0; g < m->ngeom; ++g)
+    any |= m->geom_bodyid[g] > 0 && is_visual(g) == (options.geometry == GeometrySource::kVisual);
+  if (!any) log::info("{}: no {} geoms, using all geoms", path.string(), options.geometry == GeometrySource::kVisual ? "visual" : "collision");
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int body = m->geom_bodyid[g];
+    if (body == 0) continue;
+    if (any && is_visual(g) != (options.geometry == GeometrySource::kVisual)) continue;
+    std::string source;
+    GALA_ASSIGN_OR_RETURN(geometry::TriangleMesh mesh, geom_mesh(m, g, &source));
+    const bool from_file = m->geom_type[g] == mjGEOM_MESH;
+    GALA_RETURN_IF_ERROR(add_link_surface(b.links()[body - 1],
+                                          mesh.transformed(pose_of(m->geom_pos + 3 * g, m->geom_quat + 4 * g)),
+                                          source, from_file, options.repair_meshes));
+  }
+  // linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
+  for (int e = 0; e < m->neq; ++e) {
+    if (m->eq_type[e] != mjEQ_JOINT || !m->eq_active[e]) continue;
+    const int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
+    const mjtNum* c = m->eq_data + mjNEQDATA * e;
+    if (j2 < 0) continue;  // a joint held at a constant: not a coupling
+    if (c[2] != 0 || c[3] != 0 || c[4] != 0)
+      log::warn("{}: joint equality on '{}' is not linear; using its linear part", path.string(), b.joints()[j1].name);
+    const double q1_0 = m->qpos0[m->jnt_qposadr[j1]], q2_0 = m->qpos0[m->jnt_qposadr[j2]];
+    JointInfo& follower = b.joints()[j1];
+    follower.mimic_of = b.joints()[j2].position;
+    follower.multiplier = c[1];
+    follower.offset = c[0] + q1_0 - c[1] * q2_0;
+  }
+  Status s = b.finalize();
+  if (!s.is_ok()) return s.with(where);
+  return std::shared_ptr<KinematicModel>(model);
+}
+
+}  // namespace gala::embodiment

@@ -1,0 +1,344 @@
+// embodiment.yaml → nlohmann::json (keeping YAML line numbers per key) → schema check
+// → EmbodimentSpec.
+#include "embodiment/spec.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/json_schema.h"
+#include "geometry/transform.h"
+
+namespace gala::embodiment {
+
+const char* to_string(Kind kind) {
+  switch (kind) {
+    case Kind::kHumanHand: return "human_hand";
+    case Kind::kDexterousHand: return "dexterous_hand";
+    case Kind::kGripper: return "gripper";
+  }
+  return "?";
+}
+
+const char* to_string(Side side) { return side == Side::kLeft ? "left" : "right"; }
+
+namespace {
+
+using nlohmann::json;
+using LineMap = std::map<std::string, int>;  // json pointer → 1-based YAML line
+
+// plain YAML scalars become numbers, booleans or null when they read as such
+json scalar_to_json(const YAML::Node& node) {
+  const std::string& text = node.Scalar();
+  if (node.Tag() == "!") return text;  // quoted: always a string
+  if (text == "true" || text == "True" || text == "TRUE") return true;
+  if (text == "false" || text == "False" || text == "FALSE") return false;
+  if (text == "~" || text == "null" || text == "Null" || text == "NULL" || text.empty()) return nullptr;
+  {
+    int64_t v = 0;
+    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec == std::errc() && p == text.data() + text.size()) return v;
+  }
+  {
+    double v = 0;
+    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec == std::errc() && p == text.data() + text.size()) return v;
+  }
+  return text;
+}
+
+// `key_line`: where the key of a mapping value sits (a nested mapping's own mark is its
+// first key, one line further down)
+json yaml_to_json(const YAML::Node& node, const std::string& pointer, LineMap* lines, int key_line = -1) {
+  (*lines)[pointer.empty() ? "/" : pointer] = key_line >= 0 ? key_line : node.Mark().line + 1;
+  switch (node.Type()) {
+    case YAML::NodeType::Scalar: return scalar_to_json(node);
+    case YAML::NodeType::Sequence: {
+      json out = json::array();
+      for (size_t i = 0; i < node.size(); ++i)
+        out.push_back(yaml_to_json(node[i], pointer + "/" + std::to_string(i), lines));
+      return out;
+    }
+    case YAML::NodeType::Map: {
+      json out = json::object();
+      for (const auto& kv : node) {
+        const std::string key = kv.first.Scalar();
+        out[key] = yaml_to_json(kv.second, pointer + "/" + key, lines, kv.first.Mark().line + 1);
+      }
+      return out;
+    }
+    default: return nullptr;
+  }
+}
+
+int line_of(const LineMap& lines, std::string pointer) {
+  // nearest enclosing key that has a line
+  while (true) {
+    if (auto it = lines.find(pointer.empty() ? "/" : pointer); it != lines.end()) return it->second;
+    const auto slash = pointer.rfind('/');
+    if (slash == std::string::npos || pointer.empty()) return 0;
+    pointer = pointer.substr(0, slash);
+  }
+}
+
+std::string lowercase_first(std::string s) {
+  if (!s.empty() && s[0] >= 'A' && s[0] <= 'Z') s[0] = char(s[0] - 'A' + 'a');
+  while (!s.empty() && (s.back() == '.' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+// the subschema that governs `pointer` in the embodiment schema (following properties,
+// items and local $refs), or null when it cannot be followed
+const json* subschema_at(const json& schema, const std::string& pointer) {
+  auto deref = [&](const json* s) {
+    for (int guard = 0; s && s->is_object() && s->contains("$ref") && guard < 8; ++guard) {
+      const std::string ref = (*s)["$ref"].get<std::string>();
+      if (ref.rfind("#/definitions/", 0) != 0) return static_cast<const json*>(nullptr);
+      const std::string name = ref.substr(14);
+      if (!schema.contains("definitions") || !schema["definitions"].contains(name)) return static_cast<const json*>(nullptr);
+      s = &schema["definitions"][name];
+    }
+    return s;
+  };
+  const json* s = deref(&schema);
+  size_t at = 1;
+  while (s && at < pointer.size()) {
+    const size_t next = pointer.find('/', at);
+    const std::string key = pointer.substr(at, next == std::string::npos ? std::string::npos : next - at);
+    at = next == std::string::npos ? pointer.size() : next + 1;
+    if (s->contains("properties") && (*s)["properties"].contains(key)) {
+      s = deref(&(*s)["properties"][key]);
+    } else if (s->contains("items") && !key.empty() && std::isdigit(static_cast<unsigned char>(key[0]))) {
+      s = deref(&(*s)["items"]);
+    } else {
+      return nullptr;
+    }
+  }
+  return s;
+}
+
+const char* json_type_name(const json& j) {
+  if (j.is_null()) return "null";
+  if (j.is_boolean()) return "boolean";
+  if (j.is_number_integer() || j.is_number_unsigned()) return "integer";
+  if (j.is_number()) return "number";
+  if (j.is_string()) return "string";
+  if (j.is_array()) return "sequence";
+  return "mapping";
+}
+
+// "expected an integer, found string 'many'" from the schema, for type and enum errors
+std::string expectation(const json& doc, const std::string& pointer, const std::string& message) {
+  static const json schema = json::parse(embedded_schema("embodiment.schema.json"));
+  const json* sub = subschema_at(schema, pointer);
+  if (!sub) return "";
+  json::json_pointer ptr(pointer == "/" ? "" : pointer);
+  const json* value = doc.contains(ptr) ? &doc.at(ptr) : nullptr;
+  std::string found;
+  if (value) {
+    found = std::string(", found ") + json_type_name(*value);
+    if (value->is_primitive()) found += " " + value->dump();
+  }
+  if (message.find("'type'") != std::string::npos && sub->contains("type"))
+    return "expected " + (*sub)["type"].get<std::string>() + found;
+  if (message.find("enum") != std::string::npos && sub->contains("enum")) {
+    std::string opts;
+    for (const auto& o : (*sub)["enum"]) opts += (opts.empty() ? "" : ", ") + o.get<std::string>();
+    return "expected one of " + opts + found;
+  }
+  if (message.find("pattern") != std::string::npos && sub->contains("pattern"))
+    return "expected a string matching " + (*sub)["pattern"].get<std::string>() + found;
+  return "";
+}
+
+Eigen::Vector3d vec3(const json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
+
+// a pose given as xyz plus either rpy (URDF convention) or x_axis + z_axis
+Result<Eigen::Isometry3d> parse_pose(const json& j, const std::string& pointer, const ErrorContext& where) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (j.contains("xyz")) T.translation() = vec3(j["xyz"]);
+  const bool has_rpy = j.contains("rpy");
+  const bool has_x = j.contains("x_axis"), has_z = j.contains("z_axis");
+  if (has_rpy && (has_x || has_z)) {
+    ErrorContext w = where;
+    w.field = pointer;
+    return invalid_argument("invalid embodiment spec: " + pointer + ": give either rpy or x_axis and z_axis, not both", w);
+  }
+  if (has_x != has_z) {
+    ErrorContext w = where;
+    w.field = pointer;
+    return invalid_argument("invalid embodiment spec: " + pointer + ": x_axis and z_axis go together", w);
+  }
+  if (has_rpy) {
+    const Eigen::Vector3d rpy = vec3(j["rpy"]);
+    T.linear() = geometry::rotation_from_rpy(rpy.x(), rpy.y(), rpy.z());
+  } else if (has_x) {
+    const Eigen::Vector3d x = vec3(j["x_axis"]), z = vec3(j["z_axis"]);
+    if (x.norm() < 1e-9 || z.norm() < 1e-9 || std::abs(x.normalized().dot(z.normalized())) > 1e-6) {
+      ErrorContext w = where;
+      w.field = pointer;
+      return invalid_argument("invalid embodiment spec: " + pointer +
+                                  ": x_axis and z_axis must be non-zero and orthogonal", w);
+    }
+    Eigen::Matrix3d R;
+    R.col(0) = x.normalized();
+    R.col(2) = z.normalized();
+    R.col(1) = R.col(2).cross(R.col(0));
+    T.linear() = R;
+  }
+  return T;
+}
+
+std::vector<std::string> strings(const json& j, const char* key) {
+  std::vector<std::string> out;
+  if (j.contains(key))
+    for (const auto& s : j[key]) out.push_back(s.get<std::string>());
+  return out;
+}
+
+}  // namespace
+
+Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::filesystem::path& base_dir,
+                                  const std::string& display_path) {
+  ErrorContext where;
+  where.path = display_path;
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    return invalid_argument("embodiment spec is not valid YAML: line " + std::to_string(e.mark.line + 1) +
+                                ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg,
+                            where);
+  }
+  LineMap lines;
+  const json doc = yaml_to_json(root, "", &lines);
+
+  GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "embodiment.schema.json"));
+  if (!violations.empty()) {
+    // valijson wraps each error in one line per enclosing level; keep the specific ones
+    std::vector<SchemaViolation> specific;
+    for (const auto& v : violations)
+      if (v.message.rfind("Failed to validate against schema associated with", 0) != 0 &&
+          v.message.rfind("Failed to validate item", 0) != 0 && v.message.rfind("Failed to validate against child", 0) != 0)
+        specific.push_back(v);
+    if (!specific.empty()) violations = std::move(specific);
+    // deepest paths are the most specific; valijson also reports every enclosing level
+    std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
+      return std::count(a.json_path.begin(), a.json_path.end(), '/') >
+             std::count(b.json_path.begin(), b.json_path.end(), '/');
+    });
+    std::string msg = "invalid embodiment spec: ";
+    const size_t shown = std::min<size_t>(violations.size(), 3);
+    for (size_t i = 0; i < shown; ++i) {
+      if (i) msg += "; ";
+      const auto& v = violations[i];
+      msg += v.json_path + " (line " + std::to_string(line_of(lines, v.json_path)) + "): " +
+             lowercase_first(v.message);
+      const std::string expected = expectation(doc, v.json_path, v.message);
+      if (!expected.empty()) msg += " (" + expected + ")";
+    }
+    ErrorContext w = where;
+    w.field = violations[0].json_path;
+    return invalid_argument(msg, w);
+  }
+
+  EmbodimentSpec spec;
+  spec.spec_path = display_path;
+  spec.name = doc["name"].get<std::string>();
+  const std::string kind = doc["kind"].get<std::string>();
+  spec.kind = kind == "human_hand" ? Kind::kHumanHand : kind == "gripper" ? Kind::kGripper : Kind::kDexterousHand;
+  spec.description = doc.value("description", "");
+  const std::filesystem::path model = doc["model"].get<std::string>();
+  spec.model_path = (model.is_absolute() ? model : base_dir / model).lexically_normal();
+  if (doc.contains("model_format")) {
+    spec.model_format = doc["model_format"] == "mjcf" ? ModelFormat::kMjcf : ModelFormat::kUrdf;
+  } else {
+    const std::string ext = spec.model_path.extension().string();
+    if (ext == ".xml" || ext == ".mjcf") {
+      spec.model_format = ModelFormat::kMjcf;
+    } else if (ext == ".urdf") {
+      spec.model_format = ModelFormat::kUrdf;
+    } else {
+      ErrorContext w = where;
+      w.field = "/model";
+      return invalid_argument("invalid embodiment spec: /model: cannot tell URDF from MJCF by the extension '" +
+                                  ext + "' of " + model.string() + "; set model_format: urdf or mjcf",
+                              w);
+    }
+  }
+  for (const auto& p : strings(doc, "mesh_search_path")) {
+    const std::filesystem::path sp = p;
+    spec.mesh_search_path.push_back((sp.is_absolute() ? sp : base_dir / sp).lexically_normal());
+  }
+  spec.geometry = doc.value("geometry", "visual") == "collision" ? GeometrySource::kCollision : GeometrySource::kVisual;
+  spec.points = doc.value("points", 1024);
+  spec.seed = doc.value("seed", uint64_t{0});
+
+  for (const Side s : {Side::kLeft, Side::kRight}) {
+    const char* key = to_string(s);
+    if (!doc["sides"].contains(key)) continue;
+    const json& js = doc["sides"][key];
+    const std::string ptr = std::string("/sides/") + key;
+    SideSpec side;
+    side.root_link = js["root_link"].get<std::string>();
+    side.links = strings(js, "links");
+    side.tip_links = strings(js, "tip_links");
+    GALA_ASSIGN_OR_RETURN(side.T_root_common, parse_pose(js["frame"], ptr + "/frame", where));
+    if (js.contains("flange_to_root")) {
+      GALA_ASSIGN_OR_RETURN(side.T_flange_root, parse_pose(js["flange_to_root"], ptr + "/flange_to_root", where));
+    }
+    for (size_t i = 0; i < side.links.size(); ++i)
+      for (size_t k = 0; k < i; ++k)
+        if (side.links[i] == side.links[k]) {
+          ErrorContext w = where;
+          w.field = ptr + "/links/" + std::to_string(i);
+          return invalid_argument("invalid embodiment spec: " + w.field + ": link '" + side.links[i] +
+                                      "' is listed twice", w);
+        }
+    spec.sides[int(s)] = std::move(side);
+  }
+  if (doc.contains("joint_map"))
+    for (const auto& j : doc["joint_map"])
+      spec.joint_map.push_back({j["source"].get<std::string>(), j["joint"].get<std::string>(),
+                                j.value("scale", 1.0), j.value("offset", 0.0)});
+  if (doc.contains("couplings"))
+    for (const auto& j : doc["couplings"])
+      spec.couplings.push_back({j["joint"].get<std::string>(), j["follows"].get<std::string>(),
+                                j.value("multiplier", 1.0), j.value("offset", 0.0)});
+  if (doc.contains("gripper")) {
+    GripperSpec g;
+    g.source = doc["gripper"].value("source", "");
+    for (const auto& j : doc["gripper"]["joints"])
+      g.joints.push_back({j["joint"].get<std::string>(), j["open"].get<double>(), j["closed"].get<double>()});
+    spec.gripper = std::move(g);
+  }
+  spec.finger_joints = strings(doc, "finger_joints");
+  spec.state_names = strings(doc, "state_names");
+  spec.action_names = strings(doc, "action_names");
+  return spec;
+}
+
+Result<EmbodimentSpec> load_spec(const std::filesystem::path& path) {
+  std::filesystem::path file = path;
+  std::error_code ec;
+  const std::string ext = file.extension().string();
+  if (std::filesystem::is_directory(file, ec) || (ext != ".yaml" && ext != ".yml")) file /= "embodiment.yaml";
+  ErrorContext where;
+  where.path = file.string();
+  if (!std::filesystem::exists(file, ec)) return not_found("embodiment spec not found", where);
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return io_error("cannot open embodiment spec", where);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const auto base = std::filesystem::absolute(file, ec).parent_path();
+  return parse_spec(buffer.str(), base, file.string());
+}
+
+}  // namespace gala::embodiment

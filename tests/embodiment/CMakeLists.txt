@@ -1,0 +1,3 @@
+gala_add_test(embodiment_test
+  SOURCES spec_test.cpp kinematics_test.cpp axes_test.cpp
+  DEPS gala::embodiment gala::core)
