@@ -1,0 +1,104 @@
+// Human-hand throughput on one core: MANO skinning + 1024 fixed barycentric samples in the
+// wrist frame (hand-frames/s), plain skinning, and keypoint fitting (frames/s).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "human/hand_cloud.h"
+#include "human/mano_fit.h"
+#include "human/mano_synthetic.h"
+
+namespace gala::human {
+namespace {
+
+const ManoModel& model() {
+  static const ManoModel m = value_or_throw(make_synthetic_mano(Side::kRight));
+  return m;
+}
+
+ManoParams params(double phase) {
+  std::array<double, 48> aa{};
+  for (int i = 0; i < 48; ++i) aa[size_t(i)] = 0.3 * std::sin(phase + 0.7 * i);
+  ManoParams p;
+  p.pose = value_or_throw(ManoPose::from_axis_angle(aa, model(), HandMean::kFlat));
+  p.betas.setConstant(0.3);
+  p.trans = Eigen::Vector3d(0.05, -0.02, 0.5);
+  return p;
+}
+
+// the converter's per-frame work: FK, hand frame, pose blend shapes, skinning in the
+// wrist frame, interpolation of 1024 samples, keypoints and native action
+void BM_HandFrame(benchmark::State& state) {
+  HandCloudOptions o;
+  o.lbs.pose_blend_shapes = state.range(0) != 0;
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(model(), 1, "bench", o));
+  ManoWorkspace ws(model());
+  HandFrame f = s.make_frame();
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 64; ++i) ps.push_back(params(0.1 * i));
+  size_t i = 0;
+  for (auto _ : state) {
+    s.compute(ps[i++ & 63], &ws, &f);
+    benchmark::DoNotOptimize(f.points.data());
+  }
+  state.counters["hand_frames/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HandFrame)->Arg(1)->Arg(0)->ArgName("pose_blend");
+
+void BM_Skinning(benchmark::State& state) {
+  ManoWorkspace ws(model());
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 64; ++i) ps.push_back(params(0.1 * i));
+  size_t i = 0;
+  for (auto _ : state) {
+    mano_forward(model(), ps[i++ & 63], {}, &ws);
+    benchmark::DoNotOptimize(ws.vertices.data());
+  }
+  state.counters["frames/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Skinning);
+
+// per-frame fit, warm-started from the previous frame of a smooth sequence (shape fixed)
+void BM_FitFrameWarm(benchmark::State& state) {
+  const ManoFitter fitter(model());
+  std::vector<HandObservation> obs;
+  for (int i = 0; i < 64; ++i) {
+    HandObservation o;
+    o.keypoints = mano_keypoints(model(), params(0.05 * i));
+    obs.push_back(o);
+  }
+  const Eigen::Matrix<double, kNumBetas, 1> betas = params(0).betas;
+  FrameFit last = fitter.fit_frame(obs[0], betas, nullptr);
+  size_t i = 1;
+  for (auto _ : state) {
+    const size_t k = i++ & 63;
+    if (k == 0) {
+      last = fitter.fit_frame(obs[0], betas, nullptr);
+      continue;
+    }
+    last = fitter.fit_frame(obs[k], betas, &last.params);
+    benchmark::DoNotOptimize(last.residual_mm);
+  }
+  state.counters["frames/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FitFrameWarm);
+
+// a whole 120-frame episode: unit detection, shape fit (12 frames), all frames
+void BM_FitSequence(benchmark::State& state) {
+  const ManoFitter fitter(model());
+  std::vector<HandObservation> obs;
+  for (int i = 0; i < 120; ++i) {
+    HandObservation o;
+    o.keypoints = mano_keypoints(model(), params(0.05 * i));
+    obs.push_back(o);
+  }
+  for (auto _ : state) {
+    SequenceFit f = value_or_throw(fitter.fit_sequence(obs));
+    benchmark::DoNotOptimize(f.frames.data());
+  }
+  state.counters["frames/s"] = benchmark::Counter(120.0 * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FitSequence)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace gala::human

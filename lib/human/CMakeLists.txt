@@ -1,0 +1,7 @@
+# gala::human: MANO model and skinning, model file, keypoint fitting, hand frames and clouds.
+find_package(HDF5 REQUIRED COMPONENTS CXX)
+gala_add_module(human
+  SOURCES mano_model.cpp mano_pose.cpp mano_lbs.cpp mano_io.cpp mano_synthetic.cpp hand_frame.cpp
+          hand_cloud.cpp mano_fit.cpp units.cpp egodex.cpp
+  PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
+  PRIVATE_DEPS HDF5::HDF5)

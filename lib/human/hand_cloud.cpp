@@ -1,0 +1,85 @@
+// Hand clouds: episode-fixed barycentric samples on MANO, evaluated per frame in the wrist frame.
+#include "human/hand_cloud.h"
+
+#include <fmt/format.h>
+
+namespace gala::human {
+
+Result<HandCloudSampler> HandCloudSampler::create(const ManoModel& model, uint64_t seed, std::string_view episode,
+                                                  const HandCloudOptions& options) {
+  if (options.num_points < 1)
+    return invalid_argument(fmt::format("num_points is {}, expected ≥ 1", options.num_points),
+                            {.episode = std::string(episode), .field = "num_points"});
+  HandCloudSampler s;
+  s.model_ = &model;
+  s.options_ = options;
+  Rng rng(seed, episode, -1, int(model.side()), Purpose::kSurfaceSample);
+  Result<geometry::SurfaceSamples> samples = geometry::sample_surface(model.template_mesh(), options.num_points, rng);
+  if (!samples.is_ok()) {
+    Status st = samples.status();
+    return st.with(ErrorContext{.episode = std::string(episode), .side = int(model.side())});
+  }
+  s.samples_ = std::move(samples).value();
+  // part id: argmax over joints of the skinning weights interpolated at the sample
+  const Eigen::MatrixXd& W = model.arrays().weights;
+  const geometry::Faces& F = model.arrays().faces;
+  s.part_ids_.resize(size_t(s.samples_.size()));
+  for (int i = 0; i < s.samples_.size(); ++i) {
+    const int f = s.samples_.face[size_t(i)];
+    Eigen::Matrix<double, 1, kNumJoints> w = Eigen::Matrix<double, 1, kNumJoints>::Zero();
+    for (int k = 0; k < 3; ++k) w += double(s.samples_.barycentric(i, k)) * W.row(F(f, k));
+    int best = 0;
+    for (int j = 1; j < kNumJoints; ++j)
+      if (w[j] > w[best]) best = j;
+    s.part_ids_[size_t(i)] = options.part_labels == PartLabels::kJoints ? uint8_t(best) : kJointSegment[best];
+  }
+  return s;
+}
+
+HandFrame HandCloudSampler::make_frame() const {
+  HandFrame f;
+  f.points.resize(options_.num_points, 3);
+  f.action.resize(size_t(native_action_size(options_.action_rotation)));
+  f.keypoints_camera.setZero();
+  f.keypoints_wrist.setZero();
+  return f;
+}
+
+void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out) const {
+  const ManoModel& m = *model_;
+  if (out->points.rows() != options_.num_points) out->points.resize(options_.num_points, 3);
+  out->action.resize(size_t(native_action_size(options_.action_rotation)));
+  out->mirrored = false;
+  bool finite = params.betas.allFinite() && params.trans.allFinite();
+  for (const auto& R : params.pose.rotations) finite = finite && R.allFinite();
+  if (!finite) {
+    out->valid = false;
+    out->points.setZero();
+    return;
+  }
+  mano_pose_joints(m, params, options_.lbs, ws);
+  // the hand frame needs only joints: wrist, index, middle and pinky MCP
+  Keypoints21 k;
+  k.setZero();
+  k.row(0) = ws->joints.row(0);
+  k.row(5) = ws->joints.row(1);
+  k.row(9) = ws->joints.row(4);
+  k.row(17) = ws->joints.row(7);
+  bool ok = false;
+  const Eigen::Isometry3d T_camera_wrist = hand_frame_from_keypoints(k, m.side(), &ok);
+  Eigen::Isometry3d T_out_camera = T_camera_wrist.inverse();
+  const bool mirror = options_.mirror_left_to_right && m.side() == Side::kLeft;
+  if (mirror) T_out_camera.prerotate(chirality_mirror());  // M · T_wrist_camera
+  mano_skin(m, options_.lbs, T_out_camera, ws);
+  geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->points);
+  out->T_camera_wrist = T_camera_wrist;
+  out->keypoints_camera = ws->keypoints;
+  const Eigen::Isometry3d T_wrist_camera = T_camera_wrist.inverse();
+  for (int i = 0; i < kNumKeypoints; ++i)
+    out->keypoints_wrist.row(i) = (T_wrist_camera * ws->keypoints.row(i).transpose()).transpose();
+  native_action(T_camera_wrist, ws->keypoints, options_.action_rotation, out->action.data());
+  out->mirrored = mirror;
+  out->valid = ok;
+}
+
+}  // namespace gala::human

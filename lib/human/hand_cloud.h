@@ -1,0 +1,77 @@
+// Per-episode hand clouds: surface samples fixed per episode (faces + barycentrics on the
+// template), then per frame one MANO skinning and one interpolation give the 1024 points
+// in the wrist frame, with part ids, T_camera_wrist, keypoints and the native action.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "geometry/sampling.h"
+#include "human/hand_frame.h"
+#include "human/mano_lbs.h"
+
+namespace gala::human {
+
+/// What a point's part id means.
+enum class PartLabels {
+  kFingerSegments,  ///< 0 palm, 1 thumb, 2 index, 3 middle, 4 ring, 5 pinky
+  kJoints,          ///< the MANO joint (0–15) with the largest skinning weight at the point
+};
+inline constexpr int kPartPalm = 0, kPartThumb = 1, kPartIndex = 2, kPartMiddle = 3, kPartRing = 4, kPartPinky = 5;
+/// Finger segment of each MANO joint (0 palm, 1 thumb, … 5 pinky).
+inline constexpr std::array<uint8_t, kNumJoints> kJointSegment = {0, 2, 2, 2, 3, 3, 3, 5, 5, 5, 4, 4, 4, 1, 1, 1};
+
+struct HandCloudOptions {
+  int num_points = 1024;
+  PartLabels part_labels = PartLabels::kFingerSegments;
+  /// Left hands only: store the cloud mirrored (y → −y in the wrist frame) so that it has
+  /// a right hand's chirality. Off by default; HandFrame::mirrored records it.
+  bool mirror_left_to_right = false;
+  LbsOptions lbs;
+  RotationFormat action_rotation = RotationFormat::kAxisAngle;
+};
+
+/// One hand in one frame.
+struct HandFrame {
+  bool valid = false;                 ///< false: non-finite parameters or a degenerate hand frame
+  geometry::Points3f points;          ///< num_points × 3, metres, wrist frame (mirrored if `mirrored`)
+  Eigen::Isometry3d T_camera_wrist = Eigen::Isometry3d::Identity();  ///< wrist frame → camera frame
+  Keypoints21 keypoints_camera;       ///< OpenPose order, metres, camera frame
+  Keypoints21 keypoints_wrist;        ///< OpenPose order, metres, wrist frame (never mirrored)
+  std::vector<float> action;          ///< native action (native_action_names), never mirrored
+  bool mirrored = false;              ///< points are mirrored: p_camera = T_camera_wrist · M · p with M = chirality_mirror()
+};
+
+/// Fixed surface samples of one hand for one episode, and their part ids.
+class HandCloudSampler {
+ public:
+  /// Draws options.num_points area-weighted samples on the model's template mesh from
+  /// Rng(seed, episode, −1, side, Purpose::kSurfaceSample), so every frame of the episode
+  /// reuses the same faces and barycentrics. Errors: invalid_argument for num_points < 1
+  /// or a degenerate template.
+  static Result<HandCloudSampler> create(const ManoModel& model, uint64_t seed, std::string_view episode,
+                                         const HandCloudOptions& options = {});
+
+  const ManoModel& model() const { return *model_; }
+  const HandCloudOptions& options() const { return options_; }
+  const geometry::SurfaceSamples& samples() const { return samples_; }
+  /// Part id per point (see PartLabels), fixed for the episode.
+  const std::vector<uint8_t>& part_ids() const { return part_ids_; }
+
+  /// A HandFrame with its buffers sized for this sampler (reuse it across frames).
+  HandFrame make_frame() const;
+  /// Computes one frame: FK, hand frame from the keypoints, skinning straight into the
+  /// wrist frame, interpolation of the samples, native action. Allocation-free when `out`
+  /// came from make_frame(). Invalid parameters give out->valid = false, not an error.
+  void compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out) const;
+
+ private:
+  HandCloudSampler() = default;
+  const ManoModel* model_ = nullptr;
+  HandCloudOptions options_;
+  geometry::SurfaceSamples samples_;
+  std::vector<uint8_t> part_ids_;
+};
+
+}  // namespace gala::human

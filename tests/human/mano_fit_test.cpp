@@ -1,0 +1,136 @@
+// MANO keypoint fitting: parameters → keypoints → fit round trip on a smooth synthetic
+// sequence, millimetre input, EgoDex joint mapping, missing and low-confidence frames.
+#include "human/mano_fit.h"
+
+#include <gtest/gtest.h>
+
+#include "human/egodex.h"
+#include "human/mano_lbs.h"
+#include "human/units.h"
+#include "test_util.h"
+
+namespace gala::human {
+namespace {
+
+using testing::left_model;
+using testing::right_model;
+
+std::vector<HandObservation> sequence(const ManoModel& m, int n, std::vector<ManoParams>* truth = nullptr) {
+  std::vector<HandObservation> obs;
+  for (int i = 0; i < n; ++i) {
+    const ManoParams p = testing::example_params(m, 0.08 * i, 0.7);
+    if (truth) truth->push_back(p);
+    HandObservation o;
+    o.keypoints = mano_keypoints(m, p);
+    obs.push_back(o);
+  }
+  return obs;
+}
+
+TEST(ManoKeypoints, MatchSkinnedKeypoints) {
+  const ManoModel& m = right_model();
+  const ManoParams p = testing::example_params(m, 1.1);
+  ManoWorkspace ws(m);
+  mano_forward(m, p, {}, &ws);
+  EXPECT_LT((mano_keypoints(m, p) - ws.keypoints).cwiseAbs().maxCoeff(), 2e-6);
+}
+
+TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
+  for (const ManoModel* m : {&right_model(), &left_model()}) {
+    std::vector<ManoParams> truth;
+    const std::vector<HandObservation> obs = sequence(*m, 40, &truth);
+    const ManoFitter fitter(*m);
+    const SequenceFit fit = value_or_throw(fitter.fit_sequence(obs));
+    ASSERT_EQ(fit.frames.size(), 40u);
+    int within = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const Keypoints21 k = mano_keypoints(*m, fit.frames[i].params);
+      double worst = 0;
+      for (int r = 0; r < kNumKeypoints; ++r) worst = std::max(worst, (k.row(r) - obs[i].keypoints.row(r)).norm());
+      within += worst < 0.002;
+      EXPECT_NEAR(fit.frames[i].max_error_mm, worst * 1e3, 1e-6);
+      EXPECT_TRUE(fit.frames[i].valid) << "frame " << i << " residual " << fit.frames[i].residual_mm;
+    }
+    EXPECT_GE(within, 38) << side_name(m->side());
+    EXPECT_EQ(fit.num_valid, 40);
+    EXPECT_FALSE(fit.converted_from_millimetres);
+    // the shape is recovered well enough to predict the rest joints within 2.5 mm (the
+    // synthetic betas are nearly collinear — scale vs palm and finger length — so betas
+    // themselves are not identifiable from keypoints)
+    const double joint_err = (m->rest_joints(fit.betas) - m->rest_joints(truth[0].betas)).rowwise().norm().maxCoeff();
+    EXPECT_LT(joint_err, 2.5e-3);
+  }
+}
+
+TEST(ManoFit, MillimetreInputIsDetectedAndConverted) {
+  const ManoModel& m = right_model();
+  std::vector<HandObservation> obs = sequence(m, 6);
+  for (auto& o : obs) o.keypoints *= 1000.0;
+  ManoFitter fitter(m);
+  const SequenceFit fit = value_or_throw(fitter.fit_sequence(obs));
+  EXPECT_TRUE(fit.converted_from_millimetres);
+  for (const FrameFit& f : fit.frames) EXPECT_LT(f.residual_mm, 1.0);
+  // a hand 5 km wide is neither unit
+  for (auto& o : obs) o.keypoints *= 50.0;
+  auto bad = fitter.fit_sequence(obs);
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().message().rfind("wrist to middle-MCP distance is ", 0), 0u) << bad.status().message();
+  const std::vector<Eigen::Vector3d> t_mm = {{100, 20, 450}, {110, 25, 460}};
+  EXPECT_EQ(detect_translation_unit(t_mm), LengthUnit::kMillimetres);
+  const std::vector<Eigen::Vector3d> t_m = {{0.1, 0.02, 0.45}};
+  EXPECT_EQ(detect_translation_unit(t_m), LengthUnit::kMetres);
+}
+
+TEST(ManoFit, MissingLowConfidenceNaNAndNoisyFrames) {
+  const ManoModel& m = right_model();
+  std::vector<HandObservation> obs = sequence(m, 12);
+  obs[3].present = false;
+  obs[5].confidence.setConstant(0.2);
+  obs[7].keypoints.row(0).setConstant(std::nan(""));  // wrist lost: cannot fit
+  obs[9].keypoints.row(8) += Eigen::RowVector3d(0.0, 0.0, 0.25);  // one keypoint 25 cm off
+  ManoFitter fitter(m);
+  const SequenceFit fit = value_or_throw(fitter.fit_sequence(obs));
+  EXPECT_EQ(fit.frames[3].status, FitStatus::kMissing);
+  EXPECT_EQ(fit.frames[5].status, FitStatus::kLowConfidence);
+  EXPECT_EQ(fit.frames[7].status, FitStatus::kNonFinite);
+  EXPECT_EQ(fit.frames[9].status, FitStatus::kHighResidual);
+  for (int i : {3, 5, 7, 9}) EXPECT_FALSE(fit.frames[size_t(i)].valid);
+  for (int i : {0, 1, 2, 4, 6, 8, 10, 11}) EXPECT_TRUE(fit.frames[size_t(i)].valid) << i;
+  EXPECT_EQ(fit.num_valid, 8);
+  EXPECT_EQ(fit_status_name(FitStatus::kHighResidual), "high-residual");
+}
+
+TEST(EgoDex, JointNamesAndObservation) {
+  const auto n = egodex_keypoint_joints(Side::kRight);
+  EXPECT_EQ(n[0], "rightHand");
+  EXPECT_EQ(n[1], "rightThumbKnuckle");
+  EXPECT_EQ(n[4], "rightThumbTip");
+  EXPECT_EQ(n[5], "rightIndexFingerKnuckle");
+  EXPECT_EQ(n[7], "rightIndexFingerIntermediateTip");
+  EXPECT_EQ(n[20], "rightLittleFingerTip");
+  EXPECT_EQ(egodex_unused_joints(Side::kLeft)[3], "leftLittleFingerMetacarpal");
+  // joints in an ARKit-like world; camera somewhere else: keypoints come out in the camera
+  const ManoModel& m = left_model();
+  const ManoParams p = testing::example_params(m, 0.5);
+  const Keypoints21 k_cam = mano_keypoints(m, p);
+  Eigen::Matrix4d T_wc = Eigen::Matrix4d::Identity();
+  T_wc.topLeftCorner<3, 3>() = geometry::rotation_from_axis_angle(Eigen::Vector3d(0.2, 1.0, -0.3));
+  T_wc.topRightCorner<3, 1>() = Eigen::Vector3d(1.0, 1.5, -0.4);
+  std::vector<Eigen::Matrix4d> T_wj(21, Eigen::Matrix4d::Identity());
+  for (int i = 0; i < 21; ++i) T_wj[size_t(i)].topRightCorner<3, 1>() = (T_wc * k_cam.row(i).transpose().homogeneous()).head<3>();
+  std::vector<float> conf(21, 0.9f);
+  const HandObservation o = egodex_observation(T_wc, T_wj, conf);
+  EXPECT_LT((o.keypoints - k_cam).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_FLOAT_EQ(float(o.confidence[3]), 0.9f);
+  const HandObservation no_conf = egodex_observation(T_wc, T_wj, {});
+  EXPECT_EQ(no_conf.confidence[3], 1.0);
+  EXPECT_FALSE(egodex_observation(T_wc, std::span<const Eigen::Matrix4d>(T_wj.data(), 20), {}).present);
+  // the fit of an EgoDex-mapped frame recovers it
+  ManoFitter fitter(m);
+  const FrameFit f = fitter.fit_frame(o, p.betas, nullptr);
+  EXPECT_TRUE(f.valid);
+  EXPECT_LT(f.residual_mm, 1.0);
+}
+
+}  // namespace
+}  // namespace gala::human
