@@ -13,7 +13,7 @@ namespace gala::geometry {
 struct ChamferOptions {
   /// true: squared Euclidean distances (m²), as in most point-cloud losses; false: metres.
   bool squared = true;
-  /// Use the kd-tree when |A|·|B| exceeds this many pairs.
+  /// Use the kd-tree when |A|·|B| (valid points) exceeds this many pairs.
   int64_t brute_force_max_pairs = int64_t(1) << 20;
 };
 
@@ -25,7 +25,8 @@ struct ChamferResult {
 
 /// CD(A, B) = mean_a min_b d(a, b) + mean_b min_a d(b, a) over points whose mask byte is
 /// non-zero (an empty mask means all points valid). Errors: invalid_argument when either
-/// side has no valid point or a mask length differs from its cloud.
+/// side has no valid point, a mask length differs from its cloud, or a valid point is
+/// not finite.
 Result<ChamferResult> chamfer_distance(const Eigen::Ref<const Points3f>& a, std::span<const uint8_t> a_mask,
                                        const Eigen::Ref<const Points3f>& b, std::span<const uint8_t> b_mask,
                                        const ChamferOptions& options = {});

@@ -28,14 +28,17 @@ struct TriangleMesh {
   TriangleMesh transformed(const Eigen::Isometry3d& T_new_old) const;
   /// Appends `other` (indices shifted).
   void append(const TriangleMesh& other);
-  /// Scales vertices per axis (e.g. a URDF mesh scale).
+  /// Scales vertices per axis (e.g. a URDF mesh scale). A mirroring scale (odd number of
+  /// negative factors) also reverses every face, so faces stay counter-clockwise from outside.
   void scale(const Eigen::Vector3d& factors);
 
   /// Axis-aligned box centred at the origin, `size` = full edge lengths (m): 12 triangles.
   static TriangleMesh box(const Eigen::Vector3d& size);
-  /// Cylinder along z centred at the origin, closed with caps.
+  /// Cylinder along z centred at the origin, closed with caps: `segments` (at least 3, smaller
+  /// values are raised to 3) vertices per ring, 4·segments triangles.
   static TriangleMesh cylinder(double radius, double length, int segments = 32);
-  /// Sphere centred at the origin (subdivided icosahedron).
+  /// Sphere centred at the origin (subdivided icosahedron, vertices on the sphere):
+  /// 20·4^subdivisions triangles; a negative value means 0 (the icosahedron).
   static TriangleMesh sphere(double radius, int subdivisions = 2);
 };
 

@@ -28,8 +28,10 @@ struct NormalizeOptions {
 /// N(p) = (p − c) / r, c the shared centre and r the largest distance of any valid
 /// point of either cloud from c, so all valid points land in the unit ball and the
 /// start–goal motion is preserved up to the one scale 1/r. `start_mask`/`goal_mask`
-/// (one byte per point, non-zero = valid) may be empty to mean all valid.
-/// Errors: invalid_argument if no valid point remains or a point is not finite.
+/// (one byte per point, non-zero = valid) may be empty to mean all valid; masked-out
+/// points are ignored whatever their values. Returned as Sim3{1/r, I, −c/r}.
+/// Errors: invalid_argument if a mask length differs from its cloud, no valid point
+/// remains, or a valid point is not finite.
 Result<Sim3> pair_normalization(const Eigen::Ref<const Points3f>& start, std::span<const uint8_t> start_mask,
                                 const Eigen::Ref<const Points3f>& goal, std::span<const uint8_t> goal_mask,
                                 const NormalizeOptions& options = {});
@@ -45,7 +47,8 @@ struct AugmentRanges {
   Eigen::Vector3d translation_max = Eigen::Vector3d::Constant(0.1);
 };
 
-/// Draws one augmentation A = (a, R, t) from `rng`. Apply it to both ends of the pair.
+/// Draws one augmentation A = (a, R, t) from `rng`, in that order (a, then R, then t
+/// x, y, z). Apply it to both ends of the pair.
 Sim3 sample_augmentation(const AugmentRanges& ranges, Rng& rng);
 
 }  // namespace gala::geometry

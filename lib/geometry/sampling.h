@@ -22,23 +22,32 @@ struct SurfaceSamples {
 };
 
 /// Exactly `n` points distributed uniformly by area over the surface of `mesh`, drawn
-/// from `rng`. Errors: invalid_argument if n < 0, the mesh is invalid, or its area is 0.
+/// from `rng`: three uniforms per sample, in sample order (face, then the two barycentric
+/// draws), so equal keys give identical bytes. `points` are the barycentric combination of
+/// the stored float weights, exactly what interpolate_samples gives on the same vertices.
+/// Errors: invalid_argument if n < 0, the mesh is invalid, or its area is 0.
 Result<SurfaceSamples> sample_surface(const TriangleMesh& mesh, int n, Rng& rng);
 
 /// Positions of `samples` on a mesh with the same faces and new vertex positions
-/// (`vertices` V×3, e.g. a skinned MANO mesh); writes samples.size() rows into `out`.
+/// (`vertices` V×3, e.g. a skinned MANO mesh); resizes `out` to samples.size() rows and
+/// writes them. Face indices are not checked: `faces` must be those that were sampled.
 void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples,
                          Points3f* out);
 
 /// Splits `total` points across parts in proportion to `weights` (e.g. link areas):
 /// largest-remainder rounding, ties to the lower index, sums exactly to `total`. Parts
 /// with weight > 0 get at least one point while total allows. Errors: negative or
-/// non-finite weight, or all weights zero.
+/// non-finite weight, all weights zero (or none), or total < 0. When total is smaller than
+/// the number of weighted parts, the heaviest parts (ties: lower index) get one point each;
+/// otherwise a weighted part left at zero takes one point from the part furthest above
+/// its quota.
 Result<std::vector<int>> allocate_by_weight(const std::vector<double>& weights, int total);
 
 /// Indices of `k` points chosen by farthest-point sampling over `points`, starting from
 /// `start_index`: each next point maximises its distance to those chosen. Returns
-/// min(k, N) indices, deterministic for equal input (ties go to the lowest index).
+/// min(k, N) distinct indices (squared distances compared in float), deterministic for
+/// equal input (ties go to the lowest index). k <= 0, an empty cloud or a start_index
+/// outside [0, N) give no indices. Points must be finite.
 std::vector<int32_t> farthest_point_sampling(const Eigen::Ref<const Points3f>& points, int k,
                                              int start_index = 0);
 
