@@ -10,7 +10,7 @@ namespace gala::embodiment {
 
 EndEffectorCloud::~EndEffectorCloud() = default;
 
-void transform_block(const Eigen::Isometry3f& T, const float* in, float* out, int n) {
+void transform_block(const Eigen::Isometry3f& T, const float* __restrict in, float* __restrict out, int n) {
   const Eigen::Matrix<float, 3, 4>& M = T.affine();
   const float r00 = M(0, 0), r01 = M(0, 1), r02 = M(0, 2), t0 = M(0, 3);
   const float r10 = M(1, 0), r11 = M(1, 1), r12 = M(1, 2), t1 = M(1, 3);

@@ -13,6 +13,7 @@
 
 #include "core/parallel.h"
 #include "core/rng.h"
+#include "embodiment/mesh_io.h"
 #include "embodiment/mesh_repair.h"
 #include "test_util.h"
 
@@ -48,6 +49,21 @@ std::string cube_stl(const Eigen::Vector3d& half) {
     s += "    endloop\n  endfacet\n";
   }
   return s + "endsolid palm\n";
+}
+
+// binary STL (MuJoCo 2.2 reads only binary STL)
+std::string cube_stl_binary(const Eigen::Vector3d& half) {
+  std::string s(80, ' ');
+  const uint32_t n = 12;
+  s.append(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& f : kCubeFaces) {
+    float rec[12] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) rec[3 + 3 * k + c] = float(half[c] * kCube[f[k]][c]);
+    s.append(reinterpret_cast<const char*>(rec), sizeof(rec));
+    s.append(2, '\0');
+  }
+  return s;
 }
 
 // palm (STL), finger on j1 (OBJ, scaled), finger2 mimics j1 by tag, finger3 by spec coupling
@@ -372,6 +388,64 @@ TEST(KinematicsTest, BuriedPointsCulledAndRefilled) {
   EXPECT_GT(count_buried(**plain), 0);
   EXPECT_EQ(count_buried(**culled), 0);
   EXPECT_EQ((*culled)->num_points(), 1024);
+}
+
+TEST(KinematicsTest, MjcfMeshAndPrimitiveGeoms) {
+  // a mesh geom (MuJoCo re-centres mesh vertices; the geom pose must undo that), a
+  // capsule and a cylinder on a hinge and a slide joint
+  TempDir dir("mjcf_mesh");
+  dir.write("meshes/block.stl", cube_stl_binary({0.03, 0.02, 0.01}));
+  const auto path = dir.write("hand.xml", R"(<mujoco model="m">
+  <compiler angle="radian" meshdir="meshes" autolimits="true"/>
+  <asset><mesh name="block" file="block.stl"/></asset>
+  <worldbody>
+    <body name="base" pos="0.1 0 0">
+      <geom type="mesh" mesh="block" pos="0.05 0 0"/>
+      <body name="arm" pos="0.1 0 0">
+        <joint name="hinge" type="hinge" axis="0 0 1" range="-1 1"/>
+        <geom type="capsule" size="0.01 0.02" pos="0.03 0 0" euler="0 1.5707963267948966 0"/>
+        <body name="slider" pos="0.06 0 0">
+          <joint name="slide" type="slide" axis="1 0 0" range="0 0.05"/>
+          <geom type="cylinder" size="0.01 0.005"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+)");
+  auto loaded = load_mjcf(path);
+  ASSERT_TRUE(loaded.is_ok()) << loaded.status().to_string();
+  const KinematicModel& m = **loaded;
+  ASSERT_EQ(m.num_links(), 3);
+  ASSERT_EQ(m.num_positions(), 2);
+  EXPECT_EQ(m.position_joint(1).type, JointType::kPrismatic);
+  const geometry::TriangleMesh& block = m.link(m.find_link("base")).surface;
+  EXPECT_NEAR(block.area(), 2 * (0.06 * 0.04 + 0.06 * 0.02 + 0.04 * 0.02), 1e-9);
+  const Eigen::Vector3d lo = block.vertices.colwise().minCoeff(), hi = block.vertices.colwise().maxCoeff();
+  EXPECT_LT((lo - Eigen::Vector3d(0.02, -0.02, -0.01)).norm(), 1e-6);
+  EXPECT_LT((hi - Eigen::Vector3d(0.08, 0.02, 0.01)).norm(), 1e-6);
+  const double r = 0.01;
+  EXPECT_NEAR(m.link(m.find_link("arm")).surface.area(), 4 * M_PI * r * r + 2 * M_PI * r * 0.04, 2e-5);
+  EXPECT_NEAR(m.link(m.find_link("slider")).surface.area(), 2 * M_PI * r * r + 2 * M_PI * r * 0.01, 2e-5);
+  auto ws = m.make_workspace();
+  m.forward(std::vector<double>{M_PI / 2, 0.03}, *ws);
+  // slider: base (0.1) + arm (0.1) + rotate 90° about z, then 0.06 + 0.03 along the new x (= y)
+  EXPECT_LT((ws->T_model_link[m.find_link("slider")].translation() - Eigen::Vector3d(0.2, 0.09, 0)).norm(), 1e-9);
+}
+
+TEST(KinematicsTest, PlyMeshLoads) {
+  TempDir dir("ply");
+  std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : kCube) ply += fmt::format("{} {} {}\n", 0.5 * v[0], 0.5 * v[1], 0.5 * v[2]);
+  for (const auto& f : kCubeFaces) ply += fmt::format("3 {} {} {}\n", f[0], f[1], f[2]);
+  const auto path = dir.write("cube.ply", ply);
+  auto mesh = load_mesh_file(path);
+  ASSERT_TRUE(mesh.is_ok()) << mesh.status().to_string();
+  EXPECT_NEAR(mesh->area(), 6.0, 1e-6);
+  auto bad = load_mesh_file(dir.write("bad.stl", "solid x\nnonsense\n"));
+  EXPECT_FALSE(bad.is_ok());
+  EXPECT_THAT(bad.status().to_string(), ::testing::HasSubstr("bad.stl"));
 }
 
 TEST(MeshRepairTest, DegenerateAndFlippedFacesRepaired) {
