@@ -56,19 +56,41 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     if (m.joints()[j].position < 0) return spec_error(spec, field, "joint '" + joint + "' is fixed");
     return Status::ok();
   };
-  for (size_t i = 0; i < spec.joint_map.size(); ++i)
-    GALA_RETURN_IF_ERROR(movable(spec.joint_map[i].joint, fmt::format("/joint_map/{}/joint", i)));
+  // a joint driven by a mimic tag (or a coupling, checked below) cannot also be set from the log
+  auto driven = [&](const std::string& joint, const std::string& field) -> Status {
+    const JointInfo& j = m.joints()[m.find_joint(joint)];
+    if (j.mimic_of >= 0)
+      return spec_error(spec, field, "joint '" + joint + "' follows '" + m.position_joint(j.mimic_of).name +
+                                         "' (mimic); map the joint it follows instead");
+    return Status::ok();
+  };
+  for (size_t i = 0; i < spec.joint_map.size(); ++i) {
+    const std::string field = fmt::format("/joint_map/{}/joint", i);
+    GALA_RETURN_IF_ERROR(movable(spec.joint_map[i].joint, field));
+    GALA_RETURN_IF_ERROR(driven(spec.joint_map[i].joint, field));
+    for (size_t k = 0; k < i; ++k)
+      if (spec.joint_map[k].joint == spec.joint_map[i].joint)
+        return spec_error(spec, field, "joint '" + spec.joint_map[i].joint + "' is already mapped by /joint_map/" +
+                                           std::to_string(k));
+  }
   for (size_t i = 0; i < spec.couplings.size(); ++i) {
     const Coupling& c = spec.couplings[i];
     GALA_RETURN_IF_ERROR(movable(c.joint, fmt::format("/couplings/{}/joint", i)));
     GALA_RETURN_IF_ERROR(movable(c.follows, fmt::format("/couplings/{}/follows", i)));
+    for (size_t k = 0; k < spec.joint_map.size(); ++k)
+      if (spec.joint_map[k].joint == c.joint)
+        return spec_error(spec, fmt::format("/couplings/{}/joint", i),
+                          "joint '" + c.joint + "' is set from the log by /joint_map/" + std::to_string(k) +
+                              " and cannot also follow '" + c.follows + "'");
     Status s = model->add_coupling(c.joint, c.follows, c.multiplier, c.offset);
     if (!s.is_ok()) return spec_error(spec, fmt::format("/couplings/{}", i), s.message());
   }
   Embodiment e;
   if (spec.gripper) {
     for (size_t i = 0; i < spec.gripper->joints.size(); ++i) {
-      GALA_RETURN_IF_ERROR(movable(spec.gripper->joints[i].joint, fmt::format("/gripper/joints/{}/joint", i)));
+      const std::string field = fmt::format("/gripper/joints/{}/joint", i);
+      GALA_RETURN_IF_ERROR(movable(spec.gripper->joints[i].joint, field));
+      GALA_RETURN_IF_ERROR(driven(spec.gripper->joints[i].joint, field));
       e.gripper_position_.push_back(m.find_position(spec.gripper->joints[i].joint));
     }
   }
@@ -159,8 +181,12 @@ std::vector<LimitViolation> Embodiment::limit_violations(std::span<const double>
   std::vector<LimitViolation> out;
   for (int p = 0; p < model_->num_positions(); ++p) {
     const JointInfo& j = model_->position_joint(p);
-    if (!j.limited || j.mimic_of >= 0) continue;
-    if (!(q[p] >= j.lower - tolerance && q[p] <= j.upper + tolerance)) out.push_back({j.name, q[p], j.lower, j.upper});
+    if (j.mimic_of >= 0) continue;
+    if (!std::isfinite(q[p])) {
+      out.push_back({j.name, q[p], j.limited ? j.lower : -INFINITY, j.limited ? j.upper : INFINITY});
+    } else if (j.limited && !(q[p] >= j.lower - tolerance && q[p] <= j.upper + tolerance)) {
+      out.push_back({j.name, q[p], j.lower, j.upper});
+    }
   }
   return out;
 }
@@ -182,8 +208,9 @@ int Embodiment::clamp_to_limits(std::span<double> q) const {
   int changed = 0;
   for (int p = 0; p < model_->num_positions(); ++p) {
     const JointInfo& j = model_->position_joint(p);
-    if (!j.limited || j.mimic_of >= 0) continue;
-    const double c = std::isnan(q[p]) ? std::clamp(0.0, j.lower, j.upper) : std::clamp(q[p], j.lower, j.upper);
+    if (j.mimic_of >= 0 || (!j.limited && std::isfinite(q[p]))) continue;
+    const double lo = j.limited ? j.lower : 0.0, hi = j.limited ? j.upper : 0.0;
+    const double c = std::isnan(q[p]) ? std::clamp(0.0, lo, hi) : std::clamp(q[p], lo, hi);
     if (c != q[p]) {
       q[p] = c;
       ++changed;

@@ -82,11 +82,13 @@ class Embodiment {
   /// Joint positions at rest (0 clamped into limits, mimic applied).
   std::vector<double> neutral() const { return model_->neutral(); }
 
-  /// Independent joints of `q` outside [lower − tolerance, upper + tolerance].
+  /// Independent joints of `q` outside [lower − tolerance, upper + tolerance], and any
+  /// independent joint whose value is NaN or infinite.
   std::vector<LimitViolation> limit_violations(std::span<const double> q, double tolerance = 1e-9) const;
   /// ok, or invalid_argument naming the first violations ("joint 'x' = 2.1 outside [0, 1.92]").
   Status check_limits(std::span<const double> q, double tolerance = 1e-9) const;
-  /// Clamps independent joints into their limits; returns how many were changed.
+  /// Clamps independent joints into their limits (NaN → 0 clamped into the limits,
+  /// ±inf on an unlimited joint → 0); returns how many were changed.
   int clamp_to_limits(std::span<double> q) const;
 
   std::unique_ptr<FrameWorkspace> make_workspace() const;

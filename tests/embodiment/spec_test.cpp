@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "test_util.h"
 
 namespace gala::embodiment {
@@ -191,6 +193,37 @@ TEST(SpecTest, LimitsReported) {
   EXPECT_EQ((*e)->clamp_to_limits(q), 2);
   EXPECT_TRUE((*e)->check_limits(q).is_ok());
   EXPECT_DOUBLE_EQ(q[(*e)->model().find_position("right_hand_index_joint1")], 1.92);
+}
+
+TEST(SpecTest, NonFiniteValuesReported) {
+  auto e = Embodiment::load(shipped("xhand_right"));
+  ASSERT_TRUE(e.is_ok());
+  auto q = testing::set_joints(**e, (*e)->neutral(), {{"right_hand_ring_joint1", std::nan("")}});
+  ASSERT_EQ((*e)->limit_violations(q).size(), 1u);
+  EXPECT_THAT((*e)->check_limits(q).message(), HasSubstr("right_hand_ring_joint1' = nan"));
+  EXPECT_EQ((*e)->clamp_to_limits(q), 1);
+  EXPECT_EQ(q[(*e)->model().find_position("right_hand_ring_joint1")], 0.0);
+}
+
+TEST(SpecTest, MimicJointCannotBeMappedOrCoupledTwice) {
+  auto spec = load_spec(shipped("fourier_hand_right"));
+  ASSERT_TRUE(spec.is_ok());
+  EmbodimentSpec s = *spec;
+  s.joint_map.push_back({"x", "R_index_intermediate_joint", 1, 0});
+  auto e = Embodiment::from_spec(s);
+  ASSERT_FALSE(e.is_ok());
+  EXPECT_THAT(e.status().message(), HasSubstr("/joint_map/6/joint: joint 'R_index_intermediate_joint' follows "
+                                              "'R_index_proximal_joint' (mimic)"));
+  s = *spec;
+  s.couplings.push_back({"R_index_proximal_joint", "R_middle_proximal_joint", 1, 0});
+  auto c = Embodiment::from_spec(s);
+  ASSERT_FALSE(c.is_ok());
+  EXPECT_THAT(c.status().message(), HasSubstr("/couplings/0/joint"));
+  s = *spec;
+  s.joint_map.push_back(s.joint_map[0]);
+  auto d = Embodiment::from_spec(s);
+  ASSERT_FALSE(d.is_ok());
+  EXPECT_THAT(d.status().message(), HasSubstr("already mapped by /joint_map/0"));
 }
 
 TEST(SpecTest, BindReportsMissingSources) {
