@@ -115,32 +115,36 @@ Result<std::shared_ptr<KinematicModel>> load_model(const std::filesystem::path& 
   return format == ModelFormat::kMjcf ? load_mjcf(path, options) : load_urdf(path, options);
 }
 
-Status add_link_surface(LinkInfo& link, geometry::TriangleMesh part, const std::string& source, bool from_file,
-                        bool repair) {
-  if (part.empty()) return Status::ok();
-  if (from_file && repair) {
-    MeshRepairReport report;
-    auto fixed = repair_mesh(part, &report);
-    if (!fixed.is_ok()) {
-      log::warn("link '{}': mesh {} could not be repaired ({}); using it as loaded", link.name, source,
-                fixed.status().message());
-    } else {
-      if (report.degenerate_faces_removed)
-        log::warn("link '{}': mesh {}: removed {} degenerate faces", link.name, source, report.degenerate_faces_removed);
-      if (report.orientation_fixed)
-        log::warn("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link.name, source);
-      if (!report.closed)
-        log::warn("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it",
-                  link.name, source);
-      if (!report.closed) link.closed = false;
-      part = std::move(fixed).value();
-    }
-  } else if (from_file) {
-    link.closed = false;  // unchecked
+CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, const std::string& source, bool repair) {
+  CheckedMesh out;
+  if (!repair) {
+    out.mesh = std::move(mesh);
+    return out;
   }
+  MeshRepairReport report;
+  auto fixed = repair_mesh(mesh, &report);
+  if (!fixed.is_ok()) {
+    log::warn("link '{}': mesh {} could not be repaired ({}); using it as loaded", link, source,
+              fixed.status().message());
+    out.mesh = std::move(mesh);
+    return out;
+  }
+  if (report.degenerate_faces_removed)
+    log::warn("link '{}': mesh {}: removed {} degenerate faces", link, source, report.degenerate_faces_removed);
+  if (report.orientation_fixed)
+    log::warn("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link, source);
+  if (!report.closed)
+    log::warn("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it", link, source);
+  out.mesh = std::move(fixed).value();
+  out.closed = report.closed;
+  return out;
+}
+
+void add_link_surface(LinkInfo& link, const geometry::TriangleMesh& part, const std::string& source, bool closed) {
+  if (part.empty()) return;
   link.surface.append(part);
   link.sources.push_back(source);
-  return Status::ok();
+  link.closed = link.closed && closed;
 }
 
 }  // namespace gala::embodiment

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <map>
 
 #include "core/log.h"
 #include "embodiment/kinematics.h"
@@ -160,16 +161,30 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
   for (int g = 0; g < m->ngeom; ++g)
     any |= m->geom_bodyid[g] > 0 && is_visual(g) == (options.geometry == GeometrySource::kVisual);
   if (!any) log::info("{}: no {} geoms, using all geoms", path.string(), options.geometry == GeometrySource::kVisual ? "visual" : "collision");
+  std::map<int, CheckedMesh> mesh_cache;  // by mesh asset: checked once
   for (int g = 0; g < m->ngeom; ++g) {
     const int body = m->geom_bodyid[g];
     if (body == 0) continue;
     if (any && is_visual(g) != (options.geometry == GeometrySource::kVisual)) continue;
+    LinkInfo& link = b.links()[body - 1];
     std::string source;
-    GALA_ASSIGN_OR_RETURN(geometry::TriangleMesh mesh, geom_mesh(m, g, &source));
-    const bool from_file = m->geom_type[g] == mjGEOM_MESH;
-    GALA_RETURN_IF_ERROR(add_link_surface(b.links()[body - 1],
-                                          mesh.transformed(pose_of(m->geom_pos + 3 * g, m->geom_quat + 4 * g)),
-                                          source, from_file, options.repair_meshes));
+    CheckedMesh checked;
+    if (m->geom_type[g] == mjGEOM_MESH) {
+      const int id = m->geom_dataid[g];
+      auto it = mesh_cache.find(id);
+      if (it == mesh_cache.end()) {
+        GALA_ASSIGN_OR_RETURN(geometry::TriangleMesh mesh, geom_mesh(m, g, &source));
+        it = mesh_cache.emplace(id, check_mesh(std::move(mesh), link.name, path.string() + " (" + source + ")",
+                                               options.repair_meshes)).first;
+      }
+      source = std::string("mesh ") + (m->names + m->name_meshadr[id]);
+      checked = it->second;
+    } else {
+      GALA_ASSIGN_OR_RETURN(checked.mesh, geom_mesh(m, g, &source));
+      checked.closed = true;
+    }
+    add_link_surface(link, checked.mesh.transformed(pose_of(m->geom_pos + 3 * g, m->geom_quat + 4 * g)), source,
+                     checked.closed);
   }
   // linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
   for (int e = 0; e < m->neq; ++e) {

@@ -15,9 +15,17 @@ struct ModelBuilder {
   Status finalize() { return m.finalize(); }
 };
 
-/// Appends `part` (already in the link frame) to a link's surface, checked and repaired
-/// when it came from a file; warnings name the link and the file.
-Status add_link_surface(LinkInfo& link, geometry::TriangleMesh part, const std::string& source, bool from_file,
-                        bool repair);
+/// A mesh from a file after the load-time check (and repair, when asked).
+struct CheckedMesh {
+  geometry::TriangleMesh mesh;
+  bool closed = false;
+};
+
+/// Checks and repairs a mesh once (CGAL); warnings name the link that first uses it and
+/// the file. Without `repair` the mesh is kept as is and counted as not closed.
+CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, const std::string& source, bool repair);
+
+/// Appends `part` (already in the link frame) to a link's surface.
+void add_link_surface(LinkInfo& link, const geometry::TriangleMesh& part, const std::string& source, bool closed);
 
 }  // namespace gala::embodiment

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "embodiment/kinematics.h"
 #include "embodiment/mesh_io.h"
 #include "embodiment/model_builder.h"
@@ -51,33 +53,38 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   return T;
 }
 
-Result<geometry::TriangleMesh> geometry_mesh(const urdf::Geometry& g, const fs::path& base_dir,
-                                             const ModelOptions& options, std::string* source, bool* from_file) {
-  *from_file = false;
+// meshes by resolved path and scale, loaded and checked once per model
+using MeshCache = std::map<std::string, CheckedMesh>;
+
+Result<CheckedMesh> geometry_mesh(const urdf::Geometry& g, const fs::path& base_dir, const ModelOptions& options,
+                                  const std::string& link, MeshCache* cache, std::string* source) {
   switch (g.type) {
     case urdf::Geometry::BOX: {
       const auto& b = static_cast<const urdf::Box&>(g);
       *source = "box";
-      return geometry::TriangleMesh::box({b.dim.x, b.dim.y, b.dim.z});
+      return CheckedMesh{geometry::TriangleMesh::box({b.dim.x, b.dim.y, b.dim.z}), true};
     }
     case urdf::Geometry::CYLINDER: {
       const auto& c = static_cast<const urdf::Cylinder&>(g);
       *source = "cylinder";
-      return geometry::TriangleMesh::cylinder(c.radius, c.length);
+      return CheckedMesh{geometry::TriangleMesh::cylinder(c.radius, c.length), true};
     }
     case urdf::Geometry::SPHERE: {
       const auto& s = static_cast<const urdf::Sphere&>(g);
       *source = "sphere";
-      return geometry::TriangleMesh::sphere(s.radius);
+      return CheckedMesh{geometry::TriangleMesh::sphere(s.radius), true};
     }
     case urdf::Geometry::MESH: {
       const auto& m = static_cast<const urdf::Mesh&>(g);
       GALA_ASSIGN_OR_RETURN(const fs::path file, resolve_mesh_uri(m.filename, base_dir, options.mesh_search_path));
+      *source = file.string();
+      const std::string key = fmt::format("{}|{}|{}|{}", file.string(), m.scale.x, m.scale.y, m.scale.z);
+      if (auto it = cache->find(key); it != cache->end()) return it->second;
       GALA_ASSIGN_OR_RETURN(geometry::TriangleMesh mesh, load_mesh_file(file));
       mesh.scale({m.scale.x, m.scale.y, m.scale.z});
-      *source = file.string();
-      *from_file = true;
-      return mesh;
+      CheckedMesh checked = check_mesh(std::move(mesh), link, file.string(), options.repair_meshes);
+      cache->emplace(key, checked);
+      return checked;
     }
   }
   return unsupported("unknown URDF geometry type");
@@ -104,6 +111,7 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
 
   // breadth-first from the root: parents before children
   std::map<std::string, int> link_index;
+  MeshCache cache;
   std::deque<urdf::LinkConstSharedPtr> queue{urdf_model->getRoot()};
   if (!queue.front()) return invalid_argument("malformed URDF: no root link", where);
   while (!queue.empty()) {
@@ -153,15 +161,15 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
     auto add = [&](const urdf::GeometrySharedPtr& g, const urdf::Pose& origin) -> Status {
       if (!g) return Status::ok();
       std::string source;
-      bool from_file = false;
-      auto mesh = geometry_mesh(*g, base_dir, options, &source, &from_file);
+      auto mesh = geometry_mesh(*g, base_dir, options, info.name, &cache, &source);
       if (!mesh.is_ok()) {
         Status s = mesh.status();
         ErrorContext w = where;
         w.field = "link " + info.name;
         return s.with(w);
       }
-      return add_link_surface(info, mesh->transformed(to_isometry(origin)), source, from_file, options.repair_meshes);
+      add_link_surface(info, mesh->mesh.transformed(to_isometry(origin)), source, mesh->closed);
+      return Status::ok();
     };
     if (options.geometry == GeometrySource::kVisual) {
       for (const auto& v : elements_visual)

@@ -421,6 +421,7 @@ TEST(KinematicsTest, MjcfMeshAndPrimitiveGeoms) {
   EXPECT_EQ(m.position_joint(1).type, JointType::kPrismatic);
   const geometry::TriangleMesh& block = m.link(m.find_link("base")).surface;
   EXPECT_NEAR(block.area(), 2 * (0.06 * 0.04 + 0.06 * 0.02 + 0.04 * 0.02), 1e-9);
+  EXPECT_TRUE(m.link(m.find_link("base")).closed);  // CGAL merged the STL's per-facet vertices
   const Eigen::Vector3d lo = block.vertices.colwise().minCoeff(), hi = block.vertices.colwise().maxCoeff();
   EXPECT_LT((lo - Eigen::Vector3d(0.02, -0.02, -0.01)).norm(), 1e-6);
   EXPECT_LT((hi - Eigen::Vector3d(0.08, 0.02, 0.01)).norm(), 1e-6);
