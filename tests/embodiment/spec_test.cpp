@@ -6,6 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <regex>
+
+#include "core/json_schema.h"
 
 #include "test_util.h"
 
@@ -239,6 +244,33 @@ TEST(SpecTest, BindReportsMissingSources) {
   ok->apply(std::vector<double>{0.1, 0.2, 0.3, 0.4, 0.5, 0.6}, q);
   EXPECT_DOUBLE_EQ(q[(*e)->model().find_position("R_thumb_proximal_yaw_joint")], -0.1);
   EXPECT_DOUBLE_EQ(q[(*e)->model().find_position("R_pinky_proximal_joint")], -0.6);
+}
+
+}  // namespace
+}  // namespace gala::embodiment
+
+namespace gala::embodiment {
+namespace {
+
+// docs/embodiments.md documents every key of the schema (the schema is the source of truth)
+TEST(SpecDocsTest, EveryKeyIsDocumented) {
+  std::ifstream in(std::filesystem::path(GALA_SOURCE_DIR) / "docs" / "embodiments.md");
+  ASSERT_TRUE(in) << "docs/embodiments.md";
+  const std::string docs((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto schema = nlohmann::json::parse(embedded_schema("embodiment.schema.json"));
+  for (const auto& [key, _] : schema["properties"].items())
+    EXPECT_NE(docs.find("`/" + key + "`"), std::string::npos) << "undocumented key /" << key;
+  for (const auto& [key, _] : schema["definitions"]["side"]["properties"].items())
+    EXPECT_NE(docs.find("`/sides/<side>/" + key + "`"), std::string::npos) << "undocumented key /sides/<side>/" << key;
+  // keys nested in items and poses are named in the syntax column
+  std::vector<std::string> nested;
+  for (const char* list : {"joint_map", "couplings"})
+    for (const auto& [key, _] : schema["properties"][list]["items"]["properties"].items()) nested.push_back(key);
+  for (const auto& [key, _] : schema["properties"]["gripper"]["properties"]["joints"]["items"]["properties"].items())
+    nested.push_back(key);
+  for (const auto& [key, _] : schema["definitions"]["pose"]["properties"].items()) nested.push_back(key);
+  for (const auto& key : nested)
+    EXPECT_TRUE(std::regex_search(docs, std::regex("[{ ,`]" + key + "[ =,}`]"))) << "undocumented key " << key;
 }
 
 }  // namespace
