@@ -70,16 +70,17 @@ void BM_FitFrameWarm(benchmark::State& state) {
   const Eigen::Matrix<double, kNumBetas, 1> betas = params(0).betas;
   FrameFit last = fitter.fit_frame(obs[0], betas, nullptr);
   size_t i = 1;
+  double iterations = 0, residual = 0;
   for (auto _ : state) {
     const size_t k = i++ & 63;
-    if (k == 0) {
-      last = fitter.fit_frame(obs[0], betas, nullptr);
-      continue;
-    }
-    last = fitter.fit_frame(obs[k], betas, &last.params);
+    last = fitter.fit_frame(obs[k], betas, k == 0 ? nullptr : &last.params);
+    iterations += last.iterations;
+    residual += last.residual_mm;
     benchmark::DoNotOptimize(last.residual_mm);
   }
   state.counters["frames/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["lm_iterations"] = iterations / double(state.iterations());
+  state.counters["residual_mm"] = residual / double(state.iterations());
 }
 BENCHMARK(BM_FitFrameWarm);
 

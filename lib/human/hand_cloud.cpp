@@ -3,6 +3,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
+#include "core/parallel.h"
+
 namespace gala::human {
 
 Result<HandCloudSampler> HandCloudSampler::create(const ManoModel& model, uint64_t seed, std::string_view episode,
@@ -80,6 +84,49 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
   native_action(T_camera_wrist, ws->keypoints, options_.action_rotation, out->action.data());
   out->mirrored = mirror;
   out->valid = ok;
+}
+
+Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std::span<const ManoParams> params,
+                                           std::span<const uint8_t> present, int threads) {
+  const int64_t T = int64_t(params.size());
+  if (!present.empty() && int64_t(present.size()) != T)
+    return invalid_argument(fmt::format("present has {} entries for {} frames", present.size(), T),
+                            {.field = "present"});
+  HandSequence out;
+  const int N = sampler.options().num_points;
+  const int A = native_action_size(sampler.options().action_rotation);
+  out.num_frames = int(T);
+  out.num_points = N;
+  out.action_size = A;
+  out.mirrored = sampler.options().mirror_left_to_right && sampler.model().side() == Side::kLeft;
+  out.valid.assign(size_t(T), 0);
+  out.points.assign(size_t(T) * size_t(N) * 3, 0.0f);
+  out.part_ids = sampler.part_ids();
+  out.T_camera_wrist.assign(size_t(T) * 16, 0.0);
+  out.keypoints_camera.assign(size_t(T) * kNumKeypoints * 3, 0.0f);
+  out.action.assign(size_t(T) * size_t(A), 0.0f);
+  parallel_for(
+      T,
+      [&](int64_t begin, int64_t end) {
+        ManoWorkspace ws(sampler.model());
+        HandFrame f = sampler.make_frame();
+        for (int64_t t = begin; t < end; ++t) {
+          Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> T_cw(&out.T_camera_wrist[size_t(t) * 16]);
+          T_cw.setIdentity();
+          if (!present.empty() && !present[size_t(t)]) continue;
+          sampler.compute(params[size_t(t)], &ws, &f);
+          if (!f.valid) continue;
+          out.valid[size_t(t)] = 1;
+          std::copy_n(f.points.data(), size_t(N) * 3, &out.points[size_t(t) * size_t(N) * 3]);
+          T_cw = f.T_camera_wrist.matrix();
+          for (int k = 0; k < kNumKeypoints; ++k)
+            for (int c = 0; c < 3; ++c)
+              out.keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] = float(f.keypoints_camera(k, c));
+          std::copy_n(f.action.data(), size_t(A), &out.action[size_t(t) * size_t(A)]);
+        }
+      },
+      threads, 16);
+  return out;
 }
 
 }  // namespace gala::human

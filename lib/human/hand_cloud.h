@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -43,7 +44,9 @@ struct HandFrame {
   bool mirrored = false;              ///< points are mirrored: p_camera = T_camera_wrist · M · p with M = chirality_mirror()
 };
 
-/// Fixed surface samples of one hand for one episode, and their part ids.
+/// Fixed surface samples of one hand for one episode, and their part ids. Keeps a
+/// reference to the model, which must outlive it. compute() is const and thread-safe
+/// given one ManoWorkspace per thread.
 class HandCloudSampler {
  public:
   /// Draws options.num_points area-weighted samples on the model's template mesh from
@@ -73,5 +76,26 @@ class HandCloudSampler {
   geometry::SurfaceSamples samples_;
   std::vector<uint8_t> part_ids_;
 };
+
+/// The clouds of one hand over an episode, frame-major, ready for a shard writer.
+struct HandSequence {
+  int num_frames = 0;
+  int num_points = 0;
+  int action_size = 0;
+  bool mirrored = false;              ///< points of this (left) hand are mirrored (see HandFrame)
+  std::vector<uint8_t> valid;         ///< per frame: present and HandFrame::valid
+  std::vector<float> points;          ///< num_frames × num_points × 3, metres, wrist frame (zeros when invalid)
+  std::vector<uint8_t> part_ids;      ///< num_points, fixed for the episode
+  std::vector<double> T_camera_wrist; ///< num_frames × 4 × 4, row-major (identity when invalid)
+  std::vector<float> keypoints_camera;  ///< num_frames × 21 × 3, OpenPose order, metres
+  std::vector<float> action;          ///< num_frames × action_size (native_action_names; zeros when invalid)
+};
+
+/// Runs sampler.compute over every frame on up to `threads` threads (<= 0: default),
+/// one workspace per chunk. `present` (one byte per frame, or empty = all present) marks
+/// frames where the hand exists. The result does not depend on `threads`. Errors:
+/// invalid_argument when `present` has the wrong length.
+Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std::span<const ManoParams> params,
+                                           std::span<const uint8_t> present = {}, int threads = 0);
 
 }  // namespace gala::human

@@ -203,10 +203,12 @@ struct Solver {
         }
       }
       if (!accepted) break;
-      const double rel = (c - c_new) / std::max(c, 1e-300);
+      // stop on a relative decrease below 1e-6 or an absolute one below 1e-12 m²
+      const double decrease = c - c_new;
+      const double rel = decrease / std::max(c, 1e-300);
       *x = y;
       c = cost(s, *x, tg, &r, &J, &rp, &Jp);
-      if (rel < 1e-9 || c < 1e-14) {
+      if (rel < 1e-6 || decrease < 1e-12 || c < 1e-14) {
         ++it;
         break;
       }

@@ -63,8 +63,9 @@ struct SequenceFit {
   int num_valid = 0;
 };
 
-/// Fits one model to keypoint sequences. Holds only options and a model reference; every
-/// call is const and thread-safe (sequences can be fitted in parallel).
+/// Fits one model to keypoint sequences. Holds only options and a reference to the model
+/// (which must outlive it); every call is const and thread-safe (episodes can be fitted
+/// in parallel; frames within an episode are sequential because of the warm start).
 class ManoFitter {
  public:
   explicit ManoFitter(const ManoModel& model, FitOptions options = {});

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "test_util.h"
 
 namespace gala::human {
@@ -195,6 +197,40 @@ TEST(HandCloud, NonFiniteParametersGiveInvalidFrameAndNoAllocation) {
   s.compute(p, &ws, &f);
   EXPECT_FALSE(f.valid);
   EXPECT_EQ(HandCloudSampler::create(m, 1, "e", {.num_points = 0}).status().message(), "num_points is 0, expected ≥ 1");
+}
+
+}  // namespace
+}  // namespace gala::human
+
+namespace gala::human {
+namespace {
+
+TEST(HandSequence, SameBytesForAnyThreadCountAndMasksMissingFrames) {
+  const ManoModel& m = testing::left_model();
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 50; ++i) ps.push_back(testing::example_params(m, 0.05 * i));
+  std::vector<uint8_t> present(50, 1);
+  present[7] = 0;
+  ps[9].trans.y() = std::nan("");
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(m, 3, "seq"));
+  const HandSequence a = value_or_throw(compute_hand_sequence(s, ps, present, 1));
+  const HandSequence b = value_or_throw(compute_hand_sequence(s, ps, present, 2));
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.action, b.action);
+  EXPECT_EQ(a.T_camera_wrist, b.T_camera_wrist);
+  EXPECT_EQ(a.valid, b.valid);
+  EXPECT_EQ(a.valid[7], 0);
+  EXPECT_EQ(a.valid[9], 0);
+  EXPECT_EQ(a.valid[8], 1);
+  EXPECT_EQ(a.points.size(), size_t(50 * 1024 * 3));
+  EXPECT_EQ(a.action_size, 66);
+  // frame 8 equals a single-frame computation
+  ManoWorkspace ws(m);
+  HandFrame f = s.make_frame();
+  s.compute(ps[8], &ws, &f);
+  EXPECT_EQ(0, std::memcmp(f.points.data(), &a.points[8 * 1024 * 3], 1024 * 3 * sizeof(float)));
+  EXPECT_EQ(a.T_camera_wrist[8 * 16 + 3], f.T_camera_wrist.translation().x());
+  EXPECT_EQ(compute_hand_sequence(s, ps, std::vector<uint8_t>(3, 1)).status().message(), "present has 3 entries for 50 frames");
 }
 
 }  // namespace

@@ -62,6 +62,27 @@ TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
   }
 }
 
+TEST(ManoFit, NoisyKeypointsFitToTheNoiseLevelInFewIterations) {
+  const ManoModel& m = right_model();
+  std::vector<HandObservation> obs = sequence(m, 20);
+  Rng rng(5, "noise", -1, 1, Purpose::kSynthetic);
+  for (auto& o : obs)
+    for (int k = 0; k < kNumKeypoints; ++k)
+      for (int c = 0; c < 3; ++c) o.keypoints(k, c) += 0.001 * rng.normal();  // 1 mm per axis
+  const SequenceFit fit = value_or_throw(ManoFitter(m).fit_sequence(obs));
+  double mean = 0;
+  int warm_iterations = 0;
+  for (size_t i = 0; i < fit.frames.size(); ++i) {
+    EXPECT_TRUE(fit.frames[i].valid);
+    mean += fit.frames[i].residual_mm / double(fit.frames.size());
+    if (i > 0) warm_iterations = std::max(warm_iterations, fit.frames[i].iterations);
+  }
+  // 51 unknowns against 63 noisy coordinates: the residual sits below the noise (~1.6 mm)
+  EXPECT_GT(mean, 0.3);
+  EXPECT_LT(mean, 1.6);
+  EXPECT_LE(warm_iterations, 30);
+}
+
 TEST(ManoFit, MillimetreInputIsDetectedAndConverted) {
   const ManoModel& m = right_model();
   std::vector<HandObservation> obs = sequence(m, 6);
