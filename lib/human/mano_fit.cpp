@@ -310,6 +310,16 @@ Keypoints21 mano_keypoints(const ManoModel& model, const ManoParams& params) {
   return mano_to_openpose(k);
 }
 
+Eigen::Matrix<double, 3 * kNumKeypoints, 51> mano_keypoints_jacobian(const ManoModel& model, const ManoParams& params) {
+  const ShapeData s = make_shape(model, params.betas);
+  Eigen::Matrix<double, kNumKeypoints, 3> P;
+  JacK J;
+  evaluate(s, state_of(params), &P, &J);
+  JacK out;
+  for (int i = 0; i < kNumKeypoints; ++i) out.middleRows<3>(3 * i) = J.middleRows<3>(3 * kManoToOpenPose[i]);
+  return out;
+}
+
 ManoFitter::ManoFitter(const ManoModel& model, FitOptions options) : model_(&model), options_(std::move(options)) {}
 
 FrameFit ManoFitter::fit_frame(const HandObservation& obs, const Betas& betas, const ManoParams* warm) const {

@@ -94,4 +94,10 @@ class ManoFitter {
 /// joints plus the five tip vertices. Used by the fitter and for checks.
 Keypoints21 mano_keypoints(const ManoModel& model, const ManoParams& params);
 
+/// Jacobian of mano_keypoints (rows: 21 keypoints × xyz in OpenPose order, metres) with
+/// respect to 51 local increments: columns 0–2 the global rotation (R₀ ← R₀·exp(δ)), 3–5
+/// the translation, 6 + 3(j − 1) + k joint j's rotation (R_j ← R_j·exp(δ)), j = 1..15.
+/// Includes the pose blend shapes of the tip vertices. Betas are held fixed.
+Eigen::Matrix<double, 3 * kNumKeypoints, 51> mano_keypoints_jacobian(const ManoModel& model, const ManoParams& params);
+
 }  // namespace gala::human

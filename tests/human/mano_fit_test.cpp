@@ -35,6 +35,54 @@ TEST(ManoKeypoints, MatchSkinnedKeypoints) {
   EXPECT_LT((mano_keypoints(m, p) - ws.keypoints).cwiseAbs().maxCoeff(), 2e-6);
 }
 
+// a model whose tip vertices blend three joints and carry dense pose blend shapes, as the
+// real MANO's do, so that every term of the analytic Jacobian is exercised
+ManoModel dense_tip_model() {
+  ManoArrays a = make_synthetic_mano_arrays(Side::kRight);
+  Rng rng(2, "dense", -1, 1, Purpose::kSynthetic);
+  for (int v : kSmplxTipVertices) {
+    a.weights.row(v).setZero();
+    const int j = [&] { for (int k = 0; k < kNumJoints; ++k) if (make_synthetic_mano_arrays(Side::kRight).weights(v, k) == 1.0) return k; return 0; }();
+    a.weights(v, j) = 0.6;
+    a.weights(v, kManoParents[j]) = 0.3;
+    a.weights(v, 0) += 0.1;
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < kNumPoseFeatures; ++k) a.posedirs(3 * v + c, k) = 0.003 * rng.uniform(-1, 1);
+  }
+  return value_or_throw(ManoModel::create(a, Side::kRight));
+}
+
+TEST(ManoKeypoints, AnalyticJacobianMatchesFiniteDifferences) {
+  const ManoModel m = dense_tip_model();
+  const ManoParams p = testing::example_params(m, 0.9);
+  const auto J = mano_keypoints_jacobian(m, p);
+  const double h = 1e-6;
+  for (int col = 0; col < 51; ++col) {
+    ManoParams a = p, b = p;
+    if (col >= 3 && col < 6) {
+      a.trans[col - 3] += h;
+      b.trans[col - 3] -= h;
+    } else {
+      const int joint = col < 3 ? 0 : 1 + (col - 6) / 3;
+      const int k = col < 3 ? col : (col - 6) % 3;
+      a.pose.rotations[joint] = p.pose.rotations[joint] * geometry::rotation_from_axis_angle(Eigen::Vector3d::Unit(k) * h);
+      b.pose.rotations[joint] = p.pose.rotations[joint] * geometry::rotation_from_axis_angle(-Eigen::Vector3d::Unit(k) * h);
+    }
+    const Keypoints21 d = (mano_keypoints(m, a) - mano_keypoints(m, b)) / (2 * h);
+    for (int r = 0; r < kNumKeypoints; ++r)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(J(3 * r + c, col), d(r, c), 1e-7) << "row " << 3 * r + c << " col " << col;
+  }
+  // and the fit converges on that model too
+  std::vector<HandObservation> obs;
+  for (int i = 0; i < 6; ++i) {
+    HandObservation o;
+    o.keypoints = mano_keypoints(m, testing::example_params(m, 0.1 * i));
+    obs.push_back(o);
+  }
+  const SequenceFit fit = value_or_throw(ManoFitter(m).fit_sequence(obs));
+  for (const FrameFit& f : fit.frames) EXPECT_LT(f.max_error_mm, 2.0);
+}
+
 TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
   for (const ManoModel* m : {&right_model(), &left_model()}) {
     std::vector<ManoParams> truth;

@@ -113,7 +113,7 @@ def main():
         for name, obj in (("right", right), ("left_bad", left_bad), ("left_ok", left_ok)):
             paths[name] = os.path.join(d, f"MANO_{name}.pkl")
             with open(paths[name], "wb") as f:
-                pickle.dump(obj, f, protocol=2)
+                pickle.dump(obj, f, protocol=0 if name == "left_ok" else 2)  # protocol 0: copyreg._reconstructor
         out_r, out_l = os.path.join(d, "r.h5"), os.path.join(d, "l.h5")
         # the converter must not need chumpy/scipy: run it in a fresh interpreter
         p = run(a.script, "--right", paths["right"], "--out-right", out_r, "--left", paths["left_bad"],
