@@ -1,6 +1,7 @@
 # gala: datasets of wrist-frame end-effector point clouds for geometry-aware latent actions.
 cmake_minimum_required(VERSION 3.22)
-project(gala VERSION 0.1.0 LANGUAGES CXX)
+# C is enabled only because VTK (pulled in by PCL's io component) needs MPI::MPI_C
+project(gala VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,12 +18,16 @@ endif()
 option(GALA_BUILD_TESTS "build the test suite" ON)
 option(GALA_BUILD_BENCHMARKS "build the benchmarks (not part of the test suite)" ON)
 option(GALA_BUILD_TRAINER "build the libtorch reference trainer" ON)
+set(GALA_SKIP_MODULES "" CACHE STRING "modules to leave out of the build (developer use), e.g. human;embodiment")
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
 include(GalaDependencies)
+# PCL (point-cloud I/O in lib/io, a baseline in benchmarks) is found once, here. Its io
+# component links VTK, whose VTK::mpi target needs the C language enabled (above).
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters io)
 
 add_subdirectory(lib)
 add_subdirectory(tools)

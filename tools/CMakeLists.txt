@@ -1,1 +1,5 @@
-
+# Thin command-line tools: each main only parses options and calls the library.
+find_package(CLI11 REQUIRED)
+gala_add_tool(gala-check SOURCES gala_check.cpp DEPS gala::check CLI11::CLI11)
+gala_add_tool(gala-inspect SOURCES gala_inspect.cpp DEPS gala::io gala::shard CLI11::CLI11)
+gala_add_tool(gala-make-example SOURCES gala_make_example.cpp DEPS gala::shard CLI11::CLI11)

@@ -27,7 +27,8 @@ class MappedFile {
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;
 
-  static Result<MappedFile> open(const std::string& path);
+  /// Maps `path` read-only; `populate` pre-faults every page (faster for a full scan).
+  static Result<MappedFile> open(const std::string& path, bool populate = false);
 
   const unsigned char* data() const { return data_; }
   size_t size() const { return size_; }

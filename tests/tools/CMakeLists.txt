@@ -1,1 +1,3 @@
-
+# The tools tested as programs: exit codes, messages, outputs.
+gala_add_test(tools_test SOURCES tools_test.cpp DEPS gala::shard gala::io gala::core)
+add_dependencies(tools_test gala-check gala-inspect gala-make-example)

@@ -1,0 +1,1 @@
+gala_add_benchmark(shard_bench SOURCES shard_bench.cpp DEPS gala::shard gala::check gala::core)

@@ -1,0 +1,4 @@
+gala_add_module(check
+  SOURCES check.cpp
+  PUBLIC_DEPS gala::shard gala::core
+  PRIVATE_DEPS zstd::libzstd_shared TBB::tbb)

@@ -1,0 +1,321 @@
+// Encoding and field-by-field decoding of the shard v1 structures.
+#include "shard/format.h"
+
+#include <bit>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "core/hash.h"
+
+namespace gala::shard {
+
+static_assert(std::endian::native == std::endian::little, "gala shards are little-endian; port the codecs");
+
+namespace {
+
+template <typename T>
+void put(std::string* s, size_t at, T v) {
+  std::memcpy(s->data() + at, &v, sizeof v);
+}
+template <typename T>
+T get(const unsigned char* p, size_t at) {
+  T v;
+  std::memcpy(&v, p + at, sizeof v);
+  return v;
+}
+void seal(std::string* s) {  // xxh64 of bytes [0, 56) into [56, 64)
+  put<uint64_t>(s, 56, xxh64(s->data(), 56));
+}
+bool sealed(const unsigned char* p) { return get<uint64_t>(p, 56) == xxh64(p, 56); }
+
+void add(std::vector<FormatIssue>* issues, uint64_t offset, std::string field, std::string message) {
+  issues->push_back({offset, std::move(field), std::move(message)});
+}
+
+bool zero_bytes(const unsigned char* p, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (p[i] != 0) return false;
+  return true;
+}
+
+}  // namespace
+
+std::string encode_file_header(const FileHeader& h) {
+  std::string s(kFileHeaderSize, '\0');
+  std::memcpy(s.data(), kFileMagic, 8);
+  put<uint16_t>(&s, 8, h.format_version);
+  put<uint16_t>(&s, 10, h.min_reader_version);
+  put<uint32_t>(&s, 12, kFileHeaderSize);
+  put<uint32_t>(&s, 16, kAlignment);
+  put<uint32_t>(&s, 20, kEndianTag);
+  put<uint32_t>(&s, 24, h.flags);
+  seal(&s);
+  return s;
+}
+
+std::string encode_block_header(const BlockHeader& h) {
+  std::string s(kBlockHeaderSize, '\0');
+  std::memcpy(s.data(), kBlockMagic, 4);
+  put<uint16_t>(&s, 4, uint16_t(h.kind));
+  put<uint8_t>(&s, 6, uint8_t(h.codec));
+  put<uint64_t>(&s, 8, h.stored_size);
+  put<uint64_t>(&s, 16, h.raw_size);
+  put<uint64_t>(&s, 24, h.payload_xxh64);
+  put<uint32_t>(&s, 32, h.episode);
+  seal(&s);
+  return s;
+}
+
+std::string encode_trailer(const Trailer& t) {
+  std::string s(kTrailerSize, '\0');
+  std::memcpy(s.data(), kTrailerMagic, 8);
+  put<uint64_t>(&s, 8, t.index_offset);
+  put<uint64_t>(&s, 16, t.file_size);
+  put<uint32_t>(&s, 24, t.episode_count);
+  put<uint64_t>(&s, 32, t.total_frames);
+  seal(&s);
+  return s;
+}
+
+std::string encode_index(const std::vector<IndexEntry>& entries) {
+  std::string ids;
+  for (const auto& e : entries) ids += e.episode_id;
+  std::string s(kIndexHeaderSize + entries.size() * kIndexEntrySize, '\0');
+  put<uint32_t>(&s, 0, uint32_t(entries.size()));
+  put<uint32_t>(&s, 4, kIndexEntrySize);
+  put<uint64_t>(&s, 8, uint64_t(ids.size()));
+  uint32_t id_offset = 0;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const auto& e = entries[i];
+    const size_t at = kIndexHeaderSize + i * kIndexEntrySize;
+    put<uint64_t>(&s, at + 0, e.header_offset);
+    put<uint64_t>(&s, at + 8, e.first_offset);
+    put<uint64_t>(&s, at + 16, e.end_offset);
+    put<uint32_t>(&s, at + 24, e.num_frames);
+    put<uint32_t>(&s, at + 28, id_offset);
+    put<uint32_t>(&s, at + 32, uint32_t(e.episode_id.size()));
+    put<uint64_t>(&s, at + 40, e.fingerprint);
+    id_offset += uint32_t(e.episode_id.size());
+  }
+  return s + ids;
+}
+
+bool decode_file_header(const unsigned char* p, size_t n, FileHeader* out, std::vector<FormatIssue>* issues) {
+  const size_t before = issues->size();
+  if (n < kFileHeaderSize) {
+    add(issues, 0, "file_header", fmt::format("file is {} bytes, shorter than the 64-byte file header", n));
+    return false;
+  }
+  if (std::memcmp(p, kFileMagic, 8) != 0)
+    add(issues, 0, "file_header.magic", "bad magic: not a gala shard (expected \"GALASHRD\")");
+  if (!sealed(p)) add(issues, 56, "file_header.checksum", "file header checksum mismatch");
+  out->format_version = get<uint16_t>(p, 8);
+  out->min_reader_version = get<uint16_t>(p, 10);
+  out->flags = get<uint32_t>(p, 24);
+  if (out->format_version < kLowestReadableVersion)
+    add(issues, 8, "file_header.format_version",
+        fmt::format("format version {} is older than the oldest this build reads ({})", out->format_version,
+                    kLowestReadableVersion));
+  if (out->min_reader_version > kFormatVersion)
+    add(issues, 10, "file_header.min_reader_version",
+        fmt::format("file needs a reader of version {} or newer; this build reads up to {}",
+                    out->min_reader_version, kFormatVersion));
+  if (out->min_reader_version > out->format_version)
+    add(issues, 10, "file_header.min_reader_version",
+        fmt::format("min_reader_version {} exceeds format_version {}", out->min_reader_version,
+                    out->format_version));
+  if (get<uint32_t>(p, 12) != kFileHeaderSize)
+    add(issues, 12, "file_header.header_size", fmt::format("header size {} (expected 64)", get<uint32_t>(p, 12)));
+  if (get<uint32_t>(p, 16) != kAlignment)
+    add(issues, 16, "file_header.alignment", fmt::format("alignment {} (expected 64)", get<uint32_t>(p, 16)));
+  if (get<uint32_t>(p, 20) != kEndianTag)
+    add(issues, 20, "file_header.endian_tag",
+        fmt::format("endian tag 0x{:08x} (expected 0x01020304, little-endian)", get<uint32_t>(p, 20)));
+  if ((out->flags & ~1u) != 0)
+    add(issues, 24, "file_header.flags", fmt::format("unknown flag bits 0x{:08x}", out->flags));
+  if (!zero_bytes(p + 28, 28)) add(issues, 28, "file_header.reserved", "reserved bytes are not zero");
+  return issues->size() == before;
+}
+
+bool decode_block_header(const unsigned char* p, size_t n, uint64_t offset, BlockHeader* out,
+                         std::vector<FormatIssue>* issues) {
+  const size_t before = issues->size();
+  if (n < kBlockHeaderSize) {
+    add(issues, offset, "block_header", fmt::format("truncated block header ({} of 64 bytes)", n));
+    return false;
+  }
+  if (std::memcmp(p, kBlockMagic, 4) != 0) add(issues, offset, "block_header.magic", "bad block magic (expected \"GBLK\")");
+  if (!sealed(p)) add(issues, offset + 56, "block_header.checksum", "block header checksum mismatch");
+  const uint16_t kind = get<uint16_t>(p, 4);
+  const uint8_t codec = get<uint8_t>(p, 6);
+  out->kind = BlockKind(kind);
+  out->codec = Codec(codec);
+  out->stored_size = get<uint64_t>(p, 8);
+  out->raw_size = get<uint64_t>(p, 16);
+  out->payload_xxh64 = get<uint64_t>(p, 24);
+  out->episode = get<uint32_t>(p, 32);
+  if (kind < 1 || kind > 3) add(issues, offset + 4, "block_header.kind", fmt::format("unknown block kind {}", kind));
+  if (codec > 1) add(issues, offset + 6, "block_header.codec", fmt::format("unknown codec {}", codec));
+  if (codec == 0 && out->raw_size != out->stored_size)
+    add(issues, offset + 16, "block_header.raw_size",
+        fmt::format("uncompressed block with raw size {} != stored size {}", out->raw_size, out->stored_size));
+  if (p[7] != 0 || !zero_bytes(p + 36, 20)) add(issues, offset + 36, "block_header.reserved", "reserved bytes are not zero");
+  return issues->size() == before;
+}
+
+bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* out, std::vector<FormatIssue>* issues) {
+  const size_t before = issues->size();
+  if (n < kTrailerSize) {
+    add(issues, offset, "trailer", "truncated trailer");
+    return false;
+  }
+  if (std::memcmp(p, kTrailerMagic, 8) != 0)
+    add(issues, offset, "trailer.magic", "bad trailer magic (expected \"GALAEND\"): the shard is truncated or was not finished");
+  if (!sealed(p)) add(issues, offset + 56, "trailer.checksum", "trailer checksum mismatch");
+  out->index_offset = get<uint64_t>(p, 8);
+  out->file_size = get<uint64_t>(p, 16);
+  out->episode_count = get<uint32_t>(p, 24);
+  out->total_frames = get<uint64_t>(p, 32);
+  if (!zero_bytes(p + 28, 4) || !zero_bytes(p + 40, 16)) add(issues, offset + 40, "trailer.reserved", "reserved bytes are not zero");
+  if (out->file_size != offset + kTrailerSize)
+    add(issues, offset + 16, "trailer.file_size",
+        fmt::format("trailer says the file is {} bytes but it is {} bytes", out->file_size, offset + kTrailerSize));
+  if (out->index_offset % kAlignment != 0 || out->index_offset < kFileHeaderSize || out->index_offset >= offset)
+    add(issues, offset + 8, "trailer.index_offset", fmt::format("index offset {} is out of range", out->index_offset));
+  return issues->size() == before;
+}
+
+bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector<IndexEntry>* out,
+                  std::vector<FormatIssue>* issues) {
+  const size_t before = issues->size();
+  if (n < kIndexHeaderSize) {
+    add(issues, offset, "index", "index payload shorter than its 16-byte header");
+    return false;
+  }
+  const uint32_t count = get<uint32_t>(p, 0);
+  const uint32_t entry_size = get<uint32_t>(p, 4);
+  const uint64_t ids_size = get<uint64_t>(p, 8);
+  if (entry_size != kIndexEntrySize) {
+    add(issues, offset + 4, "index.entry_size", fmt::format("index entry size {} (expected 64)", entry_size));
+    return false;
+  }
+  const uint64_t need = kIndexHeaderSize + uint64_t(count) * kIndexEntrySize + ids_size;
+  if (need != n) {
+    add(issues, offset, "index.size", fmt::format("index of {} entries and {} id bytes needs {} bytes, payload has {}",
+                                                  count, ids_size, need, n));
+    return false;
+  }
+  const unsigned char* ids = p + kIndexHeaderSize + uint64_t(count) * kIndexEntrySize;
+  out->clear();
+  out->reserve(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    const unsigned char* e = p + kIndexHeaderSize + uint64_t(i) * kIndexEntrySize;
+    IndexEntry entry;
+    entry.header_offset = get<uint64_t>(e, 0);
+    entry.first_offset = get<uint64_t>(e, 8);
+    entry.end_offset = get<uint64_t>(e, 16);
+    entry.num_frames = get<uint32_t>(e, 24);
+    const uint32_t id_off = get<uint32_t>(e, 28), id_len = get<uint32_t>(e, 32);
+    entry.fingerprint = get<uint64_t>(e, 40);
+    if (uint64_t(id_off) + id_len > ids_size) {
+      add(issues, offset, fmt::format("index.entries[{}].episode_id", i), "episode id lies outside the id area");
+      continue;
+    }
+    entry.episode_id.assign(reinterpret_cast<const char*>(ids + id_off), id_len);
+    if (!zero_bytes(e + 36, 4) || !zero_bytes(e + 48, 16))
+      add(issues, offset, fmt::format("index.entries[{}].reserved", i), "reserved bytes are not zero");
+    out->push_back(std::move(entry));
+  }
+  return issues->size() == before;
+}
+
+Status issues_to_status(const std::vector<FormatIssue>& issues, const std::string& path) {
+  if (issues.empty()) return Status::ok();
+  const auto& first = issues.front();
+  std::string message = fmt::format("{} at byte {}", first.message, first.offset);
+  if (issues.size() > 1) message += fmt::format(" (and {} more problems)", issues.size() - 1);
+  return data_loss(message, {.path = path, .field = first.field});
+}
+
+std::string_view dtype_name(DType t) {
+  switch (t) {
+    case DType::kU8: return "u8";
+    case DType::kU64: return "u64";
+    case DType::kF16: return "f16";
+    case DType::kF32: return "f32";
+    case DType::kF64: return "f64";
+  }
+  return "?";
+}
+
+bool parse_dtype(std::string_view name, DType* out) {
+  for (DType t : {DType::kU8, DType::kU64, DType::kF16, DType::kF32, DType::kF64}) {
+    if (dtype_name(t) == name) {
+      *out = t;
+      return true;
+    }
+  }
+  return false;
+}
+
+size_t dtype_size(DType t) {
+  switch (t) {
+    case DType::kU8: return 1;
+    case DType::kF16: return 2;
+    case DType::kF32: return 4;
+    case DType::kU64:
+    case DType::kF64: return 8;
+  }
+  return 0;
+}
+
+uint16_t float_to_half(float f) {
+  const uint32_t x = std::bit_cast<uint32_t>(f);
+  const uint32_t sign = (x >> 16) & 0x8000u;
+  const uint32_t exp = (x >> 23) & 0xffu;
+  uint32_t mant = x & 0x7fffffu;
+  if (exp == 0xff) return uint16_t(sign | 0x7c00u | (mant ? 0x200u : 0u));  // inf / nan
+  int e = int(exp) - 127 + 15;
+  if (e >= 0x1f) return uint16_t(sign | 0x7c00u);  // overflow → inf
+  if (e <= 0) {                                    // subnormal or zero
+    if (e < -10) return uint16_t(sign);
+    mant |= 0x800000u;
+    const int shift = 14 - e;
+    uint32_t half = mant >> shift;
+    const uint32_t rem = mant & ((1u << shift) - 1);
+    const uint32_t mid = 1u << (shift - 1);
+    if (rem > mid || (rem == mid && (half & 1u))) ++half;
+    return uint16_t(sign | half);
+  }
+  uint32_t half = (uint32_t(e) << 10) | (mant >> 13);
+  const uint32_t rem = mant & 0x1fffu;
+  if (rem > 0x1000u || (rem == 0x1000u && (half & 1u))) ++half;  // may carry into the exponent: correct
+  return uint16_t(sign | half);
+}
+
+float half_to_float(uint16_t h) {
+  const uint32_t sign = uint32_t(h & 0x8000u) << 16;
+  const uint32_t exp = (h >> 10) & 0x1fu;
+  uint32_t mant = h & 0x3ffu;
+  uint32_t x;
+  if (exp == 0) {
+    if (mant == 0) {
+      x = sign;
+    } else {  // subnormal: normalise
+      int e = -1;
+      do {
+        ++e;
+        mant <<= 1;
+      } while ((mant & 0x400u) == 0);
+      x = sign | (uint32_t(127 - 15 - e) << 23) | ((mant & 0x3ffu) << 13);
+    }
+  } else if (exp == 0x1f) {
+    x = sign | 0x7f800000u | (mant << 13);
+  } else {
+    x = sign | ((exp + 127 - 15) << 23) | (mant << 13);
+  }
+  return std::bit_cast<float>(x);
+}
+
+}  // namespace gala::shard

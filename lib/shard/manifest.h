@@ -1,0 +1,62 @@
+// The dataset manifest (manifest.json, schemas/manifest.schema.json): shards with sizes
+// and hashes, episodes with their shard and counts, tool version, config hash and
+// statistics. Manifests of --part jobs merge into one.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "shard/stats.h"
+
+namespace gala::shard {
+
+inline constexpr int kManifestVersion = 1;
+inline constexpr const char* kManifestFileName = "manifest.json";
+
+struct ShardRecord {
+  std::string path;          ///< relative to the manifest's folder
+  uint64_t size_bytes = 0;
+  uint64_t xxh64 = 0;        ///< XXH64 (seed 0) of the whole file
+  uint32_t episodes = 0;
+  uint64_t frames = 0;
+};
+
+struct EpisodeRecord {
+  std::string id;
+  std::string dataset;
+  std::string embodiment;
+  uint32_t shard = 0;   ///< index into Manifest::shards
+  uint32_t index = 0;   ///< episode ordinal within that shard
+  uint32_t frames = 0;
+  uint64_t fingerprint = 0;  ///< content fingerprint (as in the shard index)
+};
+
+struct Manifest {
+  std::string tool_version;
+  std::string created_by;   ///< tool that wrote it
+  std::string config_hash;  ///< hex XXH64 of the conversion config; "" when none
+  std::vector<ShardRecord> shards;
+  std::vector<EpisodeRecord> episodes;
+  DatasetStats statistics;
+
+  uint64_t total_frames() const;
+
+  /// JSON with derived counts (per embodiment and dataset) for readers' convenience.
+  nlohmann::json to_json() const;
+  /// Parses and validates against manifest.schema.json; errors name the path and key.
+  static Result<Manifest> from_json(const nlohmann::json& j, const std::string& path);
+  static Result<Manifest> load(const std::string& path);
+  /// Writes atomically.
+  Status save(const std::string& path) const;
+};
+
+/// Merges manifests of disjoint parts that live in the same folder: shards and
+/// episodes concatenated in the order given, statistics merged exactly. Errors on a
+/// duplicate episode id or shard path, or a differing config hash.
+Result<Manifest> merge_manifests(const std::vector<Manifest>& parts);
+
+}  // namespace gala::shard

@@ -1,0 +1,354 @@
+// Shard reading: trailer → index → episode header → arrays, each checked as it is read.
+#include "shard/reader.h"
+
+#include <zstd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "core/hash.h"
+#include "core/json_schema.h"
+
+namespace gala::shard {
+
+namespace fs = std::filesystem;
+
+uint64_t ArrayInfo::count() const {
+  uint64_t n = 1;
+  for (int64_t d : shape) n *= uint64_t(d);
+  return n;
+}
+
+std::span<const float> EpisodeView::points(int frame, int side) const {
+  const size_t n = size_t(num_points_) * 3;
+  return typed<float>("points").subspan((size_t(frame) * kNumSides + side) * n, n);
+}
+std::span<const uint8_t> EpisodeView::part_ids(int frame, int side) const {
+  const size_t n = size_t(num_points_);
+  return typed<uint8_t>("part_ids").subspan((size_t(frame) * kNumSides + side) * n, n);
+}
+std::span<const double> EpisodeView::pose(int frame, int side) const {
+  return typed<double>("T_ref_wrist").subspan((size_t(frame) * kNumSides + side) * 16, 16);
+}
+std::span<const float> EpisodeView::state(int frame) const {
+  return typed<float>("state").subspan(size_t(frame) * state_dims_, size_t(state_dims_));
+}
+std::span<const float> EpisodeView::action(int frame) const {
+  return typed<float>("action").subspan(size_t(frame) * action_dims_, size_t(action_dims_));
+}
+
+std::span<const unsigned char> EpisodeView::raw(std::string_view name) const {
+  auto it = data_.find(name);
+  return it == data_.end() ? std::span<const unsigned char>{} : it->second;
+}
+
+Result<std::string_view> EpisodeView::image(std::string_view camera, int frame) const {
+  const std::string cam(camera);
+  auto offs = typed<uint64_t>("image_offsets/" + cam);
+  if (offs.empty()) return not_found("no camera '" + cam + "'", {.episode = id_, .field = "cameras"});
+  if (frame < 0 || frame >= num_frames_) return invalid_argument("frame out of range", {.episode = id_, .frame = frame});
+  auto blob = raw("images/" + cam);
+  return std::string_view(reinterpret_cast<const char*>(blob.data()) + offs[size_t(frame)],
+                          offs[size_t(frame) + 1] - offs[size_t(frame)]);
+}
+
+Result<Episode> EpisodeView::to_episode() const {
+  const auto& h = *header_;
+  Episode e;
+  e.id = id_;
+  e.dataset = h.at("dataset");
+  e.embodiment = h.at("embodiment");
+  e.embodiment_kind = h.at("embodiment_kind");
+  e.source_path = h.at("source_path");
+  e.language = h.at("language");
+  e.fps = h.at("fps");
+  e.pose_frame = h.at("pose_frame");
+  e.num_points = num_points_;
+  e.part_names = h.at("part_names").get<std::vector<std::string>>();
+  e.state_names = h.at("state_names").get<std::vector<std::string>>();
+  e.action_names = h.at("action_names").get<std::vector<std::string>>();
+  e.attributes = h.at("attributes");
+  auto copy = [&](auto* vec, std::string_view name) {
+    using T = typename std::remove_reference_t<decltype(*vec)>::value_type;
+    auto s = typed<T>(name);
+    vec->assign(s.begin(), s.end());
+  };
+  copy(&e.timestamps_s, "timestamps_s");
+  copy(&e.valid, "valid");
+  copy(&e.points, "points");
+  copy(&e.part_ids, "part_ids");
+  copy(&e.T_ref_wrist, "T_ref_wrist");
+  copy(&e.state, "state");
+  copy(&e.action, "action");
+  for (const auto& c : h.at("cameras")) {
+    CameraStream cam;
+    cam.name = c.at("name");
+    cam.width = c.at("width");
+    cam.height = c.at("height");
+    const auto& k = c.at("intrinsics");
+    cam.intrinsics = {k.at("fx"), k.at("fy"), k.at("cx"), k.at("cy")};
+    for (int f = 0; f < num_frames_; ++f) {
+      GALA_ASSIGN_OR_RETURN(std::string_view jpg, image(cam.name, f));
+      cam.jpeg.emplace_back(jpg);
+    }
+    e.cameras.push_back(std::move(cam));
+  }
+  return e;
+}
+
+Result<ShardReader> ShardReader::open(const std::string& path, const ReadOptions& options) {
+  GALA_ASSIGN_OR_RETURN(MappedFile map, MappedFile::open(path));
+  return open(std::make_shared<const MappedFile>(std::move(map)), options);
+}
+
+Result<ShardReader> ShardReader::open(std::shared_ptr<const MappedFile> file, const ReadOptions& options) {
+  ShardReader r;
+  r.options_ = options;
+  r.file_ = std::move(file);
+  const std::string& path = r.file_->path();
+  const unsigned char* p = r.file_->data();
+  const size_t size = r.file_->size();
+  std::vector<FormatIssue> issues;
+  if (!decode_file_header(p, size, &r.header_, &issues)) return issues_to_status(issues, path);
+  if (size < kFileHeaderSize + kBlockHeaderSize + kTrailerSize || size % kAlignment != 0) {
+    return data_loss(fmt::format("file is {} bytes: truncated (a shard is a multiple of 64 bytes with a trailer)", size),
+                     {.path = path, .field = "trailer"});
+  }
+  if (!decode_trailer(p + size - kTrailerSize, kTrailerSize, size - kTrailerSize, &r.trailer_, &issues))
+    return issues_to_status(issues, path);
+  BlockHeader bh;
+  std::vector<unsigned char> storage;
+  auto index = r.read_block(r.trailer_.index_offset, &bh, &storage);
+  if (!index.is_ok()) return Status(index.status()).with_field("index");
+  if (bh.kind != BlockKind::kIndex)
+    return data_loss("trailer does not point at the index block", {.path = path, .field = "trailer.index_offset"});
+  if (bh.next_offset(r.trailer_.index_offset) != size - kTrailerSize)
+    return data_loss("index block does not end where the trailer begins", {.path = path, .field = "index"});
+  if (!decode_index(index->data(), index->size(), r.trailer_.index_offset, &r.entries_, &issues))
+    return issues_to_status(issues, path);
+  if (r.entries_.size() != r.trailer_.episode_count)
+    return data_loss(fmt::format("index lists {} episodes, trailer says {}", r.entries_.size(), r.trailer_.episode_count),
+                     {.path = path, .field = "trailer.episode_count"});
+  uint64_t frames = 0, prev_end = kFileHeaderSize;
+  for (size_t i = 0; i < r.entries_.size(); ++i) {
+    const auto& e = r.entries_[i];
+    frames += e.num_frames;
+    if (e.first_offset != prev_end || e.header_offset < e.first_offset || e.end_offset <= e.header_offset ||
+        e.end_offset > r.trailer_.index_offset || e.header_offset % kAlignment != 0)
+      return data_loss(fmt::format("index entry {} has inconsistent offsets", i),
+                       {.path = path, .episode = e.episode_id, .field = "index"});
+    prev_end = e.end_offset;
+  }
+  if (prev_end != r.trailer_.index_offset)
+    return data_loss("blocks between the last episode and the index", {.path = path, .field = "index"});
+  if (frames != r.trailer_.total_frames)
+    return data_loss(fmt::format("index sums to {} frames, trailer says {}", frames, r.trailer_.total_frames),
+                     {.path = path, .field = "trailer.total_frames"});
+  return r;
+}
+
+int ShardReader::find(std::string_view id) const {
+  for (size_t i = 0; i < entries_.size(); ++i)
+    if (entries_[i].episode_id == id) return int(i);
+  return -1;
+}
+
+Result<std::span<const unsigned char>> ShardReader::read_block(uint64_t offset, BlockHeader* h,
+                                                               std::vector<unsigned char>* storage) const {
+  const unsigned char* p = file_->data();
+  const uint64_t limit = file_->size() - kTrailerSize;
+  const ErrorContext where{.path = path()};
+  if (offset % kAlignment != 0 || offset < kFileHeaderSize || offset + kBlockHeaderSize > limit)
+    return data_loss(fmt::format("block offset {} is out of range", offset), where);
+  std::vector<FormatIssue> issues;
+  if (!decode_block_header(p + offset, kBlockHeaderSize, offset, h, &issues)) return issues_to_status(issues, path());
+  if (h->stored_size > limit - offset - kBlockHeaderSize)
+    return data_loss(fmt::format("block at byte {} claims {} bytes, past the end of the file", offset, h->stored_size),
+                     {.path = path(), .field = "block_header.stored_size"});
+  const unsigned char* payload = p + offset + kBlockHeaderSize;
+  if (options_.verify_checksums && xxh64(payload, h->stored_size) != h->payload_xxh64)
+    return data_loss(fmt::format("payload checksum mismatch in block at byte {}", offset),
+                     {.path = path(), .field = "block.payload"});
+  if (h->codec == Codec::kNone) return std::span<const unsigned char>(payload, h->stored_size);
+  storage->resize(h->raw_size);
+  const size_t n = ZSTD_decompress(storage->data(), storage->size(), payload, h->stored_size);
+  if (ZSTD_isError(n) || n != h->raw_size)
+    return data_loss(fmt::format("zstd block at byte {} does not decompress to {} bytes", offset, h->raw_size),
+                     {.path = path(), .field = "block.payload"});
+  return std::span<const unsigned char>(storage->data(), storage->size());
+}
+
+namespace {
+
+Status expect_shape(const ArrayInfo& a, std::initializer_list<DType> dtypes, const std::vector<int64_t>& shape,
+                    const ErrorContext& where) {
+  bool dtype_ok = false;
+  for (DType t : dtypes) dtype_ok |= a.dtype == t;
+  if (!dtype_ok)
+    return data_loss(fmt::format("array {} has dtype {}", a.name, dtype_name(a.dtype)),
+                     where);
+  if (a.shape != shape) {
+    std::string want, have;
+    for (auto d : shape) want += (want.empty() ? "" : ",") + std::to_string(d);
+    for (auto d : a.shape) have += (have.empty() ? "" : ",") + std::to_string(d);
+    return data_loss(fmt::format("array {} has shape [{}], expected [{}]", a.name, have, want), where);
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<EpisodeView> ShardReader::episode(int i) const {
+  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
+  const IndexEntry& entry = entries_[size_t(i)];
+  ErrorContext where{.path = path(), .episode = entry.episode_id};
+  EpisodeView v;
+  v.file_ = file_;
+  v.id_ = entry.episode_id;
+  v.owned_ = std::make_shared<std::vector<std::vector<unsigned char>>>();
+  auto& owned = *v.owned_;
+  owned.reserve(64);
+
+  BlockHeader bh;
+  owned.emplace_back();
+  auto header_bytes = read_block(entry.header_offset, &bh, &owned.back());
+  if (!header_bytes.is_ok()) return Status(header_bytes.status()).with(where).with_field("episode_header");
+  if (bh.kind != BlockKind::kEpisodeHeader || bh.episode != uint32_t(i))
+    return data_loss("index does not point at this episode's header block", ErrorContext(where));
+  auto header = std::make_shared<nlohmann::json>();
+  try {
+    *header = nlohmann::json::parse(header_bytes->begin(), header_bytes->end());
+  } catch (const nlohmann::json::parse_error& e) {
+    return data_loss(std::string("episode header is not JSON: ") + e.what(), where);
+  }
+  GALA_RETURN_IF_ERROR(check_json_schema(*header, "shard_episode.schema.json", where));
+  const auto& h = *header;
+  if (h.at("episode_id") != entry.episode_id) return data_loss("episode header id differs from the index", where);
+  v.num_frames_ = h.at("num_frames");
+  v.num_points_ = h.at("num_points");
+  v.state_dims_ = int(h.at("state_names").size());
+  v.action_dims_ = int(h.at("action_names").size());
+  if (uint32_t(v.num_frames_) != entry.num_frames)
+    return data_loss(fmt::format("header has {} frames, index {}", v.num_frames_, entry.num_frames), where);
+
+  const int64_t t = v.num_frames_, n = v.num_points_;
+  Xxh64Stream fingerprint(0);
+  for (const auto& aj : h.at("arrays")) {
+    ArrayInfo a;
+    a.name = aj.at("name");
+    if (!parse_dtype(aj.at("dtype").get<std::string>(), &a.dtype))
+      return data_loss("array " + a.name + " has an unknown dtype", where);
+    a.shape = aj.at("shape").get<std::vector<int64_t>>();
+    a.offset = aj.at("offset");
+    if (a.offset < entry.first_offset || a.offset >= entry.header_offset)
+      return data_loss("array " + a.name + " lies outside its episode", where);
+    owned.emplace_back();
+    auto bytes = read_block(a.offset, &bh, &owned.back());
+    if (!bytes.is_ok()) return Status(bytes.status()).with(where).with_field(a.name);
+    if (bh.kind != BlockKind::kArray || bh.episode != uint32_t(i))
+      return data_loss("array " + a.name + " points at a block of another kind or episode", where);
+    if (bytes->size() != a.count() * dtype_size(a.dtype))
+      return data_loss(fmt::format("array {} holds {} bytes, its shape needs {}", a.name, bytes->size(),
+                                   a.count() * dtype_size(a.dtype)),
+                       ErrorContext{.path = path(), .episode = entry.episode_id, .field = a.name});
+    if (options_.verify_checksums) fingerprint.update(bytes->data(), bytes->size());
+    v.data_[a.name] = *bytes;
+    v.arrays_.push_back(std::move(a));
+  }
+  if (options_.verify_checksums && fingerprint.digest() != entry.fingerprint)
+    return data_loss("content fingerprint differs from the index", where);
+
+  auto find = [&](const std::string& name) -> const ArrayInfo* {
+    for (const auto& a : v.arrays_)
+      if (a.name == name) return &a;
+    return nullptr;
+  };
+  struct Required {
+    const char* name;
+    std::initializer_list<DType> dtypes;
+    std::vector<int64_t> shape;
+  };
+  const Required required[] = {
+      {"timestamps_s", {DType::kF64}, {t}},
+      {"valid", {DType::kU8}, {t, kNumSides}},
+      {"points", {DType::kF32, DType::kF16}, {t, kNumSides, n, 3}},
+      {"part_ids", {DType::kU8}, {t, kNumSides, n}},
+      {"T_ref_wrist", {DType::kF64}, {t, kNumSides, 4, 4}},
+      {"state", {DType::kF32}, {t, v.state_dims_}},
+      {"action", {DType::kF32}, {t, v.action_dims_}},
+  };
+  for (const auto& req : required) {
+    const ArrayInfo* a = find(req.name);
+    ErrorContext w = where;
+    w.field = req.name;
+    if (!a) return data_loss(std::string("missing array ") + req.name, w);
+    GALA_RETURN_IF_ERROR(expect_shape(*a, req.dtypes, req.shape, w));
+  }
+  for (const auto& c : h.at("cameras")) {
+    const std::string cam = c.at("name");
+    const ArrayInfo* offs = find("image_offsets/" + cam);
+    const ArrayInfo* blob = find("images/" + cam);
+    ErrorContext w = where;
+    w.field = "images/" + cam;
+    if (!offs || !blob) return data_loss("camera " + cam + " lacks its image arrays", w);
+    GALA_RETURN_IF_ERROR(expect_shape(*offs, {DType::kU64}, {t + 1}, w));
+    auto o = v.typed<uint64_t>(offs->name);
+    for (size_t k = 1; k < o.size(); ++k)
+      if (o[k] < o[k - 1]) return data_loss("image offsets decrease", w);
+    if (o.front() != 0 || o.back() != uint64_t(blob->count())) return data_loss("image offsets do not span the image bytes", w);
+  }
+  if (find("points")->dtype == DType::kF16) {  // decode once to float32
+    v.points_half_ = true;
+    auto half = v.typed<uint16_t>("points");
+    owned.emplace_back(half.size() * sizeof(float));
+    float* out = reinterpret_cast<float*>(owned.back().data());
+    for (size_t k = 0; k < half.size(); ++k) out[k] = half_to_float(half[k]);
+    v.data_["points"] = std::span<const unsigned char>(owned.back().data(), owned.back().size());
+  }
+  v.header_ = std::move(header);
+  return v;
+}
+
+Result<Dataset> Dataset::open(const std::string& path, const ReadOptions& options) {
+  std::error_code ec;
+  std::string manifest_path = path;
+  if (fs::is_directory(path, ec)) manifest_path = (fs::path(path) / kManifestFileName).string();
+  if (fs::path(manifest_path).extension() == ".gshard") return open_shards({manifest_path}, options);
+  GALA_ASSIGN_OR_RETURN(Manifest m, Manifest::load(manifest_path));
+  const fs::path root = fs::path(manifest_path).parent_path();
+  std::vector<std::string> paths;
+  for (const auto& s : m.shards) paths.push_back((root / s.path).string());
+  GALA_ASSIGN_OR_RETURN(Dataset d, open_shards(paths, options));
+  d.manifest_ = std::move(m);
+  d.root_ = root.string();
+  return d;
+}
+
+Result<Dataset> Dataset::open_shards(const std::vector<std::string>& paths, const ReadOptions& options) {
+  Dataset d;
+  for (const auto& p : paths) {
+    GALA_ASSIGN_OR_RETURN(ShardReader r, ShardReader::open(p, options));
+    for (int i = 0; i < r.num_episodes(); ++i) d.locations_.emplace_back(int(d.shards_.size()), i);
+    d.shards_.push_back(std::move(r));
+  }
+  if (!paths.empty()) d.root_ = fs::path(paths.front()).parent_path().string();
+  return d;
+}
+
+Result<EpisodeView> Dataset::episode(int64_t i) const {
+  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode {} out of range", i));
+  const auto [s, e] = locations_[size_t(i)];
+  return shards_[size_t(s)].episode(e);
+}
+
+int64_t Dataset::find(std::string_view id) const {
+  for (size_t i = 0; i < locations_.size(); ++i) {
+    const auto [s, e] = locations_[i];
+    if (shards_[size_t(s)].entry(e).episode_id == id) return int64_t(i);
+  }
+  return -1;
+}
+
+}  // namespace gala::shard

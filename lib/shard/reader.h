@@ -1,0 +1,148 @@
+// Shard and dataset readers. A shard is memory-mapped; an episode view gives any
+// frame's points, poses and vectors in place (no copy for uncompressed float32 points;
+// compressed or float16 arrays are decoded once when the episode is opened).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/file.h"
+#include "core/status.h"
+#include "shard/episode.h"
+#include "shard/format.h"
+#include "shard/manifest.h"
+
+namespace gala::shard {
+
+struct ReadOptions {
+  bool verify_checksums = true;  ///< check each block's header and payload XXH64 when read
+};
+
+/// One array of an episode as the header declares it.
+struct ArrayInfo {
+  std::string name;
+  DType dtype = DType::kU8;
+  std::vector<int64_t> shape;
+  uint64_t offset = 0;  ///< block offset in the shard
+  uint64_t count() const;
+};
+
+class EpisodeView {
+ public:
+  const nlohmann::json& header() const { return *header_; }
+  const std::string& id() const { return id_; }
+  std::string dataset() const { return header_->at("dataset").get<std::string>(); }
+  std::string embodiment() const { return header_->at("embodiment").get<std::string>(); }
+  std::string embodiment_kind() const { return header_->at("embodiment_kind").get<std::string>(); }
+  int num_frames() const { return num_frames_; }
+  int num_points() const { return num_points_; }
+  int state_dims() const { return state_dims_; }
+  int action_dims() const { return action_dims_; }
+  const std::vector<ArrayInfo>& arrays() const { return arrays_; }
+  /// Whether points are stored as float16 (they are decoded to float32 on open).
+  bool points_were_half() const { return points_half_; }
+
+  std::span<const double> timestamps_s() const { return typed<double>("timestamps_s"); }
+  bool valid(int frame, int side) const { return typed<uint8_t>("valid")[size_t(frame) * kNumSides + side] != 0; }
+  /// N×3 float32 points (x, y, z per point), metres, common frame.
+  std::span<const float> points(int frame, int side) const;
+  std::span<const uint8_t> part_ids(int frame, int side) const;
+  /// Row-major 4×4 T_ref_wrist (all zero when the side is invalid).
+  std::span<const double> pose(int frame, int side) const;
+  std::span<const float> state(int frame) const;
+  std::span<const float> action(int frame) const;
+  /// JPEG bytes of `camera` at `frame` (empty when that frame has no image).
+  Result<std::string_view> image(std::string_view camera, int frame) const;
+  /// Raw decoded bytes of any declared array.
+  std::span<const unsigned char> raw(std::string_view name) const;
+
+  /// A full in-memory copy (for round trips and rewriting).
+  Result<Episode> to_episode() const;
+
+ private:
+  friend class ShardReader;
+  template <typename T>
+  std::span<const T> typed(std::string_view name) const {
+    auto r = raw(name);
+    return {reinterpret_cast<const T*>(r.data()), r.size() / sizeof(T)};
+  }
+
+  std::shared_ptr<const MappedFile> file_;
+  std::shared_ptr<const nlohmann::json> header_;
+  std::string id_;
+  int num_frames_ = 0, num_points_ = 0, state_dims_ = 0, action_dims_ = 0;
+  bool points_half_ = false;
+  std::vector<ArrayInfo> arrays_;
+  std::map<std::string, std::span<const unsigned char>, std::less<>> data_;
+  std::shared_ptr<std::vector<std::vector<unsigned char>>> owned_;  // decoded buffers
+};
+
+/// A memory-mapped shard with its index. Cheap to copy (shares the map); thread-safe.
+class ShardReader {
+ public:
+  /// Opens and checks the file header, trailer and index. Errors are data_loss with the
+  /// path and the field (e.g. "trailer.magic" for a truncated shard).
+  static Result<ShardReader> open(const std::string& path, const ReadOptions& options = {});
+  /// The same over an already mapped file (shared, e.g. with gala-check's byte walk).
+  static Result<ShardReader> open(std::shared_ptr<const MappedFile> file, const ReadOptions& options = {});
+
+  const std::string& path() const { return file_->path(); }
+  const FileHeader& file_header() const { return header_; }
+  const Trailer& trailer() const { return trailer_; }
+  int num_episodes() const { return int(entries_.size()); }
+  const IndexEntry& entry(int i) const { return entries_[size_t(i)]; }
+  /// Episode ordinal of `id`, or -1.
+  int find(std::string_view id) const;
+  /// Decodes and checks episode `i` (its header against shard_episode.schema.json, every
+  /// array's dtype and shape; with verify_checksums also the block checksums and the
+  /// content fingerprint).
+  Result<EpisodeView> episode(int i) const;
+
+  /// Reads and checks one block at `offset`: its payload, decompressed. Used by
+  /// episode() and by gala-check.
+  Result<std::span<const unsigned char>> read_block(uint64_t offset, BlockHeader* header,
+                                                    std::vector<unsigned char>* storage) const;
+
+ private:
+  std::shared_ptr<const MappedFile> file_;
+  ReadOptions options_;
+  FileHeader header_;
+  Trailer trailer_;
+  std::vector<IndexEntry> entries_;
+};
+
+/// A dataset: the shards of a manifest, or a plain list of shards.
+class Dataset {
+ public:
+  /// `path` is a manifest file, a folder holding manifest.json, or one .gshard file.
+  static Result<Dataset> open(const std::string& path, const ReadOptions& options = {});
+  static Result<Dataset> open_shards(const std::vector<std::string>& paths, const ReadOptions& options = {});
+
+  /// The manifest, when the dataset was opened through one.
+  const std::optional<Manifest>& manifest() const { return manifest_; }
+  const std::string& root() const { return root_; }
+  int num_shards() const { return int(shards_.size()); }
+  const ShardReader& shard(int i) const { return shards_[size_t(i)]; }
+  int64_t num_episodes() const { return int64_t(locations_.size()); }
+  /// Episode by dataset-wide ordinal (shard order, then index order).
+  Result<EpisodeView> episode(int64_t i) const;
+  /// (shard, index) of the dataset-wide ordinal.
+  std::pair<int, int> location(int64_t i) const { return locations_[size_t(i)]; }
+  /// Ordinal of the episode `id`, or -1.
+  int64_t find(std::string_view id) const;
+
+ private:
+  std::optional<Manifest> manifest_;
+  std::string root_;
+  std::vector<ShardReader> shards_;
+  std::vector<std::pair<int, int>> locations_;
+};
+
+}  // namespace gala::shard

@@ -1,0 +1,306 @@
+// Exact fixed-point sums and the statistics built on them.
+#include "shard/stats.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+namespace gala::shard {
+
+bool ExactSum::add(double v) {
+  if (v == 0.0) return true;
+  if (!std::isfinite(v)) return false;
+  int exp;
+  const double frac = std::frexp(std::fabs(v), &exp);  // |v| = frac · 2^exp, frac in [0.5, 1)
+  const uint64_t mant = uint64_t(std::ldexp(frac, 53));  // exact: 53-bit integer
+  const int shift = exp - 53 - kLowExponent;              // bit position of mant's lowest bit
+  if (shift < 0) {
+    if ((mant & ((uint64_t(1) << std::min(-shift, 63)) - 1)) != 0 || -shift > 63) return false;
+  }
+  if (shift + 53 > 64 * kLimbs - 64) return false;  // keep 64 bits of headroom
+  // the value as a (up to) 117-bit integer spread over two or three limbs
+  std::array<uint64_t, kLimbs> add{};
+  if (shift < 0) {
+    add[0] = mant >> -shift;
+  } else {
+    const int limb = shift / 64, bit = shift % 64;
+    add[limb] = mant << bit;
+    if (bit > 0 && limb + 1 < kLimbs) add[limb + 1] = mant >> (64 - bit);
+  }
+  if (v < 0) {  // two's complement negate
+    uint64_t carry = 1;
+    for (auto& l : add) {
+      const uint64_t n = ~l + carry;
+      carry = (carry && n == 0) ? 1 : 0;
+      l = n;
+    }
+  }
+  uint64_t carry = 0;
+  for (int i = 0; i < kLimbs; ++i) {
+    const __uint128_t s = __uint128_t(limbs_[i]) + add[i] + carry;
+    limbs_[i] = uint64_t(s);
+    carry = uint64_t(s >> 64);
+  }
+  return true;
+}
+
+void ExactSum::merge(const ExactSum& o) {
+  uint64_t carry = 0;
+  for (int i = 0; i < kLimbs; ++i) {
+    const __uint128_t s = __uint128_t(limbs_[i]) + o.limbs_[i] + carry;
+    limbs_[i] = uint64_t(s);
+    carry = uint64_t(s >> 64);
+  }
+}
+
+long double ExactSum::value() const {
+  const bool negative = (limbs_[kLimbs - 1] >> 63) != 0;
+  std::array<uint64_t, kLimbs> mag = limbs_;
+  if (negative) {
+    uint64_t carry = 1;
+    for (auto& l : mag) {
+      const uint64_t n = ~l + carry;
+      carry = (carry && n == 0) ? 1 : 0;
+      l = n;
+    }
+  }
+  long double out = 0;
+  for (int i = kLimbs - 1; i >= 0; --i) out += std::ldexp((long double)mag[i], kLowExponent + 64 * i);
+  return negative ? -out : out;
+}
+
+std::string ExactSum::to_hex() const {
+  std::string out;
+  for (int i = kLimbs - 1; i >= 0; --i) out += fmt::format("{:016x}", limbs_[i]);
+  return out;
+}
+
+bool ExactSum::from_hex(const std::string& hex, ExactSum* out) {
+  if (hex.size() != size_t(16 * kLimbs)) return false;
+  for (int i = 0; i < kLimbs; ++i) {
+    uint64_t v = 0;
+    for (char c : hex.substr(size_t(16 * (kLimbs - 1 - i)), 16)) {
+      int d;
+      if (c >= '0' && c <= '9') d = c - '0';
+      else if (c >= 'a' && c <= 'f') d = c - 'a' + 10;
+      else return false;
+      v = (v << 4) | uint64_t(d);
+    }
+    out->limbs_[i] = v;
+  }
+  return true;
+}
+
+void DimStats::add(float v) {
+  const double d = v;
+  if (count == 0) {
+    min = max = d;
+  } else {
+    min = std::min(min, d);
+    max = std::max(max, d);
+  }
+  ++count;
+  sum.add(d);
+  sum_sq.add(d * d);  // exact: a float32 square fits a double
+}
+
+void DimStats::merge(const DimStats& o) {
+  if (o.count == 0) return;
+  if (count == 0) {
+    min = o.min;
+    max = o.max;
+  } else {
+    min = std::min(min, o.min);
+    max = std::max(max, o.max);
+  }
+  count += o.count;
+  sum.merge(o.sum);
+  sum_sq.merge(o.sum_sq);
+}
+
+double DimStats::mean() const { return count ? double(sum.value() / (long double)count) : 0.0; }
+
+double DimStats::std() const {
+  if (count == 0) return 0.0;
+  const long double n = count;
+  const long double m = sum.value() / n;
+  const long double var = sum_sq.value() / n - m * m;
+  return var > 0 ? double(std::sqrt(var)) : 0.0;
+}
+
+void CloudExtents::merge(const CloudExtents& o) {
+  if (o.valid_clouds == 0) return;
+  for (int k = 0; k < 3; ++k) {
+    min[k] = valid_clouds ? std::min(min[k], o.min[k]) : o.min[k];
+    max[k] = valid_clouds ? std::max(max[k], o.max[k]) : o.max[k];
+  }
+  max_radius_m = std::max(max_radius_m, o.max_radius_m);
+  valid_clouds += o.valid_clouds;
+}
+
+namespace {
+
+Status merge_names(const std::string& embodiment, const char* what, VectorStats* into,
+                   const std::vector<std::string>& names) {
+  if (into->dims.empty() && into->names.empty()) {
+    into->names = names;
+    into->dims.assign(names.size(), DimStats{});
+    return Status::ok();
+  }
+  if (into->names != names) {
+    size_t k = 0;
+    while (k < names.size() && k < into->names.size() && names[k] == into->names[k]) ++k;
+    const std::string a = k < into->names.size() ? "'" + into->names[k] + "'" : "absent";
+    const std::string b = k < names.size() ? "'" + names[k] + "'" : "absent";
+    return invalid_argument(fmt::format("{} of embodiment {} differ between episodes: entry {} is {} in one and {} in another",
+                                        what, embodiment, k, a, b),
+                            {.field = what});
+  }
+  return Status::ok();
+}
+
+void add_rows(VectorStats* s, std::span<const float> values) {
+  const size_t d = s->names.size();
+  if (d == 0) return;
+  for (size_t i = 0; i < values.size(); ++i) {
+    const float v = values[i];
+    if (!std::isfinite(v)) {
+      ++s->non_finite;
+      continue;
+    }
+    s->dims[i % d].add(v);
+  }
+}
+
+nlohmann::json vector_json(const VectorStats& s) {
+  nlohmann::json j;
+  j["names"] = s.names;
+  j["non_finite"] = s.non_finite;
+  auto& dims = j["dims"] = nlohmann::json::array();
+  for (const auto& d : s.dims) {
+    dims.push_back({{"count", d.count}, {"mean", d.mean()}, {"std", d.std()}, {"min", d.min}, {"max", d.max},
+                    {"sum_fixed", d.sum.to_hex()}, {"sum_sq_fixed", d.sum_sq.to_hex()}});
+  }
+  return j;
+}
+
+Result<VectorStats> vector_from_json(const nlohmann::json& j, const std::string& where) {
+  VectorStats s;
+  try {
+    s.names = j.at("names").get<std::vector<std::string>>();
+    s.non_finite = j.at("non_finite").get<uint64_t>();
+    for (const auto& d : j.at("dims")) {
+      DimStats ds;
+      ds.count = d.at("count").get<uint64_t>();
+      ds.min = d.at("min").get<double>();
+      ds.max = d.at("max").get<double>();
+      if (!ExactSum::from_hex(d.at("sum_fixed").get<std::string>(), &ds.sum) ||
+          !ExactSum::from_hex(d.at("sum_sq_fixed").get<std::string>(), &ds.sum_sq))
+        return invalid_argument("bad fixed-point sum", {.field = where});
+      s.dims.push_back(ds);
+    }
+  } catch (const std::exception& e) {
+    return invalid_argument(std::string("bad statistics: ") + e.what(), {.field = where});
+  }
+  if (s.dims.size() != s.names.size()) return invalid_argument("statistics dims and names differ in length", {.field = where});
+  return s;
+}
+
+}  // namespace
+
+Status DatasetStats::add_episode(const Episode& e) {
+  return add_arrays(e.embodiment, e.state_names, e.action_names, e.num_frames(), e.num_points, e.valid, e.points,
+                    e.state, e.action);
+}
+
+Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector<std::string>& state_names,
+                                const std::vector<std::string>& action_names, int frames, int num_points,
+                                std::span<const uint8_t> valid, std::span<const float> points,
+                                std::span<const float> state, std::span<const float> action) {
+  EmbodimentStats& s = by_embodiment_[embodiment];
+  GALA_RETURN_IF_ERROR(merge_names(embodiment, "state_names", &s.state, state_names));
+  GALA_RETURN_IF_ERROR(merge_names(embodiment, "action_names", &s.action, action_names));
+  ++s.episodes;
+  s.frames += uint64_t(frames);
+  add_rows(&s.state, state);
+  add_rows(&s.action, action);
+  for (size_t c = 0; c < size_t(frames) * kNumSides; ++c) {
+    if (!valid[c]) continue;
+    CloudExtents x;
+    x.valid_clouds = 1;
+    const float* p = points.data() + c * size_t(num_points) * 3;
+    x.min = x.max = {p[0], p[1], p[2]};
+    float r2 = 0;
+    for (int i = 0; i < num_points; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        x.min[k] = std::min(x.min[k], p[3 * i + k]);
+        x.max[k] = std::max(x.max[k], p[3 * i + k]);
+      }
+      r2 = std::max(r2, p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]);
+    }
+    x.max_radius_m = std::sqrt(r2);
+    s.clouds.merge(x);
+  }
+  return Status::ok();
+}
+
+Status DatasetStats::merge(const DatasetStats& other) {
+  for (const auto& [name, o] : other.by_embodiment_) {
+    EmbodimentStats& s = by_embodiment_[name];
+    GALA_RETURN_IF_ERROR(merge_names(name, "state_names", &s.state, o.state.names));
+    GALA_RETURN_IF_ERROR(merge_names(name, "action_names", &s.action, o.action.names));
+    s.episodes += o.episodes;
+    s.frames += o.frames;
+    for (size_t i = 0; i < o.state.dims.size(); ++i) s.state.dims[i].merge(o.state.dims[i]);
+    for (size_t i = 0; i < o.action.dims.size(); ++i) s.action.dims[i].merge(o.action.dims[i]);
+    s.state.non_finite += o.state.non_finite;
+    s.action.non_finite += o.action.non_finite;
+    s.clouds.merge(o.clouds);
+  }
+  return Status::ok();
+}
+
+nlohmann::json DatasetStats::to_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, s] : by_embodiment_) {
+    j[name] = {{"episodes", s.episodes},
+               {"frames", s.frames},
+               {"state", vector_json(s.state)},
+               {"action", vector_json(s.action)},
+               {"clouds",
+                {{"valid_clouds", s.clouds.valid_clouds},
+                 {"min", s.clouds.min},
+                 {"max", s.clouds.max},
+                 {"max_radius_m", s.clouds.max_radius_m}}}};
+  }
+  return j;
+}
+
+Result<DatasetStats> DatasetStats::from_json(const nlohmann::json& j) {
+  DatasetStats out;
+  if (!j.is_object()) return invalid_argument("statistics must be an object", {.field = "statistics"});
+  for (const auto& [name, v] : j.items()) {
+    EmbodimentStats s;
+    const std::string where = "statistics/" + name;
+    try {
+      s.episodes = v.at("episodes").get<uint64_t>();
+      s.frames = v.at("frames").get<uint64_t>();
+      const auto& c = v.at("clouds");
+      s.clouds.valid_clouds = c.at("valid_clouds").get<uint64_t>();
+      s.clouds.min = c.at("min").get<std::array<float, 3>>();
+      s.clouds.max = c.at("max").get<std::array<float, 3>>();
+      s.clouds.max_radius_m = c.at("max_radius_m").get<float>();
+    } catch (const std::exception& e) {
+      return invalid_argument(std::string("bad statistics: ") + e.what(), {.field = where});
+    }
+    if (!v.contains("state") || !v.contains("action"))
+      return invalid_argument("statistics lack state or action", {.field = where});
+    GALA_ASSIGN_OR_RETURN(s.state, vector_from_json(v.at("state"), where + "/state"));
+    GALA_ASSIGN_OR_RETURN(s.action, vector_from_json(v.at("action"), where + "/action"));
+    out.by_embodiment_[name] = std::move(s);
+  }
+  return out;
+}
+
+}  // namespace gala::shard

@@ -1,0 +1,252 @@
+// Shard writing: array blocks, then the episode header block, per episode; the index
+// and trailer at the end; the dataset writer rolls shards at the size cap.
+#include "shard/writer.h"
+
+#include <zstd.h>
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+namespace gala::shard {
+
+const char* version_string() { return GALA_VERSION; }
+
+namespace {
+
+struct ArraySpec {
+  std::string name;
+  DType dtype;
+  std::vector<int64_t> shape;
+  const void* data;
+  size_t bytes;
+};
+
+const char* codec_name(Codec c) { return c == Codec::kZstd ? "zstd" : "none"; }
+
+}  // namespace
+
+uint64_t estimated_episode_bytes(const Episode& e, const WriteOptions& o) {
+  const uint64_t t = uint64_t(e.num_frames()), n = uint64_t(e.num_points);
+  uint64_t bytes = t * 8 + t * 2 + t * 2 * n * 3 * dtype_size(o.points_dtype) + t * 2 * n + t * 2 * 128 +
+                   t * 4 * (e.state_names.size() + e.action_names.size()) + 8 * (64 + 64) + 4096;
+  for (const auto& c : e.cameras) {
+    bytes += (t + 1) * 8 + 128;
+    for (const auto& j : c.jpeg) bytes += j.size();
+  }
+  return bytes;
+}
+
+Result<ShardWriter> ShardWriter::create(const std::string& path, const WriteOptions& options) {
+  if (options.points_dtype != DType::kF32 && options.points_dtype != DType::kF16)
+    return invalid_argument("points dtype must be f32 or f16", {.path = path});
+  ShardWriter w;
+  GALA_ASSIGN_OR_RETURN(w.file_, AtomicFile::create(path));
+  w.options_ = options;
+  w.file_hash_ = std::make_unique<Xxh64Stream>(0);
+  // the file header is final once written: flags say whether compression may occur
+  FileHeader h;
+  h.flags = options.codec == Codec::kZstd ? 1u : 0u;
+  const std::string bytes = encode_file_header(h);
+  GALA_RETURN_IF_ERROR(w.write_bytes(bytes.data(), bytes.size()));
+  return w;
+}
+
+Status ShardWriter::write_bytes(const void* data, size_t n) {
+  file_hash_->update(data, n);
+  return file_.write(data, n);
+}
+
+Result<uint64_t> ShardWriter::write_block(BlockKind kind, const void* data, size_t n, uint32_t episode,
+                                          Xxh64Stream* fingerprint, Codec codec) {
+  if (fingerprint) fingerprint->update(data, n);
+  std::string compressed;
+  const void* stored = data;
+  size_t stored_size = n;
+  if (codec == Codec::kZstd && n > 0) {
+    compressed.resize(ZSTD_compressBound(n));
+    const size_t c = ZSTD_compress(compressed.data(), compressed.size(), data, n, options_.zstd_level);
+    if (ZSTD_isError(c)) return internal_error(std::string("zstd: ") + ZSTD_getErrorName(c), {.path = file_.path()});
+    if (c < n) {
+      compressed.resize(c);
+      stored = compressed.data();
+      stored_size = c;
+      any_compressed_ = true;
+    } else {
+      codec = Codec::kNone;  // incompressible: store raw
+    }
+  } else {
+    codec = Codec::kNone;
+  }
+  BlockHeader h;
+  h.kind = kind;
+  h.codec = codec;
+  h.stored_size = stored_size;
+  h.raw_size = n;
+  h.payload_xxh64 = xxh64(stored, stored_size);
+  h.episode = episode;
+  const uint64_t offset = file_.offset();
+  const std::string header = encode_block_header(h);
+  GALA_RETURN_IF_ERROR(write_bytes(header.data(), header.size()));
+  GALA_RETURN_IF_ERROR(write_bytes(stored, stored_size));
+  static const char kZeros[kAlignment] = {};
+  const size_t pad = size_t(align_up(stored_size) - stored_size);
+  if (pad) GALA_RETURN_IF_ERROR(write_bytes(kZeros, pad));
+  return offset;
+}
+
+Status ShardWriter::add(const Episode& e) {
+  GALA_RETURN_IF_ERROR(e.check_shapes());
+  const int64_t t = e.num_frames(), n = e.num_points;
+  const uint32_t ordinal = uint32_t(entries_.size());
+
+  std::vector<uint16_t> half;
+  std::vector<ArraySpec> arrays;
+  arrays.push_back({"timestamps_s", DType::kF64, {t}, e.timestamps_s.data(), e.timestamps_s.size() * 8});
+  arrays.push_back({"valid", DType::kU8, {t, kNumSides}, e.valid.data(), e.valid.size()});
+  if (options_.points_dtype == DType::kF16) {
+    half.resize(e.points.size());
+    for (size_t i = 0; i < half.size(); ++i) half[i] = float_to_half(e.points[i]);
+    arrays.push_back({"points", DType::kF16, {t, kNumSides, n, 3}, half.data(), half.size() * 2});
+  } else {
+    arrays.push_back({"points", DType::kF32, {t, kNumSides, n, 3}, e.points.data(), e.points.size() * 4});
+  }
+  arrays.push_back({"part_ids", DType::kU8, {t, kNumSides, n}, e.part_ids.data(), e.part_ids.size()});
+  arrays.push_back({"T_ref_wrist", DType::kF64, {t, kNumSides, 4, 4}, e.T_ref_wrist.data(), e.T_ref_wrist.size() * 8});
+  arrays.push_back({"state", DType::kF32, {t, int64_t(e.state_names.size())}, e.state.data(), e.state.size() * 4});
+  arrays.push_back({"action", DType::kF32, {t, int64_t(e.action_names.size())}, e.action.data(), e.action.size() * 4});
+  std::vector<std::vector<uint64_t>> image_offsets(e.cameras.size());
+  std::vector<std::string> image_blobs(e.cameras.size());
+  for (size_t c = 0; c < e.cameras.size(); ++c) {
+    auto& offs = image_offsets[c];
+    offs.push_back(0);
+    for (const auto& j : e.cameras[c].jpeg) {
+      image_blobs[c] += j;
+      offs.push_back(image_blobs[c].size());
+    }
+    arrays.push_back({"image_offsets/" + e.cameras[c].name, DType::kU64, {t + 1}, offs.data(), offs.size() * 8});
+    arrays.push_back({"images/" + e.cameras[c].name, DType::kU8, {int64_t(image_blobs[c].size())},
+                      image_blobs[c].data(), image_blobs[c].size()});
+  }
+
+  Xxh64Stream fingerprint(0);
+  nlohmann::json array_table = nlohmann::json::array();
+  uint64_t first_offset = 0;
+  for (size_t i = 0; i < arrays.size(); ++i) {
+    const auto& a = arrays[i];
+    // JPEG bytes are already compressed: never spend zstd on them
+    const Codec codec = a.name.rfind("images/", 0) == 0 ? Codec::kNone : options_.codec;
+    GALA_ASSIGN_OR_RETURN(uint64_t off, write_block(BlockKind::kArray, a.data, a.bytes, ordinal, &fingerprint, codec));
+    if (i == 0) first_offset = off;
+    array_table.push_back({{"name", a.name}, {"dtype", dtype_name(a.dtype)}, {"shape", a.shape}, {"offset", off}});
+  }
+
+  nlohmann::json h;
+  h["format"] = "gala-episode";
+  h["version"] = kFormatVersion;
+  h["episode_id"] = e.id;
+  h["dataset"] = e.dataset;
+  h["embodiment"] = e.embodiment;
+  h["embodiment_kind"] = e.embodiment_kind;
+  h["source_path"] = e.source_path;
+  h["language"] = e.language;
+  h["fps"] = e.fps;
+  h["pose_frame"] = e.pose_frame;
+  h["num_frames"] = t;
+  h["num_points"] = n;
+  h["part_names"] = e.part_names;
+  h["state_names"] = e.state_names;
+  h["action_names"] = e.action_names;
+  auto& cams = h["cameras"] = nlohmann::json::array();
+  for (const auto& c : e.cameras)
+    cams.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height},
+                    {"intrinsics", {{"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy}, {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}});
+  h["attributes"] = e.attributes;
+  h["arrays"] = array_table;
+  h["fingerprint"] = hex64(fingerprint.digest());
+  const std::string header_text = h.dump();
+  GALA_ASSIGN_OR_RETURN(uint64_t header_offset,
+                        write_block(BlockKind::kEpisodeHeader, header_text.data(), header_text.size(), ordinal, nullptr,
+                                    options_.codec));
+
+  IndexEntry entry;
+  entry.header_offset = header_offset;
+  entry.first_offset = first_offset;
+  entry.end_offset = file_.offset();
+  entry.num_frames = uint32_t(t);
+  entry.fingerprint = fingerprint.digest();
+  entry.episode_id = e.id;
+  entries_.push_back(std::move(entry));
+  frames_ += uint64_t(t);
+  return Status::ok();
+}
+
+Result<ShardSummary> ShardWriter::finish() {
+  const std::string index = encode_index(entries_);
+  GALA_ASSIGN_OR_RETURN(uint64_t index_offset,
+                        write_block(BlockKind::kIndex, index.data(), index.size(), kNoEpisode, nullptr, Codec::kNone));
+  Trailer t;
+  t.index_offset = index_offset;
+  t.file_size = file_.offset() + kTrailerSize;
+  t.episode_count = uint32_t(entries_.size());
+  t.total_frames = frames_;
+  const std::string trailer = encode_trailer(t);
+  GALA_RETURN_IF_ERROR(write_bytes(trailer.data(), trailer.size()));
+  ShardSummary s;
+  s.path = file_.path();
+  s.size_bytes = file_.offset();
+  s.xxh64 = file_hash_->digest();
+  s.entries = entries_;
+  s.frames = frames_;
+  GALA_RETURN_IF_ERROR(file_.commit());
+  return s;
+}
+
+Result<DatasetWriter> DatasetWriter::create(const std::string& dir, const DatasetWriteOptions& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return io_error("cannot create output folder: " + ec.message(), {.path = dir});
+  DatasetWriter w;
+  w.dir_ = dir;
+  w.options_ = options;
+  w.manifest_.tool_version = version_string();
+  w.manifest_.created_by = options.created_by;
+  w.manifest_.config_hash = options.config_hash;
+  return w;
+}
+
+Status DatasetWriter::add(const Episode& e) {
+  const uint64_t estimate = estimated_episode_bytes(e, options_.shard);
+  if (current_ && current_->episodes() > 0 && current_->bytes_written() + estimate > options_.shard.max_shard_bytes)
+    GALA_RETURN_IF_ERROR(close_shard());
+  if (!current_) {
+    const std::string name = fmt::format("{}-{:05}.gshard", options_.shard_prefix, manifest_.shards.size());
+    GALA_ASSIGN_OR_RETURN(ShardWriter w, ShardWriter::create((std::filesystem::path(dir_) / name).string(), options_.shard));
+    current_ = std::make_unique<ShardWriter>(std::move(w));
+  }
+  const uint32_t index = uint32_t(current_->episodes());
+  GALA_RETURN_IF_ERROR(current_->add(e));
+  GALA_RETURN_IF_ERROR(manifest_.statistics.add_episode(e));
+  pending_.push_back({e.id, e.dataset, e.embodiment, uint32_t(manifest_.shards.size()), index, uint32_t(e.num_frames()), 0});
+  return Status::ok();
+}
+
+Status DatasetWriter::close_shard() {
+  if (!current_) return Status::ok();
+  GALA_ASSIGN_OR_RETURN(ShardSummary s, current_->finish());
+  current_.reset();
+  for (size_t i = 0; i < pending_.size(); ++i) pending_[i].fingerprint = s.entries[i].fingerprint;
+  manifest_.episodes.insert(manifest_.episodes.end(), pending_.begin(), pending_.end());
+  pending_.clear();
+  manifest_.shards.push_back({std::filesystem::path(s.path).filename().string(), s.size_bytes, s.xxh64,
+                              uint32_t(s.entries.size()), s.frames});
+  return Status::ok();
+}
+
+Result<Manifest> DatasetWriter::finish() {
+  GALA_RETURN_IF_ERROR(close_shard());
+  GALA_RETURN_IF_ERROR(manifest_.save((std::filesystem::path(dir_) / options_.manifest_name).string()));
+  return manifest_;
+}
+
+}  // namespace gala::shard

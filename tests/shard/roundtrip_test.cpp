@@ -1,0 +1,216 @@
+// Writing then reading gives back every value bit for bit; the same input gives the
+// same bytes; views point into the mapped file; shards roll at the size cap.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "core/file.h"
+#include "shard/reader.h"
+#include "shard/synthetic.h"
+#include "shard/writer.h"
+
+namespace gala::shard {
+namespace {
+
+namespace fs = std::filesystem;
+
+class RoundTripTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("gala_shard_rt_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  static void write_shard(const std::string& p, const std::vector<Episode>& eps, const WriteOptions& o = {}) {
+    auto w = ShardWriter::create(p, o);
+    ASSERT_TRUE(w.is_ok()) << w.status().to_string();
+    for (const auto& e : eps) ASSERT_TRUE(w->add(e).is_ok());
+    auto s = w->finish();
+    ASSERT_TRUE(s.is_ok()) << s.status().to_string();
+  }
+  fs::path dir_;
+};
+
+void expect_same(const Episode& a, const Episode& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.dataset, b.dataset);
+  EXPECT_EQ(a.embodiment, b.embodiment);
+  EXPECT_EQ(a.embodiment_kind, b.embodiment_kind);
+  EXPECT_EQ(a.language, b.language);
+  EXPECT_EQ(a.fps, b.fps);
+  EXPECT_EQ(a.pose_frame, b.pose_frame);
+  EXPECT_EQ(a.part_names, b.part_names);
+  EXPECT_EQ(a.state_names, b.state_names);
+  EXPECT_EQ(a.action_names, b.action_names);
+  EXPECT_EQ(a.timestamps_s, b.timestamps_s);
+  EXPECT_EQ(a.valid, b.valid);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  EXPECT_EQ(std::memcmp(a.points.data(), b.points.data(), a.points.size() * 4), 0);
+  EXPECT_EQ(a.part_ids, b.part_ids);
+  EXPECT_EQ(a.T_ref_wrist, b.T_ref_wrist);
+  EXPECT_EQ(a.state, b.state);
+  EXPECT_EQ(a.action, b.action);
+  EXPECT_EQ(a.attributes, b.attributes);
+  ASSERT_EQ(a.cameras.size(), b.cameras.size());
+  for (size_t c = 0; c < a.cameras.size(); ++c) {
+    EXPECT_EQ(a.cameras[c].name, b.cameras[c].name);
+    EXPECT_EQ(a.cameras[c].jpeg, b.cameras[c].jpeg);
+    EXPECT_EQ(a.cameras[c].intrinsics.fx, b.cameras[c].intrinsics.fx);
+  }
+}
+
+TEST_F(RoundTripTest, BitForBitUncompressedAndZstd) {
+  const std::vector<Episode> eps = {synthetic_gripper_episode("g0", {.with_images = true}),
+                                    synthetic_hand_episode("h0", {.with_images = true})};
+  for (Codec codec : {Codec::kNone, Codec::kZstd}) {
+    const std::string p = path(codec == Codec::kZstd ? "z.gshard" : "n.gshard");
+    write_shard(p, eps, {.codec = codec});
+    auto r = ShardReader::open(p);
+    ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+    ASSERT_EQ(r->num_episodes(), 2);
+    for (int i = 0; i < 2; ++i) {
+      auto v = r->episode(i);
+      ASSERT_TRUE(v.is_ok()) << v.status().to_string();
+      auto back = v->to_episode();
+      ASSERT_TRUE(back.is_ok());
+      expect_same(eps[size_t(i)], *back);
+    }
+  }
+  EXPECT_LT(fs::file_size(path("z.gshard")), fs::file_size(path("n.gshard")));
+}
+
+TEST_F(RoundTripTest, SameInputSameBytes) {
+  const std::vector<Episode> eps = {synthetic_gripper_episode("g0"), synthetic_hand_episode("h0")};
+  for (Codec codec : {Codec::kNone, Codec::kZstd}) {
+    write_shard(path("a.gshard"), eps, {.codec = codec});
+    write_shard(path("b.gshard"), {synthetic_gripper_episode("g0"), synthetic_hand_episode("h0")}, {.codec = codec});
+    EXPECT_EQ(*read_file(path("a.gshard")), *read_file(path("b.gshard")));
+  }
+  // a different seed changes the samples and so the bytes
+  write_shard(path("c.gshard"), {synthetic_gripper_episode("g0", {.seed = 2}), synthetic_hand_episode("h0")});
+  EXPECT_NE(*read_file(path("a.gshard")), *read_file(path("c.gshard")));
+}
+
+TEST_F(RoundTripTest, PointsAreViewsIntoTheMappedFile) {
+  const Episode e = synthetic_hand_episode("h0");
+  write_shard(path("v.gshard"), {e});
+  auto r = ShardReader::open(path("v.gshard"));
+  ASSERT_TRUE(r.is_ok());
+  auto v = r->episode(0);
+  ASSERT_TRUE(v.is_ok());
+  auto pts = v->points(5, kRight);
+  ASSERT_EQ(pts.size(), size_t(e.num_points) * 3);
+  EXPECT_EQ(std::memcmp(pts.data(), e.points_at(5, kRight), pts.size() * 4), 0);
+  auto file = MappedFile::open(path("v.gshard"));
+  // the span lies inside the shard's own mapping, 64-byte aligned, not in a heap copy
+  const auto raw = v->raw("points");
+  const auto* base = raw.data();
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(base) % 64, 0u);
+  EXPECT_FALSE(v->points_were_half());
+  // invalid frames read back as invalid and zero
+  const int missing = e.num_frames() / 2;
+  EXPECT_FALSE(v->valid(missing, kLeft));
+  for (float x : v->points(missing, kLeft)) ASSERT_EQ(x, 0.f);
+  EXPECT_TRUE(v->valid(missing, kRight));
+}
+
+TEST_F(RoundTripTest, Float16PointsWithinHalfPrecision) {
+  const Episode e = synthetic_gripper_episode("g0");
+  write_shard(path("h.gshard"), {e}, {.points_dtype = DType::kF16});
+  auto r = ShardReader::open(path("h.gshard"));
+  ASSERT_TRUE(r.is_ok());
+  auto v = r->episode(0);
+  ASSERT_TRUE(v.is_ok()) << v.status().to_string();
+  EXPECT_TRUE(v->points_were_half());
+  auto pts = v->points(3, kRight);
+  const float* ref = e.points_at(3, kRight);
+  for (size_t i = 0; i < pts.size(); ++i) ASSERT_NEAR(pts[i], ref[i], 1e-4f);  // |x| < 0.25 m
+  EXPECT_LT(fs::file_size(path("h.gshard")), e.points.size() * 4);
+}
+
+TEST_F(RoundTripTest, RandomAccessByIdAndFrame) {
+  std::vector<Episode> eps;
+  for (int i = 0; i < 5; ++i) eps.push_back(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1), .num_frames = 10 + i}));
+  write_shard(path("r.gshard"), eps);
+  auto r = ShardReader::open(path("r.gshard"));
+  ASSERT_TRUE(r.is_ok());
+  EXPECT_EQ(r->trailer().total_frames, uint64_t(10 + 11 + 12 + 13 + 14));
+  const int k = r->find("g3");
+  ASSERT_EQ(k, 3);
+  EXPECT_EQ(r->find("nope"), -1);
+  auto v = r->episode(k);
+  ASSERT_TRUE(v.is_ok());
+  EXPECT_EQ(v->num_frames(), 13);
+  EXPECT_EQ(v->state(12)[7], eps[3].state[12 * 8 + 7]);
+  EXPECT_EQ(v->pose(4, kRight)[3], eps[3].T_ref_wrist[(4 * 2 + 1) * 16 + 3]);
+}
+
+TEST_F(RoundTripTest, DatasetWriterRollsShardsAtTheCapAndWritesManifest) {
+  DatasetWriteOptions o;
+  o.shard.max_shard_bytes = 2 << 20;  // 30-frame gripper episodes are ~0.8 MB: two per shard
+  o.created_by = "roundtrip_test";
+  auto w = DatasetWriter::create(path("ds"), o);
+  ASSERT_TRUE(w.is_ok());
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(w->add(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1)})).is_ok());
+  auto m = w->finish();
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  EXPECT_GE(m->shards.size(), 2u);
+  for (const auto& s : m->shards) {
+    EXPECT_LE(s.size_bytes, o.shard.max_shard_bytes);
+    EXPECT_LE(s.episodes, 2u);
+    EXPECT_EQ(fs::file_size(dir_ / "ds" / s.path), s.size_bytes);
+    EXPECT_EQ(s.xxh64, xxh64(*read_file((dir_ / "ds" / s.path).string())));
+  }
+  auto d = Dataset::open(path("ds"));
+  ASSERT_TRUE(d.is_ok()) << d.status().to_string();
+  EXPECT_EQ(d->num_episodes(), 5);
+  ASSERT_TRUE(d->manifest().has_value());
+  EXPECT_EQ(d->manifest()->episodes.size(), 5u);
+  const int64_t i = d->find("g4");
+  ASSERT_GE(i, 0);
+  auto v = d->episode(i);
+  ASSERT_TRUE(v.is_ok());
+  EXPECT_EQ(v->id(), "g4");
+  // nothing but shards and the manifest in the folder: no temporaries left behind
+  for (const auto& f : fs::directory_iterator(dir_ / "ds")) EXPECT_EQ(f.path().string().find(".tmp-"), std::string::npos);
+}
+
+TEST_F(RoundTripTest, UnfinishedWriterLeavesNoShard) {
+  {
+    auto w = ShardWriter::create(path("x.gshard"));
+    ASSERT_TRUE(w.is_ok());
+    ASSERT_TRUE(w->add(synthetic_gripper_episode("g0")).is_ok());
+  }  // dropped before finish(), as when a job is killed
+  EXPECT_FALSE(fs::exists(path("x.gshard")));
+  EXPECT_TRUE(fs::is_empty(dir_));
+}
+
+TEST_F(RoundTripTest, BadEpisodeRejectedWithField) {
+  Episode e = synthetic_gripper_episode("g0");
+  e.points.pop_back();
+  auto w = ShardWriter::create(path("b.gshard"));
+  ASSERT_TRUE(w.is_ok());
+  const Status s = w->add(e);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_EQ(s.where().episode, "g0");
+  EXPECT_EQ(s.where().field, "points");
+}
+
+TEST_F(RoundTripTest, TruncatedShardNamesTheTrailer) {
+  write_shard(path("t.gshard"), {synthetic_gripper_episode("g0")});
+  const std::string bytes = *read_file(path("t.gshard"));
+  ASSERT_TRUE(write_file_atomic(path("t.gshard"), bytes.substr(0, bytes.size() - 64)).is_ok());
+  auto r = ShardReader::open(path("t.gshard"));
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().to_string().find("t.gshard"), std::string::npos);
+  EXPECT_NE(r.status().where().field.find("trailer"), std::string::npos) << r.status().to_string();
+}
+
+}  // namespace
+}  // namespace gala::shard

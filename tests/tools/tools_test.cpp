@@ -1,0 +1,174 @@
+// Runs the built tools as a user would and checks exit codes (0 ok, 1 findings or
+// failure, 2 usage), messages and the files they write.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/file.h"
+#include "io/cloud_export.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ToolRun {
+  int code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+ToolRun run(const std::string& args) {
+  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
+  ToolRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class ToolsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("gala_tools_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const ToolRun r = run("gala-make-example " + ds() + " --grippers 2 --hands 2 --frames 12 --images");
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string ds() { return (dir_ / "ds").string(); }
+  static fs::path dir_;
+};
+fs::path ToolsTest::dir_;
+
+TEST_F(ToolsTest, MakeExampleWritesShardsAndManifest) {
+  EXPECT_TRUE(fs::exists(dir_ / "ds" / "manifest.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "ds" / "shard-00000.gshard"));
+  const auto j = nlohmann::json::parse(*gala::read_file(ds() + "/manifest.json"));
+  EXPECT_EQ(j["counts"]["episodes"], 4);
+  EXPECT_EQ(j["counts"]["frames"], 48);
+  EXPECT_EQ(j["created_by"], "gala-make-example");
+}
+
+TEST_F(ToolsTest, CheckCleanDatasetExitsZero) {
+  const ToolRun r = run("gala-check -q " + ds());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("checked 1 shards, 4 episodes, 48 frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no findings"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolsTest, CheckDamagedShardExitsOneAndNamesIt) {
+  const std::string copy = (dir_ / "damaged").string();
+  fs::remove_all(copy);
+  fs::copy(ds(), copy);
+  const std::string shard = copy + "/shard-00000.gshard";
+  std::string bytes = *gala::read_file(shard);
+  bytes[bytes.size() / 2] ^= 0x5a;
+  ASSERT_TRUE(gala::write_file_atomic(shard, bytes).is_ok());
+  const ToolRun r = run("gala-check -q " + copy);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("error: "), std::string::npos);
+  EXPECT_NE(r.out.find(shard), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[checksum]"), std::string::npos) << r.out;
+  // the JSON report says the same
+  const ToolRun j = run("gala-check --json " + copy);
+  EXPECT_EQ(j.code, 1);
+  const auto report = nlohmann::json::parse(j.out);
+  EXPECT_FALSE(report["ok"]);
+  EXPECT_EQ(report["findings"][0]["shard"], shard);
+}
+
+TEST_F(ToolsTest, CheckTruncatedShardExitsOne) {
+  const std::string shard = (dir_ / "cut.gshard").string();
+  const std::string bytes = *gala::read_file(ds() + "/shard-00000.gshard");
+  ASSERT_TRUE(gala::write_file_atomic(shard, bytes.substr(0, bytes.size() - 100)).is_ok());
+  const ToolRun r = run("gala-check -q " + shard);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("truncated"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolsTest, CheckUsageErrorsExitTwo) {
+  ToolRun r = run("gala-check");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("gala-check: error: inputs is required"), std::string::npos) << r.out;
+  r = run("gala-check --no-such-flag " + ds());
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("gala-check " + (dir_ / "missing").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no such file or folder"), std::string::npos) << r.out;
+  r = run("gala-check --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+}
+
+TEST_F(ToolsTest, InspectSummarisesDatasetAndEpisode) {
+  ToolRun r = run("gala-inspect " + ds());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("synthetic_gripper"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gripper_position"), std::string::npos) << r.out;
+  r = run("gala-inspect " + ds() + " --episode hand-001 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["episode_id"], "hand-001");
+  EXPECT_EQ(j["num_frames"], 12);
+  EXPECT_EQ(j["valid_frames"]["right"], 12);
+  EXPECT_EQ(j["valid_frames"]["left"], 8);  // missing for the middle third
+  EXPECT_EQ(j["cameras"][0]["name"], "synthetic_cam");
+  r = run("gala-inspect " + ds() + "/shard-00000.gshard --episode '#0'");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("episode gripper-000"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolsTest, InspectExportsPlyAndPcdThatPclReadsBack) {
+  const std::string ply = (dir_ / "f.ply").string(), pcd = (dir_ / "f.pcd").string();
+  ToolRun r = run("gala-inspect " + ds() + " -e hand-000 -f 0 --export " + ply);
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto n = gala::io::count_cloud_points(ply);
+  ASSERT_TRUE(n.is_ok()) << n.status().to_string();
+  EXPECT_EQ(*n, 2 * 1024);  // both hands valid at frame 0
+  r = run("gala-inspect " + ds() + " -e hand-000 -f 5 --side left --export " + pcd);
+  EXPECT_EQ(r.code, 1) << r.out;  // the left hand is missing at frame 5
+  EXPECT_NE(r.out.find("no valid cloud"), std::string::npos) << r.out;
+  r = run("gala-inspect " + ds() + " -e gripper-000 -f 5 --export " + pcd);
+  ASSERT_EQ(r.code, 0) << r.out;
+  n = gala::io::count_cloud_points(pcd);
+  ASSERT_TRUE(n.is_ok());
+  EXPECT_EQ(*n, 1024);
+}
+
+TEST_F(ToolsTest, InspectErrors) {
+  ToolRun r = run("gala-inspect " + ds() + " -e nope");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("gala-inspect: error: no episode 'nope'"), std::string::npos) << r.out;
+  r = run("gala-inspect " + ds() + " --export x.ply");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("gala-inspect " + ds() + " -e hand-000 -f 999 --export " + (dir_ / "x.ply").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("frame out of range"), std::string::npos) << r.out;
+  r = run("gala-inspect " + ds() + " -e hand-000 --export " + (dir_ / "x.xyz").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("use .ply or .pcd"), std::string::npos) << r.out;
+  r = run("gala-inspect " + (dir_ / "missing").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("no such file"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolsTest, MakeExampleIsDeterministic) {
+  const std::string a = (dir_ / "a").string(), b = (dir_ / "b").string();
+  ASSERT_EQ(run("gala-make-example " + a + " --grippers 1 --hands 1 --frames 5 --codec zstd").code, 0);
+  ASSERT_EQ(run("gala-make-example " + b + " --grippers 1 --hands 1 --frames 5 --codec zstd").code, 0);
+  EXPECT_EQ(*gala::read_file(a + "/shard-00000.gshard"), *gala::read_file(b + "/shard-00000.gshard"));
+  EXPECT_EQ(*gala::read_file(a + "/manifest.json"), *gala::read_file(b + "/manifest.json"));
+  const ToolRun r = run("gala-make-example " + a + " --codec lz4");
+  EXPECT_EQ(r.code, 2) << r.out;
+}
+
+}  // namespace
