@@ -176,12 +176,31 @@ struct Solver {
     double c = cost(s, *x, tg, &r, &J, &rp, &Jp);
     int it = 0;
     for (; it < max_iter; ++it) {
-      Eigen::Matrix<double, kParams, kParams> H;
-      H.noalias() = J.transpose() * J;
-      Vec51 g;
-      g.noalias() = J.transpose() * r;
-      H.bottomRightCorner<kNumArticulation, kNumArticulation>().noalias() += Jp.transpose() * Jp;
-      g.tail<kNumArticulation>().noalias() += Jp.transpose() * rp;
+      // normal equations by 3×3 blocks: J is block-sparse (a joint keypoint depends on its
+      // ancestors only) and the prior's Jacobian is block-diagonal
+      Eigen::Matrix<double, kParams, kParams> H = Eigen::Matrix<double, kParams, kParams>::Zero();
+      Vec51 g = Vec51::Zero();
+      for (int k = 0; k < kNumKeypoints; ++k) {
+        std::array<int, kParams / 3> blocks;
+        int n = 0;
+        for (int b = 0; b < kParams / 3; ++b)
+          if (!J.block<3, 3>(3 * k, 3 * b).isZero(0)) blocks[size_t(n++)] = b;
+        for (int ia = 0; ia < n; ++ia) {
+          const int a = blocks[size_t(ia)];
+          const auto Ja = J.block<3, 3>(3 * k, 3 * a);
+          g.segment<3>(3 * a).noalias() += Ja.transpose() * r.segment<3>(3 * k);
+          for (int ib = ia; ib < n; ++ib) {
+            const int b = blocks[size_t(ib)];
+            H.block<3, 3>(3 * a, 3 * b).noalias() += Ja.transpose() * J.block<3, 3>(3 * k, 3 * b);
+          }
+        }
+      }
+      H.triangularView<Eigen::StrictlyLower>() = H.transpose();
+      for (int j = 0; j < kNumPoseJoints; ++j) {
+        const auto Jpj = Jp.block<3, 3>(3 * j, 3 * j);
+        H.block<3, 3>(6 + 3 * j, 6 + 3 * j).noalias() += Jpj.transpose() * Jpj;
+        g.segment<3>(6 + 3 * j).noalias() += Jpj.transpose() * rp.segment<3>(3 * j);
+      }
       bool accepted = false;
       double c_new = c;
       State y;
