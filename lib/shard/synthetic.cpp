@@ -165,10 +165,10 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o)
   e.action_names = e.state_names;
   e.resize(o.num_frames);
 
-  // right hand in its common frame: palm from the wrist along +x, fingers continue along
-  // +x, thumb on the +y side (a right hand seen with the palm normal +z toward the viewer
-  // has its thumb at +y), fingers flex toward +z (into the grasp)
-  const double finger_y[4] = {0.03, 0.01, -0.01, -0.03};  // index … pinky
+  // right hand in its common frame (docs/frames.md): palm from the wrist along +x, fingers
+  // continue along +x, +y toward the little finger so the thumb is on the −y side, fingers
+  // flex toward +z (out of the palm, into the grasp)
+  const double finger_y[4] = {-0.03, -0.01, 0.01, 0.03};  // index … pinky
   const double finger_len[4] = {0.07, 0.08, 0.075, 0.06};
   std::vector<Part> parts = {{"palm", TriangleMesh::box({0.09, 0.08, 0.025}), {}},
                              {"thumb", TriangleMesh::box({0.06, 0.018, 0.018}), {}}};
@@ -184,10 +184,10 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o)
     const double flex = 0.9 * (0.5 - 0.5 * std::cos(phase + 2 * std::numbers::pi * s));  // rad
     std::vector<Eigen::Isometry3f> T(parts.size(), Eigen::Isometry3f::Identity());
     T[0].translation() = Eigen::Vector3f(0.045f, 0, 0);
-    {  // thumb: from the palm's +y side, angled out, flexes toward +z
+    {  // thumb: from the palm's −y side, angled out, flexes toward +z
       Eigen::Isometry3f base = Eigen::Isometry3f::Identity();
-      base.translation() = Eigen::Vector3f(0.03f, 0.045f, 0);
-      base.linear() = (Eigen::AngleAxisf(0.6f, Eigen::Vector3f::UnitZ()) *
+      base.translation() = Eigen::Vector3f(0.03f, -0.045f, 0);
+      base.linear() = (Eigen::AngleAxisf(-0.6f, Eigen::Vector3f::UnitZ()) *
                        Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY())).toRotationMatrix();
       Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
       along.translation() = Eigen::Vector3f(0.03f, 0, 0);

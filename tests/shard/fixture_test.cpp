@@ -14,7 +14,7 @@ const std::string kDir = std::string(GALA_SOURCE_DIR) + "/tests/fixtures/shard-v
 
 TEST(FixtureTest, V1UncompressedFloat32WithImages) {
   const std::string path = kDir + "raw-f32-images.gshard";
-  EXPECT_EQ(hex64(xxh64(*read_file(path))), "73e98a1dc08ece1c") << "the fixture file itself changed";
+  EXPECT_EQ(hex64(xxh64(*read_file(path))), "11e30d215d5ee9c4") << "the fixture file itself changed";
   auto r = ShardReader::open(path);
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   EXPECT_EQ(r->file_header().format_version, 1);
@@ -22,7 +22,7 @@ TEST(FixtureTest, V1UncompressedFloat32WithImages) {
   EXPECT_EQ(r->entry(0).episode_id, "gripper-000");
   EXPECT_EQ(hex64(r->entry(0).fingerprint), "972fa496c7641b07");
   EXPECT_EQ(r->entry(1).episode_id, "hand-000");
-  EXPECT_EQ(hex64(r->entry(1).fingerprint), "f00d52b7deef732d");
+  EXPECT_EQ(hex64(r->entry(1).fingerprint), "fbeaf5c80ae06ed1");
   auto g = r->episode(0);
   ASSERT_TRUE(g.is_ok()) << g.status().to_string();
   EXPECT_EQ(g->num_frames(), 4);
@@ -44,7 +44,7 @@ TEST(FixtureTest, V1ZstdFloat16MatchesTheFloat32Fixture) {
   ASSERT_TRUE(full.is_ok());
   EXPECT_EQ(half->file_header().flags & 1u, 1u);
   EXPECT_EQ(hex64(half->entry(0).fingerprint), "8213a60ffeb61bf6");
-  EXPECT_EQ(hex64(half->entry(1).fingerprint), "c784df17dc332ea1");
+  EXPECT_EQ(hex64(half->entry(1).fingerprint), "131b785378cd21f6");
   for (int i = 0; i < 2; ++i) {
     auto h = half->episode(i);
     auto f = full->episode(i);
