@@ -1,10 +1,10 @@
 // Embree ray-parity culling: a point is buried when a ray from it crosses another
-// link's closed surface an odd number of times.
+// link's closed surface an odd number of times. Each link is its own scene in its own
+// frame, so nothing is rebuilt per frame; a bounds test in the link frame skips most rays.
 #include "embodiment/buried_cull.h"
 
 #include <embree3/rtcore.h>
 
-#include <bitset>
 #include <limits>
 
 namespace gala::embodiment {
@@ -12,24 +12,13 @@ namespace gala::embodiment {
 struct BuriedPointCuller::Impl {
   RTCDevice device = nullptr;
   std::vector<RTCScene> part_scene;  // nullptr for parts without a closed surface
+  std::vector<Eigen::AlignedBox3f> part_box;  // link-frame bounds of each closed part
   ~Impl() {
     for (RTCScene s : part_scene)
       if (s) rtcReleaseScene(s);
     if (device) rtcReleaseDevice(device);
   }
 };
-
-namespace {
-struct ThreadScene {
-  RTCScene top = nullptr;
-  std::vector<RTCGeometry> instance;  // per part (nullptr when not closed)
-  ~ThreadScene() {
-    for (RTCGeometry g : instance)
-      if (g) rtcReleaseGeometry(g);
-    if (top) rtcReleaseScene(top);
-  }
-};
-}  // namespace
 
 BuriedPointCuller::~BuriedPointCuller() = default;
 
@@ -43,6 +32,7 @@ Result<std::unique_ptr<BuriedPointCuller>> BuriedPointCuller::create(const Kinem
     const LinkInfo& info = model.link(link);
     if (!info.closed || info.surface.empty()) {
       c->impl_->part_scene.push_back(nullptr);
+      c->impl_->part_box.emplace_back();  // empty
       continue;
     }
     RTCScene scene = rtcNewScene(c->impl_->device);
@@ -60,68 +50,65 @@ Result<std::unique_ptr<BuriedPointCuller>> BuriedPointCuller::create(const Kinem
     rtcReleaseGeometry(geom);
     rtcCommitScene(scene);
     c->impl_->part_scene.push_back(scene);
+    c->impl_->part_box.resize(c->impl_->part_scene.size());
+    Eigen::AlignedBox3f box;
+    for (int i = 0; i < info.surface.num_vertices(); ++i) box.extend(info.surface.vertices.row(i).transpose().cast<float>());
+    c->impl_->part_box.back() = box;
   }
   return c;
 }
 
-void BuriedPointCuller::mark_buried(const std::vector<Eigen::Isometry3f>& T_common_link,
-                                    const geometry::Points3f& points, const std::vector<int>& offset,
-                                    std::shared_ptr<void>* state, std::vector<uint8_t>* buried) const {
+void BuriedPointCuller::prepare(const std::vector<Eigen::Isometry3f>& T_common_link, Frame* frame) const {
   const int parts = int(impl_->part_scene.size());
-  if (!*state) {
-    auto ts = std::make_shared<ThreadScene>();
-    ts->top = rtcNewScene(impl_->device);
-    ts->instance.assign(parts, nullptr);
-    for (int p = 0; p < parts; ++p) {
-      if (!impl_->part_scene[p]) continue;
-      RTCGeometry inst = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_INSTANCE);
-      rtcSetGeometryInstancedScene(inst, impl_->part_scene[p]);
-      rtcAttachGeometryByID(ts->top, inst, unsigned(p));
-      ts->instance[p] = inst;
+  frame->T_link_common.resize(parts);
+  frame->box_common.resize(parts);
+  for (int q = 0; q < parts; ++q) {
+    frame->T_link_common[q] = T_common_link[q].inverse();
+    Eigen::AlignedBox3f posed;  // empty unless q is a closed part
+    const Eigen::AlignedBox3f& b = impl_->part_box[q];
+    if (impl_->part_scene[q] && !b.isEmpty()) {
+      for (int corner = 0; corner < 8; ++corner)
+        posed.extend(T_common_link[q] * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(corner)));
     }
-    *state = ts;
+    frame->box_common[q] = posed;
   }
-  auto* ts = static_cast<ThreadScene*>(state->get());
-  for (int p = 0; p < parts; ++p) {
-    if (!ts->instance[p]) continue;
-    const Eigen::Matrix<float, 3, 4> M = T_common_link[p].affine();  // column-major 3×4
-    rtcSetGeometryTransform(ts->instance[p], 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, M.data());
-    rtcCommitGeometry(ts->instance[p]);
-  }
-  rtcCommitScene(ts->top);
+}
 
-  buried->assign(points.rows(), 0);
+bool BuriedPointCuller::is_buried(int part, const Eigen::Vector3f& x, const Frame& frame) const {
+  const int parts = int(impl_->part_scene.size());
   RTCIntersectContext context;
-  for (int p = 0; p < parts; ++p) {
-    for (int k = offset[p]; k < offset[p + 1]; ++k) {
-      std::bitset<256> parity;
-      float tnear = 0.0f;
-      // a fixed, slightly skewed direction avoids rays running along mesh edges
-      for (int hits = 0; hits < 64; ++hits) {
-        rtcInitIntersectContext(&context);
-        RTCRayHit rh;
-        rh.ray.org_x = points(k, 0);
-        rh.ray.org_y = points(k, 1);
-        rh.ray.org_z = points(k, 2);
-        rh.ray.dir_x = 0.5773f;
-        rh.ray.dir_y = 0.5774f;
-        rh.ray.dir_z = 0.5772f;
-        rh.ray.tnear = tnear;
-        rh.ray.tfar = std::numeric_limits<float>::infinity();
-        rh.ray.mask = 0xffffffffu;
-        rh.ray.flags = 0;
-        rh.ray.time = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(ts->top, &context, &rh);
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
-        const unsigned hit_part = rh.hit.instID[0];
-        if (hit_part != unsigned(p) && hit_part < 256) parity.flip(hit_part);
-        tnear = rh.ray.tfar + 1e-6f;
-      }
-      (*buried)[k] = parity.any() ? 1 : 0;
+  for (int q = 0; q < parts; ++q) {
+    if (q == part || frame.box_common[q].isEmpty() || !frame.box_common[q].contains(x)) continue;
+    // the point in q's link frame; outside q's own bounds it cannot be inside q
+    const Eigen::Vector3f y = frame.T_link_common[q] * x;
+    if (!impl_->part_box[q].contains(y)) continue;
+    // parity of crossings along a fixed, slightly skewed ray (avoids running along edges)
+    int crossings = 0;
+    float tnear = 0.0f;
+    for (int hits = 0; hits < 64; ++hits) {
+      rtcInitIntersectContext(&context);
+      RTCRayHit rh;
+      rh.ray.org_x = y.x();
+      rh.ray.org_y = y.y();
+      rh.ray.org_z = y.z();
+      rh.ray.dir_x = 0.5773f;
+      rh.ray.dir_y = 0.5774f;
+      rh.ray.dir_z = 0.5772f;
+      rh.ray.tnear = tnear;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.mask = 0xffffffffu;
+      rh.ray.flags = 0;
+      rh.ray.time = 0;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(impl_->part_scene[q], &context, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+      ++crossings;
+      tnear = rh.ray.tfar + 1e-6f;
     }
+    if (crossings % 2 == 1) return true;
   }
+  return false;
 }
 
 }  // namespace gala::embodiment

@@ -11,19 +11,23 @@
 
 namespace gala::embodiment {
 
-/// Immutable per-embodiment Embree scenes (one per part with a closed surface);
-/// per-thread instance scenes live in the caller's state.
+/// Immutable per-embodiment Embree scenes, one per part with a closed surface, in the
+/// part's link frame; thread-safe for concurrent queries.
 class BuriedPointCuller {
  public:
   /// Errors: unsupported when Embree cannot create a device.
   static Result<std::unique_ptr<BuriedPointCuller>> create(const KinematicModel& model, const std::vector<int>& part_link);
   ~BuriedPointCuller();
 
-  /// Sets buried[k] = 1 when point k (in the common frame, part p for
-  /// k ∈ [offset[p], offset[p+1])) lies inside the closed mesh of another part posed by
-  /// T_common_link; `state` holds this thread's instance scene between calls.
-  void mark_buried(const std::vector<Eigen::Isometry3f>& T_common_link, const geometry::Points3f& points,
-                   const std::vector<int>& offset, std::shared_ptr<void>* state, std::vector<uint8_t>* buried) const;
+  /// Per-thread, per-frame state: inverse part transforms and posed bounds.
+  struct Frame {
+    std::vector<Eigen::Isometry3f> T_link_common;
+    std::vector<Eigen::AlignedBox3f> box_common;  ///< posed bounds of each closed part
+  };
+  /// Prepares `frame` for the part poses T_common_link (common frame).
+  void prepare(const std::vector<Eigen::Isometry3f>& T_common_link, Frame* frame) const;
+  /// Whether `x_common` (a point of part `part`) lies inside the closed mesh of another part.
+  bool is_buried(int part, const Eigen::Vector3f& x_common, const Frame& frame) const;
 
  private:
   struct Impl;

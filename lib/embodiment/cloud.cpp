@@ -151,25 +151,30 @@ void EndEffectorCloud::pose_fps(Scratch& s, float* xyz, uint8_t* parts) const {
 }
 
 void EndEffectorCloud::pose_culled(Scratch& s, float* xyz, uint8_t* parts) const {
-  s.pool.resize(candidates_.rows(), 3);
-  for (int p = 0; p < num_parts(); ++p)
-    transform_block(s.T_common_link[p], candidates_.data() + 3 * cand_offset_[p], s.pool.data() + 3 * cand_offset_[p],
-                    cand_offset_[p + 1] - cand_offset_[p]);
-  culler_->mark_buried(s.T_common_link, s.pool, cand_offset_, &s.cull_state, &s.buried);
-  // a buried primary sample keeps its slot but takes the next free reserve of its link
+  if (!s.cull_frame) s.cull_frame = std::make_shared<BuriedPointCuller::Frame>();
+  auto& frame = *static_cast<BuriedPointCuller::Frame*>(s.cull_frame.get());
+  culler_->prepare(s.T_common_link, &frame);
+  // a buried sample keeps its slot but takes the next reserve of its link that is not
+  // buried (reserves are tested only when needed); if none is left it stays
   for (int p = 0; p < num_parts(); ++p) {
     const int n = allocation_[p], c0 = cand_offset_[p], c1 = cand_offset_[p + 1];
+    const Eigen::Isometry3f& T = s.T_common_link[p];
     int next_reserve = c0 + n;
     for (int i = 0; i < n; ++i) {
-      int k = c0 + i;
-      if (s.buried[k]) {
-        while (next_reserve < c1 && s.buried[next_reserve]) ++next_reserve;
-        if (next_reserve < c1) k = next_reserve++;
+      Eigen::Vector3f x = T * candidates_.row(c0 + i).transpose();
+      if (culler_->is_buried(p, x, frame)) {
+        while (next_reserve < c1) {
+          const Eigen::Vector3f r = T * candidates_.row(next_reserve++).transpose();
+          if (!culler_->is_buried(p, r, frame)) {
+            x = r;
+            break;
+          }
+        }
       }
       const int out = offset_[p] + i;
-      xyz[3 * out] = s.pool(k, 0);
-      xyz[3 * out + 1] = s.pool(k, 1);
-      xyz[3 * out + 2] = s.pool(k, 2);
+      xyz[3 * out] = x.x();
+      xyz[3 * out + 1] = x.y();
+      xyz[3 * out + 2] = x.z();
     }
   }
   if (parts) std::copy(part_ids_.begin(), part_ids_.end(), parts);

@@ -24,7 +24,8 @@ struct CloudOptions {
   CloudMode mode = CloudMode::kSampleOnce;
   int fps_oversample = 4;  ///< kFarthestPoint: pool = fps_oversample × N samples
   /// Drop points that lie inside another link's closed mesh in the posed frame and refill
-  /// from reserve samples of the same link (Embree ray parity). Costs ray casts per frame.
+  /// from reserve samples of the same link (Embree ray parity, in the other link's frame,
+  /// only for points within its bounds). Costs ray casts per frame.
   bool cull_buried = false;
   int cull_reserve = 1;  ///< reserve samples per link, as a multiple of its allocation
 };
@@ -39,8 +40,7 @@ class EndEffectorCloud {
     std::vector<Eigen::Isometry3f> T_common_link;  ///< per part
     geometry::Points3f pool;                       ///< kFarthestPoint: posed pool
     std::vector<uint8_t> pool_parts;
-    std::vector<uint8_t> buried;                   ///< cull_buried: per candidate
-    std::shared_ptr<void> cull_state;              ///< Embree per-thread state
+    std::shared_ptr<void> cull_frame;              ///< cull_buried: per-frame culling state
   };
 
   /// Samples every link of `side` once (area-weighted, Rng keyed by (seed,
