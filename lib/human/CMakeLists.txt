@@ -5,3 +5,5 @@ gala_add_module(human
           hand_cloud.cpp mano_fit.cpp units.cpp egodex.cpp
   PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
   PRIVATE_DEPS HDF5::HDF5)
+# the skinning kernels must round the same way whatever -march or function clone runs them
+set_source_files_properties(mano_lbs.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -2,6 +2,27 @@
 #include "human/mano_lbs.h"
 
 namespace gala::human {
+namespace {
+
+// y[0..n) += Σ_k P[:, k] · f[k] for a column-major n×135 P, summed in k order for every
+// element (five columns per pass keep y in registers; C++ evaluates the sum left to right,
+// so the rounding is that of plain sequential accumulation). The order does not depend on
+// the vector width, so the AVX2 clone gives the same bytes as the baseline one.
+__attribute__((target_clones("avx2", "default"))) void blend_add(const float* P, int64_t n, const float* f,
+                                                                   float* y) {
+  static_assert(kNumPoseFeatures % 5 == 0);
+  for (int k = 0; k < kNumPoseFeatures; k += 5) {
+    const float* c0 = P + (k + 0) * n;
+    const float* c1 = P + (k + 1) * n;
+    const float* c2 = P + (k + 2) * n;
+    const float* c3 = P + (k + 3) * n;
+    const float* c4 = P + (k + 4) * n;
+    const float f0 = f[k], f1 = f[k + 1], f2 = f[k + 2], f3 = f[k + 3], f4 = f[k + 4];
+    for (int64_t i = 0; i < n; ++i) y[i] = y[i] + c0[i] * f0 + c1[i] * f1 + c2[i] * f2 + c3[i] * f3 + c4[i] * f4;
+  }
+}
+
+}  // namespace
 
 ManoWorkspace::ManoWorkspace(const ManoModel& model) {
   const int V = model.num_vertices();
@@ -57,7 +78,7 @@ void mano_skin(const ManoModel& model, const LbsOptions& options, const Eigen::I
         for (int b = 0; b < 3; ++b) ws->pose_features[9 * (j - 1) + 3 * a + b] = float(Rl(a, b) - (a == b ? 1.0 : 0.0));
     }
     ws->v_posed = ws->v_shaped;
-    ws->v_posed.noalias() += model.posedirs_f() * ws->pose_features;
+    blend_add(model.posedirs_f().data(), ws->v_posed.size(), ws->pose_features.data(), ws->v_posed.data());
   } else {
     ws->v_posed = ws->v_shaped;
   }
