@@ -4,12 +4,17 @@
 namespace gala::human {
 namespace {
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GALA_HUMAN_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GALA_HUMAN_CLONES
+#endif
+
 // y[0..n) += Σ_k P[:, k] · f[k] for a column-major n×135 P, summed in k order for every
 // element (five columns per pass keep y in registers; C++ evaluates the sum left to right,
 // so the rounding is that of plain sequential accumulation). The order does not depend on
 // the vector width, so the AVX2 clone gives the same bytes as the baseline one.
-__attribute__((target_clones("avx2", "default"))) void blend_add(const float* P, int64_t n, const float* f,
-                                                                   float* y) {
+GALA_HUMAN_CLONES void blend_add(const float* P, int64_t n, const float* f, float* y) {
   static_assert(kNumPoseFeatures % 5 == 0);
   for (int k = 0; k < kNumPoseFeatures; k += 5) {
     const float* c0 = P + (k + 0) * n;
