@@ -305,6 +305,14 @@ TEST(KinematicsTest, DeterministicAndParallelIdentical) {
   const auto& pb = (*b)->cloud(Side::kLeft).link_points();
   ASSERT_EQ(pa.size(), pb.size());
   EXPECT_EQ(std::memcmp(pa.data(), pb.data(), sizeof(float) * pa.size()), 0);
+  // another seed, other samples (same allocation)
+  auto spec = load_spec(shipped("xhand_left"));
+  ASSERT_TRUE(spec.is_ok());
+  spec->seed = 1;
+  auto c = Embodiment::from_spec(*spec);
+  ASSERT_TRUE(c.is_ok());
+  EXPECT_NE(std::memcmp(pa.data(), (*c)->cloud(Side::kLeft).link_points().data(), sizeof(float) * pa.size()), 0);
+  EXPECT_EQ((*a)->cloud(Side::kLeft).allocation(), (*c)->cloud(Side::kLeft).allocation());
 
   const Embodiment& e = **a;
   const int frames = 64, n = e.num_points(), np = e.model().num_positions();
