@@ -25,9 +25,6 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
 include(GalaDependencies)
-# PCL (point-cloud I/O in lib/io, a baseline in benchmarks) is found once, here. Its io
-# component links VTK, whose VTK::mpi target needs the C language enabled (above).
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters io)
 
 add_subdirectory(lib)
 add_subdirectory(tools)
