@@ -39,7 +39,6 @@ class EndEffectorCloud {
   struct Scratch {
     std::vector<Eigen::Isometry3f> T_common_link;  ///< per part
     geometry::Points3f pool;                       ///< kFarthestPoint: posed pool
-    std::vector<uint8_t> pool_parts;
     std::shared_ptr<void> cull_frame;              ///< cull_buried: per-frame culling state
   };
 

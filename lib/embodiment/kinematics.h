@@ -65,8 +65,8 @@ struct ModelOptions {
 };
 
 /// Kinematic model, immutable once loaded (loaders return it non-const so that an
-/// Embodiment can add its spec couplings first). Thread-safe for concurrent forward() calls on distinct
-/// workspaces.
+/// Embodiment can add its spec couplings first). Thread-safe for concurrent forward()
+/// calls on distinct workspaces made by make_workspace() of the same model.
 class KinematicModel {
  public:
   virtual ~KinematicModel() = default;
@@ -106,7 +106,7 @@ class KinematicModel {
   ModelFormat format_ = ModelFormat::kUrdf;
   std::filesystem::path source_path_;
   std::vector<LinkInfo> links_;    // topological order: parents before children, root first
-  std::vector<JointInfo> joints_;  // joints_[k] has child link links_[k + 1]
+  std::vector<JointInfo> joints_;  // URDF: joints_[k] has child link links_[k + 1] (MJCF overrides forward)
   std::vector<int> position_joint_;
   std::vector<int> mimic_order_;  // positions with a mimic rule, sources first
 
