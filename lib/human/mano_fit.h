@@ -27,6 +27,7 @@ enum class FitStatus : uint8_t {
   kLowConfidence,  ///< mean keypoint confidence below FitOptions::min_mean_confidence
   kHighResidual,   ///< fit residual above FitOptions::max_residual_mm
 };
+/// "ok", "missing", "non-finite", "low-confidence", "high-residual".
 std::string_view fit_status_name(FitStatus s);
 
 struct FitOptions {
@@ -57,8 +58,8 @@ struct FrameFit {
 
 /// The fit of an episode.
 struct SequenceFit {
-  Eigen::Matrix<double, kNumBetas, 1> betas = Eigen::Matrix<double, kNumBetas, 1>::Zero();
-  std::vector<FrameFit> frames;
+  Eigen::Matrix<double, kNumBetas, 1> betas = Eigen::Matrix<double, kNumBetas, 1>::Zero();  ///< episode shape
+  std::vector<FrameFit> frames;  ///< one per input frame, in order
   bool converted_from_millimetres = false;  ///< input keypoints were millimetres
   int num_valid = 0;
 };
@@ -68,6 +69,7 @@ struct SequenceFit {
 /// in parallel; frames within an episode are sequential because of the warm start).
 class ManoFitter {
  public:
+  /// `model` must outlive the fitter.
   explicit ManoFitter(const ManoModel& model, FitOptions options = {});
 
   /// Unit detection (millimetres converted), shape fit on up to shape_frames usable frames,

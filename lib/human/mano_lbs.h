@@ -18,6 +18,7 @@ struct LbsOptions {
 /// Mutable per-thread state of MANO evaluation (cf. Pinocchio's Model/Data). Sized for one
 /// model at construction; all per-frame work reuses its buffers.
 struct ManoWorkspace {
+  /// Buffers sized for `model` (use the workspace with that model only).
   explicit ManoWorkspace(const ManoModel& model);
 
   // shape cache: v_shaped and rest joints are recomputed only when betas change

@@ -97,10 +97,11 @@ class ManoModel {
   static Result<ManoModel> create(ManoArrays arrays, Side side, const ManoModelOptions& options = {},
                                   ManoModelReport* report = nullptr);
 
-  Side side() const { return side_; }
-  const ManoArrays& arrays() const { return a_; }
-  int num_vertices() const { return int(a_.v_template.rows()); }
-  int num_faces() const { return int(a_.faces.rows()); }
+  Side side() const { return side_; }                    ///< which hand the model is
+  const ManoArrays& arrays() const { return a_; }         ///< the validated arrays, metres
+  int num_vertices() const { return int(a_.v_template.rows()); }  ///< V (778 for MANO)
+  int num_faces() const { return int(a_.faces.rows()); }          ///< F (1538 for MANO)
+  /// Tip vertex ids (thumb, index, middle, ring, pinky) used for keypoints.
   const std::array<int, 5>& tip_vertices() const { return tips_; }
   /// Rest mesh (template, metres), e.g. to draw surface samples from.
   const geometry::TriangleMesh& template_mesh() const { return mesh_; }
