@@ -1,5 +1,5 @@
 gala_add_module(shard
-  SOURCES format.cpp episode.cpp stats.cpp manifest.cpp writer.cpp reader.cpp synthetic.cpp summary.cpp
+  SOURCES format.cpp episode.cpp stats.cpp manifest.cpp writer.cpp reader.cpp synthetic.cpp summary.cpp batch.cpp
   PUBLIC_DEPS gala::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS gala::geometry zstd::libzstd_shared)
 target_compile_definitions(gala_shard PRIVATE GALA_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,172 @@
+// Batch conversion: --part jobs write the same bytes as one job, bad inputs are skipped
+// and named, finished groups are not redone, and the merge names missing groups.
+#include "shard/batch.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+
+#include "core/file.h"
+#include "shard/reader.h"
+#include "shard/synthetic.h"
+
+namespace gala::shard {
+namespace {
+
+namespace fs = std::filesystem;
+
+class BatchTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("gala_batch_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "raw");
+    for (int i = 0; i < 7; ++i) {  // seven raw "episodes": text files holding a seed
+      const auto p = dir_ / "raw" / ("ep" + std::to_string(i) + ".txt");
+      std::ofstream(p) << (i == 4 ? "bad" : std::to_string(100 + i));
+      inputs_.push_back(p.string());
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  ConvertFn converter() {
+    return [this](const std::string& input, int64_t) -> Result<std::vector<Episode>> {
+      calls_.fetch_add(1);
+      const std::string text = *read_file(input);
+      if (text == "bad") return invalid_argument("joint 'finger_joint' is NaN", {.frame = 3, .field = "gripper_position"});
+      const uint64_t seed = std::stoull(text);
+      return std::vector<Episode>{synthetic_gripper_episode(fs::path(input).stem().string(), {.seed = seed, .num_frames = 6, .num_points = 64})};
+    };
+  }
+  BatchOptions options(int part = 0, int parts = 1) const {
+    BatchOptions o;
+    o.part_index = part;
+    o.part_count = parts;
+    o.inputs_per_group = 2;
+    o.threads = 2;
+    o.progress.quiet = true;
+    return o;
+  }
+  static std::map<std::string, std::string> files(const fs::path& d) {
+    std::map<std::string, std::string> out;
+    for (const auto& e : fs::directory_iterator(d)) out[e.path().filename().string()] = *read_file(e.path().string());
+    return out;
+  }
+
+  fs::path dir_;
+  std::vector<std::string> inputs_;
+  std::atomic<int> calls_{0};
+};
+
+TEST_F(BatchTest, PartsWriteTheSameBytesAsOneJob) {
+  const std::string one = (dir_ / "one").string(), three = (dir_ / "three").string();
+  auto r = run_batch(inputs_, one, converter(), options());
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  EXPECT_EQ(r->groups_written, 4);
+  ASSERT_TRUE(finalize_batch(one).is_ok());
+  for (int part = 2; part >= 0; --part) {  // any order
+    auto p = run_batch(inputs_, three, converter(), options(part, 3));
+    ASSERT_TRUE(p.is_ok()) << p.status().to_string();
+  }
+  auto m = finalize_batch(three);
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  EXPECT_EQ(files(one), files(three));
+  EXPECT_EQ(m->episodes.size(), 6u);  // seven inputs, one bad
+  auto d = Dataset::open(three);
+  ASSERT_TRUE(d.is_ok()) << d.status().to_string();
+  EXPECT_EQ(d->num_episodes(), 6);
+}
+
+TEST_F(BatchTest, BadInputIsReportedWithItsPathAndSkipped) {
+  auto r = run_batch(inputs_, (dir_ / "out").string(), converter(), options());
+  ASSERT_TRUE(r.is_ok());
+  ASSERT_EQ(r->failures.size(), 1u);
+  EXPECT_EQ(r->failures[0].input, inputs_[4]);
+  const std::string msg = r->failures[0].status.to_string();
+  EXPECT_NE(msg.find("ep4.txt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("frame 3"), std::string::npos) << msg;
+  EXPECT_EQ(r->converted, 6);
+  // the neighbour in the same group is intact
+  auto d = Dataset::open_shards({(dir_ / "out" / "shard-00002-00000.gshard").string()});
+  ASSERT_TRUE(d.is_ok()) << d.status().to_string();
+  EXPECT_EQ(d->num_episodes(), 1);
+  EXPECT_EQ(d->shard(0).entry(0).episode_id, "ep5");
+}
+
+TEST_F(BatchTest, StopOnErrorStopsAtTheBadInput) {
+  BatchOptions o = options();
+  o.stop_on_error = true;
+  auto r = run_batch(inputs_, (dir_ / "out").string(), converter(), o);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().path, inputs_[4]);
+}
+
+TEST_F(BatchTest, RerunSkipsFinishedGroupsAndRedoesUnfinishedOnes) {
+  const std::string out = (dir_ / "out").string();
+  ASSERT_TRUE(run_batch(inputs_, out, converter(), options()).is_ok());
+  const auto before = files(out);
+  calls_ = 0;
+  auto again = run_batch(inputs_, out, converter(), options());
+  ASSERT_TRUE(again.is_ok());
+  EXPECT_EQ(calls_.load(), 0);
+  EXPECT_EQ(again->groups_resumed, 4);
+  // a job killed while writing group 1 leaves no fragment (and maybe a temporary)
+  fs::remove(fs::path(out) / group_manifest_name("shard", 1));
+  std::ofstream(fs::path(out) / "shard-00001-00000.gshard.tmp-99-0") << "partial";
+  calls_ = 0;
+  auto resumed = run_batch(inputs_, out, converter(), options());
+  ASSERT_TRUE(resumed.is_ok());
+  EXPECT_EQ(calls_.load(), 2);
+  EXPECT_EQ(resumed->groups_written, 1);
+  EXPECT_EQ(files(out), before);
+}
+
+TEST_F(BatchTest, FinalizeNamesMissingGroups) {
+  const std::string out = (dir_ / "out").string();
+  ASSERT_TRUE(run_batch(inputs_, out, converter(), options(0, 2)).is_ok());  // groups 0 and 2
+  auto m = finalize_batch(out);
+  ASSERT_FALSE(m.is_ok());
+  EXPECT_NE(m.status().message().find("2 groups not converted yet (groups 1, 3)"), std::string::npos) << m.status().to_string();
+  EXPECT_TRUE(finalize_batch(out, "shard", /*allow_missing=*/true).is_ok());
+}
+
+TEST_F(BatchTest, AnotherBatchInTheSameFolderIsRefused) {
+  const std::string out = (dir_ / "out").string();
+  ASSERT_TRUE(run_batch(inputs_, out, converter(), options()).is_ok());
+  std::vector<std::string> fewer(inputs_.begin(), inputs_.begin() + 3);
+  auto r = run_batch(fewer, out, converter(), options());
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("another"), std::string::npos) << r.status().to_string();
+}
+
+TEST_F(BatchTest, ExpandInputsFromGlobsAndListFiles) {
+  auto g = expand_inputs({(dir_ / "raw" / "ep[0-2].txt").string()});
+  ASSERT_TRUE(g.is_ok());
+  EXPECT_EQ(g->size(), 3u);
+  std::ofstream(dir_ / "list.txt") << "# inputs\nraw/ep6.txt\nraw/ep1.txt\n\n";
+  auto l = expand_inputs({"@" + (dir_ / "list.txt").string(), inputs_[1]});
+  ASSERT_TRUE(l.is_ok()) << l.status().to_string();
+  ASSERT_EQ(l->size(), 2u);  // sorted, duplicates removed
+  EXPECT_EQ(fs::path((*l)[0]).filename(), "ep1.txt");
+  auto none = expand_inputs({(dir_ / "raw" / "*.h5").string()});
+  ASSERT_FALSE(none.is_ok());
+  EXPECT_NE(none.status().message().find("matches no input"), std::string::npos);
+}
+
+TEST_F(BatchTest, ParsePart) {
+  auto p = parse_part("3/8");
+  ASSERT_TRUE(p.is_ok());
+  EXPECT_EQ(p->first, 3);
+  EXPECT_EQ(p->second, 8);
+  for (const char* bad : {"8/8", "-1/4", "3", "a/b", "1/0", "1/2x"}) {
+    auto b = parse_part(bad);
+    ASSERT_FALSE(b.is_ok()) << bad;
+    EXPECT_EQ(exit_code(b.status()), 2);
+  }
+}
+
+}  // namespace
+}  // namespace gala::shard
