@@ -442,6 +442,37 @@ TEST(KinematicsTest, MjcfMeshAndPrimitiveGeoms) {
   EXPECT_LT((ws->T_model_link[m.find_link("slider")].translation() - Eigen::Vector3d(0.2, 0.09, 0)).norm(), 1e-9);
 }
 
+TEST(KinematicsTest, MjcfJointEqualityBecomesMimic) {
+  TempDir dir("mjcf_eq");
+  const auto path = dir.write("m.xml", R"(<mujoco model="eq">
+  <compiler angle="radian" autolimits="true"/>
+  <worldbody>
+    <body name="base">
+      <geom type="box" size="0.01 0.01 0.01"/>
+      <body name="a" pos="0.02 0 0"><joint name="ja" axis="0 0 1" range="-1 1"/><geom type="sphere" size="0.005"/></body>
+      <body name="b" pos="-0.02 0 0"><joint name="jb" axis="0 0 1" range="-1 1"/><geom type="sphere" size="0.005"/></body>
+    </body>
+  </worldbody>
+  <equality><joint joint1="jb" joint2="ja" polycoef="0.1 -0.5 0 0 0"/></equality>
+</mujoco>
+)");
+  auto loaded = load_mjcf(path);
+  ASSERT_TRUE(loaded.is_ok()) << loaded.status().to_string();
+  const KinematicModel& m = **loaded;
+  EXPECT_EQ(m.position_joint(m.find_position("jb")).mimic_of, m.find_position("ja"));
+  auto ws = m.make_workspace();
+  std::vector<double> q(2, 0.0);
+  q[m.find_position("ja")] = 0.6;
+  m.forward(q, *ws);
+  EXPECT_DOUBLE_EQ(ws->q[m.find_position("jb")], 0.1 - 0.5 * 0.6);
+  // ball and free joints are refused with the joint's name
+  const auto ball = dir.write("ball.xml", R"(<mujoco><worldbody><body name="x"><joint name="bj" type="ball"/>
+    <geom type="sphere" size="0.01"/></body></worldbody></mujoco>)");
+  auto refused = load_mjcf(ball);
+  ASSERT_FALSE(refused.is_ok());
+  EXPECT_THAT(refused.status().message(), ::testing::HasSubstr("'bj'"));
+}
+
 TEST(KinematicsTest, PlyMeshLoads) {
   TempDir dir("ply");
   std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
