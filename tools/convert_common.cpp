@@ -1,0 +1,112 @@
+// The shared gala-convert driver and the `merge` and `synthetic` subcommands.
+#include "convert_common.h"
+
+#include <cstdio>
+
+#include "core/hash.h"
+#include "core/log.h"
+#include "shard/synthetic.h"
+#include "tool_main.h"
+
+namespace gala::tools {
+
+void add_common_options(CLI::App* sub, ConvertCommon* c) {
+  sub->add_option("inputs", c->inputs, "raw inputs: paths, glob patterns, @list files")->required();
+  sub->add_option("-o,--output", c->output, "output dataset folder")->required();
+  sub->add_option("--part", c->part, "this job's part i/N of the batch (0-based)")->capture_default_str();
+  sub->add_option("--group-size", c->group_size, "inputs per group (the unit of partitioning and resume)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_flag("--stop-on-error", c->stop_on_error, "stop at the first bad input instead of skipping it");
+  sub->add_flag("--no-resume", c->no_resume, "redo groups that are already converted");
+  sub->add_option("--codec", c->codec, "block compression")->check(CLI::IsMember({"none", "zstd"}))->capture_default_str();
+  sub->add_option("--points-dtype", c->points_dtype, "point storage type")
+      ->check(CLI::IsMember({"f32", "f16"}))
+      ->capture_default_str();
+  sub->add_option("--max-shard-mib", c->max_shard_mib, "shard size cap (MiB)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("-j,--threads", c->threads, "inputs converted in parallel (0: all cores)");
+  sub->add_option("--seed", c->seed, "global seed of the conversion's random choices")->capture_default_str();
+  sub->add_flag("-q,--quiet", c->quiet, "no progress output");
+}
+
+int run_conversion(const ConvertCommon& c, const std::string& format, const nlohmann::json& config,
+                   const shard::ConvertFn& convert) {
+  auto part = shard::parse_part(c.part);
+  if (!part.is_ok()) return report(part.status());
+  auto inputs = shard::expand_inputs(c.inputs);
+  if (!inputs.is_ok()) return report(inputs.status());
+  shard::BatchOptions o;
+  o.part_index = part->first;
+  o.part_count = part->second;
+  o.inputs_per_group = c.group_size;
+  o.stop_on_error = c.stop_on_error;
+  o.resume = !c.no_resume;
+  o.threads = c.threads;
+  o.progress.quiet = c.quiet;
+  o.writer.shard.codec = c.codec == "zstd" ? shard::Codec::kZstd : shard::Codec::kNone;
+  o.writer.shard.points_dtype = c.points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;
+  o.writer.shard.max_shard_bytes = uint64_t(c.max_shard_mib * 1024 * 1024);
+  o.writer.created_by = "gala-convert " + format;
+  nlohmann::json full = {{"format", format}, {"seed", c.seed}, {"codec", c.codec}, {"points_dtype", c.points_dtype},
+                         {"group_size", c.group_size}, {"converter", config}};
+  o.writer.config_hash = hex64(xxh64(full.dump()));
+  auto r = shard::run_batch(*inputs, c.output, convert, o);
+  if (!r.is_ok()) return report(r.status());
+  log::info("part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s",
+            o.part_index, o.part_count, r->inputs, r->converted, r->resumed, r->failures.size(), r->episodes, r->frames,
+            r->seconds);
+  for (const auto& f : r->failures) log::error("failed input: {}", f.status.to_string());
+  if (o.part_count == 1) {
+    auto m = shard::finalize_batch(c.output);
+    if (!m.is_ok()) return report(m.status());
+    log::info("wrote {} with {} episodes in {} shards", c.output + "/manifest.json", m->episodes.size(), m->shards.size());
+  } else {
+    log::info("when every part is done, run: gala-convert merge {}", c.output);
+  }
+  return r->failures.empty() ? 0 : 1;
+}
+
+ConvertCommand add_merge_command(CLI::App& app) {
+  static std::string output;
+  static bool allow_missing = false;
+  ConvertCommand cmd;
+  cmd.app = app.add_subcommand("merge", "merge the group manifests of finished --part jobs into manifest.json");
+  cmd.app->add_option("output", output, "dataset folder the jobs wrote")->required();
+  cmd.app->add_flag("--allow-missing", allow_missing, "merge even if some groups are not converted yet");
+  cmd.run = [] {
+    auto m = shard::finalize_batch(output, "shard", allow_missing);
+    if (!m.is_ok()) return report(m.status());
+    log::info("wrote {}/manifest.json: {} episodes, {} frames, {} shards", output, m->episodes.size(), m->total_frames(),
+              m->shards.size());
+    return 0;
+  };
+  return cmd;
+}
+
+ConvertCommand add_synthetic_command(CLI::App& app) {
+  // Inputs are text files naming an episode kind ("gripper" or "hand") and optionally a
+  // frame count: the smallest real batch, used by the examples and CLI tests.
+  static ConvertCommon c;
+  ConvertCommand cmd;
+  cmd.app = app.add_subcommand("synthetic", "synthetic episodes from text files saying 'gripper [frames]' or 'hand [frames]'");
+  add_common_options(cmd.app, &c);
+  cmd.run = [] {
+    const uint64_t seed = c.seed;
+    return run_conversion(c, "synthetic", nlohmann::json::object(),
+                          [seed](const std::string& input, int64_t index) -> Result<std::vector<shard::Episode>> {
+                            GALA_ASSIGN_OR_RETURN(std::string text, read_file(input));
+                            char kind[16] = {0};
+                            int frames = 30;
+                            if (std::sscanf(text.c_str(), "%15s %d", kind, &frames) < 1 || frames < 1)
+                              return invalid_argument("expected 'gripper [frames]' or 'hand [frames]'", {.path = input});
+                            const std::string id = std::filesystem::path(input).stem().string();
+                            shard::SyntheticOptions so{.seed = seed * 1000003u + uint64_t(index), .num_frames = frames};
+                            if (std::string(kind) == "gripper") return std::vector{shard::synthetic_gripper_episode(id, so)};
+                            if (std::string(kind) == "hand") return std::vector{shard::synthetic_hand_episode(id, so)};
+                            return invalid_argument("unknown synthetic kind '" + std::string(kind) + "'", {.path = input});
+                          });
+  };
+  return cmd;
+}
+
+}  // namespace gala::tools

@@ -1,0 +1,53 @@
+// Options and driver shared by every `gala-convert <format>` subcommand: inputs, output,
+// --part i/N, resume, error policy, shard options. Each format adds its own options and
+// a converter function; the driver runs the batch and merges the manifest.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "shard/batch.h"
+
+namespace gala::tools {
+
+struct ConvertCommon {
+  std::vector<std::string> inputs;  ///< paths, globs, @list files
+  std::string output;
+  std::string part = "0/1";
+  int group_size = 64;
+  bool stop_on_error = false;
+  bool no_resume = false;
+  bool quiet = false;
+  std::string codec = "none";
+  std::string points_dtype = "f32";
+  double max_shard_mib = 256;
+  int threads = 0;
+  uint64_t seed = 0;  ///< global seed of every random choice of the conversion
+};
+
+/// Adds the shared options to a subcommand.
+void add_common_options(CLI::App* sub, ConvertCommon* c);
+
+/// Expands the inputs, runs this job's part with `convert`, prints a summary, and — when
+/// this is the only part — merges the manifest. `config` is the format's effective
+/// configuration (hashed into the manifest's config_hash; must not contain paths that
+/// differ between jobs). Returns the exit code: 0 ok, 1 some input failed, 2 usage.
+int run_conversion(const ConvertCommon& c, const std::string& format, const nlohmann::json& config,
+                   const shard::ConvertFn& convert);
+
+/// Registration of one format's subcommand; `run` is set to the function main calls
+/// when the subcommand was chosen.
+struct ConvertCommand {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+// one per format, each in its own tools/convert_<format>.cpp
+ConvertCommand add_merge_command(CLI::App& app);
+ConvertCommand add_synthetic_command(CLI::App& app);
+
+}  // namespace gala::tools

@@ -1,0 +1,18 @@
+// gala-convert: raw datasets → shards, one subcommand per input format; batch runs split
+// with --part i/N and merged with `gala-convert merge`.
+#include "convert_common.h"
+#include "tool_main.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Convert raw datasets into gala shards (one subcommand per format)", "gala-convert"};
+  app.require_subcommand(1);
+  std::vector<gala::tools::ConvertCommand> commands = {
+      gala::tools::add_synthetic_command(app),
+      gala::tools::add_merge_command(app),
+  };
+  return gala::tools::run_tool(app, argc, argv, [&] {
+    for (const auto& c : commands)
+      if (c.app->parsed()) return c.run();
+    return 2;
+  });
+}
