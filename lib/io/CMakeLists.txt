@@ -1,7 +1,12 @@
-# Readers and writers of outside formats. PCL is confined to this module.
+# Readers and writers of outside formats: raw dataset readers and converters (DROID, joint
+# logs, MANO sequences, EgoDex, video) and PLY/PCD export. PCL, OpenCV and HDF5 stay here.
+# Every .cpp in this folder is part of the module.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+file(GLOB GALA_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(SORT GALA_IO_SOURCES)
 gala_add_module(io
-  SOURCES cloud_export.cpp
-  PUBLIC_DEPS gala::shard gala::core
-  PRIVATE_DEPS ${PCL_LIBRARIES})
-target_include_directories(gala_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  SOURCES ${GALA_IO_SOURCES}
+  PUBLIC_DEPS gala::shard gala::embodiment gala::human gala::core
+  PRIVATE_DEPS ${PCL_LIBRARIES} HDF5::HDF5 opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+target_include_directories(gala_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(gala_io PRIVATE ${PCL_DEFINITIONS})
