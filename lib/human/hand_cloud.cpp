@@ -14,11 +14,17 @@ Result<HandCloudSampler> HandCloudSampler::create(const ManoModel& model, uint64
   if (options.num_points < 1)
     return invalid_argument(fmt::format("num_points is {}, expected ≥ 1", options.num_points),
                             {.episode = std::string(episode), .field = "num_points"});
+  if (options.fps_oversample < 0 || options.fps_oversample == 1)
+    return invalid_argument(fmt::format("fps_oversample is {}, expected 0 (off) or ≥ 2", options.fps_oversample),
+                            {.episode = std::string(episode), .field = "fps_oversample"});
   HandCloudSampler s;
   s.model_ = &model;
   s.options_ = options;
+  s.seed_ = seed;
+  s.episode_ = std::string(episode);
+  const int total = options.fps_oversample >= 2 ? options.fps_oversample * options.num_points : options.num_points;
   Rng rng(seed, episode, -1, int(model.side()), Purpose::kSurfaceSample);
-  Result<geometry::SurfaceSamples> samples = geometry::sample_surface(model.template_mesh(), options.num_points, rng);
+  Result<geometry::SurfaceSamples> samples = geometry::sample_surface(model.template_mesh(), total, rng);
   if (!samples.is_ok()) {
     Status st = samples.status();
     return st.with(ErrorContext{.episode = std::string(episode), .side = int(model.side())});
@@ -46,13 +52,21 @@ HandFrame HandCloudSampler::make_frame() const {
   f.action.resize(size_t(native_action_size(options_.action_rotation)));
   f.keypoints_camera.setZero();
   f.keypoints_wrist.setZero();
+  f.part_ids.assign(size_t(options_.num_points), 0);
+  if (options_.fps_oversample >= 2) {
+    f.dense.resize(samples_.size(), 3);
+  } else {
+    f.part_ids = part_ids_;
+  }
   return f;
 }
 
-void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out) const {
+void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, int64_t frame) const {
   const ManoModel& m = *model_;
+  const bool fps = options_.fps_oversample >= 2;
   if (out->points.rows() != options_.num_points) out->points.resize(options_.num_points, 3);
   out->action.resize(size_t(native_action_size(options_.action_rotation)));
+  if (!fps && out->part_ids != part_ids_) out->part_ids = part_ids_;
   out->mirrored = false;
   bool finite = params.betas.allFinite() && params.trans.allFinite();
   for (const auto& R : params.pose.rotations) finite = finite && R.allFinite();
@@ -75,7 +89,19 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
   const bool mirror = options_.mirror_left_to_right && m.side() == Side::kLeft;
   if (mirror) T_out_camera.prerotate(chirality_mirror());  // M · T_wrist_camera
   mano_skin(m, options_.lbs, T_out_camera, ws);
-  geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->points);
+  if (fps) {
+    geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->dense);
+    Rng rng(seed_, episode_, frame, int(m.side()), Purpose::kFarthestPoint);
+    const int start = int(rng.below(uint64_t(samples_.size())));
+    const std::vector<int32_t> keep = geometry::farthest_point_sampling(out->dense, options_.num_points, start);
+    out->part_ids.resize(keep.size());
+    for (size_t i = 0; i < keep.size(); ++i) {
+      out->points.row(Eigen::Index(i)) = out->dense.row(keep[i]);
+      out->part_ids[i] = part_ids_[size_t(keep[i])];
+    }
+  } else {
+    geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->points);
+  }
   out->T_camera_wrist = T_camera_wrist;
   out->keypoints_camera = ws->keypoints;
   const Eigen::Isometry3d T_wrist_camera = T_camera_wrist.inverse();
@@ -101,7 +127,7 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
   out.mirrored = sampler.options().mirror_left_to_right && sampler.model().side() == Side::kLeft;
   out.valid.assign(size_t(T), 0);
   out.points.assign(size_t(T) * size_t(N) * 3, 0.0f);
-  out.part_ids = sampler.part_ids();
+  out.part_ids.assign(size_t(T) * size_t(N), 0);
   out.T_camera_wrist.assign(size_t(T) * 16, 0.0);
   out.keypoints_camera.assign(size_t(T) * kNumKeypoints * 3, 0.0f);
   out.action.assign(size_t(T) * size_t(A), 0.0f);
@@ -114,8 +140,9 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
           Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> T_cw(&out.T_camera_wrist[size_t(t) * 16]);
           T_cw.setIdentity();
           if (!present.empty() && !present[size_t(t)]) continue;
-          sampler.compute(params[size_t(t)], &ws, &f);
+          sampler.compute(params[size_t(t)], &ws, &f, t);
           if (!f.valid) continue;
+          std::copy_n(f.part_ids.data(), size_t(N), &out.part_ids[size_t(t) * size_t(N)]);
           out.valid[size_t(t)] = 1;
           std::copy_n(f.points.data(), size_t(N) * 3, &out.points[size_t(t) * size_t(N) * 3]);
           T_cw = f.T_camera_wrist.matrix();

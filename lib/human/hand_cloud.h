@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -31,6 +32,12 @@ struct HandCloudOptions {
   bool mirror_left_to_right = false;
   LbsOptions lbs;
   RotationFormat action_rotation = RotationFormat::kAxisAngle;
+  /// 0 (default): the num_points fixed samples are the cloud (DESIGN decision 4: points
+  /// correspond across frames, part ids are fixed). k ≥ 2: k · num_points fixed samples are
+  /// skinned and each frame keeps num_points of them by farthest-point sampling, starting
+  /// at an index drawn from Rng(seed, episode, frame, side, Purpose::kFarthestPoint); points
+  /// then no longer correspond across frames and HandFrame::part_ids changes per frame.
+  int fps_oversample = 0;
 };
 
 /// One hand in one frame.
@@ -41,6 +48,8 @@ struct HandFrame {
   Keypoints21 keypoints_camera;       ///< OpenPose order, metres, camera frame
   Keypoints21 keypoints_wrist;        ///< OpenPose order, metres, wrist frame (never mirrored)
   std::vector<float> action;          ///< native action (native_action_names), never mirrored
+  std::vector<uint8_t> part_ids;      ///< part id per point (PartLabels); fixed per episode unless fps_oversample
+  geometry::Points3f dense;           ///< scratch: all fixed samples when fps_oversample ≥ 2
   bool mirrored = false;              ///< points are mirrored: p_camera = T_camera_wrist · M · p with M = chirality_mirror()
 };
 
@@ -49,30 +58,34 @@ struct HandFrame {
 /// given one ManoWorkspace per thread.
 class HandCloudSampler {
  public:
-  /// Draws options.num_points area-weighted samples on the model's template mesh from
-  /// Rng(seed, episode, −1, side, Purpose::kSurfaceSample), so every frame of the episode
-  /// reuses the same faces and barycentrics. Errors: invalid_argument for num_points < 1
-  /// or a degenerate template.
+  /// Draws options.num_points (× fps_oversample when ≥ 2) area-weighted samples on the
+  /// model's template mesh from Rng(seed, episode, −1, side, Purpose::kSurfaceSample), so
+  /// every frame of the episode reuses the same faces and barycentrics. Errors:
+  /// invalid_argument for num_points < 1, fps_oversample of 1 or < 0, or a degenerate template.
   static Result<HandCloudSampler> create(const ManoModel& model, uint64_t seed, std::string_view episode,
                                          const HandCloudOptions& options = {});
 
   const ManoModel& model() const { return *model_; }
   const HandCloudOptions& options() const { return options_; }
   const geometry::SurfaceSamples& samples() const { return samples_; }
-  /// Part id per point (see PartLabels), fixed for the episode.
+  /// Part id per fixed sample (see PartLabels); the cloud's ids when fps_oversample is 0.
   const std::vector<uint8_t>& part_ids() const { return part_ids_; }
 
   /// A HandFrame with its buffers sized for this sampler (reuse it across frames).
   HandFrame make_frame() const;
   /// Computes one frame: FK, hand frame from the keypoints, skinning straight into the
   /// wrist frame, interpolation of the samples, native action. Allocation-free when `out`
-  /// came from make_frame(). Invalid parameters give out->valid = false, not an error.
-  void compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out) const;
+  /// came from make_frame() and fps_oversample is 0. Invalid parameters give
+  /// out->valid = false, not an error. `frame` (the frame index) keys the farthest-point
+  /// start when fps_oversample ≥ 2.
+  void compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, int64_t frame = -1) const;
 
  private:
   HandCloudSampler() = default;
   const ManoModel* model_ = nullptr;
   HandCloudOptions options_;
+  uint64_t seed_ = 0;
+  std::string episode_;
   geometry::SurfaceSamples samples_;
   std::vector<uint8_t> part_ids_;
 };
@@ -85,7 +98,7 @@ struct HandSequence {
   bool mirrored = false;              ///< points of this (left) hand are mirrored (see HandFrame)
   std::vector<uint8_t> valid;         ///< per frame: present and HandFrame::valid
   std::vector<float> points;          ///< num_frames × num_points × 3, metres, wrist frame (zeros when invalid)
-  std::vector<uint8_t> part_ids;      ///< num_points, fixed for the episode
+  std::vector<uint8_t> part_ids;      ///< num_frames × num_points (fixed per episode unless fps_oversample; zeros when invalid)
   std::vector<double> T_camera_wrist; ///< num_frames × 4 × 4, row-major (identity when invalid)
   std::vector<float> keypoints_camera;  ///< num_frames × 21 × 3, OpenPose order, metres
   std::vector<float> action;          ///< num_frames × action_size (native_action_names; zeros when invalid)

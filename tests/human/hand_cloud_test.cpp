@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <set>
 
 #include "test_util.h"
 
@@ -231,6 +232,52 @@ TEST(HandSequence, SameBytesForAnyThreadCountAndMasksMissingFrames) {
   EXPECT_EQ(0, std::memcmp(f.points.data(), &a.points[8 * 1024 * 3], 1024 * 3 * sizeof(float)));
   EXPECT_EQ(a.T_camera_wrist[8 * 16 + 3], f.T_camera_wrist.translation().x());
   EXPECT_EQ(compute_hand_sequence(s, ps, std::vector<uint8_t>(3, 1)).status().message(), "present has 3 entries for 50 frames");
+}
+
+}  // namespace
+}  // namespace gala::human
+
+namespace gala::human {
+namespace {
+
+TEST(HandCloud, OptionalFarthestPointResamplingPerFrame) {
+  const ManoModel& m = testing::right_model();
+  HandCloudOptions o;
+  o.num_points = 256;
+  o.fps_oversample = 4;
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(m, 11, "fps", o));
+  ASSERT_EQ(s.samples().size(), 1024);
+  ManoWorkspace ws(m);
+  HandFrame a = s.make_frame(), b = s.make_frame(), c = s.make_frame();
+  const ManoParams p = testing::example_params(m, 0.6);
+  s.compute(p, &ws, &a, 5);
+  s.compute(p, &ws, &b, 5);
+  s.compute(p, &ws, &c, 6);
+  ASSERT_TRUE(a.valid);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.part_ids, b.part_ids);
+  EXPECT_NE(a.points, c.points);  // another frame starts elsewhere
+  ASSERT_EQ(a.points.rows(), 256);
+  // every kept point is one of the dense samples, with that sample's part id; all distinct
+  std::set<int> used;
+  for (int i = 0; i < 256; ++i) {
+    int hit = -1;
+    for (int j = 0; j < 1024; ++j)
+      if (a.dense.row(j) == a.points.row(i)) hit = j;
+    ASSERT_GE(hit, 0);
+    EXPECT_EQ(a.part_ids[size_t(i)], s.part_ids()[size_t(hit)]);
+    used.insert(hit);
+  }
+  EXPECT_EQ(used.size(), 256u);
+  // threads do not change the sequence
+  std::vector<ManoParams> ps(20, p);
+  const HandSequence q1 = value_or_throw(compute_hand_sequence(s, ps, {}, 1));
+  const HandSequence q2 = value_or_throw(compute_hand_sequence(s, ps, {}, 2));
+  EXPECT_EQ(q1.points, q2.points);
+  EXPECT_EQ(q1.part_ids, q2.part_ids);
+  EXPECT_EQ(0, std::memcmp(a.points.data(), &q1.points[5 * 256 * 3], 256 * 3 * sizeof(float)));
+  o.fps_oversample = 1;
+  EXPECT_EQ(HandCloudSampler::create(m, 11, "fps", o).status().message(), "fps_oversample is 1, expected 0 (off) or ≥ 2");
 }
 
 }  // namespace
