@@ -31,6 +31,7 @@ ManoParams params(double phase) {
 void BM_HandFrame(benchmark::State& state) {
   HandCloudOptions o;
   o.lbs.pose_blend_shapes = state.range(0) != 0;
+  o.fps_oversample = int(state.range(1));
   const HandCloudSampler s = value_or_throw(HandCloudSampler::create(model(), 1, "bench", o));
   ManoWorkspace ws(model());
   HandFrame f = s.make_frame();
@@ -38,12 +39,13 @@ void BM_HandFrame(benchmark::State& state) {
   for (int i = 0; i < 64; ++i) ps.push_back(params(0.1 * i));
   size_t i = 0;
   for (auto _ : state) {
-    s.compute(ps[i++ & 63], &ws, &f);
+    s.compute(ps[i & 63], &ws, &f, int64_t(i));
+    ++i;
     benchmark::DoNotOptimize(f.points.data());
   }
   state.counters["hand_frames/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_HandFrame)->Arg(1)->Arg(0)->ArgName("pose_blend");
+BENCHMARK(BM_HandFrame)->Args({1, 0})->Args({0, 0})->Args({1, 4})->ArgNames({"pose_blend", "fps_oversample"});
 
 void BM_Skinning(benchmark::State& state) {
   ManoWorkspace ws(model());
