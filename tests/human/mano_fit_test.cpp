@@ -131,6 +131,20 @@ TEST(ManoFit, NoisyKeypointsFitToTheNoiseLevelInFewIterations) {
   EXPECT_LE(warm_iterations, 30);
 }
 
+TEST(ManoFit, ColdStartRecoversStrongPoses) {
+  for (const ManoModel* m : {&right_model(), &left_model()}) {
+    for (double flex : {1.0, 1.4}) {
+      for (double phase : {0.0, 1.5, 3.0}) {
+        const ManoParams p = testing::example_params(*m, phase, flex);
+        HandObservation o;
+        o.keypoints = mano_keypoints(*m, p);
+        const FrameFit f = ManoFitter(*m).fit_frame(o, p.betas, nullptr);
+        EXPECT_LT(f.max_error_mm, 2.0) << side_name(m->side()) << " flex " << flex << " phase " << phase;
+      }
+    }
+  }
+}
+
 TEST(ManoFit, MillimetreInputIsDetectedAndConverted) {
   const ManoModel& m = right_model();
   std::vector<HandObservation> obs = sequence(m, 6);
