@@ -1,0 +1,1 @@
+gala_add_benchmark(pairs_bench SOURCES pairs_bench.cpp DEPS gala::pairs gala::shard)

@@ -1,0 +1,165 @@
+// Pair-set file writer and reader (layout in docs/formats/pairs.md).
+#include "pairs/pair_file.h"
+
+#include <cstring>
+#include <numbers>
+
+#include "core/file.h"
+#include "core/hash.h"
+
+namespace gala::pairs {
+namespace {
+
+template <typename T>
+void put(std::string* b, size_t at, T v) {
+  std::memcpy(b->data() + at, &v, sizeof v);  // little-endian hosts only (x86-64, arm64)
+}
+template <typename T>
+T get(const unsigned char* p, size_t at) {
+  T v;
+  std::memcpy(&v, p + at, sizeof v);
+  return v;
+}
+uint64_t align64(uint64_t n) { return (n + 63) / 64 * 64; }
+
+void put_sim(std::string* b, size_t at, const geometry::Sim3& m) {
+  put<double>(b, at, m.scale);
+  for (int k = 0; k < 9; ++k) put<double>(b, at + 8 * (1 + k), m.rotation(k / 3, k % 3));
+  for (int k = 0; k < 3; ++k) put<double>(b, at + 8 * (10 + k), m.translation[k]);
+}
+geometry::Sim3 get_sim(const unsigned char* p, size_t at) {
+  geometry::Sim3 m;
+  m.scale = get<double>(p, at);
+  for (int k = 0; k < 9; ++k) m.rotation(k / 3, k % 3) = get<double>(p, at + 8 * (1 + k));
+  for (int k = 0; k < 3; ++k) m.translation[k] = get<double>(p, at + 8 * (10 + k));
+  return m;
+}
+
+}  // namespace
+
+nlohmann::json options_to_json(const SamplerOptions& o) {
+  nlohmann::json j;
+  j["seed"] = o.seed;
+  j["interval"] = {{"unit", o.interval.unit == IntervalUnit::kFrames ? "frames" : "seconds"},
+                   {"min", o.interval.min},
+                   {"max", o.interval.max}};
+  j["num_points"] = o.num_points;
+  j["normalization"] = o.normalization == NormalizationScope::kPerHand ? "per_hand" : "both_hands";
+  j["centre"] = o.normalize.centre == geometry::PairCentre::kCentroid ? "centroid" : "bounding_box";
+  const auto& r = o.augment_ranges;
+  j["augment"] = {{"enabled", o.augment},
+                  {"scale", {r.scale_min, r.scale_max}},
+                  {"max_rotation_deg", r.max_rotation_rad * 180.0 / std::numbers::pi},
+                  {"translation", {r.translation_max[0], r.translation_max[1], r.translation_max[2]}},
+                  {"shared", o.shared_augmentation}};
+  j["reverse_probability"] = o.reverse_probability;
+  j["duplicate_single_arm"] = o.duplicate_single_arm;
+  j["pairs_per_epoch"] = o.pairs_per_epoch;
+  return j;
+}
+
+Result<PairSet> sample_pair_set(const PairSampler& sampler, int64_t first, int64_t count) {
+  PairSet set;
+  for (int64_t e = 0; e < sampler.num_episodes(); ++e) set.episode_ids.push_back(sampler.episode(e).id());
+  set.description["sampler"] = options_to_json(sampler.options());
+  set.description["first_pair"] = first;
+  GALA_RETURN_IF_ERROR(sampler.make_batch(first, int(count), &set.pairs));
+  return set;
+}
+
+Status write_pair_file(const std::string& path, const PairSet& set) {
+  const PairBatch& b = set.pairs;
+  nlohmann::json j = {{"format", "gala-pairs"}, {"version", kPairFileVersion}, {"episodes", set.episode_ids},
+                      {"description", set.description}};
+  const std::string js = j.dump();
+  const uint64_t rec = pair_record_size(b.num_points);
+  const uint64_t records_at = kPairHeaderSize + align64(js.size());
+  std::string out(records_at + rec * uint64_t(b.size), '\0');
+  std::memcpy(out.data() + kPairHeaderSize, js.data(), js.size());
+  const size_t cloud = size_t(b.num_points) * 3;
+  for (int i = 0; i < b.size; ++i) {
+    const size_t at = records_at + rec * size_t(i);
+    const PairInfo& p = b.info[size_t(i)];
+    put<uint32_t>(&out, at, uint32_t(p.spec.episode));
+    put<int32_t>(&out, at + 4, p.spec.start_frame);
+    put<int32_t>(&out, at + 8, p.spec.goal_frame);
+    put<uint8_t>(&out, at + 12, p.spec.reversed);
+    put<uint8_t>(&out, at + 13, p.valid[0]);
+    put<uint8_t>(&out, at + 14, p.valid[1]);
+    put<uint8_t>(&out, at + 15, p.duplicated[0]);
+    put<uint8_t>(&out, at + 16, p.duplicated[1]);
+    put<uint64_t>(&out, at + 24, p.language_hash);
+    for (int s = 0; s < 2; ++s) put_sim(&out, at + 32 + 104 * s, p.normalization[s]);
+    for (int s = 0; s < 2; ++s) put_sim(&out, at + 240 + 104 * s, p.augmentation[s]);
+    std::memcpy(out.data() + at + kPairRecordHead, b.start_at(i, 0), 2 * cloud * 4);
+    std::memcpy(out.data() + at + kPairRecordHead + 2 * cloud * 4, b.goal_at(i, 0), 2 * cloud * 4);
+  }
+  std::memcpy(out.data(), kPairFileMagic, 8);
+  put<uint16_t>(&out, 8, kPairFileVersion);
+  put<uint32_t>(&out, 12, kPairHeaderSize);
+  put<uint32_t>(&out, 16, uint32_t(b.num_points));
+  put<uint32_t>(&out, 20, uint32_t(rec));
+  put<uint64_t>(&out, 24, uint64_t(b.size));
+  put<uint64_t>(&out, 32, js.size());
+  put<uint64_t>(&out, 40, xxh64(out.data() + kPairHeaderSize, out.size() - kPairHeaderSize));
+  put<uint64_t>(&out, 56, xxh64(out.data(), 56));
+  return write_file_atomic(path, out);
+}
+
+Result<PairSet> read_pair_file(const std::string& path) {
+  GALA_ASSIGN_OR_RETURN(const std::string bytes, read_file(path));
+  const auto fail = [&](const std::string& field, const std::string& what) {
+    return data_loss(what, ErrorContext{.path = path, .field = field});
+  };
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  if (bytes.size() < kPairHeaderSize) return fail("header", "file is shorter than the 64-byte header");
+  if (std::memcmp(p, kPairFileMagic, 8) != 0) return fail("header.magic", "not a gala pair file (bad magic)");
+  if (get<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
+  const uint16_t version = get<uint16_t>(p, 8);
+  if (version != kPairFileVersion)
+    return fail("header.version", "unsupported pair file version " + std::to_string(version) + " (this build reads 1)");
+  if (get<uint32_t>(p, 12) != kPairHeaderSize) return fail("header.header_size", "header size is not 64");
+  const uint32_t n = get<uint32_t>(p, 16);
+  const uint32_t rec = get<uint32_t>(p, 20);
+  const uint64_t count = get<uint64_t>(p, 24);
+  const uint64_t js = get<uint64_t>(p, 32);
+  if (n == 0 || rec != pair_record_size(int(n)))
+    return fail("header.record_size", "record size " + std::to_string(rec) + " does not match " + std::to_string(n) +
+                                          " points per cloud");
+  const uint64_t records_at = kPairHeaderSize + align64(js);
+  if (js > bytes.size() || records_at + uint64_t(rec) * count != bytes.size())
+    return fail("header.num_pairs", "file size " + std::to_string(bytes.size()) + " does not match the header");
+  if (get<uint64_t>(p, 40) != xxh64(p + kPairHeaderSize, bytes.size() - kPairHeaderSize))
+    return fail("payload_checksum", "payload checksum mismatch");
+  PairSet set;
+  nlohmann::json j = nlohmann::json::parse(bytes.substr(kPairHeaderSize, js), nullptr, false);
+  if (j.is_discarded() || !j.contains("episodes")) return fail("description", "description is not valid JSON");
+  set.episode_ids = j["episodes"].get<std::vector<std::string>>();
+  set.description = j.value("description", nlohmann::json::object());
+  PairBatch& b = set.pairs;
+  b.resize(int(count), int(n));
+  const size_t cloud = size_t(n) * 3;
+  for (uint64_t i = 0; i < count; ++i) {
+    const size_t at = records_at + size_t(rec) * i;
+    PairInfo& q = b.info[i];
+    q.spec.episode = get<uint32_t>(p, at);
+    q.spec.start_frame = get<int32_t>(p, at + 4);
+    q.spec.goal_frame = get<int32_t>(p, at + 8);
+    q.spec.reversed = get<uint8_t>(p, at + 12) != 0;
+    q.valid[0] = get<uint8_t>(p, at + 13);
+    q.valid[1] = get<uint8_t>(p, at + 14);
+    q.duplicated[0] = get<uint8_t>(p, at + 15);
+    q.duplicated[1] = get<uint8_t>(p, at + 16);
+    q.language_hash = get<uint64_t>(p, at + 24);
+    if (q.spec.episode >= int64_t(set.episode_ids.size()))
+      return fail("record.episode", "pair " + std::to_string(i) + " names episode ordinal " +
+                                        std::to_string(q.spec.episode) + " beyond the episode list");
+    for (int s = 0; s < 2; ++s) q.normalization[s] = get_sim(p, at + 32 + 104 * s);
+    for (int s = 0; s < 2; ++s) q.augmentation[s] = get_sim(p, at + 240 + 104 * s);
+    std::memcpy(b.start_at(int(i), 0), p + at + kPairRecordHead, 2 * cloud * 4);
+    std::memcpy(b.goal_at(int(i), 0), p + at + kPairRecordHead + 2 * cloud * 4, 2 * cloud * 4);
+  }
+  return set;
+}
+
+}  // namespace gala::pairs

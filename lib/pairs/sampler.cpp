@@ -1,0 +1,335 @@
+// Pair drawing and assembly: keyed permutation of candidate starts, goal draw, gather of
+// the point subset, one fused pass for normalisation and augmentation per cloud pair.
+#include "pairs/sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "core/hash.h"
+#include "core/rng.h"
+
+namespace gala::pairs {
+namespace {
+
+uint64_t mix64(uint64_t x) {
+  x ^= x >> 30;
+  x *= 0xbf58476d1ce4e5b9ull;
+  x ^= x >> 27;
+  x *= 0x94d049bb133111ebull;
+  x ^= x >> 31;
+  return x;
+}
+
+// fills out[3] with the composite map p ↦ s·R·p + t in float for the inner loop
+struct SimF {
+  float s_r[9];
+  float t[3];
+  explicit SimF(const geometry::Sim3& m) {
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) s_r[r * 3 + c] = float(m.scale * m.rotation(r, c));
+      t[r] = float(m.translation[r]);
+    }
+  }
+  void apply(float* p, int64_t n) const {
+    for (int64_t i = 0; i < n; ++i) {
+      const float x = p[3 * i], y = p[3 * i + 1], z = p[3 * i + 2];
+      p[3 * i] = s_r[0] * x + s_r[1] * y + s_r[2] * z + t[0];
+      p[3 * i + 1] = s_r[3] * x + s_r[4] * y + s_r[5] * z + t[1];
+      p[3 * i + 2] = s_r[6] * x + s_r[7] * y + s_r[8] * z + t[2];
+    }
+  }
+};
+
+// copies the subset `idx` (or all points when idx is empty) of `src` into `dst`
+void gather(const float* src, std::span<const int32_t> idx, int n, float* dst) {
+  if (idx.empty()) {
+    std::memcpy(dst, src, size_t(n) * 3 * sizeof(float));
+    return;
+  }
+  for (int i = 0; i < n; ++i) {
+    const float* p = src + size_t(idx[size_t(i)]) * 3;
+    dst[3 * i] = p[0];
+    dst[3 * i + 1] = p[1];
+    dst[3 * i + 2] = p[2];
+  }
+}
+
+// shared centroid/radius normalisation of the clouds listed in `clouds` (each n points),
+// the same rule as geometry::pair_normalization with PairCentre::kCentroid/kBoundingBox
+Result<geometry::Sim3> normalization_of(std::span<float* const> clouds, int n, const geometry::NormalizeOptions& o) {
+  double sx = 0, sy = 0, sz = 0;
+  double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                  std::numeric_limits<double>::infinity()};
+  double hi[3] = {-lo[0], -lo[1], -lo[2]};
+  bool finite = true;
+  for (float* c : clouds) {
+    for (int i = 0; i < n; ++i) {
+      const double x = c[3 * i], y = c[3 * i + 1], z = c[3 * i + 2];
+      sx += x;
+      sy += y;
+      sz += z;
+      finite &= std::isfinite(x) & std::isfinite(y) & std::isfinite(z);
+      lo[0] = std::min(lo[0], x), lo[1] = std::min(lo[1], y), lo[2] = std::min(lo[2], z);
+      hi[0] = std::max(hi[0], x), hi[1] = std::max(hi[1], y), hi[2] = std::max(hi[2], z);
+    }
+  }
+  if (!finite) return invalid_argument("a point of the pair is not finite");
+  const double count = double(clouds.size()) * n;
+  Eigen::Vector3d c;
+  if (o.centre == geometry::PairCentre::kCentroid) {
+    c = Eigen::Vector3d(sx / count, sy / count, sz / count);
+  } else {
+    c = Eigen::Vector3d(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
+  }
+  double r2 = 0;
+  for (float* cl : clouds) {
+    for (int i = 0; i < n; ++i) {
+      const double dx = cl[3 * i] - c[0], dy = cl[3 * i + 1] - c[1], dz = cl[3 * i + 2] - c[2];
+      r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
+    }
+  }
+  const double r = std::sqrt(r2);
+  geometry::Sim3 m;
+  m.scale = r < o.min_radius_m ? 1.0 : 1.0 / r;
+  m.translation = -m.scale * c;
+  return m;
+}
+
+}  // namespace
+
+void PairBatch::resize(int pairs, int points) {
+  size = pairs;
+  num_points = points;
+  start.assign(size_t(pairs) * 2 * points * 3, 0.0f);
+  goal.assign(size_t(pairs) * 2 * points * 3, 0.0f);
+  info.assign(size_t(pairs), PairInfo{});
+}
+
+uint64_t epoch_key(uint64_t seed, int64_t epoch) { return rng_key(seed, "epoch", epoch, -1, Purpose::kShuffle); }
+
+uint64_t permute_index(uint64_t i, uint64_t n, uint64_t key) {
+  if (n <= 1) return 0;
+  int bits = 2;
+  while ((uint64_t(1) << bits) < n) ++bits;
+  if (bits % 2) ++bits;
+  const int half = bits / 2;
+  const uint64_t mask = (uint64_t(1) << half) - 1;
+  uint64_t x = i;
+  do {
+    uint64_t l = x >> half, r = x & mask;
+    for (uint64_t round = 0; round < 4; ++round) {
+      const uint64_t f = mix64(r ^ mix64(key + round)) & mask;
+      const uint64_t nl = r;
+      r = l ^ f;
+      l = nl;
+    }
+    x = (l << half) | r;
+  } while (x >= n);
+  return x;
+}
+
+Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const SamplerOptions& o) {
+  const auto bad = [](const std::string& key, const std::string& what) {
+    return invalid_argument(what, ErrorContext{.field = key});
+  };
+  if (!(o.interval.min >= 0) || !(o.interval.max >= o.interval.min) || o.interval.max <= 0)
+    return bad("interval", "interval range must satisfy 0 <= min <= max and max > 0");
+  if (o.num_points < 0) return bad("num_points", "num_points must be >= 0");
+  if (!(o.reverse_probability >= 0 && o.reverse_probability <= 1))
+    return bad("reverse_probability", "reverse_probability must be in [0, 1]");
+  if (o.augment && !(o.augment_ranges.scale_min > 0 && o.augment_ranges.scale_max >= o.augment_ranges.scale_min))
+    return bad("augment.scale", "augmentation scale range must satisfy 0 < min <= max");
+  if (o.pairs_per_epoch < 0) return bad("pairs_per_epoch", "pairs_per_epoch must be >= 0");
+
+  auto st = std::make_shared<State>();
+  st->options = o;
+  for (int64_t e = 0; e < dataset.num_episodes(); ++e) {
+    GALA_ASSIGN_OR_RETURN(auto view, dataset.episode(e));
+    if (st->stored_points == 0) st->stored_points = view.num_points();
+    if (view.num_points() != st->stored_points) {
+      return invalid_argument("episode has " + std::to_string(view.num_points()) + " points per cloud, others " +
+                                  std::to_string(st->stored_points),
+                              ErrorContext{.episode = view.id(), .field = "num_points"});
+    }
+    EpisodeInfo info;
+    bool ever[2] = {false, false};
+    for (int f = 0; f < view.num_frames(); ++f)
+      for (int s = 0; s < 2; ++s) ever[s] |= view.valid(f, s);
+    if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? 0 : 1;
+    const std::string lang = view.header().value("language", std::string());
+    st->language_hash.push_back(lang.empty() ? 0 : xxh64(lang));
+    st->episodes.push_back(std::move(view));
+    st->info.push_back(info);
+  }
+  if (o.num_points > st->stored_points)
+    return bad("num_points", "num_points " + std::to_string(o.num_points) + " exceeds the stored " +
+                                 std::to_string(st->stored_points) + " points per cloud");
+  st->out_points = o.num_points > 0 ? o.num_points : st->stored_points;
+
+  PairSampler sampler;
+  sampler.s_ = st;
+  std::vector<int> goals;
+  for (size_t e = 0; e < st->episodes.size(); ++e) {
+    for (int f = 0; f < st->episodes[e].num_frames(); ++f) {
+      sampler.goals_of(int64_t(e), f, &goals);
+      if (!goals.empty()) st->candidates.push_back((uint64_t(e) << 32) | uint32_t(f));
+    }
+  }
+  if (st->candidates.empty())
+    return invalid_argument("no start frame has a goal in the interval range with a valid hand at both ends",
+                            ErrorContext{.path = dataset.root(), .field = "interval"});
+  st->pairs_per_epoch = o.pairs_per_epoch > 0 ? o.pairs_per_epoch : int64_t(st->candidates.size());
+  return sampler;
+}
+
+void PairSampler::goals_of(int64_t episode, int start, std::vector<int>* out) const {
+  out->clear();
+  const auto& ep = s_->episodes[size_t(episode)];
+  const auto& o = s_->options;
+  const int single = s_->info[size_t(episode)].single_arm_side;
+  const auto usable = [&](int g) {
+    if (single >= 0) return ep.valid(start, single) && ep.valid(g, single);
+    return (ep.valid(start, 0) && ep.valid(g, 0)) || (ep.valid(start, 1) && ep.valid(g, 1));
+  };
+  const int T = ep.num_frames();
+  if (o.interval.unit == IntervalUnit::kFrames) {
+    const int lo = std::max(start + 1, start + int(std::ceil(o.interval.min)));
+    const int hi = std::min(T - 1, start + int(std::floor(o.interval.max)));
+    for (int g = lo; g <= hi; ++g)
+      if (usable(g)) out->push_back(g);
+  } else {
+    const auto t = ep.timestamps_s();
+    for (int g = start + 1; g < T; ++g) {
+      const double dt = t[size_t(g)] - t[size_t(start)];
+      if (dt > o.interval.max) break;
+      if (dt >= o.interval.min && usable(g)) out->push_back(g);
+    }
+  }
+}
+
+PairSpec PairSampler::draw(int64_t epoch, int64_t index) const {
+  const uint64_t key = epoch_key(s_->options.seed, epoch);
+  const uint64_t n = s_->candidates.size();
+  const uint64_t round = uint64_t(index) / n;
+  const uint64_t cand = s_->candidates[permute_index(uint64_t(index) % n, n, mix64(key + round))];
+  PairSpec spec;
+  spec.episode = int64_t(cand >> 32);
+  spec.start_frame = int32_t(cand & 0xffffffffu);
+  thread_local std::vector<int> goals;
+  goals_of(spec.episode, spec.start_frame, &goals);
+  Rng rng(key, "", index, -1, Purpose::kPairInterval);
+  spec.goal_frame = goals[rng.below(goals.size())];
+  if (s_->options.reverse_probability > 0) spec.reversed = rng.uniform() < s_->options.reverse_probability;
+  return spec;
+}
+
+Status PairSampler::fill(int64_t global_index, PairBatch* batch, int slot) const {
+  const int64_t epoch = global_index / s_->pairs_per_epoch;
+  const int64_t index = global_index % s_->pairs_per_epoch;
+  return fill_spec(draw(epoch, index), s_->options.augment, index, epoch, batch, slot);
+}
+
+Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_index, int64_t epoch,
+                              PairBatch* batch, int slot) const {
+  const auto& o = s_->options;
+  const auto& ep = s_->episodes[size_t(spec.episode)];
+  const int n = s_->out_points;
+  const uint64_t key = epoch_key(o.seed, epoch);
+  PairInfo& info = batch->info[size_t(slot)];
+  info = PairInfo{};
+  info.spec = spec;
+  info.language_hash = s_->language_hash[size_t(spec.episode)];
+  const int s_frame = spec.reversed ? spec.goal_frame : spec.start_frame;
+  const int g_frame = spec.reversed ? spec.start_frame : spec.goal_frame;
+
+  // point subset: a partial Fisher–Yates shuffle, one per pair
+  thread_local std::vector<int32_t> idx;
+  std::span<const int32_t> subset;
+  if (n < s_->stored_points) {
+    idx.resize(size_t(s_->stored_points));
+    for (int i = 0; i < s_->stored_points; ++i) idx[size_t(i)] = i;
+    Rng rng(key, "", key_index, -1, Purpose::kAugment);
+    for (int i = 0; i < n; ++i) std::swap(idx[size_t(i)], idx[size_t(i) + rng.below(uint64_t(s_->stored_points - i))]);
+    subset = std::span<const int32_t>(idx.data(), size_t(n));
+  }
+
+  const int single = s_->info[size_t(spec.episode)].single_arm_side;
+  int source[2] = {0, 1};
+  for (int side = 0; side < 2; ++side) {
+    if (single >= 0) {
+      source[side] = single;
+      info.duplicated[side] = side != single;
+    }
+    info.valid[side] = ep.valid(s_frame, source[side]) && ep.valid(g_frame, source[side]);
+    float* sp = batch->start_at(slot, side);
+    float* gp = batch->goal_at(slot, side);
+    if (!info.valid[side]) {
+      std::memset(sp, 0, size_t(n) * 3 * sizeof(float));
+      std::memset(gp, 0, size_t(n) * 3 * sizeof(float));
+      continue;
+    }
+    if (info.duplicated[side]) continue;  // copied from the source branch below
+    gather(ep.points(s_frame, side).data(), subset, n, sp);
+    gather(ep.points(g_frame, side).data(), subset, n, gp);
+  }
+
+  // normalisation: per hand, or one over every valid real branch
+  const ErrorContext where{.episode = ep.id(), .frame = s_frame, .field = "points"};
+  if (o.normalization == NormalizationScope::kBothHands) {
+    float* clouds[4];
+    int count = 0;
+    for (int side = 0; side < 2; ++side) {
+      if (info.valid[side] && !info.duplicated[side]) {
+        // earlier frame first, so that a reversed pair sums in the same order
+        clouds[count++] = spec.reversed ? batch->goal_at(slot, side) : batch->start_at(slot, side);
+        clouds[count++] = spec.reversed ? batch->start_at(slot, side) : batch->goal_at(slot, side);
+      }
+    }
+    if (count > 0) {
+      auto m = normalization_of(std::span<float* const>(clouds, size_t(count)), n, o.normalize);
+      if (!m.is_ok()) return Status(m.status()).with(where);
+      for (int side = 0; side < 2; ++side) info.normalization[side] = *m;
+    }
+  } else {
+    for (int side = 0; side < 2; ++side) {
+      if (!info.valid[side] || info.duplicated[side]) continue;
+      float* clouds[2] = {batch->start_at(slot, side), batch->goal_at(slot, side)};
+      if (spec.reversed) std::swap(clouds[0], clouds[1]);
+      auto m = normalization_of(std::span<float* const>(clouds, 2), n, o.normalize);
+      if (!m.is_ok()) return Status(m.status()).with(where);
+      info.normalization[side] = *m;
+    }
+  }
+
+  // augmentation A(P) = aRP + t, one per hand (or shared), the same for both ends
+  for (int side = 0; side < 2; ++side) {
+    if (!info.valid[side] || info.duplicated[side]) continue;
+    if (augment) {
+      const int key_side = o.shared_augmentation ? -1 : side;
+      Rng rng(key, "", key_index, key_side, Purpose::kAugment);
+      info.augmentation[side] = geometry::sample_augmentation(o.augment_ranges, rng);
+    }
+    const SimF total(info.total(side));
+    total.apply(batch->start_at(slot, side), n);
+    total.apply(batch->goal_at(slot, side), n);
+  }
+  for (int side = 0; side < 2; ++side) {
+    if (!info.duplicated[side] || !info.valid[side]) continue;
+    const int src = source[side];
+    std::memcpy(batch->start_at(slot, side), batch->start_at(slot, src), size_t(n) * 3 * sizeof(float));
+    std::memcpy(batch->goal_at(slot, side), batch->goal_at(slot, src), size_t(n) * 3 * sizeof(float));
+    info.normalization[side] = info.normalization[src];
+    info.augmentation[side] = info.augmentation[src];
+  }
+  return Status::ok();
+}
+
+Status PairSampler::make_batch(int64_t first, int count, PairBatch* out) const {
+  if (out->size != count || out->num_points != s_->out_points) out->resize(count, s_->out_points);
+  for (int i = 0; i < count; ++i) GALA_RETURN_IF_ERROR(fill(first + i, out, i));
+  return Status::ok();
+}
+
+}  // namespace gala::pairs

@@ -1,0 +1,155 @@
+// Start–goal pair sampling over a shard::Dataset (paper Sec. III-A-2/3): interval draw,
+// shared-centre/scale normalisation, pair-consistent Sim(3) augmentation, optional
+// reversal and single-arm duplication, deterministic from (seed, epoch, index).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "geometry/normalize.h"
+#include "geometry/transform.h"
+#include "shard/reader.h"
+
+namespace gala::pairs {
+
+/// Unit of the start–goal interval range.
+enum class IntervalUnit { kFrames, kSeconds };
+
+/// Goal g of start s is drawn uniformly among frames with min <= g − s <= max (frames),
+/// or min <= t_g − t_s <= max (seconds, from the episode timestamps), g > s.
+struct IntervalRange {
+  IntervalUnit unit = IntervalUnit::kFrames;
+  double min = 1;
+  double max = 15;
+};
+
+/// Which clouds share one normalisation (centre and scale).
+enum class NormalizationScope {
+  /// start and goal of one hand (default): each hand's clouds live in their own wrist
+  /// frame, so a centre shared with the other hand has no geometric meaning
+  kPerHand,
+  /// all four clouds of the pair (keeps the two hands' relative scale)
+  kBothHands,
+};
+
+struct SamplerOptions {
+  uint64_t seed = 1;
+  IntervalRange interval;
+  /// Points per cloud handed out; 0 = every stored point. Fewer points are a random
+  /// subset (the same indices for start and goal and both sides, so temporal point
+  /// correspondence survives), drawn per pair.
+  int num_points = 0;
+  NormalizationScope normalization = NormalizationScope::kPerHand;
+  geometry::NormalizeOptions normalize;
+  bool augment = true;
+  geometry::AugmentRanges augment_ranges;
+  /// One augmentation for both hands instead of one per hand.
+  bool shared_augmentation = false;
+  /// Probability of swapping start and goal (recorded in PairInfo::reversed).
+  double reverse_probability = 0;
+  /// Single-arm episodes (one side never valid) feed the valid side to both branches.
+  bool duplicate_single_arm = true;
+  /// Pairs per epoch; 0 = one per candidate start frame.
+  int64_t pairs_per_epoch = 0;
+};
+
+/// Which frames of which episode make a pair (before normalisation).
+struct PairSpec {
+  int64_t episode = 0;    ///< dataset ordinal
+  int32_t start_frame = 0;
+  int32_t goal_frame = 0;
+  bool reversed = false;  ///< the emitted start is goal_frame's cloud and vice versa
+};
+
+/// What was done to one pair; per side 0 left, 1 right.
+struct PairInfo {
+  PairSpec spec;
+  /// 1 when this branch carries a cloud (valid at both ends, or duplicated).
+  uint8_t valid[2] = {0, 0};
+  /// 1 when this branch is a copy of the other side's cloud (single-arm episode).
+  uint8_t duplicated[2] = {0, 0};
+  /// N: stored common-frame metres → normalised units (shared by start and goal).
+  geometry::Sim3 normalization[2];
+  /// A = (a, R, t) applied after N to both ends; identity when augmentation is off.
+  geometry::Sim3 augmentation[2];
+  uint64_t language_hash = 0;  ///< XXH64 of the episode's instruction (0 when empty)
+  /// The full map from stored points to emitted points: A ∘ N.
+  geometry::Sim3 total(int side) const { return augmentation[side] * normalization[side]; }
+};
+
+/// A batch of pairs. Layout of start/goal: [pair][side][point][xyz] float32, the emitted
+/// (normalised, augmented) coordinates; branches with valid = 0 are all zero.
+struct PairBatch {
+  int size = 0;
+  int num_points = 0;
+  std::vector<float> start;
+  std::vector<float> goal;
+  std::vector<PairInfo> info;
+
+  void resize(int pairs, int points);
+  float* start_at(int pair, int side) { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
+  float* goal_at(int pair, int side) { return goal.data() + (size_t(pair) * 2 + side) * num_points * 3; }
+  const float* start_at(int pair, int side) const { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
+  const float* goal_at(int pair, int side) const { return goal.data() + (size_t(pair) * 2 + side) * num_points * 3; }
+};
+
+/// Draws and assembles pairs. Immutable after create(); every method is thread-safe.
+/// Global pair index k belongs to epoch k / pairs_per_epoch(), index k % pairs_per_epoch().
+class PairSampler {
+ public:
+  /// Opens every episode of `dataset` and lists candidate start frames (a start with at
+  /// least one goal in range where some branch is valid at both ends). Errors:
+  /// invalid_argument for a bad option (naming it) or a dataset without any candidate.
+  static Result<PairSampler> create(const shard::Dataset& dataset, const SamplerOptions& options);
+
+  const SamplerOptions& options() const { return s_->options; }
+  int64_t pairs_per_epoch() const { return s_->pairs_per_epoch; }
+  int64_t num_candidates() const { return int64_t(s_->candidates.size()); }
+  /// Points per emitted cloud.
+  int num_points() const { return s_->out_points; }
+  int64_t num_episodes() const { return int64_t(s_->episodes.size()); }
+  const shard::EpisodeView& episode(int64_t i) const { return s_->episodes[size_t(i)]; }
+
+  /// The frames of pair (epoch, index): a candidate from a keyed permutation of the
+  /// epoch, a goal from Rng(epoch key, "", index, −1, kPairInterval), then the reversal.
+  PairSpec draw(int64_t epoch, int64_t index) const;
+  /// Assembles global pair `global_index` into slot `slot` of `batch` (already sized).
+  Status fill(int64_t global_index, PairBatch* batch, int slot) const;
+  /// Assembles the given frames (no draw): `augment` false gives the normalised pair
+  /// only, as gala-encode uses; the point subset and augmentation are keyed by `key_index`.
+  Status fill_spec(const PairSpec& spec, bool augment, int64_t key_index, int64_t epoch, PairBatch* batch,
+                   int slot) const;
+  /// Pairs [first, first + count) of the global stream as one batch.
+  Status make_batch(int64_t first, int count, PairBatch* out) const;
+
+  /// Goal frames in range of `start` in `episode` where some branch is valid at both ends.
+  void goals_of(int64_t episode, int start, std::vector<int>* out) const;
+
+ private:
+  struct EpisodeInfo {
+    int single_arm_side = -1;  ///< the only side ever valid, or −1
+  };
+  struct State {
+    SamplerOptions options;
+    std::vector<shard::EpisodeView> episodes;
+    std::vector<EpisodeInfo> info;
+    std::vector<uint64_t> language_hash;
+    std::vector<uint64_t> candidates;  ///< (episode << 32) | start frame
+    int64_t pairs_per_epoch = 0;
+    int stored_points = 0;
+    int out_points = 0;
+  };
+  std::shared_ptr<const State> s_;
+};
+
+/// The 64-bit key of epoch `epoch`'s streams.
+uint64_t epoch_key(uint64_t seed, int64_t epoch);
+
+/// A bijection of [0, n) keyed by `key` (a 4-round Feistel network with cycle walking).
+uint64_t permute_index(uint64_t i, uint64_t n, uint64_t key);
+
+}  // namespace gala::pairs
