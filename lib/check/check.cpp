@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -311,19 +312,21 @@ struct EpisodeChecker {
   }
 
   void check_cloud(std::span<const float> pts, int n, double bound, int f, int side) {
-    // one pass: finiteness, centroid and largest radius
-    double cx = 0, cy = 0, cz = 0;
-    float r2max = 0;
-    bool finite = true;
+    // one pass: finiteness, centroid and largest radius (float lanes, vectorisable:
+    // a NaN or Inf anywhere makes some r² fail `r² <= FLT_MAX`)
+    float cx = 0, cy = 0, cz = 0, r2max = 0;
+    int bad = 0;
+    const float* p = pts.data();
     for (int i = 0; i < n; ++i) {
-      const float x = pts[3 * size_t(i)], y = pts[3 * size_t(i) + 1], z = pts[3 * size_t(i) + 2];
+      const float x = p[3 * i], y = p[3 * i + 1], z = p[3 * i + 2];
       const float r2 = x * x + y * y + z * z;
-      finite &= std::isfinite(r2);
-      r2max = std::max(r2max, r2);
+      bad |= !(r2 <= std::numeric_limits<float>::max());
+      r2max = r2 > r2max ? r2 : r2max;
       cx += x;
       cy += y;
       cz += z;
     }
+    const bool finite = bad == 0;
     if (!finite) {
       add("nan", "cloud holds NaN or Inf", f, side, "points");
       return;
@@ -332,7 +335,7 @@ struct EpisodeChecker {
     if (rmax > bound)
       add("bounds", fmt::format("a point lies {:.3f} m from the wrist (bound {:.2f} m for {})", rmax, bound, e.embodiment_kind()),
           f, side, "points");
-    const double c = std::sqrt(cx * cx + cy * cy + cz * cz) / n;
+    const double c = std::sqrt(double(cx) * cx + double(cy) * cy + double(cz) * cz) / n;
     if (c > o.bounds.centroid_fraction * bound)
       add("centred", fmt::format("cloud centroid is {:.3f} m from the wrist: not in the wrist frame?", c), f, side, "points");
   }

@@ -230,14 +230,29 @@ Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector
     CloudExtents x;
     x.valid_clouds = 1;
     const float* p = points.data() + c * size_t(num_points) * 3;
-    x.min = x.max = {p[0], p[1], p[2]};
+    // per-axis extents over 4-point chunks: lane k of the 12 accumulators sees axis k % 3
+    float lo[12], hi[12];
+    for (int k = 0; k < 12; ++k) lo[k] = hi[k] = p[k % 3];
+    const int chunks = num_points / 4;
+    for (int i = 0; i < chunks; ++i)
+      for (int k = 0; k < 12; ++k) {
+        const float v = p[12 * i + k];
+        lo[k] = v < lo[k] ? v : lo[k];
+        hi[k] = v > hi[k] ? v : hi[k];
+      }
+    for (int i = 4 * chunks; i < num_points; ++i)
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], p[3 * i + k]);
+        hi[k] = std::max(hi[k], p[3 * i + k]);
+      }
+    for (int k = 0; k < 3; ++k) {
+      x.min[k] = std::min({lo[k], lo[k + 3], lo[k + 6], lo[k + 9]});
+      x.max[k] = std::max({hi[k], hi[k + 3], hi[k + 6], hi[k + 9]});
+    }
     float r2 = 0;
     for (int i = 0; i < num_points; ++i) {
-      for (int k = 0; k < 3; ++k) {
-        x.min[k] = std::min(x.min[k], p[3 * i + k]);
-        x.max[k] = std::max(x.max[k], p[3 * i + k]);
-      }
-      r2 = std::max(r2, p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]);
+      const float d = p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2];
+      r2 = d > r2 ? d : r2;
     }
     x.max_radius_m = std::sqrt(r2);
     s.clouds.merge(x);
