@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "human/egodex.h"
+#include "human/hand_cloud.h"
 #include "human/mano_lbs.h"
 #include "human/units.h"
 #include "test_util.h"
@@ -181,6 +182,39 @@ TEST(ManoFit, MissingLowConfidenceNaNAndNoisyFrames) {
   for (int i : {0, 1, 2, 4, 6, 8, 10, 11}) EXPECT_TRUE(fit.frames[size_t(i)].valid) << i;
   EXPECT_EQ(fit.num_valid, 8);
   EXPECT_EQ(fit_status_name(FitStatus::kHighResidual), "high-residual");
+}
+
+// the EgoDex converter's path: keypoints → fit → clouds, compared with the true clouds
+TEST(ManoFit, FittedCloudsMatchTrueClouds) {
+  const ManoModel& m = right_model();
+  std::vector<ManoParams> truth;
+  const std::vector<HandObservation> obs = sequence(m, 16, &truth);
+  const SequenceFit fit = value_or_throw(ManoFitter(m).fit_sequence(obs));
+  std::vector<ManoParams> fitted;
+  std::vector<uint8_t> valid;
+  for (const FrameFit& f : fit.frames) {
+    fitted.push_back(f.params);
+    valid.push_back(f.valid);
+  }
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(m, 9, "egodex-ep"));
+  const HandSequence a = value_or_throw(compute_hand_sequence(s, fitted, valid));
+  const HandSequence b = value_or_throw(compute_hand_sequence(s, truth));
+  double worst_mean = 0;
+  for (int t = 0; t < 16; ++t) {
+    ASSERT_TRUE(a.valid[size_t(t)]);
+    double mean = 0;
+    for (int i = 0; i < 1024; ++i) {
+      const size_t o = (size_t(t) * 1024 + size_t(i)) * 3;
+      mean += std::sqrt(std::pow(a.points[o] - b.points[o], 2) + std::pow(a.points[o + 1] - b.points[o + 1], 2) +
+                        std::pow(a.points[o + 2] - b.points[o + 2], 2)) / 1024;
+    }
+    worst_mean = std::max(worst_mean, mean);
+    // the wrist pose agrees to a few millimetres
+    EXPECT_NEAR(a.T_camera_wrist[size_t(t) * 16 + 3], b.T_camera_wrist[size_t(t) * 16 + 3], 3e-3);
+  }
+  // surface points follow the keypoints; twist about the bones and the shape are only
+  // partly determined by keypoints, so the mean point distance is ~1 mm, not zero
+  EXPECT_LT(worst_mean, 2.5e-3);
 }
 
 TEST(EgoDex, JointNamesAndObservation) {
