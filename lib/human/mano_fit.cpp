@@ -151,8 +151,10 @@ struct Solver {
     if (Jp) Jp->setZero();
     for (int j = 1; j < kNumJoints; ++j) {
       const Eigen::Vector3d w = axis_angle_from_rotation(x.R[j]);
-      rp->segment<3>(3 * (j - 1)) = sp * w;
-      c += sp * sp * w.squaredNorm();
+      const Eigen::Vector3d d =
+          opt.prior_toward_hands_mean ? Eigen::Vector3d(w - m.arrays().hands_mean.segment<3>(3 * (j - 1))) : w;
+      rp->segment<3>(3 * (j - 1)) = sp * d;
+      c += sp * sp * d.squaredNorm();
       if (Jp) Jp->block<3, 3>(3 * (j - 1), 3 * (j - 1)) = sp * so3_right_jacobian_inverse(w);
     }
     return c;

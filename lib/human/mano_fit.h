@@ -32,7 +32,8 @@ std::string_view fit_status_name(FitStatus s);
 
 struct FitOptions {
   int max_iterations = 30;           ///< LM iterations per frame
-  double pose_prior_weight = 5e-4;   ///< metres of residual per radian of articulation (toward the flat hand)
+  double pose_prior_weight = 5e-4;   ///< metres of residual per radian of articulation
+  bool prior_toward_hands_mean = false;  ///< pose prior centre: false the flat hand, true the model's hands_mean
   double shape_prior_weight = 2e-4;  ///< metres of residual per unit beta
   bool fit_shape = true;             ///< fit betas per episode (else betas = 0)
   int shape_frames = 12;             ///< frames (evenly spread) used to fit the shape

@@ -141,6 +141,9 @@ TEST(ManoFit, ColdStartRecoversStrongPoses) {
         o.keypoints = mano_keypoints(*m, p);
         const FrameFit f = ManoFitter(*m).fit_frame(o, p.betas, nullptr);
         EXPECT_LT(f.max_error_mm, 2.0) << side_name(m->side()) << " flex " << flex << " phase " << phase;
+        FitOptions opt;
+        opt.prior_toward_hands_mean = true;
+        EXPECT_LT(ManoFitter(*m, opt).fit_frame(o, p.betas, nullptr).max_error_mm, 2.0);
       }
     }
   }
