@@ -260,6 +260,15 @@ Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector
   return Status::ok();
 }
 
+Status DatasetStats::check_names(const std::string& embodiment, const std::vector<std::string>& state_names,
+                                 const std::vector<std::string>& action_names) const {
+  auto it = by_embodiment_.find(embodiment);
+  if (it == by_embodiment_.end()) return Status::ok();
+  VectorStats state = it->second.state, action = it->second.action;  // small: names and dims
+  GALA_RETURN_IF_ERROR(merge_names(embodiment, "state_names", &state, state_names));
+  return merge_names(embodiment, "action_names", &action, action_names);
+}
+
 Status DatasetStats::merge(const DatasetStats& other) {
   for (const auto& [name, o] : other.by_embodiment_) {
     EmbodimentStats& s = by_embodiment_[name];

@@ -87,6 +87,10 @@ class DatasetStats {
                     const std::vector<std::string>& action_names, int frames, int num_points,
                     std::span<const uint8_t> valid, std::span<const float> points, std::span<const float> state,
                     std::span<const float> action);
+  /// Ok when an episode of `embodiment` with these names can be added (its names match
+  /// those recorded, or the embodiment is new); the error says which entry differs.
+  Status check_names(const std::string& embodiment, const std::vector<std::string>& state_names,
+                     const std::vector<std::string>& action_names) const;
   /// Merges another partial result (e.g. of another --part job). Same name rules.
   Status merge(const DatasetStats& other);
 

@@ -216,6 +216,11 @@ Result<DatasetWriter> DatasetWriter::create(const std::string& dir, const Datase
 }
 
 Status DatasetWriter::add(const Episode& e) {
+  // everything that can reject the episode runs before its first byte is written, so a
+  // rejected episode leaves shards and manifest consistent
+  GALA_RETURN_IF_ERROR(e.check_shapes());
+  if (Status s = manifest_.statistics.check_names(e.embodiment, e.state_names, e.action_names); !s.is_ok())
+    return s.with_episode(e.id);
   const uint64_t estimate = estimated_episode_bytes(e, options_.shard);
   if (current_ && current_->episodes() > 0 && current_->bytes_written() + estimate > options_.shard.max_shard_bytes)
     GALA_RETURN_IF_ERROR(close_shard());

@@ -214,3 +214,33 @@ TEST_F(RoundTripTest, TruncatedShardNamesTheTrailer) {
 
 }  // namespace
 }  // namespace gala::shard
+
+namespace gala::shard {
+namespace {
+
+TEST(DatasetWriterTest, RejectedEpisodeLeavesShardsAndManifestConsistent) {
+  const auto dir = std::filesystem::temp_directory_path() / ("gala_reject_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  auto w = DatasetWriter::create(dir.string());
+  ASSERT_TRUE(w.is_ok());
+  ASSERT_TRUE(w->add(synthetic_gripper_episode("g0")).is_ok());
+  Episode renamed = synthetic_gripper_episode("g1");
+  renamed.state_names[7] = "gripper_width";  // same embodiment, other names: rejected
+  const Status s = w->add(renamed);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_EQ(s.where().episode, "g1");
+  EXPECT_NE(s.message().find("entry 7 is 'gripper_position' in one and 'gripper_width' in another"), std::string::npos)
+      << s.message();
+  ASSERT_TRUE(w->add(synthetic_gripper_episode("g2")).is_ok());
+  auto m = w->finish();
+  ASSERT_TRUE(m.is_ok());
+  auto d = Dataset::open(dir.string());
+  ASSERT_TRUE(d.is_ok());
+  EXPECT_EQ(d->num_episodes(), 2);  // g0 and g2; nothing of g1
+  EXPECT_EQ(m->episodes.size(), 2u);
+  EXPECT_EQ(m->statistics.by_embodiment().at("synthetic_gripper").episodes, 2u);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gala::shard
