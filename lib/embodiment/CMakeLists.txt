@@ -1,12 +1,6 @@
 # gala::embodiment: embodiment specs, URDF/MJCF kinematics, link-surface clouds.
 # CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp.
-find_package(urdfdom REQUIRED)
-find_package(console_bridge REQUIRED)
-find_package(assimp REQUIRED)
-find_package(mujoco REQUIRED)
-find_package(yaml-cpp REQUIRED)
-find_package(CGAL 5.5 REQUIRED)
-find_package(embree 3 REQUIRED)
+# its dependencies are found in cmake/GalaDependencies.cmake (shared with downstream users)
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp

@@ -1,5 +1,5 @@
 # gala::human: MANO model and skinning, model file, keypoint fitting, hand frames and clouds.
-find_package(HDF5 REQUIRED COMPONENTS CXX)
+# HDF5 is found in cmake/GalaDependencies.cmake (shared with downstream users)
 gala_add_module(human
   SOURCES mano_model.cpp mano_pose.cpp mano_lbs.cpp mano_io.cpp mano_synthetic.cpp hand_frame.cpp
           hand_cloud.cpp mano_fit.cpp units.cpp egodex.cpp

@@ -15,7 +15,6 @@ nlohmann::json describe_dataset(const Dataset& d) {
   j["has_manifest"] = d.manifest().has_value();
   uint64_t bytes = 0, frames = 0;
   auto& shards = j["shards"] = nlohmann::json::array();
-  std::map<std::string, std::pair<uint64_t, uint64_t>> by_embodiment, by_dataset;
   for (int s = 0; s < d.num_shards(); ++s) {
     const auto& r = d.shard(s);
     const uint64_t size = r.trailer().file_size;
@@ -27,26 +26,16 @@ nlohmann::json describe_dataset(const Dataset& d) {
                       {"frames", r.trailer().total_frames},
                       {"compressed", (r.file_header().flags & 1u) != 0}});
   }
+  j["by_embodiment"] = nlohmann::json::object();
+  j["by_dataset"] = nlohmann::json::object();
   if (d.manifest()) {
-    for (const auto& e : d.manifest()->episodes) {
-      auto& a = by_embodiment[e.embodiment];
-      ++a.first;
-      a.second += e.frames;
-      auto& b = by_dataset[e.dataset];
-      ++b.first;
-      b.second += e.frames;
-    }
-    j["statistics"] = d.manifest()->statistics.to_json();
+    const auto m = d.manifest()->to_json();
+    j["by_embodiment"] = m["counts"]["by_embodiment"];
+    j["by_dataset"] = m["counts"]["by_dataset"];
+    j["statistics"] = m["statistics"];
     j["tool_version"] = d.manifest()->tool_version;
     j["created_by"] = d.manifest()->created_by;
   }
-  auto counts = [](const auto& m) {
-    nlohmann::json out = nlohmann::json::object();
-    for (const auto& [k, v] : m) out[k] = {{"episodes", v.first}, {"frames", v.second}};
-    return out;
-  };
-  j["by_embodiment"] = counts(by_embodiment);
-  j["by_dataset"] = counts(by_dataset);
   j["episodes"] = d.num_episodes();
   j["frames"] = frames;
   j["bytes"] = bytes;
