@@ -3,6 +3,7 @@
 
 #include <zstd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -314,7 +315,17 @@ Result<EpisodeView> ShardReader::episode(int i) const {
 Result<Dataset> Dataset::open(const std::string& path, const ReadOptions& options) {
   std::error_code ec;
   std::string manifest_path = path;
-  if (fs::is_directory(path, ec)) manifest_path = (fs::path(path) / kManifestFileName).string();
+  if (fs::is_directory(path, ec)) {
+    manifest_path = (fs::path(path) / kManifestFileName).string();
+    if (!fs::exists(manifest_path, ec)) {  // e.g. a batch still running: its shards, in name order
+      std::vector<std::string> shards;
+      for (const auto& e : fs::directory_iterator(path, ec))
+        if (e.path().extension() == ".gshard") shards.push_back(e.path().string());
+      if (shards.empty()) return not_found("folder holds neither manifest.json nor .gshard files", {.path = path});
+      std::sort(shards.begin(), shards.end());
+      return open_shards(shards, options);
+    }
+  }
   if (fs::path(manifest_path).extension() == ".gshard") return open_shards({manifest_path}, options);
   GALA_ASSIGN_OR_RETURN(Manifest m, Manifest::load(manifest_path));
   const fs::path root = fs::path(manifest_path).parent_path();

@@ -121,7 +121,8 @@ class ShardReader {
 /// A dataset: the shards of a manifest, or a plain list of shards.
 class Dataset {
  public:
-  /// `path` is a manifest file, a folder holding manifest.json, or one .gshard file.
+  /// `path` is a manifest file, a folder holding manifest.json (or, without one, the
+  /// folder's .gshard files in name order), or one .gshard file.
   static Result<Dataset> open(const std::string& path, const ReadOptions& options = {});
   static Result<Dataset> open_shards(const std::vector<std::string>& paths, const ReadOptions& options = {});
 

@@ -244,3 +244,31 @@ TEST(DatasetWriterTest, RejectedEpisodeLeavesShardsAndManifestConsistent) {
 
 }  // namespace
 }  // namespace gala::shard
+
+namespace gala::shard {
+namespace {
+
+TEST(DatasetOpenTest, FolderWithoutManifestOpensItsShardsInNameOrder) {
+  const auto dir = std::filesystem::temp_directory_path() / ("gala_nomanifest_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (const char* name : {"b", "a"}) {
+    auto w = ShardWriter::create((dir / (std::string(name) + ".gshard")).string());
+    ASSERT_TRUE(w->add(synthetic_gripper_episode(std::string("ep-") + name, {.num_frames = 3})).is_ok());
+    ASSERT_TRUE(w->finish().is_ok());
+  }
+  auto d = Dataset::open(dir.string());
+  ASSERT_TRUE(d.is_ok()) << d.status().to_string();
+  EXPECT_FALSE(d->manifest().has_value());
+  ASSERT_EQ(d->num_episodes(), 2);
+  EXPECT_EQ(d->episode(0)->id(), "ep-a");
+  std::filesystem::remove_all(dir / "a.gshard");
+  std::filesystem::remove_all(dir / "b.gshard");
+  auto empty = Dataset::open(dir.string());
+  ASSERT_FALSE(empty.is_ok());
+  EXPECT_NE(empty.status().message().find("neither manifest.json nor .gshard"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gala::shard
