@@ -1,0 +1,45 @@
+// Video files to per-frame JPEG bytes for camera streams in shards (OpenCV with its
+// FFMPEG backend): decode, resize keeping the aspect ratio, encode.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "shard/episode.h"
+
+namespace gala::io {
+
+struct VideoJpegOptions {
+  int width = 0;           ///< stored width in pixels (height keeps the aspect ratio); 0 = source size
+  int jpeg_quality = 90;   ///< JPEG quality, 1–100
+  int64_t max_frames = -1; ///< stop after this many frames (< 0: every frame)
+};
+
+/// The frames of one video as JPEG images.
+struct VideoJpeg {
+  int source_width = 0, source_height = 0;  ///< decoded frame size, pixels
+  int width = 0, height = 0;                ///< stored (resized) size, pixels
+  double fps = 0;                           ///< container frame rate, Hz (0 when unknown)
+  std::vector<std::string> jpeg;            ///< one JPEG per decoded frame, in order
+};
+
+/// Decodes `path` frame by frame, resizes each frame to options.width (area
+/// interpolation when shrinking, linear when enlarging) and encodes it as JPEG
+/// (colour order as decoded, i.e. the video's colours). Deterministic for a given file.
+/// Errors: not_found (no file), invalid_argument (OpenCV cannot open or decode it, or a
+/// bad option), with the path.
+Result<VideoJpeg> read_video_jpeg(const std::filesystem::path& path, const VideoJpegOptions& options = {});
+
+/// Stored size for a source size and a requested width (0 = keep): height =
+/// round(width · source_height / source_width), at least 1.
+std::pair<int, int> scaled_size(int source_width, int source_height, int width);
+
+/// Pinhole intrinsics of a source image mapped onto a resized image (pixel-centre
+/// convention: u' + 0.5 = s · (u + 0.5)).
+shard::CameraIntrinsics scale_intrinsics(const shard::CameraIntrinsics& k, int source_width, int source_height,
+                                         int width, int height);
+
+}  // namespace gala::io
