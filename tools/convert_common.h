@@ -12,6 +12,11 @@
 
 #include "shard/batch.h"
 
+namespace gala::io {
+class HumanModels;
+struct HumanConvertOptions;
+}  // namespace gala::io
+
 namespace gala::tools {
 
 struct ConvertCommon {
@@ -49,5 +54,19 @@ struct ConvertCommand {
 // one per format, each in its own tools/convert_<format>.cpp
 ConvertCommand add_merge_command(CLI::App& app);
 ConvertCommand add_synthetic_command(CLI::App& app);
+ConvertCommand add_mano_command(CLI::App& app);
+ConvertCommand add_egodex_command(CLI::App& app);
+
+// hand-model and cloud options shared by `mano` and `egodex` (defined in convert_mano.cpp)
+struct HandCli {
+  std::string model_dir, right, left;
+  bool synthetic = false, images = false, mirror_left = false;
+  int image_width = 320, jpeg_quality = 90, num_points = 1024, fps_oversample = 0;
+  std::string rotation = "axis-angle", part_labels = "segments";
+};
+void add_hand_options(CLI::App* sub, HandCli* h);
+/// Loads the models and fills `o`; `config` receives the options and model content hashes.
+Result<io::HumanModels> load_hand_setup(const HandCli& h, uint64_t seed, io::HumanConvertOptions* o,
+                                        nlohmann::json* config);
 
 }  // namespace gala::tools

@@ -8,6 +8,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<gala::tools::ConvertCommand> commands = {
       gala::tools::add_synthetic_command(app),
+      gala::tools::add_mano_command(app),
+      gala::tools::add_egodex_command(app),
       gala::tools::add_merge_command(app),
   };
   return gala::tools::run_tool(app, argc, argv, [&] {

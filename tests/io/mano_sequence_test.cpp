@@ -1,0 +1,428 @@
+// Tests of the MANO sequence file and the `mano` converter: files written in code with the
+// synthetic model, values checked against an independent skinning (tests/human/test_util.h).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <hdf5.h>
+#include <opencv2/videoio.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include "../human/test_util.h"
+#include "core/file.h"
+#include "human/hand_frame.h"
+#include "io/human_convert.h"
+#include "io/mano_sequence.h"
+
+namespace gala::io {
+namespace {
+
+namespace fs = std::filesystem;
+using human::testing::example_params;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("gala_manoseq_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// small HDF5 C API writers for damaging files
+void put_doubles(hid_t f, const char* name, std::vector<hsize_t> dims, const double* data) {
+  hid_t sp = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
+  hid_t ds = H5Dcreate2(f, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+void put_u8(hid_t f, const char* name, hsize_t n, const uint8_t* data) {
+  hid_t sp = H5Screate_simple(1, &n, nullptr);
+  hid_t ds = H5Dcreate2(f, name, H5T_STD_U8LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+void put_str_attr(hid_t obj, const char* name, const std::string& value) {
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, value.size() + 1);
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, value.c_str());
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+}
+
+const HumanModels& models() {
+  static const HumanModels m = value_or_throw(HumanModels::synthetic());
+  return m;
+}
+
+// a T-frame axis-angle sequence; the left hand is missing in `left_missing`
+ManoSequence make_sequence(int T, int left_missing = 2, uint64_t salt = 0) {
+  ManoSequence s;
+  s.num_frames = T;
+  s.fps = 15;
+  s.language = "pick up the mug";
+  s.dataset = "hoi4d";
+  s.pose_format = ManoPoseFormat::kAxisAngle;
+  s.hand_mean = human::HandMean::kFlat;
+  s.intrinsics = shard::CameraIntrinsics{600, 610, 320, 240};
+  s.image_width = 640;
+  s.image_height = 480;
+  for (int side = 0; side < 2; ++side) {
+    auto& h = s.sides[size_t(side)];
+    h.present = true;
+    for (int f = 0; f < T; ++f) {
+      const bool ok = !(side == 0 && f == left_missing);
+      human::ManoParams p = example_params(models().get(side), 0.3 * f + side + 0.1 * double(salt));
+      if (side == 0) p.trans.x() -= 0.15;
+      const auto aa = p.pose.to_axis_angle();
+      h.valid.push_back(ok);
+      h.pose.insert(h.pose.end(), aa.begin(), aa.end());
+      h.betas.insert(h.betas.end(), p.betas.data(), p.betas.data() + 10);
+      h.trans.insert(h.trans.end(), p.trans.data(), p.trans.data() + 3);
+    }
+  }
+  return s;
+}
+
+std::string write_seq(const ManoSequence& s, const fs::path& path) {
+  const Status st = write_mano_sequence(s, path.string());
+  EXPECT_TRUE(st.is_ok()) << st.to_string();
+  return path.string();
+}
+
+TEST(ManoSequence, WriteReadRoundTripAllPoseForms) {
+  const fs::path d = temp_dir("roundtrip");
+  ManoSequence s = make_sequence(4);
+  s.timestamps_s = {0.0, 0.1, 0.2, 0.3};
+  s.sides[0].keypoints.assign(4 * 63, 0.25f);
+  const ManoSequence r = value_or_throw(read_mano_sequence(write_seq(s, d / "a.h5")));
+  EXPECT_EQ(r.num_frames, 4);
+  EXPECT_EQ(r.language, "pick up the mug");
+  EXPECT_EQ(r.sides[0].valid, s.sides[0].valid);
+  EXPECT_EQ(r.sides[1].pose, s.sides[1].pose);
+  EXPECT_EQ(r.sides[0].keypoints.size(), 4u * 63);
+  EXPECT_EQ(r.timestamps_s, s.timestamps_s);
+  ASSERT_TRUE(r.intrinsics.has_value());
+  EXPECT_EQ(r.intrinsics->fy, 610);
+
+  // rotation matrices and PCA give the same parameters as axis-angle
+  const human::ManoModel& m = models().get(1);
+  const human::ManoParams ref = value_or_throw(mano_params_at(s, 1, 3, m));
+  ManoSequence rm = s;
+  rm.pose_format = ManoPoseFormat::kRotmat;
+  for (int side = 0; side < 2; ++side) {
+    rm.sides[size_t(side)].pose.clear();
+    for (int f = 0; f < 4; ++f) {
+      const human::ManoParams p = value_or_throw(mano_params_at(s, side, f, models().get(side)));
+      for (const auto& R : p.pose.rotations)
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) rm.sides[size_t(side)].pose.push_back(R(i, j));
+    }
+  }
+  const ManoSequence rr = value_or_throw(read_mano_sequence(write_seq(rm, d / "rotmat.h5")));
+  const human::ManoParams pr = value_or_throw(mano_params_at(rr, 1, 3, m));
+  for (int j = 0; j < 16; ++j) EXPECT_LT((pr.pose.rotations[size_t(j)] - ref.pose.rotations[size_t(j)]).norm(), 1e-9);
+
+  ManoSequence pca = s;
+  pca.pose_format = ManoPoseFormat::kPca;
+  pca.pca_components = 45;
+  const Eigen::MatrixXd& C = m.arrays().hands_components;
+  for (int side = 0; side < 2; ++side) {
+    auto& pose = pca.sides[size_t(side)].pose;
+    for (int f = 0; f < 4; ++f) {
+      Eigen::Map<Eigen::Matrix<double, 45, 1>> art(pose.data() + f * 48 + 3);
+      art = C.transpose().colPivHouseholderQr().solve(Eigen::VectorXd(art));  // coeffs · C = articulation
+    }
+  }
+  const ManoSequence rp = value_or_throw(read_mano_sequence(write_seq(pca, d / "pca.h5")));
+  const human::ManoParams pp = value_or_throw(mano_params_at(rp, 1, 3, m));
+  for (int j = 0; j < 16; ++j) EXPECT_LT((pp.pose.rotations[size_t(j)] - ref.pose.rotations[size_t(j)]).norm(), 1e-6);
+  fs::remove_all(d);
+}
+
+TEST(ManoSequence, MillimetreUnitsAndSharedBetasAreRead) {
+  // a file written by hand: units mm, one betas row shared by every frame
+  const fs::path d = temp_dir("mm");
+  ManoSequence s = make_sequence(3);
+  s.sides[0].present = false;
+  write_seq(s, d / "m.h5");
+  {
+    // rewrite trans in mm and betas as (10) with the HDF5 C API
+    const std::string p = (d / "m.h5").string();
+    hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Ldelete(f, "right/trans", H5P_DEFAULT);
+    H5Ldelete(f, "right/betas", H5P_DEFAULT);
+    std::vector<double> t = s.sides[1].trans;
+    for (double& x : t) x *= 1000;
+    hsize_t td[2] = {3, 3}, bd[1] = {10};
+    put_doubles(f, "right/trans", {td[0], td[1]}, t.data());
+    put_doubles(f, "right/betas", {bd[0]}, s.sides[1].betas.data());
+    put_str_attr(f, "units", "mm");
+    H5Fclose(f);
+  }
+  const ManoSequence r = value_or_throw(read_mano_sequence((d / "m.h5").string()));
+  EXPECT_FALSE(r.sides[0].present);
+  ASSERT_EQ(r.sides[1].betas.size(), 30u);
+  for (size_t i = 0; i < 9; ++i) EXPECT_NEAR(r.sides[1].trans[i], s.sides[1].trans[i], 1e-12);
+  for (size_t i = 0; i < 10; ++i) EXPECT_EQ(r.sides[1].betas[20 + i], s.sides[1].betas[i]);
+  fs::remove_all(d);
+}
+
+TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
+  const fs::path d = temp_dir("convert");
+  const ManoSequence s = make_sequence(5, 2);
+  const std::string path = write_seq(s, d / "seq_007.h5");
+  HumanConvertOptions o;
+  o.seed = 11;
+  const shard::Episode e = value_or_throw(convert_mano_sequence(path, models(), o));
+  ASSERT_TRUE(e.check_shapes().is_ok());
+  EXPECT_EQ(e.id, "seq_007");
+  EXPECT_EQ(e.dataset, "hoi4d");
+  EXPECT_EQ(e.embodiment_kind, "human_hand");
+  EXPECT_EQ(e.pose_frame, "camera");
+  EXPECT_EQ(e.language, "pick up the mug");
+  EXPECT_DOUBLE_EQ(e.timestamps_s[3], 3.0 / 15);
+  ASSERT_EQ(e.action_names.size(), 132u);
+  EXPECT_EQ(e.action_names[0], "left_wrist_x");
+  EXPECT_EQ(e.action_names[66], "right_wrist_x");
+  EXPECT_EQ(e.action_names[6], "left_thumb_cmc_x");
+  EXPECT_EQ(e.state_names, e.action_names);
+
+  for (int f = 0; f < 5; ++f)
+    for (int side = 0; side < 2; ++side) {
+      SCOPED_TRACE(testing::Message() << "frame " << f << " side " << side);
+      const bool expect_valid = !(side == 0 && f == 2);
+      ASSERT_EQ(e.is_valid(f, side), expect_valid);
+      if (!expect_valid) {
+        for (int i = 0; i < 16; ++i) EXPECT_EQ(e.pose_at(f, side)[i], 0.0);
+        for (int i = 0; i < 66; ++i) EXPECT_EQ(e.action[size_t(f) * 132 + size_t(i)], 0.f);
+        continue;
+      }
+      const human::ManoModel& m = models().get(side);
+      const human::ManoParams p = value_or_throw(mano_params_at(s, side, f, m));
+      // independent skinning and keypoints
+      human::Joints16 J;
+      const geometry::Points3d V = human::testing::reference_lbs(m.arrays(), p, true, &J);
+      human::Keypoints21 kp_mano;
+      kp_mano.topRows<16>() = J;
+      for (int t = 0; t < 5; ++t) kp_mano.row(16 + t) = V.row(m.tip_vertices()[size_t(t)]);
+      const human::Keypoints21 kp = human::mano_to_openpose(kp_mano);
+      bool ok = false;
+      const Eigen::Isometry3d T = human::hand_frame_from_keypoints(kp, side == 0 ? human::Side::kLeft : human::Side::kRight, &ok);
+      ASSERT_TRUE(ok);
+      const double* pose = e.pose_at(f, side);
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) EXPECT_NEAR(pose[4 * r + c], T.matrix()(r, c), 1e-5);
+      // the same fixed samples, interpolated on the reference mesh and moved to the wrist frame
+      const human::HandCloudSampler sampler = value_or_throw(human::HandCloudSampler::create(m, 11, "seq_007", o.cloud));
+      const auto& smp = sampler.samples();
+      const float* pts = e.points_at(f, side);
+      double worst = 0;
+      for (int i = 0; i < 1024; ++i) {
+        const auto& F = m.arrays().faces.row(smp.face[size_t(i)]);
+        Eigen::Vector3d q = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 3; ++k) q += double(smp.barycentric(i, k)) * V.row(F[k]).transpose();
+        const Eigen::Vector3d w = T.inverse() * q;
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(w[c] - double(pts[3 * i + c])));
+      }
+      EXPECT_LT(worst, 2e-5) << "metres";
+      // native action: wrist position and rotation in the camera frame, keypoints in the wrist frame
+      const float* act = e.action.data() + size_t(f) * 132 + size_t(side) * 66;
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(act[c], T.translation()[c], 1e-5);
+      const Eigen::Vector3d rv = human::axis_angle_from_rotation(T.rotation());
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(act[3 + c], rv[c], 1e-4);
+      const Eigen::Vector3d tip = T.inverse() * Eigen::Vector3d(kp.row(20).transpose());
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(act[6 + 19 * 3 + c], tip[c], 2e-5);
+      EXPECT_EQ(e.state[size_t(f) * 132 + size_t(side) * 66], act[0]);
+    }
+  // part ids are finger segments, fixed per episode
+  const uint8_t* ids = e.part_ids.data();
+  EXPECT_EQ(std::vector<uint8_t>(ids + 1 * 1024, ids + 2 * 1024), std::vector<uint8_t>(ids + 9 * 1024, ids + 10 * 1024));
+  fs::remove_all(d);
+}
+
+TEST(ManoConvert, MirrorLeftIsExplicit) {
+  const fs::path d = temp_dir("mirror");
+  const std::string path = write_seq(make_sequence(2, -1), d / "s.h5");
+  HumanConvertOptions o;
+  const shard::Episode plain = value_or_throw(convert_mano_sequence(path, models(), o));
+  o.cloud.mirror_left_to_right = true;
+  const shard::Episode mir = value_or_throw(convert_mano_sequence(path, models(), o));
+  EXPECT_EQ(mir.attributes["mirrored_left"], true);
+  EXPECT_EQ(plain.attributes["mirrored_left"], false);
+  for (int i = 0; i < 1024; ++i) {
+    EXPECT_FLOAT_EQ(mir.points_at(1, 0)[3 * i + 1], -plain.points_at(1, 0)[3 * i + 1]);
+    EXPECT_FLOAT_EQ(mir.points_at(1, 1)[3 * i + 1], plain.points_at(1, 1)[3 * i + 1]);  // right untouched
+  }
+  fs::remove_all(d);
+}
+
+TEST(ManoConvert, CameraFramesFromThePairedVideo) {
+  const fs::path d = temp_dir("video");
+  {
+    cv::VideoWriter w((d / "image.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 15, cv::Size(640, 480));
+    ASSERT_TRUE(w.isOpened());
+    for (int f = 0; f < 3; ++f) w.write(cv::Mat(480, 640, CV_8UC3, cv::Scalar(40 * f, 100, 200)));
+  }
+  ManoSequence s = make_sequence(4, -1);
+  s.video = "image.mp4";
+  const std::string path = write_seq(s, d / "s.h5");
+  HumanConvertOptions o;
+  o.images = true;
+  o.image_width = 160;
+  const shard::Episode e = value_or_throw(convert_mano_sequence(path, models(), o));
+  ASSERT_EQ(e.cameras.size(), 1u);
+  const auto& cam = e.cameras[0];
+  EXPECT_EQ(cam.width, 160);
+  EXPECT_EQ(cam.height, 120);
+  ASSERT_EQ(cam.jpeg.size(), 4u);
+  EXPECT_FALSE(cam.jpeg[2].empty());
+  EXPECT_TRUE(cam.jpeg[3].empty()) << "the video has 3 frames";
+  EXPECT_EQ(uint8_t(cam.jpeg[0][0]), 0xFF);
+  EXPECT_NEAR(cam.intrinsics.fx, 150, 1e-9);
+  EXPECT_NEAR(cam.intrinsics.fy, 152.5, 1e-9);
+  EXPECT_NEAR(cam.intrinsics.cx, (320 + 0.5) / 4 - 0.5, 1e-9);
+  // no intrinsics: a clear error
+  s.intrinsics.reset();
+  const std::string p2 = write_seq(s, d / "noK.h5");
+  const auto bad = convert_mano_sequence(p2, models(), o);
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.status().to_string().find("no camera intrinsics"), std::string::npos) << bad.status().to_string();
+  fs::remove_all(d);
+}
+
+// rewrites one dataset or attribute of a valid file to make it bad
+std::string error_of(const std::function<void(hid_t)>& damage, const std::string& name) {
+  const fs::path d = temp_dir("bad_" + name);
+  const std::string p = write_seq(make_sequence(3), d / (name + ".h5"));
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  damage(f);
+  H5Fclose(f);
+  const auto r = convert_mano_sequence(p, models(), {});
+  fs::remove_all(d);
+  return r.is_ok() ? std::string("ok") : r.status().to_string();
+}
+
+TEST(ManoConvert, BadInputsHaveClearMessages) {
+  auto has = [](const std::string& msg, const std::string& want) {
+    EXPECT_NE(msg.find(want), std::string::npos) << msg << "\n  expected: " << want;
+  };
+  has(error_of([](hid_t f) {
+        H5Ldelete(f, "right/pose", H5P_DEFAULT);
+        std::vector<double> z(135, 0.0);
+        put_doubles(f, "right/pose", {3, 45}, z.data());
+      }, "shape"),
+      "dataset 'right/pose' has shape 3×45, expected 3×48");
+  has(error_of([](hid_t f) {
+        std::vector<double> t(9, 0.4);
+        t[4] = std::nan("");
+        hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
+        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
+        H5Dclose(ds);
+      }, "nan"),
+      "non-finite value at index 1 in a valid frame, ");
+  has(error_of([](hid_t f) {
+        std::vector<double> t(9, 0.4);
+        t[4] = std::nan("");
+        hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
+        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
+        H5Dclose(ds);
+      }, "nan2"),
+      "frame 1, side left, field left/trans");
+  has(error_of([](hid_t f) {
+        H5Ldelete(f, "left", H5P_DEFAULT);
+        H5Ldelete(f, "right", H5P_DEFAULT);
+      }, "nohand"),
+      "no hand in the sequence: neither group 'left' nor group 'right' exists");
+  has(error_of([](hid_t f) {
+        put_str_attr(f, "format", "something-else");
+      }, "format"),
+      "not a gala MANO sequence: format is 'something-else', expected 'gala-mano-sequence'");
+  has(error_of([](hid_t f) {
+        put_str_attr(f, "pose_format", "quaternion");
+      }, "pf"),
+      "pose_format is 'quaternion', expected 'axis_angle', 'pca' or 'rotmat'");
+  has(error_of([](hid_t f) { H5Adelete(f, "hand_mean"); }, "hm"), "hand_mean is '', expected 'flat' or 'add_mean'");
+  has(error_of([](hid_t f) {
+        H5Ldelete(f, "right/valid", H5P_DEFAULT);
+        const uint8_t v[4] = {1, 1, 1, 1};
+        put_u8(f, "right/valid", 4, v);
+      }, "frames"),
+      "hands disagree on the frame count: 3 vs 4");
+  // not HDF5 at all
+  const fs::path d = temp_dir("nothdf5");
+  ASSERT_TRUE(write_file_atomic((d / "x.h5").string(), "hello").is_ok());
+  const auto r = read_mano_sequence((d / "x.h5").string());
+  ASSERT_FALSE(r.is_ok());
+  has(r.status().to_string(), "not a MANO sequence: not an HDF5 file");
+  // a sequence file given as the MANO model
+  const std::string seq = write_seq(make_sequence(2), d / "seq.h5");
+  const auto m = HumanModels::load(seq, seq);
+  ASSERT_FALSE(m.is_ok());
+  has(m.status().to_string(), "not a gala MANO model file");
+  fs::remove_all(d);
+}
+
+struct ToolRun {
+  int code = -1;
+  std::string out;
+};
+ToolRun run_tool(const std::string& args) {
+  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
+  ToolRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(ManoConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
+  const fs::path d = temp_dir("tool");
+  fs::create_directories(d / "raw");
+  for (int i = 0; i < 3; ++i) write_seq(make_sequence(4, i, uint64_t(i)), d / "raw" / ("ep" + std::to_string(i) + ".h5"));
+  const std::string in = "'" + (d / "raw").string() + "/*.h5'";
+  const std::string common = " --synthetic-mano --group-size 1 -q --seed 5";
+  ToolRun r = run_tool("gala-convert mano " + in + " -o " + (d / "one").string() + common);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (int part = 0; part < 2; ++part) {
+    r = run_tool("gala-convert mano " + in + " -o " + (d / "two").string() + common + " --part " + std::to_string(part) + "/2");
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  r = run_tool("gala-convert merge " + (d / "two").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  int shards = 0;
+  for (const auto& f : fs::directory_iterator(d / "one")) {
+    if (f.path().extension() != ".gshard") continue;
+    ++shards;
+    EXPECT_EQ(*read_file(f.path().string()), *read_file((d / "two" / f.path().filename()).string())) << f.path();
+  }
+  EXPECT_EQ(shards, 3);
+  r = run_tool("gala-check " + (d / "one").string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  // usage and input errors
+  r = run_tool("gala-convert mano " + in + " -o " + (d / "x").string() + " -q");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("a MANO model is required"), std::string::npos) << r.out;
+  r = run_tool("gala-convert mano " + in + " -o " + (d / "y").string() + " -q --mano-model " + (d / "raw").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("cannot read the MANO model file"), std::string::npos) << r.out;
+  ASSERT_TRUE(write_file_atomic((d / "raw" / "zz_bad.h5").string(), "not hdf5").is_ok());
+  r = run_tool("gala-convert mano " + in + " -o " + (d / "z").string() + common);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("zz_bad.h5"), std::string::npos) << r.out;
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace gala::io
