@@ -7,3 +7,11 @@ gala_add_test(io_test SOURCES ${GALA_IO_TESTS}
   DEPS gala::io gala::shard gala::embodiment gala::human HDF5::HDF5 opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
 target_include_directories(io_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_link_libraries(io_test PRIVATE ${PCL_LIBRARIES})
+# the MANO sequence exporters, run by Debian's python (numpy, h5py); their output is then
+# converted by gala-convert mano
+foreach(exporter hoi4d hamer)
+  add_test(NAME io_${exporter}_to_mano_seq
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_${exporter}_to_mano_seq.py
+            --script ${PROJECT_SOURCE_DIR}/scripts/${exporter}_to_mano_seq.py --tools-dir $<TARGET_FILE_DIR:gala-convert>)
+  set_tests_properties(io_${exporter}_to_mano_seq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()
