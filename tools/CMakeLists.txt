@@ -7,3 +7,9 @@ gala_add_tool(gala-make-example SOURCES gala_make_example.cpp DEPS gala::shard C
 gala_add_tool(gala-convert SOURCES gala_convert.cpp convert_common.cpp convert_mano.cpp convert_egodex.cpp
   DEPS gala::shard gala::io CLI11::CLI11)
 gala_add_tool(gala-retrieval SOURCES gala_retrieval.cpp DEPS gala::eval CLI11::CLI11)
+# pair sets, and the libtorch trainer's tools when it is built
+gala_add_tool(gala-pairs SOURCES gala_pairs.cpp DEPS gala::pairs CLI11::CLI11)
+if(TARGET gala_train)
+  gala_add_tool(gala-train SOURCES gala_train.cpp DEPS gala::train CLI11::CLI11)
+  gala_add_tool(gala-encode SOURCES gala_encode.cpp DEPS gala::train CLI11::CLI11)
+endif()

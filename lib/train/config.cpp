@@ -1,0 +1,227 @@
+// YAML → JSON, schema check and defaults for the gala-train configuration.
+#include "train/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+#include <numbers>
+
+#include "core/file.h"
+#include "core/hash.h"
+#include "core/json_schema.h"
+#include "shard/reader.h"
+
+namespace gala::train {
+namespace {
+
+using nlohmann::json;
+
+json scalar(const YAML::Node& n) {
+  const std::string& t = n.Scalar();
+  if (n.Tag() == "!") return t;
+  if (t == "true" || t == "True") return true;
+  if (t == "false" || t == "False") return false;
+  if (t == "null" || t == "~" || t.empty()) return nullptr;
+  int64_t i = 0;
+  if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), i); ec == std::errc() && p == t.data() + t.size())
+    return i;
+  double d = 0;
+  if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), d); ec == std::errc() && p == t.data() + t.size())
+    return d;
+  return t;
+}
+
+json convert(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Scalar: return scalar(n);
+    case YAML::NodeType::Sequence: {
+      json a = json::array();
+      for (const auto& x : n) a.push_back(convert(x));
+      return a;
+    }
+    case YAML::NodeType::Map: {
+      json o = json::object();
+      for (const auto& kv : n) o[kv.first.Scalar()] = convert(kv.second);
+      return o;
+    }
+    default: return nullptr;
+  }
+}
+
+std::string lower_first(std::string s) {
+  if (!s.empty() && s[0] >= 'A' && s[0] <= 'Z') s[0] = char(s[0] - 'A' + 'a');
+  while (!s.empty() && (s.back() == '.' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+template <typename T>
+T get(const json& j, const char* key, T fallback) {
+  return j.contains(key) && !j[key].is_null() ? j[key].get<T>() : fallback;
+}
+
+}  // namespace
+
+Result<json> yaml_to_json(const std::string& text, const std::string& display_path) {
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsMap() && !root.IsNull())
+      return invalid_argument("configuration must be a YAML mapping", ErrorContext{.path = display_path});
+    return root.IsNull() ? json::object() : convert(root);
+  } catch (const YAML::Exception& e) {
+    return invalid_argument("configuration is not valid YAML: line " + std::to_string(e.mark.line + 1) + ": " + e.msg,
+                            ErrorContext{.path = display_path});
+  }
+}
+
+Result<TrainConfig> config_from_json(const json& doc, const std::string& display_path) {
+  GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "train_config.schema.json"));
+  if (!violations.empty()) {
+    // valijson also reports every enclosing level; the deepest path is the specific one
+    std::vector<SchemaViolation> specific;
+    for (const auto& v : violations)
+      if (v.message.rfind("Failed to validate against", 0) != 0 && v.message.rfind("Failed to validate item", 0) != 0)
+        specific.push_back(v);
+    if (!specific.empty()) violations = std::move(specific);
+    std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
+      return std::count(a.json_path.begin(), a.json_path.end(), '/') >
+             std::count(b.json_path.begin(), b.json_path.end(), '/');
+    });
+    std::string msg = "invalid training configuration: ";
+    for (size_t i = 0; i < std::min<size_t>(violations.size(), 3); ++i) {
+      if (i) msg += "; ";
+      msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + lower_first(violations[i].message);
+    }
+    return invalid_argument(msg, ErrorContext{.path = display_path, .field = violations[0].json_path});
+  }
+  TrainConfig c;
+  c.source = doc;
+  c.seed = get<uint64_t>(doc, "seed", c.seed);
+  c.device = get<std::string>(doc, "device", c.device);
+  c.threads = get<int>(doc, "threads", c.threads);
+  c.output = get<std::string>(doc, "output", c.output);
+
+  const json d = doc.value("data", json::object());
+  DataConfig& dc = c.data;
+  dc.dataset = get<std::string>(d, "dataset", "");
+  dc.fixed_pairs = get<std::string>(d, "fixed_pairs", "");
+  dc.loader_threads = get<int>(d, "loader_threads", dc.loader_threads);
+  dc.prefetch = get<int>(d, "prefetch", dc.prefetch);
+  pairs::SamplerOptions& s = dc.sampler;
+  s.seed = c.seed;
+  s.num_points = 256;
+  if (d.contains("interval")) {
+    const json& iv = d["interval"];
+    s.interval.unit = get<std::string>(iv, "unit", "frames") == "seconds" ? pairs::IntervalUnit::kSeconds
+                                                                         : pairs::IntervalUnit::kFrames;
+    s.interval.min = get<double>(iv, "min", s.interval.min);
+    s.interval.max = get<double>(iv, "max", s.interval.max);
+  }
+  s.num_points = get<int>(d, "num_points", s.num_points);
+  s.normalization = get<std::string>(d, "normalization", "per_hand") == "both_hands"
+                        ? pairs::NormalizationScope::kBothHands
+                        : pairs::NormalizationScope::kPerHand;
+  s.normalize.centre = get<std::string>(d, "centre", "centroid") == "bounding_box" ? geometry::PairCentre::kBoundingBox
+                                                                                   : geometry::PairCentre::kCentroid;
+  if (d.contains("augment")) {
+    const json& a = d["augment"];
+    s.augment = get<bool>(a, "enabled", s.augment);
+    if (a.contains("scale")) {
+      s.augment_ranges.scale_min = a["scale"][0].get<double>();
+      s.augment_ranges.scale_max = a["scale"][1].get<double>();
+    }
+    s.augment_ranges.max_rotation_rad =
+        get<double>(a, "max_rotation_deg", s.augment_ranges.max_rotation_rad * 180 / std::numbers::pi) *
+        std::numbers::pi / 180;
+    if (a.contains("translation")) {
+      for (int k = 0; k < 3; ++k) s.augment_ranges.translation_max[k] = a["translation"][size_t(k)].get<double>();
+    }
+    s.shared_augmentation = get<bool>(a, "shared", s.shared_augmentation);
+  }
+  s.reverse_probability = get<double>(d, "reverse_probability", s.reverse_probability);
+  s.duplicate_single_arm = get<bool>(d, "duplicate_single_arm", s.duplicate_single_arm);
+  s.pairs_per_epoch = get<int64_t>(d, "pairs_per_epoch", s.pairs_per_epoch);
+
+  const json m = doc.value("model", json::object());
+  ModelConfig& mc = c.model;
+  if (m.contains("encoder")) {
+    const json& e = m["encoder"];
+    mc.centroids = get<int>(e, "centroids", mc.centroids);
+    mc.neighbours = get<int>(e, "neighbours", mc.neighbours);
+    mc.encoder_width = get<int>(e, "width", mc.encoder_width);
+    mc.torchscript = get<std::string>(e, "torchscript", mc.torchscript);
+  }
+  mc.dim = get<int>(m, "dim", mc.dim);
+  mc.heads = get<int>(m, "heads", mc.heads);
+  mc.layers = get<int>(m, "layers", mc.layers);
+  mc.latent_tokens = get<int>(m, "latent_tokens", mc.latent_tokens);
+  mc.code_dim = get<int>(m, "code_dim", mc.code_dim);
+  mc.codebook_size = get<int>(m, "codebook_size", mc.codebook_size);
+  mc.ema_decay = get<double>(m, "ema_decay", mc.ema_decay);
+  mc.ema_epsilon = get<double>(m, "ema_epsilon", mc.ema_epsilon);
+  mc.commitment = get<double>(m, "commitment", mc.commitment);
+  mc.dead_code_threshold = get<double>(m, "dead_code_threshold", mc.dead_code_threshold);
+  mc.restart_every = get<int>(m, "restart_every", mc.restart_every);
+  mc.decoder_width = get<int>(m, "decoder_width", mc.decoder_width);
+  mc.lambda_geometric = get<double>(m, "lambda_geometric", mc.lambda_geometric);
+  mc.bidirectional = get<bool>(m, "bidirectional", mc.bidirectional);
+  mc.uemr = get<bool>(m, "uemr", mc.uemr);
+  mc.language_buckets = get<int>(m, "language_buckets", mc.language_buckets);
+  if (mc.dim % mc.heads != 0)
+    return invalid_argument("model.dim " + std::to_string(mc.dim) + " is not a multiple of model.heads " +
+                                std::to_string(mc.heads),
+                            ErrorContext{.path = display_path, .field = "/model/heads"});
+  if (!mc.uemr) {
+    // the paper's "no UEMR" ablation switches off all three designs
+    s.augment = false;
+    mc.bidirectional = false;
+  }
+
+  const json t = doc.value("train", json::object());
+  OptimConfig& oc = c.train;
+  oc.steps = get<int64_t>(t, "steps", oc.steps);
+  oc.batch_size = get<int>(t, "batch_size", oc.batch_size);
+  oc.learning_rate = get<double>(t, "learning_rate", oc.learning_rate);
+  oc.weight_decay = get<double>(t, "weight_decay", oc.weight_decay);
+  oc.grad_clip = get<double>(t, "grad_clip", oc.grad_clip);
+  oc.log_every = get<int>(t, "log_every", oc.log_every);
+  oc.checkpoint_every = get<int>(t, "checkpoint_every", oc.checkpoint_every);
+  if (dc.dataset.empty() && dc.fixed_pairs.empty())
+    return invalid_argument("configuration needs data.dataset or data.fixed_pairs",
+                            ErrorContext{.path = display_path, .field = "/data/dataset"});
+  return c;
+}
+
+Result<TrainConfig> load_config(const std::string& path, const json& overrides) {
+  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(path));
+  GALA_ASSIGN_OR_RETURN(json doc, yaml_to_json(text, path));
+  // relative paths resolve against the configuration's folder
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  const auto resolve = [&](json& parent, const char* key) {
+    if (parent.is_object() && parent.contains(key) && parent[key].is_string()) {
+      const std::filesystem::path p = parent[key].get<std::string>();
+      if (!p.empty() && p.is_relative()) parent[key] = (base / p).lexically_normal().string();
+    }
+  };
+  if (doc.is_object()) {
+    resolve(doc, "output");
+    if (doc.contains("data")) {
+      resolve(doc["data"], "dataset");
+      resolve(doc["data"], "fixed_pairs");
+    }
+    if (doc.contains("model") && doc["model"].is_object() && doc["model"].contains("encoder"))
+      resolve(doc["model"]["encoder"], "torchscript");
+  }
+  if (doc.is_object() && overrides.is_object() && !overrides.empty()) doc.merge_patch(overrides);
+  return config_from_json(doc, path);
+}
+
+std::string dataset_manifest_hash(const std::string& dataset_path) {
+  if (dataset_path.empty()) return "";
+  auto ds = shard::Dataset::open(dataset_path, {.verify_checksums = false});
+  if (!ds.is_ok() || !ds->manifest()) return "";
+  return hex64(xxh64(ds->manifest()->to_json().dump()));
+}
+
+}  // namespace gala::train

@@ -1,0 +1,85 @@
+// gala-train configuration: the YAML file's keys (docs/tools/gala-train.md), checked
+// against schemas/train_config.schema.json, with every default spelled out here.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+
+#include "core/status.h"
+#include "pairs/sampler.h"
+
+namespace gala::train {
+
+/// The data section: where pairs come from and how they are prepared.
+struct DataConfig {
+  std::string dataset;        ///< manifest, folder with manifest.json, or one .gshard
+  std::string fixed_pairs;    ///< optional pair file (gala-pairs); cycled instead of sampling
+  pairs::SamplerOptions sampler;  ///< seed is the run's seed; num_points defaults to 256 here
+  int loader_threads = 1;
+  int prefetch = 4;           ///< batches assembled ahead
+};
+
+/// The model section (sizes of the reference latent-action model).
+struct ModelConfig {
+  int centroids = 32;         ///< local groups per cloud = cloud tokens
+  int neighbours = 16;        ///< points per group (k nearest to the centroid)
+  int encoder_width = 64;     ///< channels of the point MLP
+  std::string torchscript;    ///< optional frozen TorchScript encoder: (B, N, 3) → (B, T, C)
+  int dim = 64;               ///< transformer width
+  int heads = 4;
+  int layers = 2;
+  int latent_tokens = 4;      ///< N_p
+  int code_dim = 32;
+  int codebook_size = 64;     ///< K_G
+  double ema_decay = 0.99;
+  double ema_epsilon = 1e-5;
+  double commitment = 0.25;   ///< β
+  double dead_code_threshold = 0.03;  ///< EMA count below which a code is restarted
+  int restart_every = 25;     ///< steps between dead-code checks; 0 = never
+  int decoder_width = 64;
+  double lambda_geometric = 1.0;  ///< λ_G
+  bool bidirectional = true;
+  bool uemr = true;           ///< false: separate left/right latents, no pair augmentation, forward only
+  int language_buckets = 0;   ///< hashed language embedding buckets; 0 = no language token
+};
+
+struct OptimConfig {
+  int64_t steps = 1000;
+  int batch_size = 32;
+  double learning_rate = 1e-3;
+  double weight_decay = 0;
+  double grad_clip = 1.0;     ///< max gradient norm; 0 = off
+  int log_every = 10;         ///< console line every this many steps (JSONL gets every step)
+  int checkpoint_every = 0;   ///< steps; 0 = only at the end
+};
+
+struct TrainConfig {
+  uint64_t seed = 1;
+  std::string device = "cpu";  ///< cpu, cuda or auto
+  int threads = 2;             ///< torch intra-op threads (fixed for reproducibility)
+  std::string output;          ///< run folder: log.jsonl, checkpoints/
+  DataConfig data;
+  ModelConfig model;
+  OptimConfig train;
+  nlohmann::json source;       ///< the validated document as read (stored in checkpoints)
+};
+
+/// YAML text → JSON (scalars typed: quoted stays a string; true/false, null, integers,
+/// floats recognised). Errors: invalid_argument with the YAML line.
+Result<nlohmann::json> yaml_to_json(const std::string& yaml_text, const std::string& display_path);
+
+/// Validates against train_config.schema.json and fills a TrainConfig (defaults for
+/// missing keys). Errors: invalid_argument naming the JSON path of the bad key
+/// (ErrorContext::field) and what was expected.
+Result<TrainConfig> config_from_json(const nlohmann::json& doc, const std::string& display_path);
+/// Reads a YAML file; relative dataset/fixed_pairs/output/torchscript paths resolve
+/// against the file's folder. `overrides` (a JSON merge patch, e.g. from command-line
+/// options, paths as given) is applied after that and before validation.
+Result<TrainConfig> load_config(const std::string& path, const nlohmann::json& overrides = nlohmann::json::object());
+
+/// 16 hex digits of XXH64 over the dataset's manifest JSON ("" without a manifest).
+std::string dataset_manifest_hash(const std::string& dataset_path);
+
+}  // namespace gala::train

@@ -1,0 +1,32 @@
+// Torch-free entry points to the model's building blocks, for tests that check them
+// against independent calculations (masked Chamfer, one EMA-VQ step).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace gala::train {
+
+/// The trainer's masked squared Chamfer distance, per batch row: a (batch, n, 3) with
+/// point mask am (batch, n), b (batch, m, 3) with mask bm (batch, m); non-zero = valid.
+std::vector<double> torch_masked_chamfer(const float* a, const uint8_t* am, const float* b, const uint8_t* bm,
+                                         int batch, int n, int m);
+
+/// State of an EMA codebook: codes × dim row-major arrays.
+struct VqState {
+  int codes = 0, dim = 0;
+  std::vector<float> codebook, ema_count, ema_sum;
+};
+
+struct VqStepResult {
+  std::vector<int64_t> codes;    ///< chosen code per input vector
+  std::vector<float> quantized;  ///< the chosen codes' vectors (pre-update codebook)
+  double commitment = 0;         ///< mean over vectors and dimensions of (z − q)²
+  VqState after;
+};
+
+/// One pass of the trainer's VectorQuantizer over `z` (n × dim), with the EMA update
+/// when `update` (the data-dependent first-batch initialisation is skipped).
+VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update);
+
+}  // namespace gala::train

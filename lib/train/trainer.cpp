@@ -1,0 +1,400 @@
+// Training loop, checkpoints and inference of the reference latent-action model.
+#include "train/trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include "core/file.h"
+#include "core/hash.h"
+#include "core/log.h"
+#include "core/rng.h"
+#include "pairs/loader.h"
+#include "pairs/pair_file.h"
+#include "shard/reader.h"
+#include "train/model_impl.h"
+
+namespace gala::train {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kCheckpointFormat = "gala-lam-checkpoint";
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+Result<torch::Device> pick_device(const std::string& name) {
+  if (name == "cpu") return torch::Device(torch::kCPU);
+  if (torch::cuda::is_available()) return torch::Device(torch::kCUDA);
+  if (name == "auto") return torch::Device(torch::kCPU);
+  return unsupported("device cuda requested but this libtorch has no CUDA device", ErrorContext{.field = "/device"});
+}
+
+void set_determinism(const TrainConfig& c) {
+  torch::set_num_threads(c.threads);
+  at::globalContext().setDeterministicAlgorithms(true, false);
+  torch::manual_seed(rng_key(c.seed, "model", -1, -1, Purpose::kModelInit));
+}
+
+// tensors of a batch on `device`: start, goal (B, 2, N, 3), valid (B, 2), language (B)
+struct BatchTensors {
+  torch::Tensor start, goal, valid, language;
+};
+BatchTensors to_tensors(const pairs::PairBatch& b, const torch::Device& device) {
+  BatchTensors t;
+  const int64_t B = b.size, N = b.num_points;
+  t.start = torch::from_blob(const_cast<float*>(b.start.data()), {B, 2, N, 3}).clone().to(device);
+  t.goal = torch::from_blob(const_cast<float*>(b.goal.data()), {B, 2, N, 3}).clone().to(device);
+  std::vector<float> valid(size_t(B) * 2);
+  std::vector<int64_t> lang(static_cast<size_t>(B));
+  for (int64_t i = 0; i < B; ++i) {
+    valid[size_t(i) * 2] = b.info[size_t(i)].valid[0];
+    valid[size_t(i) * 2 + 1] = b.info[size_t(i)].valid[1];
+    lang[size_t(i)] = int64_t(b.info[size_t(i)].language_hash & 0x7fffffffffffffffull);
+  }
+  t.valid = torch::from_blob(valid.data(), {B, 2}).clone().to(device);
+  t.language = torch::from_blob(lang.data(), {B}, torch::kLong).clone().to(device);
+  return t;
+}
+
+Status save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  try {
+    archive.save_to(tmp);
+  } catch (const std::exception& e) {
+    return io_error(std::string("cannot write checkpoint: ") + e.what(), ErrorContext{.path = path});
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) return io_error("cannot rename checkpoint into place: " + ec.message(), ErrorContext{.path = path});
+  return Status::ok();
+}
+
+Result<json> read_meta(torch::serialize::InputArchive& archive, const std::string& path) {
+  c10::IValue meta;
+  if (!archive.try_read("meta", meta) || !meta.isString())
+    return data_loss("not a gala checkpoint (no meta record)", ErrorContext{.path = path, .field = "meta"});
+  auto j = json::parse(meta.toStringRef(), nullptr, false);
+  if (j.is_discarded() || j.value("format", "") != kCheckpointFormat)
+    return data_loss("not a gala checkpoint (bad meta record)", ErrorContext{.path = path, .field = "meta"});
+  return j;
+}
+
+Result<torch::serialize::InputArchive> open_archive(const std::string& path) {
+  if (!fs::exists(path)) return not_found("checkpoint does not exist", ErrorContext{.path = path});
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const std::exception& e) {
+    return data_loss("not a readable checkpoint", ErrorContext{.path = path});
+  }
+  return archive;
+}
+
+}  // namespace
+
+json StepStats::to_json() const {
+  return {{"step", step},
+          {"loss", loss},
+          {"rec_forward", rec_forward},
+          {"rec_backward", rec_backward},
+          {"commitment", commitment},
+          {"perplexity", perplexity},
+          {"codebook_usage", usage},
+          {"codes_used", codes_used},
+          {"dead_code_restarts", dead_restarts},
+          {"dead_code_restarts_total", total_restarts},
+          {"step_s", step_s},
+          {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
+          {"data_wait_share", step_s > 0 ? data_wait_s / step_s : 0.0}};
+}
+
+struct Trainer::Impl {
+  TrainConfig config;
+  std::string manifest_hash;
+  torch::Device device{torch::kCPU};
+  std::optional<pairs::PairSampler> sampler;
+  std::unique_ptr<pairs::PairLoader> loader;
+  std::optional<pairs::PairSet> fixed;
+  int num_points = 0;
+  detail::Lam model{nullptr};
+  std::unique_ptr<torch::optim::Adam> optimizer;
+  int64_t step = 0;
+  int64_t total_restarts = 0;
+
+  void start_loader() {
+    if (!sampler) return;
+    loader.reset();
+    loader = std::make_unique<pairs::PairLoader>(
+        *sampler, pairs::LoaderOptions{.batch_size = config.train.batch_size,
+                                       .first_batch = step,
+                                       .threads = config.data.loader_threads,
+                                       .capacity = config.data.prefetch});
+  }
+
+  // the batch of step `step`, and how long we waited for it
+  Result<pairs::PairBatch> next_batch(double* wait_s) {
+    if (loader) {
+      const double before = loader->wait_seconds();
+      auto r = loader->next();
+      *wait_s = loader->wait_seconds() - before;
+      return r;
+    }
+    const auto t0 = Clock::now();
+    const pairs::PairBatch& all = fixed->pairs;
+    pairs::PairBatch b;
+    const int B = config.train.batch_size;
+    b.resize(B, all.num_points);
+    const size_t cloud = size_t(all.num_points) * 2 * 3;
+    for (int i = 0; i < B; ++i) {
+      const int src = int((step * B + i) % all.size);
+      std::memcpy(b.start_at(i, 0), all.start_at(src, 0), cloud * sizeof(float));
+      std::memcpy(b.goal_at(i, 0), all.goal_at(src, 0), cloud * sizeof(float));
+      b.info[size_t(i)] = all.info[size_t(src)];
+    }
+    *wait_s = seconds_since(t0);
+    return b;
+  }
+
+  json meta() const {
+    return {{"format", kCheckpointFormat}, {"version", 1},           {"step", step},
+            {"num_points", num_points},    {"config", config.source}, {"manifest_hash", manifest_hash},
+            {"total_restarts", total_restarts}};
+  }
+};
+
+Trainer::Trainer() : impl_(std::make_unique<Impl>()) {}
+Trainer::~Trainer() = default;
+int64_t Trainer::steps_done() const { return impl_->step; }
+const TrainConfig& Trainer::config() const { return impl_->config; }
+int64_t Trainer::num_parameters() const {
+  int64_t n = 0;
+  for (const auto& p : impl_->model->parameters()) n += p.numel();
+  return n;
+}
+
+Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
+  std::unique_ptr<Trainer> t(new Trainer());
+  Impl& m = *t->impl_;
+  m.config = config;
+  GALA_ASSIGN_OR_RETURN(m.device, pick_device(config.device));
+  if (!config.data.fixed_pairs.empty()) {
+    GALA_ASSIGN_OR_RETURN(auto set, pairs::read_pair_file(config.data.fixed_pairs));
+    if (set.pairs.size == 0) return invalid_argument("pair file holds no pairs", ErrorContext{.path = config.data.fixed_pairs});
+    m.num_points = set.pairs.num_points;
+    m.manifest_hash = set.description.value("dataset_manifest_hash", "");
+    m.fixed = std::move(set);
+  } else {
+    GALA_ASSIGN_OR_RETURN(auto ds, shard::Dataset::open(config.data.dataset));
+    auto sampler = pairs::PairSampler::create(ds, config.data.sampler);
+    if (!sampler.is_ok()) {
+      Status s = sampler.status();
+      if (!s.where().field.empty() && s.where().field[0] != '/') {
+        ErrorContext w = s.where();
+        w.field = "/data/" + w.field;
+        s = Status(s.code(), s.message(), w);
+      }
+      return s;
+    }
+    m.sampler = std::move(sampler).value();
+    m.num_points = m.sampler->num_points();
+    m.manifest_hash = dataset_manifest_hash(config.data.dataset);
+  }
+  set_determinism(config);
+  try {
+    m.model = detail::Lam(config.model, m.num_points, config.seed);
+  } catch (const std::exception& e) {
+    return invalid_argument(std::string("cannot build the model: ") + e.what(), ErrorContext{.field = "/model"});
+  }
+  m.model->to(m.device);
+  m.optimizer = std::make_unique<torch::optim::Adam>(
+      m.model->parameters(),
+      torch::optim::AdamOptions(config.train.learning_rate).weight_decay(config.train.weight_decay));
+  m.start_loader();
+  return t;
+}
+
+Status Trainer::resume(const std::string& path) {
+  Impl& m = *impl_;
+  GALA_ASSIGN_OR_RETURN(auto archive, open_archive(path));
+  GALA_ASSIGN_OR_RETURN(const json meta, read_meta(archive, path));
+  const json old_model = meta["config"].value("model", json::object());
+  const json new_model = m.config.source.value("model", json::object());
+  if (old_model != new_model)
+    return invalid_argument("the checkpoint's model section differs from the configuration's",
+                            ErrorContext{.path = path, .field = "/model"});
+  if (meta.value("manifest_hash", "") != m.manifest_hash)
+    return invalid_argument("dataset manifest hash " + m.manifest_hash + " differs from the checkpoint's " +
+                                meta.value("manifest_hash", ""),
+                            ErrorContext{.path = path, .field = "manifest_hash"});
+  try {
+    torch::serialize::InputArchive model_archive, optim_archive;
+    archive.read("model", model_archive);
+    archive.read("optimizer", optim_archive);
+    m.model->load(model_archive);
+    m.model->to(m.device);
+    m.optimizer->load(optim_archive);
+  } catch (const std::exception& e) {
+    return data_loss(std::string("cannot restore the checkpoint: ") + e.what(), ErrorContext{.path = path});
+  }
+  m.step = meta.value("step", int64_t(0));
+  m.total_restarts = meta.value("total_restarts", int64_t(0));
+  m.start_loader();
+  return Status::ok();
+}
+
+Status Trainer::save_checkpoint(const std::string& path) const {
+  const Impl& m = *impl_;
+  torch::serialize::OutputArchive root, model_archive, optim_archive;
+  m.model->save(model_archive);
+  m.optimizer->save(optim_archive);
+  root.write("model", model_archive);
+  root.write("optimizer", optim_archive);
+  root.write("meta", c10::IValue(m.meta().dump()));
+  return save_archive(root, path);
+}
+
+Result<StepStats> Trainer::step() {
+  Impl& m = *impl_;
+  const auto t0 = Clock::now();
+  StepStats st;
+  GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
+  const BatchTensors t = to_tensors(batch, m.device);
+  m.model->train();
+  m.optimizer->zero_grad();
+  const detail::LamOutput out = m.model->forward(t.start, t.goal, t.valid, t.language, true);
+  out.total.backward();
+  if (m.config.train.grad_clip > 0) torch::nn::utils::clip_grad_norm_(m.model->parameters(), m.config.train.grad_clip);
+  m.optimizer->step();
+  const auto& mc = m.config.model;
+  if (mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0) {
+    st.dead_restarts = m.model->quantizer->restart_dead(out.z_flat, mc.dead_code_threshold,
+                                                        rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
+    m.total_restarts += st.dead_restarts;
+  }
+  // code statistics of the batch
+  const auto codes = out.codes.reshape({-1}).to(torch::kCPU);
+  const auto hist = torch::bincount(codes, {}, mc.codebook_size).to(torch::kDouble);
+  const auto p = hist / hist.sum();
+  const auto nz = p.masked_select(p > 0);
+  st.perplexity = std::exp(-(nz * nz.log()).sum().item<double>());
+  st.codes_used = int(nz.numel());
+  st.usage = double(st.codes_used) / mc.codebook_size;
+  st.loss = out.total.item<double>();
+  st.rec_forward = out.rec_forward.item<double>();
+  st.rec_backward = out.rec_backward.item<double>();
+  st.commitment = out.commitment.item<double>();
+  st.batch_size = batch.size;
+  st.total_restarts = m.total_restarts;
+  ++m.step;
+  st.step = m.step;
+  st.step_s = seconds_since(t0);
+  if (!std::isfinite(st.loss))
+    return internal_error("loss is not finite at step " + std::to_string(m.step) + " (lower train.learning_rate?)");
+  return st;
+}
+
+Status Trainer::run(bool quiet) {
+  Impl& m = *impl_;
+  const auto& c = m.config;
+  if (c.output.empty()) return invalid_argument("configuration has no output folder", ErrorContext{.field = "/output"});
+  std::error_code ec;
+  fs::create_directories(fs::path(c.output) / "checkpoints", ec);
+  if (ec) return io_error("cannot create the output folder: " + ec.message(), ErrorContext{.path = c.output});
+  const std::string log_path = (fs::path(c.output) / "log.jsonl").string();
+  std::ofstream jsonl(log_path, m.step > 0 ? std::ios::app : std::ios::trunc);
+  if (!jsonl) return io_error("cannot open the log for writing", ErrorContext{.path = log_path});
+  if (!quiet)
+    log::info("training {} parameters on {} for {} steps (batch {}, {} points per cloud), from step {}",
+              num_parameters(), m.device.str(), c.train.steps, c.train.batch_size, m.num_points, m.step);
+  double window_s = 0, window_wait = 0;
+  while (m.step < c.train.steps) {
+    GALA_ASSIGN_OR_RETURN(const StepStats st, step());
+    jsonl << st.to_json().dump() << '\n';
+    window_s += st.step_s;
+    window_wait += st.data_wait_s;
+    if (!quiet && (st.step % c.train.log_every == 0 || st.step == c.train.steps)) {
+      log::info("step {}: loss {:.5f} rec {:.5f}/{:.5f} commit {:.5f} perplexity {:.1f} usage {:.0f}% restarts {} "
+                "{:.1f} pairs/s data wait {:.1f}%",
+                st.step, st.loss, st.rec_forward, st.rec_backward, st.commitment, st.perplexity, 100 * st.usage,
+                st.total_restarts, window_s > 0 ? c.train.log_every * c.train.batch_size / window_s : 0.0,
+                window_s > 0 ? 100 * window_wait / window_s : 0.0);
+      window_s = window_wait = 0;
+    }
+    if (c.train.checkpoint_every > 0 && st.step % c.train.checkpoint_every == 0) {
+      char name[64];
+      std::snprintf(name, sizeof name, "step-%08lld.pt", static_cast<long long>(st.step));
+      GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / name).string()));
+    }
+  }
+  jsonl.flush();
+  GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / "final.pt").string()));
+  if (!quiet) log::info("wrote {}", (fs::path(c.output) / "checkpoints" / "final.pt").string());
+  return Status::ok();
+}
+
+Result<CheckpointInfo> read_checkpoint_info(const std::string& path) {
+  GALA_ASSIGN_OR_RETURN(auto archive, open_archive(path));
+  GALA_ASSIGN_OR_RETURN(const json meta, read_meta(archive, path));
+  CheckpointInfo info;
+  info.step = meta.value("step", int64_t(0));
+  info.num_points = meta.value("num_points", 0);
+  info.manifest_hash = meta.value("manifest_hash", "");
+  info.config = meta.value("config", json::object());
+  return info;
+}
+
+struct LatentEncoder::Impl {
+  TrainConfig config;
+  CheckpointInfo info;
+  torch::Device device{torch::kCPU};
+  detail::Lam model{nullptr};
+};
+
+LatentEncoder::LatentEncoder() : impl_(std::make_unique<Impl>()) {}
+LatentEncoder::~LatentEncoder() = default;
+int LatentEncoder::codes_per_pair() const { return impl_->config.model.latent_tokens * (impl_->config.model.uemr ? 1 : 2); }
+int LatentEncoder::codebook_size() const { return impl_->config.model.codebook_size; }
+int LatentEncoder::num_points() const { return impl_->info.num_points; }
+const TrainConfig& LatentEncoder::config() const { return impl_->config; }
+const CheckpointInfo& LatentEncoder::info() const { return impl_->info; }
+
+Result<std::unique_ptr<LatentEncoder>> LatentEncoder::load(const std::string& path, int threads) {
+  std::unique_ptr<LatentEncoder> e(new LatentEncoder());
+  Impl& m = *e->impl_;
+  GALA_ASSIGN_OR_RETURN(m.info, read_checkpoint_info(path));
+  GALA_ASSIGN_OR_RETURN(m.config, config_from_json(m.info.config, path));
+  m.config.threads = threads;
+  GALA_ASSIGN_OR_RETURN(m.device, pick_device(m.config.device == "cpu" ? "cpu" : "auto"));
+  set_determinism(m.config);
+  GALA_ASSIGN_OR_RETURN(auto archive, open_archive(path));
+  try {
+    m.model = detail::Lam(m.config.model, m.info.num_points, m.config.seed);
+    torch::serialize::InputArchive model_archive;
+    archive.read("model", model_archive);
+    m.model->load(model_archive);
+    m.model->to(m.device);
+    m.model->eval();
+  } catch (const std::exception& ex) {
+    return data_loss(std::string("cannot restore the model: ") + ex.what(), ErrorContext{.path = path});
+  }
+  return e;
+}
+
+Result<std::vector<int32_t>> LatentEncoder::encode(const pairs::PairBatch& batch) const {
+  Impl& m = *impl_;  // inference does not change the model; torch's API is not const
+  if (batch.num_points != m.info.num_points)
+    return invalid_argument("batch has " + std::to_string(batch.num_points) + " points per cloud, the model " +
+                            std::to_string(m.info.num_points));
+  if (batch.size == 0) return std::vector<int32_t>{};
+  const BatchTensors t = to_tensors(batch, m.device);
+  const auto codes = m.model->codes(t.start, t.goal, t.valid, t.language).to(torch::kCPU).to(torch::kInt).contiguous();
+  return std::vector<int32_t>(codes.data_ptr<int32_t>(), codes.data_ptr<int32_t>() + codes.numel());
+}
+
+}  // namespace gala::train

@@ -1,0 +1,113 @@
+// The reference trainer (gala-train) and the trained model's code export (gala-encode):
+// torch-free interface; the libtorch work lives in trainer.cpp and model.cpp.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "pairs/sampler.h"
+#include "train/config.h"
+
+namespace gala::train {
+
+/// What one optimisation step did.
+struct StepStats {
+  int64_t step = 0;            ///< steps done after this one
+  double loss = 0;             ///< L_LAM (Eq. 6)
+  double rec_forward = 0;      ///< L_G-rec forward (masked squared Chamfer, normalised units²)
+  double rec_backward = 0;     ///< L_G-rec backward (0 without bidirectional training)
+  double commitment = 0;       ///< L_G-commit (mean squared distance to the chosen code)
+  double perplexity = 0;       ///< exp(entropy) of the batch's code histogram
+  double usage = 0;            ///< share of the codebook used in this batch
+  int codes_used = 0;          ///< distinct codes in this batch
+  int dead_restarts = 0;       ///< codes restarted at this step
+  int64_t total_restarts = 0;  ///< since step 0
+  double step_s = 0;           ///< wall time of the step, data included
+  double data_wait_s = 0;      ///< of which waiting for the batch
+  int batch_size = 0;
+  nlohmann::json to_json() const;
+};
+
+/// Trainer state: data pipeline, model, optimiser, step counter.
+class Trainer {
+ public:
+  /// Builds the data pipeline and the model from `config`; sets torch's thread count,
+  /// seed and deterministic mode. Errors: invalid_argument (config, dataset),
+  /// unsupported (device cuda without CUDA).
+  static Result<std::unique_ptr<Trainer>> create(const TrainConfig& config);
+  ~Trainer();
+
+  /// Restores weights, codebook, optimiser state and step from a checkpoint written by
+  /// save_checkpoint; the data stream continues at the checkpoint's step. Errors:
+  /// invalid_argument when the model section or the dataset manifest hash differs.
+  Status resume(const std::string& checkpoint_path);
+  /// One optimisation step on the next batch.
+  Result<StepStats> step();
+  /// Weights + codebook + optimiser + step + config + dataset manifest hash, atomically.
+  Status save_checkpoint(const std::string& path) const;
+  int64_t steps_done() const;
+  const TrainConfig& config() const;
+  /// Trainable parameter count.
+  int64_t num_parameters() const;
+
+  /// Runs until config.train.steps: console line every log_every steps, one JSONL line
+  /// per step to `<output>/log.jsonl` (appended on resume), checkpoints to
+  /// `<output>/checkpoints/step-NNNNNNNN.pt` every checkpoint_every and `final.pt`.
+  Status run(bool quiet = false);
+
+ private:
+  Trainer();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// What a checkpoint says about itself (read without building the model).
+struct CheckpointInfo {
+  int64_t step = 0;
+  int num_points = 0;
+  std::string manifest_hash;
+  nlohmann::json config;  ///< the validated configuration document
+};
+Result<CheckpointInfo> read_checkpoint_info(const std::string& path);
+
+/// A trained model in inference mode: geometric latent codes of pairs.
+class LatentEncoder {
+ public:
+  /// Errors: not_found, data_loss for a file that is not a gala checkpoint.
+  static Result<std::unique_ptr<LatentEncoder>> load(const std::string& checkpoint_path, int threads = 2);
+  ~LatentEncoder();
+  /// Codes per pair: N_p with UEMR, 2·N_p (left then right) without.
+  int codes_per_pair() const;
+  int codebook_size() const;
+  int num_points() const;
+  const TrainConfig& config() const;
+  const CheckpointInfo& info() const;
+  /// Codes of every pair of `batch` (batch.size × codes_per_pair(), row-major).
+  Result<std::vector<int32_t>> encode(const pairs::PairBatch& batch) const;
+
+ private:
+  LatentEncoder();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct EncodeOptions {
+  int horizon = 15;        ///< goal = start + horizon frames
+  std::string output;      ///< sidecar path; "" = <dataset folder>/latent-codes-h<H>.glc
+  int batch_size = 64;
+  int threads = 2;
+  bool quiet = false;
+};
+
+/// Runs `checkpoint` over every episode and start frame of `dataset` (normalised pairs,
+/// no augmentation, start frame s, goal s + horizon) and writes the sidecar file
+/// (docs/formats/latent-codes.md). Returns the path written.
+Result<std::string> encode_dataset(const std::string& checkpoint, const std::string& dataset,
+                                   const EncodeOptions& options);
+
+}  // namespace gala::train

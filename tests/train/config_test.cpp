@@ -1,0 +1,107 @@
+// gala-train configuration: YAML typing, schema errors that name the key, defaults,
+// the no-UEMR switch, and the shipped example.
+#include "train/config.h"
+
+#include <gtest/gtest.h>
+
+#include "core/file.h"
+#include "core/json_schema.h"
+#include "test_util.h"
+
+namespace gala::train {
+namespace {
+
+using nlohmann::json;
+
+TEST(ConfigTest, YamlScalarsAreTyped) {
+  const json j = value_or_throw(yaml_to_json("a: 1\nb: 0.5\nc: true\nd: '3'\ne: [1, x]\nf: ~\n", "t.yaml"));
+  EXPECT_TRUE(j["a"].is_number_integer());
+  EXPECT_TRUE(j["b"].is_number_float());
+  EXPECT_TRUE(j["c"].is_boolean());
+  EXPECT_TRUE(j["d"].is_string());
+  EXPECT_EQ(j["e"][1], "x");
+  EXPECT_TRUE(j["f"].is_null());
+  const auto bad = yaml_to_json("a: [1, 2\n", "t.yaml");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.status().message().find("line"), std::string::npos);
+}
+
+TEST(ConfigTest, DefaultsAndValues) {
+  const TrainConfig c = value_or_throw(config_from_json({{"data", {{"dataset", "x"}}}}, "c.yaml"));
+  EXPECT_EQ(c.device, "cpu");
+  EXPECT_EQ(c.data.sampler.num_points, 256);
+  EXPECT_EQ(c.model.codebook_size, 64);
+  EXPECT_TRUE(c.model.bidirectional);
+  EXPECT_TRUE(c.data.sampler.augment);
+  const TrainConfig t = value_or_throw(config_from_json(testing::tiny_config("/tmp/o"), "c.yaml"));
+  EXPECT_EQ(t.model.latent_tokens, 2);
+  EXPECT_EQ(t.data.sampler.num_points, 64);
+  EXPECT_EQ(t.data.sampler.seed, 3u);
+  EXPECT_EQ(t.train.batch_size, 8);
+}
+
+TEST(ConfigTest, UnknownKeyIsNamed) {
+  json j = testing::tiny_config("/tmp/o");
+  j["model"]["codebok_size"] = 8;
+  const auto r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/model");
+  EXPECT_NE(r.status().message().find("codebok_size"), std::string::npos) << r.status().message();
+  EXPECT_NE(r.status().to_string().find("c.yaml"), std::string::npos);
+}
+
+TEST(ConfigTest, BadValueIsNamed) {
+  json j = testing::tiny_config("/tmp/o");
+  j["train"]["batch_size"] = 0;
+  auto r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/train/batch_size");
+  j = testing::tiny_config("/tmp/o");
+  j["data"]["normalization"] = "global";
+  r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/data/normalization");
+  j = testing::tiny_config("/tmp/o");
+  j["model"]["heads"] = 3;
+  r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/model/heads");
+}
+
+TEST(ConfigTest, NoUemrSwitchesOffAllThreeDesigns) {
+  json j = testing::tiny_config("/tmp/o");
+  j["model"]["uemr"] = false;
+  const TrainConfig c = value_or_throw(config_from_json(j, "c.yaml"));
+  EXPECT_FALSE(c.model.uemr);
+  EXPECT_FALSE(c.model.bidirectional);
+  EXPECT_FALSE(c.data.sampler.augment);
+}
+
+TEST(ConfigTest, ShippedExampleIsValid) {
+  const TrainConfig c = value_or_throw(load_config(std::string(GALA_SOURCE_DIR) + "/examples/train_tiny.yaml"));
+  EXPECT_EQ(c.train.steps, 200);
+  // relative paths resolve against the file's folder
+  EXPECT_EQ(c.data.dataset, std::string(GALA_SOURCE_DIR) + "/examples/gala-example");
+}
+
+// every key of the schema appears, dotted and in backticks, in docs/tools/gala-train.md
+void collect_keys(const json& schema, const std::string& prefix, std::vector<std::string>* out) {
+  if (!schema.contains("properties")) return;
+  for (const auto& [key, sub] : schema["properties"].items()) {
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    out->push_back(path);
+    collect_keys(sub, path, out);
+  }
+}
+
+TEST(ConfigTest, DocsDocumentEverySchemaKey) {
+  const json schema = json::parse(embedded_schema("train_config.schema.json"));
+  std::vector<std::string> keys;
+  collect_keys(schema, "", &keys);
+  EXPECT_GT(keys.size(), 50u);
+  const std::string doc = value_or_throw(read_file(std::string(GALA_SOURCE_DIR) + "/docs/tools/gala-train.md"));
+  for (const auto& k : keys) EXPECT_NE(doc.find("| `" + k + "` |"), std::string::npos) << k << " is not documented";
+}
+
+}  // namespace
+}  // namespace gala::train

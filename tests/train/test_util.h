@@ -1,0 +1,57 @@
+// Shared fixtures of the trainer tests: a small example dataset and tiny configurations.
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/status.h"
+#include "shard/synthetic.h"
+#include "train/config.h"
+
+namespace gala::train::testing {
+
+inline std::filesystem::path temp_dir() {
+  static const auto dir = [] {
+    const auto d = std::filesystem::temp_directory_path() / ("gala_train_test_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(d);
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+/// 2 gripper + 2 hand episodes, 24 frames, 128 points; written once.
+inline std::string dataset_dir() {
+  static const std::string dir = [] {
+    const auto d = temp_dir() / "ds";
+    shard::ExampleDatasetOptions o;
+    o.gripper_episodes = 2;
+    o.hand_episodes = 2;
+    o.episode.num_frames = 24;
+    o.episode.num_points = 128;
+    value_or_throw(shard::write_example_dataset(d.string(), o));
+    return d.string();
+  }();
+  return dir;
+}
+
+/// A tiny model's configuration document over the test dataset.
+inline nlohmann::json tiny_config(const std::string& output) {
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "seed": 3, "device": "cpu", "threads": 1,
+    "data": {"interval": {"unit": "frames", "min": 2, "max": 8}, "num_points": 64, "loader_threads": 1},
+    "model": {"encoder": {"centroids": 8, "neighbours": 8, "width": 16}, "dim": 16, "heads": 2, "layers": 1,
+              "latent_tokens": 2, "code_dim": 8, "codebook_size": 16, "ema_decay": 0.9, "restart_every": 5,
+              "decoder_width": 32},
+    "train": {"steps": 20, "batch_size": 8, "learning_rate": 0.003, "log_every": 5}
+  })");
+  j["output"] = output;
+  j["data"]["dataset"] = dataset_dir();
+  return j;
+}
+
+}  // namespace gala::train::testing

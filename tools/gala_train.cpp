@@ -1,0 +1,32 @@
+// gala-train: trains the reference latent-action model from a YAML configuration
+// (docs/tools/gala-train.md); the work is gala::train::Trainer.
+#include "tool_main.h"
+#include "train/trainer.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Train the reference geometric latent-action model (UEMR) on gala shards", "gala-train"};
+  std::string config, dataset, output, resume, device;
+  int64_t steps = -1;
+  int threads = 0;
+  bool quiet = false;
+  app.add_option("config", config, "YAML configuration")->required();
+  app.add_option("--dataset", dataset, "dataset (overrides data.dataset)");
+  app.add_option("--output", output, "run folder (overrides output)");
+  app.add_option("--resume", resume, "continue from this checkpoint");
+  app.add_option("--steps", steps, "total steps (overrides train.steps)")->check(CLI::NonNegativeNumber);
+  app.add_option("--device", device, "cpu, cuda or auto (overrides device)")->check(CLI::IsMember({"cpu", "cuda", "auto"}));
+  app.add_option("--threads", threads, "torch threads (overrides threads)")->check(CLI::PositiveNumber);
+  app.add_flag("-q,--quiet", quiet, "no progress lines");
+  return gala::tools::run_tool(app, argc, argv, [&] {
+    nlohmann::json patch = nlohmann::json::object();
+    if (!dataset.empty()) patch["data"]["dataset"] = dataset;
+    if (!output.empty()) patch["output"] = output;
+    if (steps >= 0) patch["train"]["steps"] = steps;
+    if (!device.empty()) patch["device"] = device;
+    if (threads > 0) patch["threads"] = threads;
+    const auto cfg = gala::value_or_throw(gala::train::load_config(config, patch));
+    auto trainer = gala::value_or_throw(gala::train::Trainer::create(cfg));
+    if (!resume.empty()) gala::throw_if_error(trainer->resume(resume));
+    return gala::tools::report(trainer->run(quiet));
+  });
+}
