@@ -13,7 +13,9 @@
 
 #include "../human/test_util.h"
 #include "core/file.h"
+#include "core/json_schema.h"
 #include "human/hand_frame.h"
+#include "io/hdf5_util.h"
 #include "io/human_convert.h"
 #include "io/mano_sequence.h"
 
@@ -144,6 +146,47 @@ TEST(ManoSequence, WriteReadRoundTripAllPoseForms) {
   const ManoSequence rp = value_or_throw(read_mano_sequence(write_seq(pca, d / "pca.h5")));
   const human::ManoParams pp = value_or_throw(mano_params_at(rp, 1, 3, m));
   for (int j = 0; j < 16; ++j) EXPECT_LT((pp.pose.rotations[size_t(j)] - ref.pose.rotations[size_t(j)]).norm(), 1e-6);
+  fs::remove_all(d);
+}
+
+// the file as the schema sees it: root attributes and every dataset's shape
+nlohmann::json describe(const std::string& path) {
+  const H5Reader r = value_or_throw(H5Reader::open(path));
+  nlohmann::json d = {{"attributes", r.attributes("")}, {"datasets", nlohmann::json::object()}};
+  std::function<void(const std::string&)> walk = [&](const std::string& g) {
+    for (const auto& c : value_or_throw(r.children(g))) {
+      const std::string p = g.empty() ? c : g + "/" + c;
+      if (r.has_group(p))
+        walk(p);
+      else
+        d["datasets"][p] = {{"shape", value_or_throw(r.shape(p))}};
+    }
+  };
+  walk("");
+  return d;
+}
+
+TEST(ManoSequence, WrittenFilesFollowTheSchema) {
+  const fs::path d = temp_dir("schema");
+  ManoSequence s = make_sequence(3);
+  s.timestamps_s = {0, 0.1, 0.2};
+  s.sides[1].keypoints.assign(3 * 63, 0.f);
+  nlohmann::json doc = describe(write_seq(s, d / "a.h5"));
+  auto violations = [](const nlohmann::json& j) { return value_or_throw(validate_json(j, "mano_sequence.schema.json")); };
+  const auto ok = violations(doc);
+  EXPECT_TRUE(ok.empty()) << (ok.empty() ? "" : ok[0].json_path + ": " + ok[0].message) << "\n" << doc.dump(1);
+  nlohmann::json bad = doc;
+  bad["attributes"]["pose_format"] = "quaternion";
+  EXPECT_FALSE(violations(bad).empty());
+  bad = doc;
+  bad["attributes"].erase("hand_mean");
+  EXPECT_FALSE(violations(bad).empty());
+  bad = doc;
+  bad["datasets"]["right/trans"]["shape"] = {3, 4};
+  EXPECT_FALSE(violations(bad).empty());
+  bad = doc;
+  bad["datasets"]["right/extra"] = {{"shape", {3}}};
+  EXPECT_FALSE(violations(bad).empty());
   fs::remove_all(d);
 }
 
