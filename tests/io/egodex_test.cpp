@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/videoio.hpp>
 
 #include "../human/test_util.h"
 #include "core/file.h"
@@ -233,6 +234,29 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
   for (uint8_t v : strict.valid) valid += v;
   EXPECT_EQ(valid, 0);
   EXPECT_EQ(strict.attributes["fit"]["right"]["status"][0], int(human::FitStatus::kHighResidual));
+  fs::remove_all(d);
+}
+
+TEST(EgoDexConvert, CameraFramesFromThePairedVideo) {
+  const fs::path d = temp_dir("video");
+  EgoDexSpec s;
+  s.frames = 4;
+  const std::string path = write_egodex(d / "wipe" / "2.hdf5", s);
+  {
+    cv::VideoWriter w((d / "wipe" / "2.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30, cv::Size(640, 360));
+    ASSERT_TRUE(w.isOpened());
+    for (int f = 0; f < 4; ++f) w.write(cv::Mat(360, 640, CV_8UC3, cv::Scalar(10, 50 * f, 90)));
+  }
+  HumanConvertOptions o;
+  o.images = true;
+  o.image_width = 320;
+  const shard::Episode e = value_or_throw(convert_egodex(path, models(), {}, o));
+  ASSERT_EQ(e.cameras.size(), 1u);
+  EXPECT_EQ(e.cameras[0].height, 180);
+  for (const auto& j : e.cameras[0].jpeg) EXPECT_FALSE(j.empty());
+  // camera/intrinsic refers to the video's own size: halved with the image
+  EXPECT_NEAR(e.cameras[0].intrinsics.fx, 736.6339 / 2, 1e-3);
+  EXPECT_NEAR(e.cameras[0].intrinsics.cx, (960 + 0.5) / 2 - 0.5, 1e-9);
   fs::remove_all(d);
 }
 
