@@ -7,12 +7,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "shard/batch.h"
 
+namespace gala::embodiment {
+class Embodiment;
+}  // namespace gala::embodiment
+
 namespace gala::io {
+struct LimitOptions;
 class HumanModels;
 struct HumanConvertOptions;
 }  // namespace gala::io
@@ -56,6 +62,8 @@ ConvertCommand add_merge_command(CLI::App& app);
 ConvertCommand add_synthetic_command(CLI::App& app);
 ConvertCommand add_mano_command(CLI::App& app);
 ConvertCommand add_egodex_command(CLI::App& app);
+ConvertCommand add_droid_command(CLI::App& app);
+ConvertCommand add_joints_command(CLI::App& app);
 
 // hand-model and cloud options shared by `mano` and `egodex` (defined in convert_mano.cpp)
 struct HandCli {
@@ -68,5 +76,19 @@ void add_hand_options(CLI::App* sub, HandCli* h);
 /// Loads the models and fills `o`; `config` receives the options and model content hashes.
 Result<io::HumanModels> load_hand_setup(const HandCli& h, uint64_t seed, io::HumanConvertOptions* o,
                                         nlohmann::json* config);
+
+// robot embodiment options shared by `droid` and `joints` (defined in convert_droid.cpp)
+struct RobotCli {
+  std::vector<std::string> embodiments;  ///< folders or embodiment.yaml files
+  std::string on_limit = "clamp";
+  double limit_tolerance = 1e-6;
+  int num_points = 0, fps_oversample = 0;
+  bool cull_buried = false;
+};
+void add_robot_options(CLI::App* sub, RobotCli* r, bool several);
+/// Loads the embodiments and fills `limits`; `config` receives the options and spec/model content hashes.
+Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_setup(const RobotCli& r, uint64_t seed,
+                                                                                   io::LimitOptions* limits,
+                                                                                   nlohmann::json* config);
 
 }  // namespace gala::tools

@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
       gala::tools::add_synthetic_command(app),
       gala::tools::add_mano_command(app),
       gala::tools::add_egodex_command(app),
+      gala::tools::add_droid_command(app),
+      gala::tools::add_joints_command(app),
       gala::tools::add_merge_command(app),
   };
   return gala::tools::run_tool(app, argc, argv, [&] {
