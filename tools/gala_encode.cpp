@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", o.threads, "torch threads")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("-q,--quiet", o.quiet, "no progress");
   return gala::tools::run_tool(app, argc, argv, [&] {
+    gala::train::tune_allocator_for_training();
     const std::string path = gala::value_or_throw(gala::train::encode_dataset(checkpoint, dataset, o));
     if (!o.quiet) gala::log::info("wrote {}", path);
     return 0;

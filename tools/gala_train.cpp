@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "torch threads (overrides threads)")->check(CLI::PositiveNumber);
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   return gala::tools::run_tool(app, argc, argv, [&] {
+    gala::train::tune_allocator_for_training();
     nlohmann::json patch = nlohmann::json::object();
     if (!dataset.empty()) patch["data"]["dataset"] = dataset;
     if (!output.empty()) patch["output"] = output;

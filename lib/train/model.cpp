@@ -1,5 +1,7 @@
 // The reference latent-action model in libtorch: local-grouping PointNet encoder,
 // spatiotemporal transformer, EMA-VQ codebook, start-conditioned decoder, Chamfer loss.
+#include <malloc.h>
+
 #include <cstring>
 
 #include "core/rng.h"
@@ -230,8 +232,13 @@ LamOutput LamImpl::forward(const torch::Tensor& start, const torch::Tensor& goal
   // Eq. 2: one latent decoded against each hand's start cloud (UEMR), or each hand's own
   const auto latent = groups == 1 ? q.expand({Rb, 2, flat}) : q;
   const auto pred = decoder->forward(s_in.reshape({Rb * 2, N, 3}), latent.reshape({Rb * 2, flat}));
-  const auto ones = torch::ones({Rb * 2, N}, pred.options());
-  const auto cd = masked_chamfer(pred, ones, g_in.reshape({Rb * 2, N, 3}), ones).view({Rb, 2});
+  // every point of a valid branch is valid: the unmasked Chamfer (hand masks below) saves
+  // two (N × N) temporaries per cloud over masked_chamfer
+  const auto target = g_in.reshape({Rb * 2, N, 3});
+  const auto d = (pred.pow(2).sum(-1).unsqueeze(2) + target.pow(2).sum(-1).unsqueeze(1) -
+                  2 * torch::bmm(pred, target.transpose(1, 2)))
+                     .clamp_min(0);
+  const auto cd = (d.amin(2).mean(1) + d.amin(1).mean(1)).view({Rb, 2});
   const auto rows = (cd * v).sum(1);  // Eq. 3
   LamOutput out;
   out.rec_forward = rows.slice(0, 0, B).mean();
@@ -252,6 +259,13 @@ torch::Tensor LamImpl::codes(const torch::Tensor& start, const torch::Tensor& go
 }
 
 }  // namespace detail
+
+void tune_allocator_for_training() {
+  // keep freed blocks of the per-step (N × N) distance tensors in the heap instead of
+  // returning them to the kernel: page faults otherwise cost a third of a step
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
 
 std::vector<double> torch_masked_chamfer(const float* a, const uint8_t* am, const float* b, const uint8_t* bm,
                                          int batch, int n, int m) {

@@ -1,6 +1,8 @@
 // Training loop, checkpoints and inference of the reference latent-action model.
 #include "train/trainer.h"
 
+#include <dlfcn.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,6 +39,12 @@ Result<torch::Device> pick_device(const std::string& name) {
 
 void set_determinism(const TrainConfig& c) {
   torch::set_num_threads(c.threads);
+  // torch parallelises around its BLAS calls; an OpenBLAS pool of its own on top only
+  // spins (sched_yield) against torch's threads, so it gets one thread
+  using SetThreads = void (*)(int);
+  if (auto f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(1);
+  // denormal gradients (tiny offsets of a converging decoder) slow float math tenfold
+  at::globalContext().setFlushDenormal(true);
   at::globalContext().setDeterministicAlgorithms(true, false);
   torch::manual_seed(rng_key(c.seed, "model", -1, -1, Purpose::kModelInit));
 }

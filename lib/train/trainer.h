@@ -15,6 +15,11 @@
 
 namespace gala::train {
 
+/// Process-wide: makes glibc keep large freed blocks (the per-step distance tensors)
+/// instead of unmapping them, which otherwise costs about a third of a training step in
+/// page faults. gala-train, gala-encode and the benchmark call it at start.
+void tune_allocator_for_training();
+
 /// What one optimisation step did.
 struct StepStats {
   int64_t step = 0;            ///< steps done after this one

@@ -1,0 +1,4 @@
+# Trainer throughput; only with the libtorch trainer.
+if(TARGET gala_train)
+  gala_add_benchmark(train_bench SOURCES train_bench.cpp DEPS gala::train gala::shard)
+endif()
