@@ -260,6 +260,16 @@ torch::Tensor LamImpl::codes(const torch::Tensor& start, const torch::Tensor& go
 
 }  // namespace detail
 
+void write_example_torchscript_encoder(const std::string& path, int tokens) {
+  // a parameter-free stand-in for a frozen pretrained encoder: the first `tokens` points
+  // and their squared norms as (B, T, 4) tokens
+  torch::jit::Module m("ExampleEncoder");
+  m.define("def forward(self, x):\n"
+           "    t = x[:, :" + std::to_string(tokens) + ", :]\n"
+           "    return torch.cat([t, (t * t).sum(-1, keepdim=True)], -1)\n");
+  m.save(path);
+}
+
 void tune_allocator_for_training() {
   // keep freed blocks of the per-step (N × N) distance tensors in the heap instead of
   // returning them to the kernel: page faults otherwise cost a third of a step

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace gala::train {
@@ -28,5 +29,10 @@ struct VqStepResult {
 /// One pass of the trainer's VectorQuantizer over `z` (n × dim), with the EMA update
 /// when `update` (the data-dependent first-batch initialisation is skipped).
 VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update);
+
+/// Writes a parameter-free TorchScript encoder, (B, N, 3) → (B, tokens, 4): the first
+/// `tokens` points with their squared norms. It shows (and tests) the module contract
+/// of model.encoder.torchscript; a real one would be a frozen pretrained network.
+void write_example_torchscript_encoder(const std::string& path, int tokens);
 
 }  // namespace gala::train

@@ -315,6 +315,17 @@ Status Trainer::run(bool quiet) {
   fs::create_directories(fs::path(c.output) / "checkpoints", ec);
   if (ec) return io_error("cannot create the output folder: " + ec.message(), ErrorContext{.path = c.output});
   const std::string log_path = (fs::path(c.output) / "log.jsonl").string();
+  if (m.step > 0 && fs::exists(log_path)) {
+    // resumed: keep the log's lines up to the checkpoint's step, drop those after it
+    std::ifstream in(log_path);
+    std::string line, kept;
+    while (std::getline(in, line)) {
+      const auto j = json::parse(line, nullptr, false);
+      if (!j.is_discarded() && j.value("step", int64_t(0)) <= m.step) kept += line + "\n";
+    }
+    in.close();
+    GALA_RETURN_IF_ERROR(write_file_atomic(log_path, kept));
+  }
   std::ofstream jsonl(log_path, m.step > 0 ? std::ios::app : std::ios::trunc);
   if (!jsonl) return io_error("cannot open the log for writing", ErrorContext{.path = log_path});
   if (!quiet)

@@ -61,7 +61,7 @@ class Trainer {
   int64_t num_parameters() const;
 
   /// Runs until config.train.steps: console line every log_every steps, one JSONL line
-  /// per step to `<output>/log.jsonl` (appended on resume), checkpoints to
+  /// per step to `<output>/log.jsonl` (on resume: lines after the resumed step dropped, then appended), checkpoints to
   /// `<output>/checkpoints/step-NNNNNNNN.pt` every checkpoint_every and `final.pt`.
   Status run(bool quiet = false);
 

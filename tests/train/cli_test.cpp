@@ -84,6 +84,11 @@ TEST(CliTest, TrainWritesLogAndCheckpointsThenEncodeWritesCodes) {
   r = run("gala-train -q " + cfg + " --dataset " + testing::dataset_dir() + " --output " + out + " --steps 6 --resume " +
           out + "/checkpoints/step-00000002.pt");
   ASSERT_EQ(r.code, 0) << r.out;
+  // ... and replaces the interrupted run's lines after step 2: steps 1..6 once each
+  std::ifstream log2(out + "/log.jsonl");
+  std::vector<int> steps;
+  while (std::getline(log2, line)) steps.push_back(nlohmann::json::parse(line)["step"].get<int>());
+  EXPECT_EQ(steps, (std::vector<int>{1, 2, 3, 4, 5, 6}));
 
   const std::string codes = (testing::temp_dir() / "cli.glc").string();
   r = run("gala-encode -q " + out + "/checkpoints/final.pt " + testing::dataset_dir() + " --horizon 3 -o " + codes);

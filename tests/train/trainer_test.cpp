@@ -10,6 +10,7 @@
 #include "pairs/pair_file.h"
 #include "shard/reader.h"
 #include "test_util.h"
+#include "train/ops.h"
 
 namespace gala::train {
 namespace {
@@ -124,6 +125,25 @@ TEST(TrainerTest, NoUemrAblationTrainsSeparateLatents) {
   ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
   const auto enc = value_or_throw(LatentEncoder::load(ckpt, 1));
   EXPECT_EQ(enc->codes_per_pair(), 4);  // 2 tokens per hand
+}
+
+TEST(TrainerTest, TorchScriptEncoderReplacesTheBuiltInOne) {
+  const std::string script = (testing::temp_dir() / "encoder.pt").string();
+  write_example_torchscript_encoder(script, 8);
+  json doc = testing::tiny_config((testing::temp_dir() / "script").string());
+  doc["model"]["encoder"]["torchscript"] = script;
+  auto t = make(doc);
+  auto builtin = make(testing::tiny_config((testing::temp_dir() / "script").string()));
+  EXPECT_LT(t->num_parameters(), builtin->num_parameters());  // the frozen encoder adds none
+  const StepStats s = value_or_throw(t->step());
+  EXPECT_GT(s.rec_forward, 0.0);
+  const std::string ckpt = (testing::temp_dir() / "script-ckpt.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  EXPECT_TRUE(LatentEncoder::load(ckpt, 1).is_ok());
+  doc["model"]["encoder"]["torchscript"] = "/nonexistent/encoder.pt";
+  const auto bad = Trainer::create(value_or_throw(config_from_json(doc, "test.yaml")));
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().where().field, "/model");
 }
 
 TEST(TrainerTest, EncodeWritesTheSidecar) {
