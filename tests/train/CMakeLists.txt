@@ -6,4 +6,4 @@ endif()
 gala_add_test(train_test
   SOURCES ops_test.cpp config_test.cpp trainer_test.cpp cli_test.cpp
   DEPS gala::train gala::pairs gala::geometry gala::shard)
-add_dependencies(train_test gala-train gala-encode gala-pairs)
+add_dependencies(train_test gala-train gala-encode)

@@ -1,4 +1,4 @@
-// gala-train, gala-encode and gala-pairs run as programs: exit codes (0 ok, 1 failure,
+// gala-train and gala-encode run as programs: exit codes (0 ok, 1 failure,
 // 2 usage), messages naming the bad key, files written.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -120,8 +120,6 @@ TEST(CliTest, UsageErrorsExitTwo) {
   EXPECT_EQ(run("gala-train").code, 2);
   EXPECT_EQ(run("gala-train x.yaml --device tpu").code, 2);
   EXPECT_EQ(run("gala-encode only-one-arg").code, 2);
-  EXPECT_EQ(run("gala-pairs " + testing::dataset_dir()).code, 2);
-  EXPECT_EQ(run("gala-pairs a b --unit minutes").code, 2);
 }
 
 TEST(CliTest, MissingFilesExitOne) {
@@ -131,16 +129,6 @@ TEST(CliTest, MissingFilesExitOne) {
   r = run("gala-encode /nonexistent.pt " + testing::dataset_dir());
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("checkpoint does not exist"), std::string::npos) << r.out;
-}
-
-TEST(CliTest, PairsWritesAReadablePairFile) {
-  const std::string out = (testing::temp_dir() / "eval.gpairs").string();
-  ToolRun r = run("gala-pairs " + testing::dataset_dir() + " " + out + " --count 10 --points 32 --min 2 --max 5");
-  ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("wrote 10 pairs of 32 points"), std::string::npos) << r.out;
-  r = run("gala-pairs " + testing::dataset_dir() + " " + out + " --min 100 --max 200");
-  EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("no start frame"), std::string::npos) << r.out;
 }
 
 }  // namespace
