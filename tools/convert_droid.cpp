@@ -15,7 +15,8 @@ void add_robot_options(CLI::App* sub, RobotCli* r, bool several) {
                   several ? "embodiment folder or embodiment.yaml; give it twice for one per side "
                             "(e.g. xhand_left and xhand_right)"
                           : "embodiment folder or embodiment.yaml (e.g. <gala>/embodiments/robotiq_2f85)")
-      ->required();
+      ->required()
+      ->allow_extra_args(false);  // one value per -e, so that inputs may follow
   sub->add_option("--on-limit", r->on_limit, "joint values outside their limits: clamp (with a warning) or reject")
       ->check(CLI::IsMember({"clamp", "reject"}))
       ->capture_default_str();
@@ -105,7 +106,8 @@ ConvertCommand add_droid_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 8192));
   cmd.app->add_option("--jpeg-quality", jpeg_quality, "JPEG quality")->capture_default_str()->check(CLI::Range(1, 100));
-  cmd.app->add_option("--camera", cameras, "cameras to keep: wrist, ext1, ext2 or a serial (default: all)");
+  cmd.app->add_option("--camera", cameras, "cameras to keep: wrist, ext1, ext2 or a serial (default: all)")
+      ->allow_extra_args(false);
   cmd.app->add_option("--intrinsics", intrinsics, "JSON {serial|name|*: [fx, fy, cx, cy]} at the video resolution");
   cmd.app->add_flag("--strict-video", strict_video, "fail an episode whose video has fewer frames than steps");
   cmd.app->add_option("--fps", fps, "nominal control rate, Hz")->capture_default_str()->check(CLI::PositiveNumber);

@@ -39,8 +39,11 @@ ConvertCommand add_joints_command(CLI::App& app) {
   cmd.app->add_option("--action-vector", action_vector, "CSV columns <name>.<i> that form the sliced action vector")
       ->capture_default_str();
   cmd.app->add_option("--state-columns", state_columns, "native state columns (default: modality state, spec state_names, or the joints)")
-      ->delimiter(',');
-  cmd.app->add_option("--action-columns", action_columns, "native action columns (default: every action.* column)")->delimiter(',');
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  cmd.app->add_option("--action-columns", action_columns, "native action columns (default: every action.* column)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
   cmd.app->add_flag("--strict-columns", strict_columns, "fail on log columns that are not joints, state or action");
   cmd.app->add_option("--embodiment-name", embodiment_name, "embodiment name written into shards (default: names joined by '+')");
   cmd.app->add_option("--dataset", dataset, "dataset name written into shards")->capture_default_str();

@@ -1,0 +1,170 @@
+// Robot conversion end to end on one core, in cloud-frames/s (items_per_second): a
+// DROID-layout trajectory.h5 without images (read, gripper clouds, poses, state/action),
+// the same plus writing the shard, and a two-hand XHand CSV joint log.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <H5Cpp.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "io/droid.h"
+#include "io/hdf5_util.h"
+#include "io/joint_log.h"
+#include "shard/writer.h"
+
+namespace gala::io {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int kSteps = 300;  // 20 s at DROID's 15 Hz
+
+fs::path bench_dir() {
+  static const fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("gala_io_bench_" + std::to_string(::getpid()));
+    fs::create_directories(p / "droid");
+    return p;
+  }();
+  return d;
+}
+
+// the temporary files go when the benchmark exits
+const struct Cleanup {
+  fs::path dir;
+  ~Cleanup() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+} cleanup{bench_dir()};
+
+void put(H5::Group g, const std::string& name, std::vector<hsize_t> shape, const std::vector<double>& v) {
+  H5::DataSpace sp(int(shape.size()), shape.data());
+  g.createDataSet(name, H5::PredType::IEEE_F64LE, sp).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+}
+
+/// A DROID raw episode folder (trajectory.h5 + metadata) in the dataset's layout.
+fs::path droid_episode() {
+  static const fs::path dir = [] {
+    const fs::path d = bench_dir() / "droid";
+    std::lock_guard lock(hdf5_mutex());
+    H5::H5File f((d / "trajectory.h5").string(), H5F_ACC_TRUNC);
+    H5::Group obs = f.createGroup("observation");
+    H5::Group rs = obs.createGroup("robot_state");
+    H5::Group ts = obs.createGroup("timestamp").createGroup("robot_state");
+    H5::Group act = f.createGroup("action");
+    const hsize_t T = kSteps;
+    std::vector<double> cp, gp, jp, sec, ns, jv;
+    for (int t = 0; t < kSteps; ++t) {
+      const double s = double(t) / kSteps;
+      for (double x : {0.5 + 0.1 * s, 0.1 * std::sin(6 * s), 0.3 - 0.1 * s, M_PI - 0.1 * s, 0.05 * s, 0.3 * s}) cp.push_back(x);
+      gp.push_back(0.5 - 0.5 * std::cos(4 * s));
+      for (int j = 0; j < 7; ++j) jp.push_back(0.2 * std::sin(s + j));
+      for (int j = 0; j < 7; ++j) jv.push_back(0.1 * std::cos(s + j));
+      const int64_t t_ns = int64_t(t) * 66666667;
+      sec.push_back(double(1700000000 + t_ns / 1000000000));
+      ns.push_back(double(t_ns % 1000000000));
+    }
+    put(rs, "cartesian_position", {T, 6}, cp);
+    put(rs, "gripper_position", {T}, gp);
+    put(rs, "joint_positions", {T, 7}, jp);
+    put(ts, "robot_timestamp_seconds", {T}, sec);
+    put(ts, "robot_timestamp_nanos", {T}, ns);
+    put(act, "cartesian_position", {T, 6}, cp);
+    put(act, "cartesian_velocity", {T, 6}, cp);
+    put(act, "gripper_position", {T}, gp);
+    put(act, "gripper_velocity", {T}, gp);
+    put(act, "joint_position", {T, 7}, jp);
+    put(act, "joint_velocity", {T, 7}, jv);
+    std::ofstream(d / "metadata_bench.json") << R"({"uuid": "bench", "current_task": "bench"})";
+    return d;
+  }();
+  return dir;
+}
+
+std::shared_ptr<const embodiment::Embodiment> load(const char* name) {
+  return value_or_throw(embodiment::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / name));
+}
+
+void BM_DroidEpisode(benchmark::State& state) {
+  DroidOptions o;
+  o.embodiment = load("robotiq_2f85");
+  const fs::path ep = droid_episode();
+  int64_t frames = 0;
+  for (auto _ : state) {
+    auto e = read_droid_episode(ep, o);
+    if (!e.is_ok()) {
+      state.SkipWithError(e.status().to_string().c_str());
+      return;
+    }
+    frames += e->num_frames();
+    benchmark::DoNotOptimize(e->points.data());
+  }
+  state.SetItemsProcessed(frames);
+  state.counters["steps"] = kSteps;
+}
+
+void BM_DroidEpisodeToShard(benchmark::State& state) {
+  DroidOptions o;
+  o.embodiment = load("robotiq_2f85");
+  const fs::path ep = droid_episode();
+  const fs::path out = bench_dir() / "out";
+  int64_t frames = 0;
+  for (auto _ : state) {
+    auto e = read_droid_episode(ep, o);
+    if (!e.is_ok()) {
+      state.SkipWithError(e.status().to_string().c_str());
+      return;
+    }
+    fs::remove_all(out);
+    auto w = shard::DatasetWriter::create(out.string());
+    if (!w.is_ok() || !w->add(*e).is_ok() || !w->finish().is_ok()) {
+      state.SkipWithError("shard write failed");
+      return;
+    }
+    frames += e->num_frames();
+  }
+  state.SetItemsProcessed(frames);
+}
+
+void BM_JointLogCsvTwoHands(benchmark::State& state) {
+  JointEpisodeOptions o;
+  o.embodiments = {load("xhand_left"), load("xhand_right")};
+  const fs::path csv = bench_dir() / "xhand.csv";
+  {
+    std::string s = "time";
+    for (const char* side : {"left", "right"})
+      for (const char* j : {"thumb_bend_joint", "thumb_rota_joint1", "thumb_rota_joint2", "index_bend_joint", "index_joint1",
+                            "index_joint2", "mid_joint1", "mid_joint2", "ring_joint1", "ring_joint2", "pinky_joint1",
+                            "pinky_joint2"})
+        s += fmt::format(",{}_hand_{}", side, j);
+    s += "\n";
+    for (int t = 0; t < kSteps; ++t) {
+      s += fmt::format("{}", 0.05 * t);
+      for (int k = 0; k < 24; ++k) s += fmt::format(",{:.6f}", k % 12 == 3 ? 0.1 * std::sin(0.1 * t) : 0.6 + 0.5 * std::sin(0.05 * t + k));
+      s += "\n";
+    }
+    std::ofstream(csv) << s;
+  }
+  int64_t clouds = 0;
+  for (auto _ : state) {
+    auto e = read_joint_log_episode(csv, {}, o);
+    if (!e.is_ok()) {
+      state.SkipWithError(e.status().to_string().c_str());
+      return;
+    }
+    clouds += 2 * int64_t(e->num_frames());
+    benchmark::DoNotOptimize(e->points.data());
+  }
+  state.SetItemsProcessed(clouds);
+}
+
+BENCHMARK(BM_DroidEpisode)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DroidEpisodeToShard)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_JointLogCsvTwoHands)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace gala::io
