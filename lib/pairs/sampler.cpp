@@ -59,23 +59,28 @@ void gather(const float* src, std::span<const int32_t> idx, int n, float* dst) {
 // shared centroid/radius normalisation of the clouds listed in `clouds` (each n points),
 // the same rule as geometry::pair_normalization with PairCentre::kCentroid/kBoundingBox
 Result<geometry::Sim3> normalization_of(std::span<float* const> clouds, int n, const geometry::NormalizeOptions& o) {
+  // one branch-free pass for the sums (a non-finite point makes a sum non-finite), the
+  // box only when it is the centre
   double sx = 0, sy = 0, sz = 0;
   double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
                   std::numeric_limits<double>::infinity()};
   double hi[3] = {-lo[0], -lo[1], -lo[2]};
-  bool finite = true;
   for (float* c : clouds) {
     for (int i = 0; i < n; ++i) {
-      const double x = c[3 * i], y = c[3 * i + 1], z = c[3 * i + 2];
-      sx += x;
-      sy += y;
-      sz += z;
-      finite &= std::isfinite(x) & std::isfinite(y) & std::isfinite(z);
-      lo[0] = std::min(lo[0], x), lo[1] = std::min(lo[1], y), lo[2] = std::min(lo[2], z);
-      hi[0] = std::max(hi[0], x), hi[1] = std::max(hi[1], y), hi[2] = std::max(hi[2], z);
+      sx += double(c[3 * i]);
+      sy += double(c[3 * i + 1]);
+      sz += double(c[3 * i + 2]);
+    }
+    if (o.centre == geometry::PairCentre::kBoundingBox) {
+      for (int i = 0; i < n; ++i) {
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], double(c[3 * i + k]));
+          hi[k] = std::max(hi[k], double(c[3 * i + k]));
+        }
+      }
     }
   }
-  if (!finite) return invalid_argument("a point of the pair is not finite");
+  if (!std::isfinite(sx + sy + sz)) return invalid_argument("a point of the pair is not finite");
   const double count = double(clouds.size()) * n;
   Eigen::Vector3d c;
   if (o.centre == geometry::PairCentre::kCentroid) {
