@@ -135,7 +135,9 @@ ConvertCommand add_droid_command(CLI::App& app) {
     o.allow_short_video = !strict_video;
     return run_conversion(c, "droid", config, [o](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
       GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_droid_episode(input, o));
-      return std::vector<shard::Episode>{std::move(e)};
+      std::vector<shard::Episode> out;  // not an initializer list: that would copy the episode
+      out.push_back(std::move(e));
+      return out;
     });
   };
   return cmd;

@@ -103,7 +103,9 @@ ConvertCommand add_joints_command(CLI::App& app) {
     }
     return run_conversion(c, "joints", config, [read, o](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
       GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_joint_log_episode(input, read, o));
-      return std::vector<shard::Episode>{std::move(e)};
+      std::vector<shard::Episode> out;  // not an initializer list: that would copy the episode
+      out.push_back(std::move(e));
+      return out;
     });
   };
   return cmd;
