@@ -150,7 +150,11 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
   GALA_ASSIGN_OR_RETURN(H5Reader h5, H5Reader::open(paths.trajectory));
   const nlohmann::json h5_attrs = h5.attributes("");
   std::string id = meta.is_object() && meta.contains("uuid") ? json_text(meta["uuid"]) : "";
-  if (id.empty()) id = fs::absolute(paths.folder).lexically_normal().filename().string();
+  if (id.empty()) {
+    fs::path folder = fs::absolute(paths.folder).lexically_normal();
+    if (folder.filename().empty()) folder = folder.parent_path();  // "raw/ep/"
+    id = folder.filename().string();
+  }
   if (id.empty() || id == ".") id = paths.trajectory.stem().string();
   const ErrorContext where{.path = path, .episode = id};
   auto fail = [&](Status s) { return s.with(where); };

@@ -470,6 +470,9 @@ TEST(DroidBadInputTest, MissingFilesAndBadMetadata) {
   ASSERT_TRUE(e.is_ok()) << e.status().to_string();
   EXPECT_EQ(e->id, "ep");
   EXPECT_EQ(e->language, "h5 task");
+  e = read_droid_episode(d / "ep" / "", options());  // a trailing slash names it the same
+  ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+  EXPECT_EQ(e->id, "ep");
   // not an HDF5 file
   std::ofstream(d / "ep" / "trajectory.h5") << "not hdf5";
   e = read_droid_episode(d / "ep", options());
