@@ -1,5 +1,6 @@
 # Every example is also a test.
 add_test(NAME example_quickstart
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/quickstart.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/example-quickstart)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/quickstart.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/example-quickstart
+          ${PROJECT_SOURCE_DIR})
 set_tests_properties(example_quickstart PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "done: dataset in")
