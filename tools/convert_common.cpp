@@ -101,8 +101,16 @@ ConvertCommand add_synthetic_command(CLI::App& app) {
                               return invalid_argument("expected 'gripper [frames]' or 'hand [frames]'", {.path = input});
                             const std::string id = std::filesystem::path(input).stem().string();
                             shard::SyntheticOptions so{.seed = seed * 1000003u + uint64_t(index), .num_frames = frames};
-                            if (std::string(kind) == "gripper") return std::vector{shard::synthetic_gripper_episode(id, so)};
-                            if (std::string(kind) == "hand") return std::vector{shard::synthetic_hand_episode(id, so)};
+                            if (std::string(kind) == "gripper") {
+                              std::vector<shard::Episode> out;
+                              out.push_back(shard::synthetic_gripper_episode(id, so));
+                              return out;
+                            }
+                            if (std::string(kind) == "hand") {
+                              std::vector<shard::Episode> out;
+                              out.push_back(shard::synthetic_hand_episode(id, so));
+                              return out;
+                            }
                             return invalid_argument("unknown synthetic kind '" + std::string(kind) + "'", {.path = input});
                           });
   };

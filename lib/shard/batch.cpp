@@ -155,48 +155,54 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
       progress.add(end - begin);
       continue;
     }
-    // convert the group's inputs in parallel, each into its own slot
-    std::vector<Result<std::vector<Episode>>> results(size_t(end - begin), Result<std::vector<Episode>>(std::vector<Episode>{}));
-    parallel_for(end - begin, [&](int64_t b, int64_t e) {
-      for (int64_t k = b; k < e; ++k) {
-        const std::string& input = inputs[size_t(begin + k)];
-        try {
-          results[size_t(k)] = convert(input, begin + k);
-        } catch (const StatusError& err) {
-          results[size_t(k)] = err.status();
-        } catch (const std::exception& err) {
-          results[size_t(k)] = internal_error(std::string("converter threw: ") + err.what());
-        }
-        if (!results[size_t(k)].is_ok()) results[size_t(k)] = Status(results[size_t(k)].status()).with_path(input);
-        progress.add();
-      }
-    }, o.threads);
-    // write in input order
     DatasetWriteOptions w = o.writer;
     w.shard_prefix = fmt::format("{}-{:05}", prefix, g);
     w.manifest_name = group_manifest_name(prefix, g);
     GALA_ASSIGN_OR_RETURN(DatasetWriter writer, DatasetWriter::create(out_dir, w));
-    for (int64_t k = 0; k < end - begin; ++k) {
-      auto& r = results[size_t(k)];
-      Status st = r.status();
-      if (st.is_ok()) {
-        for (const auto& e : *r) {
-          st = writer.add(e);
-          if (!st.is_ok()) {
-            st.with_path(inputs[size_t(begin + k)]);
-            break;
+    // convert a window of inputs in parallel (each into its own slot), then write the
+    // window in input order and free it: memory stays at a few episodes per thread
+    const int64_t window = 2 * int64_t(o.threads > 0 ? o.threads : default_threads());
+    for (int64_t w0 = begin; w0 < end; w0 += window) {
+      const int64_t w1 = std::min(end, w0 + window);
+      std::vector<Result<std::vector<Episode>>> results(size_t(w1 - w0), Result<std::vector<Episode>>(std::vector<Episode>{}));
+      parallel_for(w1 - w0, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+          const std::string& input = inputs[size_t(w0 + k)];
+          try {
+            results[size_t(k)] = convert(input, w0 + k);
+          } catch (const StatusError& err) {
+            results[size_t(k)] = err.status();
+          } catch (const std::exception& err) {
+            results[size_t(k)] = internal_error(std::string("converter threw: ") + err.what());
           }
-          ++report.episodes;
-          report.frames += e.num_frames();
+          if (!results[size_t(k)].is_ok()) results[size_t(k)] = Status(results[size_t(k)].status()).with_path(input);
+          progress.add();
         }
+      }, o.threads);
+      for (int64_t k = 0; k < w1 - w0; ++k) {
+        const std::string& input = inputs[size_t(w0 + k)];
+        auto& r = results[size_t(k)];
+        Status st = r.status();
+        if (st.is_ok()) {
+          for (const auto& e : *r) {
+            st = writer.add(e);
+            if (!st.is_ok()) {
+              st.with_path(input);
+              break;
+            }
+            ++report.episodes;
+            report.frames += e.num_frames();
+          }
+        }
+        r = std::vector<Episode>{};  // free the episodes now
+        if (!st.is_ok()) {
+          if (o.stop_on_error) return st;
+          log::warn("skipped input: {}", st.to_string());
+          report.failures.push_back({input, st});
+          continue;
+        }
+        ++report.converted;
       }
-      if (!st.is_ok()) {
-        if (o.stop_on_error) return st;
-        log::warn("skipped input: {}", st.to_string());
-        report.failures.push_back({inputs[size_t(begin + k)], st});
-        continue;
-      }
-      ++report.converted;
     }
     GALA_RETURN_IF_ERROR(writer.finish().status());
     ++report.groups_written;
