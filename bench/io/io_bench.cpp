@@ -130,6 +130,40 @@ void BM_DroidEpisodeToShard(benchmark::State& state) {
   state.SetItemsProcessed(frames);
 }
 
+// Steady state of a batch: 8 episodes converted into one dataset (one shard, one fsync),
+// as gala-convert does per group; range(0) = 1 for zstd blocks.
+void BM_DroidBatchToShard(benchmark::State& state) {
+  DroidOptions o;
+  o.embodiment = load("robotiq_2f85");
+  const fs::path ep = droid_episode();
+  const fs::path out = bench_dir() / "batch";
+  shard::DatasetWriteOptions wo;
+  if (state.range(0)) wo.shard.codec = shard::Codec::kZstd;
+  int64_t frames = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    fs::remove_all(out);
+    state.ResumeTiming();
+    auto w = shard::DatasetWriter::create(out.string(), wo);
+    for (int k = 0; k < 8; ++k) {
+      auto e = read_droid_episode(ep, o);
+      if (!e.is_ok()) {
+        state.SkipWithError(e.status().to_string().c_str());
+        return;
+      }
+      e->id += "-" + std::to_string(k);
+      if (!w->add(*e).is_ok()) {
+        state.SkipWithError("shard write failed");
+        return;
+      }
+      frames += e->num_frames();
+    }
+    if (!w->finish().is_ok()) state.SkipWithError("shard finish failed");
+  }
+  state.SetItemsProcessed(frames);
+}
+BENCHMARK(BM_DroidBatchToShard)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 void BM_JointLogCsvTwoHands(benchmark::State& state) {
   JointEpisodeOptions o;
   o.embodiments = {load("xhand_left"), load("xhand_right")};
