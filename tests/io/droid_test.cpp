@@ -1,6 +1,7 @@
 // Tests of the DROID reader on raw episodes written in code in DROID's layout
 // (trajectory.h5 through the HDF5 C++ API, metadata JSON, an mp4v MP4), and of
 // `gala-convert droid` as a program (batch parts byte-identical, gala-check clean).
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -491,23 +492,8 @@ TEST(DroidBadInputTest, EmbodimentWithoutGripper) {
 
 // ---- the tool ---------------------------------------------------------------------------
 
-struct ToolRun {
-  int code = -1;
-  std::string out;
-};
-
-ToolRun run_tool(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
-  ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gala::test_support::ToolRun;
+using gala::test_support::run_tool;
 
 std::map<std::string, std::string> folder_bytes(const fs::path& d) {
   std::map<std::string, std::string> out;

@@ -1,5 +1,6 @@
 // Tests of the EgoDex reader and converter on files written in the native layout in code:
 // synthetic MANO keypoints placed in an ARKit-like world, fitted back and converted.
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <sys/wait.h>
@@ -302,13 +303,9 @@ TEST(EgoDexConvert, BadInputsHaveClearMessages) {
 }
 
 int run_tool(const std::string& args, std::string* out) {
-  FILE* p = ::popen((std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1").c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
-  const int st = ::pclose(p);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const auto r = gala::test_support::run_tool(args);
+  *out += r.out;
+  return r.code;
 }
 
 TEST(EgoDexConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {

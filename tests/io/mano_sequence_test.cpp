@@ -1,5 +1,6 @@
 // Tests of the MANO sequence file and the `mano` converter: files written in code with the
 // synthetic model, values checked against an independent skinning (tests/human/test_util.h).
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -413,22 +414,8 @@ TEST(ManoConvert, BadInputsHaveClearMessages) {
   fs::remove_all(d);
 }
 
-struct ToolRun {
-  int code = -1;
-  std::string out;
-};
-ToolRun run_tool(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
-  ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gala::test_support::ToolRun;
+using gala::test_support::run_tool;
 
 TEST(ManoConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
   const fs::path d = temp_dir("tool");

@@ -1,6 +1,7 @@
 // A new embodiment from files alone, no rebuild: the test writes a small URDF hand with an
 // STL and an OBJ mesh and its embodiment.yaml into a temporary folder, converts a CSV
 // joint log for it with the gala-convert binary and checks the shard with gala-check.
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,23 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int code = -1;
-  std::string out;
-};
-
-ToolRun run_tool(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
-  ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gala::test_support::ToolRun;
+using gala::test_support::run_tool;
 
 /// Box corners (±hx, ±hy, ±hz) moved by `o`, as 12 outward triangles.
 std::vector<std::array<Eigen::Vector3d, 3>> box_triangles(const Eigen::Vector3d& h, const Eigen::Vector3d& o) {

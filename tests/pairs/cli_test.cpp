@@ -1,5 +1,6 @@
 // gala-pairs run as a program: exit codes (0 ok, 1 failure, 2 usage), messages, and a
 // pair file that reads back with the requested pairs.
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -11,23 +12,8 @@
 namespace gala::pairs {
 namespace {
 
-struct ToolRun {
-  int code = -1;
-  std::string out;
-};
-
-ToolRun run(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
-  ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gala::test_support::ToolRun;
+inline ToolRun run(const std::string& args) { return gala::test_support::run_tool(args); }
 
 TEST(PairsCliTest, WritesAReadablePairFile) {
   const std::string ds = testing::example_dataset().root();

@@ -1,5 +1,6 @@
 // Runs the built tools as a user would and checks exit codes (0 ok, 1 findings or
 // failure, 2 usage), messages and the files they write.
+#include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -16,23 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-ToolRun run(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
-  ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gala::test_support::ToolRun;
+inline ToolRun run(const std::string& args) { return gala::test_support::run_tool(args); }
 
 class ToolsTest : public ::testing::Test {
  protected:
