@@ -1,4 +1,5 @@
 // Latent-code sidecar writer and reader.
+#include "core/bytes.h"
 #include "pairs/latent_codes.h"
 
 #include <cstring>
@@ -9,16 +10,6 @@
 namespace gala::pairs {
 namespace {
 
-template <typename T>
-void put(std::string* b, size_t at, T v) {
-  std::memcpy(b->data() + at, &v, sizeof v);
-}
-template <typename T>
-T get(const unsigned char* p, size_t at) {
-  T v;
-  std::memcpy(&v, p + at, sizeof v);
-  return v;
-}
 uint64_t align64(uint64_t n) { return (n + 63) / 64 * 64; }
 
 }  // namespace
@@ -43,16 +34,16 @@ Status write_latent_codes(const std::string& path, const LatentCodes& c) {
   std::memcpy(out.data() + 64, js.data(), js.size());
   if (!c.codes.empty()) std::memcpy(out.data() + data_at, c.codes.data(), c.codes.size() * 4);
   std::memcpy(out.data(), kLatentCodesMagic, 8);
-  put<uint16_t>(&out, 8, kLatentCodesVersion);
-  put<uint32_t>(&out, 12, 64);
-  put<uint32_t>(&out, 16, uint32_t(c.codes_per_frame));
-  put<uint32_t>(&out, 20, uint32_t(c.codebook_size));
-  put<int32_t>(&out, 24, c.horizon);
-  put<uint32_t>(&out, 28, uint32_t(c.episode_ids.size()));
-  put<uint64_t>(&out, 32, js.size());
-  put<uint64_t>(&out, 40, xxh64(out.data() + 64, out.size() - 64));
-  put<uint64_t>(&out, 48, c.codes.size() / size_t(std::max(1, c.codes_per_frame)));
-  put<uint64_t>(&out, 56, xxh64(out.data(), 56));
+  put_le<uint16_t>(&out, 8, kLatentCodesVersion);
+  put_le<uint32_t>(&out, 12, 64);
+  put_le<uint32_t>(&out, 16, uint32_t(c.codes_per_frame));
+  put_le<uint32_t>(&out, 20, uint32_t(c.codebook_size));
+  put_le<int32_t>(&out, 24, c.horizon);
+  put_le<uint32_t>(&out, 28, uint32_t(c.episode_ids.size()));
+  put_le<uint64_t>(&out, 32, js.size());
+  put_le<uint64_t>(&out, 40, xxh64(out.data() + 64, out.size() - 64));
+  put_le<uint64_t>(&out, 48, c.codes.size() / size_t(std::max(1, c.codes_per_frame)));
+  put_le<uint64_t>(&out, 56, xxh64(out.data(), 56));
   return write_file_atomic(path, out);
 }
 
@@ -64,23 +55,23 @@ Result<LatentCodes> read_latent_codes(const std::string& path) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   if (bytes.size() < 64) return fail("header", "file is shorter than the 64-byte header");
   if (std::memcmp(p, kLatentCodesMagic, 8) != 0) return fail("header.magic", "not a gala latent-code file (bad magic)");
-  if (get<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
-  const uint16_t version = get<uint16_t>(p, 8);
+  if (get_le<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
+  const uint16_t version = get_le<uint16_t>(p, 8);
   if (version != kLatentCodesVersion)
     return fail("header.version", "unsupported latent-code file version " + std::to_string(version) +
                                       " (this build reads 1)");
   LatentCodes c;
-  c.codes_per_frame = int(get<uint32_t>(p, 16));
-  c.codebook_size = int(get<uint32_t>(p, 20));
-  c.horizon = get<int32_t>(p, 24);
-  const uint32_t episodes = get<uint32_t>(p, 28);
-  const uint64_t js = get<uint64_t>(p, 32);
-  const uint64_t rows = get<uint64_t>(p, 48);
+  c.codes_per_frame = int(get_le<uint32_t>(p, 16));
+  c.codebook_size = int(get_le<uint32_t>(p, 20));
+  c.horizon = get_le<int32_t>(p, 24);
+  const uint32_t episodes = get_le<uint32_t>(p, 28);
+  const uint64_t js = get_le<uint64_t>(p, 32);
+  const uint64_t rows = get_le<uint64_t>(p, 48);
   const uint64_t data_at = 64 + align64(js);
   if (c.codes_per_frame <= 0) return fail("header.codes_per_frame", "codes per frame is zero");
   if (js > bytes.size() || data_at + rows * uint64_t(c.codes_per_frame) * 4 != bytes.size())
     return fail("header.rows", "file size " + std::to_string(bytes.size()) + " does not match the header");
-  if (get<uint64_t>(p, 40) != xxh64(p + 64, bytes.size() - 64)) return fail("payload_checksum", "payload checksum mismatch");
+  if (get_le<uint64_t>(p, 40) != xxh64(p + 64, bytes.size() - 64)) return fail("payload_checksum", "payload checksum mismatch");
   const auto j = nlohmann::json::parse(bytes.substr(64, js), nullptr, false);
   if (j.is_discarded() || !j.contains("episodes") || j["episodes"].size() != episodes)
     return fail("description", "description is not valid JSON or lists another episode count");

@@ -1,4 +1,5 @@
 // Pair-set file writer and reader (layout in docs/formats/pairs.md).
+#include "core/bytes.h"
 #include "pairs/pair_file.h"
 
 #include <cstring>
@@ -10,28 +11,18 @@
 namespace gala::pairs {
 namespace {
 
-template <typename T>
-void put(std::string* b, size_t at, T v) {
-  std::memcpy(b->data() + at, &v, sizeof v);  // little-endian hosts only (x86-64, arm64)
-}
-template <typename T>
-T get(const unsigned char* p, size_t at) {
-  T v;
-  std::memcpy(&v, p + at, sizeof v);
-  return v;
-}
 uint64_t align64(uint64_t n) { return (n + 63) / 64 * 64; }
 
 void put_sim(std::string* b, size_t at, const geometry::Sim3& m) {
-  put<double>(b, at, m.scale);
-  for (int k = 0; k < 9; ++k) put<double>(b, at + 8 * (1 + k), m.rotation(k / 3, k % 3));
-  for (int k = 0; k < 3; ++k) put<double>(b, at + 8 * (10 + k), m.translation[k]);
+  put_le<double>(b, at, m.scale);
+  for (int k = 0; k < 9; ++k) put_le<double>(b, at + 8 * (1 + k), m.rotation(k / 3, k % 3));
+  for (int k = 0; k < 3; ++k) put_le<double>(b, at + 8 * (10 + k), m.translation[k]);
 }
 geometry::Sim3 get_sim(const unsigned char* p, size_t at) {
   geometry::Sim3 m;
-  m.scale = get<double>(p, at);
-  for (int k = 0; k < 9; ++k) m.rotation(k / 3, k % 3) = get<double>(p, at + 8 * (1 + k));
-  for (int k = 0; k < 3; ++k) m.translation[k] = get<double>(p, at + 8 * (10 + k));
+  m.scale = get_le<double>(p, at);
+  for (int k = 0; k < 9; ++k) m.rotation(k / 3, k % 3) = get_le<double>(p, at + 8 * (1 + k));
+  for (int k = 0; k < 3; ++k) m.translation[k] = get_le<double>(p, at + 8 * (10 + k));
   return m;
 }
 
@@ -80,29 +71,29 @@ Status write_pair_file(const std::string& path, const PairSet& set) {
   for (int i = 0; i < b.size; ++i) {
     const size_t at = records_at + rec * size_t(i);
     const PairInfo& p = b.info[size_t(i)];
-    put<uint32_t>(&out, at, uint32_t(p.spec.episode));
-    put<int32_t>(&out, at + 4, p.spec.start_frame);
-    put<int32_t>(&out, at + 8, p.spec.goal_frame);
-    put<uint8_t>(&out, at + 12, p.spec.reversed);
-    put<uint8_t>(&out, at + 13, p.valid[0]);
-    put<uint8_t>(&out, at + 14, p.valid[1]);
-    put<uint8_t>(&out, at + 15, p.duplicated[0]);
-    put<uint8_t>(&out, at + 16, p.duplicated[1]);
-    put<uint64_t>(&out, at + 24, p.language_hash);
+    put_le<uint32_t>(&out, at, uint32_t(p.spec.episode));
+    put_le<int32_t>(&out, at + 4, p.spec.start_frame);
+    put_le<int32_t>(&out, at + 8, p.spec.goal_frame);
+    put_le<uint8_t>(&out, at + 12, p.spec.reversed);
+    put_le<uint8_t>(&out, at + 13, p.valid[0]);
+    put_le<uint8_t>(&out, at + 14, p.valid[1]);
+    put_le<uint8_t>(&out, at + 15, p.duplicated[0]);
+    put_le<uint8_t>(&out, at + 16, p.duplicated[1]);
+    put_le<uint64_t>(&out, at + 24, p.language_hash);
     for (int s = 0; s < 2; ++s) put_sim(&out, at + 32 + 104 * s, p.normalization[s]);
     for (int s = 0; s < 2; ++s) put_sim(&out, at + 240 + 104 * s, p.augmentation[s]);
     std::memcpy(out.data() + at + kPairRecordHead, b.start_at(i, 0), 2 * cloud * 4);
     std::memcpy(out.data() + at + kPairRecordHead + 2 * cloud * 4, b.goal_at(i, 0), 2 * cloud * 4);
   }
   std::memcpy(out.data(), kPairFileMagic, 8);
-  put<uint16_t>(&out, 8, kPairFileVersion);
-  put<uint32_t>(&out, 12, kPairHeaderSize);
-  put<uint32_t>(&out, 16, uint32_t(b.num_points));
-  put<uint32_t>(&out, 20, uint32_t(rec));
-  put<uint64_t>(&out, 24, uint64_t(b.size));
-  put<uint64_t>(&out, 32, js.size());
-  put<uint64_t>(&out, 40, xxh64(out.data() + kPairHeaderSize, out.size() - kPairHeaderSize));
-  put<uint64_t>(&out, 56, xxh64(out.data(), 56));
+  put_le<uint16_t>(&out, 8, kPairFileVersion);
+  put_le<uint32_t>(&out, 12, kPairHeaderSize);
+  put_le<uint32_t>(&out, 16, uint32_t(b.num_points));
+  put_le<uint32_t>(&out, 20, uint32_t(rec));
+  put_le<uint64_t>(&out, 24, uint64_t(b.size));
+  put_le<uint64_t>(&out, 32, js.size());
+  put_le<uint64_t>(&out, 40, xxh64(out.data() + kPairHeaderSize, out.size() - kPairHeaderSize));
+  put_le<uint64_t>(&out, 56, xxh64(out.data(), 56));
   return write_file_atomic(path, out);
 }
 
@@ -114,22 +105,22 @@ Result<PairSet> read_pair_file(const std::string& path) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   if (bytes.size() < kPairHeaderSize) return fail("header", "file is shorter than the 64-byte header");
   if (std::memcmp(p, kPairFileMagic, 8) != 0) return fail("header.magic", "not a gala pair file (bad magic)");
-  if (get<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
-  const uint16_t version = get<uint16_t>(p, 8);
+  if (get_le<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
+  const uint16_t version = get_le<uint16_t>(p, 8);
   if (version != kPairFileVersion)
     return fail("header.version", "unsupported pair file version " + std::to_string(version) + " (this build reads 1)");
-  if (get<uint32_t>(p, 12) != kPairHeaderSize) return fail("header.header_size", "header size is not 64");
-  const uint32_t n = get<uint32_t>(p, 16);
-  const uint32_t rec = get<uint32_t>(p, 20);
-  const uint64_t count = get<uint64_t>(p, 24);
-  const uint64_t js = get<uint64_t>(p, 32);
+  if (get_le<uint32_t>(p, 12) != kPairHeaderSize) return fail("header.header_size", "header size is not 64");
+  const uint32_t n = get_le<uint32_t>(p, 16);
+  const uint32_t rec = get_le<uint32_t>(p, 20);
+  const uint64_t count = get_le<uint64_t>(p, 24);
+  const uint64_t js = get_le<uint64_t>(p, 32);
   if (n == 0 || rec != pair_record_size(int(n)))
     return fail("header.record_size", "record size " + std::to_string(rec) + " does not match " + std::to_string(n) +
                                           " points per cloud");
   const uint64_t records_at = kPairHeaderSize + align64(js);
   if (js > bytes.size() || records_at + uint64_t(rec) * count != bytes.size())
     return fail("header.num_pairs", "file size " + std::to_string(bytes.size()) + " does not match the header");
-  if (get<uint64_t>(p, 40) != xxh64(p + kPairHeaderSize, bytes.size() - kPairHeaderSize))
+  if (get_le<uint64_t>(p, 40) != xxh64(p + kPairHeaderSize, bytes.size() - kPairHeaderSize))
     return fail("payload_checksum", "payload checksum mismatch");
   PairSet set;
   nlohmann::json j = nlohmann::json::parse(bytes.substr(kPairHeaderSize, js), nullptr, false);
@@ -142,15 +133,15 @@ Result<PairSet> read_pair_file(const std::string& path) {
   for (uint64_t i = 0; i < count; ++i) {
     const size_t at = records_at + size_t(rec) * i;
     PairInfo& q = b.info[i];
-    q.spec.episode = get<uint32_t>(p, at);
-    q.spec.start_frame = get<int32_t>(p, at + 4);
-    q.spec.goal_frame = get<int32_t>(p, at + 8);
-    q.spec.reversed = get<uint8_t>(p, at + 12) != 0;
-    q.valid[0] = get<uint8_t>(p, at + 13);
-    q.valid[1] = get<uint8_t>(p, at + 14);
-    q.duplicated[0] = get<uint8_t>(p, at + 15);
-    q.duplicated[1] = get<uint8_t>(p, at + 16);
-    q.language_hash = get<uint64_t>(p, at + 24);
+    q.spec.episode = get_le<uint32_t>(p, at);
+    q.spec.start_frame = get_le<int32_t>(p, at + 4);
+    q.spec.goal_frame = get_le<int32_t>(p, at + 8);
+    q.spec.reversed = get_le<uint8_t>(p, at + 12) != 0;
+    q.valid[0] = get_le<uint8_t>(p, at + 13);
+    q.valid[1] = get_le<uint8_t>(p, at + 14);
+    q.duplicated[0] = get_le<uint8_t>(p, at + 15);
+    q.duplicated[1] = get_le<uint8_t>(p, at + 16);
+    q.language_hash = get_le<uint64_t>(p, at + 24);
     if (q.spec.episode >= int64_t(set.episode_ids.size()))
       return fail("record.episode", "pair " + std::to_string(i) + " names episode ordinal " +
                                         std::to_string(q.spec.episode) + " beyond the episode list");

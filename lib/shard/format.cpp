@@ -1,4 +1,5 @@
 // Encoding and field-by-field decoding of the shard v1 structures.
+#include "core/bytes.h"
 #include "shard/format.h"
 
 #include <bit>
@@ -10,24 +11,14 @@
 
 namespace gala::shard {
 
-static_assert(std::endian::native == std::endian::little, "gala shards are little-endian; port the codecs");
+
 
 namespace {
 
-template <typename T>
-void put(std::string* s, size_t at, T v) {
-  std::memcpy(s->data() + at, &v, sizeof v);
-}
-template <typename T>
-T get(const unsigned char* p, size_t at) {
-  T v;
-  std::memcpy(&v, p + at, sizeof v);
-  return v;
-}
 void seal(std::string* s) {  // xxh64 of bytes [0, 56) into [56, 64)
-  put<uint64_t>(s, 56, xxh64(s->data(), 56));
+  put_le<uint64_t>(s, 56, xxh64(s->data(), 56));
 }
-bool sealed(const unsigned char* p) { return get<uint64_t>(p, 56) == xxh64(p, 56); }
+bool sealed(const unsigned char* p) { return get_le<uint64_t>(p, 56) == xxh64(p, 56); }
 
 void add(std::vector<FormatIssue>* issues, uint64_t offset, std::string field, std::string message) {
   issues->push_back({offset, std::move(field), std::move(message)});
@@ -44,12 +35,12 @@ bool zero_bytes(const unsigned char* p, size_t n) {
 std::string encode_file_header(const FileHeader& h) {
   std::string s(kFileHeaderSize, '\0');
   std::memcpy(s.data(), kFileMagic, 8);
-  put<uint16_t>(&s, 8, h.format_version);
-  put<uint16_t>(&s, 10, h.min_reader_version);
-  put<uint32_t>(&s, 12, kFileHeaderSize);
-  put<uint32_t>(&s, 16, kAlignment);
-  put<uint32_t>(&s, 20, kEndianTag);
-  put<uint32_t>(&s, 24, h.flags);
+  put_le<uint16_t>(&s, 8, h.format_version);
+  put_le<uint16_t>(&s, 10, h.min_reader_version);
+  put_le<uint32_t>(&s, 12, kFileHeaderSize);
+  put_le<uint32_t>(&s, 16, kAlignment);
+  put_le<uint32_t>(&s, 20, kEndianTag);
+  put_le<uint32_t>(&s, 24, h.flags);
   seal(&s);
   return s;
 }
@@ -57,12 +48,12 @@ std::string encode_file_header(const FileHeader& h) {
 std::string encode_block_header(const BlockHeader& h) {
   std::string s(kBlockHeaderSize, '\0');
   std::memcpy(s.data(), kBlockMagic, 4);
-  put<uint16_t>(&s, 4, uint16_t(h.kind));
-  put<uint8_t>(&s, 6, uint8_t(h.codec));
-  put<uint64_t>(&s, 8, h.stored_size);
-  put<uint64_t>(&s, 16, h.raw_size);
-  put<uint64_t>(&s, 24, h.payload_xxh64);
-  put<uint32_t>(&s, 32, h.episode);
+  put_le<uint16_t>(&s, 4, uint16_t(h.kind));
+  put_le<uint8_t>(&s, 6, uint8_t(h.codec));
+  put_le<uint64_t>(&s, 8, h.stored_size);
+  put_le<uint64_t>(&s, 16, h.raw_size);
+  put_le<uint64_t>(&s, 24, h.payload_xxh64);
+  put_le<uint32_t>(&s, 32, h.episode);
   seal(&s);
   return s;
 }
@@ -70,10 +61,10 @@ std::string encode_block_header(const BlockHeader& h) {
 std::string encode_trailer(const Trailer& t) {
   std::string s(kTrailerSize, '\0');
   std::memcpy(s.data(), kTrailerMagic, 8);
-  put<uint64_t>(&s, 8, t.index_offset);
-  put<uint64_t>(&s, 16, t.file_size);
-  put<uint32_t>(&s, 24, t.episode_count);
-  put<uint64_t>(&s, 32, t.total_frames);
+  put_le<uint64_t>(&s, 8, t.index_offset);
+  put_le<uint64_t>(&s, 16, t.file_size);
+  put_le<uint32_t>(&s, 24, t.episode_count);
+  put_le<uint64_t>(&s, 32, t.total_frames);
   seal(&s);
   return s;
 }
@@ -82,20 +73,20 @@ std::string encode_index(const std::vector<IndexEntry>& entries) {
   std::string ids;
   for (const auto& e : entries) ids += e.episode_id;
   std::string s(kIndexHeaderSize + entries.size() * kIndexEntrySize, '\0');
-  put<uint32_t>(&s, 0, uint32_t(entries.size()));
-  put<uint32_t>(&s, 4, kIndexEntrySize);
-  put<uint64_t>(&s, 8, uint64_t(ids.size()));
+  put_le<uint32_t>(&s, 0, uint32_t(entries.size()));
+  put_le<uint32_t>(&s, 4, kIndexEntrySize);
+  put_le<uint64_t>(&s, 8, uint64_t(ids.size()));
   uint32_t id_offset = 0;
   for (size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     const size_t at = kIndexHeaderSize + i * kIndexEntrySize;
-    put<uint64_t>(&s, at + 0, e.header_offset);
-    put<uint64_t>(&s, at + 8, e.first_offset);
-    put<uint64_t>(&s, at + 16, e.end_offset);
-    put<uint32_t>(&s, at + 24, e.num_frames);
-    put<uint32_t>(&s, at + 28, id_offset);
-    put<uint32_t>(&s, at + 32, uint32_t(e.episode_id.size()));
-    put<uint64_t>(&s, at + 40, e.fingerprint);
+    put_le<uint64_t>(&s, at + 0, e.header_offset);
+    put_le<uint64_t>(&s, at + 8, e.first_offset);
+    put_le<uint64_t>(&s, at + 16, e.end_offset);
+    put_le<uint32_t>(&s, at + 24, e.num_frames);
+    put_le<uint32_t>(&s, at + 28, id_offset);
+    put_le<uint32_t>(&s, at + 32, uint32_t(e.episode_id.size()));
+    put_le<uint64_t>(&s, at + 40, e.fingerprint);
     id_offset += uint32_t(e.episode_id.size());
   }
   return s + ids;
@@ -110,9 +101,9 @@ bool decode_file_header(const unsigned char* p, size_t n, FileHeader* out, std::
   if (std::memcmp(p, kFileMagic, 8) != 0)
     add(issues, 0, "file_header.magic", "bad magic: not a gala shard (expected \"GALASHRD\")");
   if (!sealed(p)) add(issues, 56, "file_header.checksum", "file header checksum mismatch");
-  out->format_version = get<uint16_t>(p, 8);
-  out->min_reader_version = get<uint16_t>(p, 10);
-  out->flags = get<uint32_t>(p, 24);
+  out->format_version = get_le<uint16_t>(p, 8);
+  out->min_reader_version = get_le<uint16_t>(p, 10);
+  out->flags = get_le<uint32_t>(p, 24);
   if (out->format_version < kLowestReadableVersion)
     add(issues, 8, "file_header.format_version",
         fmt::format("format version {} is older than the oldest this build reads ({})", out->format_version,
@@ -125,13 +116,13 @@ bool decode_file_header(const unsigned char* p, size_t n, FileHeader* out, std::
     add(issues, 10, "file_header.min_reader_version",
         fmt::format("min_reader_version {} exceeds format_version {}", out->min_reader_version,
                     out->format_version));
-  if (get<uint32_t>(p, 12) != kFileHeaderSize)
-    add(issues, 12, "file_header.header_size", fmt::format("header size {} (expected 64)", get<uint32_t>(p, 12)));
-  if (get<uint32_t>(p, 16) != kAlignment)
-    add(issues, 16, "file_header.alignment", fmt::format("alignment {} (expected 64)", get<uint32_t>(p, 16)));
-  if (get<uint32_t>(p, 20) != kEndianTag)
+  if (get_le<uint32_t>(p, 12) != kFileHeaderSize)
+    add(issues, 12, "file_header.header_size", fmt::format("header size {} (expected 64)", get_le<uint32_t>(p, 12)));
+  if (get_le<uint32_t>(p, 16) != kAlignment)
+    add(issues, 16, "file_header.alignment", fmt::format("alignment {} (expected 64)", get_le<uint32_t>(p, 16)));
+  if (get_le<uint32_t>(p, 20) != kEndianTag)
     add(issues, 20, "file_header.endian_tag",
-        fmt::format("endian tag 0x{:08x} (expected 0x01020304, little-endian)", get<uint32_t>(p, 20)));
+        fmt::format("endian tag 0x{:08x} (expected 0x01020304, little-endian)", get_le<uint32_t>(p, 20)));
   if ((out->flags & ~1u) != 0)
     add(issues, 24, "file_header.flags", fmt::format("unknown flag bits 0x{:08x}", out->flags));
   if (!zero_bytes(p + 28, 28)) add(issues, 28, "file_header.reserved", "reserved bytes are not zero");
@@ -147,14 +138,14 @@ bool decode_block_header(const unsigned char* p, size_t n, uint64_t offset, Bloc
   }
   if (std::memcmp(p, kBlockMagic, 4) != 0) add(issues, offset, "block_header.magic", "bad block magic (expected \"GBLK\")");
   if (!sealed(p)) add(issues, offset + 56, "block_header.checksum", "block header checksum mismatch");
-  const uint16_t kind = get<uint16_t>(p, 4);
-  const uint8_t codec = get<uint8_t>(p, 6);
+  const uint16_t kind = get_le<uint16_t>(p, 4);
+  const uint8_t codec = get_le<uint8_t>(p, 6);
   out->kind = BlockKind(kind);
   out->codec = Codec(codec);
-  out->stored_size = get<uint64_t>(p, 8);
-  out->raw_size = get<uint64_t>(p, 16);
-  out->payload_xxh64 = get<uint64_t>(p, 24);
-  out->episode = get<uint32_t>(p, 32);
+  out->stored_size = get_le<uint64_t>(p, 8);
+  out->raw_size = get_le<uint64_t>(p, 16);
+  out->payload_xxh64 = get_le<uint64_t>(p, 24);
+  out->episode = get_le<uint32_t>(p, 32);
   if (kind < 1 || kind > 3) add(issues, offset + 4, "block_header.kind", fmt::format("unknown block kind {}", kind));
   if (codec > 1) add(issues, offset + 6, "block_header.codec", fmt::format("unknown codec {}", codec));
   if (codec == 0 && out->raw_size != out->stored_size)
@@ -173,10 +164,10 @@ bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* 
   if (std::memcmp(p, kTrailerMagic, 8) != 0)
     add(issues, offset, "trailer.magic", "bad trailer magic (expected \"GALAEND\"): the shard is truncated or was not finished");
   if (!sealed(p)) add(issues, offset + 56, "trailer.checksum", "trailer checksum mismatch");
-  out->index_offset = get<uint64_t>(p, 8);
-  out->file_size = get<uint64_t>(p, 16);
-  out->episode_count = get<uint32_t>(p, 24);
-  out->total_frames = get<uint64_t>(p, 32);
+  out->index_offset = get_le<uint64_t>(p, 8);
+  out->file_size = get_le<uint64_t>(p, 16);
+  out->episode_count = get_le<uint32_t>(p, 24);
+  out->total_frames = get_le<uint64_t>(p, 32);
   if (!zero_bytes(p + 28, 4) || !zero_bytes(p + 40, 16)) add(issues, offset + 40, "trailer.reserved", "reserved bytes are not zero");
   if (out->file_size != offset + kTrailerSize)
     add(issues, offset + 16, "trailer.file_size",
@@ -193,9 +184,9 @@ bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector
     add(issues, offset, "index", "index payload shorter than its 16-byte header");
     return false;
   }
-  const uint32_t count = get<uint32_t>(p, 0);
-  const uint32_t entry_size = get<uint32_t>(p, 4);
-  const uint64_t ids_size = get<uint64_t>(p, 8);
+  const uint32_t count = get_le<uint32_t>(p, 0);
+  const uint32_t entry_size = get_le<uint32_t>(p, 4);
+  const uint64_t ids_size = get_le<uint64_t>(p, 8);
   if (entry_size != kIndexEntrySize) {
     add(issues, offset + 4, "index.entry_size", fmt::format("index entry size {} (expected 64)", entry_size));
     return false;
@@ -212,12 +203,12 @@ bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector
   for (uint32_t i = 0; i < count; ++i) {
     const unsigned char* e = p + kIndexHeaderSize + uint64_t(i) * kIndexEntrySize;
     IndexEntry entry;
-    entry.header_offset = get<uint64_t>(e, 0);
-    entry.first_offset = get<uint64_t>(e, 8);
-    entry.end_offset = get<uint64_t>(e, 16);
-    entry.num_frames = get<uint32_t>(e, 24);
-    const uint32_t id_off = get<uint32_t>(e, 28), id_len = get<uint32_t>(e, 32);
-    entry.fingerprint = get<uint64_t>(e, 40);
+    entry.header_offset = get_le<uint64_t>(e, 0);
+    entry.first_offset = get_le<uint64_t>(e, 8);
+    entry.end_offset = get_le<uint64_t>(e, 16);
+    entry.num_frames = get_le<uint32_t>(e, 24);
+    const uint32_t id_off = get_le<uint32_t>(e, 28), id_len = get_le<uint32_t>(e, 32);
+    entry.fingerprint = get_le<uint64_t>(e, 40);
     if (uint64_t(id_off) + id_len > ids_size) {
       add(issues, offset, fmt::format("index.entries[{}].episode_id", i), "episode id lies outside the id area");
       continue;
