@@ -160,6 +160,24 @@ void AtomicFile::abandon() {
   }
 }
 
+std::string temporary_path_for(const std::string& path) {
+  static std::atomic<uint64_t> counter{0};
+  return path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+}
+
+Status publish_temporary(const std::string& temp_path, const std::string& path) {
+  const int fd = ::open(temp_path.c_str(), O_RDONLY);
+  if (fd < 0) return io_error("cannot open the written file: " + errno_text(), {.path = temp_path});
+  const bool synced = ::fsync(fd) == 0;
+  ::close(fd);
+  if (!synced || ::rename(temp_path.c_str(), path.c_str()) != 0) {
+    const std::string why = errno_text();
+    ::unlink(temp_path.c_str());
+    return io_error("cannot publish " + temp_path + ": " + why, {.path = path});
+  }
+  return fsync_dir(path);
+}
+
 int remove_stale_temporaries(const std::string& dir) {
   int removed = 0;
   std::error_code ec;

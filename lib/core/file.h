@@ -72,6 +72,12 @@ class AtomicFile {
   std::string temp_path_;
 };
 
+/// For files written by other libraries (HDF5): a temporary name beside `path` for them
+/// to write, and publish_temporary() to fsync it and rename it onto `path` (removing it
+/// on failure), with the same guarantees as AtomicFile.
+std::string temporary_path_for(const std::string& path);
+Status publish_temporary(const std::string& temp_path, const std::string& path);
+
 /// Removes leftover `*.tmp-*` files of killed writers in `dir`; returns how many.
 int remove_stale_temporaries(const std::string& dir);
 

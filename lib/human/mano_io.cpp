@@ -1,4 +1,5 @@
 // HDF5 (C++ API) reader and writer of the gala MANO model file.
+#include "core/file.h"
 #include "human/mano_io.h"
 
 #include <H5Cpp.h>
@@ -199,7 +200,7 @@ Result<ManoPair> load_mano_pair(const std::string& right_path, const std::string
 
 Status save_mano_arrays(const ManoArrays& a, const ManoFileInfo& info, const std::string& path) {
   H5::Exception::dontPrint();
-  const std::string tmp = fmt::format("{}.tmp-{}", path, ::getpid());
+  const std::string tmp = temporary_path_for(path);
   try {
     H5::H5File file(tmp, H5F_ACC_TRUNC);
     const H5::StrType str(H5::PredType::C_S1, H5T_VARIABLE);
@@ -242,10 +243,7 @@ Status save_mano_arrays(const ManoArrays& a, const ManoFileInfo& info, const std
     std::filesystem::remove(tmp, ec);
     return io_error(fmt::format("HDF5 error writing MANO model: {}", e.getDetailMsg()), {.path = path});
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return io_error(fmt::format("cannot rename temporary model file: {}", ec.message()), {.path = path});
-  return Status::ok();
+  return publish_temporary(tmp, path);
 }
 
 }  // namespace gala::human

@@ -1,4 +1,5 @@
 // HDF5 (C++ API) reader and writer of the gala MANO sequence file.
+#include "core/file.h"
 #include "io/mano_sequence.h"
 
 #include <H5Cpp.h>
@@ -309,7 +310,7 @@ Status write_mano_sequence(const ManoSequence& s, const std::string& path) {
 
   std::lock_guard lock(hdf5_mutex());
   H5::Exception::dontPrint();
-  const std::string tmp = fmt::format("{}.tmp-{}", path, ::getpid());
+  const std::string tmp = temporary_path_for(path);
   try {
     H5::H5File file(tmp, H5F_ACC_TRUNC);
     const H5::StrType str(H5::PredType::C_S1, H5T_VARIABLE);
@@ -380,10 +381,7 @@ Status write_mano_sequence(const ManoSequence& s, const std::string& path) {
     std::filesystem::remove(tmp, ec);
     return io_error(fmt::format("HDF5 error writing MANO sequence: {}", e.getDetailMsg()), {.path = path});
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return io_error(fmt::format("cannot rename temporary file: {}", ec.message()), {.path = path});
-  return Status::ok();
+  return publish_temporary(tmp, path);
 }
 
 Result<human::ManoParams> mano_params_at(const ManoSequence& s, int side, int frame, const human::ManoModel& model) {

@@ -52,6 +52,16 @@ void store_pose(const Eigen::Isometry3d& T, double* out) {
   m = T.matrix();
 }
 
+// the action of frame f is the state of frame f + 1 (the last frame repeats itself)
+void actions_from_next_state(Episode* e) {
+  const size_t d = e->state_names.size();
+  const int t = e->num_frames();
+  for (int f = 0; f < t; ++f) {
+    const int next = std::min(f + 1, t - 1);
+    std::copy_n(e->state.data() + size_t(next) * d, d, e->action.data() + size_t(f) * d);
+  }
+}
+
 void add_fake_images(Episode* e, uint64_t seed) {
   CameraStream cam;
   cam.name = "synthetic_cam";
@@ -136,11 +146,7 @@ Episode synthetic_gripper_episode(const std::string& id, const SyntheticOptions&
     for (int j = 0; j < 7; ++j) state[j] = float(0.3 * std::sin(phase + 0.7 * j + 2.0 * s));
     state[7] = float(g);
   }
-  const size_t d = e.state_names.size();
-  for (int f = 0; f < o.num_frames; ++f) {
-    const int next = std::min(f + 1, o.num_frames - 1);
-    std::copy_n(e.state.data() + size_t(next) * d, d, e.action.data() + size_t(f) * d);
-  }
+  actions_from_next_state(&e);
   e.attributes = {{"generator", "gala synthetic_gripper_episode"}, {"seed", o.seed}};
   if (o.with_images) add_fake_images(&e, o.seed);
   return e;
@@ -223,10 +229,7 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o)
       st[6] = float(flex);
     }
   }
-  for (int f = 0; f < o.num_frames; ++f) {
-    const int next = std::min(f + 1, o.num_frames - 1);
-    std::copy_n(e.state.data() + size_t(next) * d, d, e.action.data() + size_t(f) * d);
-  }
+  actions_from_next_state(&e);
   e.attributes = {{"generator", "gala synthetic_hand_episode"}, {"seed", o.seed}};
   if (o.with_images) add_fake_images(&e, o.seed);
   return e;
