@@ -1,23 +1,24 @@
-// gala-encode: writes a trained model's geometric latent codes per episode and start
-// frame into a sidecar next to the shards (docs/formats/latent-codes.md).
+// gala-encode: writes a trained model's geometric (and visual) latent codes per episode
+// and start frame into sidecars next to the shards (docs/formats/latent-codes.md).
 #include "tool_main.h"
 #include "train/trainer.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Write the geometric latent codes of a trained model for every start frame of a dataset", "gala-encode"};
+  CLI::App app{"Write the latent codes of a trained model for every start frame of a dataset", "gala-encode"};
   std::string checkpoint, dataset;
   gala::train::EncodeOptions o;
   app.add_option("checkpoint", checkpoint, "checkpoint written by gala-train")->required();
   app.add_option("dataset", dataset, "dataset folder, manifest or shard")->required();
   app.add_option("--horizon", o.horizon, "frames from start to goal")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("-o,--output", o.output, "sidecar path (default <dataset>/latent-codes-h<H>.glc)");
+  app.add_option("-o,--output", o.output, "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc); visual codes go to <path minus .glc>.visual.glc");
   app.add_option("--batch", o.batch_size, "pairs per forward pass")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--threads", o.threads, "torch threads")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("-q,--quiet", o.quiet, "no progress");
   return gala::tools::run_tool(app, argc, argv, [&] {
     gala::train::tune_allocator_for_training();
-    const std::string path = gala::value_or_throw(gala::train::encode_dataset(checkpoint, dataset, o));
-    if (!o.quiet) gala::log::info("wrote {}", path);
+    const auto paths = gala::value_or_throw(gala::train::encode_dataset(checkpoint, dataset, o));
+    if (!o.quiet)
+      for (const auto& p : paths) gala::log::info("wrote {}", p);
     return 0;
   });
 }

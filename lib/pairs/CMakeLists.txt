@@ -1,5 +1,8 @@
 find_package(Threads REQUIRED)
+# OpenCV decodes camera frames for the visual branch (image.cpp); it stays private.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 gala_add_module(pairs
-  SOURCES sampler.cpp loader.cpp pair_file.cpp latent_codes.cpp
+  SOURCES sampler.cpp loader.cpp pair_file.cpp latent_codes.cpp image.cpp
   PUBLIC_DEPS gala::shard gala::geometry gala::core
-  PRIVATE_DEPS Threads::Threads)
+  PRIVATE_DEPS Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(gala_pairs SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -9,6 +9,7 @@
 
 #include "core/hash.h"
 #include "core/rng.h"
+#include "pairs/image.h"
 
 namespace gala::pairs {
 namespace {
@@ -104,11 +105,14 @@ Result<geometry::Sim3> normalization_of(std::span<float* const> clouds, int n, c
 
 }  // namespace
 
-void PairBatch::resize(int pairs, int points) {
+void PairBatch::resize(int pairs, int points, int image_side) {
   size = pairs;
   num_points = points;
+  image_size = image_side;
   start.assign(size_t(pairs) * 2 * points * 3, 0.0f);
   goal.assign(size_t(pairs) * 2 * points * 3, 0.0f);
+  start_image.assign(size_t(pairs) * image_bytes(), 0);
+  goal_image.assign(size_t(pairs) * image_bytes(), 0);
   info.assign(size_t(pairs), PairInfo{});
 }
 
@@ -147,6 +151,7 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
   if (o.augment && !(o.augment_ranges.scale_min > 0 && o.augment_ranges.scale_max >= o.augment_ranges.scale_min))
     return bad("augment.scale", "augmentation scale range must satisfy 0 < min <= max");
   if (o.pairs_per_epoch < 0) return bad("pairs_per_epoch", "pairs_per_epoch must be >= 0");
+  if (!o.camera.empty() && o.image_size < 1) return bad("image_size", "image_size must be at least 1 pixel");
 
   auto st = std::make_shared<State>();
   st->options = o;
@@ -165,6 +170,11 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
     if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? 0 : 1;
     const std::string lang = view.header().value("language", std::string());
     st->language_hash.push_back(lang.empty() ? 0 : xxh64(lang));
+    bool camera = false;
+    if (!o.camera.empty() && view.header().contains("cameras")) {
+      for (const auto& c : view.header()["cameras"]) camera |= c.value("name", std::string()) == o.camera;
+    }
+    st->has_camera.push_back(camera ? 1 : 0);
     st->episodes.push_back(std::move(view));
     st->info.push_back(info);
   }
@@ -172,6 +182,9 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
     return bad("num_points", "num_points " + std::to_string(o.num_points) + " exceeds the stored " +
                                  std::to_string(st->stored_points) + " points per cloud");
   st->out_points = o.num_points > 0 ? o.num_points : st->stored_points;
+  if (!o.camera.empty() && std::find(st->has_camera.begin(), st->has_camera.end(), 1) == st->has_camera.end())
+    return invalid_argument("no episode has a camera stream named '" + o.camera + "'",
+                            ErrorContext{.path = dataset.root(), .field = "camera"});
 
   PairSampler sampler;
   sampler.s_ = st;
@@ -328,11 +341,41 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
     info.normalization[side] = info.normalization[src];
     info.augmentation[side] = info.augmentation[src];
   }
+  return fill_images(spec, batch, slot);
+}
+
+Status PairSampler::fill_images(const PairSpec& spec, PairBatch* batch, int slot) const {
+  if (batch->image_size == 0) return Status::ok();
+  const auto& o = s_->options;
+  const auto& ep = s_->episodes[size_t(spec.episode)];
+  PairInfo& info = batch->info[size_t(slot)];
+  uint8_t* out[2] = {batch->start_image_at(slot), batch->goal_image_at(slot)};
+  const int frames[2] = {spec.reversed ? spec.goal_frame : spec.start_frame,
+                         spec.reversed ? spec.start_frame : spec.goal_frame};
+  info.image_valid = 0;
+  if (s_->has_camera[size_t(spec.episode)]) {
+    std::string_view jpeg[2];
+    bool present = true;
+    for (int k = 0; k < 2; ++k) {
+      GALA_ASSIGN_OR_RETURN(jpeg[k], ep.image(o.camera, frames[k]));
+      present &= !jpeg[k].empty();
+    }
+    if (present) {
+      for (int k = 0; k < 2; ++k) {
+        const Status st = decode_square_rgb(jpeg[k], batch->image_size, out[k]);
+        if (!st.is_ok()) return Status(st).with(ErrorContext{.episode = ep.id(), .frame = frames[k], .field = "images/" + o.camera});
+      }
+      info.image_valid = 1;
+      return Status::ok();
+    }
+  }
+  std::memset(out[0], 0, batch->image_bytes());
+  std::memset(out[1], 0, batch->image_bytes());
   return Status::ok();
 }
 
 Status PairSampler::make_batch(int64_t first, int count, PairBatch* out) const {
-  if (out->size != count || out->num_points != s_->out_points) out->resize(count, s_->out_points);
+  if (out->size != count || out->num_points != s_->out_points || out->image_size != image_size()) prepare_batch(count, out);
   for (int i = 0; i < count; ++i) GALA_RETURN_IF_ERROR(fill(first + i, out, i));
   return Status::ok();
 }

@@ -55,6 +55,12 @@ struct SamplerOptions {
   bool duplicate_single_arm = true;
   /// Pairs per epoch; 0 = one per candidate start frame.
   int64_t pairs_per_epoch = 0;
+  /// Camera stream whose frames travel with each pair (the visual branch); "" = none.
+  /// Each emitted image is the centre square of the stored frame resized to
+  /// image_size × image_size pixels, RGB, 8 bits per channel. The point-cloud
+  /// augmentation never touches images.
+  std::string camera;
+  int image_size = 64;
 };
 
 /// Which frames of which episode make a pair (before normalisation).
@@ -77,20 +83,33 @@ struct PairInfo {
   /// A = (a, R, t) applied after N to both ends; identity when augmentation is off.
   geometry::Sim3 augmentation[2];
   uint64_t language_hash = 0;  ///< XXH64 of the episode's instruction (0 when empty)
+  /// 1 when both emitted images are present (the camera has a frame at both ends).
+  uint8_t image_valid = 0;
   /// The full map from stored points to emitted points: A ∘ N.
   geometry::Sim3 total(int side) const { return augmentation[side] * normalization[side]; }
 };
 
 /// A batch of pairs. Layout of start/goal: [pair][side][point][xyz] float32, the emitted
-/// (normalised, augmented) coordinates; branches with valid = 0 are all zero.
+/// (normalised, augmented) coordinates; branches with valid = 0 are all zero. With a
+/// camera, start_image/goal_image: [pair][row][column][RGB] uint8, image_size² pixels per
+/// image (the emitted start's frame and the emitted goal's, so reversal swaps them too);
+/// pairs with image_valid = 0 are all zero.
 struct PairBatch {
   int size = 0;
   int num_points = 0;
+  int image_size = 0;  ///< 0 = no images
   std::vector<float> start;
   std::vector<float> goal;
+  std::vector<uint8_t> start_image;
+  std::vector<uint8_t> goal_image;
   std::vector<PairInfo> info;
 
-  void resize(int pairs, int points);
+  void resize(int pairs, int points, int image_size = 0);
+  size_t image_bytes() const { return size_t(image_size) * image_size * 3; }
+  uint8_t* start_image_at(int pair) { return start_image.data() + size_t(pair) * image_bytes(); }
+  uint8_t* goal_image_at(int pair) { return goal_image.data() + size_t(pair) * image_bytes(); }
+  const uint8_t* start_image_at(int pair) const { return start_image.data() + size_t(pair) * image_bytes(); }
+  const uint8_t* goal_image_at(int pair) const { return goal_image.data() + size_t(pair) * image_bytes(); }
   float* start_at(int pair, int side) { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
   float* goal_at(int pair, int side) { return goal.data() + (size_t(pair) * 2 + side) * num_points * 3; }
   const float* start_at(int pair, int side) const { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
@@ -111,6 +130,10 @@ class PairSampler {
   int64_t num_candidates() const { return int64_t(s_->candidates.size()); }
   /// Points per emitted cloud.
   int num_points() const { return s_->out_points; }
+  /// Side of the emitted images, pixels; 0 without a camera.
+  int image_size() const { return s_->options.camera.empty() ? 0 : s_->options.image_size; }
+  /// Sizes `batch` for `pairs` pairs of this sampler (points and images).
+  void prepare_batch(int pairs, PairBatch* batch) const { batch->resize(pairs, num_points(), image_size()); }
   int64_t num_episodes() const { return int64_t(s_->episodes.size()); }
   const shard::EpisodeView& episode(int64_t i) const { return s_->episodes[size_t(i)]; }
 
@@ -130,6 +153,7 @@ class PairSampler {
   void goals_of(int64_t episode, int start, std::vector<int>* out) const;
 
  private:
+  Status fill_images(const PairSpec& spec, PairBatch* batch, int slot) const;
   struct EpisodeInfo {
     int single_arm_side = -1;  ///< the only side ever valid, or −1
   };
@@ -138,6 +162,7 @@ class PairSampler {
     std::vector<shard::EpisodeView> episodes;
     std::vector<EpisodeInfo> info;
     std::vector<uint64_t> language_hash;
+    std::vector<uint8_t> has_camera;   ///< per episode: holds options.camera
     std::vector<uint64_t> candidates;  ///< (episode << 32) | start frame
     int64_t pairs_per_epoch = 0;
     int stored_points = 0;

@@ -142,6 +142,8 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   s.reverse_probability = get<double>(d, "reverse_probability", s.reverse_probability);
   s.duplicate_single_arm = get<bool>(d, "duplicate_single_arm", s.duplicate_single_arm);
   s.pairs_per_epoch = get<int64_t>(d, "pairs_per_epoch", s.pairs_per_epoch);
+  s.camera = get<std::string>(d, "camera", s.camera);
+  s.image_size = get<int>(d, "image_size", s.image_size);
 
   const json m = doc.value("model", json::object());
   ModelConfig& mc = c.model;
@@ -168,6 +170,27 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   mc.bidirectional = get<bool>(m, "bidirectional", mc.bidirectional);
   mc.uemr = get<bool>(m, "uemr", mc.uemr);
   mc.language_buckets = get<int>(m, "language_buckets", mc.language_buckets);
+  mc.point_clouds = get<bool>(m, "point_clouds", mc.point_clouds);
+  if (m.contains("visual")) {
+    const json& v = m["visual"];
+    VisualConfig& vc = mc.visual;
+    vc.enabled = get<bool>(v, "enabled", vc.enabled);
+    vc.width = get<int>(v, "width", vc.width);
+    vc.torchscript = get<std::string>(v, "torchscript", vc.torchscript);
+    vc.latent_tokens = get<int>(v, "latent_tokens", vc.latent_tokens);
+    vc.code_dim = get<int>(v, "code_dim", vc.code_dim);
+    vc.codebook_size = get<int>(v, "codebook_size", vc.codebook_size);
+  }
+  if (!mc.point_clouds && !mc.visual.enabled)
+    return invalid_argument("model.point_clouds false (the image-only ablation) needs model.visual.enabled",
+                            ErrorContext{.path = display_path, .field = "/model/point_clouds"});
+  if (mc.visual.enabled && s.camera.empty())
+    return invalid_argument("model.visual.enabled needs data.camera (the camera stream of the image pairs)",
+                            ErrorContext{.path = display_path, .field = "/data/camera"});
+  if (mc.visual.enabled && !dc.fixed_pairs.empty())
+    return invalid_argument("pair files carry no images: the visual branch trains from data.dataset",
+                            ErrorContext{.path = display_path, .field = "/data/fixed_pairs"});
+  if (!mc.visual.enabled) s.camera.clear();  // no images decoded for a model that ignores them
   if (mc.dim % mc.heads != 0)
     return invalid_argument("model.dim " + std::to_string(mc.dim) + " is not a multiple of model.heads " +
                                 std::to_string(mc.heads),
@@ -210,8 +233,10 @@ Result<TrainConfig> load_config(const std::string& path, const json& overrides) 
       resolve(doc["data"], "dataset");
       resolve(doc["data"], "fixed_pairs");
     }
-    if (doc.contains("model") && doc["model"].is_object() && doc["model"].contains("encoder"))
-      resolve(doc["model"]["encoder"], "torchscript");
+    if (doc.contains("model") && doc["model"].is_object()) {
+      for (const char* branch : {"encoder", "visual"})
+        if (doc["model"].contains(branch)) resolve(doc["model"][branch], "torchscript");
+    }
   }
   if (doc.is_object() && overrides.is_object() && !overrides.empty()) doc.merge_patch(overrides);
   return config_from_json(doc, path);

@@ -21,8 +21,22 @@ struct DataConfig {
   int prefetch = 4;           ///< batches assembled ahead
 };
 
+/// The visual branch (model.visual): image tokens of the start and goal frames in the
+/// shared transformer, N_I visual latent tokens, their own VQ codebook (learned, with
+/// codebook and commitment losses) and an image decoder D_I(I_s, Q(Z_I)) → Î_g trained
+/// with the mean squared pixel error (the L_I terms of Eq. 5).
+struct VisualConfig {
+  bool enabled = false;       ///< needs data.camera
+  int width = 32;             ///< channels of the first CNN layer (the others use 2·width)
+  std::string torchscript;    ///< optional frozen TorchScript encoder: (B, 3, S, S) RGB in [0, 1] → (B, T, C)
+  int latent_tokens = 4;      ///< N_I
+  int code_dim = 32;
+  int codebook_size = 64;     ///< K_I
+};
+
 /// The model section (sizes of the reference latent-action model).
 struct ModelConfig {
+  bool point_clouds = true;   ///< false: the "GALA w/o PC" ablation (image pairs only; needs model.visual)
   int centroids = 32;         ///< local groups per cloud = cloud tokens
   int neighbours = 16;        ///< points per group (k nearest to the centroid)
   int encoder_width = 64;     ///< channels of the point MLP
@@ -43,6 +57,7 @@ struct ModelConfig {
   bool bidirectional = true;
   bool uemr = true;           ///< false: separate left/right latents, no pair augmentation, forward only
   int language_buckets = 0;   ///< hashed language embedding buckets; 0 = no language token
+  VisualConfig visual;
 };
 
 struct OptimConfig {

@@ -12,8 +12,30 @@
 
 namespace gala::train {
 
-Result<std::string> encode_dataset(const std::string& checkpoint, const std::string& dataset,
-                                   const EncodeOptions& o) {
+namespace {
+
+// the codebook as description JSON: K rows of code_dim floats
+nlohmann::json codebook_json(const std::vector<float>& flat, int codes) {
+  nlohmann::json rows = nlohmann::json::array();
+  const size_t dim = codes > 0 ? flat.size() / size_t(codes) : 0;
+  for (int k = 0; k < codes; ++k)
+    rows.push_back(std::vector<float>(flat.begin() + std::ptrdiff_t(size_t(k) * dim),
+                                      flat.begin() + std::ptrdiff_t(size_t(k + 1) * dim)));
+  return rows;
+}
+
+}  // namespace
+
+std::string visual_codes_path(const std::string& geometric_path) {
+  const std::string ext = ".glc";
+  if (geometric_path.size() >= ext.size() &&
+      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
+    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glc";
+  return geometric_path + ".visual.glc";
+}
+
+Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
+                                                const EncodeOptions& o) {
   namespace fs = std::filesystem;
   if (o.horizon < 1) return invalid_argument("horizon must be at least 1 frame", ErrorContext{.field = "horizon"});
   if (o.batch_size < 1) return invalid_argument("batch size must be at least 1", ErrorContext{.field = "batch"});
@@ -26,23 +48,52 @@ Result<std::string> encode_dataset(const std::string& checkpoint, const std::str
   so.interval = {pairs::IntervalUnit::kFrames, double(o.horizon), double(o.horizon)};
   so.num_points = encoder->num_points();
   so.pairs_per_epoch = 0;
+  if (!encoder->has_visual()) so.camera.clear();
   auto sampler_r = pairs::PairSampler::create(ds, so);
   if (!sampler_r.is_ok()) return Status(sampler_r.status()).with_path(dataset);
   const pairs::PairSampler& sampler = *sampler_r;
 
-  pairs::LatentCodes out;
-  out.codes_per_frame = encoder->codes_per_pair();
-  out.codebook_size = encoder->codebook_size();
-  out.horizon = o.horizon;
-  out.description = {{"checkpoint", fs::path(checkpoint).filename().string()},
-                     {"checkpoint_step", encoder->info().step},
-                     {"config_hash", hex64(xxh64(encoder->info().config.dump()))},
-                     {"dataset_manifest_hash", dataset_manifest_hash(dataset)},
-                     {"training_manifest_hash", encoder->info().manifest_hash},
-                     {"uemr", encoder->config().model.uemr},
-                     {"latent_tokens", encoder->config().model.latent_tokens},
-                     {"num_points", encoder->num_points()},
-                     {"sampler", pairs::options_to_json(so)}};
+  const nlohmann::json common = {{"checkpoint", fs::path(checkpoint).filename().string()},
+                                 {"checkpoint_step", encoder->info().step},
+                                 {"config_hash", hex64(xxh64(encoder->info().config.dump()))},
+                                 {"dataset_manifest_hash", dataset_manifest_hash(dataset)},
+                                 {"training_manifest_hash", encoder->info().manifest_hash},
+                                 {"uemr", encoder->config().model.uemr},
+                                 {"num_points", encoder->num_points()},
+                                 {"sampler", pairs::options_to_json(so)}};
+  // one sidecar per branch the model has
+  struct Branch {
+    pairs::LatentCodes codes;
+    bool visual = false;
+  };
+  std::vector<Branch> branches;
+  const auto& mc = encoder->config().model;
+  if (encoder->has_geometric()) {
+    Branch b;
+    b.codes.codes_per_frame = encoder->codes_per_pair();
+    b.codes.codebook_size = encoder->codebook_size();
+    b.codes.description = common;
+    b.codes.description.update({{"branch", "geometric"},
+                                {"latent_tokens", mc.latent_tokens},
+                                {"code_dim", mc.code_dim},
+                                {"codebook", codebook_json(encoder->codebook(), mc.codebook_size)}});
+    branches.push_back(std::move(b));
+  }
+  if (encoder->has_visual()) {
+    Branch b;
+    b.visual = true;
+    b.codes.codes_per_frame = encoder->visual_codes_per_pair();
+    b.codes.codebook_size = encoder->visual_codebook_size();
+    b.codes.description = common;
+    b.codes.description.update({{"branch", "visual"},
+                                {"latent_tokens", mc.visual.latent_tokens},
+                                {"code_dim", mc.visual.code_dim},
+                                {"camera", so.camera},
+                                {"image_size", encoder->image_size()},
+                                {"codebook", codebook_json(encoder->visual_codebook(), mc.visual.codebook_size)}});
+    branches.push_back(std::move(b));
+  }
+  for (auto& b : branches) b.codes.horizon = o.horizon;
 
   struct Pending {
     size_t episode;
@@ -50,14 +101,17 @@ Result<std::string> encode_dataset(const std::string& checkpoint, const std::str
   };
   std::vector<Pending> pending;
   pairs::PairBatch batch;
-  batch.resize(o.batch_size, sampler.num_points());
+  sampler.prepare_batch(o.batch_size, &batch);
   const auto flush = [&]() -> Status {
     if (pending.empty()) return Status::ok();
     batch.size = int(pending.size());
-    GALA_ASSIGN_OR_RETURN(const auto codes, encoder->encode(batch));
-    for (size_t i = 0; i < pending.size(); ++i)
-      std::copy_n(codes.data() + i * size_t(out.codes_per_frame), out.codes_per_frame,
-                  out.at(pending[i].episode, pending[i].frame));
+    GALA_ASSIGN_OR_RETURN(const PairCodes codes, encoder->encode(batch));
+    for (auto& b : branches) {
+      const std::vector<int32_t>& src = b.visual ? codes.visual : codes.geometric;
+      const size_t w = size_t(b.codes.codes_per_frame);
+      for (size_t i = 0; i < pending.size(); ++i)
+        std::copy_n(src.data() + i * w, w, b.codes.at(pending[i].episode, pending[i].frame));
+    }
     pending.clear();
     batch.size = o.batch_size;
     return Status::ok();
@@ -68,7 +122,8 @@ Result<std::string> encode_dataset(const std::string& checkpoint, const std::str
   std::vector<int> goals;
   for (int64_t e = 0; e < sampler.num_episodes(); ++e) {
     const auto& ep = sampler.episode(e);
-    const size_t ord = out.add_episode(ep.id(), ep.num_frames());
+    size_t ord = 0;
+    for (auto& b : branches) ord = b.codes.add_episode(ep.id(), ep.num_frames());
     for (int s = 0; s < ep.num_frames(); ++s) {
       sampler.goals_of(e, s, &goals);
       if (goals.empty()) continue;  // no pair: the row stays kNoCode
@@ -87,8 +142,13 @@ Result<std::string> encode_dataset(const std::string& checkpoint, const std::str
     const fs::path root = fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
     path = (root / ("latent-codes-h" + std::to_string(o.horizon) + ".glc")).string();
   }
-  GALA_RETURN_IF_ERROR(pairs::write_latent_codes(path, out));
-  return path;
+  std::vector<std::string> written;
+  for (const auto& b : branches) {
+    const std::string p = b.visual ? visual_codes_path(path) : path;
+    GALA_RETURN_IF_ERROR(pairs::write_latent_codes(p, b.codes));
+    written.push_back(p);
+  }
+  return written;
 }
 
 }  // namespace gala::train

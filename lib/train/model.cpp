@@ -50,11 +50,11 @@ torch::Tensor PointEncoderImpl::forward(const torch::Tensor& p) {
   return std::get<0>(local->forward(rel).max(2)) + position->forward(cent);
 }
 
-VectorQuantizerImpl::VectorQuantizerImpl(int k, int d, double dec, double eps)
-    : codes(k), dim(d), decay(dec), epsilon(eps) {
-  codebook = register_buffer("codebook", torch::randn({k, d}));
+VectorQuantizerImpl::VectorQuantizerImpl(int k, int d, double dec, double eps, bool use_ema)
+    : codes(k), dim(d), decay(dec), epsilon(eps), ema(use_ema) {
+  codebook = ema ? register_buffer("codebook", torch::randn({k, d})) : register_parameter("codebook", torch::randn({k, d}));
   ema_count = register_buffer("ema_count", torch::ones({k}));
-  ema_sum = register_buffer("ema_sum", codebook.clone());
+  ema_sum = register_buffer("ema_sum", codebook.detach().clone());
   initialised = register_buffer("initialised", torch::zeros({1}, torch::kLong));
 }
 
@@ -65,21 +65,31 @@ VectorQuantizerImpl::Output VectorQuantizerImpl::forward(const torch::Tensor& z,
     restart_dead(flat.detach(), std::numeric_limits<double>::infinity(), init_key);
     initialised.fill_(1);
   }
-  const auto dist = flat.pow(2).sum(1, true) - 2 * flat.matmul(codebook.t()) + codebook.pow(2).sum(1).unsqueeze(0);
-  const auto idx = dist.argmin(1);
+  torch::Tensor idx;
+  {
+    torch::NoGradGuard no_grad;  // the choice of code carries no gradient
+    const auto cb = codebook.detach();
+    const auto fd = flat.detach();
+    const auto dist = fd.pow(2).sum(1, true) - 2 * fd.matmul(cb.t()) + cb.pow(2).sum(1).unsqueeze(0);
+    idx = dist.argmin(1);
+  }
+  // with a learned codebook q keeps its gradient (the codebook loss below)
   const auto q = codebook.index_select(0, idx);
   if (update) {
     torch::NoGradGuard no_grad;
     const auto onehot = torch::one_hot(idx, codes).to(flat.scalar_type());
     ema_count.mul_(decay).add_(onehot.sum(0), 1 - decay);
-    ema_sum.mul_(decay).add_(onehot.t().matmul(flat.detach()), 1 - decay);
-    const auto n = ema_count.sum();
-    const auto smoothed = (ema_count + epsilon) / (n + codes * epsilon) * n;
-    codebook.copy_(ema_sum / smoothed.unsqueeze(1));
+    if (ema) {
+      ema_sum.mul_(decay).add_(onehot.t().matmul(flat.detach()), 1 - decay);
+      const auto n = ema_count.sum();
+      const auto smoothed = (ema_count + epsilon) / (n + codes * epsilon) * n;
+      codebook.copy_(ema_sum / smoothed.unsqueeze(1));
+    }
   }
   Output out;
   out.commitment = (flat - q.detach()).pow(2).mean();
-  out.quantized = (flat + (q - flat).detach()).view(z.sizes());
+  out.codebook_loss = ema ? torch::zeros({}, flat.options()) : (flat.detach() - q).pow(2).mean();
+  out.quantized = (flat + (q.detach() - flat).detach()).view(z.sizes());
   auto shape = z.sizes().vec();
   shape.pop_back();
   out.codes = idx.view(shape);
@@ -140,32 +150,114 @@ torch::Tensor DecoderImpl::forward(const torch::Tensor& start, const torch::Tens
   return start + head->forward(torch::cat({f, g, c}, -1));
 }
 
-LamImpl::LamImpl(const ModelConfig& c, int n, uint64_t seed) : config(c), num_points(n), groups(c.uemr ? 1 : 2) {
-  int width = c.encoder_width;
-  if (!c.torchscript.empty()) {
-    scripted = torch::jit::load(c.torchscript);
-    scripted->eval();
+namespace {
+
+torch::nn::Conv2d conv_down(int in, int out) {
+  return torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, 4).stride(2).padding(1));
+}
+torch::nn::ConvTranspose2d conv_up(int in, int out) {
+  return torch::nn::ConvTranspose2d(torch::nn::ConvTranspose2dOptions(in, out, 4).stride(2).padding(1));
+}
+
+}  // namespace
+
+ImageEncoderImpl::ImageEncoderImpl(const VisualConfig& c) {
+  const int w = c.width;
+  net = register_module("net", torch::nn::Sequential(conv_down(3, w), torch::nn::ReLU(), conv_down(w, 2 * w),
+                                                     torch::nn::ReLU(), conv_down(2 * w, 2 * w)));
+}
+
+torch::Tensor ImageEncoderImpl::forward(const torch::Tensor& images) {
+  const auto f = net->forward(images - 0.5);  // (B, C, S/8, S/8)
+  return f.flatten(2).transpose(1, 2);         // (B, T, C)
+}
+
+ImageDecoderImpl::ImageDecoderImpl(const VisualConfig& c) {
+  const int w = c.width;
+  down1 = register_module("down1", torch::nn::Sequential(conv_down(3, w), torch::nn::ReLU()));
+  down2 = register_module("down2", torch::nn::Sequential(conv_down(w, 2 * w), torch::nn::ReLU()));
+  down3 = register_module("down3", torch::nn::Sequential(conv_down(2 * w, 2 * w), torch::nn::ReLU()));
+  condition = register_module("condition", torch::nn::Linear(c.latent_tokens * c.code_dim, 2 * w));
+  up3 = register_module("up3", torch::nn::Sequential(conv_up(2 * w, 2 * w), torch::nn::ReLU()));
+  up2 = register_module("up2", torch::nn::Sequential(conv_up(2 * w, w), torch::nn::ReLU()));
+  up1 = register_module("up1", conv_up(w, 3));
+  {
+    // start by predicting no change: Î_g = I_s
     torch::NoGradGuard no_grad;
-    const auto probe = scripted->forward({torch::zeros({1, n, 3})}).toTensor();
-    if (probe.dim() != 3) throw std::runtime_error("torchscript encoder must return (B, T, C) tokens: " + c.torchscript);
-    width = int(probe.size(2));
-  } else {
-    encoder = register_module("encoder", PointEncoder(c, n));
+    up1->weight.mul_(0.01);
+    up1->bias.zero_();
   }
-  token_in = register_module("token_in", torch::nn::Linear(width, c.dim));
-  type_embedding = register_parameter("type_embedding", torch::randn({4, c.dim}) * 0.02);
-  queries = register_parameter("queries", torch::randn({c.latent_tokens, c.dim}) * 0.02);
+}
+
+torch::Tensor ImageDecoderImpl::forward(const torch::Tensor& start, const torch::Tensor& latent) {
+  const auto d1 = down1->forward(start - 0.5);  // S/2
+  const auto d2 = down2->forward(d1);           // S/4
+  const auto d3 = down3->forward(d2);           // S/8
+  const auto bottleneck = d3 + condition->forward(latent).unsqueeze(-1).unsqueeze(-1);
+  const auto u3 = up3->forward(bottleneck) + d2;
+  const auto u2 = up2->forward(u3) + d1;
+  return start + up1->forward(u2);
+}
+
+LamImpl::LamImpl(const ModelConfig& c, int n, int image_side, uint64_t seed)
+    : config(c), num_points(n), image_size(c.visual.enabled ? image_side : 0), groups(c.uemr ? 1 : 2) {
+  if (c.point_clouds) {
+    int width = c.encoder_width;
+    if (!c.torchscript.empty()) {
+      scripted = torch::jit::load(c.torchscript);
+      scripted->eval();
+      torch::NoGradGuard no_grad;
+      const auto probe = scripted->forward({torch::zeros({1, n, 3})}).toTensor();
+      if (probe.dim() != 3) throw std::runtime_error("torchscript encoder must return (B, T, C) tokens: " + c.torchscript);
+      width = int(probe.size(2));
+    } else {
+      encoder = register_module("encoder", PointEncoder(c, n));
+    }
+    token_in = register_module("token_in", torch::nn::Linear(width, c.dim));
+    type_embedding = register_parameter("type_embedding", torch::randn({4, c.dim}) * 0.02);
+    queries = register_parameter("queries", torch::randn({c.latent_tokens, c.dim}) * 0.02);
+  }
   if (c.language_buckets > 0) language = register_module("language", torch::nn::Embedding(c.language_buckets, c.dim));
   transformer = register_module(
       "transformer",
       torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(
           torch::nn::TransformerEncoderLayerOptions(c.dim, c.heads).dim_feedforward(2 * c.dim).dropout(0.0),
           c.layers)));
-  to_code = register_module("to_code", torch::nn::Linear(c.dim, c.code_dim));
-  quantizer = register_module("quantizer",
-                              VectorQuantizer(c.codebook_size, c.code_dim, c.ema_decay, c.ema_epsilon));
-  quantizer->init_key = rng_key(seed, "codebook", -1, -1, Purpose::kModelInit);
-  decoder = register_module("decoder", Decoder(c));
+  if (c.point_clouds) {
+    to_code = register_module("to_code", torch::nn::Linear(c.dim, c.code_dim));
+    quantizer = register_module("quantizer",
+                                VectorQuantizer(c.codebook_size, c.code_dim, c.ema_decay, c.ema_epsilon));
+    quantizer->init_key = rng_key(seed, "codebook", -1, -1, Purpose::kModelInit);
+    decoder = register_module("decoder", Decoder(c));
+  }
+  if (c.visual.enabled) {
+    const VisualConfig& v = c.visual;
+    if (image_size < 8 || image_size % 8 != 0)
+      throw std::runtime_error("image size must be a positive multiple of 8 pixels, not " + std::to_string(image_side));
+    const auto zeros = torch::zeros({1, 3, image_size, image_size});
+    torch::Tensor probe;
+    if (!v.torchscript.empty()) {
+      image_scripted = torch::jit::load(v.torchscript);
+      image_scripted->eval();
+      torch::NoGradGuard no_grad;
+      probe = image_scripted->forward({zeros}).toTensor();
+      if (probe.dim() != 3)
+        throw std::runtime_error("torchscript image encoder must return (B, T, C) tokens: " + v.torchscript);
+    } else {
+      image_encoder = register_module("image_encoder", ImageEncoder(v));
+      torch::NoGradGuard no_grad;
+      probe = image_encoder->forward(zeros);
+    }
+    image_token_in = register_module("image_token_in", torch::nn::Linear(probe.size(2), c.dim));
+    image_position = register_parameter("image_position", torch::randn({probe.size(1), c.dim}) * 0.02);
+    image_type = register_parameter("image_type", torch::randn({2, c.dim}) * 0.02);
+    visual_queries = register_parameter("visual_queries", torch::randn({v.latent_tokens, c.dim}) * 0.02);
+    to_visual_code = register_module("to_visual_code", torch::nn::Linear(c.dim, v.code_dim));
+    visual_quantizer = register_module(
+        "visual_quantizer", VectorQuantizer(v.codebook_size, v.code_dim, c.ema_decay, c.ema_epsilon, /*ema=*/false));
+    visual_quantizer->init_key = rng_key(seed, "visual_codebook", -1, -1, Purpose::kModelInit);
+    image_decoder = register_module("image_decoder", ImageDecoder(v));
+  }
 }
 
 torch::Tensor LamImpl::cloud_tokens(const torch::Tensor& clouds) {
@@ -176,86 +268,154 @@ torch::Tensor LamImpl::cloud_tokens(const torch::Tensor& clouds) {
   return encoder->forward(clouds);
 }
 
-torch::Tensor LamImpl::encode(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                              const torch::Tensor& lang) {
-  const int64_t B = start.size(0), N = start.size(2), D = config.dim, P = config.latent_tokens;
-  // cloud order: start L, start R, goal L, goal R
-  const auto clouds = torch::cat({start, goal}, 1).reshape({B * 4, N, 3});
-  auto tok = token_in->forward(cloud_tokens(clouds));
-  const int64_t M = tok.size(1);
-  tok = tok.view({B, 4, M, D}) + type_embedding.view({1, 4, 1, D});
-  const auto missing = (valid <= 0);                                      // (B, 2)
-  const auto pad4 = torch::cat({missing, missing}, 1).unsqueeze(2).expand({B, 4, M});  // (B, 4, M)
-  torch::Tensor seq, pad;
-  int64_t R = B;
-  if (config.uemr) {
-    seq = tok.reshape({B, 4 * M, D});
-    pad = pad4.reshape({B, 4 * M});
-  } else {
-    // one sequence per hand: its start and goal tokens
-    const auto order = torch::tensor({0, 2, 1, 3}, torch::kLong).to(tok.device());
-    seq = tok.index_select(1, order).reshape({B * 2, 2 * M, D});
-    pad = pad4.index_select(1, order).reshape({B * 2, 2 * M});
-    R = 2 * B;
+torch::Tensor LamImpl::image_tokens(const torch::Tensor& images) {
+  if (image_scripted) {
+    torch::NoGradGuard no_grad;
+    return image_scripted->forward({images}).toTensor().detach();
   }
-  std::vector<torch::Tensor> parts = {queries.unsqueeze(0).expand({R, P, D})};
-  int64_t prefix = P;
+  return image_encoder->forward(images);
+}
+
+Latents LamImpl::encode(const LamInputs& in) {
+  const int64_t B = in.valid.size(0), D = config.dim;
+  const int64_t P = config.point_clouds ? config.latent_tokens : 0;
+  const int64_t V = visual() ? config.visual.latent_tokens : 0;
+  const auto bool_opts = torch::TensorOptions().dtype(torch::kBool).device(in.valid.device());
+  std::vector<torch::Tensor> body, body_pad;
+  int64_t R = B;  // transformer rows: one per pair, or one per hand without UEMR
+  if (config.point_clouds) {
+    const int64_t N = in.start.size(2);
+    // cloud order: start L, start R, goal L, goal R
+    const auto clouds = torch::cat({in.start, in.goal}, 1).reshape({B * 4, N, 3});
+    auto tok = token_in->forward(cloud_tokens(clouds));
+    const int64_t M = tok.size(1);
+    tok = tok.view({B, 4, M, D}) + type_embedding.view({1, 4, 1, D});
+    const auto missing = (in.valid <= 0);                                                // (B, 2)
+    const auto pad4 = torch::cat({missing, missing}, 1).unsqueeze(2).expand({B, 4, M});  // (B, 4, M)
+    if (config.uemr) {
+      body.push_back(tok.reshape({B, 4 * M, D}));
+      body_pad.push_back(pad4.reshape({B, 4 * M}));
+    } else {
+      // one sequence per hand: its start and goal tokens
+      const auto order = torch::tensor({0, 2, 1, 3}, torch::kLong).to(tok.device());
+      body.push_back(tok.index_select(1, order).reshape({B * 2, 2 * M, D}));
+      body_pad.push_back(pad4.index_select(1, order).reshape({B * 2, 2 * M}));
+      R = 2 * B;
+    }
+  }
+  if (V > 0) {
+    auto it = image_token_in->forward(image_tokens(torch::cat({in.start_image, in.goal_image}, 0)));  // (2B, T, D)
+    const int64_t T = it.size(1);
+    it = (it + image_position.unsqueeze(0)).view({2, B, T, D}) + image_type.view({2, 1, 1, D});
+    auto seq = it.permute({1, 0, 2, 3}).reshape({B, 2 * T, D});
+    auto pad = (in.image_valid <= 0).unsqueeze(1).expand({B, 2 * T});
+    if (R != B) {
+      // every per-hand sequence sees both images
+      seq = seq.repeat_interleave(2, 0);
+      pad = pad.repeat_interleave(2, 0);
+    }
+    body.push_back(seq);
+    body_pad.push_back(pad);
+  }
+  std::vector<torch::Tensor> parts;
+  if (P > 0) parts.push_back(queries.unsqueeze(0).expand({R, P, D}));
+  if (V > 0) parts.push_back(visual_queries.unsqueeze(0).expand({R, V, D}));
+  int64_t prefix = P + V;
   if (language) {
-    auto l = language->forward(lang.remainder(config.language_buckets));
+    auto l = language->forward(in.language.remainder(config.language_buckets));
     if (R != B) l = l.repeat_interleave(2, 0);
     parts.push_back(l.unsqueeze(1));
     ++prefix;
   }
-  parts.push_back(seq);
+  parts.insert(parts.end(), body.begin(), body.end());
+  body_pad.insert(body_pad.begin(), torch::zeros({R, prefix}, bool_opts));
   const auto x = torch::cat(parts, 1).transpose(0, 1);  // (S, R, D)
-  const auto key_pad =
-      torch::cat({torch::zeros({R, prefix}, torch::TensorOptions().dtype(torch::kBool).device(pad.device())), pad}, 1);
-  const auto y = transformer->forward(x, /*src_mask=*/{}, key_pad);
-  const auto z = to_code->forward(y.slice(0, 0, P).transpose(0, 1));  // (R, P, Dc)
-  return z.reshape({B, groups, P, config.code_dim});
+  const auto y = transformer->forward(x, /*src_mask=*/{}, torch::cat(body_pad, 1));
+  Latents z;
+  if (P > 0) z.geometric = to_code->forward(y.slice(0, 0, P).transpose(0, 1)).reshape({B, groups, P, config.code_dim});
+  if (V > 0) {
+    auto zv = to_visual_code->forward(y.slice(0, P, P + V).transpose(0, 1));  // (R, V, Dv)
+    if (R != B) zv = zv.view({B, 2, V, config.visual.code_dim}).mean(1);  // the two hands' sequences agree on one
+    z.visual = zv;
+  }
+  return z;
 }
 
-LamOutput LamImpl::forward(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                           const torch::Tensor& lang, bool train) {
-  const int64_t B = start.size(0), N = start.size(2);
+LamOutput LamImpl::forward(const LamInputs& in, bool train) {
+  const int64_t B = in.valid.size(0);
   const bool bidir = config.bidirectional;
+  const auto both = [&](const torch::Tensor& a, const torch::Tensor& b) {
+    return !a.defined() ? a : bidir ? torch::cat({a, b}, 0) : a;
+  };
   // both directions in one batch: rows [0, B) forward, [B, 2B) backward (Eq. 5)
-  const auto s_in = bidir ? torch::cat({start, goal}, 0) : start;
-  const auto g_in = bidir ? torch::cat({goal, start}, 0) : goal;
-  const auto v = bidir ? torch::cat({valid, valid}, 0) : valid;
-  const auto l = bidir ? torch::cat({lang, lang}, 0) : lang;
-  const int64_t Rb = s_in.size(0);
-  const auto z = encode(s_in, g_in, v, l);  // (Rb, G, P, Dc)
-  const auto vq = quantizer->forward(z, train);
-  const int64_t flat = int64_t(config.latent_tokens) * config.code_dim;
-  auto q = vq.quantized.reshape({Rb, groups, flat});
-  // Eq. 2: one latent decoded against each hand's start cloud (UEMR), or each hand's own
-  const auto latent = groups == 1 ? q.expand({Rb, 2, flat}) : q;
-  const auto pred = decoder->forward(s_in.reshape({Rb * 2, N, 3}), latent.reshape({Rb * 2, flat}));
-  // every point of a valid branch is valid: the unmasked Chamfer (hand masks below) saves
-  // two (N × N) temporaries per cloud over masked_chamfer
-  const auto target = g_in.reshape({Rb * 2, N, 3});
-  const auto d = (pred.pow(2).sum(-1).unsqueeze(2) + target.pow(2).sum(-1).unsqueeze(1) -
-                  2 * torch::bmm(pred, target.transpose(1, 2)))
-                     .clamp_min(0);
-  const auto cd = (d.amin(2).mean(1) + d.amin(1).mean(1)).view({Rb, 2});
-  const auto rows = (cd * v).sum(1);  // Eq. 3
-  LamOutput out;
-  out.rec_forward = rows.slice(0, 0, B).mean();
-  out.rec_backward = bidir ? rows.slice(0, B).mean() : torch::zeros({}, rows.options());
-  out.commitment = vq.commitment;
+  LamInputs x;
+  x.start = both(in.start, in.goal);
+  x.goal = both(in.goal, in.start);
+  x.valid = both(in.valid, in.valid);
+  x.language = both(in.language, in.language);
+  if (visual()) {
+    x.start_image = both(in.start_image, in.goal_image);
+    x.goal_image = both(in.goal_image, in.start_image);
+    x.image_valid = both(in.image_valid, in.image_valid);
+  }
+  const int64_t Rb = x.valid.size(0);
   const double directions = bidir ? 2.0 : 1.0;
-  const double lambda = config.lambda_geometric;
-  out.total = lambda * (out.rec_forward + out.rec_backward) + config.commitment * lambda * directions * vq.commitment;
-  out.codes = vq.codes.reshape({Rb, groups, config.latent_tokens}).slice(0, 0, B);
-  out.z_flat = z.detach().reshape({-1, config.code_dim});
+  const auto z = encode(x);
+  const auto zero = torch::zeros({}, x.valid.options());
+  LamOutput out;
+  out.total = zero;
+  out.rec_forward = out.rec_backward = out.commitment = zero;
+  out.image_rec_forward = out.image_rec_backward = out.visual_commitment = out.visual_codebook_loss = zero;
+  if (config.point_clouds) {
+    const int64_t N = x.start.size(2);
+    const auto vq = quantizer->forward(z.geometric, train);
+    const int64_t flat = int64_t(config.latent_tokens) * config.code_dim;
+    auto q = vq.quantized.reshape({Rb, groups, flat});
+    // Eq. 2: one latent decoded against each hand's start cloud (UEMR), or each hand's own
+    const auto latent = groups == 1 ? q.expand({Rb, 2, flat}) : q;
+    const auto pred = decoder->forward(x.start.reshape({Rb * 2, N, 3}), latent.reshape({Rb * 2, flat}));
+    // every point of a valid branch is valid: the unmasked Chamfer (hand masks below) saves
+    // two (N × N) temporaries per cloud over masked_chamfer
+    const auto target = x.goal.reshape({Rb * 2, N, 3});
+    const auto d = (pred.pow(2).sum(-1).unsqueeze(2) + target.pow(2).sum(-1).unsqueeze(1) -
+                    2 * torch::bmm(pred, target.transpose(1, 2)))
+                       .clamp_min(0);
+    const auto cd = (d.amin(2).mean(1) + d.amin(1).mean(1)).view({Rb, 2});
+    const auto rows = (cd * x.valid).sum(1);  // Eq. 3
+    out.rec_forward = rows.slice(0, 0, B).mean();
+    if (bidir) out.rec_backward = rows.slice(0, B).mean();
+    out.commitment = vq.commitment;
+    const double lambda = config.lambda_geometric;
+    out.total = lambda * (out.rec_forward + out.rec_backward) + config.commitment * lambda * directions * vq.commitment;
+    out.codes = vq.codes.reshape({Rb, groups, config.latent_tokens}).slice(0, 0, B);
+    out.z_flat = z.geometric.detach().reshape({-1, config.code_dim});
+  }
+  if (visual()) {
+    const VisualConfig& v = config.visual;
+    const auto vq = visual_quantizer->forward(z.visual, train);
+    const auto pred = image_decoder->forward(x.start_image, vq.quantized.reshape({Rb, int64_t(v.latent_tokens) * v.code_dim}));
+    const auto rows = (pred - x.goal_image).pow(2).mean({1, 2, 3}) * x.image_valid;  // L_I-rec per pair
+    out.image_rec_forward = rows.slice(0, 0, B).mean();
+    if (bidir) out.image_rec_backward = rows.slice(0, B).mean();
+    out.visual_commitment = vq.commitment;
+    out.visual_codebook_loss = vq.codebook_loss;
+    // Eq. 5 per direction: L_I-rec + L_I-codebook + β L_I-commit (the VQ terms are means
+    // over both directions' rows, hence the factor)
+    out.total = out.total + out.image_rec_forward + out.image_rec_backward +
+                directions * (vq.codebook_loss + config.commitment * vq.commitment);
+    out.visual_codes = vq.codes.slice(0, 0, B);
+    out.visual_z_flat = z.visual.detach().reshape({-1, v.code_dim});
+  }
   return out;
 }
 
-torch::Tensor LamImpl::codes(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                             const torch::Tensor& lang) {
+LamImpl::Codes LamImpl::codes(const LamInputs& in) {
   torch::NoGradGuard no_grad;
-  return quantizer->forward(encode(start, goal, valid, lang), false).codes;
+  const auto z = encode(in);
+  Codes c;
+  if (z.geometric.defined()) c.geometric = quantizer->forward(z.geometric, false).codes;
+  if (z.visual.defined()) c.visual = visual_quantizer->forward(z.visual, false).codes;
+  return c;
 }
 
 }  // namespace detail
@@ -289,15 +449,19 @@ std::vector<double> torch_masked_chamfer(const float* a, const uint8_t* am, cons
   return std::vector<double>(r.data_ptr<double>(), r.data_ptr<double>() + batch);
 }
 
-VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update) {
-  detail::VectorQuantizer vq(before.codes, before.dim, decay, epsilon);
+VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update,
+                     bool ema) {
+  detail::VectorQuantizer vq(before.codes, before.dim, decay, epsilon, ema);
   const auto copy = [](const std::vector<float>& v, std::initializer_list<int64_t> shape) {
     return torch::from_blob(const_cast<float*>(v.data()), shape).clone();
   };
-  vq->codebook.copy_(copy(before.codebook, {before.codes, before.dim}));
-  vq->ema_count.copy_(copy(before.ema_count, {before.codes}));
-  vq->ema_sum.copy_(copy(before.ema_sum, {before.codes, before.dim}));
-  vq->initialised.fill_(1);
+  {
+    torch::NoGradGuard no_grad;
+    vq->codebook.copy_(copy(before.codebook, {before.codes, before.dim}));
+    vq->ema_count.copy_(copy(before.ema_count, {before.codes}));
+    vq->ema_sum.copy_(copy(before.ema_sum, {before.codes, before.dim}));
+    vq->initialised.fill_(1);
+  }
   const int64_t n = int64_t(z.size()) / before.dim;
   const auto out = vq->forward(copy(z, {n, before.dim}), update);
   VqStepResult r;
@@ -306,8 +470,14 @@ VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double 
   const auto q = out.quantized.detach().contiguous();
   r.quantized.assign(q.data_ptr<float>(), q.data_ptr<float>() + q.numel());
   r.commitment = out.commitment.item<double>();
+  r.codebook_loss = out.codebook_loss.item<double>();
+  if (!ema) {
+    out.codebook_loss.backward();
+    const auto g = vq->codebook.grad().contiguous();
+    r.codebook_grad.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
+  }
   const auto to_vec = [](const torch::Tensor& t) {
-    const auto c = t.contiguous();
+    const auto c = t.detach().contiguous();
     return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
   };
   r.after = {before.codes, before.dim, to_vec(vq->codebook), to_vec(vq->ema_count), to_vec(vq->ema_sum)};

@@ -31,14 +31,18 @@ struct PointEncoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(PointEncoder);
 
-/// EMA vector quantiser (Eq. 1): nearest code, codebook updated by exponential moving
-/// averages of assigned counts and sums with Laplace smoothing, straight-through gradient.
+/// Vector quantiser (Eq. 1): nearest code, straight-through gradient. With `ema` (the
+/// geometric branch) the codebook is a buffer updated by exponential moving averages of
+/// assigned counts and sums with Laplace smoothing; without it (the visual branch, "the
+/// conventional VQ manner") the codebook is a parameter trained by the codebook loss
+/// ||sg(z) − e||². Either way ema_count tracks code usage for dead-code restarts.
 struct VectorQuantizerImpl : torch::nn::Module {
-  VectorQuantizerImpl(int codes, int dim, double decay, double epsilon);
+  VectorQuantizerImpl(int codes, int dim, double decay, double epsilon, bool ema = true);
   struct Output {
-    torch::Tensor quantized;   ///< straight-through: z + sg(q − z)
-    torch::Tensor codes;       ///< int64, shape of z without the last axis
-    torch::Tensor commitment;  ///< mean ||z − sg(q)||²
+    torch::Tensor quantized;      ///< straight-through: z + sg(q − z)
+    torch::Tensor codes;          ///< int64, shape of z without the last axis
+    torch::Tensor commitment;     ///< mean ||z − sg(q)||²
+    torch::Tensor codebook_loss;  ///< mean ||sg(z) − q||² (0 with EMA updates)
   };
   /// `update`: apply the EMA update from this batch (training).
   Output forward(const torch::Tensor& z, bool update);
@@ -47,6 +51,7 @@ struct VectorQuantizerImpl : torch::nn::Module {
   int restart_dead(const torch::Tensor& z_flat, double threshold, uint64_t key);
   int codes, dim;
   double decay, epsilon;
+  bool ema;
   uint64_t init_key = 0;  ///< key of the first-batch initialisation draw
   torch::Tensor codebook, ema_count, ema_sum, initialised;
 };
@@ -62,33 +67,78 @@ struct DecoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(Decoder);
 
-/// Losses and codes of one batch.
+/// The image encoder trained from scratch: three stride-2 4×4 convolutions,
+/// (B, 3, S, S) RGB in [0, 1] → (B, (S/8)², 2·width) tokens in raster order.
+struct ImageEncoderImpl : torch::nn::Module {
+  ImageEncoderImpl(const VisualConfig& c);
+  torch::Tensor forward(const torch::Tensor& images);
+  torch::nn::Sequential net{nullptr};
+};
+TORCH_MODULE(ImageEncoder);
+
+/// D_I(I_s, Q(Z_I)): a small U-Net over the start image whose bottleneck receives the
+/// flattened quantised visual latent; Î_g = I_s + predicted change.
+struct ImageDecoderImpl : torch::nn::Module {
+  ImageDecoderImpl(const VisualConfig& c);
+  torch::Tensor forward(const torch::Tensor& start, const torch::Tensor& latent);
+  torch::nn::Sequential down1{nullptr}, down2{nullptr}, down3{nullptr};
+  torch::nn::Sequential up3{nullptr}, up2{nullptr};
+  torch::nn::ConvTranspose2d up1{nullptr};
+  torch::nn::Linear condition{nullptr};
+};
+TORCH_MODULE(ImageDecoder);
+
+/// One batch on the model's device: start, goal (B, 2, N, 3); valid (B, 2) float;
+/// language (B) int64 bucket; with images start_image, goal_image (B, 3, S, S) RGB in
+/// [0, 1] and image_valid (B) float (undefined tensors without).
+struct LamInputs {
+  torch::Tensor start, goal, valid, language;
+  torch::Tensor start_image, goal_image, image_valid;
+};
+
+/// Encoder outputs before quantisation (undefined for a branch that is off).
+struct Latents {
+  torch::Tensor geometric;  ///< (B, G, N_p, D_G)
+  torch::Tensor visual;     ///< (B, N_I, D_I)
+};
+
+/// Losses and codes of one batch; scalars of a branch that is off are 0, its tensors undefined.
 struct LamOutput {
   torch::Tensor total;
   torch::Tensor rec_forward, rec_backward, commitment;  // scalars (rec_backward 0 when off)
   torch::Tensor codes;   ///< forward codes (B, G, N_p), G = 1 with UEMR, 2 without
   torch::Tensor z_flat;  ///< detached encoder outputs of the batch (for restarts)
+  // visual branch (Eq. 5's L_I terms)
+  torch::Tensor image_rec_forward, image_rec_backward;  ///< mean squared pixel error, [0, 1] units
+  torch::Tensor visual_commitment, visual_codebook_loss;
+  torch::Tensor visual_codes;   ///< forward codes (B, N_I)
+  torch::Tensor visual_z_flat;
 };
 
 /// The latent-action model: shared point encoder, spatiotemporal transformer over start
-/// and goal tokens of both hands (+ optional language token) → N_p latent tokens, shared
-/// EMA-VQ codebook, shared decoder, bidirectional masked-Chamfer objective (Eq. 2–6).
+/// and goal tokens of both hands (+ optional image and language tokens) → N_p geometric
+/// latent tokens (+ N_I visual ones), shared EMA-VQ codebook, shared decoder,
+/// bidirectional masked-Chamfer objective (Eq. 2–6), and the optional visual branch.
 struct LamImpl : torch::nn::Module {
-  LamImpl(const ModelConfig& c, int num_points, uint64_t seed);
-  /// start, goal (B, 2, N, 3); valid (B, 2) float; language (B) int64 bucket → z (B, G, N_p, D).
-  torch::Tensor encode(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                       const torch::Tensor& language);
+  /// `image_size`: side of the input images (0 without the visual branch).
+  LamImpl(const ModelConfig& c, int num_points, int image_size, uint64_t seed);
+  Latents encode(const LamInputs& in);
   /// Full objective; `train` updates the codebook EMA.
-  LamOutput forward(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                    const torch::Tensor& language, bool train);
-  /// Codes only, forward direction, no update: (B, G, N_p).
-  torch::Tensor codes(const torch::Tensor& start, const torch::Tensor& goal, const torch::Tensor& valid,
-                      const torch::Tensor& language);
+  LamOutput forward(const LamInputs& in, bool train);
+  /// Codes only, forward direction, no update: geometric (B, G, N_p), visual (B, N_I).
+  struct Codes {
+    torch::Tensor geometric, visual;
+  };
+  Codes codes(const LamInputs& in);
   /// Cloud tokens of (B, N, 3) clouds: the built-in encoder or the frozen TorchScript one.
   torch::Tensor cloud_tokens(const torch::Tensor& clouds);
+  /// Image tokens of (B, 3, S, S) images: the built-in CNN or the frozen TorchScript one.
+  torch::Tensor image_tokens(const torch::Tensor& images);
+  bool visual() const { return config.visual.enabled; }
 
   ModelConfig config;
   int num_points;
+  int image_size;
   int groups;  // G
   PointEncoder encoder{nullptr};
   std::optional<torch::jit::Module> scripted;
@@ -100,6 +150,16 @@ struct LamImpl : torch::nn::Module {
   torch::nn::Linear to_code{nullptr};
   VectorQuantizer quantizer{nullptr};
   Decoder decoder{nullptr};
+  // visual branch
+  ImageEncoder image_encoder{nullptr};
+  std::optional<torch::jit::Module> image_scripted;
+  torch::nn::Linear image_token_in{nullptr};
+  torch::Tensor image_position;    // (T, dim)
+  torch::Tensor image_type;        // (2, dim): start image, goal image
+  torch::Tensor visual_queries;    // (N_I, dim)
+  torch::nn::Linear to_visual_code{nullptr};
+  VectorQuantizer visual_quantizer{nullptr};
+  ImageDecoder image_decoder{nullptr};
 };
 TORCH_MODULE(Lam);
 

@@ -23,12 +23,17 @@ struct VqStepResult {
   std::vector<int64_t> codes;    ///< chosen code per input vector
   std::vector<float> quantized;  ///< the chosen codes' vectors (pre-update codebook)
   double commitment = 0;         ///< mean over vectors and dimensions of (z − q)²
+  double codebook_loss = 0;      ///< learned codebook: the same mean, gradient to the codes (0 with EMA)
+  std::vector<float> codebook_grad;  ///< learned codebook: d codebook_loss / d codebook (codes × dim)
   VqState after;
 };
 
-/// One pass of the trainer's VectorQuantizer over `z` (n × dim), with the EMA update
-/// when `update` (the data-dependent first-batch initialisation is skipped).
-VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update);
+/// One pass of the trainer's VectorQuantizer over `z` (n × dim) (the data-dependent
+/// first-batch initialisation is skipped). `ema` true: the geometric branch's EMA
+/// codebook, updated when `update`; false: the visual branch's learned codebook, whose
+/// codebook-loss gradient is returned (ema_count still tracks usage when `update`).
+VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update,
+                     bool ema = true);
 
 /// Writes a parameter-free TorchScript encoder, (B, N, 3) → (B, tokens, 4): the first
 /// `tokens` points with their squared norms. It shows (and tests) the module contract

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <optional>
 
+#include <fmt/format.h>
+
 #include "core/file.h"
 #include "core/hash.h"
 #include "core/log.h"
@@ -49,25 +51,50 @@ void set_determinism(const TrainConfig& c) {
   torch::manual_seed(rng_key(c.seed, "model", -1, -1, Purpose::kModelInit));
 }
 
-// tensors of a batch on `device`: start, goal (B, 2, N, 3), valid (B, 2), language (B)
-struct BatchTensors {
-  torch::Tensor start, goal, valid, language;
-};
-BatchTensors to_tensors(const pairs::PairBatch& b, const torch::Device& device) {
-  BatchTensors t;
+// a batch as the model's inputs on `device` (images only when the model has the branch)
+detail::LamInputs to_tensors(const pairs::PairBatch& b, const torch::Device& device, bool images) {
+  detail::LamInputs t;
   const int64_t B = b.size, N = b.num_points;
   t.start = torch::from_blob(const_cast<float*>(b.start.data()), {B, 2, N, 3}).clone().to(device);
   t.goal = torch::from_blob(const_cast<float*>(b.goal.data()), {B, 2, N, 3}).clone().to(device);
-  std::vector<float> valid(size_t(B) * 2);
+  std::vector<float> valid(size_t(B) * 2), image_valid(static_cast<size_t>(B));
   std::vector<int64_t> lang(static_cast<size_t>(B));
   for (int64_t i = 0; i < B; ++i) {
     valid[size_t(i) * 2] = b.info[size_t(i)].valid[0];
     valid[size_t(i) * 2 + 1] = b.info[size_t(i)].valid[1];
+    image_valid[size_t(i)] = b.info[size_t(i)].image_valid;
     lang[size_t(i)] = int64_t(b.info[size_t(i)].language_hash & 0x7fffffffffffffffull);
   }
   t.valid = torch::from_blob(valid.data(), {B, 2}).clone().to(device);
   t.language = torch::from_blob(lang.data(), {B}, torch::kLong).clone().to(device);
+  if (images) {
+    const int64_t S = b.image_size;
+    // [pair][row][column][RGB] bytes → (B, 3, S, S) floats in [0, 1]
+    const auto to_float = [&](const std::vector<uint8_t>& px) {
+      return torch::from_blob(const_cast<uint8_t*>(px.data()), {B, S, S, 3}, torch::kUInt8)
+          .permute({0, 3, 1, 2})
+          .to(torch::kFloat)
+          .div(255.0)
+          .contiguous()
+          .to(device);
+    };
+    t.start_image = to_float(b.start_image);
+    t.goal_image = to_float(b.goal_image);
+    t.image_valid = torch::from_blob(image_valid.data(), {B}).clone().to(device);
+  }
   return t;
+}
+
+// exp(entropy) and distinct count of a code histogram
+struct CodeUsage {
+  double perplexity = 0;
+  int used = 0;
+};
+CodeUsage code_usage(const torch::Tensor& codes, int codebook_size) {
+  const auto hist = torch::bincount(codes.reshape({-1}).to(torch::kCPU), {}, codebook_size).to(torch::kDouble);
+  const auto p = hist / hist.sum();
+  const auto nz = p.masked_select(p > 0);
+  return {std::exp(-(nz * nz.log()).sum().item<double>()), int(nz.numel())};
 }
 
 Status save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
@@ -107,19 +134,31 @@ Result<torch::serialize::InputArchive> open_archive(const std::string& path) {
 }  // namespace
 
 json StepStats::to_json() const {
-  return {{"step", step},
-          {"loss", loss},
-          {"rec_forward", rec_forward},
-          {"rec_backward", rec_backward},
-          {"commitment", commitment},
-          {"perplexity", perplexity},
-          {"codebook_usage", usage},
-          {"codes_used", codes_used},
-          {"dead_code_restarts", dead_restarts},
-          {"dead_code_restarts_total", total_restarts},
-          {"step_s", step_s},
-          {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
-          {"data_wait_share", step_s > 0 ? data_wait_s / step_s : 0.0}};
+  json j = {{"step", step}, {"loss", loss}};
+  if (point_clouds) {
+    j.update({{"rec_forward", rec_forward},
+              {"rec_backward", rec_backward},
+              {"commitment", commitment},
+              {"perplexity", perplexity},
+              {"codebook_usage", usage},
+              {"codes_used", codes_used},
+              {"dead_code_restarts", dead_restarts}});
+  }
+  if (visual) {
+    j.update({{"image_rec_forward", image_rec_forward},
+              {"image_rec_backward", image_rec_backward},
+              {"visual_commitment", visual_commitment},
+              {"visual_codebook_loss", visual_codebook_loss},
+              {"visual_perplexity", visual_perplexity},
+              {"visual_codebook_usage", visual_usage},
+              {"visual_codes_used", visual_codes_used},
+              {"visual_dead_code_restarts", visual_dead_restarts}});
+  }
+  j.update({{"dead_code_restarts_total", total_restarts},
+            {"step_s", step_s},
+            {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
+            {"data_wait_share", step_s > 0 ? data_wait_s / step_s : 0.0}});
+  return j;
 }
 
 struct Trainer::Impl {
@@ -157,7 +196,7 @@ struct Trainer::Impl {
     const pairs::PairBatch& all = fixed->pairs;
     pairs::PairBatch b;
     const int B = config.train.batch_size;
-    b.resize(B, all.num_points);
+    b.resize(B, all.num_points);  // pair files carry no images (config.cpp refuses a visual model)
     const size_t cloud = size_t(all.num_points) * 2 * 3;
     for (int i = 0; i < B; ++i) {
       const int src = int((step * B + i) % all.size);
@@ -169,9 +208,12 @@ struct Trainer::Impl {
     return b;
   }
 
+  int image_size() const { return config.model.visual.enabled ? config.data.sampler.image_size : 0; }
+
   json meta() const {
     return {{"format", kCheckpointFormat}, {"version", 1},           {"step", step},
-            {"num_points", num_points},    {"config", config.source}, {"manifest_hash", manifest_hash},
+            {"num_points", num_points},    {"image_size", image_size()},
+            {"config", config.source},     {"manifest_hash", manifest_hash},
             {"total_restarts", total_restarts}};
   }
 };
@@ -215,7 +257,7 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
   }
   set_determinism(config);
   try {
-    m.model = detail::Lam(config.model, m.num_points, config.seed);
+    m.model = detail::Lam(config.model, m.num_points, m.image_size(), config.seed);
   } catch (const std::exception& e) {
     return invalid_argument(std::string("cannot build the model: ") + e.what(), ErrorContext{.field = "/model"});
   }
@@ -272,31 +314,47 @@ Result<StepStats> Trainer::step() {
   const auto t0 = Clock::now();
   StepStats st;
   GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
-  const BatchTensors t = to_tensors(batch, m.device);
+  const auto& mc = m.config.model;
+  const detail::LamInputs t = to_tensors(batch, m.device, mc.visual.enabled);
   m.model->train();
   m.optimizer->zero_grad();
-  const detail::LamOutput out = m.model->forward(t.start, t.goal, t.valid, t.language, true);
+  const detail::LamOutput out = m.model->forward(t, true);
   out.total.backward();
   if (m.config.train.grad_clip > 0) torch::nn::utils::clip_grad_norm_(m.model->parameters(), m.config.train.grad_clip);
   m.optimizer->step();
-  const auto& mc = m.config.model;
-  if (mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0) {
-    st.dead_restarts = m.model->quantizer->restart_dead(out.z_flat, mc.dead_code_threshold,
-                                                        rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
-    m.total_restarts += st.dead_restarts;
+  const bool restart_now = mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0;
+  st.point_clouds = mc.point_clouds;
+  st.visual = mc.visual.enabled;
+  if (mc.point_clouds) {
+    if (restart_now) {
+      st.dead_restarts = m.model->quantizer->restart_dead(
+          out.z_flat, mc.dead_code_threshold, rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
+    }
+    const CodeUsage u = code_usage(out.codes, mc.codebook_size);
+    st.perplexity = u.perplexity;
+    st.codes_used = u.used;
+    st.usage = double(u.used) / mc.codebook_size;
+    st.rec_forward = out.rec_forward.item<double>();
+    st.rec_backward = out.rec_backward.item<double>();
+    st.commitment = out.commitment.item<double>();
   }
-  // code statistics of the batch
-  const auto codes = out.codes.reshape({-1}).to(torch::kCPU);
-  const auto hist = torch::bincount(codes, {}, mc.codebook_size).to(torch::kDouble);
-  const auto p = hist / hist.sum();
-  const auto nz = p.masked_select(p > 0);
-  st.perplexity = std::exp(-(nz * nz.log()).sum().item<double>());
-  st.codes_used = int(nz.numel());
-  st.usage = double(st.codes_used) / mc.codebook_size;
+  if (mc.visual.enabled) {
+    if (restart_now) {
+      st.visual_dead_restarts = m.model->visual_quantizer->restart_dead(
+          out.visual_z_flat, mc.dead_code_threshold,
+          rng_key(m.config.seed, "restart_visual", m.step, -1, Purpose::kModelInit));
+    }
+    const CodeUsage u = code_usage(out.visual_codes, mc.visual.codebook_size);
+    st.visual_perplexity = u.perplexity;
+    st.visual_codes_used = u.used;
+    st.visual_usage = double(u.used) / mc.visual.codebook_size;
+    st.image_rec_forward = out.image_rec_forward.item<double>();
+    st.image_rec_backward = out.image_rec_backward.item<double>();
+    st.visual_commitment = out.visual_commitment.item<double>();
+    st.visual_codebook_loss = out.visual_codebook_loss.item<double>();
+  }
+  m.total_restarts += st.dead_restarts + st.visual_dead_restarts;
   st.loss = out.total.item<double>();
-  st.rec_forward = out.rec_forward.item<double>();
-  st.rec_backward = out.rec_backward.item<double>();
-  st.commitment = out.commitment.item<double>();
   st.batch_size = batch.size;
   st.total_restarts = m.total_restarts;
   ++m.step;
@@ -338,9 +396,14 @@ Status Trainer::run(bool quiet) {
     window_s += st.step_s;
     window_wait += st.data_wait_s;
     if (!quiet && (st.step % c.train.log_every == 0 || st.step == c.train.steps)) {
-      log::info("step {}: loss {:.5f} rec {:.5f}/{:.5f} commit {:.5f} perplexity {:.1f} usage {:.0f}% restarts {} "
-                "{:.1f} pairs/s data wait {:.1f}%",
-                st.step, st.loss, st.rec_forward, st.rec_backward, st.commitment, st.perplexity, 100 * st.usage,
+      std::string branches;
+      if (st.point_clouds)
+        branches += fmt::format(" rec {:.5f}/{:.5f} commit {:.5f} perplexity {:.1f} usage {:.0f}%", st.rec_forward,
+                                st.rec_backward, st.commitment, st.perplexity, 100 * st.usage);
+      if (st.visual)
+        branches += fmt::format(" image {:.5f}/{:.5f} visual perplexity {:.1f} usage {:.0f}%", st.image_rec_forward,
+                                st.image_rec_backward, st.visual_perplexity, 100 * st.visual_usage);
+      log::info("step {}: loss {:.5f}{} restarts {} {:.1f} pairs/s data wait {:.1f}%", st.step, st.loss, branches,
                 st.total_restarts, window_s > 0 ? c.train.log_every * c.train.batch_size / window_s : 0.0,
                 window_s > 0 ? 100 * window_wait / window_s : 0.0);
       window_s = window_wait = 0;
@@ -363,6 +426,7 @@ Result<CheckpointInfo> read_checkpoint_info(const std::string& path) {
   CheckpointInfo info;
   info.step = meta.value("step", int64_t(0));
   info.num_points = meta.value("num_points", 0);
+  info.image_size = meta.value("image_size", 0);
   info.manifest_hash = meta.value("manifest_hash", "");
   info.config = meta.value("config", json::object());
   return info;
@@ -377,9 +441,28 @@ struct LatentEncoder::Impl {
 
 LatentEncoder::LatentEncoder() : impl_(std::make_unique<Impl>()) {}
 LatentEncoder::~LatentEncoder() = default;
-int LatentEncoder::codes_per_pair() const { return impl_->config.model.latent_tokens * (impl_->config.model.uemr ? 1 : 2); }
-int LatentEncoder::codebook_size() const { return impl_->config.model.codebook_size; }
+bool LatentEncoder::has_geometric() const { return impl_->config.model.point_clouds; }
+bool LatentEncoder::has_visual() const { return impl_->config.model.visual.enabled; }
+int LatentEncoder::codes_per_pair() const {
+  return has_geometric() ? impl_->config.model.latent_tokens * (impl_->config.model.uemr ? 1 : 2) : 0;
+}
+int LatentEncoder::codebook_size() const { return has_geometric() ? impl_->config.model.codebook_size : 0; }
+int LatentEncoder::visual_codes_per_pair() const { return has_visual() ? impl_->config.model.visual.latent_tokens : 0; }
+int LatentEncoder::visual_codebook_size() const { return has_visual() ? impl_->config.model.visual.codebook_size : 0; }
+namespace {
+std::vector<float> to_vector(const torch::Tensor& t) {
+  const auto c = t.detach().to(torch::kCPU).to(torch::kFloat).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+}  // namespace
+std::vector<float> LatentEncoder::codebook() const {
+  return has_geometric() ? to_vector(impl_->model->quantizer->codebook) : std::vector<float>{};
+}
+std::vector<float> LatentEncoder::visual_codebook() const {
+  return has_visual() ? to_vector(impl_->model->visual_quantizer->codebook) : std::vector<float>{};
+}
 int LatentEncoder::num_points() const { return impl_->info.num_points; }
+int LatentEncoder::image_size() const { return impl_->info.image_size; }
 const TrainConfig& LatentEncoder::config() const { return impl_->config; }
 const CheckpointInfo& LatentEncoder::info() const { return impl_->info; }
 
@@ -393,7 +476,7 @@ Result<std::unique_ptr<LatentEncoder>> LatentEncoder::load(const std::string& pa
   set_determinism(m.config);
   GALA_ASSIGN_OR_RETURN(auto archive, open_archive(path));
   try {
-    m.model = detail::Lam(m.config.model, m.info.num_points, m.config.seed);
+    m.model = detail::Lam(m.config.model, m.info.num_points, m.info.image_size, m.config.seed);
     torch::serialize::InputArchive model_archive;
     archive.read("model", model_archive);
     m.model->load(model_archive);
@@ -405,15 +488,25 @@ Result<std::unique_ptr<LatentEncoder>> LatentEncoder::load(const std::string& pa
   return e;
 }
 
-Result<std::vector<int32_t>> LatentEncoder::encode(const pairs::PairBatch& batch) const {
+Result<PairCodes> LatentEncoder::encode(const pairs::PairBatch& batch) const {
   Impl& m = *impl_;  // inference does not change the model; torch's API is not const
   if (batch.num_points != m.info.num_points)
     return invalid_argument("batch has " + std::to_string(batch.num_points) + " points per cloud, the model " +
                             std::to_string(m.info.num_points));
-  if (batch.size == 0) return std::vector<int32_t>{};
-  const BatchTensors t = to_tensors(batch, m.device);
-  const auto codes = m.model->codes(t.start, t.goal, t.valid, t.language).to(torch::kCPU).to(torch::kInt).contiguous();
-  return std::vector<int32_t>(codes.data_ptr<int32_t>(), codes.data_ptr<int32_t>() + codes.numel());
+  if (has_visual() && batch.image_size != m.info.image_size)
+    return invalid_argument("batch has " + std::to_string(batch.image_size) + "-pixel images, the model " +
+                            std::to_string(m.info.image_size));
+  PairCodes out;
+  if (batch.size == 0) return out;
+  const detail::LamInputs t = to_tensors(batch, m.device, has_visual());
+  const auto codes = m.model->codes(t);
+  const auto to_int = [](const torch::Tensor& c) {
+    const auto x = c.to(torch::kCPU).to(torch::kInt).contiguous();
+    return std::vector<int32_t>(x.data_ptr<int32_t>(), x.data_ptr<int32_t>() + x.numel());
+  };
+  if (codes.geometric.defined()) out.geometric = to_int(codes.geometric);
+  if (codes.visual.defined()) out.visual = to_int(codes.visual);
+  return out;
 }
 
 }  // namespace gala::train

@@ -32,6 +32,17 @@ struct StepStats {
   int codes_used = 0;          ///< distinct codes in this batch
   int dead_restarts = 0;       ///< codes restarted at this step
   int64_t total_restarts = 0;  ///< since step 0
+  // the visual branch (all 0 when it is off; JSONL carries them only when it is on)
+  bool visual = false;
+  double image_rec_forward = 0;     ///< L_I-rec forward (mean squared pixel error, RGB in [0, 1])
+  double image_rec_backward = 0;
+  double visual_commitment = 0;     ///< L_I-commit
+  double visual_codebook_loss = 0;  ///< L_I-codebook
+  double visual_perplexity = 0;
+  double visual_usage = 0;
+  int visual_codes_used = 0;
+  int visual_dead_restarts = 0;
+  bool point_clouds = true;         ///< false: the geometric entries above are 0 and left out of JSONL
   double step_s = 0;           ///< wall time of the step, data included
   double data_wait_s = 0;      ///< of which waiting for the batch
   int batch_size = 0;
@@ -75,25 +86,43 @@ class Trainer {
 struct CheckpointInfo {
   int64_t step = 0;
   int num_points = 0;
+  int image_size = 0;  ///< 0 without the visual branch
   std::string manifest_hash;
   nlohmann::json config;  ///< the validated configuration document
 };
 Result<CheckpointInfo> read_checkpoint_info(const std::string& path);
 
-/// A trained model in inference mode: geometric latent codes of pairs.
+/// Codes of a batch of pairs, row-major per pair; a branch the model lacks is empty.
+struct PairCodes {
+  std::vector<int32_t> geometric;  ///< batch.size × codes_per_pair()
+  std::vector<int32_t> visual;     ///< batch.size × visual_codes_per_pair()
+};
+
+/// A trained model in inference mode: geometric (and visual) latent codes of pairs.
 class LatentEncoder {
  public:
   /// Errors: not_found, data_loss for a file that is not a gala checkpoint.
   static Result<std::unique_ptr<LatentEncoder>> load(const std::string& checkpoint_path, int threads = 2);
   ~LatentEncoder();
-  /// Codes per pair: N_p with UEMR, 2·N_p (left then right) without.
+  bool has_geometric() const;
+  bool has_visual() const;
+  /// Geometric codes per pair: N_p with UEMR, 2·N_p (left then right) without.
   int codes_per_pair() const;
   int codebook_size() const;
+  /// Visual codes per pair (N_I; 0 without the visual branch).
+  int visual_codes_per_pair() const;
+  int visual_codebook_size() const;
+  /// The post-quantisation vectors, row k = code k (K × code_dim, row-major).
+  std::vector<float> codebook() const;
+  std::vector<float> visual_codebook() const;
   int num_points() const;
+  /// Side of the model's input images (0 without the visual branch).
+  int image_size() const;
   const TrainConfig& config() const;
   const CheckpointInfo& info() const;
-  /// Codes of every pair of `batch` (batch.size × codes_per_pair(), row-major).
-  Result<std::vector<int32_t>> encode(const pairs::PairBatch& batch) const;
+  /// Codes of every pair of `batch`. Errors: invalid_argument when the batch's point
+  /// count or image size differs from the model's.
+  Result<PairCodes> encode(const pairs::PairBatch& batch) const;
 
  private:
   LatentEncoder();
@@ -110,9 +139,14 @@ struct EncodeOptions {
 };
 
 /// Runs `checkpoint` over every episode and start frame of `dataset` (normalised pairs,
-/// no augmentation, start frame s, goal s + horizon) and writes the sidecar file
-/// (docs/formats/latent-codes.md). Returns the path written.
-Result<std::string> encode_dataset(const std::string& checkpoint, const std::string& dataset,
+/// no augmentation, start frame s, goal s + horizon) and writes the sidecar file(s)
+/// (docs/formats/latent-codes.md): the geometric codes at `output` (or the default), and
+/// with a visual branch the visual codes beside it (`.glc` → `.visual.glc`). Returns the
+/// paths written, geometric first (an image-only model writes only the visual file).
+Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
                                    const EncodeOptions& options);
+
+/// The visual sidecar beside a geometric one: `x.glc` → `x.visual.glc` (else `+ ".visual.glc"`).
+std::string visual_codes_path(const std::string& geometric_path);
 
 }  // namespace gala::train

@@ -83,5 +83,26 @@ TEST(EmaVqTest, NoUpdateLeavesTheCodebook) {
   EXPECT_EQ(r.after.ema_count, s.ema_count);
 }
 
+TEST(LearnedVqTest, CodebookLossAndGradientMatchHandComputation) {
+  // the visual branch's codebook: a parameter moved by ||sg(z) − e||², not by EMA
+  VqState s{2, 2, {0.0f, 0.1f, 1.0f, 1.0f}, {1.0f, 1.0f}, {0.0f, 0.1f, 1.0f, 1.0f}};
+  const std::vector<float> z = {0.0f, 0.0f, 1.0f, 1.0f, 0.9f, 1.1f};
+  const VqStepResult r = vq_step(s, z, 0.5, 0.1, /*update=*/true, /*ema=*/false);
+  EXPECT_EQ(r.codes, (std::vector<int64_t>{0, 1, 1}));
+  // codebook loss and commitment have the same value: (0.01 + 0 + 0.02) / 6 elements
+  EXPECT_NEAR(r.codebook_loss, 0.005, 1e-7);
+  EXPECT_NEAR(r.commitment, 0.005, 1e-7);
+  // d/de_k of (1 / (n·D)) Σ_{i → k} ||z_i − e_k||² = −(2 / (n·D)) Σ_{i → k} (z_i − e_k), n·D = 6
+  ASSERT_EQ(r.codebook_grad.size(), 4u);
+  EXPECT_NEAR(r.codebook_grad[0], -(2.0 / 6) * (0.0 - 0.0), 1e-7);
+  EXPECT_NEAR(r.codebook_grad[1], -(2.0 / 6) * (0.0 - 0.1), 1e-7);
+  EXPECT_NEAR(r.codebook_grad[2], -(2.0 / 6) * ((1.0 - 1.0) + (0.9 - 1.0)), 1e-7);
+  EXPECT_NEAR(r.codebook_grad[3], -(2.0 / 6) * ((1.0 - 1.0) + (1.1 - 1.0)), 1e-7);
+  // no EMA move of the vectors; usage counts still decay towards the assignments
+  EXPECT_EQ(r.after.codebook, s.codebook);
+  EXPECT_NEAR(r.after.ema_count[0], 0.5 * 1 + 0.5 * 1, 1e-6);
+  EXPECT_NEAR(r.after.ema_count[1], 0.5 * 1 + 0.5 * 2, 1e-6);
+}
+
 }  // namespace
 }  // namespace gala::train

@@ -1,0 +1,153 @@
+// Camera frames for the visual branch: centre-square decoding and the images the sampler
+// attaches to pairs (frames, reversal, missing frames), on lossless PNG frames so that
+// pixel values are exact.
+#include "pairs/image.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "pairs/sampler.h"
+#include "shard/reader.h"
+#include "shard/synthetic.h"
+
+namespace gala::pairs {
+namespace {
+
+// a PNG of `bgr` (OpenCV channel order), as the bytes a camera stream stores
+std::string png(const cv::Mat& bgr) {
+  std::vector<uchar> buf;
+  EXPECT_TRUE(cv::imencode(".png", bgr, buf));
+  return std::string(buf.begin(), buf.end());
+}
+
+// three vertical bands (wide image) or horizontal bands (tall image): red | green | blue
+cv::Mat bands(int width, int height) {
+  cv::Mat m(height, width, CV_8UC3);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const int u = width >= height ? x : y, n = std::max(width, height), side = std::min(width, height);
+      const int lo = (n - side) / 2;
+      const cv::Vec3b red(0, 0, 255), green(0, 255, 0), blue(255, 0, 0);
+      m.at<cv::Vec3b>(y, x) = u < lo ? red : u < lo + side ? green : blue;
+    }
+  }
+  return m;
+}
+
+TEST(DecodeSquareTest, KeepsTheCentredSquareAsRgb) {
+  for (const auto& [w, h] : {std::pair{40, 20}, std::pair{20, 40}, std::pair{21, 20}}) {
+    for (int size : {20, 10, 5}) {
+      std::vector<uint8_t> out(size_t(size) * size * 3, 7);
+      ASSERT_TRUE(decode_square_rgb(png(bands(w, h)), size, out.data()).is_ok()) << w << "x" << h;
+      for (size_t i = 0; i < out.size(); i += 3) {
+        // all green, in RGB order: neither band at the sides leaks in
+        ASSERT_EQ(out[i], 0) << w << "x" << h << " size " << size << " pixel " << i / 3;
+        ASSERT_EQ(out[i + 1], 255);
+        ASSERT_EQ(out[i + 2], 0);
+      }
+    }
+  }
+}
+
+TEST(DecodeSquareTest, AveragesWhenShrinking) {
+  // a 2×2 checker of 0 and 200 shrinks to one pixel of 100
+  cv::Mat m(2, 2, CV_8UC3, cv::Scalar(0, 0, 0));
+  m.at<cv::Vec3b>(0, 0) = m.at<cv::Vec3b>(1, 1) = cv::Vec3b(200, 200, 200);
+  uint8_t out[3];
+  ASSERT_TRUE(decode_square_rgb(png(m), 1, out).is_ok());
+  EXPECT_EQ(out[0], 100);
+  EXPECT_EQ(out[2], 100);
+}
+
+TEST(DecodeSquareTest, UndecodableBytesAreDataLoss) {
+  uint8_t out[12];
+  EXPECT_EQ(decode_square_rgb("\xff\xd8 not a jpeg \xff\xd9", 2, out).code(), StatusCode::kDataLoss);
+  EXPECT_EQ(decode_square_rgb("", 2, out).code(), StatusCode::kDataLoss);
+  EXPECT_EQ(decode_square_rgb("x", 0, out).code(), StatusCode::kInvalidArgument);
+}
+
+// one gripper episode of 12 frames whose frame f is uniformly grey 10·f, frame 5 missing
+const shard::Dataset& camera_dataset() {
+  static const shard::Dataset ds = [] {
+    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_image_test_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 12, .num_points = 64});
+    shard::CameraStream cam;
+    cam.name = "grey";
+    cam.width = 16;
+    cam.height = 12;
+    for (int f = 0; f < 12; ++f)
+      cam.jpeg.push_back(f == 5 ? std::string() : png(cv::Mat(12, 16, CV_8UC3, cv::Scalar::all(10 * f))));
+    e.cameras.push_back(cam);
+    auto w = value_or_throw(shard::DatasetWriter::create(dir.string(), {}));
+    EXPECT_TRUE(w.add(e).is_ok());
+    value_or_throw(w.finish());
+    return value_or_throw(shard::Dataset::open(dir.string()));
+  }();
+  return ds;
+}
+
+bool uniform(const uint8_t* px, size_t n, int value) {
+  for (size_t i = 0; i < n; ++i)
+    if (px[i] != value) return false;
+  return true;
+}
+
+TEST(SamplerImagesTest, PairsCarryTheFramesOfTheirEnds) {
+  SamplerOptions o;
+  o.camera = "grey";
+  o.image_size = 8;
+  o.augment = false;
+  const auto s = value_or_throw(PairSampler::create(camera_dataset(), o));
+  EXPECT_EQ(s.image_size(), 8);
+  PairBatch b;
+  s.prepare_batch(3, &b);
+  ASSERT_EQ(b.start_image.size(), 3u * 8 * 8 * 3);
+  ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 2, .goal_frame = 6}, false, 0, 0, &b, 0).is_ok());
+  ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 2, .goal_frame = 6, .reversed = true}, false, 0, 0, &b, 1).is_ok());
+  ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 3, .goal_frame = 5}, false, 0, 0, &b, 2).is_ok());
+  const size_t n = b.image_bytes();
+  EXPECT_EQ(b.info[0].image_valid, 1);
+  EXPECT_TRUE(uniform(b.start_image_at(0), n, 20));
+  EXPECT_TRUE(uniform(b.goal_image_at(0), n, 60));
+  // reversal swaps the images with the clouds
+  EXPECT_EQ(b.info[1].image_valid, 1);
+  EXPECT_TRUE(uniform(b.start_image_at(1), n, 60));
+  EXPECT_TRUE(uniform(b.goal_image_at(1), n, 20));
+  // frame 5 has no image: the pair keeps its clouds, its images are zero and marked
+  EXPECT_EQ(b.info[2].image_valid, 0);
+  EXPECT_EQ(b.info[2].valid[1], 1);
+  EXPECT_TRUE(uniform(b.start_image_at(2), n, 0));
+  EXPECT_TRUE(uniform(b.goal_image_at(2), n, 0));
+  // batches from the stream carry images too
+  PairBatch stream;
+  ASSERT_TRUE(s.make_batch(0, 4, &stream).is_ok());
+  EXPECT_EQ(stream.image_size, 8);
+  for (int i = 0; i < 4; ++i) {
+    const auto& sp = stream.info[size_t(i)].spec;
+    if (stream.info[size_t(i)].image_valid)
+      EXPECT_TRUE(uniform(stream.start_image_at(i), n, 10 * (sp.reversed ? sp.goal_frame : sp.start_frame)));
+  }
+}
+
+TEST(SamplerImagesTest, UnknownCameraIsRefusedNamingTheOption) {
+  SamplerOptions o;
+  o.camera = "exterior";
+  const auto r = PairSampler::create(camera_dataset(), o);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "camera");
+  EXPECT_NE(r.status().message().find("exterior"), std::string::npos);
+  // without a camera no image is decoded or allocated
+  const auto plain = value_or_throw(PairSampler::create(camera_dataset(), {}));
+  PairBatch b;
+  plain.prepare_batch(2, &b);
+  EXPECT_EQ(b.image_size, 0);
+  EXPECT_TRUE(b.start_image.empty());
+}
+
+}  // namespace
+}  // namespace gala::pairs
