@@ -7,6 +7,7 @@ gala_add_tool(gala-make-example SOURCES gala_make_example.cpp DEPS gala::shard C
 gala_add_tool(gala-convert SOURCES gala_convert.cpp convert_common.cpp convert_mano.cpp convert_egodex.cpp convert_droid.cpp convert_joints.cpp
   DEPS gala::shard gala::io CLI11::CLI11)
 gala_add_tool(gala-retrieval SOURCES gala_retrieval.cpp DEPS gala::eval CLI11::CLI11)
+gala_add_tool(gala-probe SOURCES gala_probe.cpp DEPS gala::eval CLI11::CLI11)
 # pair sets, and the libtorch trainer's tools when it is built
 gala_add_tool(gala-pairs SOURCES gala_pairs.cpp DEPS gala::pairs CLI11::CLI11)
 if(TARGET gala_train)

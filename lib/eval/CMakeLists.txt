@@ -1,5 +1,5 @@
-# gala::eval: retrieval metrics and probe metrics (no torch).
+# gala::eval: retrieval metrics, probe metrics and the motion probe (no torch).
 gala_add_module(eval
-  SOURCES retrieval.cpp probe_metrics.cpp
-  PUBLIC_DEPS gala::core Eigen3::Eigen nlohmann_json::nlohmann_json
+  SOURCES retrieval.cpp probe_metrics.cpp probe.cpp
+  PUBLIC_DEPS gala::core gala::shard gala::pairs Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS gala::geometry)
