@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,12 +35,17 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 Result<torch::Device> pick_device(const std::string& name) {
   if (name == "cpu") return torch::Device(torch::kCPU);
-  if (torch::cuda::is_available()) return torch::Device(torch::kCUDA);
+  if (torch::cuda::is_available()) {
+    // cuBLAS needs a fixed workspace for deterministic matrix products; it must be set
+    // before the first CUDA call (a value the user exported wins)
+    ::setenv("CUBLAS_WORKSPACE_CONFIG", ":4096:8", /*overwrite=*/0);
+    return torch::Device(torch::kCUDA);
+  }
   if (name == "auto") return torch::Device(torch::kCPU);
   return unsupported("device cuda requested but this libtorch has no CUDA device", ErrorContext{.field = "/device"});
 }
 
-void set_determinism(const TrainConfig& c) {
+void set_determinism(const TrainConfig& c, const torch::Device& device) {
   torch::set_num_threads(c.threads);
   // torch parallelises around its BLAS calls; an OpenBLAS pool of its own on top only
   // spins (sched_yield) against torch's threads, so it gets one thread
@@ -47,7 +53,10 @@ void set_determinism(const TrainConfig& c) {
   if (auto f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(1);
   // denormal gradients (tiny offsets of a converging decoder) slow float math tenfold
   at::globalContext().setFlushDenormal(true);
-  at::globalContext().setDeterministicAlgorithms(true, false);
+  // on the CPU every op the model uses has a deterministic kernel (runs repeat bit for
+  // bit); on CUDA some backward kernels (scatter-based reductions) have none, so there
+  // torch only warns about them and runs are close but not bit-identical
+  at::globalContext().setDeterministicAlgorithms(true, /*warn_only=*/device.is_cuda());
   torch::manual_seed(rng_key(c.seed, "model", -1, -1, Purpose::kModelInit));
 }
 
@@ -255,7 +264,7 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
     m.num_points = m.sampler->num_points();
     m.manifest_hash = dataset_manifest_hash(config.data.dataset);
   }
-  set_determinism(config);
+  set_determinism(config, m.device);
   try {
     m.model = detail::Lam(config.model, m.num_points, m.image_size(), config.seed);
   } catch (const std::exception& e) {
@@ -473,7 +482,7 @@ Result<std::unique_ptr<LatentEncoder>> LatentEncoder::load(const std::string& pa
   GALA_ASSIGN_OR_RETURN(m.config, config_from_json(m.info.config, path));
   m.config.threads = threads;
   GALA_ASSIGN_OR_RETURN(m.device, pick_device(m.config.device == "cpu" ? "cpu" : "auto"));
-  set_determinism(m.config);
+  set_determinism(m.config, m.device);
   GALA_ASSIGN_OR_RETURN(auto archive, open_archive(path));
   try {
     m.model = detail::Lam(m.config.model, m.info.num_points, m.info.image_size, m.config.seed);
