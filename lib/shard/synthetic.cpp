@@ -92,7 +92,11 @@ Result<Manifest> write_example_dataset(const std::string& dir, const ExampleData
       so.seed = o.episode.seed * 1000003u + uint64_t(i);
       char id[32];
       std::snprintf(id, sizeof id, "%s-%03d", kind == 0 ? "gripper" : "hand", i);
-      const Episode e = kind == 0 ? synthetic_gripper_episode(id, so) : synthetic_hand_episode(id, so);
+      Episode e = kind == 0 ? synthetic_gripper_episode(id, so) : synthetic_hand_episode(id, so);
+      if (o.prepare) {
+        Status s = o.prepare(e);
+        if (!s.is_ok()) return s.with_episode(e.id);
+      }
       GALA_RETURN_IF_ERROR(w.add(e));
     }
   }

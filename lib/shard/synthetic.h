@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "shard/episode.h"
@@ -17,7 +18,9 @@ struct SyntheticOptions {
   int num_frames = 30;
   int num_points = kDefaultNumPoints;
   double fps = 15.0;
-  bool with_images = false;  ///< add a tiny per-frame JPEG-shaped blob stream ("synthetic_cam")
+  /// add a tiny per-frame JPEG-shaped blob stream ("synthetic_cam"; not decodable: it
+  /// exercises the image arrays). Real rendered frames: io::add_rendered_camera.
+  bool with_images = false;
 };
 
 /// A single-arm parallel-jaw gripper episode: right side valid, left invalid. The finger
@@ -37,6 +40,10 @@ struct ExampleDatasetOptions {
   int hand_episodes = 4;
   SyntheticOptions episode;        ///< seed, frames, points, images of every episode
   DatasetWriteOptions writer;      ///< codec, dtype, shard size cap, names
+  /// Called on each episode after it is generated and before it is written (e.g. to add
+  /// rendered camera images, io::add_rendered_camera); empty = nothing. An error stops
+  /// the writing and is returned with the episode id.
+  std::function<Status(Episode&)> prepare;
 };
 
 /// Writes the built-in example dataset (gripper and hand episodes, ids "gripper-000",
