@@ -1,5 +1,6 @@
-# A tiny reference latent-action run on the built-in example dataset (CPU, ~1 min):
-#   gala-make-example /tmp/gala-example
+# A tiny reference latent-action run on the built-in example dataset (CPU, ~1 min), with
+# the geometric and the visual branch (the example's camera frames are rendered clouds):
+#   gala-make-example /tmp/gala-example --images
 #   gala-train examples/train_tiny.yaml --dataset /tmp/gala-example --output /tmp/gala-run
 # Every key is documented in docs/tools/gala-train.md.
 seed: 1
@@ -14,6 +15,8 @@ data:
   augment: {enabled: true, scale: [0.8, 1.2], max_rotation_deg: 180, translation: [0.1, 0.1, 0.1]}
   reverse_probability: 0.0
   duplicate_single_arm: true
+  camera: synthetic_cam
+  image_size: 48
   loader_threads: 1
   prefetch: 4
 model:
@@ -31,6 +34,8 @@ model:
   decoder_width: 32
   bidirectional: true
   uemr: true
+  point_clouds: true
+  visual: {enabled: true, width: 16, latent_tokens: 2, code_dim: 16, codebook_size: 32}
 train:
   steps: 200
   batch_size: 16

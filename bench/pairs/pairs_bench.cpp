@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "io/camera_render.h"
 #include "pairs/loader.h"
 #include "pairs/sampler.h"
 #include "shard/synthetic.h"
@@ -21,17 +22,24 @@ const shard::Dataset& dataset() {
     o.gripper_episodes = 4;
     o.hand_episodes = 4;
     o.episode.num_frames = 120;
+    // rendered 96 × 96 JPEG frames ("synthetic_cam") for the image variant
+    o.prepare = [](shard::Episode& e) { return io::add_rendered_camera(&e); };
     value_or_throw(shard::write_example_dataset(dir.string(), o));
     return value_or_throw(shard::Dataset::open(dir.string()));
   }();
   return ds;
 }
 
-// args: points per emitted cloud (0 = all 1024), augmentation on/off
+// args: points per emitted cloud (0 = all 1024), augmentation on/off, image side (0 = no
+// camera; else the two frames of each pair decoded from 96 × 96 JPEG and resized)
 void BM_MakeBatch(benchmark::State& state) {
   pairs::SamplerOptions o;
   o.num_points = int(state.range(0));
   o.augment = state.range(1) != 0;
+  if (state.range(2) > 0) {
+    o.camera = "synthetic_cam";
+    o.image_size = int(state.range(2));
+  }
   const auto s = value_or_throw(pairs::PairSampler::create(dataset(), o));
   pairs::PairBatch b;
   int64_t next = 0;
@@ -41,7 +49,13 @@ void BM_MakeBatch(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * 64);
 }
-BENCHMARK(BM_MakeBatch)->Args({0, 1})->Args({0, 0})->Args({256, 1})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MakeBatch)
+    ->Args({0, 1, 0})
+    ->Args({0, 0, 0})
+    ->Args({256, 1, 0})
+    ->Args({256, 1, 64})
+    ->Args({256, 1, 96})
+    ->Unit(benchmark::kMicrosecond);
 
 // the loader with `threads` workers, consumer doing nothing: its ceiling
 void BM_Loader(benchmark::State& state) {

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "io/camera_render.h"
 #include "shard/synthetic.h"
 #include "train/trainer.h"
 
@@ -19,6 +20,7 @@ const std::string& dataset() {
     o.gripper_episodes = 4;
     o.hand_episodes = 4;
     o.episode.num_frames = 120;  // 1024 stored points per cloud
+    o.prepare = [](shard::Episode& e) { return io::add_rendered_camera(&e); };  // 96 × 96 JPEG
     value_or_throw(shard::write_example_dataset(d.string(), o));
     return d.string();
   }();
@@ -26,9 +28,15 @@ const std::string& dataset() {
 }
 
 // arg 0: 0 = default configuration (every key at its default), 1 = examples/train_tiny.yaml
-// sizes; arg 1: torch threads
+// sizes, 2 = default with the visual branch at its defaults (64 × 64 images), 3 = the
+// image-only ablation at defaults; arg 1: torch threads
 void BM_TrainStep(benchmark::State& state) {
   nlohmann::json doc = {{"data", {{"dataset", dataset()}}}, {"threads", state.range(1)}};
+  if (state.range(0) >= 2) {
+    doc["data"]["camera"] = "synthetic_cam";
+    doc["model"]["visual"] = {{"enabled", true}};
+    if (state.range(0) == 3) doc["model"]["point_clouds"] = false;
+  }
   if (state.range(0) == 1) {
     doc["data"]["num_points"] = 128;
     doc["data"]["interval"] = {{"min", 2}, {"max", 10}};
@@ -52,6 +60,6 @@ void BM_TrainStep(benchmark::State& state) {
   state.counters["data_wait_share"] = wait_s / step_s;
   state.counters["parameters"] = double(trainer->num_parameters());
 }
-BENCHMARK(BM_TrainStep)->Args({0, 2})->Args({0, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5);
+BENCHMARK(BM_TrainStep)->Args({0, 2})->Args({0, 1})->Args({1, 2})->Args({2, 2})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5);
 
 }  // namespace

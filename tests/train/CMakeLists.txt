@@ -5,5 +5,5 @@ if(NOT TARGET gala_train)
 endif()
 gala_add_test(train_test
   SOURCES ops_test.cpp config_test.cpp trainer_test.cpp cli_test.cpp
-  DEPS gala::train gala::pairs gala::geometry gala::shard)
+  DEPS gala::train gala::pairs gala::geometry gala::shard gala::io)
 add_dependencies(train_test gala-train gala-encode)

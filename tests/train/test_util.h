@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/status.h"
+#include "io/camera_render.h"
 #include "shard/synthetic.h"
 #include "train/config.h"
 
@@ -39,6 +40,24 @@ inline std::string dataset_dir() {
   return dir;
 }
 
+/// Episodes of the example kinds with a rendered 32 × 32 camera stream ("synthetic_cam").
+inline std::string visual_dataset_dir(const std::string& name, int grippers, int hands, int frames) {
+  const auto d = temp_dir() / name;
+  if (std::filesystem::exists(d / "manifest.json")) return d.string();
+  shard::ExampleDatasetOptions o;
+  o.gripper_episodes = grippers;
+  o.hand_episodes = hands;
+  o.episode.num_frames = frames;
+  o.episode.num_points = 128;
+  o.prepare = [](shard::Episode& e) {
+    io::RenderOptions r;
+    r.width = r.height = 32;
+    return io::add_rendered_camera(&e, r);
+  };
+  value_or_throw(shard::write_example_dataset(d.string(), o));
+  return d.string();
+}
+
 /// A tiny model's configuration document over the test dataset.
 inline nlohmann::json tiny_config(const std::string& output) {
   nlohmann::json j = nlohmann::json::parse(R"({
@@ -51,6 +70,16 @@ inline nlohmann::json tiny_config(const std::string& output) {
   })");
   j["output"] = output;
   j["data"]["dataset"] = dataset_dir();
+  return j;
+}
+
+/// tiny_config with the visual branch over a rendered dataset (2 + 2 episodes, 24 frames).
+inline nlohmann::json tiny_visual_config(const std::string& output) {
+  nlohmann::json j = tiny_config(output);
+  j["data"]["dataset"] = visual_dataset_dir("ds-visual", 2, 2, 24);
+  j["data"]["camera"] = "synthetic_cam";
+  j["data"]["image_size"] = 32;
+  j["model"]["visual"] = {{"enabled", true}, {"width", 8}, {"latent_tokens", 2}, {"code_dim", 8}, {"codebook_size", 16}};
   return j;
 }
 

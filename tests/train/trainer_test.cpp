@@ -160,7 +160,7 @@ TEST(TrainerTest, EncodeWritesTheSidecar) {
   o.batch_size = 16;
   o.threads = 1;
   o.quiet = true;
-  ASSERT_EQ(value_or_throw(encode_dataset(ckpt, testing::dataset_dir(), o)), out);
+  ASSERT_EQ(value_or_throw(encode_dataset(ckpt, testing::dataset_dir(), o)), std::vector<std::string>{out});
   const auto codes = value_or_throw(pairs::read_latent_codes(out));
   EXPECT_EQ(codes.codes_per_frame, 2);
   EXPECT_EQ(codes.codebook_size, 16);
@@ -181,11 +181,148 @@ TEST(TrainerTest, EncodeWritesTheSidecar) {
     }
   }
   EXPECT_EQ(codes.description["checkpoint_step"], 3);
+  EXPECT_EQ(codes.description["branch"], "geometric");
+  // the post-quantisation vectors travel with the codes (probe and retrieval features)
+  const auto enc = value_or_throw(LatentEncoder::load(ckpt, 1));
+  const auto book = enc->codebook();
+  ASSERT_EQ(codes.description["code_dim"], 8);
+  ASSERT_EQ(codes.description["codebook"].size(), 16u);
+  for (size_t k = 0; k < 16; ++k)
+    for (size_t j = 0; j < 8; ++j) EXPECT_EQ(codes.description["codebook"][k][j].get<float>(), book[k * 8 + j]);
   // the same model gives the same file
   const std::string again = (testing::temp_dir() / "codes2.glc").string();
   o.output = again;
   ASSERT_TRUE(encode_dataset(ckpt, testing::dataset_dir(), o).is_ok());
   EXPECT_EQ(value_or_throw(pairs::read_latent_codes(again)).codes, codes.codes);
+}
+
+TEST(TrainerTest, VisualBranchOverfitsTheImageChange) {
+  // one closing gripper, 10 frames, goal = start + 4: six pairs, every batch all six
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "visual-overfit").string());
+  doc["data"]["dataset"] = testing::visual_dataset_dir("ds-visual-one", 1, 0, 10);
+  doc["data"]["interval"] = {{"unit", "frames"}, {"min", 4}, {"max", 4}};
+  doc["data"]["augment"] = {{"enabled", false}};
+  doc["data"]["pairs_per_epoch"] = 6;
+  doc["train"]["batch_size"] = 6;
+  doc["train"]["learning_rate"] = 0.005;
+  doc["model"]["visual"]["width"] = 16;
+  auto t = make(doc);
+  std::vector<StepStats> stats;
+  for (int i = 0; i < 300; ++i) stats.push_back(value_or_throw(t->step()));
+  double last = 0;
+  for (size_t i = 290; i < 300; ++i) last += stats[i].image_rec_forward / 10;
+  const double first = stats[0].image_rec_forward;
+  EXPECT_GT(first, 0.0);  // the images change: the gripper closes in view
+  EXPECT_LT(last, first / 10) << "first " << first << " last " << last;
+  EXPECT_GT(stats.back().image_rec_backward, 0.0);  // bidirectional: the reversed pair too
+  EXPECT_GT(stats.back().visual_codes_used, 0);
+  EXPECT_LE(stats.back().visual_usage, 1.0);
+  EXPECT_GT(stats.back().visual_codebook_loss, 0.0);
+  EXPECT_GT(stats.back().rec_forward, 0.0);  // the geometric branch trains alongside
+  const json j = stats.back().to_json();
+  EXPECT_TRUE(j.contains("image_rec_forward"));
+  EXPECT_TRUE(j.contains("rec_forward"));
+  RecordProperty("first_image_rec", std::to_string(first));
+  RecordProperty("last_image_rec", std::to_string(last));
+}
+
+TEST(TrainerTest, ImageOnlyAblationHasNoGeometricBranch) {
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "image-only").string());
+  doc["model"]["point_clouds"] = false;
+  auto t = make(doc);
+  auto full = make(testing::tiny_visual_config((testing::temp_dir() / "image-only").string()));
+  EXPECT_LT(t->num_parameters(), full->num_parameters());
+  const StepStats s = value_or_throw(t->step());
+  EXPECT_EQ(s.rec_forward, 0.0);
+  EXPECT_GT(s.image_rec_forward, 0.0);
+  EXPECT_FALSE(s.to_json().contains("rec_forward"));
+  const std::string ckpt = (testing::temp_dir() / "image-only.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  const auto enc = value_or_throw(LatentEncoder::load(ckpt, 1));
+  EXPECT_FALSE(enc->has_geometric());
+  EXPECT_EQ(enc->codes_per_pair(), 0);
+  EXPECT_EQ(enc->visual_codes_per_pair(), 2);
+  EncodeOptions o;
+  o.horizon = 5;
+  o.output = (testing::temp_dir() / "image-only.glc").string();
+  o.threads = 1;
+  o.quiet = true;
+  const auto paths = value_or_throw(encode_dataset(ckpt, doc["data"]["dataset"].get<std::string>(), o));
+  ASSERT_EQ(paths, std::vector<std::string>{(testing::temp_dir() / "image-only.visual.glc").string()});
+  EXPECT_EQ(value_or_throw(pairs::read_latent_codes(paths[0])).description["branch"], "visual");
+}
+
+TEST(TrainerTest, EncodeWritesGeometricAndVisualSidecars) {
+  const json doc = testing::tiny_visual_config((testing::temp_dir() / "visual-encode").string());
+  auto t = make(doc);
+  run_steps(*t, 3);
+  const std::string ckpt = (testing::temp_dir() / "visual-encode.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  EncodeOptions o;
+  o.horizon = 5;
+  o.output = (testing::temp_dir() / "both.glc").string();
+  o.batch_size = 7;  // batches that straddle episodes
+  o.threads = 1;
+  o.quiet = true;
+  const std::string ds = doc["data"]["dataset"].get<std::string>();
+  const auto paths = value_or_throw(encode_dataset(ckpt, ds, o));
+  ASSERT_EQ(paths.size(), 2u);
+  EXPECT_EQ(paths[1], (testing::temp_dir() / "both.visual.glc").string());
+  const auto geo = value_or_throw(pairs::read_latent_codes(paths[0]));
+  const auto vis = value_or_throw(pairs::read_latent_codes(paths[1]));
+  EXPECT_EQ(vis.description["branch"], "visual");
+  EXPECT_EQ(vis.description["camera"], "synthetic_cam");
+  EXPECT_EQ(vis.codes_per_frame, 2);
+  EXPECT_EQ(vis.codebook_size, 16);
+  ASSERT_EQ(vis.episode_ids, geo.episode_ids);
+  const auto enc = value_or_throw(LatentEncoder::load(ckpt, 1));
+  const auto book = enc->visual_codebook();
+  ASSERT_EQ(vis.description["codebook"].size(), 16u);
+  EXPECT_EQ(vis.description["codebook"][3][5].get<float>(), book[3 * 8 + 5]);
+  for (size_t e = 0; e < vis.episode_ids.size(); ++e) {
+    for (int f = 0; f < vis.episode_frames[e]; ++f) {
+      // a pair exists for both branches or for neither
+      EXPECT_EQ(vis.at(e, f)[0] == pairs::kNoCode, geo.at(e, f)[0] == pairs::kNoCode) << e << " " << f;
+      if (vis.at(e, f)[0] != pairs::kNoCode) {
+        EXPECT_GE(vis.at(e, f)[1], 0);
+        EXPECT_LT(vis.at(e, f)[1], 16);
+      }
+    }
+  }
+  // a batch from the sampler encodes to the same codes as the file's rows
+  const auto dataset = value_or_throw(shard::Dataset::open(ds));
+  pairs::SamplerOptions so = enc->config().data.sampler;
+  so.augment = false;
+  so.interval = {pairs::IntervalUnit::kFrames, 5, 5};
+  so.num_points = enc->num_points();
+  const auto sampler = value_or_throw(pairs::PairSampler::create(dataset, so));
+  pairs::PairBatch b;
+  sampler.prepare_batch(1, &b);
+  ASSERT_TRUE(sampler.fill_spec({.episode = 2, .start_frame = 3, .goal_frame = 8}, false, 3, 2, &b, 0).is_ok());
+  const PairCodes c = value_or_throw(enc->encode(b));
+  EXPECT_EQ(c.visual, (std::vector<int32_t>{vis.at(2, 3)[0], vis.at(2, 3)[1]}));
+  EXPECT_EQ(c.geometric, (std::vector<int32_t>{geo.at(2, 3)[0], geo.at(2, 3)[1]}));
+}
+
+TEST(TrainerTest, ResumeWithImagesAndTwoThreadsReproducesTheLosses) {
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "resume-visual").string());
+  doc["threads"] = 2;
+  doc["data"]["loader_threads"] = 2;
+  doc["data"]["reverse_probability"] = 0.5;
+  auto straight = make(doc);
+  const std::vector<double> want = run_steps(*straight, 6);
+  auto first = make(doc);
+  std::vector<double> got = run_steps(*first, 3);
+  const std::string ckpt = (testing::temp_dir() / "resume-visual-3.pt").string();
+  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
+  first.reset();
+  auto second = make(doc);
+  ASSERT_TRUE(second->resume(ckpt).is_ok());
+  const auto rest = run_steps(*second, 3);
+  got.insert(got.end(), rest.begin(), rest.end());
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).image_size, 32);
 }
 
 }  // namespace
