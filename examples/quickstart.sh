@@ -2,7 +2,8 @@
 # The main job on built-in example data, end to end: write a small example dataset of
 # synthetic gripper and two-hand episodes, convert a batch of raw inputs as two --part
 # jobs, check and summarise the shards, export one frame's clouds, train the reference
-# latent-action model for a few steps and write its latent codes.
+# latent-action model (geometric and visual branch) for a few steps, write its latent
+# codes and probe them for fine-grained motion.
 #
 #   examples/quickstart.sh BIN_DIR OUT_DIR [SOURCE_DIR]
 set -euo pipefail
@@ -39,5 +40,8 @@ if [ -x "$bin/gala-train" ]; then
   tail -n 1 "$out/run/log.jsonl" 2>/dev/null || true
   echo "== 7. write the latent codes of every start frame"
   "$bin/gala-encode" "$out/run/checkpoints/final.pt" "$out/dataset" --horizon 10 --quiet
+  echo "== 8. probe the frozen latents for fine-grained motion (state + image + hand)"
+  "$bin/gala-probe" "$out/dataset" --codes "$out/dataset/latent-codes-h10.glc" \
+    --codes "$out/dataset/latent-codes-h10.visual.glc" --seeds 3 --epochs 50 --quiet
 fi
 echo "done: dataset in $out/dataset, cloud in $out/hand-000-frame0.ply"
