@@ -430,6 +430,16 @@ void write_example_torchscript_encoder(const std::string& path, int tokens) {
   m.save(path);
 }
 
+void write_example_torchscript_image_encoder(const std::string& path) {
+  torch::jit::Module m("ExampleImageEncoder");
+  m.define("def forward(self, x):\n"
+           "    b = x.size(0)\n"
+           "    s = x.size(2) // 8\n"
+           "    t = x.reshape([b, 3, s, 8, s, 8]).mean([3, 5])\n"
+           "    return t.flatten(2).transpose(1, 2)\n");
+  m.save(path);
+}
+
 void tune_allocator_for_training() {
   // keep freed blocks of the per-step (N × N) distance tensors in the heap instead of
   // returning them to the kernel: page faults otherwise cost a third of a step

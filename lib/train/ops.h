@@ -40,4 +40,9 @@ VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double 
 /// of model.encoder.torchscript; a real one would be a frozen pretrained network.
 void write_example_torchscript_encoder(const std::string& path, int tokens);
 
+/// Writes a parameter-free TorchScript image encoder, (B, 3, S, S) RGB in [0, 1] →
+/// (B, (S/8)², 3): the mean colour of each 8 × 8 block in raster order. It shows (and
+/// tests) the module contract of model.visual.torchscript, e.g. a frozen DINOv2 export.
+void write_example_torchscript_image_encoder(const std::string& path);
+
 }  // namespace gala::train

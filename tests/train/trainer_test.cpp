@@ -304,6 +304,43 @@ TEST(TrainerTest, EncodeWritesGeometricAndVisualSidecars) {
   EXPECT_EQ(c.geometric, (std::vector<int32_t>{geo.at(2, 3)[0], geo.at(2, 3)[1]}));
 }
 
+TEST(TrainerTest, TorchScriptImageEncoderReplacesTheBuiltInCnn) {
+  const std::string script = (testing::temp_dir() / "image-encoder.pt").string();
+  write_example_torchscript_image_encoder(script);
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "image-script").string());
+  doc["model"]["visual"]["torchscript"] = script;
+  auto t = make(doc);
+  auto builtin = make(testing::tiny_visual_config((testing::temp_dir() / "image-script").string()));
+  EXPECT_LT(t->num_parameters(), builtin->num_parameters());  // the frozen encoder adds none
+  const StepStats s = value_or_throw(t->step());
+  EXPECT_GT(s.image_rec_forward, 0.0);
+  const std::string ckpt = (testing::temp_dir() / "image-script.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  EXPECT_TRUE(LatentEncoder::load(ckpt, 1).is_ok());
+  doc["model"]["visual"]["torchscript"] = "/nonexistent/image-encoder.pt";
+  const auto bad = Trainer::create(value_or_throw(config_from_json(doc, "test.yaml")));
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().where().field, "/model");
+}
+
+TEST(TrainerTest, VisualBranchConfigurationErrorsNameTheKey) {
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "visual-errors").string());
+  doc["data"].erase("camera");
+  EXPECT_EQ(config_from_json(doc, "t.yaml").status().where().field, "/data/camera");
+  json no_branch = testing::tiny_config((testing::temp_dir() / "visual-errors").string());
+  no_branch["model"]["point_clouds"] = false;
+  EXPECT_EQ(config_from_json(no_branch, "t.yaml").status().where().field, "/model/point_clouds");
+  json odd = testing::tiny_visual_config((testing::temp_dir() / "visual-errors").string());
+  odd["data"]["image_size"] = 36;  // not a multiple of 8
+  EXPECT_EQ(config_from_json(odd, "t.yaml").status().where().field, "/data/image_size");
+  // a camera the dataset does not have
+  json unknown = testing::tiny_visual_config((testing::temp_dir() / "visual-errors").string());
+  unknown["data"]["camera"] = "exterior_1_left";
+  const auto r = Trainer::create(value_or_throw(config_from_json(unknown, "t.yaml")));
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/data/camera");
+}
+
 TEST(TrainerTest, ResumeWithImagesAndTwoThreadsReproducesTheLosses) {
   json doc = testing::tiny_visual_config((testing::temp_dir() / "resume-visual").string());
   doc["threads"] = 2;
