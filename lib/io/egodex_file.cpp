@@ -158,8 +158,13 @@ Result<shard::Episode> convert_egodex(const std::string& path, const HumanModels
   GALA_ASSIGN_OR_RETURN(EgoDexFile f, read_egodex_file(path, egodex.camera_axes));
   const std::filesystem::path p(path);
   HumanEpisodeMeta meta;
-  const std::string task = std::filesystem::absolute(p).parent_path().filename().string();
-  meta.id = task.empty() ? p.stem().string() : task + "_" + p.stem().string();
+  // <split>/<task>/<k>.hdf5: task names repeat across splits (part1…part5, test, extra),
+  // so the id carries all three parts
+  const std::filesystem::path task_dir = std::filesystem::absolute(p).parent_path();
+  const std::string task = task_dir.filename().string(), split = task_dir.parent_path().filename().string();
+  meta.id = p.stem().string();
+  if (!task.empty()) meta.id = task + "_" + meta.id;
+  if (!task.empty() && !split.empty()) meta.id = split + "_" + meta.id;
   meta.dataset = egodex.dataset;
   meta.source_path = path;
   meta.language = f.description.text;

@@ -70,7 +70,7 @@ struct EgoDexConvertOptions {
 
 /// Reads `path`, fits MANO to each hand (shape per episode, warm-started frames), and builds
 /// the episode: valid = fit ok (not missing, non-finite, low-confidence or high-residual)
-/// and a valid hand frame. Episode id "<task>_<k>" (folder and file stem); language from
+/// and a valid hand frame. Episode id "<split>_<task>_<k>" (two folders and stem); language from
 /// select_egodex_description; video `<k>.mp4` beside the file. The fit is recorded in
 /// attributes["fit"][side]: betas, residual_mm (per frame, mm, 0 where not fitted),
 /// status (per frame, FitStatus codes; names in attributes["fit"]["status_names"]).

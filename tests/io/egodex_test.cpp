@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <opencv2/videoio.hpp>
 
 #include "../human/test_util.h"
@@ -15,6 +16,7 @@
 #include "human/egodex.h"
 #include "human/hand_frame.h"
 #include "io/egodex_file.h"
+#include "shard/reader.h"
 
 namespace gala::io {
 namespace {
@@ -195,11 +197,11 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
   const fs::path d = temp_dir("convert");
   EgoDexSpec s;
   s.low_confidence_frames = {5, 6};
-  const std::string path = write_egodex(d / "pour" / "12.hdf5", s);
+  const std::string path = write_egodex(d / "part3" / "pour" / "12.hdf5", s);
   EgoDexConvertOptions eo;
   HumanConvertOptions o;
   const shard::Episode e = value_or_throw(convert_egodex(path, models(), eo, o));
-  EXPECT_EQ(e.id, "pour_12");
+  EXPECT_EQ(e.id, "part3_pour_12");  // <split>_<task>_<k>
   EXPECT_EQ(e.dataset, "egodex");
   EXPECT_EQ(e.language, "pour water back");
   EXPECT_DOUBLE_EQ(e.fps, 30);
@@ -312,9 +314,10 @@ TEST(EgoDexConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
   const fs::path d = temp_dir("tool");
   EgoDexSpec s;
   s.frames = 8;
-  write_egodex(d / "raw" / "task_a" / "0.hdf5", s);
-  write_egodex(d / "raw" / "task_b" / "0.hdf5", s);
-  const std::string in = "'" + (d / "raw").string() + "/*/*.hdf5'";
+  // the same task in two splits, as EgoDex's part1…part5 have
+  write_egodex(d / "raw" / "part1" / "task_a" / "0.hdf5", s);
+  write_egodex(d / "raw" / "part2" / "task_a" / "0.hdf5", s);
+  const std::string in = "'" + (d / "raw").string() + "/*/*/*.hdf5'";
   const std::string common = " --synthetic-mano --group-size 1 -q --min-confidence 0.3 --max-residual-mm 8";
   std::string out;
   ASSERT_EQ(run_tool("gala-convert egodex " + in + " -o " + (d / "one").string() + common, &out), 0) << out;
@@ -332,6 +335,11 @@ TEST(EgoDexConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
     EXPECT_EQ(*read_file(f.path().string()), *read_file((d / "two" / f.path().filename()).string())) << f.path();
   }
   EXPECT_EQ(shards, 2);
+  // ids keep the split: no collision between the two task_a/0 files
+  const auto ds = *shard::Dataset::open((d / "one").string());
+  std::set<std::string> ids;
+  for (int64_t e = 0; e < ds.num_episodes(); ++e) ids.insert(ds.episode(e)->id());
+  EXPECT_EQ(ids, (std::set<std::string>{"part1_task_a_0", "part2_task_a_0"}));
   out.clear();
   EXPECT_EQ(run_tool("gala-check " + (d / "one").string(), &out), 0) << out;
   out.clear();
