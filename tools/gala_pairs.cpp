@@ -1,5 +1,5 @@
-// gala-pairs: writes a fixed set of start–goal pairs (for evaluation) to a checked pair
-// file (docs/formats/pairs.md); the work is gala::pairs.
+// gala-pairs: writes a fixed set of start–goal pairs (for evaluation), optionally with
+// their camera frames, to a checked pair file (docs/formats/pairs.md); the work is gala::pairs.
 #include <numbers>
 
 #include "core/hash.h"
@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
   app.add_option("--translation", translation, "augmentation translation bound per axis (normalised units)")->capture_default_str();
   app.add_option("--reverse-probability", o.reverse_probability, "share of reversed pairs")->capture_default_str();
   app.add_flag("--no-duplicate", no_duplicate, "leave the missing arm of single-arm episodes empty");
+  auto* camera = app.add_option("--camera", o.camera, "camera stream whose start and goal frames each pair carries (version-2 file)");
+  app.add_option("--image-size", o.image_size, "side of the stored images, pixels (with --camera)")
+      ->capture_default_str()->check(CLI::Range(1, gala::pairs::kPairFileMaxImageSize))->needs(camera);
   return gala::tools::run_tool(app, argc, argv, [&] {
     o.interval.unit = unit == "seconds" ? gala::pairs::IntervalUnit::kSeconds : gala::pairs::IntervalUnit::kFrames;
     o.normalization = normalization == "both_hands" ? gala::pairs::NormalizationScope::kBothHands
@@ -46,7 +49,15 @@ int main(int argc, char** argv) {
     if (ds.manifest()) set.description["dataset_manifest_hash"] = gala::hex64(gala::xxh64(ds.manifest()->to_json().dump()));
     set.description["created_by"] = "gala-pairs";
     gala::throw_if_error(gala::pairs::write_pair_file(output, set));
-    gala::log::info("wrote {} pairs of {} points per cloud to {}", count, sampler.num_points(), output);
+    if (sampler.image_size() > 0) {
+      int64_t with_images = 0;
+      for (const auto& p : set.pairs.info) with_images += p.image_valid;
+      gala::log::info("wrote {} pairs of {} points per cloud and {}x{} images from camera {} ({} with images) to {}",
+                      count, sampler.num_points(), sampler.image_size(), sampler.image_size(), o.camera, with_images,
+                      output);
+    } else {
+      gala::log::info("wrote {} pairs of {} points per cloud to {}", count, sampler.num_points(), output);
+    }
     return 0;
   });
 }

@@ -4,8 +4,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
+#include "core/bytes.h"
+#include "core/file.h"
+#include "pairs/image.h"
 #include "pairs/pair_file.h"
 #include "test_data.h"
 
@@ -48,6 +54,89 @@ TEST(PairsCliTest, ExitCodes) {
   EXPECT_NE(r.out.find("gala-pairs: error: no start frame"), std::string::npos) << r.out;
   r = run("gala-pairs /nonexistent /tmp/none.gpairs");
   EXPECT_EQ(r.code, 1) << r.out;
+}
+
+// one gripper episode of 10 frames with camera "wrist": 20×14 PNG frames, a different
+// gradient per frame, so that every image of a pair names its frame
+const shard::Dataset& camera_dataset() {
+  static const shard::Dataset ds = [] {
+    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_cli_camera_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 10, .num_points = 64});
+    shard::CameraStream cam;
+    cam.name = "wrist";
+    cam.width = 20;
+    cam.height = 14;
+    for (int f = 0; f < 10; ++f) {
+      cv::Mat m(14, 20, CV_8UC3);
+      for (int y = 0; y < 14; ++y)
+        for (int x = 0; x < 20; ++x) m.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(12 * x), uchar(17 * y), uchar(25 * f));
+      std::vector<uchar> buf;
+      EXPECT_TRUE(cv::imencode(".png", m, buf));
+      cam.jpeg.emplace_back(buf.begin(), buf.end());
+    }
+    e.cameras.push_back(cam);
+    auto w = value_or_throw(shard::DatasetWriter::create(dir.string(), {}));
+    EXPECT_TRUE(w.add(e).is_ok());
+    value_or_throw(w.finish());
+    return value_or_throw(shard::Dataset::open(dir.string()));
+  }();
+  return ds;
+}
+
+TEST(PairsCliTest, CameraWritesVersionTwoWithTheDatasetsFrames) {
+  const shard::Dataset& ds = camera_dataset();
+  const std::string out = ds.root() + "/../cam-" + std::to_string(::getpid()) + ".gpairs";
+  ToolRun r = run("gala-pairs " + ds.root() + " " + out +
+                  " --count 9 --points 16 --max 4 --reverse-probability 0.5 --camera wrist --image-size 8");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("wrote 9 pairs of 16 points per cloud and 8x8 images from camera wrist (9 with images)"),
+            std::string::npos)
+      << r.out;
+  const std::string bytes = *read_file(out);
+  const auto* h = reinterpret_cast<const unsigned char*>(bytes.data());
+  EXPECT_EQ(get_le<uint16_t>(h, 8), 2);
+  EXPECT_EQ(get_le<uint32_t>(h, 48), 8u);
+  const PairSet set = value_or_throw(read_pair_file(out));
+  ASSERT_EQ(set.pairs.size, 9);
+  ASSERT_EQ(set.pairs.image_size, 8);
+  EXPECT_EQ(set.description["sampler"]["camera"], "wrist");
+  EXPECT_EQ(set.description["sampler"]["image_size"], 8);
+  const auto ep = value_or_throw(ds.episode(0));
+  std::vector<uint8_t> want(set.pairs.image_bytes());
+  int reversed = 0;
+  for (int i = 0; i < 9; ++i) {
+    const PairInfo& p = set.pairs.info[size_t(i)];
+    ASSERT_EQ(p.image_valid, 1) << "pair " << i;
+    reversed += p.spec.reversed;
+    // the emitted start is goal_frame's when the pair is reversed
+    const int start = p.spec.reversed ? p.spec.goal_frame : p.spec.start_frame;
+    const int goal = p.spec.reversed ? p.spec.start_frame : p.spec.goal_frame;
+    ASSERT_TRUE(decode_square_rgb(value_or_throw(ep.image("wrist", start)), 8, want.data()).is_ok());
+    EXPECT_TRUE(std::equal(want.begin(), want.end(), set.pairs.start_image_at(i))) << "pair " << i;
+    ASSERT_TRUE(decode_square_rgb(value_or_throw(ep.image("wrist", goal)), 8, want.data()).is_ok());
+    EXPECT_TRUE(std::equal(want.begin(), want.end(), set.pairs.goal_image_at(i))) << "pair " << i;
+  }
+  EXPECT_GT(reversed, 0);
+  EXPECT_LT(reversed, 9);
+  // without --camera the same dataset gives a version-1 file
+  ASSERT_EQ(run("gala-pairs " + ds.root() + " " + out + " --count 9 --points 16 --max 4").code, 0);
+  const std::string plain = *read_file(out);
+  EXPECT_EQ(get_le<uint16_t>(reinterpret_cast<const unsigned char*>(plain.data()), 8), 1);
+  EXPECT_EQ(value_or_throw(read_pair_file(out)).pairs.image_size, 0);
+  std::filesystem::remove(out);
+}
+
+TEST(PairsCliTest, CameraOptionsAreChecked) {
+  const std::string ds = camera_dataset().root();
+  ToolRun r = run("gala-pairs " + ds + " /tmp/none.gpairs --image-size 16");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--image-size requires --camera"), std::string::npos) << r.out;
+  r = run("gala-pairs " + ds + " /tmp/none.gpairs --camera wrist --image-size 0");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("gala-pairs " + ds + " /tmp/none.gpairs --camera exterior");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("gala-pairs: error: no episode has a camera stream named 'exterior'"), std::string::npos) << r.out;
 }
 
 }  // namespace
