@@ -1,13 +1,20 @@
-// Cross-embodiment retrieval metrics.
+// Cross-embodiment retrieval: the metrics, the items files, and items built from
+// annotations and latent-code sidecars.
 #include "eval/retrieval.h"
 
 #include <fmt/format.h>
 
+#include <fmt/ranges.h>
+
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <set>
+#include <unordered_map>
 
 #include "core/file.h"
 
@@ -136,25 +143,237 @@ std::string RetrievalReport::to_text() const {
   return out;
 }
 
+namespace {
+
+// calls `row(line, text)` for each non-blank line (1-based line numbers); stops at the
+// first error and returns it
+Status for_each_line(const std::string& text, const std::function<Status(int64_t, const std::string&)>& row) {
+  size_t at = 0;
+  int64_t line = 0;
+  while (at < text.size()) {
+    size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    ++line;
+    const std::string r = text.substr(at, end - at);
+    at = end + 1;
+    if (r.find_first_not_of(" \t\r") == std::string::npos) continue;
+    GALA_RETURN_IF_ERROR(row(line, r));
+  }
+  return Status::ok();
+}
+
+// "line N" for an annotation read from a file, "annotation N" (1-based) for one made in code
+std::string where_of(const RetrievalAnnotation& a, size_t index) {
+  return a.line > 0 ? fmt::format("line {}", a.line) : fmt::format("annotation {}", index + 1);
+}
+
+// a frame number from a JSON value: an integer that fits an int
+bool read_frame(const nlohmann::json& v, int* out) {
+  if (!v.is_number_integer()) return false;
+  const int64_t f = v.get<int64_t>();
+  if (f < INT32_MIN || f > INT32_MAX) return false;
+  *out = int(f);
+  return true;
+}
+
+}  // namespace
+
 Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path) {
   GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
   std::vector<RetrievalItem> items;
-  size_t start = 0;
-  int64_t line = 0;
-  while (start < text.size()) {
-    size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    ++line;
-    const std::string row = text.substr(start, end - start);
-    start = end + 1;
-    if (row.find_first_not_of(" \t\r") == std::string::npos) continue;
+  GALA_RETURN_IF_ERROR(for_each_line(text, [&](int64_t line, const std::string& row) -> Status {
     try {
       const auto j = nlohmann::json::parse(row);
-      items.push_back({j.at("embodiment").get<std::string>(), j.at("label").get<std::string>(),
-                       j.at("feature").get<std::vector<float>>()});
+      RetrievalItem it{j.at("embodiment").get<std::string>(), j.at("label").get<std::string>(),
+                       j.at("feature").get<std::vector<float>>()};
+      if (j.contains("episode")) it.episode = j["episode"].get<std::string>();
+      if (j.contains("start")) it.start = j["start"].get<int>();
+      items.push_back(std::move(it));
     } catch (const std::exception& e) {
       return invalid_argument(fmt::format("line {}: {}", line, e.what()), {.path = path});
     }
+    return Status::ok();
+  }));
+  return items;
+}
+
+Status write_retrieval_items(const std::string& path, const std::vector<RetrievalItem>& items) {
+  std::string out;
+  for (const auto& it : items) {
+    out += fmt::format("{{\"embodiment\": {}, \"label\": {}", nlohmann::json(it.embodiment).dump(),
+                       nlohmann::json(it.label).dump());
+    if (!it.episode.empty()) out += fmt::format(", \"episode\": {}", nlohmann::json(it.episode).dump());
+    if (it.start >= 0) out += fmt::format(", \"start\": {}", it.start);
+    // fmt writes the shortest decimal that reads back to the same float
+    out += fmt::format(", \"feature\": [{}]}}\n", fmt::join(it.feature, ", "));
+  }
+  return write_file_atomic(path, out);
+}
+
+Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::string& path) {
+  GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
+  std::vector<RetrievalAnnotation> out;
+  GALA_RETURN_IF_ERROR(for_each_line(text, [&](int64_t line, const std::string& row) -> Status {
+    const auto bad = [&](const std::string& what, const std::string& field) {
+      return invalid_argument(fmt::format("line {}: {}", line, what), {.path = path, .field = field});
+    };
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(row);
+    } catch (const std::exception& e) {
+      return bad(e.what(), "");
+    }
+    if (!j.is_object()) return bad("an annotation is a JSON object", "");
+    RetrievalAnnotation a;
+    a.line = line;
+    if (!j.contains("episode") || !j["episode"].is_string() || j["episode"].get<std::string>().empty())
+      return bad("\"episode\" (an episode id) is missing or not a non-empty string", "episode");
+    a.episode = j["episode"].get<std::string>();
+    if (!j.contains("start") || !read_frame(j["start"], &a.start))
+      return bad("\"start\" (the start frame) is missing or not an integer", "start");
+    if (!j.contains("label") || !j["label"].is_string() || j["label"].get<std::string>().empty())
+      return bad("\"label\" is missing or not a non-empty string", "label");
+    a.label = j["label"].get<std::string>();
+    if (j.contains("goal")) {
+      int g = 0;
+      if (!read_frame(j["goal"], &g)) return bad("\"goal\" is not an integer frame", "goal");
+      a.goal = g;
+    }
+    if (j.contains("embodiment")) {
+      if (!j["embodiment"].is_string() || j["embodiment"].get<std::string>().empty())
+        return bad("\"embodiment\" is not a non-empty string", "embodiment");
+      a.embodiment = j["embodiment"].get<std::string>();
+    }
+    out.push_back(std::move(a));
+    return Status::ok();
+  }));
+  return out;
+}
+
+Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
+                                                         const std::vector<LatentSource>& sources,
+                                                         const shard::Dataset* dataset,
+                                                         const std::string& annotations_path) {
+  if (sources.empty()) return invalid_argument("no latent-code file to take the features from");
+  if (annotations.empty()) return invalid_argument("no annotations", {.path = annotations_path});
+
+  // the sidecars agree: one horizon, the same episodes with the same frame counts
+  std::vector<std::unordered_map<std::string, size_t>> index(sources.size());
+  for (size_t k = 0; k < sources.size(); ++k)
+    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) index[k].emplace(sources[k].codes.episode_ids[i], i);
+  const LatentSource& first = sources.front();
+  const int H = first.codes.horizon;
+  for (size_t k = 1; k < sources.size(); ++k) {
+    const LatentSource& s = sources[k];
+    if (s.codes.horizon != H)
+      return invalid_argument(fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon,
+                                          first.name, H),
+                              {.path = s.name, .field = "header.horizon"});
+    // every episode of `a` is in `b` (whose index is index[kb]) with the same frame count
+    const auto differ = [&](const LatentSource& a, const LatentSource& b, size_t kb) -> Status {
+      for (size_t i = 0; i < a.codes.episode_ids.size(); ++i) {
+        const std::string& id = a.codes.episode_ids[i];
+        const auto it = index[kb].find(id);
+        if (it == index[kb].end())
+          return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' is in {} but not "
+                                              "in {}",
+                                              first.name, s.name, id, a.name, b.name),
+                                  {.path = b.name, .episode = id});
+        if (a.codes.episode_frames[i] != b.codes.episode_frames[it->second])
+          return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' has {} frames in "
+                                              "{} but {} in {}",
+                                              first.name, s.name, id, a.codes.episode_frames[i], a.name,
+                                              b.codes.episode_frames[it->second], b.name),
+                                  {.path = b.name, .episode = id, .field = "episodes.frames"});
+      }
+      return Status::ok();
+    };
+    GALA_RETURN_IF_ERROR(differ(first, s, k));
+    GALA_RETURN_IF_ERROR(differ(s, first, 0));
+  }
+
+  int dim = 0;
+  for (const auto& s : sources) dim += s.feature_dim();
+  std::vector<RetrievalItem> items;
+  items.reserve(annotations.size());
+  for (size_t n = 0; n < annotations.size(); ++n) {
+    const RetrievalAnnotation& a = annotations[n];
+    const std::string at = where_of(a, n);
+    const auto ctx = [&](std::string field = {}) {
+      return ErrorContext{.path = annotations_path, .episode = a.episode, .frame = a.start, .field = std::move(field)};
+    };
+    const auto it = index[0].find(a.episode);
+    if (it == index[0].end())
+      return not_found(fmt::format("{}: episode '{}' is not in latent-code file {}", at, a.episode, first.name),
+                       ctx("episode"));
+    const size_t e = it->second;
+    const int frames = first.codes.episode_frames[e];
+    if (a.start < 0 || a.start >= frames)
+      return invalid_argument(fmt::format("{}: start {} is outside episode '{}' (frames 0 to {})", at, a.start, a.episode,
+                                          frames - 1),
+                              ctx("start"));
+    if (a.goal && *a.goal != a.start + H)
+      return invalid_argument(fmt::format("{}: goal {} is not start + horizon = {} + {} = {} (the pair the latent-code "
+                                          "files encode)",
+                                          at, *a.goal, a.start, H, a.start + H),
+                              ctx("goal"));
+
+    RetrievalItem item;
+    item.label = a.label;
+    item.episode = a.episode;
+    item.start = a.start;
+    item.embodiment = a.embodiment;
+    if (dataset) {
+      const int64_t d = dataset->find(a.episode);
+      if (d >= 0) {
+        GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset->episode(d));
+        if (v.num_frames() != frames)
+          return invalid_argument(fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}",
+                                              at, a.episode, v.num_frames(), frames, first.name),
+                                  ctx("episode"));
+        if (item.embodiment.empty()) item.embodiment = v.embodiment();
+      } else if (item.embodiment.empty()) {
+        return not_found(fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at,
+                                     a.episode),
+                         ctx("embodiment"));
+      }
+    }
+    if (item.embodiment.empty())
+      return invalid_argument(fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given",
+                                          at),
+                              ctx("embodiment"));
+
+    item.feature.resize(size_t(dim));
+    float* out = item.feature.data();
+    for (size_t k = 0; k < sources.size(); ++k) {
+      const LatentSource& s = sources[k];
+      const int32_t* c = s.codes.at(index[k].at(a.episode), a.start);
+      int none = 0;
+      for (int q = 0; q < s.codes.codes_per_frame; ++q) {
+        if (c[q] == pairs::kNoCode) {
+          ++none;
+        } else if (c[q] < 0 || c[q] >= s.codes.codebook_size) {
+          return data_loss(fmt::format("{}: code {} of episode '{}' frame {} in {} is outside [0, {})", at, c[q],
+                                       a.episode, a.start, s.name, s.codes.codebook_size),
+                           ctx("codes"));
+        }
+      }
+      if (none == s.codes.codes_per_frame)
+        return invalid_argument(
+            fmt::format("{}: latent-code file {} has no codes for episode '{}' at start {} (-1: no pair there, {})", at,
+                        s.name, a.episode, a.start,
+                        a.start + H >= frames ? fmt::format("start + horizon {} is past the episode's last frame {}",
+                                                            a.start + H, frames - 1)
+                                              : std::string("nothing valid at both ends")),
+            ctx("codes"));
+      if (none > 0)
+        return data_loss(fmt::format("{}: the row of episode '{}' frame {} in {} mixes codes and -1", at, a.episode,
+                                     a.start, s.name),
+                         ctx("codes"));
+      s.feature(c, out);
+      out += s.feature_dim();
+    }
+    items.push_back(std::move(item));
   }
   return items;
 }

@@ -1,15 +1,20 @@
 // Cross-embodiment latent-action retrieval (paper Sec. IV-B): features are ℓ2-normalised
 // and compared by cosine similarity; each query is retrieved against every other
 // embodiment separately; R@1, P@k and mAP are macro-averaged over motion classes, then
-// over directed embodiment pairs.
+// over directed embodiment pairs. Items come ready-made (JSON Lines) or are built from
+// annotated transitions and the latent-code sidecars gala-encode writes.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/status.h"
+#include "eval/probe.h"
+#include "shard/reader.h"
 
 namespace gala::eval {
 
@@ -19,6 +24,8 @@ struct RetrievalItem {
   std::string embodiment;
   std::string label;
   std::vector<float> feature;
+  std::string episode;  ///< where the item comes from, when known (built from annotations); not used by the metrics
+  int start = -1;       ///< its start frame, when known
 };
 
 struct RetrievalOptions {
@@ -54,7 +61,45 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
 /// mean over positives of the precision at their rank; 0 when there is no positive.
 double average_precision(const std::vector<uint8_t>& relevant_in_rank_order);
 
-/// Reads items from JSON Lines: {"embodiment": ..., "label": ..., "feature": [...]} per line.
+/// Reads items from JSON Lines: {"embodiment": ..., "label": ..., "feature": [...]} per line,
+/// optionally "episode" and "start"; other keys are ignored. Errors name the line.
 Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path);
+/// Writes items in the format load_retrieval_items reads (features as the shortest text
+/// that reads back to the same float, so a reloaded file gives the same report).
+/// Errors: io_error.
+Status write_retrieval_items(const std::string& path, const std::vector<RetrievalItem>& items);
+
+/// One annotated transition: the start–goal pair (start, start + H) of an episode, H the
+/// horizon of the latent-code sidecars.
+struct RetrievalAnnotation {
+  std::string episode;            ///< episode id, as in the sidecars (and the dataset)
+  int start = 0;                  ///< start frame s
+  std::string label;              ///< motion class, e.g. "grasp", "hold", "release"
+  std::optional<int> goal;        ///< goal frame when annotated; must be start + H
+  std::string embodiment;         ///< empty: the dataset episode's embodiment
+  int64_t line = 0;               ///< 1-based line of the annotation file (0: made in code)
+};
+
+/// Reads annotations from JSON Lines, one per line:
+/// {"episode": "xhand-007", "start": 120, "label": "grasp"}, optionally "goal" (frame)
+/// and "embodiment"; blank lines are skipped, other keys ignored. Errors
+/// (invalid_argument) name the file and the line.
+Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::string& path);
+
+/// Builds one item per annotation: its feature is the concatenation, over `sources` in
+/// order, of the frozen post-quantisation feature (LatentSource::feature: codebook rows
+/// of the codes, or one-hot without a codebook) of the sidecar row (episode, start), the
+/// pair (start, start + H); its embodiment is the annotation's, else that of the episode
+/// in `dataset` (may be null). `annotations_path` (may be empty) names the file in
+/// errors. Errors: no sources or annotations; sidecars with different horizons or
+/// episode lists (naming both files); and, naming the annotation line: an episode not in
+/// the sidecars, a start outside the episode, a row without codes (-1: no pair at that
+/// start), a goal that is not start + H, no embodiment (none given and no dataset, or the
+/// episode is not in it), an episode whose frame count differs between dataset and
+/// sidecars, a code outside the codebook (data_loss).
+Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
+                                                         const std::vector<LatentSource>& sources,
+                                                         const shard::Dataset* dataset = nullptr,
+                                                         const std::string& annotations_path = {});
 
 }  // namespace gala::eval

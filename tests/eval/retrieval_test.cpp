@@ -1,13 +1,24 @@
-// Retrieval metrics against a ranking worked out by hand.
+// Retrieval metrics against a ranking worked out by hand; items built from annotations
+// and latent-code sidecars (features, embodiments, errors); gala-retrieval as a program.
 #include "eval/retrieval.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
+#include "core/file.h"
+#include "pairs/latent_codes.h"
+#include "shard/synthetic.h"
+#include "shard/writer.h"
+#include "tool_run.h"
+
 namespace gala::eval {
 namespace {
+
+namespace fs = std::filesystem;
 
 // A: a1 grasp (1,0), a2 release (0,1); B: b1 grasp (1,0), b2 release (0,1), b3 grasp (0.6,0.8).
 // A→B: a1 ranks b1,b3,b2 (R@1 1, P@3 2/3, AP 1); a2 ranks b2,b3,b1 (1, 1/3, 1)
@@ -92,6 +103,370 @@ TEST(RetrievalTest, LoadsJsonLines) {
   ASSERT_FALSE(items.is_ok());
   EXPECT_NE(items.status().message().find("line 4"), std::string::npos) << items.status().message();
   std::filesystem::remove(path);
+}
+
+TEST(RetrievalTest, ItemsFileRoundTripsExactly) {
+  const auto path = fs::temp_directory_path() / ("gala_ret_rt_" + std::to_string(::getpid()) + ".jsonl");
+  auto items = worked_example();
+  items[4].feature = {0.1f, 1.0f / 3.0f};
+  items[0].episode = "ep \"0\"";
+  items[0].start = 7;
+  ASSERT_TRUE(write_retrieval_items(path.string(), items).is_ok());
+  auto back = load_retrieval_items(path.string());
+  ASSERT_TRUE(back.is_ok()) << back.status().to_string();
+  ASSERT_EQ(back->size(), items.size());
+  for (size_t i = 0; i < items.size(); ++i) {
+    EXPECT_EQ((*back)[i].embodiment, items[i].embodiment);
+    EXPECT_EQ((*back)[i].label, items[i].label);
+    EXPECT_EQ((*back)[i].feature, items[i].feature) << "item " << i;  // bit-exact
+    EXPECT_EQ((*back)[i].episode, items[i].episode);
+    EXPECT_EQ((*back)[i].start, items[i].start);
+  }
+  EXPECT_EQ(value_or_throw(cross_embodiment_retrieval(*back)).to_json(),
+            value_or_throw(cross_embodiment_retrieval(items)).to_json());
+  fs::remove(path);
+}
+
+// ---------------------------------------------------------------------------------------
+// items from annotations and sidecars
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name)
+      : path(fs::temp_directory_path() / ("gala_retrieval_test_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string operator/(const std::string& f) const { return (path / f).string(); }
+};
+
+constexpr int kFrames = 30;
+constexpr int kHorizon = 5;
+const std::vector<std::string> kLabels = {"grasp", "hold", "release"};
+// dataset episodes (two embodiments) and one more, only in the sidecars
+const std::vector<std::string> kDatasetEpisodes = {"grip-0", "grip-1", "hand-0", "hand-1"};
+const std::vector<std::string> kSidecarEpisodes = {"grip-0", "grip-1", "hand-0", "hand-1", "xhand-0"};
+
+// label of a start frame: grasp on 0-7, hold on 8-15, release on 16-24; 25-29 have no pair
+int label_at(int frame) { return frame < 8 ? 0 : frame < 16 ? 1 : 2; }
+
+void write_dataset(const std::string& dir) {
+  shard::SyntheticOptions o;
+  o.num_frames = kFrames;
+  o.num_points = 32;
+  auto w = value_or_throw(shard::DatasetWriter::create(dir));
+  for (const auto& id : kDatasetEpisodes)
+    throw_if_error(w.add(id[0] == 'g' ? shard::synthetic_gripper_episode(id, o) : shard::synthetic_hand_episode(id, o)));
+  throw_if_error(w.finish().status());
+}
+
+// geometric: 2 codes per frame over K = 6, row k of the codebook = (1, k, k²); a pair with
+// label l has codes (2l, 2l + 1). visual: 1 code over K = 3, row k = (k + 1, -0.5); label l
+// has code l. `shuffled`: the hand and xhand episodes encode label l as label (l + 1) mod 3.
+pairs::LatentCodes geometric_codes(bool shuffled = false, bool codebook = true) {
+  pairs::LatentCodes c;
+  c.codes_per_frame = 2;
+  c.codebook_size = 6;
+  c.horizon = kHorizon;
+  c.description = {{"branch", "geometric"}, {"code_dim", 3}};
+  if (codebook) {
+    auto& cb = c.description["codebook"] = nlohmann::json::array();
+    for (int k = 0; k < 6; ++k) cb.push_back({1.0, double(k), double(k * k)});
+  }
+  for (const auto& id : kSidecarEpisodes) {
+    const size_t e = c.add_episode(id, kFrames);
+    const int shift = shuffled && id[0] != 'g' ? 1 : 0;
+    for (int s = 0; s + kHorizon < kFrames; ++s) {
+      const int l = (label_at(s) + shift) % 3;
+      c.at(e, s)[0] = 2 * l;
+      c.at(e, s)[1] = 2 * l + 1;
+    }
+  }
+  return c;
+}
+
+pairs::LatentCodes visual_codes(bool shuffled = false) {
+  pairs::LatentCodes c;
+  c.codes_per_frame = 1;
+  c.codebook_size = 3;
+  c.horizon = kHorizon;
+  c.description = {{"branch", "visual"}, {"code_dim", 2}};
+  auto& cb = c.description["codebook"] = nlohmann::json::array();
+  for (int k = 0; k < 3; ++k) cb.push_back({double(k + 1), -0.5});
+  for (const auto& id : kSidecarEpisodes) {
+    const size_t e = c.add_episode(id, kFrames);
+    const int shift = shuffled && id[0] != 'g' ? 1 : 0;
+    for (int s = 0; s + kHorizon < kFrames; ++s) c.at(e, s)[0] = (label_at(s) + shift) % 3;
+  }
+  return c;
+}
+
+LatentSource source(pairs::LatentCodes c, const std::string& name) {
+  return value_or_throw(make_latent_source(std::move(c), name));
+}
+
+// three annotations per episode: grasp at 3, hold at 11, release at 19; the xhand episode
+// (not in the dataset) names its embodiment
+std::string annotations_text() {
+  std::string t;
+  for (const auto& id : kSidecarEpisodes)
+    for (int l = 0; l < 3; ++l)
+      t += fmt::format("{{\"episode\": \"{}\", \"start\": {}, \"label\": \"{}\"{}}}\n", id, 3 + 8 * l, kLabels[size_t(l)],
+                       id[0] == 'x' ? ", \"embodiment\": \"xhand\"" : "");
+  return t;
+}
+
+std::vector<RetrievalAnnotation> annotations_in(const std::string& text, const std::string& path) {
+  throw_if_error(write_file_atomic(path, text));
+  return value_or_throw(load_retrieval_annotations(path));
+}
+
+TEST(RetrievalItemsTest, FeatureIsTheConcatenatedCodebookRows) {
+  TempDir tmp("feature");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  const auto ann = annotations_in(annotations_text(), tmp / "a.jsonl");
+  ASSERT_EQ(ann.size(), 15u);
+  const std::vector<LatentSource> both = {source(geometric_codes(), "geo.glc"), source(visual_codes(), "vis.glc")};
+  auto items = build_retrieval_items(ann, both, &ds, tmp / "a.jsonl");
+  ASSERT_TRUE(items.is_ok()) << items.status().to_string();
+  ASSERT_EQ(items->size(), 15u);
+  // line 11: hand-1, start 11, hold → geometric codes 2, 3 → rows (1,2,4), (1,3,9); visual code 1 → (2, -0.5)
+  const RetrievalItem& it = (*items)[10];
+  EXPECT_EQ(ann[10].line, 11);
+  EXPECT_EQ(it.episode, "hand-1");
+  EXPECT_EQ(it.start, 11);
+  EXPECT_EQ(it.label, "hold");
+  EXPECT_EQ(it.feature, (std::vector<float>{1, 2, 4, 1, 3, 9, 2, -0.5f}));
+  // sidecars in the other order: the visual block first
+  auto swapped = value_or_throw(build_retrieval_items(ann, {both[1], both[0]}, &ds));
+  EXPECT_EQ(swapped[10].feature, (std::vector<float>{2, -0.5f, 1, 2, 4, 1, 3, 9}));
+  // a sidecar without a codebook: one-hot of each code (2 codes × K = 6)
+  auto hot = value_or_throw(build_retrieval_items(ann, {source(geometric_codes(false, false), "hot.glc")}, &ds));
+  std::vector<float> expected(12, 0.f);
+  expected[2] = expected[6 + 3] = 1.f;
+  EXPECT_EQ(hot[10].feature, expected);
+  // an annotated goal equal to start + H is accepted
+  auto with_goal = annotations_in("{\"episode\": \"grip-0\", \"start\": 4, \"goal\": 9, \"label\": \"grasp\"}\n",
+                                  tmp / "g.jsonl");
+  ASSERT_TRUE(with_goal[0].goal.has_value());
+  auto g = value_or_throw(build_retrieval_items(with_goal, both, &ds));
+  EXPECT_EQ(g[0].feature, (std::vector<float>{1, 0, 0, 1, 1, 1, 1, -0.5f}));
+}
+
+TEST(RetrievalItemsTest, EmbodimentsComeFromTheDatasetUnlessAnnotated) {
+  TempDir tmp("embodiment");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  auto ann = annotations_in(annotations_text(), tmp / "a.jsonl");
+  const std::vector<LatentSource> geo = {source(geometric_codes(), "geo.glc")};
+  const auto items = value_or_throw(build_retrieval_items(ann, geo, &ds));
+  for (const auto& it : items) {
+    const std::string want = it.episode[0] == 'g' ? "synthetic_gripper" : it.episode[0] == 'h' ? "synthetic_hand" : "xhand";
+    EXPECT_EQ(it.embodiment, want) << it.episode;
+  }
+  // the annotation wins over the dataset
+  ann[0].embodiment = "relabelled";
+  EXPECT_EQ(value_or_throw(build_retrieval_items(ann, geo, &ds))[0].embodiment, "relabelled");
+  // without a dataset every line must name its embodiment
+  auto r = build_retrieval_items(ann, geo, nullptr, tmp / "a.jsonl");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("line 2: no embodiment"), std::string::npos) << r.status().to_string();
+  EXPECT_EQ(r.status().where().path, tmp / "a.jsonl");
+  for (auto& a : ann) a.embodiment = "e-" + a.episode.substr(0, 4);
+  EXPECT_TRUE(build_retrieval_items(ann, geo, nullptr).is_ok());
+}
+
+TEST(RetrievalItemsTest, CodesThatFollowLabelsRetrievePerfectlyAndShuffledOnesDoNot) {
+  TempDir tmp("layout");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  const auto ann = annotations_in(annotations_text(), tmp / "a.jsonl");
+  for (const bool with_visual : {false, true}) {
+    std::vector<LatentSource> aligned = {source(geometric_codes(), "geo.glc")};
+    std::vector<LatentSource> shuffled = {source(geometric_codes(true), "geo.glc")};
+    if (with_visual) {
+      aligned.push_back(source(visual_codes(), "vis.glc"));
+      shuffled.push_back(source(visual_codes(true), "vis.glc"));
+    }
+    const auto good = value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, aligned, &ds))));
+    EXPECT_EQ(good.pairs.size(), 6u);  // 3 embodiments, directed pairs
+    EXPECT_DOUBLE_EQ(good.recall_at_1, 1.0);
+    EXPECT_DOUBLE_EQ(good.mean_ap, 1.0);
+    const auto bad = value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, shuffled, &ds))));
+    EXPECT_LT(bad.recall_at_1, 1.0);
+    // gripper ↔ hand pairs are now all wrong at rank 1; hand ↔ xhand still agree
+    for (const auto& p : bad.pairs) {
+      const bool mixed = (p.query_embodiment == "synthetic_gripper") != (p.gallery_embodiment == "synthetic_gripper");
+      EXPECT_DOUBLE_EQ(p.recall_at_1, mixed ? 0.0 : 1.0) << p.query_embodiment << " -> " << p.gallery_embodiment;
+    }
+  }
+}
+
+TEST(RetrievalItemsTest, ErrorsNameTheAnnotationLine) {
+  TempDir tmp("errors");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  const std::string good = "{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}\n\n";  // lines 1, 2
+  const std::vector<LatentSource> both = {source(geometric_codes(), "geo.glc"), source(visual_codes(), "vis.glc")};
+  // the error of a file whose line 3 is `bad`
+  const auto error_of = [&](const std::string& bad, const std::vector<LatentSource>& sources = {}) -> Status {
+    const std::string path = tmp / "a.jsonl";
+    throw_if_error(write_file_atomic(path, good + bad + "\n"));
+    auto ann = load_retrieval_annotations(path);
+    if (!ann.is_ok()) return ann.status();
+    return build_retrieval_items(*ann, sources.empty() ? both : sources, &ds, path).status();
+  };
+  const auto expect_error = [&](const Status& s, const std::string& text) {
+    EXPECT_FALSE(s.is_ok()) << text;
+    EXPECT_NE(s.to_string().find(text), std::string::npos) << s.to_string();
+    EXPECT_NE(s.to_string().find(tmp / "a.jsonl"), std::string::npos) << s.to_string();
+  };
+
+  expect_error(error_of("{\"episode\": \"nope\", \"start\": 3, \"label\": \"grasp\"}"),
+               "line 3: episode 'nope' is not in latent-code file geo.glc");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 30, \"label\": \"grasp\"}"),
+               "line 3: start 30 is outside episode 'grip-1' (frames 0 to 29)");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": -1, \"label\": \"grasp\"}"),
+               "line 3: start -1 is outside episode 'grip-1'");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 27, \"label\": \"grasp\"}"),
+               "line 3: latent-code file geo.glc has no codes for episode 'grip-1' at start 27 (-1: no pair there, "
+               "start + horizon 32 is past the episode's last frame 29)");
+  pairs::LatentCodes holey = visual_codes();
+  holey.at(3, 12)[0] = pairs::kNoCode;  // hand-1, frame 12
+  expect_error(error_of("{\"episode\": \"hand-1\", \"start\": 12, \"label\": \"hold\"}",
+                        {both[0], source(holey, "vis.glc")}),
+               "line 3: latent-code file vis.glc has no codes for episode 'hand-1' at start 12 (-1: no pair there, "
+               "nothing valid at both ends)");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 3, \"goal\": 18, \"label\": \"grasp\"}"),
+               "line 3: goal 18 is not start + horizon = 3 + 5 = 8");
+  pairs::LatentCodes mixed = geometric_codes();
+  mixed.at(1, 4)[1] = pairs::kNoCode;
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4, \"label\": \"grasp\"}", {source(mixed, "geo.glc")}),
+               "line 3: the row of episode 'grip-1' frame 4 in geo.glc mixes codes and -1");
+  pairs::LatentCodes big = geometric_codes();
+  big.at(1, 4)[0] = 6;
+  const Status s = error_of("{\"episode\": \"grip-1\", \"start\": 4, \"label\": \"grasp\"}", {source(big, "geo.glc")});
+  expect_error(s, "line 3: code 6 of episode 'grip-1' frame 4 in geo.glc is outside [0, 6)");
+  EXPECT_EQ(s.code(), StatusCode::kDataLoss);
+  // embodiment: the episode is not in the dataset and the line names none
+  expect_error(error_of("{\"episode\": \"xhand-0\", \"start\": 3, \"label\": \"grasp\"}"),
+               "line 3: episode 'xhand-0' is not in the dataset and the line gives no \"embodiment\"");
+  // frame counts that disagree between the dataset and the sidecars
+  pairs::LatentCodes longer;
+  longer.codes_per_frame = 1;
+  longer.codebook_size = 2;
+  longer.horizon = kHorizon;
+  for (const auto& id : kSidecarEpisodes) {
+    const size_t e = longer.add_episode(id, kFrames + 1);
+    for (int f = 0; f < kFrames + 1 - kHorizon; ++f) longer.at(e, f)[0] = 1;
+  }
+  // (the first line already meets the mismatch)
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4, \"label\": \"grasp\"}", {source(longer, "long.glc")}),
+               "line 1: episode 'grip-0' has 30 frames in the dataset but 31 in latent-code file long.glc");
+
+  // the reader: missing keys, wrong types, bad JSON
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4}"), "line 3: \"label\" is missing");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": \"4\", \"label\": \"grasp\"}"),
+               "line 3: \"start\" (the start frame) is missing or not an integer");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4.5, \"label\": \"grasp\"}"), "line 3: \"start\"");
+  expect_error(error_of("{\"start\": 4, \"label\": \"grasp\"}"), "line 3: \"episode\"");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4, \"label\": \"grasp\", \"goal\": null}"),
+               "line 3: \"goal\" is not an integer frame");
+  expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 4, \"label\": \"grasp\", \"embodiment\": 3}"),
+               "line 3: \"embodiment\" is not a non-empty string");
+  expect_error(error_of("{\"episode\": \"grip-1\""), "line 3: ");
+  expect_error(error_of("[1, 2]"), "line 3: an annotation is a JSON object");
+
+  // sidecars that disagree: horizons, episode lists (file-level, naming both files)
+  const auto ann = annotations_in(good, tmp / "a.jsonl");
+  pairs::LatentCodes h6 = visual_codes();
+  h6.horizon = 6;
+  auto r = build_retrieval_items(ann, {both[0], source(h6, "vis.glc")}, &ds);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("horizon mismatch: vis.glc has horizon 6, geo.glc has 5"), std::string::npos)
+      << r.status().to_string();
+  pairs::LatentCodes fewer;
+  fewer.codes_per_frame = 1;
+  fewer.codebook_size = 3;
+  fewer.horizon = kHorizon;
+  for (size_t i = 0; i + 1 < kSidecarEpisodes.size(); ++i) fewer.add_episode(kSidecarEpisodes[i], kFrames);
+  r = build_retrieval_items(ann, {both[0], source(fewer, "vis.glc")}, &ds);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("latent-code files geo.glc and vis.glc hold different episodes: 'xhand-0' is in "
+                                      "geo.glc but not in vis.glc"),
+            std::string::npos)
+      << r.status().to_string();
+  pairs::LatentCodes more = visual_codes();
+  more.add_episode("extra", 3);
+  r = build_retrieval_items(ann, {both[0], source(more, "vis.glc")}, &ds);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("'extra' is in vis.glc but not in geo.glc"), std::string::npos)
+      << r.status().to_string();
+  pairs::LatentCodes shorter = visual_codes();
+  shorter.episode_frames[4] -= 1;
+  shorter.codes.resize(shorter.codes.size() - 1);
+  r = build_retrieval_items(ann, {both[0], source(shorter, "vis.glc")}, &ds);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("'xhand-0' has 30 frames in geo.glc but 29 in vis.glc"), std::string::npos)
+      << r.status().to_string();
+  // nothing to build from
+  EXPECT_FALSE(build_retrieval_items(ann, {}, &ds).is_ok());
+  EXPECT_FALSE(build_retrieval_items({}, both, &ds).is_ok());
+}
+
+// ---------------------------------------------------------------------------------------
+// the tool
+
+TEST(RetrievalCliTest, BothInputFormsGiveTheSameReport) {
+  TempDir tmp("cli");
+  write_dataset(tmp / "data");
+  throw_if_error(pairs::write_latent_codes(tmp / "geo.glc", geometric_codes(true)));
+  throw_if_error(pairs::write_latent_codes(tmp / "vis.glc", visual_codes()));
+  throw_if_error(write_file_atomic(tmp / "a.jsonl", annotations_text()));
+  const std::string built = "gala-retrieval --annotations " + tmp / "a.jsonl" + " --codes " + tmp / "geo.glc" +
+                            " --codes " + tmp / "vis.glc" + " --dataset " + tmp / "data" + " -k 3";
+
+  auto a = test_support::run_tool(built + " --write-items " + tmp / "items.jsonl");
+  ASSERT_EQ(a.code, 0) << a.out;
+  EXPECT_NE(a.out.find("macro average"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("synthetic_gripper"), std::string::npos) << a.out;
+  auto b = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " -k 3");
+  ASSERT_EQ(b.code, 0) << b.out;
+  EXPECT_EQ(a.out, b.out);
+  a = test_support::run_tool(built + " --json");
+  b = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " -k 3 --json");
+  ASSERT_EQ(a.code, 0) << a.out;
+  EXPECT_EQ(a.out, b.out);
+  EXPECT_EQ(nlohmann::json::parse(a.out)["k"], 3);
+  // the written items are the ones the library builds
+  const auto items = value_or_throw(load_retrieval_items(tmp / "items.jsonl"));
+  ASSERT_EQ(items.size(), 15u);
+  EXPECT_EQ(items[10].episode, "hand-1");
+  EXPECT_EQ(items[10].start, 11);
+  EXPECT_EQ(items[10].embodiment, "synthetic_hand");
+  EXPECT_EQ(items[10].feature, (std::vector<float>{1, 4, 16, 1, 5, 25, 2, -0.5f}));  // shuffled geometric: hold → 4, 5
+
+  // usage: exactly one input form
+  auto r = test_support::run_tool("gala-retrieval");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("gala-retrieval: error: give exactly one input"), std::string::npos) << r.out;
+  r = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " --annotations " + tmp / "a.jsonl" +
+                             " --codes " + tmp / "geo.glc");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = test_support::run_tool("gala-retrieval --annotations " + tmp / "a.jsonl");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--annotations needs at least one --codes"), std::string::npos) << r.out;
+  r = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " --codes " + tmp / "geo.glc");
+  EXPECT_EQ(r.code, 2) << r.out;
+  // bad input: exit 1, the line named
+  throw_if_error(write_file_atomic(tmp / "bad.jsonl", "{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}\n"
+                                                      "{\"episode\": \"grip-0\", \"start\": 40, \"label\": \"grasp\"}\n"));
+  r = test_support::run_tool("gala-retrieval --annotations " + tmp / "bad.jsonl" + " --codes " + tmp / "geo.glc" +
+                             " --dataset " + tmp / "data");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("gala-retrieval: error: line 2: start 40 is outside episode 'grip-0'"), std::string::npos) << r.out;
 }
 
 }  // namespace
