@@ -184,12 +184,9 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   if (!mc.point_clouds && !mc.visual.enabled)
     return invalid_argument("model.point_clouds false (the image-only ablation) needs model.visual.enabled",
                             ErrorContext{.path = display_path, .field = "/model/point_clouds"});
-  if (mc.visual.enabled && s.camera.empty())
+  if (mc.visual.enabled && s.camera.empty() && dc.fixed_pairs.empty())
     return invalid_argument("model.visual.enabled needs data.camera (the camera stream of the image pairs)",
                             ErrorContext{.path = display_path, .field = "/data/camera"});
-  if (mc.visual.enabled && !dc.fixed_pairs.empty())
-    return invalid_argument("pair files carry no images: the visual branch trains from data.dataset",
-                            ErrorContext{.path = display_path, .field = "/data/fixed_pairs"});
   if (!mc.visual.enabled) s.camera.clear();  // no images decoded for a model that ignores them
   if (mc.dim % mc.heads != 0)
     return invalid_argument("model.dim " + std::to_string(mc.dim) + " is not a multiple of model.heads " +

@@ -205,12 +205,18 @@ struct Trainer::Impl {
     const pairs::PairBatch& all = fixed->pairs;
     pairs::PairBatch b;
     const int B = config.train.batch_size;
-    b.resize(B, all.num_points);  // pair files carry no images (config.cpp refuses a visual model)
+    // images only for a visual model (a version-2 pair file; create() checked the size)
+    const int image_size = config.model.visual.enabled ? all.image_size : 0;
+    b.resize(B, all.num_points, image_size);
     const size_t cloud = size_t(all.num_points) * 2 * 3;
     for (int i = 0; i < B; ++i) {
       const int src = int((step * B + i) % all.size);
       std::memcpy(b.start_at(i, 0), all.start_at(src, 0), cloud * sizeof(float));
       std::memcpy(b.goal_at(i, 0), all.goal_at(src, 0), cloud * sizeof(float));
+      if (image_size > 0) {
+        std::memcpy(b.start_image_at(i), all.start_image_at(src), b.image_bytes());
+        std::memcpy(b.goal_image_at(i), all.goal_image_at(src), b.image_bytes());
+      }
       b.info[size_t(i)] = all.info[size_t(src)];
     }
     *wait_s = seconds_since(t0);
@@ -245,6 +251,14 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
   if (!config.data.fixed_pairs.empty()) {
     GALA_ASSIGN_OR_RETURN(auto set, pairs::read_pair_file(config.data.fixed_pairs));
     if (set.pairs.size == 0) return invalid_argument("pair file holds no pairs", ErrorContext{.path = config.data.fixed_pairs});
+    if (config.model.visual.enabled && set.pairs.image_size != config.data.sampler.image_size) {
+      return invalid_argument(
+          set.pairs.image_size == 0
+              ? "the visual branch needs a pair file with images (gala-pairs --camera)"
+              : "pair file images are " + std::to_string(set.pairs.image_size) + " pixels, data.image_size is " +
+                    std::to_string(config.data.sampler.image_size),
+          ErrorContext{.path = config.data.fixed_pairs, .field = "/data/image_size"});
+    }
     m.num_points = set.pairs.num_points;
     m.manifest_hash = set.description.value("dataset_manifest_hash", "");
     m.fixed = std::move(set);

@@ -129,8 +129,9 @@ TEST(SamplerImagesTest, PairsCarryTheFramesOfTheirEnds) {
   EXPECT_EQ(stream.image_size, 8);
   for (int i = 0; i < 4; ++i) {
     const auto& sp = stream.info[size_t(i)].spec;
-    if (stream.info[size_t(i)].image_valid)
+    if (stream.info[size_t(i)].image_valid) {
       EXPECT_TRUE(uniform(stream.start_image_at(i), n, 10 * (sp.reversed ? sp.goal_frame : sp.start_frame)));
+    }
   }
 }
 

@@ -226,6 +226,40 @@ TEST(TrainerTest, VisualBranchOverfitsTheImageChange) {
   RecordProperty("last_image_rec", std::to_string(last));
 }
 
+TEST(TrainerTest, VisualBranchTrainsOnAPairFileWithImages) {
+  const json base = testing::tiny_visual_config((testing::temp_dir() / "visual-fixed").string());
+  const auto ds = value_or_throw(shard::Dataset::open(base["data"]["dataset"].get<std::string>()));
+  pairs::SamplerOptions so;
+  so.num_points = 64;
+  so.camera = "synthetic_cam";
+  so.image_size = 32;
+  const auto sampler = value_or_throw(pairs::PairSampler::create(ds, so));
+  const std::string path = (testing::temp_dir() / "visual-fixed.gpairs").string();
+  ASSERT_TRUE(pairs::write_pair_file(path, value_or_throw(pairs::sample_pair_set(sampler, 0, 16))).is_ok());
+  json doc = base;
+  doc["data"].erase("dataset");
+  doc["data"].erase("camera");
+  doc["data"]["fixed_pairs"] = path;
+  auto t = make(doc);
+  const StepStats s = value_or_throw(t->step());
+  EXPECT_GT(s.image_rec_forward, 0.0);
+  EXPECT_GT(s.rec_forward, 0.0);
+  // the images must match the model's size; a file without images is refused
+  doc["data"]["image_size"] = 16;
+  auto wrong = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
+  ASSERT_FALSE(wrong.is_ok());
+  EXPECT_EQ(wrong.status().where().field, "/data/image_size");
+  so.camera.clear();
+  const std::string plain = (testing::temp_dir() / "visual-fixed-plain.gpairs").string();
+  ASSERT_TRUE(pairs::write_pair_file(plain, value_or_throw(pairs::sample_pair_set(
+                                                value_or_throw(pairs::PairSampler::create(ds, so)), 0, 4))).is_ok());
+  doc["data"]["image_size"] = 32;
+  doc["data"]["fixed_pairs"] = plain;
+  auto none = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
+  ASSERT_FALSE(none.is_ok());
+  EXPECT_NE(none.status().message().find("gala-pairs --camera"), std::string::npos);
+}
+
 TEST(TrainerTest, ImageOnlyAblationHasNoGeometricBranch) {
   json doc = testing::tiny_visual_config((testing::temp_dir() / "image-only").string());
   doc["model"]["point_clouds"] = false;
