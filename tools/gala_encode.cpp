@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", o.output, "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc); visual codes go to <path minus .glc>.visual.glc");
   app.add_option("--batch", o.batch_size, "pairs per forward pass")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--threads", o.threads, "torch threads")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--camera", o.camera, "camera stream for the visual branch (default: the training configuration's)");
   app.add_flag("-q,--quiet", o.quiet, "no progress");
   return gala::tools::run_tool(app, argc, argv, [&] {
     gala::train::tune_allocator_for_training();

@@ -48,7 +48,15 @@ Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, c
   so.interval = {pairs::IntervalUnit::kFrames, double(o.horizon), double(o.horizon)};
   so.num_points = encoder->num_points();
   so.pairs_per_epoch = 0;
-  if (!encoder->has_visual()) so.camera.clear();
+  if (encoder->has_visual()) {
+    if (!o.camera.empty()) so.camera = o.camera;
+    if (so.camera.empty())
+      return invalid_argument("the model's visual branch was trained from a pair file: name the camera stream (--camera)",
+                              ErrorContext{.path = checkpoint, .field = "camera"});
+    so.image_size = encoder->image_size();
+  } else {
+    so.camera.clear();
+  }
   auto sampler_r = pairs::PairSampler::create(ds, so);
   if (!sampler_r.is_ok()) return Status(sampler_r.status()).with_path(dataset);
   const pairs::PairSampler& sampler = *sampler_r;

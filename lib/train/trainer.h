@@ -135,6 +135,9 @@ struct EncodeOptions {
   std::string output;      ///< sidecar path; "" = <dataset folder>/latent-codes-h<H>.glc
   int batch_size = 64;
   int threads = 2;
+  /// Camera stream of the visual branch; "" = the one the model was trained with
+  /// (needed when it was trained from a pair file, whose configuration names none).
+  std::string camera;
   bool quiet = false;
 };
 

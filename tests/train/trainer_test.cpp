@@ -244,6 +244,17 @@ TEST(TrainerTest, VisualBranchTrainsOnAPairFileWithImages) {
   const StepStats s = value_or_throw(t->step());
   EXPECT_GT(s.image_rec_forward, 0.0);
   EXPECT_GT(s.rec_forward, 0.0);
+  // encoding a dataset needs the camera named: the configuration has none
+  const std::string ckpt = (testing::temp_dir() / "visual-fixed.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  EncodeOptions eo;
+  eo.output = (testing::temp_dir() / "visual-fixed.glc").string();
+  eo.threads = 1;
+  eo.quiet = true;
+  const std::string dataset = base["data"]["dataset"].get<std::string>();
+  EXPECT_EQ(encode_dataset(ckpt, dataset, eo).status().where().field, "camera");
+  eo.camera = "synthetic_cam";
+  EXPECT_EQ(value_or_throw(encode_dataset(ckpt, dataset, eo)).size(), 2u);
   // the images must match the model's size; a file without images is refused
   doc["data"]["image_size"] = 16;
   auto wrong = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
