@@ -309,6 +309,7 @@ struct EpisodeChecker {
     }
     check_vector("state", e.state_dims(), [&](int f) { return e.state(f); });
     check_vector("action", e.action_dims(), [&](int f) { return e.action(f); });
+    check_camera_poses();
   }
 
   void check_cloud(std::span<const float> pts, int n, double bound, int f, int side) {
@@ -340,11 +341,14 @@ struct EpisodeChecker {
       add("centred", fmt::format("cloud centroid is {:.3f} m from the wrist: not in the wrist frame?", c), f, side, "points");
   }
 
-  void check_pose(std::span<const double> T, int f, int side) {
+  /// A stored pose: finite, rotation block orthonormal with det > 0, last row [0 0 0 1].
+  /// `what` names it in messages ("wrist pose", "camera 'wrist' pose").
+  void check_pose(std::span<const double> T, int f, std::optional<int> side, const std::string& what = "wrist pose",
+                  const std::string& field = "T_ref_wrist") {
     bool finite = true;
     for (double x : T) finite &= std::isfinite(x);
     if (!finite) {
-      add("nan", "wrist pose holds NaN or Inf", f, side, "T_ref_wrist");
+      add("nan", what + " holds NaN or Inf", f, side, field);
       return;
     }
     double worst = 0;
@@ -356,10 +360,20 @@ struct EpisodeChecker {
       }
     double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) + T[2] * (T[4] * T[9] - T[5] * T[8]);
     if (worst > o.rotation_tolerance || det < 0)
-      add("pose", fmt::format("wrist pose is not a rigid transform (|RᵀR − I| = {:.2g}, det {:.3f})", worst, det), f, side,
-          "T_ref_wrist");
-    if (T[12] != 0 || T[13] != 0 || T[14] != 0 || T[15] != 1)
-      add("pose", "wrist pose's last row is not [0 0 0 1]", f, side, "T_ref_wrist");
+      add("pose", fmt::format("{} is not a rigid transform (|RᵀR − I| = {:.2g}, det {:.3f})", what, worst, det), f, side,
+          field);
+    if (T[12] != 0 || T[13] != 0 || T[14] != 0 || T[15] != 1) add("pose", what + "'s last row is not [0 0 0 1]", f, side, field);
+  }
+
+  /// Optional per-frame camera poses (camera_poses/<camera>; the reader has checked
+  /// their dtype and shape).
+  void check_camera_poses() {
+    for (const auto& c : e.header().at("cameras")) {
+      const std::string cam = c.at("name");
+      if (!e.has_camera_poses(cam)) continue;
+      const std::string what = "camera '" + cam + "' pose", field = "camera_poses/" + cam;
+      for (int f = 0; f < e.num_frames(); ++f) check_pose(e.camera_pose(cam, f), f, {}, what, field);
+    }
   }
 
   template <typename Row>

@@ -25,6 +25,7 @@ constexpr const char* kJoints = "observation/robot_state/joint_positions";
 constexpr const char* kJointsSingular = "observation/robot_state/joint_position";
 constexpr const char* kSeconds = "observation/timestamp/robot_state/robot_timestamp_seconds";
 constexpr const char* kNanos = "observation/timestamp/robot_state/robot_timestamp_nanos";
+constexpr const char* kExtrinsics = "observation/camera_extrinsics/";  // + <serial>_left
 
 /// One camera named by the metadata (or found in recordings/MP4).
 struct Camera {
@@ -409,11 +410,43 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
         }
       }
       s.jpeg = std::move(v->jpeg);
+      // camera pose per step from the left lens's extrinsics (the stored <serial>.mp4,
+      // not *-stereo.mp4, is taken to be the left view: UNCONFIRMED); x, y, z (m) +
+      // extrinsic-xyz Euler (rad) like cartesian_position, used as T_base_camera of an
+      // OpenCV-axis camera without conversion (axis convention UNCONFIRMED)
+      const std::string extr = kExtrinsics + cam.serial + "_left";
+      std::string pose_note = "unknown (no " + extr + ")";
+      if (h5.has_dataset(extr)) {
+        GALA_ASSIGN_OR_RETURN(H5Array x, h5.read(extr));
+        if (Status st = check_rows(x, extr); !st) return fail(st);
+        if (x.shape.size() != 2 || x.shape[1] != 6)
+          return fail(invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, 6)", extr, shape_string(x.shape)),
+                                       {.field = extr}));
+        s.T_ref_camera.resize(size_t(T) * 16);
+        for (int64_t f = 0; f < T; ++f) {
+          const double* c = x.values.data() + size_t(f) * 6;
+          for (int k = 0; k < 6; ++k)
+            if (!std::isfinite(c[k]))
+              return fail(invalid_argument(fmt::format("camera extrinsic [{}] is not finite ({})", k, c[k]),
+                                           {.frame = f, .field = extr}));
+          Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
+          T_base_camera.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
+          T_base_camera.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
+          const Eigen::Matrix4d M = T_base_camera.matrix();
+          double* pose = s.pose_at(int(f));
+          for (int r = 0; r < 4; ++r)
+            for (int k = 0; k < 4; ++k) pose[r * 4 + k] = M(r, k);
+        }
+        pose_note = extr;
+      } else {
+        log::warn("{}, episode {}: no {}: camera '{}' has no poses", path, id, extr, cam.name);
+      }
       cam_attrs[cam.name] = {{"serial", cam.serial},
                              {"video", video.lexically_relative(paths.folder).string()},
                              {"source_width", v->source_width},
                              {"source_height", v->source_height},
-                             {"intrinsics", s.intrinsics.fx > 0 ? "given" : "unknown (zeros)"}};
+                             {"intrinsics", s.intrinsics.fx > 0 ? "given" : "unknown (zeros)"},
+                             {"pose", pose_note}};
       ep.cameras.push_back(std::move(s));
     }
   }

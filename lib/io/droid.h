@@ -59,9 +59,14 @@ Result<DroidEpisodePaths> find_droid_episode(const std::filesystem::path& input)
 ///   6-vectors named <name>.x/.y/.z/.roll/.pitch/.yaw, others <name>.<i>, scalars <name>);
 ///   timestamps from observation/timestamp/robot_state/robot_timestamp_{seconds,nanos},
 ///   relative to the first step (absent: step / fps).
+/// With options.images, each stored camera stream (serial S) gets T_ref_camera =
+///   T_base_camera from observation/camera_extrinsics/S_left (x, y, z in m; roll, pitch,
+///   yaw extrinsic xyz in rad, as cartesian_position; the stored MP4 is the left view);
+///   the dataset absent: no poses, noted in attributes.cameras.<name>.pose (warning).
 /// Episode id = metadata uuid (else the folder name); language = metadata current_task
 /// (else the h5 attribute). Errors name the path, episode, frame and dataset: missing
-/// datasets, wrong shapes, NaN or Inf, limits (kReject), timestamps that do not increase.
+/// datasets, wrong shapes, NaN or Inf (a camera extrinsic too), limits (kReject),
+/// timestamps that do not increase.
 Result<shard::Episode> read_droid_episode(const std::filesystem::path& input, const DroidOptions& options);
 
 }  // namespace gala::io

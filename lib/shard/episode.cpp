@@ -1,6 +1,8 @@
 // Episode allocation and shape checks.
 #include "shard/episode.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace gala::shard {
@@ -46,6 +48,16 @@ Status Episode::check_shapes() const {
   for (const auto& cam : cameras) {
     if (cam.name.empty()) return bad("cameras", "camera stream without a name");
     if (cam.jpeg.size() != t) return bad("cameras/" + cam.name, fmt::format("has {} images for {} frames", cam.jpeg.size(), t));
+    if (cam.has_poses()) {
+      const std::string field = "camera_poses/" + cam.name;
+      if (cam.T_ref_camera.size() != t * 16)
+        return bad(field, fmt::format("has {} values, expected {} for {} frames (or none)", cam.T_ref_camera.size(), t * 16, t));
+      for (size_t f = 0; f < t; ++f)
+        for (size_t k = 0; k < 16; ++k)
+          if (!std::isfinite(cam.T_ref_camera[f * 16 + k]))
+            return invalid_argument(fmt::format("camera '{}' pose is not finite ({})", cam.name, cam.T_ref_camera[f * 16 + k]),
+                                    ErrorContext{.episode = id, .frame = int64_t(f), .field = field});
+    }
   }
   return Status::ok();
 }

@@ -22,13 +22,23 @@ struct CameraIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
 };
 
-/// One camera stream of an episode: one JPEG per frame (empty string = no image).
+/// One camera stream of an episode: one JPEG per frame (empty string = no image) and,
+/// optionally, the camera's pose per frame.
 struct CameraStream {
   std::string name;     ///< e.g. "exterior_1_left", "ego"
   int width = 0;        ///< stored image size, pixels
   int height = 0;
   CameraIntrinsics intrinsics;  ///< for the stored (resized) image
   std::vector<std::string> jpeg;  ///< per frame, JPEG bytes
+  /// Per frame, T_ref_camera: the camera's pose in the episode's `pose_frame`, T×16
+  /// row-major 4×4, metres (p_ref = T_ref_camera · p_camera; camera axes OpenCV: +x
+  /// right, +y down, +z forward). Empty = unknown: the shard gets no
+  /// `camera_poses/<name>` array.
+  std::vector<double> T_ref_camera;
+
+  bool has_poses() const { return !T_ref_camera.empty(); }
+  double* pose_at(int frame) { return T_ref_camera.data() + size_t(frame) * 16; }
+  const double* pose_at(int frame) const { return T_ref_camera.data() + size_t(frame) * 16; }
 };
 
 /// A whole episode. Array layouts (row-major, T frames, N points):
@@ -75,7 +85,8 @@ struct Episode {
   bool is_valid(int frame, int side) const { return valid[size_t(frame) * kNumSides + side] != 0; }
 
   /// Checks that the metadata is present and every array has the size its layout
-  /// requires; the error names the episode and field.
+  /// requires (camera poses: T×16 or empty, and finite); the error names the episode
+  /// and field (and the frame of a non-finite camera pose).
   Status check_shapes() const;
 };
 

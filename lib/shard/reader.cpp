@@ -33,6 +33,12 @@ std::span<const uint8_t> EpisodeView::part_ids(int frame, int side) const {
 std::span<const double> EpisodeView::pose(int frame, int side) const {
   return typed<double>("T_ref_wrist").subspan((size_t(frame) * kNumSides + side) * 16, 16);
 }
+std::span<const double> EpisodeView::camera_pose(std::string_view camera, int frame) const {
+  if (frame < 0 || frame >= num_frames_) return {};
+  auto all = typed<double>("camera_poses/" + std::string(camera));
+  if (all.size() != size_t(num_frames_) * 16) return {};
+  return all.subspan(size_t(frame) * 16, 16);
+}
 std::span<const float> EpisodeView::state(int frame) const {
   return typed<float>("state").subspan(size_t(frame) * state_dims_, size_t(state_dims_));
 }
@@ -94,6 +100,8 @@ Result<Episode> EpisodeView::to_episode() const {
       GALA_ASSIGN_OR_RETURN(std::string_view jpg, image(cam.name, f));
       cam.jpeg.emplace_back(jpg);
     }
+    auto poses = typed<double>("camera_poses/" + cam.name);
+    cam.T_ref_camera.assign(poses.begin(), poses.end());
     e.cameras.push_back(std::move(cam));
   }
   return e;
@@ -299,6 +307,18 @@ Result<EpisodeView> ShardReader::episode(int i) const {
     for (size_t k = 1; k < o.size(); ++k)
       if (o[k] < o[k - 1]) return data_loss("image offsets decrease", w);
     if (o.front() != 0 || o.back() != uint64_t(blob->count())) return data_loss("image offsets do not span the image bytes", w);
+  }
+  // optional camera poses: only for listed cameras, f64 [T, 4, 4]
+  for (const auto& a : v.arrays_) {
+    const std::string prefix = "camera_poses/";
+    if (a.name.rfind(prefix, 0) != 0) continue;
+    const std::string cam = a.name.substr(prefix.size());
+    ErrorContext w = where;
+    w.field = a.name;
+    const auto& cams = h.at("cameras");
+    if (std::none_of(cams.begin(), cams.end(), [&](const nlohmann::json& c) { return c.at("name") == cam; }))
+      return data_loss("camera pose array of camera " + cam + ", which the header does not list", w);
+    GALA_RETURN_IF_ERROR(expect_shape(a, {DType::kF64}, {t, 4, 4}, w));
   }
   if (find("points")->dtype == DType::kF16) {  // decode once to float32
     v.points_half_ = true;

@@ -60,6 +60,13 @@ class EpisodeView {
   std::span<const float> action(int frame) const;
   /// JPEG bytes of `camera` at `frame` (empty when that frame has no image).
   Result<std::string_view> image(std::string_view camera, int frame) const;
+  /// Row-major 4×4 T_ref_camera of `camera` at `frame`: the camera's pose in the
+  /// episode's pose_frame (metres; camera axes OpenCV: +x right, +y down, +z forward).
+  /// Empty when the stream has no `camera_poses/<camera>` array, the camera is unknown
+  /// or the frame is out of range.
+  std::span<const double> camera_pose(std::string_view camera, int frame) const;
+  /// Whether `camera` has per-frame poses.
+  bool has_camera_poses(std::string_view camera) const { return !raw("camera_poses/" + std::string(camera)).empty(); }
   /// Raw decoded bytes of any declared array.
   std::span<const unsigned char> raw(std::string_view name) const;
 

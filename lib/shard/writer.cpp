@@ -33,6 +33,7 @@ uint64_t estimated_episode_bytes(const Episode& e, const WriteOptions& o) {
   for (const auto& c : e.cameras) {
     bytes += (t + 1) * 8 + 128;
     for (const auto& j : c.jpeg) bytes += j.size();
+    if (c.has_poses()) bytes += t * 128 + 64;
   }
   return bytes;
 }
@@ -128,6 +129,11 @@ Status ShardWriter::add(const Episode& e) {
     arrays.push_back({"images/" + e.cameras[c].name, DType::kU8, {int64_t(image_blobs[c].size())},
                       image_blobs[c].data(), image_blobs[c].size()});
   }
+  // optional per-frame camera poses, after every image array; a stream without poses
+  // writes nothing here, so its bytes are those of a shard from before this array existed
+  for (const auto& c : e.cameras)
+    if (c.has_poses())
+      arrays.push_back({"camera_poses/" + c.name, DType::kF64, {t, 4, 4}, c.T_ref_camera.data(), c.T_ref_camera.size() * 8});
 
   Xxh64Stream fingerprint(0);
   nlohmann::json array_table = nlohmann::json::array();

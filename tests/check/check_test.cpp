@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <functional>
 
 #include "core/file.h"
+#include "core/hash.h"
+#include "shard/format.h"
 #include "shard/synthetic.h"
 #include "shard/writer.h"
 
@@ -202,6 +206,154 @@ TEST_F(CheckTest, JsonReportCarriesLocations) {
   EXPECT_EQ(j["findings"][0]["check"], "timestamps");
   EXPECT_EQ(j["findings"][0]["frame"], 3);
   EXPECT_EQ(j["findings"][0]["episode"], "h0");
+}
+
+// ---- camera poses ---------------------------------------------------------------------
+
+/// Rewrites the single-episode, uncompressed shard at `path` after `edit` changed its
+/// episode header and/or its bytes (an array payload in place): block checksums, content
+/// fingerprint, index and trailer are recomputed, so only the edited meaning is damaged.
+void rewrite_shard(const std::string& path, const std::function<void(nlohmann::json&, std::string&)>& edit) {
+  std::string bytes = *read_file(path);
+  auto r = shard::ShardReader::open(path);
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  ASSERT_EQ(r->num_episodes(), 1);
+  shard::IndexEntry entry = r->entry(0);
+  nlohmann::json header;
+  {
+    shard::BlockHeader bh;
+    std::vector<unsigned char> storage;
+    auto payload = r->read_block(entry.header_offset, &bh, &storage);
+    ASSERT_TRUE(payload.is_ok());
+    header = nlohmann::json::parse(payload->begin(), payload->end());
+  }
+  edit(header, bytes);
+  auto decode = [&](uint64_t offset) {
+    shard::BlockHeader bh;
+    std::vector<shard::FormatIssue> issues;
+    EXPECT_TRUE(shard::decode_block_header(reinterpret_cast<const unsigned char*>(bytes.data()) + offset, 64, offset, &bh,
+                                           &issues));
+    return bh;
+  };
+  Xxh64Stream fingerprint(0);
+  for (const auto& a : header.at("arrays")) {
+    const uint64_t off = a.at("offset");
+    shard::BlockHeader bh = decode(off);
+    const std::string payload = bytes.substr(off + 64, bh.stored_size);
+    bh.payload_xxh64 = xxh64(payload.data(), payload.size());
+    bytes.replace(off, 64, shard::encode_block_header(bh));
+    fingerprint.update(payload.data(), payload.size());
+  }
+  entry.fingerprint = fingerprint.digest();
+  header["fingerprint"] = hex64(entry.fingerprint);
+  const std::string text = header.dump();
+  auto block = [](shard::BlockKind kind, const std::string& payload, uint32_t episode) {
+    shard::BlockHeader bh;
+    bh.kind = kind;
+    bh.stored_size = bh.raw_size = payload.size();
+    bh.payload_xxh64 = xxh64(payload.data(), payload.size());
+    bh.episode = episode;
+    return shard::encode_block_header(bh) + payload + std::string(shard::align_up(payload.size()) - payload.size(), '\0');
+  };
+  std::string out = bytes.substr(0, entry.header_offset) + block(shard::BlockKind::kEpisodeHeader, text, 0);
+  entry.end_offset = out.size();
+  shard::Trailer trailer;
+  trailer.index_offset = out.size();
+  out += block(shard::BlockKind::kIndex, shard::encode_index({entry}), shard::kNoEpisode);
+  trailer.file_size = out.size() + shard::kTrailerSize;
+  trailer.episode_count = 1;
+  trailer.total_frames = entry.num_frames;
+  out += shard::encode_trailer(trailer);
+  ASSERT_TRUE(write_file_atomic(path, out).is_ok());
+}
+
+/// A gripper episode with 64-point clouds whose camera "synthetic_cam" has rigid poses.
+Episode posed_camera_episode() {
+  Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 6, .num_points = 64, .with_images = true});
+  EXPECT_EQ(e.cameras.size(), 1u);
+  auto& cam = e.cameras[0];
+  cam.T_ref_camera.assign(size_t(e.num_frames()) * 16, 0.0);
+  for (int f = 0; f < e.num_frames(); ++f) {
+    const double a = 0.2 * f, c = std::cos(a), s = std::sin(a);
+    const double T[16] = {c, 0, s, 0.5, 0, 1, 0, -0.2 + 0.01 * f, -s, 0, c, 0.8, 0, 0, 0, 1};
+    std::copy(T, T + 16, cam.pose_at(f));
+  }
+  return e;
+}
+
+TEST_F(CheckTest, CleanCameraPosesHaveNoFindings) {
+  CheckOptions o;
+  o.expected_points = 64;
+  const auto r = check_path(write({posed_camera_episode()}), o);
+  EXPECT_TRUE(r.findings.empty()) << r.to_text();
+}
+
+TEST_F(CheckTest, CameraPoseThatIsNotARotationNamesCameraAndFrame) {
+  Episode e = posed_camera_episode();
+  e.cameras[0].pose_at(2)[0] *= 1.01;  // a stretched rotation block
+  e.cameras[0].pose_at(4)[12] = 0.5;   // last row not [0 0 0 1]
+  CheckOptions o;
+  o.expected_points = 64;
+  const auto r = check_path(write({e}), o);
+  const auto pose = with_check(r, "pose");
+  ASSERT_EQ(pose.size(), 2u) << r.to_text();
+  EXPECT_EQ(pose[0].frame, 2);
+  EXPECT_FALSE(pose[0].side.has_value());
+  EXPECT_EQ(pose[0].field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(pose[0].message.rfind("camera 'synthetic_cam' pose is not a rigid transform (|RᵀR − I| = ", 0), 0u) << pose[0].message;
+  EXPECT_EQ(pose[1].frame, 4);
+  EXPECT_EQ(pose[1].message, "camera 'synthetic_cam' pose's last row is not [0 0 0 1]");
+  EXPECT_EQ(r.errors(), 2) << r.to_text();
+  // within the tolerance (1e-4) is still a rotation
+  Episode ok = posed_camera_episode();
+  ok.cameras[0].pose_at(2)[0] *= 1 + 2e-5;
+  EXPECT_TRUE(with_check(check_path(write({ok}, "ok"), o), "pose").empty());
+}
+
+TEST_F(CheckTest, NonFiniteCameraPoseNamesCameraAndFrame) {
+  // the writer refuses non-finite poses, so the NaN is planted in the stored payload
+  const std::string d = write({posed_camera_episode()});
+  const std::string shard_path = d + "/shard-00000.gshard";
+  rewrite_shard(shard_path, [](nlohmann::json& h, std::string& bytes) {
+    for (const auto& a : h.at("arrays"))
+      if (a.at("name") == "camera_poses/synthetic_cam") {
+        const double nan = std::nan("");
+        std::memcpy(&bytes[size_t(a.at("offset").get<uint64_t>()) + 64 + (3 * 16 + 7) * 8], &nan, 8);  // frame 3, t_y
+      }
+  });
+  CheckOptions o;
+  o.expected_points = 64;
+  const auto r = check_shards({shard_path}, nullptr, "", o);
+  ASSERT_EQ(r.errors(), 1) << r.to_text();
+  const auto nan = with_check(r, "nan");
+  ASSERT_EQ(nan.size(), 1u) << r.to_text();
+  EXPECT_EQ(nan[0].frame, 3);
+  EXPECT_EQ(nan[0].field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(nan[0].message, "camera 'synthetic_cam' pose holds NaN or Inf");
+}
+
+TEST_F(CheckTest, CameraPoseArrayOfTheWrongShapeOrCamera) {
+  CheckOptions o;
+  o.expected_points = 64;
+  auto episode_finding = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& name) {
+    const std::string shard_path = write({posed_camera_episode()}, name) + "/shard-00000.gshard";
+    rewrite_shard(shard_path, [&](nlohmann::json& h, std::string&) {
+      for (auto& a : h["arrays"])
+        if (a.at("name") == "camera_poses/synthetic_cam") edit(a);
+    });
+    const auto r = check_shards({shard_path}, nullptr, "", o);
+    const auto f = with_check(r, "episode");
+    EXPECT_EQ(r.errors(), 1) << r.to_text();
+    return f.empty() ? Finding{} : f[0];
+  };
+  Finding f = episode_finding([](nlohmann::json& a) { a["shape"] = {6, 16}; }, "shape");
+  EXPECT_EQ(f.field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(f.message, "array camera_poses/synthetic_cam has shape [6,16], expected [6,4,4]");
+  f = episode_finding([](nlohmann::json& a) { a["dtype"] = "u64"; }, "dtype");
+  EXPECT_EQ(f.message, "array camera_poses/synthetic_cam has dtype u64");
+  f = episode_finding([](nlohmann::json& a) { a["name"] = "camera_poses/ghost"; }, "ghost");
+  EXPECT_EQ(f.field, "camera_poses/ghost");
+  EXPECT_EQ(f.message, "camera pose array of camera ghost, which the header does not list");
 }
 
 }  // namespace

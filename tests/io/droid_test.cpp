@@ -57,7 +57,20 @@ std::array<double, 6> cartesian_at(int f) {
   return {0.45 + 0.01 * f, -0.1 + 0.005 * f, 0.30 - 0.004 * f, M_PI - 0.02 * f, 0.1 * std::sin(0.3 * f), -0.5 + 0.03 * f};
 }
 
-/// A DROID trajectory.h5 layout: the arm moves, the gripper closes from 0 to 1.
+constexpr const char* kWristSerial = "13062452";
+constexpr const char* kExt1Serial = "24400334";
+
+/// observation/camera_extrinsics/<serial>_left at step f: x, y, z (m), roll, pitch, yaw
+/// (rad). The wrist camera moves with the arm; exterior_1 stands still at (0.3, −0.5,
+/// 0.4) looking along the base's +x with image right = base −y and image down = base −z:
+/// R = Rz(−π/2) · Rx(−π/2) = [[0, 0, 1], [−1, 0, 0], [0, −1, 0]].
+std::array<double, 6> extrinsic_at(const std::string& serial, int f) {
+  if (serial == kWristSerial) return {0.5 + 0.01 * f, -0.08 + 0.005 * f, 0.35 - 0.004 * f, -2.9 + 0.02 * f, 0.1, -0.4 + 0.03 * f};
+  return {0.3, -0.5, 0.4, -M_PI / 2, 0.0, -M_PI / 2};
+}
+
+/// A DROID trajectory.h5 layout: the arm moves, the gripper closes from 0 to 1; both
+/// cameras have left and right extrinsics (the right lens 6 cm off, never used).
 Layout droid_layout(int T) {
   Layout L;
   Data cp{{hsize_t(T), 6}, {}}, gp{{hsize_t(T)}, {}}, jp{{hsize_t(T), 7}, {}};
@@ -83,6 +96,18 @@ Layout droid_layout(int T) {
   L["action/joint_velocity"] = ajv;
   L["observation/timestamp/robot_state/robot_timestamp_seconds"] = sec;
   L["observation/timestamp/robot_state/robot_timestamp_nanos"] = ns;
+  for (const std::string serial : {kWristSerial, kExt1Serial}) {
+    Data left{{hsize_t(T), 6}, {}}, right{{hsize_t(T), 6}, {}};
+    for (int f = 0; f < T; ++f) {
+      const auto x = extrinsic_at(serial, f);
+      for (int k = 0; k < 6; ++k) {
+        left.v.push_back(x[size_t(k)]);
+        right.v.push_back(x[size_t(k)] + (k == 1 ? 0.06 : 0.0));
+      }
+    }
+    L["observation/camera_extrinsics/" + serial + "_left"] = left;
+    L["observation/camera_extrinsics/" + serial + "_right"] = right;
+  }
   return L;
 }
 
@@ -344,6 +369,97 @@ TEST_F(DroidTest, ImagesDecodeToTheRequestedSize) {
   EXPECT_EQ(bad.status().message(), "camera 'ext9' is not in the episode's metadata or recordings/MP4");
 }
 
+TEST_F(DroidTest, CameraPosesAreTheLeftExtrinsicsInTheBaseFrame) {
+  DroidOptions o = options();
+  o.images = true;
+  o.video.width = 32;
+  auto e = read_droid_episode(dir_ / "ep", o);
+  ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+  ASSERT_EQ(e->cameras.size(), 2u);
+  const shard::CameraStream& ext = e->cameras[0];
+  const shard::CameraStream& wrist = e->cameras[1];
+  ASSERT_EQ(ext.name, "exterior_1");
+  ASSERT_EQ(wrist.name, "wrist");
+  ASSERT_EQ(ext.T_ref_camera.size(), size_t(kT) * 16);
+  ASSERT_EQ(wrist.T_ref_camera.size(), size_t(kT) * 16);
+  EXPECT_EQ(e->pose_frame, "world");  // the same base frame as T_ref_wrist
+  EXPECT_EQ(e->attributes["cameras"]["wrist"]["pose"], "observation/camera_extrinsics/13062452_left");
+  // exterior_1, worked by hand from (0.3, −0.5, 0.4, −π/2, 0, −π/2)
+  const Eigen::Matrix4d T_base_ext = (Eigen::Matrix4d() << 0, 0, 1, 0.3,  //
+                                      -1, 0, 0, -0.5,                      //
+                                      0, -1, 0, 0.4,                       //
+                                      0, 0, 0, 1)
+                                         .finished();
+  using RowMajor4d = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+  for (int f = 0; f < kT; ++f) {
+    const Eigen::Map<const RowMajor4d> got(ext.pose_at(f));
+    EXPECT_LT((got - T_base_ext).norm(), 1e-12) << "frame " << f;
+  }
+  // a point 1 m ahead of the camera, 0.1 m right and 0.2 m down in the image (OpenCV
+  // camera axes) lies 1 m along base +x from the camera, 0.1 m toward −y, 0.2 m lower
+  const Eigen::Map<const RowMajor4d> T_base_camera(ext.pose_at(5));
+  const Eigen::Vector4d p_base = T_base_camera * Eigen::Vector4d(0.1, 0.2, 1.0, 1.0);
+  EXPECT_LT((p_base.head<3>() - Eigen::Vector3d(1.3, -0.6, 0.2)).norm(), 1e-12) << p_base.transpose();
+  // the wrist camera moves: each step is its own extrinsic, R = Rz(yaw) · Ry(pitch) · Rx(roll)
+  for (int f = 0; f < kT; ++f) {
+    const auto c = extrinsic_at(kWristSerial, f);
+    Eigen::Matrix4d want = Eigen::Matrix4d::Identity();
+    want.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(c[5], Eigen::Vector3d::UnitZ()) *
+                                  Eigen::AngleAxisd(c[4], Eigen::Vector3d::UnitY()) *
+                                  Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
+                                     .toRotationMatrix();
+    want.block<3, 1>(0, 3) = Eigen::Vector3d(c[0], c[1], c[2]);
+    const Eigen::Map<const RowMajor4d> got(wrist.pose_at(f));
+    EXPECT_LT((got - want).norm(), 1e-12) << "frame " << f;
+  }
+  EXPECT_TRUE(e->check_shapes().is_ok());
+  // without --images nothing is read
+  auto plain = read_droid_episode(dir_ / "ep", options());
+  ASSERT_TRUE(plain.is_ok());
+  EXPECT_TRUE(plain->cameras.empty());
+}
+
+TEST(DroidCameraPoseTest, MissingExtrinsicsLeavePosesUnknown) {
+  const fs::path d = temp_dir("noextr");
+  Layout L = droid_layout(5);
+  L.erase("observation/camera_extrinsics/13062452_left");  // the wrist's right lens stays: not used
+  write_episode(d / "ep", "noextr", 5, &L);
+  DroidOptions o = options();
+  o.images = true;
+  auto e = read_droid_episode(d / "ep", o);
+  ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+  ASSERT_EQ(e->cameras.size(), 2u);
+  EXPECT_EQ(e->cameras[0].T_ref_camera.size(), 80u);  // exterior_1 still has its poses
+  EXPECT_TRUE(e->cameras[1].T_ref_camera.empty());
+  EXPECT_EQ(e->attributes["cameras"]["wrist"]["pose"], "unknown (no observation/camera_extrinsics/13062452_left)");
+  EXPECT_EQ(e->attributes["cameras"]["exterior_1"]["pose"], "observation/camera_extrinsics/24400334_left");
+  fs::remove_all(d);
+}
+
+TEST(DroidCameraPoseTest, NonFiniteOrMisshapenExtrinsicFailsTheEpisode) {
+  const fs::path d = temp_dir("badextr");
+  DroidOptions o = options();
+  o.images = true;
+  Layout L = droid_layout(5);
+  L["observation/camera_extrinsics/13062452_left"].v[2 * 6 + 3] = NAN;
+  write_episode(d / "ep", "badextr", 5, &L);
+  auto e = read_droid_episode(d / "ep", o);
+  ASSERT_FALSE(e.is_ok());
+  const std::string h5 = (d / "ep" / "trajectory.h5").string();
+  EXPECT_EQ(e.status().to_string(), "camera extrinsic [3] is not finite (nan), " + h5 +
+                                        ", episode badextr, frame 2, field observation/camera_extrinsics/13062452_left");
+  L = droid_layout(5);
+  auto& x = L["observation/camera_extrinsics/24400334_left"];
+  x.shape = {5, 3};
+  x.v.resize(15);
+  write_episode(d / "ep", "badextr", 5, &L);
+  e = read_droid_episode(d / "ep", o);
+  ASSERT_FALSE(e.is_ok());
+  EXPECT_EQ(e.status().to_string(), "dataset 'observation/camera_extrinsics/24400334_left' has shape (5, 3), expected (T, 6), " +
+                                        h5 + ", episode badextr, field observation/camera_extrinsics/24400334_left");
+  fs::remove_all(d);
+}
+
 TEST(DroidVideoTest, ShortVideoLeavesTheLastStepsWithoutImages) {
   const fs::path d = temp_dir("short");
   write_episode(d / "ep", "short", 6, nullptr, 4);
@@ -532,6 +648,19 @@ TEST(DroidToolTest, PartsAreByteIdenticalToOneJobAndCheckClean) {
   auto img = ep->image("wrist", 2);
   ASSERT_TRUE(img.is_ok());
   EXPECT_FALSE(img->empty());
+  // camera poses went through the shard: the stored extrinsic of step 2, bit for bit
+  auto direct = read_droid_episode(d / "raw" / "ep3", [] {
+    DroidOptions o = options();
+    o.images = true;
+    o.video.width = 32;
+    return o;
+  }());
+  ASSERT_TRUE(direct.is_ok()) << direct.status().to_string();
+  ASSERT_TRUE(ep->has_camera_poses("wrist"));
+  ASSERT_TRUE(ep->has_camera_poses("exterior_1"));
+  const auto pose = ep->camera_pose("wrist", 2);
+  ASSERT_EQ(pose.size(), 16u);
+  EXPECT_TRUE(std::equal(pose.begin(), pose.end(), direct->cameras[1].pose_at(2)));
 
   // a bad episode is named and skipped; the run exits 1
   std::ofstream(d / "raw" / "ep2" / "trajectory.h5") << "broken";

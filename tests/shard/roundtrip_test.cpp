@@ -2,10 +2,12 @@
 // same bytes; views point into the mapped file; shards roll at the size cap.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
 #include "core/file.h"
+#include "core/hash.h"
 #include "shard/reader.h"
 #include "shard/synthetic.h"
 #include "shard/writer.h"
@@ -268,6 +270,153 @@ TEST(DatasetOpenTest, FolderWithoutManifestOpensItsShardsInNameOrder) {
   ASSERT_FALSE(empty.is_ok());
   EXPECT_NE(empty.status().message().find("neither manifest.json nor .gshard"), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gala::shard
+
+// ---- optional camera poses (camera_poses/<camera>) --------------------------------------
+
+namespace gala::shard {
+namespace {
+
+/// A tiny episode built here (independent of the synthetic generators, so its bytes are
+/// pinned by the writer alone): 3 frames, 4 points, cameras "wrist" and "ext" with
+/// hand-made JPEG-shaped blobs, no camera poses.
+Episode tiny_camera_episode() {
+  Episode e;
+  e.id = "cam-0";
+  e.dataset = "test";
+  e.embodiment = "tiny";
+  e.embodiment_kind = "gripper";
+  e.source_path = "inline";
+  e.language = "look";
+  e.fps = 15;
+  e.pose_frame = "world";
+  e.num_points = 4;
+  e.part_names = {"pad"};
+  e.state_names = {"g"};
+  e.action_names = {"g"};
+  e.resize(3);
+  for (int f = 0; f < 3; ++f) {
+    e.timestamps_s[size_t(f)] = f / 15.0;
+    e.valid[size_t(f) * 2 + kRight] = 1;
+    for (int k = 0; k < 12; ++k) e.points_at(f, kRight)[k] = 0.01f * float(k - f);
+    double* T = e.pose_at(f, kRight);
+    T[0] = T[5] = T[10] = T[15] = 1;
+    T[3] = 0.1 * f;
+    e.state[size_t(f)] = 0.5f * float(f);
+    e.action[size_t(f)] = 0.5f * float(f + 1);
+  }
+  for (const char* name : {"wrist", "ext"}) {
+    CameraStream c;
+    c.name = name;
+    c.width = 8;
+    c.height = 6;
+    c.intrinsics = {4, 4, 3.5, 2.5};
+    c.jpeg = {std::string("\xff\xd8" "a\xff\xd9", 5), "", std::string("\xff\xd8" "bc\xff\xd9", 6)};
+    e.cameras.push_back(std::move(c));
+  }
+  return e;
+}
+
+/// Camera poses that use every bit of a double: rotations from angles, irrational
+/// translations. Row-major 4×4 per frame.
+std::vector<double> some_poses(int frames) {
+  std::vector<double> out;
+  for (int f = 0; f < frames; ++f) {
+    const double a = 0.3 + 0.7 * f, c = std::cos(a), s = std::sin(a);
+    const double T[16] = {c, -s, 0, 1.0 / 3 + f, s, c, 0, -std::sqrt(2.0), 0, 0, 1, M_PI / 7, 0, 0, 0, 1};
+    out.insert(out.end(), T, T + 16);
+  }
+  return out;
+}
+
+class CameraPoseTest : public RoundTripTest {};
+
+TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
+  Episode e = tiny_camera_episode();
+  e.cameras[0].T_ref_camera = some_poses(3);  // "wrist" has poses, "ext" none
+  ASSERT_TRUE(e.check_shapes().is_ok());
+  for (Codec codec : {Codec::kNone, Codec::kZstd}) {
+    const std::string p = path(codec == Codec::kZstd ? "z.gshard" : "n.gshard");
+    write_shard(p, {e}, {.codec = codec});
+    auto r = ShardReader::open(p);
+    ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+    auto v = r->episode(0);
+    ASSERT_TRUE(v.is_ok()) << v.status().to_string();
+    // one camera_poses array, f64 [T, 4, 4], after the image arrays
+    std::vector<std::string> names;
+    for (const auto& a : v->arrays()) names.push_back(a.name);
+    const std::vector<std::string> want = {"timestamps_s", "valid", "points", "part_ids", "T_ref_wrist", "state", "action",
+                                           "image_offsets/wrist", "images/wrist", "image_offsets/ext", "images/ext",
+                                           "camera_poses/wrist"};
+    EXPECT_EQ(names, want);
+    EXPECT_EQ(v->arrays().back().dtype, DType::kF64);
+    EXPECT_EQ(v->arrays().back().shape, (std::vector<int64_t>{3, 4, 4}));
+    EXPECT_TRUE(v->has_camera_poses("wrist"));
+    EXPECT_FALSE(v->has_camera_poses("ext"));
+    for (int f = 0; f < 3; ++f) {
+      const auto T = v->camera_pose("wrist", f);
+      ASSERT_EQ(T.size(), 16u);
+      EXPECT_EQ(std::memcmp(T.data(), e.cameras[0].pose_at(f), 16 * sizeof(double)), 0) << "frame " << f;
+      EXPECT_TRUE(v->camera_pose("ext", f).empty());
+    }
+    EXPECT_TRUE(v->camera_pose("wrist", 3).empty());
+    EXPECT_TRUE(v->camera_pose("wrist", -1).empty());
+    EXPECT_TRUE(v->camera_pose("nope", 0).empty());
+    auto back = v->to_episode();
+    ASSERT_TRUE(back.is_ok()) << back.status().to_string();
+    expect_same(e, *back);
+    ASSERT_EQ(back->cameras.size(), 2u);
+    ASSERT_EQ(back->cameras[0].T_ref_camera.size(), 48u);
+    EXPECT_EQ(std::memcmp(back->cameras[0].T_ref_camera.data(), e.cameras[0].T_ref_camera.data(), 48 * sizeof(double)), 0);
+    EXPECT_TRUE(back->cameras[1].T_ref_camera.empty());
+    // and the copy writes the same bytes again
+    write_shard(path("again.gshard"), {*back}, {.codec = codec});
+    EXPECT_EQ(*read_file(p), *read_file(path("again.gshard")));
+  }
+}
+
+TEST_F(CameraPoseTest, StreamsWithoutPosesWriteTheBytesTheyAlwaysDid) {
+  // hashes of tiny_camera_episode() as written by the writer before camera poses existed
+  // (commit 5e3112a's lib/shard/writer.cpp): no camera_poses array, not one byte changed
+  const Episode e = tiny_camera_episode();
+  write_shard(path("n.gshard"), {e}, {.codec = Codec::kNone});
+  write_shard(path("z.gshard"), {e}, {.codec = Codec::kZstd});
+  EXPECT_EQ(hex64(xxh64(*read_file(path("n.gshard")))), "6af0617c1e2465dc");
+  EXPECT_EQ(hex64(xxh64(*read_file(path("z.gshard")))), "8d98ebe2d24ce664");
+  auto r = ShardReader::open(path("n.gshard"));
+  ASSERT_TRUE(r.is_ok());
+  auto v = r->episode(0);
+  ASSERT_TRUE(v.is_ok());
+  for (const auto& a : v->arrays()) EXPECT_NE(a.name.rfind("camera_poses/", 0), 0u) << a.name;
+  // adding poses adds exactly one array; taking them away gives the old bytes back
+  Episode with = e;
+  with.cameras[1].T_ref_camera = some_poses(3);
+  write_shard(path("p.gshard"), {with});
+  EXPECT_NE(*read_file(path("p.gshard")), *read_file(path("n.gshard")));
+  with.cameras[1].T_ref_camera.clear();
+  write_shard(path("q.gshard"), {with});
+  EXPECT_EQ(*read_file(path("q.gshard")), *read_file(path("n.gshard")));
+}
+
+TEST_F(CameraPoseTest, ShapesAndFinitenessAreChecked) {
+  Episode e = tiny_camera_episode();
+  e.cameras[1].T_ref_camera = some_poses(2);  // 2 frames of poses for 3 frames
+  Status s = e.check_shapes();
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_EQ(s.to_string(), "has 32 values, expected 48 for 3 frames (or none), episode cam-0, field camera_poses/ext");
+  e.cameras[1].T_ref_camera = some_poses(3);
+  e.cameras[1].pose_at(2)[7] = std::nan("");
+  s = e.check_shapes();
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_EQ(s.to_string(), "camera 'ext' pose is not finite (nan), episode cam-0, frame 2, field camera_poses/ext");
+  auto w = ShardWriter::create(path("b.gshard"));
+  ASSERT_TRUE(w.is_ok());
+  EXPECT_EQ(w->add(e).where().field, "camera_poses/ext");
+  e.cameras[1].T_ref_camera.clear();  // empty = unknown: fine
+  EXPECT_TRUE(e.check_shapes().is_ok());
 }
 
 }  // namespace
