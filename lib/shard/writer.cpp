@@ -22,8 +22,6 @@ struct ArraySpec {
   size_t bytes;
 };
 
-const char* codec_name(Codec c) { return c == Codec::kZstd ? "zstd" : "none"; }
-
 }  // namespace
 
 uint64_t estimated_episode_bytes(const Episode& e, const WriteOptions& o) {

@@ -51,8 +51,11 @@ class DamageTest : public ::testing::TestWithParam<shard::Codec> {
     for (const auto& f : r.findings) {
       if (f.severity != Severity::kError) continue;
       if (f.shard == paths_[damaged]) named = true;
-      for (size_t k = 0; k < paths_.size(); ++k)
-        if (k != damaged) ASSERT_NE(f.shard, paths_[k]) << what << ": undamaged shard reported: " << f.to_string();
+      for (size_t k = 0; k < paths_.size(); ++k) {
+        if (k != damaged) {
+          ASSERT_NE(f.shard, paths_[k]) << what << ": undamaged shard reported: " << f.to_string();
+        }
+      }
     }
     ASSERT_TRUE(named) << what << " not reported:\n" << r.to_text();
   }
