@@ -71,22 +71,24 @@ Eigen::Vector3d translation_of(const double* T) { return {T[3], T[7], T[11]}; }
 
 // a code row: true with codes, false when every value is kNoCode; errors on a mixed or
 // out-of-range row
-Result<bool> check_codes(const LatentSource& src, const int32_t* c, const std::string& episode, int frame) {
+}  // namespace
+
+Result<bool> LatentSource::row_has_codes(const int32_t* c, const std::string& episode, int frame) const {
+  const ErrorContext where{.path = name, .episode = episode, .frame = frame, .field = "codes"};
   int none = 0;
-  for (int k = 0; k < src.codes.codes_per_frame; ++k) {
+  for (int k = 0; k < codes.codes_per_frame; ++k) {
     if (c[k] == pairs::kNoCode) {
       ++none;
-    } else if (c[k] < 0 || c[k] >= src.codes.codebook_size) {
-      return data_loss(fmt::format("code {} is outside [0, {})", c[k], src.codes.codebook_size),
-                       {.path = src.name, .episode = episode, .frame = frame, .field = "codes"});
+    } else if (c[k] < 0 || c[k] >= codes.codebook_size) {
+      return data_loss(fmt::format("code {} of episode '{}' frame {} in {} is outside [0, {})", c[k], episode, frame,
+                                   name, codes.codebook_size),
+                       where);
     }
   }
   if (none == 0) return true;
-  if (none == src.codes.codes_per_frame) return false;
-  return data_loss("row mixes codes and -1", {.path = src.name, .episode = episode, .frame = frame, .field = "codes"});
+  if (none == codes.codes_per_frame) return false;
+  return data_loss(fmt::format("the row of episode '{}' frame {} in {} mixes codes and -1", episode, frame, name), where);
 }
-
-}  // namespace
 
 const char* to_string(ProbeSplit s) {
   switch (s) {
@@ -325,7 +327,7 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
       }
       bool have_codes = true;
       for (size_t k = 0; k < sources.size() && have_codes; ++k) {
-        GALA_ASSIGN_OR_RETURN(have_codes, check_codes(sources[k], sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
+        GALA_ASSIGN_OR_RETURN(have_codes, sources[k].row_has_codes(sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
       }
       if (!have_codes) {
         ++ex.pairs_no_code;

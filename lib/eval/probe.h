@@ -57,6 +57,11 @@ struct LatentSource {
   int feature_dim() const { return codes.codes_per_frame * code_dim; }
   /// Writes the feature of codes `c` (codes_per_frame values in [0, K)) to `out`.
   void feature(const int32_t* c, float* out) const;
+  /// Whether the row `c` of (episode, frame) has codes: true when every value is in
+  /// [0, K), false when all are pairs::kNoCode (no pair there). Errors: data_loss for a
+  /// code outside [0, K) or a row that mixes codes and kNoCode, naming episode, frame
+  /// and file.
+  Result<bool> row_has_codes(const int32_t* c, const std::string& episode, int frame) const;
 };
 
 /// Checks the description's `codebook` (K rows of D finite numbers, K = codebook_size,

@@ -348,17 +348,9 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
     for (size_t k = 0; k < sources.size(); ++k) {
       const LatentSource& s = sources[k];
       const int32_t* c = s.codes.at(index[k].at(a.episode), a.start);
-      int none = 0;
-      for (int q = 0; q < s.codes.codes_per_frame; ++q) {
-        if (c[q] == pairs::kNoCode) {
-          ++none;
-        } else if (c[q] < 0 || c[q] >= s.codes.codebook_size) {
-          return data_loss(fmt::format("{}: code {} of episode '{}' frame {} in {} is outside [0, {})", at, c[q],
-                                       a.episode, a.start, s.name, s.codes.codebook_size),
-                           ctx("codes"));
-        }
-      }
-      if (none == s.codes.codes_per_frame)
+      auto has = s.row_has_codes(c, a.episode, a.start);
+      if (!has.is_ok()) return data_loss(at + ": " + has.status().message(), ctx("codes"));
+      if (!*has)
         return invalid_argument(
             fmt::format("{}: latent-code file {} has no codes for episode '{}' at start {} (-1: no pair there, {})", at,
                         s.name, a.episode, a.start,
@@ -366,10 +358,6 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
                                                             a.start + H, frames - 1)
                                               : std::string("nothing valid at both ends")),
             ctx("codes"));
-      if (none > 0)
-        return data_loss(fmt::format("{}: the row of episode '{}' frame {} in {} mixes codes and -1", at, a.episode,
-                                     a.start, s.name),
-                         ctx("codes"));
       s.feature(c, out);
       out += s.feature_dim();
     }
