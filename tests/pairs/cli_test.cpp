@@ -59,28 +59,10 @@ TEST(PairsCliTest, ExitCodes) {
 // one gripper episode of 10 frames with camera "wrist": 20×14 PNG frames, a different
 // gradient per frame, so that every image of a pair names its frame
 const shard::Dataset& camera_dataset() {
-  static const shard::Dataset ds = [] {
-    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_cli_camera_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir);
-    shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 10, .num_points = 64});
-    shard::CameraStream cam;
-    cam.name = "wrist";
-    cam.width = 20;
-    cam.height = 14;
-    for (int f = 0; f < 10; ++f) {
-      cv::Mat m(14, 20, CV_8UC3);
-      for (int y = 0; y < 14; ++y)
-        for (int x = 0; x < 20; ++x) m.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(12 * x), uchar(17 * y), uchar(25 * f));
-      std::vector<uchar> buf;
-      EXPECT_TRUE(cv::imencode(".png", m, buf));
-      cam.jpeg.emplace_back(buf.begin(), buf.end());
-    }
-    e.cameras.push_back(cam);
-    auto w = value_or_throw(shard::DatasetWriter::create(dir.string(), {}));
-    EXPECT_TRUE(w.add(e).is_ok());
-    value_or_throw(w.finish());
-    return value_or_throw(shard::Dataset::open(dir.string()));
-  }();
+  static const shard::Dataset ds = testing::camera_dataset(
+      {.name = "cli_camera", .camera = "wrist", .frames = 10, .width = 20, .height = 14, .pixel = [](int f, int x, int y) {
+         return cv::Vec3b(uchar(12 * x), uchar(17 * y), uchar(25 * f));
+       }});
   return ds;
 }
 

@@ -13,16 +13,12 @@
 #include "pairs/sampler.h"
 #include "shard/reader.h"
 #include "shard/synthetic.h"
+#include "test_data.h"
 
 namespace gala::pairs {
 namespace {
 
-// a PNG of `bgr` (OpenCV channel order), as the bytes a camera stream stores
-std::string png(const cv::Mat& bgr) {
-  std::vector<uchar> buf;
-  EXPECT_TRUE(cv::imencode(".png", bgr, buf));
-  return std::string(buf.begin(), buf.end());
-}
+using testing::png;
 
 // three vertical bands (wide image) or horizontal bands (tall image): red | green | blue
 cv::Mat bands(int width, int height) {
@@ -72,22 +68,10 @@ TEST(DecodeSquareTest, UndecodableBytesAreDataLoss) {
 
 // one gripper episode of 12 frames whose frame f is uniformly grey 10·f, frame 5 missing
 const shard::Dataset& camera_dataset() {
-  static const shard::Dataset ds = [] {
-    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_image_test_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir);
-    shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 12, .num_points = 64});
-    shard::CameraStream cam;
-    cam.name = "grey";
-    cam.width = 16;
-    cam.height = 12;
-    for (int f = 0; f < 12; ++f)
-      cam.jpeg.push_back(f == 5 ? std::string() : png(cv::Mat(12, 16, CV_8UC3, cv::Scalar::all(10 * f))));
-    e.cameras.push_back(cam);
-    auto w = value_or_throw(shard::DatasetWriter::create(dir.string(), {}));
-    EXPECT_TRUE(w.add(e).is_ok());
-    value_or_throw(w.finish());
-    return value_or_throw(shard::Dataset::open(dir.string()));
-  }();
+  static const shard::Dataset ds = testing::camera_dataset(
+      {.name = "image_camera", .camera = "grey", .frames = 12, .width = 16, .height = 12,
+       .pixel = [](int f, int, int) { return cv::Vec3b(uchar(10 * f), uchar(10 * f), uchar(10 * f)); },
+       .missing_frame = 5});
   return ds;
 }
 

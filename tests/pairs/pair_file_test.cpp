@@ -71,29 +71,10 @@ TEST(PairFileTest, DamageIsReportedWithTheField) {
 // two gripper episodes of 12 frames: "g0" has camera "rgb" (16×12 PNG frames whose
 // pixels differ per frame, row, column and channel; frame 5 has no image), "g1" none
 const shard::Dataset& camera_dataset() {
-  static const shard::Dataset ds = [] {
-    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairfile_camera_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir);
-    shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = 12, .num_points = 64});
-    shard::CameraStream cam;
-    cam.name = "rgb";
-    cam.width = 16;
-    cam.height = 12;
-    for (int f = 0; f < 12; ++f) {
-      cv::Mat m(12, 16, CV_8UC3);
-      for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 16; ++x) m.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(10 * f + x), uchar(7 * y + 3 * f), uchar(200 - 9 * f));
-      std::vector<uchar> buf;
-      EXPECT_TRUE(cv::imencode(".png", m, buf));
-      cam.jpeg.push_back(f == 5 ? std::string() : std::string(buf.begin(), buf.end()));
-    }
-    e.cameras.push_back(cam);
-    auto w = value_or_throw(shard::DatasetWriter::create(dir.string(), {}));
-    EXPECT_TRUE(w.add(e).is_ok());
-    EXPECT_TRUE(w.add(shard::synthetic_gripper_episode("g1", {.num_frames = 12, .num_points = 64})).is_ok());
-    value_or_throw(w.finish());
-    return value_or_throw(shard::Dataset::open(dir.string()));
-  }();
+  static const shard::Dataset ds = testing::camera_dataset(
+      {.name = "pairfile_camera", .camera = "rgb", .frames = 12, .width = 16, .height = 12,
+       .pixel = [](int f, int x, int y) { return cv::Vec3b(uchar(10 * f + x), uchar(7 * y + 3 * f), uchar(200 - 9 * f)); },
+       .missing_frame = 5, .second_without_camera = true});
   return ds;
 }
 
