@@ -63,6 +63,17 @@ nlohmann::json describe_episode(const EpisodeView& e) {
       }
     }
   j["valid_frames"] = {{"left", valid[0]}, {"right", valid[1]}};
+  // per camera: frames that have an image, and whether per-frame poses are stored
+  for (auto& c : j["cameras"]) {
+    const std::string name = c.value("name", std::string());
+    int images = 0;
+    for (int f = 0; f < e.num_frames(); ++f) {
+      const auto img = e.image(name, f);
+      images += img.is_ok() && !img->empty();
+    }
+    c["frames_with_images"] = images;
+    c["poses"] = e.has_camera_poses(name);
+  }
   if (valid[0] + valid[1] > 0) j["points_extent_m"] = {{"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}};
   auto& arrays = j["arrays"] = nlohmann::json::array();
   for (const auto& a : e.arrays())
@@ -130,7 +141,9 @@ std::string format_episode_summary(const nlohmann::json& j) {
   out += "  state     " + join(j["state_names"]) + "\n";
   out += "  action    " + join(j["action_names"]) + "\n";
   for (const auto& c : j["cameras"])
-    out += fmt::format("  camera    {} {}x{}\n", c["name"].get<std::string>(), c["width"].get<int>(), c["height"].get<int>());
+    out += fmt::format("  camera    {} {}x{}, images in {}/{} frames, {}\n", c["name"].get<std::string>(),
+                       c["width"].get<int>(), c["height"].get<int>(), c.value("frames_with_images", 0),
+                       j["num_frames"].get<int>(), c.value("poses", false) ? "pose per frame" : "no poses");
   return out;
 }
 

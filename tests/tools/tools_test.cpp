@@ -108,9 +108,12 @@ TEST_F(ToolsTest, InspectSummarisesDatasetAndEpisode) {
   EXPECT_EQ(j["valid_frames"]["right"], 12);
   EXPECT_EQ(j["valid_frames"]["left"], 8);  // missing for the middle third
   EXPECT_EQ(j["cameras"][0]["name"], "synthetic_cam");
+  EXPECT_EQ(j["cameras"][0]["frames_with_images"], 12);  // rendered: every frame has one
+  EXPECT_EQ(j["cameras"][0]["poses"], false);
   r = run("gala-inspect " + ds() + "/shard-00000.gshard --episode '#0'");
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("episode gripper-000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("camera    synthetic_cam 96x96, images in 12/12 frames, no poses"), std::string::npos) << r.out;
 }
 
 TEST_F(ToolsTest, InspectExportsPlyAndPcdThatPclReadsBack) {
