@@ -5,7 +5,12 @@
 
 #include <filesystem>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "io/camera_render.h"
+#include "pairs/image.h"
 #include "pairs/loader.h"
 #include "pairs/sampler.h"
 #include "shard/synthetic.h"
@@ -65,5 +70,39 @@ void BM_Loader(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 64);
 }
 BENCHMARK(BM_Loader)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// one camera frame to a 64 × 64 model input: a 1280 × 720 JPEG (quality 90) through
+// decode_square_rgb (reduced-scale decode when the frame is large) against decoding the
+// whole frame and area-resizing its square (what the reduction saves)
+const std::string& large_jpeg() {
+  static const std::string bytes = [] {
+    cv::Mat m(720, 1280, CV_8UC3);
+    cv::randu(m, cv::Scalar::all(0), cv::Scalar::all(255));
+    cv::GaussianBlur(m, m, cv::Size(0, 0), 3);  // camera-like content, not white noise
+    std::vector<uchar> buf;
+    cv::imencode(".jpg", m, buf, {cv::IMWRITE_JPEG_QUALITY, 90});
+    return std::string(buf.begin(), buf.end());
+  }();
+  return bytes;
+}
+
+void BM_DecodeSquare(benchmark::State& state) {
+  std::vector<uint8_t> out(64 * 64 * 3);
+  for (auto _ : state) benchmark::DoNotOptimize(pairs::decode_square_rgb(large_jpeg(), 64, out.data()).is_ok());
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DecodeSquare)->Unit(benchmark::kMicrosecond);
+
+void BM_DecodeWholeFrame(benchmark::State& state) {
+  const std::string& b = large_jpeg();
+  cv::Mat small;
+  for (auto _ : state) {
+    const cv::Mat full = cv::imdecode(cv::Mat(1, int(b.size()), CV_8UC1, const_cast<char*>(b.data())), cv::IMREAD_COLOR);
+    cv::resize(full(cv::Rect(280, 0, 720, 720)), small, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
+    benchmark::DoNotOptimize(small.data);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DecodeWholeFrame)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "pairs/sampler.h"
 #include "shard/reader.h"
@@ -57,6 +59,57 @@ TEST(DecodeSquareTest, AveragesWhenShrinking) {
   ASSERT_TRUE(decode_square_rgb(png(m), 1, out).is_ok());
   EXPECT_EQ(out[0], 100);
   EXPECT_EQ(out[2], 100);
+}
+
+std::string jpeg(const cv::Mat& bgr) {
+  std::vector<uchar> buf;
+  EXPECT_TRUE(cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, 95}));
+  return std::string(buf.begin(), buf.end());
+}
+
+// a smooth 640 × 360 test picture (as a converter stores a camera frame)
+cv::Mat smooth_picture() {
+  cv::Mat m(360, 640, CV_8UC3);
+  for (int y = 0; y < m.rows; ++y)
+    for (int x = 0; x < m.cols; ++x)
+      m.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(128 + 100 * std::sin(x * 0.02)), uchar(y * 255 / 359),
+                                        uchar(128 + 100 * std::cos((x + y) * 0.015)));
+  return m;
+}
+
+TEST(DecodeSquareTest, ReadsTheJpegFrameSize) {
+  int w = 0, h = 0;
+  ASSERT_TRUE(jpeg_size(jpeg(smooth_picture()), &w, &h));
+  EXPECT_EQ(w, 640);
+  EXPECT_EQ(h, 360);
+  EXPECT_FALSE(jpeg_size(png(smooth_picture()), &w, &h));
+  EXPECT_FALSE(jpeg_size("\xff\xd8\xff", &w, &h));
+}
+
+TEST(DecodeSquareTest, ReducedJpegDecodeMatchesTheFullDecode) {
+  // 360-pixel square side → 32: decoded at 1/8 scale (45 px), then area-resized; the
+  // reference decodes everything and area-resizes the 360-px square
+  const std::string bytes = jpeg(smooth_picture());
+  const cv::Mat full = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  cv::Mat ref;
+  cv::resize(full(cv::Rect(140, 0, 360, 360)), ref, cv::Size(32, 32), 0, 0, cv::INTER_AREA);
+  std::vector<uint8_t> out(32 * 32 * 3);
+  ASSERT_TRUE(decode_square_rgb(bytes, 32, out.data()).is_ok());
+  double sum = 0;
+  int worst = 0;
+  for (int y = 0; y < 32; ++y) {
+    for (int x = 0; x < 32; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        const int d = std::abs(int(out[size_t(y * 32 + x) * 3 + size_t(c)]) - int(ref.at<cv::Vec3b>(y, x)[2 - c]));
+        sum += d;
+        worst = std::max(worst, d);
+      }
+    }
+  }
+  // the reduced crop starts on a multiple of 8 source pixels (here 4 px, 0.36 output px,
+  // from the exact centre): small differences on the gradients, never a different picture
+  EXPECT_LT(sum / (32 * 32 * 3), 4.0);  // mean absolute difference, 8-bit levels
+  EXPECT_LE(worst, 24);
 }
 
 TEST(DecodeSquareTest, UndecodableBytesAreDataLoss) {
