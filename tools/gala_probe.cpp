@@ -35,6 +35,10 @@ int main(int argc, char** argv) {
   app.add_option("--lr", mlp.learning_rate, "Adam learning rate")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--weight-decay", mlp.weight_decay, "decoupled weight decay")->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--patience", mlp.patience, "early-stopping patience, epochs")->capture_default_str()->check(CLI::PositiveNumber);
+  int threads = 0;
+  app.add_option("--threads", threads, "seeds trained at once (0: GALA_THREADS or every core)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--json", json_out, "also write the report as JSON to this file");
   app.add_flag("-q,--quiet", quiet, "no progress, only the table and warnings");
   return gala::tools::run_tool(app, argc, argv, [&] {
@@ -70,7 +74,7 @@ int main(int argc, char** argv) {
                       r.seed, r.fit.epochs_run, r.fit.best_epoch, r.train_seconds,
                       r.train_seconds > 0 ? double(train_n) * r.fit.epochs_run / r.train_seconds : 0.0,
                       r.test.position_cm, r.test.rotation_deg, r.test.finger_deg);
-    }));
+    }, threads));
     std::cout << report.to_text();
     if (!json_out.empty()) gala::throw_if_error(gala::write_file_atomic(json_out, report.to_json().dump(1) + "\n"));
     return 0;

@@ -10,11 +10,14 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <numeric>
+#include <optional>
 #include <regex>
 #include <unordered_map>
 
 #include "core/hash.h"
+#include "core/parallel.h"
 #include "core/rng.h"
 #include "eval/probe_metrics.h"
 
@@ -674,7 +677,7 @@ Result<ProbeSeedResult> train_probe(const ProbeExamples& ex, const MlpOptions& o
 }
 
 Result<ProbeReport> run_probe(const ProbeExamples& ex, const MlpOptions& o, const std::vector<uint64_t>& seeds,
-                              const std::function<void(const ProbeSeedResult&)>& on_seed) {
+                              const std::function<void(const ProbeSeedResult&)>& on_seed, int threads) {
   GALA_RETURN_IF_ERROR(check_splits(ex));
   if (seeds.empty()) return invalid_argument("no seeds", {.field = "seeds"});
   ProbeReport rep;
@@ -691,11 +694,25 @@ Result<ProbeReport> run_probe(const ProbeExamples& ex, const MlpOptions& o, cons
   rep.pairs_no_side = ex.pairs_no_side;
   rep.pairs_no_code = ex.pairs_no_code;
   rep.build_seconds = ex.build_seconds;
-  for (uint64_t seed : seeds) {
-    GALA_ASSIGN_OR_RETURN(ProbeSeedResult r, train_probe(ex, o, seed));
-    rep.train_seconds += r.train_seconds;
-    if (on_seed) on_seed(r);
-    rep.seeds.push_back(std::move(r));
+  // one seed per task: the seeds share only the (read-only) examples
+  std::vector<std::optional<Result<ProbeSeedResult>>> results(seeds.size());
+  std::mutex report_mutex;
+  parallel_for(
+      int64_t(seeds.size()),
+      [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; ++i) {
+          results[size_t(i)] = train_probe(ex, o, seeds[size_t(i)]);
+          if (on_seed && results[size_t(i)]->is_ok()) {
+            std::lock_guard<std::mutex> lock(report_mutex);
+            on_seed(**results[size_t(i)]);
+          }
+        }
+      },
+      threads);
+  for (auto& r : results) {
+    if (!r->is_ok()) return r->status();
+    rep.train_seconds += (*r)->train_seconds;
+    rep.seeds.push_back(std::move(**r));
   }
   const double n = double(rep.seeds.size());
   auto field = [](ProbeScores& s, int k) -> double& { return k == 0 ? s.position_cm : k == 1 ? s.rotation_deg : s.finger_deg; };

@@ -214,9 +214,12 @@ struct ProbeReport {
 /// Δp 3, ΔR as 6D, Δq finger_slots) and scores validation and test. Errors: empty train
 /// or test split (invalid_argument with the counts).
 Result<ProbeSeedResult> train_probe(const ProbeExamples& examples, const MlpOptions& options, uint64_t seed);
-/// train_probe for each seed, averaged. `on_seed` (optional) is called after each one.
+/// train_probe for each seed, averaged. The seeds train concurrently on up to `threads`
+/// threads (<= 0: gala::default_threads()); each seed's result does not depend on the
+/// thread count. `on_seed` (optional) is called once per seed as it finishes, one call
+/// at a time; the report lists the seeds in the given order.
 Result<ProbeReport> run_probe(const ProbeExamples& examples, const MlpOptions& options,
                               const std::vector<uint64_t>& seeds,
-                              const std::function<void(const ProbeSeedResult&)>& on_seed = {});
+                              const std::function<void(const ProbeSeedResult&)>& on_seed = {}, int threads = 0);
 
 }  // namespace gala::eval

@@ -346,9 +346,12 @@ TEST(ProbeTest, IdenticalSeedsGiveIdenticalReports) {
     for (auto& s : j["seeds"]) s.erase("train_seconds");
     return j;
   };
-  const auto a = value_or_throw(run_probe(ex, m, {0, 1, 2}));
-  const auto b = value_or_throw(run_probe(ex, m, {0, 1, 2}));
-  EXPECT_EQ(strip(a.to_json()), strip(b.to_json()));
+  const auto a = value_or_throw(run_probe(ex, m, {0, 1, 2}, {}, /*threads=*/1));
+  int calls = 0;
+  const auto b = value_or_throw(run_probe(ex, m, {0, 1, 2}, [&](const ProbeSeedResult&) { ++calls; }, /*threads=*/3));
+  EXPECT_EQ(strip(a.to_json()), strip(b.to_json()));  // seeds in parallel: the same report
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(b.seeds[2].seed, 2u);
   ASSERT_EQ(a.seeds.size(), 3u);
   EXPECT_NE(a.seeds[0].test.position_cm, a.seeds[1].test.position_cm);
   // the mean is the mean of the seeds
