@@ -52,9 +52,15 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
   o.writer.config_hash = hex64(xxh64(full.dump()));
   auto r = shard::run_batch(*inputs, c.output, convert, o);
   if (!r.is_ok()) return report(r.status());
-  log::info("part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s",
+  log::info("part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s{}",
             o.part_index, o.part_count, r->inputs, r->converted, r->resumed, r->failures.size(), r->episodes, r->frames,
-            r->seconds);
+            r->seconds,
+            r->groups_retried ? fmt::format(" ({} groups with earlier failures converted again)", r->groups_retried) : "");
+  for (const auto& m : r->masked) {
+    // a side with no valid frame at all is worth a warning; partial masking is routine
+    if (m.side_empty()) log::warn("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
+    else log::info("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
+  }
   for (const auto& f : r->failures) log::error("failed input: {}", f.status.to_string());
   if (o.part_count == 1) {
     auto m = shard::finalize_batch(c.output);
@@ -76,6 +82,9 @@ ConvertCommand add_merge_command(CLI::App& app) {
   cmd.run = [] {
     auto m = shard::finalize_batch(output, "shard", allow_missing);
     if (!m.is_ok()) return report(m.status());
+    auto failed = shard::recorded_failures(output);
+    if (!failed.is_ok()) return report(failed.status());
+    for (const auto& f : *failed) log::warn("not in the dataset, failed input: {}", f.status.message());
     log::info("wrote {}/manifest.json: {} episodes, {} frames, {} shards", output, m->episodes.size(), m->total_frames(),
               m->shards.size());
     return 0;

@@ -484,6 +484,31 @@ Finding dataset_finding(Severity sev, std::string check, std::string where, std:
 
 }  // namespace
 
+/// Every number of the manifest's `counts` agrees with its shard and episode lists
+/// (which the other manifest checks compare with the shards).
+template <typename Report>
+void check_declared_counts(const shard::Manifest& m, const Report& mf) {
+  if (m.declared_counts.is_null()) return;
+  const nlohmann::json actual = m.to_json()["counts"];
+  for (const char* key : {"shards", "episodes", "frames"})
+    if (m.declared_counts.value(key, nlohmann::json()) != actual[key])
+      mf(fmt::format("counts.{} is {}, the manifest's lists give {}", key, m.declared_counts.value(key, nlohmann::json()).dump(),
+                     actual[key].dump()),
+         {}, std::string("counts/") + key);
+  for (const char* key : {"by_embodiment", "by_dataset"}) {
+    const nlohmann::json declared = m.declared_counts.value(key, nlohmann::json::object());
+    if (declared == actual[key]) continue;
+    for (const auto& [name, value] : actual[key].items())
+      if (declared.value(name, nlohmann::json()) != value)
+        mf(fmt::format("counts.{}.{} is {}, the manifest's lists give {}", key, name,
+                       declared.value(name, nlohmann::json()).dump(), value.dump()),
+           {}, std::string("counts/") + key);
+    for (const auto& [name, value] : declared.items())
+      if (!actual[key].contains(name))
+        mf(fmt::format("counts.{} names '{}', which no episode has", key, name), {}, std::string("counts/") + key);
+  }
+}
+
 CheckReport check_shards(const std::vector<std::string>& paths, const shard::Manifest* manifest,
                          const std::string& manifest_path, const CheckOptions& o) {
   const auto start = std::chrono::steady_clock::now();
@@ -565,6 +590,10 @@ CheckReport check_shards(const std::vector<std::string>& paths, const shard::Man
       const auto& entries = results[s].entries;
       if (results[s].opened && entries.size() != rec.episodes)
         mf(fmt::format("shard {} holds {} episodes, manifest says {}", rec.path, entries.size(), rec.episodes), {}, "shards/episodes");
+      uint64_t frames = 0;
+      for (const auto& e : entries) frames += e.num_frames;
+      if (results[s].opened && frames != rec.frames)
+        mf(fmt::format("shard {} holds {} frames, manifest says {}", rec.path, frames, rec.frames), {}, "shards/frames");
     }
     for (const auto& ep : manifest->episodes) {
       if (ep.shard >= results.size() || !results[ep.shard].opened) continue;
@@ -580,6 +609,10 @@ CheckReport check_shards(const std::vector<std::string>& paths, const shard::Man
     int64_t listed = int64_t(manifest->episodes.size());
     if (listed != report.episodes)
       mf(fmt::format("manifest lists {} episodes, shards hold {}", listed, report.episodes), {}, "episodes");
+    check_declared_counts(*manifest, mf);
+    if (listed == 0 && report.episodes == 0)
+      report.findings.push_back(dataset_finding(Severity::kError, "empty", manifest_path,
+                                                "the dataset holds no episodes (did every input fail?)", {}, "episodes"));
     if (stats_ok && stats.to_json() != manifest->statistics.to_json())
       mf("statistics differ from those recomputed from the shards", {}, "statistics");
     // shards in the folder that the manifest does not list

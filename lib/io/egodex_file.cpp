@@ -182,6 +182,7 @@ Result<shard::Episode> convert_egodex(const std::string& path, const HumanModels
 
   HandTrack track;
   std::array<const human::ManoModel*, 2> m{};
+  nlohmann::json masked = nlohmann::json::object();  // side -> {reason: frames}, for the run summary
   for (int side = 0; side < 2; ++side) {
     m[size_t(side)] = &models.get(side, TipConvention::kSmplx);
     const std::string sname = side == 0 ? "left" : "right";
@@ -193,12 +194,26 @@ Result<shard::Episode> convert_egodex(const std::string& path, const HumanModels
     present.assign(size_t(f.num_frames), 0);
     nlohmann::json sa = {{"has_confidences", f.has_confidences[size_t(side)]}};
     if (!fit.is_ok()) {
-      // no usable frame (e.g. every frame below the confidence threshold): the hand is invalid throughout
+      // no usable frame (e.g. every frame non-finite): the hand is invalid throughout;
+      // each frame's reason is what its observation shows
       sa["error"] = fit.status().message();
       sa["num_valid"] = 0;
       fit_attr[sname] = sa;
+      nlohmann::json reasons = nlohmann::json::object();
+      for (const auto& o : f.hands[size_t(side)]) {
+        const char* why = !o.present ? "missing" : !o.keypoints.allFinite() ? "non-finite" : "unfittable";
+        reasons[why] = reasons.value(why, 0) + 1;
+      }
+      masked[sname] = reasons;
       continue;
     }
+    nlohmann::json reasons = nlohmann::json::object();
+    for (const human::FrameFit& ff : fit->frames)
+      if (!ff.valid) {
+        const std::string why(human::fit_status_name(ff.status));
+        reasons[why] = reasons.value(why, 0) + 1;
+      }
+    if (!reasons.empty()) masked[sname] = reasons;
     std::vector<double> residual(size_t(f.num_frames), 0.0);
     std::vector<int> status(size_t(f.num_frames), 0);
     for (int t = 0; t < f.num_frames; ++t) {
@@ -219,7 +234,8 @@ Result<shard::Episode> convert_egodex(const std::string& path, const HumanModels
   meta.attributes = {{"description_attribute", f.description.attribute},
                      {"description_type", f.description.type},
                      {"camera_axes_converted_from_arkit", f.converted_from_arkit_axes},
-                     {"fit", fit_attr}};
+                     {"fit", fit_attr},
+                     {"masked", masked}};
   nlohmann::json desc = nlohmann::json::object();
   for (const char* k : {"llm_description", "llm_description2", "which_llm_description", "llm_type", "description",
                         "description2", "type", "which_description"})

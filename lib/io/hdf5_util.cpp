@@ -28,7 +28,10 @@ std::string shape_string(const std::vector<int64_t>& shape) {
 struct H5Reader::Impl {
   std::string path;
   std::unique_ptr<H5::H5File> file;
+  // the last copy closes the file under the lock; an Impl whose open failed holds no
+  // file and must not lock (open() fails while it already holds the lock)
   ~Impl() {
+    if (!file) return;
     std::lock_guard lock(hdf5_mutex());
     try {
       file.reset();
@@ -104,15 +107,17 @@ Result<H5Reader> H5Reader::open(const std::filesystem::path& path) {
   std::lock_guard lock(hdf5_mutex());
   H5::Exception::dontPrint();
   if (H5Fis_hdf5(path.c_str()) <= 0) return invalid_argument("not an HDF5 file", {.path = path.string()});
-  auto impl = std::make_shared<Impl>();
-  impl->path = path.string();
+  std::unique_ptr<H5::H5File> file;
   try {
-    impl->file = std::make_unique<H5::H5File>(path.string(), H5F_ACC_RDONLY);
+    file = std::make_unique<H5::H5File>(path.string(), H5F_ACC_RDONLY);
   } catch (const H5::Exception& e) {
-    return io_error("cannot open HDF5 file: " + h5_message(e), {.path = path.string()});
+    // a truncated or damaged file: HDF5 refuses it here (it may also pass H5Fis_hdf5)
+    return io_error("cannot open HDF5 file (truncated or damaged?): " + h5_message(e), {.path = path.string()});
   }
   H5Reader r;
-  r.impl_ = std::move(impl);
+  r.impl_ = std::make_shared<Impl>();
+  r.impl_->path = path.string();
+  r.impl_->file = std::move(file);
   return r;
 }
 

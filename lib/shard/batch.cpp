@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -15,6 +18,7 @@
 #include "core/hash.h"
 #include "core/log.h"
 #include "core/parallel.h"
+#include "shard/reader.h"
 
 namespace gala::shard {
 
@@ -83,22 +87,135 @@ Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& a
 
 namespace {
 
-/// A group is done when its fragment manifest loads and every shard it lists exists
-/// with the recorded size (fragments are written after their shards, atomically).
-bool group_done(const std::string& out_dir, const std::string& prefix, int64_t group) {
+/// Group `group`'s fragment manifest when the group is done: it loads, every shard it
+/// lists exists with the recorded size (fragments are written after their shards,
+/// atomically) and no input of the group failed (a failure record makes resume retry it).
+std::optional<Manifest> done_group(const std::string& out_dir, const std::string& prefix, int64_t group) {
   const fs::path m = fs::path(out_dir) / group_manifest_name(prefix, group);
   std::error_code ec;
-  if (!fs::exists(m, ec)) return false;
+  if (!fs::exists(m, ec) || fs::exists(fs::path(out_dir) / group_failures_name(prefix, group), ec)) return std::nullopt;
   auto manifest = Manifest::load(m.string());
-  if (!manifest.is_ok()) return false;
+  if (!manifest.is_ok()) return std::nullopt;
   for (const auto& s : manifest->shards) {
     const auto size = fs::file_size(fs::path(out_dir) / s.path, ec);
-    if (ec || size != s.size_bytes) return false;
+    if (ec || size != s.size_bytes) return std::nullopt;
   }
-  return true;
+  return std::move(manifest).value();
+}
+
+/// The raw input an episode of a fragment came from (its header's source_path), for messages.
+std::string episode_source(const std::string& out_dir, const Manifest& m, const EpisodeRecord& e) {
+  auto reader = ShardReader::open((fs::path(out_dir) / m.shards.at(e.shard).path).string());
+  if (!reader.is_ok()) return "?";
+  auto view = reader->episode(int(e.index));
+  return view.is_ok() ? view->header().value("source_path", std::string("?")) : std::string("?");
+}
+
+/// Which group and input gave each episode id. An input whose id an earlier group, or
+/// an earlier input of its own group, already gave fails, naming the first: one job, and
+/// N jobs once their merge has sent a group with a duplicate back (finalize_batch), keep
+/// the same episodes. Ids of later groups (other parts, done first) are the later
+/// group's duplicates, not this one's.
+class EpisodeIds {
+ public:
+  explicit EpisodeIds(std::string out_dir) : out_dir_(std::move(out_dir)) {}
+  /// The ids of a finished group (its inputs are looked up only on a collision).
+  void claim_group(std::shared_ptr<const Manifest> m, int64_t group) {
+    for (size_t k = 0; k < m->episodes.size(); ++k) owner_.emplace(m->episodes[k].id, Owner{group, {}, m, k});
+  }
+  /// Ok when none of `episodes` repeats an id given before.
+  Status check(const std::vector<Episode>& episodes, const std::string& input, int64_t group) const {
+    std::set<std::string> own;
+    for (const auto& e : episodes) {
+      if (auto it = owner_.find(e.id); it != owner_.end() && it->second.group <= group) {
+        const Owner& o = it->second;
+        const std::string first = o.fragment ? episode_source(out_dir_, *o.fragment, o.fragment->episodes[o.index]) : o.input;
+        return invalid_argument(fmt::format("duplicate episode id '{}': input {} (group {}) already gave it", e.id, first,
+                                            o.group),
+                                {.path = input, .episode = e.id, .field = "id"});
+      }
+      if (!own.insert(e.id).second)
+        return invalid_argument("duplicate episode id '" + e.id + "' twice in one input",
+                                {.path = input, .episode = e.id, .field = "id"});
+    }
+    return Status::ok();
+  }
+  void claim(const std::vector<Episode>& episodes, const std::string& input, int64_t group) {
+    for (const auto& e : episodes) owner_[e.id] = Owner{group, input, nullptr, 0};
+  }
+
+ private:
+  struct Owner {
+    int64_t group;
+    std::string input;                         ///< set when this job converted it
+    std::shared_ptr<const Manifest> fragment;  ///< else the finished group's manifest
+    size_t index;
+  };
+  std::string out_dir_;
+  std::map<std::string, Owner> owner_;
+};
+
+nlohmann::json failures_json(const std::vector<BatchFailure>& failures) {
+  nlohmann::json out = {{"format", "gala-batch-failures"}, {"version", 1}, {"failed", nlohmann::json::array()}};
+  for (const auto& f : failures) out["failed"].push_back({{"input", f.input}, {"error", f.status.to_string()}});
+  return out;
 }
 
 }  // namespace
+
+std::string MaskedFrames::to_string() const {
+  std::string out;
+  for (const auto& [side, reasons] : by_side.items()) {
+    int total = 0;
+    std::string why;
+    for (const auto& [reason, count] : reasons.items()) {
+      const int c = count.is_number_integer() ? count.get<int>() : 0;
+      total += c;
+      why += fmt::format("{}{} {}", why.empty() ? "" : ", ", reason, c);
+    }
+    out += fmt::format("{}{} hand masked on {} of {} frames ({})", out.empty() ? "" : "; ", side, total, frames, why);
+  }
+  return out;
+}
+
+bool MaskedFrames::side_empty() const {
+  for (const auto& [side, reasons] : by_side.items()) {
+    int total = 0;
+    for (const auto& [reason, count] : reasons.items()) total += count.is_number_integer() ? count.get<int>() : 0;
+    if (total >= frames) return true;
+  }
+  return false;
+}
+
+std::string group_failures_name(const std::string& prefix, int64_t group) {
+  return fmt::format("{}-{:05}.failed.json", prefix, group);
+}
+
+Result<std::vector<BatchFailure>> recorded_failures(const std::string& out_dir, const std::string& prefix) {
+  std::vector<std::pair<std::string, std::string>> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(out_dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const std::string tail = ".failed.json";
+    if (name.rfind(prefix + "-", 0) == 0 && name.size() > tail.size() &&
+        name.compare(name.size() - tail.size(), tail.size(), tail) == 0)
+      files.emplace_back(name, e.path().string());
+  }
+  if (ec) return io_error("cannot list output folder: " + ec.message(), {.path = out_dir});
+  std::sort(files.begin(), files.end());
+  std::vector<BatchFailure> out;
+  for (const auto& [name, path] : files) {
+    GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
+    try {
+      const nlohmann::json record = nlohmann::json::parse(text);  // kept alive for the loop
+      for (const auto& f : record.at("failed"))
+        out.push_back({f.at("input").get<std::string>(), invalid_argument(f.at("error").get<std::string>())});
+    } catch (const std::exception& e) {
+      return invalid_argument(std::string("unreadable failure record: ") + e.what(), {.path = path});
+    }
+  }
+  return out;
+}
 
 Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std::string& out_dir,
                               const ConvertFn& convert, const BatchOptions& o) {
@@ -147,14 +264,31 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
     report.inputs += std::min<int64_t>(o.inputs_per_group, n - g * o.inputs_per_group);
   }
   Progress progress("convert", report.inputs, "inputs", o.progress);
+  // ids of the groups other parts have finished: an input here may repeat one of them
+  EpisodeIds ids(out_dir);
+  for (int64_t g = 0; g < groups; ++g)
+    if (g % o.part_count != o.part_index)
+      if (std::optional<Manifest> done = done_group(out_dir, prefix, g))
+        ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
   for (const int64_t g : mine) {
     const int64_t begin = g * o.inputs_per_group, end = std::min<int64_t>(n, begin + o.inputs_per_group);
-    if (o.resume && group_done(out_dir, prefix, g)) {
-      report.resumed += end - begin;
-      ++report.groups_resumed;
-      progress.add(end - begin);
-      continue;
+    if (o.resume) {
+      if (std::optional<Manifest> done = done_group(out_dir, prefix, g)) {
+        ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
+        report.resumed += end - begin;
+        ++report.groups_resumed;
+        progress.add(end - begin);
+        continue;
+      }
+      if (fs::exists(fs::path(out_dir) / group_failures_name(prefix, g), ec)) {
+        log::info("group {}: some inputs failed last time; converting the group again", g);
+        ++report.groups_retried;
+      }
     }
+    // the fragment manifest marks the group done: it goes first and comes back last
+    const fs::path fragment = fs::path(out_dir) / group_manifest_name(prefix, g);
+    fs::remove(fragment, ec);
+    const size_t failures_before = report.failures.size();
     DatasetWriteOptions w = o.writer;
     w.shard_prefix = fmt::format("{}-{:05}", prefix, g);
     w.manifest_name = group_manifest_name(prefix, g);
@@ -183,7 +317,9 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
         const std::string& input = inputs[size_t(w0 + k)];
         auto& r = results[size_t(k)];
         Status st = r.status();
+        if (st.is_ok()) st = ids.check(*r, input, g);
         if (st.is_ok()) {
+          ids.claim(*r, input, g);
           for (const auto& e : *r) {
             st = writer.add(e);
             if (!st.is_ok()) {
@@ -192,6 +328,8 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
             }
             ++report.episodes;
             report.frames += e.num_frames();
+            if (auto m = e.attributes.find("masked"); m != e.attributes.end() && m->is_object() && !m->empty())
+              report.masked.push_back({input, e.id, e.num_frames(), *m});
           }
         }
         r = std::vector<Episode>{};  // free the episodes now
@@ -204,6 +342,15 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
         ++report.converted;
       }
     }
+    // failures are recorded before the fragment manifest, so a group with failed inputs
+    // is never taken as done (resume retries it); a clean group drops an old record
+    const fs::path failed = fs::path(out_dir) / group_failures_name(prefix, g);
+    if (report.failures.size() > failures_before) {
+      const std::vector<BatchFailure> mine_failed(report.failures.begin() + long(failures_before), report.failures.end());
+      GALA_RETURN_IF_ERROR(write_file_atomic(failed.string(), failures_json(mine_failed).dump(1) + "\n"));
+    } else if (fs::exists(failed, ec) && !fs::remove(failed, ec)) {
+      return io_error("cannot remove the old failure record: " + ec.message(), {.path = failed.string()});
+    }
     GALA_RETURN_IF_ERROR(writer.finish().status());
     ++report.groups_written;
   }
@@ -213,6 +360,42 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
 }
 
 std::string batch_file_name(const std::string& prefix) { return prefix + ".batch.json"; }
+
+
+Status send_back_duplicates(const std::string& out_dir, const std::string& prefix,
+                            const std::vector<std::pair<int64_t, std::string>>& groups, const std::vector<Manifest>& parts) {
+  // groups of different parts were converted without seeing each other: an episode id
+  // that an earlier group already has makes the later group a duplicate. That group is
+  // sent back (its fragment manifest removed, the input recorded as failed) so that its
+  // part, run again, converts it without the duplicate while every other group stays.
+  std::map<std::string, size_t> first;
+  std::map<size_t, std::vector<BatchFailure>> back;
+  for (size_t k = 0; k < parts.size(); ++k)
+    for (const auto& e : parts[k].episodes) {
+      auto [it, fresh] = first.emplace(e.id, k);
+      if (fresh) continue;
+      const Manifest& a = parts[it->second];
+      const auto ea = std::find_if(a.episodes.begin(), a.episodes.end(), [&](const auto& x) { return x.id == e.id; });
+      const std::string input_a = episode_source(out_dir, a, *ea), input_b = episode_source(out_dir, parts[k], e);
+      const std::string message = fmt::format("duplicate episode id '{}': input {} (group {}) already gave it", e.id,
+                                              input_a, groups[it->second].first);
+      back[k].push_back({input_b, invalid_argument(message, {.path = input_b, .episode = e.id, .field = "id"})});
+    }
+  if (back.empty()) return Status::ok();
+  std::string list;
+  for (const auto& [k, failures] : back) {
+    const int64_t g = groups[k].first;
+    GALA_RETURN_IF_ERROR(write_file_atomic((fs::path(out_dir) / group_failures_name(prefix, g)).string(),
+                                           failures_json(failures).dump(1) + "\n"));
+    std::error_code ec;
+    fs::remove(groups[k].second, ec);
+    for (const auto& f : failures) list += fmt::format("{}group {}: {}, {}", list.empty() ? "" : "; ", g, f.input, f.status.message());
+  }
+  return invalid_argument(fmt::format("{} group(s) repeat episode ids of earlier groups and were sent back for "
+                                      "conversion again; run their --part jobs again, then merge: {}",
+                                      back.size(), list),
+                          {.path = out_dir});
+}
 
 Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& prefix, bool allow_missing) {
   int64_t groups = -1;
@@ -258,7 +441,10 @@ Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& p
     GALA_ASSIGN_OR_RETURN(Manifest m, Manifest::load(path));
     parts.push_back(std::move(m));
   }
+  GALA_RETURN_IF_ERROR(send_back_duplicates(out_dir, prefix, found, parts));
   GALA_ASSIGN_OR_RETURN(Manifest merged, merge_manifests(parts));
+  if (merged.episodes.empty())
+    return invalid_argument("no episode was converted (every input failed?): manifest.json not written", {.path = out_dir});
   GALA_RETURN_IF_ERROR(merged.save((fs::path(out_dir) / kManifestFileName).string()));
   return merged;
 }

@@ -39,13 +39,28 @@ struct BatchFailure {
   Status status;
 };
 
+/// Frames a converter masked (stored invalid) in one episode, per side and reason, as
+/// the episode's `masked` attribute states them ({"right": {"non-finite": 120}, …}).
+struct MaskedFrames {
+  std::string input;
+  std::string episode;
+  int frames = 0;          ///< frames of the episode
+  nlohmann::json by_side;  ///< side name -> {reason: frame count}
+  /// "right hand masked on 120 of 120 frames (non-finite 120)"; sides joined by "; ".
+  std::string to_string() const;
+  /// Whether some side is masked on every frame (it holds no cloud at all).
+  bool side_empty() const;
+};
+
 struct BatchReport {
   int64_t inputs = 0;          ///< inputs in this part
   int64_t converted = 0;       ///< inputs converted now
   int64_t resumed = 0;         ///< inputs in groups skipped because they were done
   int64_t episodes = 0, frames = 0;
   int groups_written = 0, groups_resumed = 0;
+  int groups_retried = 0;      ///< groups converted again because an input had failed
   std::vector<BatchFailure> failures;
+  std::vector<MaskedFrames> masked;  ///< episodes of converted inputs with masked frames
   double seconds = 0;
 };
 
@@ -58,6 +73,15 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
 /// order. Errors name the missing groups unless `allow_missing`.
 Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& prefix = "shard",
                                 bool allow_missing = false);
+
+/// Finds episode ids that a later group repeats from an earlier one (groups of
+/// different --part jobs never see each other); each such later group is sent back: its
+/// fragment manifest is removed and its duplicate inputs are recorded as failed, so that
+/// its part, run again, converts it without them. `groups` are (group, fragment path) in
+/// group order beside their manifests. Errors: some group was sent back (message names
+/// every duplicate with both inputs).
+Status send_back_duplicates(const std::string& out_dir, const std::string& prefix,
+                            const std::vector<std::pair<int64_t, std::string>>& groups, const std::vector<Manifest>& parts);
 
 /// Expands arguments into a sorted, de-duplicated list of inputs: plain paths, glob
 /// patterns (`*`, `?`, `[...]`), and `@file` list files (one path or pattern per line,
@@ -72,5 +96,12 @@ std::string batch_file_name(const std::string& prefix);
 
 /// Name of group j's fragment manifest: "<prefix>-<j:05>.manifest.json".
 std::string group_manifest_name(const std::string& prefix, int64_t group);
+
+/// Name of group j's record of failed inputs: "<prefix>-<j:05>.failed.json". It exists
+/// only while some input of the group failed; resume converts such a group again.
+std::string group_failures_name(const std::string& prefix, int64_t group);
+
+/// The failed inputs recorded by every group in `out_dir` (the error as text), in group order.
+Result<std::vector<BatchFailure>> recorded_failures(const std::string& out_dir, const std::string& prefix = "shard");
 
 }  // namespace gala::shard

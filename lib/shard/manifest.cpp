@@ -61,6 +61,7 @@ Result<Manifest> Manifest::from_json(const nlohmann::json& j, const std::string&
   m.tool_version = j.at("tool_version").get<std::string>();
   m.created_by = j.at("created_by").get<std::string>();
   m.config_hash = j.at("config_hash").get<std::string>();
+  m.declared_counts = j.at("counts");
   for (const auto& s : j.at("shards")) {
     ShardRecord r;
     r.path = s.at("path").get<std::string>();

@@ -42,6 +42,9 @@ struct Manifest {
   std::vector<ShardRecord> shards;
   std::vector<EpisodeRecord> episodes;
   DatasetStats statistics;
+  /// The `counts` object as the file states it (null for a manifest built in memory);
+  /// to_json() recomputes it, gala-check compares the two.
+  nlohmann::json declared_counts;
 
   uint64_t total_frames() const;
 

@@ -235,9 +235,18 @@ Status DatasetWriter::add(const Episode& e) {
   }
   const uint32_t index = uint32_t(current_->episodes());
   GALA_RETURN_IF_ERROR(current_->add(e));
-  GALA_RETURN_IF_ERROR(manifest_.statistics.add_episode(e));
+  GALA_RETURN_IF_ERROR(add_stored_statistics(e));
   pending_.push_back({e.id, e.dataset, e.embodiment, uint32_t(manifest_.shards.size()), index, uint32_t(e.num_frames()), 0});
   return Status::ok();
+}
+
+Status DatasetWriter::add_stored_statistics(const Episode& e) {
+  if (options_.shard.points_dtype != DType::kF16) return manifest_.statistics.add_episode(e);
+  // the statistics describe what is stored: the points as a reader decodes them
+  std::vector<float> stored(e.points.size());
+  for (size_t i = 0; i < stored.size(); ++i) stored[i] = half_to_float(float_to_half(e.points[i]));
+  return manifest_.statistics.add_arrays(e.embodiment, e.state_names, e.action_names, e.num_frames(), e.num_points,
+                                         e.valid, stored, e.state, e.action);
 }
 
 Status DatasetWriter::close_shard() {

@@ -80,6 +80,8 @@ class DatasetWriter {
 
  private:
   Status close_shard();
+  /// Adds the episode to the manifest's statistics as stored (f16 points rounded).
+  Status add_stored_statistics(const Episode& e);
 
   std::string dir_;
   DatasetWriteOptions options_;

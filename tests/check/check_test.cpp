@@ -31,8 +31,9 @@ class CheckTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  std::string write(const std::vector<Episode>& eps, const std::string& name = "ds") {
-    auto w = shard::DatasetWriter::create((dir_ / name).string());
+  std::string write(const std::vector<Episode>& eps, const std::string& name = "ds",
+                    const shard::DatasetWriteOptions& options = {}) {
+    auto w = shard::DatasetWriter::create((dir_ / name).string(), options);
     EXPECT_TRUE(w.is_ok());
     for (const auto& e : eps) EXPECT_TRUE(w->add(e).is_ok()) << e.id;
     auto m = w->finish();
@@ -168,6 +169,56 @@ TEST_F(CheckTest, ManifestMustAgreeWithShards) {
   }
   EXPECT_TRUE(frames) << r.to_text();
   EXPECT_TRUE(hash) << r.to_text();
+}
+
+TEST_F(CheckTest, HalfPrecisionDatasetsPassTheirOwnCheck) {
+  // the manifest's cloud statistics describe the f16 points as stored, for both codecs
+  for (const auto codec : {shard::Codec::kNone, shard::Codec::kZstd}) {
+    shard::DatasetWriteOptions o;
+    o.shard.points_dtype = shard::DType::kF16;
+    o.shard.codec = codec;
+    const std::string name = codec == shard::Codec::kNone ? "f16" : "f16zstd";
+    const auto r = check_path(write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0")}, name, o));
+    EXPECT_TRUE(r.findings.empty()) << name << "\n" << r.to_text();
+    EXPECT_EQ(r.episodes, 2);
+  }
+}
+
+TEST_F(CheckTest, EveryManifestTotalIsCheckedAgainstTheShards) {
+  const std::string d = write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0")});
+  const auto original = nlohmann::json::parse(*read_file(d + "/manifest.json"));
+  const std::string emb = original["episodes"][0]["embodiment"];
+  struct Edit {
+    std::string field;
+    std::function<void(nlohmann::json&)> apply;
+  };
+  const std::vector<Edit> edits = {
+      {"counts/frames", [](nlohmann::json& j) { j["counts"]["frames"] = 61; }},
+      {"counts/episodes", [](nlohmann::json& j) { j["counts"]["episodes"] = 3; }},
+      {"counts/shards", [](nlohmann::json& j) { j["counts"]["shards"] = 2; }},
+      {"counts/by_embodiment", [&](nlohmann::json& j) { j["counts"]["by_embodiment"][emb]["frames"] = 1; }},
+      {"counts/by_dataset", [](nlohmann::json& j) { j["counts"]["by_dataset"]["elsewhere"] = {{"episodes", 1}, {"frames", 2}}; }},
+      {"shards/frames", [](nlohmann::json& j) { j["shards"][0]["frames"] = 59; }},
+  };
+  for (const auto& edit : edits) {
+    nlohmann::json j = original;
+    edit.apply(j);
+    ASSERT_TRUE(write_file_atomic(d + "/manifest.json", j.dump(1)).is_ok());
+    const auto r = check_path(d);
+    bool found = false;
+    for (const auto& f : with_check(r, "manifest")) found |= f.field == edit.field && f.severity == Severity::kError;
+    EXPECT_TRUE(found) << edit.field << "\n" << r.to_text();
+  }
+  ASSERT_TRUE(write_file_atomic(d + "/manifest.json", original.dump(1)).is_ok());
+  EXPECT_TRUE(check_path(d).findings.empty());
+}
+
+TEST_F(CheckTest, EmptyDatasetIsAnError) {
+  const auto r = check_path(write({}));
+  const auto empty = with_check(r, "empty");
+  ASSERT_EQ(empty.size(), 1u) << r.to_text();
+  EXPECT_EQ(empty[0].severity, Severity::kError);
+  EXPECT_NE(empty[0].message.find("no episodes"), std::string::npos);
 }
 
 TEST_F(CheckTest, StatisticsInTheManifestAreRecomputed) {

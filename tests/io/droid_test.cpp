@@ -1,6 +1,7 @@
 // Tests of the DROID reader on raw episodes written in code in DROID's layout
 // (trajectory.h5 through the HDF5 C++ API, metadata JSON, an mp4v MP4), and of
 // `gala-convert droid` as a program (batch parts byte-identical, gala-check clean).
+#include "deadline.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -496,6 +497,26 @@ std::string error_for(const std::string& tag, const std::function<void(Layout&)>
   return out;
 }
 
+TEST(DroidBadInputTest, TruncatedTrajectoryFailsNamingTheFileAndDoesNotHang) {
+  // a download cut short: HDF5 refuses the file (once this deadlocked on the reader's lock)
+  const fs::path d = temp_dir("truncated");
+  write_episode(d / "ep", "cut", 8, nullptr, 0);
+  const fs::path h5 = d / "ep" / "trajectory.h5";
+  const std::string whole = value_or_throw(read_file(h5.string()));
+  for (const size_t cut : {size_t(1), size_t(8), size_t(100), size_t(800), whole.size() / 3, whole.size() / 2, whole.size() - 1}) {
+    ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, cut)).is_ok());
+    const Status st = gala::testing::within_deadline(60, "read_droid_episode on a truncated file", [&] {
+      return read_droid_episode(d / "ep", options()).status();
+    });
+    ASSERT_FALSE(st.is_ok()) << "cut at " << cut;
+    EXPECT_EQ(st.where().path, h5.string()) << st.to_string();
+  }
+  // and the reader is usable afterwards: the lock was released
+  ASSERT_TRUE(write_file_atomic(h5.string(), whole).is_ok());
+  EXPECT_TRUE(read_droid_episode(d / "ep", options()).is_ok());
+  fs::remove_all(d);
+}
+
 TEST(DroidBadInputTest, MissingDataset) {
   fs::path p;
   const std::string m = error_for("missing", [](Layout& L) { L.erase("observation/robot_state/gripper_position"); }, options(), &p);
@@ -615,6 +636,44 @@ std::map<std::string, std::string> folder_bytes(const fs::path& d) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::directory_iterator(d)) out[e.path().filename().string()] = *read_file(e.path().string());
   return out;
+}
+
+TEST(DroidToolTest, TruncatedDownloadFailsAloneAndResumeConvertsItOnceRepaired) {
+  const fs::path d = temp_dir("tool_truncated");
+  for (int i = 0; i < 3; ++i) write_episode(d / "raw" / ("ep" + std::to_string(i)), "uuid-" + std::to_string(i), 5 + i, nullptr, 0);
+  const fs::path h5 = d / "raw" / "ep1" / "trajectory.h5";
+  const std::string whole = value_or_throw(read_file(h5.string()));
+  ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, whole.size() / 2)).is_ok());
+  const std::string emb = (fs::path(GALA_SOURCE_DIR) / "embodiments" / "robotiq_2f85").string();
+  // half-precision, compressed points: the stored statistics must pass gala-check
+  const std::string cmd = "gala-convert droid -e " + emb + " --group-size 1 --codec zstd --points-dtype f16 -q -o " +
+                          (d / "out").string() + " '" + (d / "raw").string() + "/ep*'";
+  ToolRun first = run_tool(cmd);
+  EXPECT_EQ(first.code, 1) << first.out;
+  EXPECT_NE(first.out.find("failed input: cannot open HDF5 file"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find(h5.string()), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("3 inputs, 2 converted, 0 already done, 1 failed"), std::string::npos) << first.out;
+  ToolRun check = run_tool("gala-check -q " + (d / "out").string());
+  EXPECT_EQ(check.code, 0) << check.out;
+  EXPECT_EQ(shard::Dataset::open((d / "out").string())->num_episodes(), 2);
+  // the download is repaired: resume converts it (no --no-resume needed), the rest stays
+  ASSERT_TRUE(write_file_atomic(h5.string(), whole).is_ok());
+  ToolRun again = run_tool(cmd);
+  EXPECT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("3 inputs, 1 converted, 2 already done, 0 failed"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("1 groups with earlier failures converted again"), std::string::npos) << again.out;
+  check = run_tool("gala-check -q " + (d / "out").string());
+  EXPECT_EQ(check.code, 0) << check.out;
+  EXPECT_EQ(shard::Dataset::open((d / "out").string())->num_episodes(), 3);
+  // every input fails: exit 1 and no manifest that could pass for a dataset
+  ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, 100)).is_ok());
+  ToolRun none = run_tool("gala-convert droid -e " + emb + " -q -o " + (d / "none").string() + " " + (d / "raw" / "ep1").string());
+  EXPECT_EQ(none.code, 1) << none.out;
+  EXPECT_NE(none.out.find("no episode was converted"), std::string::npos) << none.out;
+  EXPECT_FALSE(fs::exists(d / "none" / "manifest.json"));
+  ToolRun check_none = run_tool("gala-check -q " + (d / "none").string());
+  EXPECT_EQ(check_none.code, 1) << check_none.out;
+  fs::remove_all(d);
 }
 
 TEST(DroidToolTest, PartsAreByteIdenticalToOneJobAndCheckClean) {

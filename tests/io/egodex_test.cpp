@@ -1,5 +1,6 @@
 // Tests of the EgoDex reader and converter on files written in the native layout in code:
 // synthetic MANO keypoints placed in an ARKit-like world, fitted back and converted.
+#include "deadline.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -82,6 +83,7 @@ struct EgoDexSpec {
   std::string drop_dataset;                // a dataset left out
   bool bad_shape = false;                  // rightHand stored as (N, 16)
   int nan_camera_frame = -1;
+  bool nan_right_hand = false;             // every right-hand joint NaN on every frame
   std::vector<std::pair<std::string, std::string>> attrs = {
       {"llm_description", "pour water into the cup"}, {"llm_description2", "pour water back"},
       {"which_llm_description", "2"}, {"llm_type", "reversible"}};
@@ -110,7 +112,8 @@ std::string write_egodex(const fs::path& path, const EgoDexSpec& s) {
         Tcj.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
         Tcj.topRightCorner<3, 1>() = kp.row(k).transpose();
         const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> Twj = world_camera(t, false) * Tcj;
-        for (int i = 0; i < 16; ++i) poses[size_t(k)][size_t(t) * 16 + size_t(i)] = float(Twj.data()[i]);
+        for (int i = 0; i < 16; ++i)
+          poses[size_t(k)][size_t(t) * 16 + size_t(i)] = side == 1 && s.nan_right_hand ? NAN : float(Twj.data()[i]);
       }
     }
     for (int k = 0; k < 21; ++k) {
@@ -230,6 +233,8 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
   }
   EXPECT_GE(within, int(0.95 * fitted)) << within << " of " << fitted << " frames within 2 mm";
   EXPECT_EQ(fit["status_names"][3], "low-confidence");
+  // the masked frames, by side and reason, for the run summary
+  EXPECT_EQ(e.attributes["masked"], nlohmann::json::parse(R"({"right": {"low-confidence": 2}})"));
   // a stricter residual threshold marks more frames invalid
   eo.fit.max_residual_mm = 1e-4;
   const shard::Episode strict = value_or_throw(convert_egodex(path, models(), eo, o));
@@ -260,6 +265,42 @@ TEST(EgoDexConvert, CameraFramesFromThePairedVideo) {
   // camera/intrinsic refers to the video's own size: halved with the image
   EXPECT_NEAR(e.cameras[0].intrinsics.fx, 736.6339 / 2, 1e-3);
   EXPECT_NEAR(e.cameras[0].intrinsics.cx, (960 + 0.5) / 2 - 0.5, 1e-9);
+  fs::remove_all(d);
+}
+
+TEST(EgoDexConvert, AHandThatIsNaNEverywhereIsMaskedAndReported) {
+  const fs::path d = temp_dir("nanhand");
+  EgoDexSpec s;
+  s.frames = 8;
+  s.nan_right_hand = true;
+  const std::string path = write_egodex(d / "part1" / "task" / "0.hdf5", s);
+  const shard::Episode e = value_or_throw(convert_egodex(path, models(), {}, {}));
+  for (int t = 0; t < s.frames; ++t) {
+    EXPECT_TRUE(e.is_valid(t, 0)) << t;
+    EXPECT_FALSE(e.is_valid(t, 1)) << t;
+  }
+  EXPECT_EQ(e.attributes["masked"], nlohmann::json::parse(R"({"right": {"non-finite": 8}})"));
+  // the tool says so in its summary (a warning: the hand has no cloud at all)
+  const auto r = gala::test_support::run_tool("gala-convert egodex " + path + " -o " + (d / "out").string() +
+                                              " --synthetic-mano -q");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("warning: masked: " + path + ", episode part1_task_0: right hand masked on 8 of 8 frames (non-finite 8)"),
+            std::string::npos)
+      << r.out;
+  fs::remove_all(d);
+}
+
+TEST(EgoDexConvert, TruncatedFileFailsNamingItAndDoesNotHang) {
+  const fs::path d = temp_dir("truncated");
+  const std::string path = write_egodex(d / "part1" / "task" / "0.hdf5", EgoDexSpec{.frames = 4});
+  const std::string whole = value_or_throw(read_file(path));
+  for (const size_t cut : {size_t(1), size_t(512), whole.size() / 4, whole.size() / 2, whole.size() - 1}) {
+    ASSERT_TRUE(write_file_atomic(path, std::string_view(whole).substr(0, cut)).is_ok());
+    const Status st = gala::testing::within_deadline(
+        60, "convert_egodex on a truncated file", [&] { return convert_egodex(path, models(), {}, {}).status(); });
+    ASSERT_FALSE(st.is_ok()) << "cut at " << cut;
+    EXPECT_EQ(st.where().path, path) << st.to_string();
+  }
   fs::remove_all(d);
 }
 

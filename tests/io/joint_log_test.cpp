@@ -2,6 +2,7 @@
 // radians and degrees give the same clouds, GR00T-style modality slicing (Fourier hands),
 // and every bad input with its exact message.
 #include <gtest/gtest.h>
+#include "deadline.h"
 #include <unistd.h>
 
 #include <H5Cpp.h>
@@ -130,6 +131,22 @@ class JointLogTest : public ::testing::Test {
   static fs::path dir_;
 };
 fs::path JointLogTest::dir_;
+
+TEST_F(JointLogTest, TruncatedHdf5LogFailsNamingItAndDoesNotHang) {
+  const fs::path cut_file = dir_ / "cut.h5";
+  const std::string whole = value_or_throw(read_file((dir_ / "log.h5").string()));
+  JointLogReadOptions h5_read;
+  h5_read.hdf5 = value_or_throw(load_hdf5_descriptor(dir_ / "log.json"));
+  for (const size_t cut : {size_t(1), size_t(700), whole.size() / 2, whole.size() - 1}) {
+    ASSERT_TRUE(write_file_atomic(cut_file.string(), std::string_view(whole).substr(0, cut)).is_ok());
+    const Status st = gala::testing::within_deadline(60, "read_joint_log_episode on a truncated file", [&] {
+      return read_joint_log_episode(cut_file, h5_read, pair_options()).status();
+    });
+    ASSERT_FALSE(st.is_ok()) << "cut at " << cut;
+    EXPECT_EQ(st.where().path, cut_file.string()) << st.to_string();
+  }
+  fs::remove(cut_file);
+}
 
 TEST_F(JointLogTest, CsvAndHdf5InRadiansAndDegreesGiveTheSameClouds) {
   auto rad = read_joint_log_episode(dir_ / "rad.csv", {}, pair_options());

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "core/file.h"
 #include "shard/reader.h"
@@ -111,17 +112,129 @@ TEST_F(BatchTest, RerunSkipsFinishedGroupsAndRedoesUnfinishedOnes) {
   calls_ = 0;
   auto again = run_batch(inputs_, out, converter(), options());
   ASSERT_TRUE(again.is_ok());
-  EXPECT_EQ(calls_.load(), 0);
-  EXPECT_EQ(again->groups_resumed, 4);
+  EXPECT_EQ(calls_.load(), 2);  // only group 2, whose input ep4 failed, is tried again
+  EXPECT_EQ(again->groups_resumed, 3);
   // a job killed while writing group 1 leaves no fragment (and maybe a temporary)
   fs::remove(fs::path(out) / group_manifest_name("shard", 1));
   std::ofstream(fs::path(out) / "shard-00001-00000.gshard.tmp-99-0") << "partial";
   calls_ = 0;
   auto resumed = run_batch(inputs_, out, converter(), options());
   ASSERT_TRUE(resumed.is_ok());
-  EXPECT_EQ(calls_.load(), 2);
-  EXPECT_EQ(resumed->groups_written, 1);
+  EXPECT_EQ(calls_.load(), 4);
+  EXPECT_EQ(resumed->groups_written, 2);
   EXPECT_EQ(files(out), before);
+}
+
+TEST_F(BatchTest, ResumeRetriesAGroupWhoseInputFailedOnceTheInputIsFixed) {
+  const std::string out = (dir_ / "out").string();
+  auto first = run_batch(inputs_, out, converter(), options());
+  ASSERT_TRUE(first.is_ok());
+  ASSERT_EQ(first->failures.size(), 1u);
+  EXPECT_TRUE(fs::exists(fs::path(out) / group_failures_name("shard", 2)));  // ep4 is in group 2
+  auto failed = recorded_failures(out);
+  ASSERT_TRUE(failed.is_ok());
+  ASSERT_EQ(failed->size(), 1u);
+  EXPECT_EQ((*failed)[0].input, inputs_[4]);
+  // unchanged input: the group is tried again (and fails again); the others stay done
+  calls_ = 0;
+  auto again = run_batch(inputs_, out, converter(), options());
+  ASSERT_TRUE(again.is_ok());
+  EXPECT_EQ(calls_.load(), 2);
+  EXPECT_EQ(again->groups_retried, 1);
+  EXPECT_EQ(again->groups_resumed, 3);
+  EXPECT_EQ(again->failures.size(), 1u);
+  // the repaired input is converted on resume, without --no-resume
+  std::ofstream(inputs_[4]) << "104";
+  calls_ = 0;
+  auto fixed = run_batch(inputs_, out, converter(), options());
+  ASSERT_TRUE(fixed.is_ok());
+  EXPECT_EQ(calls_.load(), 2);
+  EXPECT_EQ(fixed->converted, 2);
+  EXPECT_TRUE(fixed->failures.empty());
+  EXPECT_FALSE(fs::exists(fs::path(out) / group_failures_name("shard", 2)));
+  auto m = finalize_batch(out);
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  EXPECT_EQ(m->episodes.size(), 7u);
+  // the same bytes as a fresh run over the repaired inputs
+  const std::string fresh = (dir_ / "fresh").string();
+  ASSERT_TRUE(run_batch(inputs_, fresh, converter(), options()).is_ok());
+  ASSERT_TRUE(finalize_batch(fresh).is_ok());
+  EXPECT_EQ(files(out), files(fresh));
+}
+
+TEST_F(BatchTest, EveryInputFailedWritesNoManifest) {
+  std::vector<std::string> bad;
+  for (int i = 0; i < 3; ++i) {
+    const auto p = dir_ / "raw" / ("bad" + std::to_string(i) + ".txt");
+    std::ofstream(p) << "bad";
+    bad.push_back(p.string());
+  }
+  const std::string out = (dir_ / "out").string();
+  auto r = run_batch(bad, out, converter(), options());
+  ASSERT_TRUE(r.is_ok());
+  EXPECT_EQ(r->failures.size(), 3u);
+  auto m = finalize_batch(out);
+  ASSERT_FALSE(m.is_ok());
+  EXPECT_NE(m.status().message().find("no episode was converted"), std::string::npos) << m.status().to_string();
+  EXPECT_FALSE(fs::exists(fs::path(out) / "manifest.json"));
+}
+
+// inputs whose text is "id NAME SEED" give episode NAME: two inputs may collide
+ConvertFn named_converter() {
+  return [](const std::string& input, int64_t) -> Result<std::vector<Episode>> {
+    std::istringstream in(*read_file(input));
+    std::string tag, id;
+    uint64_t seed = 0;
+    in >> tag >> id >> seed;
+    Episode e = synthetic_gripper_episode(id, {.seed = seed, .num_frames = 6, .num_points = 64});
+    e.source_path = input;  // as every converter records it
+    return std::vector<Episode>{std::move(e)};
+  };
+}
+
+TEST_F(BatchTest, DuplicateIdFailsTheLaterInputNamingTheFirstAndKeepsTheRest) {
+  std::vector<std::string> in;
+  for (const auto& [name, id] : std::vector<std::pair<std::string, std::string>>{
+           {"a", "x"}, {"b", "y"}, {"c", "z"}, {"d", "x"}, {"e", "w"}}) {
+    const auto p = dir_ / "raw" / (name + ".txt");
+    std::ofstream(p) << "id " << id << " " << int(name[0]);
+    in.push_back(p.string());
+  }
+  const std::string out = (dir_ / "out").string();
+  auto r = run_batch(in, out, named_converter(), options());
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  ASSERT_EQ(r->failures.size(), 1u);
+  EXPECT_EQ(r->failures[0].input, in[3]);
+  EXPECT_EQ(r->failures[0].status.to_string(),
+            "duplicate episode id 'x': input " + in[0] + " (group 0) already gave it, " + in[3] + ", episode x, field id");
+  EXPECT_EQ(r->converted, 4);
+  auto m = finalize_batch(out);
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  std::vector<std::string> ids;
+  for (const auto& e : m->episodes) ids.push_back(e.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"x", "y", "z", "w"}));
+
+  // two parts do not see each other's groups: the merge sends the later group back,
+  // naming both inputs, and its part run again gives the bytes of one job
+  const std::string two = (dir_ / "two").string();
+  ASSERT_TRUE(run_batch(in, two, named_converter(), options(1, 2)).is_ok());  // group 1 (c, d) first
+  ASSERT_TRUE(run_batch(in, two, named_converter(), options(0, 2)).is_ok());
+  auto merged = finalize_batch(two);
+  ASSERT_FALSE(merged.is_ok());
+  const std::string msg = merged.status().message();
+  EXPECT_NE(msg.find("group 1: " + in[3] + ", duplicate episode id 'x': input " + in[0] + " (group 0) already gave it"),
+            std::string::npos)
+      << msg;
+  EXPECT_FALSE(fs::exists(fs::path(two) / group_manifest_name("shard", 1)));
+  EXPECT_TRUE(fs::exists(fs::path(two) / group_failures_name("shard", 1)));
+  EXPECT_TRUE(fs::exists(fs::path(two) / group_manifest_name("shard", 0)));  // other groups are kept
+  calls_ = 0;
+  auto rerun = run_batch(in, two, named_converter(), options(1, 2));
+  ASSERT_TRUE(rerun.is_ok());
+  ASSERT_EQ(rerun->failures.size(), 1u);
+  EXPECT_EQ(rerun->failures[0].input, in[3]);
+  ASSERT_TRUE(finalize_batch(two).is_ok());
+  EXPECT_EQ(files(out), files(two));
 }
 
 TEST_F(BatchTest, FinalizeNamesMissingGroups) {

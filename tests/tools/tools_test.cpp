@@ -20,6 +20,10 @@ namespace fs = std::filesystem;
 using gala::test_support::ToolRun;
 inline ToolRun run(const std::string& args) { return gala::test_support::run_tool(args); }
 
+std::string fmt_name(const std::string& codec, const std::string& dtype, bool images) {
+  return "opts-" + codec + "-" + dtype + (images ? "-images" : "");
+}
+
 class ToolsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -49,6 +53,21 @@ TEST_F(ToolsTest, CheckCleanDatasetExitsZero) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("checked 1 shards, 4 episodes, 48 frames"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("no findings"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolsTest, EveryStorageOptionOfMakeExamplePassesGalaCheck) {
+  for (const char* codec : {"none", "zstd"})
+    for (const char* dtype : {"f32", "f16"})
+      for (const char* images : {"", " --images --image-size 32"}) {
+        const std::string out = (dir_ / fmt_name(codec, dtype, *images != 0)).string();
+        const std::string opts = std::string(" --codec ") + codec + " --points-dtype " + dtype + images;
+        ToolRun r = run("gala-make-example " + out + " --grippers 1 --hands 1 --frames 6" + opts);
+        ASSERT_EQ(r.code, 0) << opts << "\n" << r.out;
+        r = run("gala-check -q " + out);
+        EXPECT_EQ(r.code, 0) << opts << "\n" << r.out;
+        EXPECT_NE(r.out.find("no findings"), std::string::npos) << opts << "\n" << r.out;
+        fs::remove_all(out);
+      }
 }
 
 TEST_F(ToolsTest, CheckDamagedShardExitsOneAndNamesIt) {

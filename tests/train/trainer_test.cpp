@@ -208,9 +208,11 @@ TEST(TrainerTest, VisualBranchOverfitsTheImageChange) {
   doc["model"]["visual"]["width"] = 16;
   auto t = make(doc);
   std::vector<StepStats> stats;
-  for (int i = 0; i < 300; ++i) stats.push_back(value_or_throw(t->step()));
+  // 500 steps: the loss plateaus near 0.005 for a while before dead-code restarts spread
+  // the codes (around step 300 on one CPU, 350 on another); by 500 it is ~0.001 on both
+  for (int i = 0; i < 500; ++i) stats.push_back(value_or_throw(t->step()));
   double last = 0;
-  for (size_t i = 290; i < 300; ++i) last += stats[i].image_rec_forward / 10;
+  for (size_t i = 490; i < 500; ++i) last += stats[i].image_rec_forward / 10;
   const double first = stats[0].image_rec_forward;
   EXPECT_GT(first, 0.0);  // the images change: the gripper closes in view
   EXPECT_LT(last, first / 10) << "first " << first << " last " << last;
