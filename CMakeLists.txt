@@ -19,6 +19,20 @@ option(GALA_BUILD_TESTS "build the test suite" ON)
 option(GALA_BUILD_BENCHMARKS "build the benchmarks (not part of the test suite)" ON)
 option(GALA_BUILD_TRAINER "build the libtorch reference trainer" ON)
 set(GALA_SKIP_MODULES "" CACHE STRING "modules to leave out of the build (developer use), e.g. human;embodiment")
+set(GALA_SANITIZE "" CACHE STRING "sanitizers for every target, e.g. address,undefined (docs/building.md)")
+option(GALA_BUILD_FUZZERS "build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
+if(GALA_SANITIZE)
+  # UBSan findings stop the program, so that a test fails on them
+  add_compile_options(-fsanitize=${GALA_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${GALA_SANITIZE})
+endif()
+if(GALA_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GALA_BUILD_FUZZERS needs clang (libFuzzer): CC=clang CXX=clang++ cmake ...")
+  endif()
+  # coverage instrumentation for the library code the harnesses reach
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -35,6 +49,9 @@ if(GALA_BUILD_TESTS)
 endif()
 if(GALA_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(GALA_BUILD_TESTS OR GALA_BUILD_FUZZERS)
+  add_subdirectory(fuzz)  # replay harnesses in the suite; libFuzzer targets with GALA_BUILD_FUZZERS
 endif()
 
 # install + export so that find_package(gala) works downstream

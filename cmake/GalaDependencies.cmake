@@ -8,6 +8,7 @@ find_package(TBB REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(valijson REQUIRED)
+find_package(yaml-cpp REQUIRED)  # core/yaml.h: the configuration files
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)
 # embodiment
@@ -15,7 +16,6 @@ find_package(urdfdom REQUIRED)
 find_package(console_bridge REQUIRED)
 find_package(assimp REQUIRED)
 find_package(mujoco REQUIRED)
-find_package(yaml-cpp REQUIRED)
 find_package(CGAL 5.5 REQUIRED)
 find_package(embree 3 REQUIRED)
 # human

@@ -75,7 +75,7 @@ Result<std::map<std::string, shard::CameraIntrinsics>> load_intrinsics(const std
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return invalid_argument(std::string("intrinsics file is not valid JSON: ") + e.what(), {.path = path});
   }
   if (!j.is_object()) return invalid_argument("intrinsics file: expected {camera: [fx, fy, cx, cy]}", {.path = path});

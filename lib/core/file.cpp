@@ -178,11 +178,12 @@ Status publish_temporary(const std::string& temp_path, const std::string& path) 
   return fsync_dir(path);
 }
 
-int remove_stale_temporaries(const std::string& dir) {
+int remove_stale_temporaries(const std::string& dir, const std::string& name_prefix) {
   int removed = 0;
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-    if (e.is_regular_file() && e.path().filename().string().find(".tmp-") != std::string::npos) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.rfind(name_prefix, 0) == 0 && name.find(".tmp-") != std::string::npos) {
       std::filesystem::remove(e.path(), ec);
       ++removed;
     }

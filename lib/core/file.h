@@ -78,7 +78,10 @@ class AtomicFile {
 std::string temporary_path_for(const std::string& path);
 Status publish_temporary(const std::string& temp_path, const std::string& path);
 
-/// Removes leftover `*.tmp-*` files of killed writers in `dir`; returns how many.
-int remove_stale_temporaries(const std::string& dir);
+/// Removes leftover `*.tmp-*` files of killed writers in `dir` whose names start with
+/// `name_prefix` ("" = every one); returns how many. Only the sole writer of those names
+/// may call it: a live writer's temporary would go too (concurrent batch jobs therefore
+/// each clean only the names of their own groups).
+int remove_stale_temporaries(const std::string& dir, const std::string& name_prefix = "");
 
 }  // namespace gala

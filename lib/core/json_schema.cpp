@@ -1,6 +1,8 @@
 // valijson over nlohmann::json; parsed schemas are cached per name.
 #include "core/json_schema.h"
 
+#include <algorithm>
+
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
 #include <valijson/schema_parser.hpp>
@@ -80,6 +82,24 @@ Result<std::vector<SchemaViolation>> validate_json(const nlohmann::json& doc, st
     while (results.popError(error)) out.push_back({join_context(error.context), error.description});
   }
   return out;
+}
+
+std::vector<SchemaViolation> specific_violations(std::vector<SchemaViolation> violations) {
+  std::vector<SchemaViolation> specific;
+  for (const auto& v : violations)
+    if (v.message.rfind("Failed to validate against", 0) != 0 && v.message.rfind("Failed to validate item", 0) != 0)
+      specific.push_back(v);
+  if (!specific.empty()) violations = std::move(specific);
+  std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
+    return std::count(a.json_path.begin(), a.json_path.end(), '/') > std::count(b.json_path.begin(), b.json_path.end(), '/');
+  });
+  return violations;
+}
+
+std::string schema_message(std::string s) {
+  if (!s.empty() && s[0] >= 'A' && s[0] <= 'Z') s[0] = char(s[0] - 'A' + 'a');
+  while (!s.empty() && (s.back() == '.' || s.back() == ' ')) s.pop_back();
+  return s;
 }
 
 Status check_json_schema(const nlohmann::json& doc, std::string_view schema_name, const ErrorContext& where) {

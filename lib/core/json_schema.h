@@ -28,6 +28,14 @@ std::vector<std::string> embedded_schema_names();
 /// that does not parse.
 Result<std::vector<SchemaViolation>> validate_json(const nlohmann::json& doc, std::string_view schema_name);
 
+/// The violations worth showing: valijson also reports one wrapper per enclosing level
+/// ("Failed to validate against …", "Failed to validate item …"); those are dropped
+/// unless nothing else is left, and the deepest paths come first.
+std::vector<SchemaViolation> specific_violations(std::vector<SchemaViolation> violations);
+
+/// A violation message in the tools' style: first letter lowercase, no trailing period.
+std::string schema_message(std::string message);
+
 /// validate_json folded into one Status: ok, or invalid_argument listing the first few
 /// violations as "<file>: <json path>: <message>" with `where` attached.
 Status check_json_schema(const nlohmann::json& doc, std::string_view schema_name, const ErrorContext& where);

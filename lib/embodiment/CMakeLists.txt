@@ -6,5 +6,5 @@ gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
           buried_cull.cpp embodiment.cpp
   PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
-  PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco yaml-cpp
+  PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco
                CGAL::CGAL embree)

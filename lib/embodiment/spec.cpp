@@ -1,8 +1,6 @@
-// embodiment.yaml → nlohmann::json (keeping YAML line numbers per key) → schema check
+// embodiment.yaml → JSON (core/yaml.h, with YAML line numbers per key) → schema check
 // → EmbodimentSpec.
 #include "embodiment/spec.h"
-
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cctype>
@@ -14,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/json_schema.h"
+#include "core/yaml.h"
 #include "geometry/transform.h"
 
 namespace gala::embodiment {
@@ -32,68 +31,6 @@ const char* to_string(Side side) { return side == Side::kLeft ? "left" : "right"
 namespace {
 
 using nlohmann::json;
-using LineMap = std::map<std::string, int>;  // json pointer → 1-based YAML line
-
-// plain YAML scalars become numbers, booleans or null when they read as such
-json scalar_to_json(const YAML::Node& node) {
-  const std::string& text = node.Scalar();
-  if (node.Tag() == "!") return text;  // quoted: always a string
-  if (text == "true" || text == "True" || text == "TRUE") return true;
-  if (text == "false" || text == "False" || text == "FALSE") return false;
-  if (text == "~" || text == "null" || text == "Null" || text == "NULL" || text.empty()) return nullptr;
-  {
-    int64_t v = 0;
-    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-    if (ec == std::errc() && p == text.data() + text.size()) return v;
-  }
-  {
-    double v = 0;
-    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-    if (ec == std::errc() && p == text.data() + text.size()) return v;
-  }
-  return text;
-}
-
-// `key_line`: where the key of a mapping value sits (a nested mapping's own mark is its
-// first key, one line further down)
-json yaml_to_json(const YAML::Node& node, const std::string& pointer, LineMap* lines, int key_line = -1) {
-  (*lines)[pointer.empty() ? "/" : pointer] = key_line >= 0 ? key_line : node.Mark().line + 1;
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar: return scalar_to_json(node);
-    case YAML::NodeType::Sequence: {
-      json out = json::array();
-      for (size_t i = 0; i < node.size(); ++i)
-        out.push_back(yaml_to_json(node[i], pointer + "/" + std::to_string(i), lines));
-      return out;
-    }
-    case YAML::NodeType::Map: {
-      json out = json::object();
-      for (const auto& kv : node) {
-        const std::string key = kv.first.Scalar();
-        out[key] = yaml_to_json(kv.second, pointer + "/" + key, lines, kv.first.Mark().line + 1);
-      }
-      return out;
-    }
-    default: return nullptr;
-  }
-}
-
-int line_of(const LineMap& lines, std::string pointer) {
-  // nearest enclosing key that has a line
-  while (true) {
-    if (auto it = lines.find(pointer.empty() ? "/" : pointer); it != lines.end()) return it->second;
-    const auto slash = pointer.rfind('/');
-    if (slash == std::string::npos || pointer.empty()) return 0;
-    pointer = pointer.substr(0, slash);
-  }
-}
-
-std::string lowercase_first(std::string s) {
-  if (!s.empty() && s[0] >= 'A' && s[0] <= 'Z') s[0] = char(s[0] - 'A' + 'a');
-  while (!s.empty() && (s.back() == '.' || s.back() == ' ')) s.pop_back();
-  return s;
-}
-
 // the subschema that governs `pointer` in the embodiment schema (following properties,
 // items and local $refs), or null when it cannot be followed
 const json* subschema_at(const json& schema, const std::string& pointer) {
@@ -209,38 +146,18 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
                                   const std::string& display_path) {
   ErrorContext where;
   where.path = display_path;
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    return invalid_argument("embodiment spec is not valid YAML: line " + std::to_string(e.mark.line + 1) +
-                                ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg,
-                            where);
-  }
-  LineMap lines;
-  const json doc = yaml_to_json(root, "", &lines);
+  GALA_ASSIGN_OR_RETURN(const YamlJson yaml, parse_yaml(yaml_text, "embodiment spec", where));
+  const json& doc = yaml.doc;
 
   GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "embodiment.schema.json"));
   if (!violations.empty()) {
-    // valijson wraps each error in one line per enclosing level; keep the specific ones
-    std::vector<SchemaViolation> specific;
-    for (const auto& v : violations)
-      if (v.message.rfind("Failed to validate against schema associated with", 0) != 0 &&
-          v.message.rfind("Failed to validate item", 0) != 0 && v.message.rfind("Failed to validate against child", 0) != 0)
-        specific.push_back(v);
-    if (!specific.empty()) violations = std::move(specific);
-    // deepest paths are the most specific; valijson also reports every enclosing level
-    std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
-      return std::count(a.json_path.begin(), a.json_path.end(), '/') >
-             std::count(b.json_path.begin(), b.json_path.end(), '/');
-    });
+    violations = specific_violations(std::move(violations));
     std::string msg = "invalid embodiment spec: ";
     const size_t shown = std::min<size_t>(violations.size(), 3);
     for (size_t i = 0; i < shown; ++i) {
       if (i) msg += "; ";
       const auto& v = violations[i];
-      msg += v.json_path + " (line " + std::to_string(line_of(lines, v.json_path)) + "): " +
-             lowercase_first(v.message);
+      msg += v.json_path + " (line " + std::to_string(yaml.line_of(v.json_path)) + "): " + schema_message(v.message);
       const std::string expected = expectation(doc, v.json_path, v.message);
       if (!expected.empty()) msg += " (" + expected + ")";
     }

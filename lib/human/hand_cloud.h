@@ -32,7 +32,7 @@ struct HandCloudOptions {
   bool mirror_left_to_right = false;
   LbsOptions lbs;
   RotationFormat action_rotation = RotationFormat::kAxisAngle;
-  /// 0 (default): the num_points fixed samples are the cloud (DESIGN decision 4: points
+  /// 0 (default): the num_points fixed samples are the cloud (decision 4 of docs/architecture.md: points
   /// correspond across frames, part ids are fixed). k ≥ 2: k · num_points fixed samples are
   /// skinned and each frame keeps num_points of them by farthest-point sampling, starting
   /// at an index drawn from Rng(seed, episode, frame, side, Purpose::kFarthestPoint); points

@@ -1,4 +1,4 @@
-// The common hand frame of DESIGN decision 1 built from 21 keypoints, and the human native
+// The common hand frame of decision 1 of docs/architecture.md built from 21 keypoints, and the human native
 // action of the paper (Section III-B-2): wrist pose in the camera frame plus finger
 // keypoints in the wrist frame.
 #pragma once

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "human/hdf5_limits.h"
 #include "core/log.h"
 
 namespace gala::human {
@@ -33,8 +34,11 @@ struct Reader {
       return invalid_argument(fmt::format("dataset '{}' is not numeric", name), {.path = path, .field = name});
     H5::DataSpace sp = ds.getSpace();
     const int rank = sp.getSimpleExtentNdims();
-    std::vector<hsize_t> d(size_t(std::max(rank, 0)));
+    if (rank < 0 || rank > H5S_MAX_RANK)
+      return invalid_argument(fmt::format("dataset '{}' has a damaged dataspace", name), {.path = path, .field = name});
+    std::vector<hsize_t> d(static_cast<size_t>(rank));
     if (rank > 0) sp.getSimpleExtentDims(d.data());
+    GALA_RETURN_IF_ERROR(check_readable_extent(ds.getId(), d, name, path));
     bool ok = d.size() == expected.size();
     for (size_t i = 0; ok && i < d.size(); ++i) ok = expected[i] == hsize_t(-1) || expected[i] == d[i];
     if (!ok) {

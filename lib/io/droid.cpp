@@ -143,7 +143,7 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
     GALA_ASSIGN_OR_RETURN(std::string text, read_file(paths.metadata.string()));
     try {
       meta = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& err) {
+    } catch (const nlohmann::json::exception& err) {
       return invalid_argument(std::string("metadata is not valid JSON: ") + err.what(), {.path = paths.metadata.string()});
     }
     if (!meta.is_object()) return invalid_argument("metadata is not a JSON object", {.path = paths.metadata.string()});

@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "human/hdf5_limits.h"
+
 namespace gala::io {
 
 std::mutex& hdf5_mutex() {
@@ -68,6 +70,18 @@ H5I_type_t object_type(hid_t file, const std::string& name) {
   return t;
 }
 
+/// The dimensions of a dataspace; a damaged one (negative rank) is an error.
+Result<std::vector<hsize_t>> extent(const H5::DataSpace& sp, const std::string& dataset, const std::string& path) {
+  const int rank = sp.getSimpleExtentNdims();
+  if (rank < 0 || rank > H5S_MAX_RANK)
+    return invalid_argument(fmt::format("dataset '{}' has a damaged dataspace (rank {})", dataset, rank),
+                            {.path = path, .field = dataset});
+  std::vector<hsize_t> dims(static_cast<size_t>(rank));
+  if (!dims.empty() && sp.getSimpleExtentDims(dims.data()) < 0)
+    return invalid_argument(fmt::format("dataset '{}' has a damaged dataspace", dataset), {.path = path, .field = dataset});
+  return dims;
+}
+
 std::string h5_message(const H5::Exception& e) {
   std::string m = e.getDetailMsg();
   return m.empty() ? e.getFuncName() : m;
@@ -88,7 +102,8 @@ std::optional<nlohmann::json> read_attribute(const H5::Attribute& a) {
     return std::nullopt;
   }
   if (cls == H5T_INTEGER || cls == H5T_FLOAT || cls == H5T_ENUM) {
-    std::vector<double> v(size_t(std::max<hssize_t>(n, 0)));
+    if (n < 0 || n > (hssize_t(1) << 20)) return std::nullopt;  // a damaged or absurd attribute
+    std::vector<double> v(static_cast<size_t>(n));
     if (!v.empty()) a.read(H5::PredType::NATIVE_DOUBLE, v.data());
     if (sp.getSimpleExtentNdims() == 0 && v.size() == 1) {
       if (cls == H5T_INTEGER && v[0] == double(int64_t(v[0]))) return nlohmann::json(int64_t(v[0]));
@@ -157,8 +172,7 @@ Result<std::vector<int64_t>> H5Reader::shape(const std::string& dataset) const {
   try {
     const H5::DataSet ds = impl_->file->openDataSet(d);
     const H5::DataSpace sp = ds.getSpace();
-    std::vector<hsize_t> dims(size_t(sp.getSimpleExtentNdims()));
-    if (!dims.empty()) sp.getSimpleExtentDims(dims.data());
+    GALA_ASSIGN_OR_RETURN(const std::vector<hsize_t> dims, extent(sp, d, impl_->path));
     return std::vector<int64_t>(dims.begin(), dims.end());
   } catch (const H5::Exception& e) {
     return io_error("cannot read dataset '" + d + "': " + h5_message(e), {.path = impl_->path, .field = d});
@@ -179,10 +193,10 @@ Result<H5Array> H5Reader::read(const std::string& dataset) const {
                               {.path = impl_->path, .field = d});
     }
     const H5::DataSpace sp = ds.getSpace();
-    std::vector<hsize_t> dims(size_t(sp.getSimpleExtentNdims()));
-    if (!dims.empty()) sp.getSimpleExtentDims(dims.data());
+    GALA_ASSIGN_OR_RETURN(const std::vector<hsize_t> dims, extent(sp, d, impl_->path));
     H5Array a;
     a.shape.assign(dims.begin(), dims.end());
+    GALA_RETURN_IF_ERROR(human::check_readable_extent(ds.getId(), dims, d, impl_->path));
     size_t n = 1;
     for (hsize_t x : dims) n *= size_t(x);
     a.values.resize(n);

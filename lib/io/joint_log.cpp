@@ -112,7 +112,7 @@ Result<Modality> parse_modality(const std::string& text, const std::string& path
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return invalid_argument(std::string("modality file is not valid JSON: ") + e.what(), {.path = path});
   }
   if (!j.is_object()) return invalid_argument("modality file: expected a JSON object", {.path = path});
@@ -335,7 +335,7 @@ Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return invalid_argument(std::string("joint log descriptor is not valid JSON: ") + e.what(), {.path = path});
   }
   if (!j.is_object()) return descriptor_error(path, "/", "expected a JSON object");

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <mutex>
 
+#include "human/hdf5_limits.h"
 #include "io/hdf5_util.h"
 
 namespace gala::io {
@@ -44,8 +45,11 @@ struct SeqReader {
     const H5T_class_t cls = ds.getTypeClass();
     if (cls != H5T_FLOAT && cls != H5T_INTEGER) return bad(fmt::format("dataset '{}' is not numeric", name), name);
     H5::DataSpace sp = ds.getSpace();
-    std::vector<hsize_t> d(size_t(std::max(sp.getSimpleExtentNdims(), 0)));
+    const int rank = sp.getSimpleExtentNdims();
+    if (rank < 0 || rank > H5S_MAX_RANK) return bad(fmt::format("dataset '{}' has a damaged dataspace", name), name);
+    std::vector<hsize_t> d(static_cast<size_t>(rank));
     if (!d.empty()) sp.getSimpleExtentDims(d.data());
+    GALA_RETURN_IF_ERROR(human::check_readable_extent(ds.getId(), d, name, path));
     return d;
   }
 

@@ -226,7 +226,6 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) return io_error("cannot create output folder: " + ec.message(), {.path = out_dir});
-  remove_stale_temporaries(out_dir);
 
   const std::string prefix = o.writer.shard_prefix;
   const int64_t n = int64_t(inputs.size());
@@ -285,9 +284,13 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
         ++report.groups_retried;
       }
     }
-    // the fragment manifest marks the group done: it goes first and comes back last
+    // the fragment manifest marks the group done: it goes first and comes back last;
+    // temporaries of this group's names are a killed job's (this job is their only
+    // writer now); other parts' jobs may be writing theirs in the same folder
     const fs::path fragment = fs::path(out_dir) / group_manifest_name(prefix, g);
     fs::remove(fragment, ec);
+    remove_stale_temporaries(out_dir, fmt::format("{}-{:05}", prefix, g) + "-");
+    remove_stale_temporaries(out_dir, fmt::format("{}-{:05}", prefix, g) + ".");
     const size_t failures_before = report.failures.size();
     DatasetWriteOptions w = o.writer;
     w.shard_prefix = fmt::format("{}-{:05}", prefix, g);
@@ -443,6 +446,8 @@ Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& p
   }
   GALA_RETURN_IF_ERROR(send_back_duplicates(out_dir, prefix, found, parts));
   GALA_ASSIGN_OR_RETURN(Manifest merged, merge_manifests(parts));
+  // every group is done, so no job writes here any more: a killed one's leftovers go
+  remove_stale_temporaries(out_dir, missing.empty() ? std::string() : std::string(kManifestFileName));
   if (merged.episodes.empty())
     return invalid_argument("no episode was converted (every input failed?): manifest.json not written", {.path = out_dir});
   GALA_RETURN_IF_ERROR(merged.save((fs::path(out_dir) / kManifestFileName).string()));

@@ -1,4 +1,4 @@
-// The episode model: what one recorded sequence holds per frame and side (DESIGN.md
+// The episode model: what one recorded sequence holds per frame and side (docs/architecture.md,
 // decision 5), in memory. Writers take an Episode; readers give EpisodeViews over it.
 #pragma once
 

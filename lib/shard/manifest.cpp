@@ -98,7 +98,7 @@ Result<Manifest> Manifest::load(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return invalid_argument(std::string("manifest is not valid JSON: ") + e.what(), {.path = path});
   }
   return from_json(j, path);

@@ -229,7 +229,7 @@ Result<EpisodeView> ShardReader::episode(int i) const {
   auto header = std::make_shared<nlohmann::json>();
   try {
     *header = nlohmann::json::parse(header_bytes->begin(), header_bytes->end());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return data_loss(std::string("episode header is not JSON: ") + e.what(), where);
   }
   GALA_RETURN_IF_ERROR(check_json_schema(*header, "shard_episode.schema.json", where));

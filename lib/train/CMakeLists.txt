@@ -8,10 +8,9 @@ if(NOT Torch_FOUND)
   message(STATUS "gala: libtorch not found, the trainer (gala::train, gala-train, gala-encode) is not built")
   return()
 endif()
-find_package(yaml-cpp REQUIRED)
 gala_add_module(train
   SOURCES config.cpp model.cpp trainer.cpp encode.cpp
   PUBLIC_DEPS gala::pairs gala::shard gala::core
-  PRIVATE_DEPS ${TORCH_LIBRARIES} yaml-cpp)
+  PRIVATE_DEPS ${TORCH_LIBRARIES})
 # torch's headers trip -Wpedantic/-Wextra in ways that are not ours
 target_compile_options(gala_train PRIVATE -Wno-pedantic -Wno-extra -Wno-unused-variable)

@@ -1,8 +1,6 @@
 // YAML → JSON, schema check and defaults for the gala-train configuration.
 #include "train/config.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <charconv>
 #include <filesystem>
@@ -11,50 +9,13 @@
 #include "core/file.h"
 #include "core/hash.h"
 #include "core/json_schema.h"
+#include "core/yaml.h"
 #include "shard/reader.h"
 
 namespace gala::train {
 namespace {
 
 using nlohmann::json;
-
-json scalar(const YAML::Node& n) {
-  const std::string& t = n.Scalar();
-  if (n.Tag() == "!") return t;
-  if (t == "true" || t == "True") return true;
-  if (t == "false" || t == "False") return false;
-  if (t == "null" || t == "~" || t.empty()) return nullptr;
-  int64_t i = 0;
-  if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), i); ec == std::errc() && p == t.data() + t.size())
-    return i;
-  double d = 0;
-  if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), d); ec == std::errc() && p == t.data() + t.size())
-    return d;
-  return t;
-}
-
-json convert(const YAML::Node& n) {
-  switch (n.Type()) {
-    case YAML::NodeType::Scalar: return scalar(n);
-    case YAML::NodeType::Sequence: {
-      json a = json::array();
-      for (const auto& x : n) a.push_back(convert(x));
-      return a;
-    }
-    case YAML::NodeType::Map: {
-      json o = json::object();
-      for (const auto& kv : n) o[kv.first.Scalar()] = convert(kv.second);
-      return o;
-    }
-    default: return nullptr;
-  }
-}
-
-std::string lower_first(std::string s) {
-  if (!s.empty() && s[0] >= 'A' && s[0] <= 'Z') s[0] = char(s[0] - 'A' + 'a');
-  while (!s.empty() && (s.back() == '.' || s.back() == ' ')) s.pop_back();
-  return s;
-}
 
 template <typename T>
 T get(const json& j, const char* key, T fallback) {
@@ -64,34 +25,20 @@ T get(const json& j, const char* key, T fallback) {
 }  // namespace
 
 Result<json> yaml_to_json(const std::string& text, const std::string& display_path) {
-  try {
-    const YAML::Node root = YAML::Load(text);
-    if (!root.IsMap() && !root.IsNull())
-      return invalid_argument("configuration must be a YAML mapping", ErrorContext{.path = display_path});
-    return root.IsNull() ? json::object() : convert(root);
-  } catch (const YAML::Exception& e) {
-    return invalid_argument("configuration is not valid YAML: line " + std::to_string(e.mark.line + 1) + ": " + e.msg,
-                            ErrorContext{.path = display_path});
-  }
+  GALA_ASSIGN_OR_RETURN(YamlJson yaml, parse_yaml(text, "configuration", ErrorContext{.path = display_path}));
+  if (!yaml.doc.is_object() && !yaml.doc.is_null())
+    return invalid_argument("configuration must be a YAML mapping", ErrorContext{.path = display_path});
+  return yaml.doc.is_null() ? json::object() : std::move(yaml.doc);
 }
 
 Result<TrainConfig> config_from_json(const json& doc, const std::string& display_path) {
   GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "train_config.schema.json"));
   if (!violations.empty()) {
-    // valijson also reports every enclosing level; the deepest path is the specific one
-    std::vector<SchemaViolation> specific;
-    for (const auto& v : violations)
-      if (v.message.rfind("Failed to validate against", 0) != 0 && v.message.rfind("Failed to validate item", 0) != 0)
-        specific.push_back(v);
-    if (!specific.empty()) violations = std::move(specific);
-    std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
-      return std::count(a.json_path.begin(), a.json_path.end(), '/') >
-             std::count(b.json_path.begin(), b.json_path.end(), '/');
-    });
+    violations = specific_violations(std::move(violations));
     std::string msg = "invalid training configuration: ";
     for (size_t i = 0; i < std::min<size_t>(violations.size(), 3); ++i) {
       if (i) msg += "; ";
-      msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + lower_first(violations[i].message);
+      msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + schema_message(violations[i].message);
     }
     return invalid_argument(msg, ErrorContext{.path = display_path, .field = violations[0].json_path});
   }

@@ -395,6 +395,7 @@ Status Trainer::run(bool quiet) {
   std::error_code ec;
   fs::create_directories(fs::path(c.output) / "checkpoints", ec);
   if (ec) return io_error("cannot create the output folder: " + ec.message(), ErrorContext{.path = c.output});
+  remove_stale_temporaries((fs::path(c.output) / "checkpoints").string());  // a killed run's partial checkpoint
   const std::string log_path = (fs::path(c.output) / "log.jsonl").string();
   if (m.step > 0 && fs::exists(log_path)) {
     // resumed: keep the log's lines up to the checkpoint's step, drop those after it
@@ -432,6 +433,10 @@ Status Trainer::run(bool quiet) {
       window_s = window_wait = 0;
     }
     if (c.train.checkpoint_every > 0 && st.step % c.train.checkpoint_every == 0) {
+      // the log reaches the disk before the checkpoint that a resume starts from, so a
+      // run killed after it keeps every line up to that step
+      jsonl.flush();
+      if (!jsonl) return io_error("cannot write the log", ErrorContext{.path = log_path});
       char name[64];
       std::snprintf(name, sizeof name, "step-%08lld.pt", static_cast<long long>(st.step));
       GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / name).string()));

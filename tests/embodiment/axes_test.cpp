@@ -1,4 +1,4 @@
-// Axes of every shipped embodiment on known poses (DESIGN decision 1): +x from the wrist
+// Axes of every shipped embodiment on known poses (decision 1 of docs/architecture.md): +x from the wrist
 // toward the middle finger (gripper: approach), +z out of the palm, +y = z × x, so the
 // right thumb sits at -y and the left thumb at +y.
 #include "embodiment/embodiment.h"

@@ -1,4 +1,4 @@
-// Hand frames and clouds: the axes of DESIGN decision 1 for flat right and left hands,
+// Hand frames and clouds: the axes of decision 1 of docs/architecture.md for flat right and left hands,
 // mirroring, part ids, determinism, the native action layout, no per-frame allocation.
 #include "human/hand_cloud.h"
 

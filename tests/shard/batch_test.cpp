@@ -237,6 +237,23 @@ TEST_F(BatchTest, DuplicateIdFailsTheLaterInputNamingTheFirstAndKeepsTheRest) {
   EXPECT_EQ(files(out), files(two));
 }
 
+TEST_F(BatchTest, ConcurrentPartsLeaveEachOthersTemporariesAlone) {
+  // a job of part 1 is writing group 1 while a job of part 0 starts in the same folder
+  const std::string out = (dir_ / "out").string();
+  fs::create_directories(out);
+  const fs::path live = fs::path(out) / "shard-00001-00000.gshard.tmp-99999-0";
+  std::ofstream(live) << "being written";
+  ASSERT_TRUE(run_batch(inputs_, out, converter(), options(0, 2)).is_ok());
+  EXPECT_TRUE(fs::exists(live));
+  // the part that owns group 1 takes it as a killed job's leftover and converts the group
+  ASSERT_TRUE(run_batch(inputs_, out, converter(), options(1, 2)).is_ok());
+  EXPECT_FALSE(fs::exists(live));
+  std::ofstream(fs::path(out) / "manifest.json.tmp-99999-1") << "killed merge";
+  ASSERT_TRUE(finalize_batch(out).is_ok());
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
 TEST_F(BatchTest, FinalizeNamesMissingGroups) {
   const std::string out = (dir_ / "out").string();
   ASSERT_TRUE(run_batch(inputs_, out, converter(), options(0, 2)).is_ok());  // groups 0 and 2
