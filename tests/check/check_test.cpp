@@ -213,6 +213,16 @@ TEST_F(CheckTest, EveryManifestTotalIsCheckedAgainstTheShards) {
   EXPECT_TRUE(check_path(d).findings.empty());
 }
 
+TEST_F(CheckTest, ManifestWithANumberTooLargeIsAFindingNotACrash) {
+  // found by fuzzing: the JSON parser's number overflow escaped as an exception
+  const std::string d = write({shard::synthetic_gripper_episode("g0")});
+  ASSERT_TRUE(write_file_atomic(d + "/manifest.json", R"({"format": "gala-manifest", "version": 1e999999})").is_ok());
+  const auto r = check_path(d);
+  const auto m = with_check(r, "manifest");
+  ASSERT_EQ(m.size(), 1u) << r.to_text();
+  EXPECT_NE(m[0].message.find("manifest is not valid JSON"), std::string::npos) << m[0].message;
+}
+
 TEST_F(CheckTest, EmptyDatasetIsAnError) {
   const auto r = check_path(write({}));
   const auto empty = with_check(r, "empty");

@@ -95,6 +95,15 @@ TEST(SpecTest, WrongTypeNamesKeyAndExpectation) {
   EXPECT_THAT(kind.status().message(), HasSubstr("/kind"));
 }
 
+TEST(SpecTest, TextThatIsNotUtf8IsRefusedWithItsLine) {
+  // found by fuzzing: invalid UTF-8 reached the schema messages, which cannot print it
+  TempDir dir("spec_utf8");
+  dir.write("embodiment.yaml", "name: x\nkind: grip\xe4\xffper\n");
+  auto spec = load_spec(dir.path());
+  ASSERT_FALSE(spec.is_ok());
+  EXPECT_THAT(spec.status().message(), HasSubstr("embodiment spec is not valid UTF-8 text: line 2, column 7"));
+}
+
 TEST(SpecTest, YamlSyntaxErrorHasLine) {
   TempDir dir("spec_yaml");
   dir.write("embodiment.yaml", "name: x\nkind: [gripper\n");

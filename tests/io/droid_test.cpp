@@ -517,6 +517,28 @@ TEST(DroidBadInputTest, TruncatedTrajectoryFailsNamingTheFileAndDoesNotHang) {
   fs::remove_all(d);
 }
 
+TEST(DroidBadInputTest, DatasetClaimingMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
+  // found by fuzzing: a damaged header's shape reached the allocation (std::bad_alloc)
+  const fs::path d = temp_dir("huge");
+  write_episode(d / "ep", "huge", 6, nullptr, 0);
+  {
+    std::lock_guard lock(hdf5_mutex());
+    H5::H5File f((d / "ep" / "trajectory.h5").string(), H5F_ACC_RDWR);
+    f.unlink("observation/robot_state/joint_positions");
+    const hsize_t dims[2] = {hsize_t(1) << 31, 7};  // 120 GB of float64 that were never written
+    f.openGroup("observation/robot_state")
+        .createDataSet("joint_positions", H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims));
+  }
+  const Status st = read_droid_episode(d / "ep", options()).status();
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("dataset 'observation/robot_state/joint_positions' claims 120259084288 bytes but the file "
+                              "stores 0 bytes of it (damaged file?)"),
+            std::string::npos)
+      << st.to_string();
+  EXPECT_EQ(st.where().path, (d / "ep" / "trajectory.h5").string());
+  fs::remove_all(d);
+}
+
 TEST(DroidBadInputTest, MissingDataset) {
   fs::path p;
   const std::string m = error_for("missing", [](Layout& L) { L.erase("observation/robot_state/gripper_position"); }, options(), &p);
