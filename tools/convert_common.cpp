@@ -5,6 +5,7 @@
 
 #include "core/hash.h"
 #include "core/log.h"
+#include "io/conversion_setup.h"
 #include "shard/synthetic.h"
 #include "tool_main.h"
 
@@ -47,9 +48,9 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
   o.writer.shard.points_dtype = c.points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;
   o.writer.shard.max_shard_bytes = uint64_t(c.max_shard_mib * 1024 * 1024);
   o.writer.created_by = "gala-convert " + format;
-  nlohmann::json full = {{"format", format}, {"seed", c.seed}, {"codec", c.codec}, {"points_dtype", c.points_dtype},
-                         {"group_size", c.group_size}, {"converter", config}};
-  o.writer.config_hash = hex64(xxh64(full.dump()));
+  o.writer.config_hash = io::conversion_config_hash(
+      {.format = format, .seed = c.seed, .codec = c.codec, .points_dtype = c.points_dtype, .group_size = c.group_size,
+       .converter = config});
   auto r = shard::run_batch(*inputs, c.output, convert, o);
   if (!r.is_ok()) return report(r.status());
   log::info("part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s{}",
@@ -109,7 +110,7 @@ ConvertCommand add_synthetic_command(CLI::App& app) {
                             if (std::sscanf(text.c_str(), "%15s %d", kind, &frames) < 1 || frames < 1)
                               return invalid_argument("expected 'gripper [frames]' or 'hand [frames]'", {.path = input});
                             const std::string id = std::filesystem::path(input).stem().string();
-                            shard::SyntheticOptions so{.seed = seed * 1000003u + uint64_t(index), .num_frames = frames};
+                            shard::SyntheticOptions so{.seed = io::input_seed(seed, index), .num_frames = frames};
                             if (std::string(kind) == "gripper") {
                               std::vector<shard::Episode> out;
                               out.push_back(shard::synthetic_gripper_episode(id, so));

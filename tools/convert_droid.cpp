@@ -4,7 +4,7 @@
 
 #include "convert_common.h"
 #include "core/file.h"
-#include "core/hash.h"
+#include "io/conversion_setup.h"
 #include "io/droid.h"
 #include "tool_main.h"
 
@@ -49,12 +49,11 @@ Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_se
   for (const auto& path : r.embodiments) {
     GALA_ASSIGN_OR_RETURN(embodiment::EmbodimentSpec spec, embodiment::load_spec(path));
     // --seed moves the surface samples too (0 keeps the spec's own samples)
-    if (seed) spec.seed = spec.seed * 1000003u + seed;
+    spec.seed = io::spec_seed_under(spec.seed, seed);
     // content hashes, not paths: jobs on other machines see other paths
     nlohmann::json h = {{"name", spec.name}};
     for (const auto& [key, file] : {std::pair{"spec_xxh64", spec.spec_path}, std::pair{"model_xxh64", spec.model_path}}) {
-      Result<std::string> bytes = read_file(file.string());
-      if (bytes.is_ok()) h[key] = hex64(xxh64(*bytes));
+      if (Result<std::string> hash = io::file_content_hash(file.string()); hash.is_ok()) h[key] = *hash;
     }
     hashes.push_back(std::move(h));
     GALA_ASSIGN_OR_RETURN(auto e, embodiment::Embodiment::from_spec(std::move(spec), lo));
@@ -64,30 +63,6 @@ Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_se
                   {"num_points", r.num_points}, {"fps_oversample", r.fps_oversample}, {"cull_buried", r.cull_buried}});
   return out;
 }
-
-namespace {
-
-/// Reads {"<serial or camera name or *>": [fx, fy, cx, cy]} (pixels, source resolution).
-Result<std::map<std::string, shard::CameraIntrinsics>> load_intrinsics(const std::string& path) {
-  std::map<std::string, shard::CameraIntrinsics> out;
-  if (path.empty()) return out;
-  GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    return invalid_argument(std::string("intrinsics file is not valid JSON: ") + e.what(), {.path = path});
-  }
-  if (!j.is_object()) return invalid_argument("intrinsics file: expected {camera: [fx, fy, cx, cy]}", {.path = path});
-  for (const auto& [k, v] : j.items()) {
-    if (!v.is_array() || v.size() != 4 || !std::all_of(v.begin(), v.end(), [](const auto& x) { return x.is_number(); }))
-      return invalid_argument("intrinsics of '" + k + "': expected [fx, fy, cx, cy]", {.path = path, .field = k});
-    out[k] = {v[0].get<double>(), v[1].get<double>(), v[2].get<double>(), v[3].get<double>()};
-  }
-  return out;
-}
-
-}  // namespace
 
 ConvertCommand add_droid_command(CLI::App& app) {
   static ConvertCommon c;
@@ -119,7 +94,7 @@ ConvertCommand add_droid_command(CLI::App& app) {
     auto es = load_robot_setup(r, c.seed, &o.limits, &config);
     if (!es.is_ok()) return report(es.status());
     o.embodiment = es->front();
-    auto k = load_intrinsics(intrinsics);
+    auto k = io::load_camera_intrinsics(intrinsics);
     if (!k.is_ok()) return report(k.status());
     o.intrinsics = *k;
     if (!intrinsics.empty()) {

@@ -4,7 +4,7 @@
 
 #include "convert_common.h"
 #include "core/file.h"
-#include "core/hash.h"
+#include "io/conversion_setup.h"
 #include "io/joint_log.h"
 #include "tool_main.h"
 
@@ -79,11 +79,11 @@ ConvertCommand add_joints_command(CLI::App& app) {
     // content hashes of the descriptor and modality files, not their paths
     for (const auto& [key, file] : {std::pair{"modality_xxh64", modality}, std::pair{"descriptor_xxh64", descriptor}}) {
       if (file.empty()) continue;
-      Result<std::string> bytes = read_file(file);
-      if (!bytes.is_ok()) return report(not_found(std::string(key == std::string("modality_xxh64") ? "modality" : "descriptor") +
-                                                      " file not found",
-                                                  {.path = file}));
-      config[key] = hex64(xxh64(*bytes));
+      Result<std::string> hash = io::file_content_hash(file);
+      if (!hash.is_ok()) return report(not_found(std::string(key == std::string("modality_xxh64") ? "modality" : "descriptor") +
+                                                     " file not found",
+                                                 {.path = file}));
+      config[key] = *hash;
     }
     if (!modality.empty()) {
       auto m = io::load_modality(modality);

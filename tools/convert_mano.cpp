@@ -5,7 +5,7 @@
 
 #include "convert_common.h"
 #include "core/file.h"
-#include "core/hash.h"
+#include "io/conversion_setup.h"
 #include "io/human_convert.h"
 #include "tool_main.h"
 
@@ -62,9 +62,9 @@ Result<io::HumanModels> load_hand_setup(const HandCli& h, uint64_t seed, io::Hum
     return usage_error("a MANO model is required: --mano-model DIR, --mano-right and --mano-left, or --synthetic-mano");
   // content hashes, not paths: jobs on other machines see other paths
   for (const auto& [key, path] : {std::pair{"mano_right_xxh64", right}, std::pair{"mano_left_xxh64", left}}) {
-    Result<std::string> bytes = read_file(path);
-    if (!bytes.is_ok()) return io_error("cannot read the MANO model file", {.path = path});
-    (*config)[key] = hex64(xxh64(*bytes));
+    Result<std::string> hash = io::file_content_hash(path);
+    if (!hash.is_ok()) return io_error("cannot read the MANO model file", {.path = path});
+    (*config)[key] = *hash;
   }
   return io::HumanModels::load(right, left);
 }
