@@ -13,6 +13,10 @@ shift 2
 harnesses=("$@")
 [ ${#harnesses[@]} -gt 0 ] || harnesses=(shard manifest pair_file embodiment joint_log human droid train_config)
 mkdir -p "$build/fuzz-findings"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# what is not gala's: see docs/building.md#sanitizers-and-fuzzing
+export ASAN_OPTIONS="allocator_may_return_null=1:${ASAN_OPTIONS:-}"
+export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
 printf '%-13s %10s %8s %8s  %s\n' harness execs cov ft result
 for h in "${harnesses[@]}"; do
   bin="$build/fuzz/fuzz_$h"

@@ -1,4 +1,5 @@
-// The size rule every HDF5 reader of gala applies before allocating a dataset's values
+// The rules every HDF5 reader of gala follows: the error stack is cleared once a failure
+// is a Status, and the size rule applied before allocating a dataset's values
 // (MANO model and sequence files here, the raw formats in io/hdf5_util.h): a damaged
 // header can claim a shape far larger than the file, which would otherwise end in an
 // allocation failure instead of an error naming the file and dataset.
@@ -15,6 +16,11 @@
 #include "core/status.h"
 
 namespace gala::human {
+
+/// Frees the calling thread's HDF5 error stack after a failure has been turned into a
+/// Status (HDF5 keeps the stack's strings until the thread's next call, or forever when the
+/// thread ends first).
+inline void clear_hdf5_errors() { H5Eclear2(H5E_DEFAULT); }
 
 /// Ok when `dims` (the dataset's extent) can be read: its value count does not overflow
 /// and, past 16 MiB, the file stores at least 1/1024 of the bytes it claims (no real

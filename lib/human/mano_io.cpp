@@ -151,6 +151,7 @@ Result<ManoArrays> read_mano_arrays(const std::string& path, ManoFileInfo* info)
   try {
     return read_impl(path, info);
   } catch (const H5::Exception& e) {
+    clear_hdf5_errors();
     return io_error(fmt::format("HDF5 error reading MANO model: {}", e.getDetailMsg()), {.path = path});
   }
 }

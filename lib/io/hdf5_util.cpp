@@ -83,6 +83,7 @@ Result<std::vector<hsize_t>> extent(const H5::DataSpace& sp, const std::string& 
 }
 
 std::string h5_message(const H5::Exception& e) {
+  human::clear_hdf5_errors();
   std::string m = e.getDetailMsg();
   return m.empty() ? e.getFuncName() : m;
 }

@@ -284,6 +284,7 @@ Result<ManoSequence> read_mano_sequence(const std::string& path) {
   try {
     return read_impl(path);
   } catch (const H5::Exception& e) {
+    human::clear_hdf5_errors();
     return io_error(fmt::format("HDF5 error reading MANO sequence: {}", e.getDetailMsg()), {.path = path});
   }
 }
