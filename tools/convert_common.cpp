@@ -26,6 +26,12 @@ void add_common_options(CLI::App* sub, ConvertCommon* c) {
       ->capture_default_str();
   sub->add_option("--max-shard-mib", c->max_shard_mib, "shard size cap (MiB)")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("-j,--threads", c->threads, "inputs converted in parallel (0: all cores)");
+  auto* isolate = sub->add_flag("--isolate", c->isolate,
+                                "convert each input in its own process: a reader that crashes or hangs on a damaged "
+                                "file fails that input only");
+  sub->add_option("--input-timeout", c->input_timeout_s, "with --isolate: kill an input's process after this many seconds")
+      ->check(CLI::PositiveNumber)
+      ->needs(isolate);
   sub->add_option("--seed", c->seed, "global seed of the conversion's random choices")->capture_default_str();
   sub->add_flag("-q,--quiet", c->quiet, "no progress output");
 }
@@ -43,6 +49,8 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
   o.stop_on_error = c.stop_on_error;
   o.resume = !c.no_resume;
   o.threads = c.threads;
+  o.isolate = c.isolate;
+  o.input_timeout_s = c.input_timeout_s;
   o.progress.quiet = c.quiet;
   o.writer.shard.codec = c.codec == "zstd" ? shard::Codec::kZstd : shard::Codec::kNone;
   o.writer.shard.points_dtype = c.points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;

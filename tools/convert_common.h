@@ -37,6 +37,8 @@ struct ConvertCommon {
   std::string points_dtype = "f32";
   double max_shard_mib = 256;
   int threads = 0;
+  bool isolate = false;        ///< each input in a child process (a crashing reader fails that input only)
+  double input_timeout_s = 0;  ///< with isolate: seconds before a child is killed (0: no limit)
   uint64_t seed = 0;  ///< global seed of every random choice of the conversion
 };
 

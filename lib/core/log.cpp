@@ -1,6 +1,8 @@
 // Logging implementation: one mutex around stderr writes.
 #include "core/log.h"
 
+#include <pthread.h>
+
 #include <atomic>
 #include <cstdio>
 #include <mutex>
@@ -13,6 +15,9 @@ std::string& program_name() {
 }
 std::atomic<Level> g_level{Level::kInfo};
 std::mutex g_mutex;
+// a child forked while another thread writes a line must not inherit the lock held
+[[maybe_unused]] const bool g_fork_safe =
+    pthread_atfork([] { g_mutex.lock(); }, [] { g_mutex.unlock(); }, [] { g_mutex.unlock(); }) == 0;
 }  // namespace
 
 void set_program(std::string name) { program_name() = std::move(name); }

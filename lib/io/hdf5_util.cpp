@@ -3,6 +3,7 @@
 #include "io/hdf5_util.h"
 
 #include <H5Cpp.h>
+#include <pthread.h>
 
 #include <fmt/format.h>
 
@@ -12,6 +13,12 @@ namespace gala::io {
 
 std::mutex& hdf5_mutex() {
   static std::mutex m;
+  // a process forked while another thread holds the lock (batch isolation forks per
+  // input) must not inherit it locked: fork waits for it and both sides release it
+  static const bool fork_safe = [] {
+    return pthread_atfork([] { m.lock(); }, [] { m.unlock(); }, [] { m.unlock(); }) == 0;
+  }();
+  (void)fork_safe;
   return m;
 }
 

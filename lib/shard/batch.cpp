@@ -3,14 +3,20 @@
 #include "shard/batch.h"
 
 #include <glob.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
 #include <set>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -155,6 +161,98 @@ class EpisodeIds {
   std::map<std::string, Owner> owner_;
 };
 
+// ---- isolation: one child process per input ---------------------------------------------
+
+nlohmann::json status_json(const Status& st) {
+  const ErrorContext& w = st.where();
+  nlohmann::json j = {{"code", int(st.code())}, {"message", st.message()}, {"path", w.path},
+                      {"episode", w.episode},   {"field", w.field}};
+  if (w.frame) j["frame"] = *w.frame;
+  if (w.side) j["side"] = *w.side;
+  return j;
+}
+
+Status status_from_json(const nlohmann::json& j) {
+  ErrorContext w{.path = j.value("path", ""), .episode = j.value("episode", ""), .field = j.value("field", "")};
+  if (j.contains("frame")) w.frame = j["frame"].get<int64_t>();
+  if (j.contains("side")) w.side = j["side"].get<int>();
+  return Status(StatusCode(j.value("code", int(StatusCode::kInternal))), j.value("message", ""), w);
+}
+
+/// Runs convert(input, index) in a forked child. The child writes the episodes into
+/// `<scratch>/<index>.gshard` (f32, uncompressed: an exact copy) or its error into
+/// `<index>.status.json`, and leaves with _Exit (no destructors of the parent's state).
+Result<std::vector<Episode>> convert_in_child(const ConvertFn& convert, const std::string& input, int64_t index,
+                                              const fs::path& scratch, double timeout_s) {
+  const std::string shard = (scratch / (std::to_string(index) + ".gshard")).string();
+  const std::string status = (scratch / (std::to_string(index) + ".status.json")).string();
+  const pid_t pid = ::fork();
+  if (pid < 0) return io_error(std::string("cannot start a process for the input: ") + std::strerror(errno));
+  if (pid == 0) {
+    // the child has no TBB workers (fork copies only this thread): run single-threaded
+    ::setenv("GALA_THREADS", "1", 1);
+    int code = 0;
+    try {
+      Result<std::vector<Episode>> r = convert(input, index);
+      Status st = r.status();
+      if (st.is_ok()) {
+        Result<ShardWriter> w = ShardWriter::create(shard, WriteOptions{});
+        st = w.status();
+        for (size_t k = 0; st.is_ok() && k < r->size(); ++k) st = w->add((*r)[k]);
+        if (st.is_ok()) st = w->finish().status();
+      }
+      if (!st.is_ok()) {
+        code = 3;
+        (void)write_file_atomic(status, status_json(st).dump());
+      }
+    } catch (const std::exception& e) {
+      code = 3;
+      (void)write_file_atomic(status, status_json(internal_error(std::string("converter threw: ") + e.what())).dump());
+    }
+    std::_Exit(code);
+  }
+  int wstatus = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (true) {
+    const pid_t done = ::waitpid(pid, &wstatus, WNOHANG);
+    if (done == pid) break;
+    if (done < 0 && errno != EINTR) return io_error(std::string("lost the input's process: ") + std::strerror(errno));
+    if (timeout_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > timeout_s) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &wstatus, 0);
+      return internal_error(fmt::format("the converter did not finish within {} s on this input (killed)", timeout_s));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::error_code ec;
+  if (WIFSIGNALED(wstatus))
+    return internal_error(fmt::format("the converter crashed on this input (signal {}: {})", WTERMSIG(wstatus),
+                                      ::strsignal(WTERMSIG(wstatus))));
+  if (WEXITSTATUS(wstatus) == 3) {
+    auto text = read_file(status);
+    fs::remove(status, ec);
+    if (!text.is_ok()) return internal_error("the converter failed without a report");
+    try {
+      return status_from_json(nlohmann::json::parse(*text));
+    } catch (const std::exception&) {
+      return internal_error("the converter failed with an unreadable report");
+    }
+  }
+  if (WEXITSTATUS(wstatus) != 0)
+    return internal_error(fmt::format("the converter's process exited with code {}", WEXITSTATUS(wstatus)));
+  std::vector<Episode> out;
+  {
+    GALA_ASSIGN_OR_RETURN(ShardReader reader, ShardReader::open(shard));
+    for (int k = 0; k < reader.num_episodes(); ++k) {
+      GALA_ASSIGN_OR_RETURN(EpisodeView view, reader.episode(k));
+      GALA_ASSIGN_OR_RETURN(Episode e, view.to_episode());
+      out.push_back(std::move(e));
+    }
+  }
+  fs::remove(shard, ec);
+  return out;
+}
+
 nlohmann::json failures_json(const std::vector<BatchFailure>& failures) {
   nlohmann::json out = {{"format", "gala-batch-failures"}, {"version", 1}, {"failed", nlohmann::json::array()}};
   for (const auto& f : failures) out["failed"].push_back({{"input", f.input}, {"error", f.status.to_string()}});
@@ -263,6 +361,20 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
     report.inputs += std::min<int64_t>(o.inputs_per_group, n - g * o.inputs_per_group);
   }
   Progress progress("convert", report.inputs, "inputs", o.progress);
+  // with isolation, episodes come back from the children through this folder
+  const fs::path scratch = fs::path(out_dir) / fmt::format(".gala-isolate-{}", ::getpid());
+  if (o.isolate) {
+    fs::create_directories(scratch, ec);
+    if (ec) return io_error("cannot create a scratch folder: " + ec.message(), {.path = scratch.string()});
+  }
+  struct RemoveScratch {
+    fs::path dir;
+    bool on;
+    ~RemoveScratch() {
+      std::error_code e;
+      if (on) fs::remove_all(dir, e);
+    }
+  } remove_scratch{scratch, o.isolate};
   // ids of the groups other parts have finished: an input here may repeat one of them
   EpisodeIds ids(out_dir);
   for (int64_t g = 0; g < groups; ++g)
@@ -306,7 +418,8 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
         for (int64_t k = b; k < e; ++k) {
           const std::string& input = inputs[size_t(w0 + k)];
           try {
-            results[size_t(k)] = convert(input, w0 + k);
+            results[size_t(k)] = o.isolate ? convert_in_child(convert, input, w0 + k, scratch, o.input_timeout_s)
+                                           : convert(input, w0 + k);
           } catch (const StatusError& err) {
             results[size_t(k)] = err.status();
           } catch (const std::exception& err) {

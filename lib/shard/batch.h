@@ -26,6 +26,11 @@ struct BatchOptions {
   bool stop_on_error = false; ///< a failed input stops the run instead of being skipped
   bool resume = true;         ///< skip groups whose fragment manifest and shards exist
   int threads = 0;            ///< inputs of a group converted in parallel (<= 0: all cores)
+  /// Converts each input in a child process (fork), so that a reader that crashes or
+  /// hangs on a damaged file (HDF5 1.10 does on some) fails that input only; the
+  /// episodes come back through a scratch shard in the output folder, bit for bit.
+  bool isolate = false;
+  double input_timeout_s = 0;  ///< with isolate: a child running longer is killed (0: no limit)
   DatasetWriteOptions writer; ///< codec, dtype, size cap; writer.shard_prefix is the base name
   ProgressOptions progress;
 };

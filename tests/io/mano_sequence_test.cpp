@@ -19,6 +19,7 @@
 #include "io/hdf5_util.h"
 #include "io/human_convert.h"
 #include "io/mano_sequence.h"
+#include "shard/reader.h"
 
 namespace gala::io {
 namespace {
@@ -451,6 +452,33 @@ TEST(ManoConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
   r = run_tool("gala-convert mano " + in + " -o " + (d / "z").string() + common);
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("zz_bad.h5"), std::string::npos) << r.out;
+  fs::remove_all(d);
+}
+
+TEST(ManoConvertTool, IsolateKeepsABatchGoingPastAFileThatCrashesHdf5) {
+  // a fuzz-found sequence file whose damaged global heap makes Debian's HDF5 1.10 crash
+  // while reading a string attribute: with --isolate only that input fails
+  const fs::path d = temp_dir("isolate");
+  fs::create_directories(d / "raw");
+  fs::copy_file(fs::path(GALA_SOURCE_DIR) / "tests" / "fixtures" / "damaged-hdf5" / "mano-sequence-heap.h5",
+                d / "raw" / "a_damaged.h5");
+  write_seq(make_sequence(4), d / "raw" / "b_good.h5");
+  const std::string cmd = "gala-convert mano '" + (d / "raw").string() + "/*.h5' --synthetic-mano --group-size 1 -q";
+  ToolRun r = run_tool(cmd + " --isolate --input-timeout 60 -o " + (d / "out").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("failed input: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find((d / "raw" / "a_damaged.h5").string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 inputs, 1 converted, 0 already done, 1 failed"), std::string::npos) << r.out;
+  EXPECT_EQ(shard::Dataset::open((d / "out").string())->num_episodes(), 1);
+  // the converted episode is the one a run without the damaged file writes, bit for bit
+  fs::remove(d / "raw" / "a_damaged.h5");
+  r = run_tool(cmd + " -o " + (d / "plain").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(*read_file((d / "out" / "shard-00001-00000.gshard").string()),
+            *read_file((d / "plain" / "shard-00000-00000.gshard").string()));
+  // --input-timeout needs --isolate
+  r = run_tool(cmd + " --input-timeout 5 -o " + (d / "x").string());
+  EXPECT_EQ(r.code, 2) << r.out;
   fs::remove_all(d);
 }
 

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <csignal>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -252,6 +255,46 @@ TEST_F(BatchTest, ConcurrentPartsLeaveEachOthersTemporariesAlone) {
   ASSERT_TRUE(finalize_batch(out).is_ok());
   for (const auto& e : fs::directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST_F(BatchTest, IsolatedInputsThatCrashOrHangFailAloneAndTheRestIsByteIdentical) {
+  // a reader that crashes or spins on a damaged file (HDF5 1.10 does on some) must cost
+  // that input only; the other inputs come back from their processes bit for bit
+  std::ofstream(inputs_[1]) << "crash";
+  std::ofstream(inputs_[5]) << "hang";
+  const ConvertFn base = converter();
+  const ConvertFn convert = [base](const std::string& input, int64_t index) -> Result<std::vector<Episode>> {
+    const std::string text = *read_file(input);
+    if (text == "crash") std::raise(SIGSEGV);
+    if (text == "hang")
+      while (true) std::this_thread::sleep_for(std::chrono::seconds(1));
+    return base(input, index);
+  };
+  BatchOptions o = options();
+  o.isolate = true;
+  o.input_timeout_s = 2;
+  const std::string out = (dir_ / "isolated").string();
+  auto r = run_batch(inputs_, out, convert, o);
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  ASSERT_EQ(r->failures.size(), 3u);  // the crash, the bad input ep4, the hang
+  EXPECT_EQ(r->failures[0].status.to_string(), "the converter crashed on this input (signal 11: Segmentation fault), " + inputs_[1]);
+  EXPECT_EQ(r->failures[1].status.to_string(), "joint 'finger_joint' is NaN, " + inputs_[4] + ", frame 3, field gripper_position");
+  EXPECT_EQ(r->failures[2].status.to_string(), "the converter did not finish within 2 s on this input (killed), " + inputs_[5]);
+  EXPECT_EQ(r->converted, 4);
+  ASSERT_TRUE(finalize_batch(out).is_ok());
+  // the same inputs converted in this process give the same files (the isolating run's
+  // failure records name other reasons, so they are left out of the comparison)
+  std::ofstream(inputs_[1]) << "bad";
+  std::ofstream(inputs_[5]) << "bad";
+  const std::string direct = (dir_ / "direct").string();
+  ASSERT_TRUE(run_batch(inputs_, direct, converter(), options()).is_ok());
+  ASSERT_TRUE(finalize_batch(direct).is_ok());
+  auto without_failures = [](std::map<std::string, std::string> m) {
+    for (auto it = m.begin(); it != m.end();) it = it->first.find(".failed.json") != std::string::npos ? m.erase(it) : std::next(it);
+    return m;
+  };
+  EXPECT_EQ(without_failures(files(out)), without_failures(files(direct)));
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename().string().rfind(".gala-isolate", 0), std::string::npos);
 }
 
 TEST_F(BatchTest, FinalizeNamesMissingGroups) {
