@@ -265,7 +265,10 @@ TEST_F(BatchTest, IsolatedInputsThatCrashOrHangFailAloneAndTheRestIsByteIdentica
   const ConvertFn base = converter();
   const ConvertFn convert = [base](const std::string& input, int64_t index) -> Result<std::vector<Episode>> {
     const std::string text = *read_file(input);
-    if (text == "crash") std::raise(SIGSEGV);
+    if (text == "crash") {  // as a library's segfault (the default action, even under a sanitizer)
+      std::signal(SIGSEGV, SIG_DFL);
+      std::raise(SIGSEGV);
+    }
     if (text == "hang")
       while (true) std::this_thread::sleep_for(std::chrono::seconds(1));
     return base(input, index);
