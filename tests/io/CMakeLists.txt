@@ -15,3 +15,5 @@ foreach(exporter hoi4d hamer)
             --script ${PROJECT_SOURCE_DIR}/scripts/${exporter}_to_mano_seq.py --tools-dir $<TARGET_FILE_DIR:gala-convert>)
   set_tests_properties(io_${exporter}_to_mano_seq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
+# the converter tests run the tools as programs
+add_dependencies(io_test gala-convert gala-check)
