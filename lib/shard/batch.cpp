@@ -253,6 +253,44 @@ Result<std::vector<Episode>> convert_in_child(const ConvertFn& convert, const st
   return out;
 }
 
+/// Converts inputs [w0, w1) in parallel, each into its own slot (in a child process with
+/// `isolate`); a failure carries the input's path.
+std::vector<Result<std::vector<Episode>>> convert_window(const std::vector<std::string>& inputs, int64_t w0, int64_t w1,
+                                                         const ConvertFn& convert, const BatchOptions& o,
+                                                         const fs::path& scratch, Progress* progress) {
+  std::vector<Result<std::vector<Episode>>> results(size_t(w1 - w0), Result<std::vector<Episode>>(std::vector<Episode>{}));
+  parallel_for(w1 - w0, [&](int64_t b, int64_t e) {
+    for (int64_t k = b; k < e; ++k) {
+      const std::string& input = inputs[size_t(w0 + k)];
+      auto& r = results[size_t(k)];
+      try {
+        r = o.isolate ? convert_in_child(convert, input, w0 + k, scratch, o.input_timeout_s) : convert(input, w0 + k);
+      } catch (const StatusError& err) {
+        r = err.status();
+      } catch (const std::exception& err) {
+        r = internal_error(std::string("converter threw: ") + err.what());
+      }
+      if (!r.is_ok()) r = Status(r.status()).with_path(input);
+      progress->add();
+    }
+  }, o.threads);
+  return results;
+}
+
+/// Writes one input's episodes and counts them (and the frames they mask) in `report`.
+Status write_episodes(const std::vector<Episode>& episodes, const std::string& input, DatasetWriter* writer,
+                      BatchReport* report) {
+  for (const auto& e : episodes) {
+    Status st = writer->add(e);
+    if (!st.is_ok()) return st.with_path(input);
+    ++report->episodes;
+    report->frames += e.num_frames();
+    if (auto m = e.attributes.find("masked"); m != e.attributes.end() && m->is_object() && !m->empty())
+      report->masked.push_back({input, e.id, e.num_frames(), *m});
+  }
+  return Status::ok();
+}
+
 nlohmann::json failures_json(const std::vector<BatchFailure>& failures) {
   nlohmann::json out = {{"format", "gala-batch-failures"}, {"version", 1}, {"failed", nlohmann::json::array()}};
   for (const auto& f : failures) out["failed"].push_back({{"input", f.input}, {"error", f.status.to_string()}});
@@ -413,22 +451,8 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
     const int64_t window = 2 * int64_t(o.threads > 0 ? o.threads : default_threads());
     for (int64_t w0 = begin; w0 < end; w0 += window) {
       const int64_t w1 = std::min(end, w0 + window);
-      std::vector<Result<std::vector<Episode>>> results(size_t(w1 - w0), Result<std::vector<Episode>>(std::vector<Episode>{}));
-      parallel_for(w1 - w0, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) {
-          const std::string& input = inputs[size_t(w0 + k)];
-          try {
-            results[size_t(k)] = o.isolate ? convert_in_child(convert, input, w0 + k, scratch, o.input_timeout_s)
-                                           : convert(input, w0 + k);
-          } catch (const StatusError& err) {
-            results[size_t(k)] = err.status();
-          } catch (const std::exception& err) {
-            results[size_t(k)] = internal_error(std::string("converter threw: ") + err.what());
-          }
-          if (!results[size_t(k)].is_ok()) results[size_t(k)] = Status(results[size_t(k)].status()).with_path(input);
-          progress.add();
-        }
-      }, o.threads);
+      std::vector<Result<std::vector<Episode>>> results =
+          convert_window(inputs, w0, w1, convert, o, scratch, &progress);
       for (int64_t k = 0; k < w1 - w0; ++k) {
         const std::string& input = inputs[size_t(w0 + k)];
         auto& r = results[size_t(k)];
@@ -436,17 +460,7 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
         if (st.is_ok()) st = ids.check(*r, input, g);
         if (st.is_ok()) {
           ids.claim(*r, input, g);
-          for (const auto& e : *r) {
-            st = writer.add(e);
-            if (!st.is_ok()) {
-              st.with_path(input);
-              break;
-            }
-            ++report.episodes;
-            report.frames += e.num_frames();
-            if (auto m = e.attributes.find("masked"); m != e.attributes.end() && m->is_object() && !m->empty())
-              report.masked.push_back({input, e.id, e.num_frames(), *m});
-          }
+          st = write_episodes(*r, input, &writer, &report);
         }
         r = std::vector<Episode>{};  // free the episodes now
         if (!st.is_ok()) {
