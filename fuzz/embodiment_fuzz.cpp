@@ -52,8 +52,8 @@ void run_one(const uint8_t* data, size_t size) {
     std::vector<float> xyz(size_t(emb.num_points()) * 3);
     std::vector<uint8_t> parts(size_t(emb.num_points()));
     auto ws = emb.make_workspace();
-    for (const auto side : {embodiment::Side::kLeft, embodiment::Side::kRight})
-      if (emb.has_side(side)) (void)emb.compute_cloud(emb.neutral(), side, *ws, xyz.data(), parts.data());
+    for (const auto side : {Side::kLeft, Side::kRight})
+      if (emb.has_side(side)) (void)emb.compute_cloud(emb.neutral(), side, *ws, xyz, parts);
   }
   std::ofstream(scratch() / target->folder / target->file, std::ios::binary | std::ios::trunc) << original;
 }

@@ -64,7 +64,7 @@ void write_seeds(const std::filesystem::path& dir) {
   write_seed(dir, "sequence.h5", "S" + value_or_throw(read_file(seq)));
   // a (small) synthetic model file
   const std::string model = (scratch() / "seed-model.h5").string();
-  throw_if_error(human::save_mano_arrays(human::make_synthetic_mano_arrays(human::Side::kRight), {.source = "synthetic"}, model));
+  throw_if_error(human::save_mano_arrays(human::make_synthetic_mano_arrays(Side::kRight), {.source = "synthetic"}, model));
   write_seed(dir, "model.h5", "O" + value_or_throw(read_file(model)));
   // an EgoDex file: camera, intrinsics, 21 joints per hand with confidences
   std::map<std::string, H5Data> e;
@@ -72,10 +72,10 @@ void write_seeds(const std::filesystem::path& dir) {
   for (int f = 0; f < kT; ++f) push_pose(world_camera(f), &cam);
   e["transforms/camera"] = cam;
   e["camera/intrinsic"] = {{3, 3}, {736.6, 0, 960, 0, 736.6, 540, 0, 0, 1}};
-  for (const auto side : {human::Side::kLeft, human::Side::kRight}) {
+  for (const auto side : {Side::kLeft, Side::kRight}) {
     human::ManoParams p;
-    p.trans = Eigen::Vector3d(side == human::Side::kLeft ? -0.1 : 0.1, 0.0, 0.45);
-    const human::Keypoints21 kp = human::mano_keypoints(models->get(int(side)), p);
+    p.trans = Eigen::Vector3d(side == Side::kLeft ? -0.1 : 0.1, 0.0, 0.45);
+    const human::Keypoints21 kp = human::mano_keypoints(models->get(side), p);
     const auto names = human::egodex_keypoint_joints(side);
     for (int k = 0; k < human::kNumKeypoints; ++k) {
       H5Data joint{{kT, 4, 4}, {}}, conf{{kT}, {}};

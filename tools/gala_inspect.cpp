@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     const auto view = gala::value_or_throw(dataset.episode(index));
     if (!export_path.empty()) {
       gala::io::ExportOptions o;
-      o.side = side == "left" ? 0 : side == "right" ? 1 : -1;
+      if (side != "both") o.side = gala::parse_side(side).value();
       o.binary = !ascii;
       o.left_offset_y_m = left_offset;
       if (const auto s = gala::io::export_frame_clouds(view, frame, export_path, o); !s.is_ok()) return gala::tools::report(s);

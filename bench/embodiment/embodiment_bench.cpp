@@ -40,7 +40,7 @@ void run_clouds(benchmark::State& state, const char* name, LoadOptions options =
   std::vector<uint8_t> parts(e->num_points());
   size_t k = 0;
   for (auto _ : state) {
-    (void)e->compute_cloud(qs[k++ & 255], side, *ws, xyz.data(), parts.data());
+    (void)e->compute_cloud(qs[k++ & 255], side, *ws, xyz, parts);
     benchmark::DoNotOptimize(xyz.data());
   }
   state.SetItemsProcessed(state.iterations());
@@ -82,7 +82,7 @@ void BM_TransformOnly_XHand(benchmark::State& state) {
   e->forward(e->neutral(), *ws);
   std::vector<float> xyz(e->num_points() * 3);
   for (auto _ : state) {
-    (void)e->cloud_points(Side::kRight, *ws, xyz.data(), nullptr);
+    (void)e->cloud_points(Side::kRight, *ws, xyz, {});
     benchmark::DoNotOptimize(xyz.data());
   }
   state.SetItemsProcessed(state.iterations());

@@ -28,7 +28,7 @@ human::ManoParams params(int side, double phase) {
   std::array<double, 48> aa{};
   for (int i = 0; i < 48; ++i) aa[size_t(i)] = 0.25 * std::sin(phase + 0.7 * i + side);
   human::ManoParams p;
-  p.pose = value_or_throw(human::ManoPose::from_axis_angle(aa, models().get(side), human::HandMean::kFlat));
+  p.pose = value_or_throw(human::ManoPose::from_axis_angle(aa, models().get(side_at(side)), human::HandMean::kFlat));
   p.betas.setConstant(0.2);
   p.trans = Eigen::Vector3d(side ? 0.1 : -0.1, -0.02, 0.5);
   return p;
@@ -89,10 +89,10 @@ std::string egodex_file() {
       for (int i = 0; i < 4; ++i) eye[t * 16 + size_t(5 * i)] = 1.f;
     put_f32(f, "transforms/camera", {N, 4, 4}, eye);
     for (int side = 0; side < 2; ++side) {
-      const auto names = human::egodex_keypoint_joints(side ? human::Side::kRight : human::Side::kLeft);
+      const auto names = human::egodex_keypoint_joints(side ? Side::kRight : Side::kLeft);
       std::vector<std::vector<float>> poses(21, eye);
       for (int t = 0; t < kFrames; ++t) {
-        const human::Keypoints21 kp = human::mano_keypoints(models().get(side), params(side, 0.05 * t));
+        const human::Keypoints21 kp = human::mano_keypoints(models().get(side_at(side)), params(side, 0.05 * t));
         for (int k = 0; k < 21; ++k)
           for (int c = 0; c < 3; ++c) poses[size_t(k)][size_t(t) * 16 + size_t(4 * c + 3)] = float(kp(k, c));
       }

@@ -92,8 +92,8 @@ void BM_ReadAllClouds(benchmark::State& state) {
       auto e = d->episode(i);
       for (int f = 0; f < e->num_frames(); ++f)
         for (int s = 0; s < 2; ++s)
-          if (e->valid(f, s)) {
-            sum += e->points(f, s)[0];
+          if (e->valid(f, side_at(s))) {
+            sum += e->points(f, side_at(s))[0];
             ++clouds;
           }
     }

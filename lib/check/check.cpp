@@ -31,12 +31,11 @@ using shard::FormatIssue;
 std::string Finding::to_string() const {
   std::string out = severity == Severity::kError ? "error: " : "warning: ";
   out += message;
-  if (!shard.empty()) out += ", " + shard;
+  if (!where.path.empty()) out += ", " + where.path;
   if (offset) out += fmt::format(", byte {}", *offset);
-  if (!episode.empty()) out += ", episode " + episode;
-  if (frame) out += fmt::format(", frame {}", *frame);
-  if (side) out += *side == 0 ? ", side left" : ", side right";
-  if (!field.empty()) out += ", field " + field;
+  ErrorContext rest = where;  // the house order, with the byte offset after the path
+  rest.path.clear();
+  if (!rest.empty()) out += ", " + rest.to_string();
   out += " [" + check + "]";
   return out;
 }
@@ -45,12 +44,12 @@ nlohmann::json Finding::to_json() const {
   nlohmann::json j = {{"severity", severity == Severity::kError ? "error" : "warning"},
                       {"check", check},
                       {"message", message},
-                      {"shard", shard}};
+                      {"shard", where.path}};
   if (offset) j["offset"] = *offset;
-  if (!episode.empty()) j["episode"] = episode;
-  if (frame) j["frame"] = *frame;
-  if (side) j["side"] = *side == 0 ? "left" : "right";
-  if (!field.empty()) j["field"] = field;
+  if (!where.episode.empty()) j["episode"] = where.episode;
+  if (where.frame) j["frame"] = *where.frame;
+  if (where.side) j["side"] = gala::to_string(*where.side);
+  if (!where.field.empty()) j["field"] = where.field;
   return j;
 }
 
@@ -99,9 +98,9 @@ Finding structural(const std::string& path, uint64_t offset, std::string field, 
                    std::string check = "structure") {
   Finding f;
   f.check = std::move(check);
-  f.shard = path;
+  f.where.path = path;
   f.offset = offset;
-  f.field = std::move(field);
+  f.where.field = std::move(field);
   f.message = std::move(message);
   return f;
 }
@@ -228,7 +227,7 @@ bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::ve
           if (h == blocks.end() || h->second.kind != BlockKind::kEpisodeHeader || h->second.episode != i) {
             Finding f = structural(path, entries[i].header_offset, "index",
                                    fmt::format("index entry {} does not point at its episode header block", i));
-            f.episode = entries[i].episode_id;
+            f.where.episode = entries[i].episode_id;
             out->push_back(std::move(f));
           }
         }
@@ -248,7 +247,7 @@ struct EpisodeChecker {
   uint64_t* suppressed;
   size_t count = 0;
 
-  void add(std::string check, std::string message, std::optional<int64_t> frame = {}, std::optional<int> side = {},
+  void add(std::string check, std::string message, std::optional<int64_t> frame = {}, std::optional<Side> side = {},
            std::string field = {}, Severity sev = Severity::kError) {
     if (count++ >= o.max_findings_per_episode) {
       ++*suppressed;
@@ -257,11 +256,11 @@ struct EpisodeChecker {
     Finding f;
     f.severity = sev;
     f.check = std::move(check);
-    f.shard = path;
-    f.episode = e.id();
-    f.frame = frame;
-    f.side = side;
-    f.field = std::move(field);
+    f.where.path = path;
+    f.where.episode = e.id();
+    f.where.frame = frame;
+    f.where.side = side;
+    f.where.field = std::move(field);
     f.message = std::move(message);
     out->push_back(std::move(f));
   }
@@ -279,10 +278,10 @@ struct EpisodeChecker {
     }
     const auto valid_raw = e.raw("valid");
     const double bound = o.bounds.for_kind(e.embodiment_kind());
-    const size_t num_parts = e.header().at("part_names").size();
+    const size_t num_parts = e.info().part_names.size();
     for (int f = 0; f < t; ++f) {
-      for (int side = 0; side < shard::kNumSides; ++side) {
-        const uint8_t v = valid_raw[size_t(f) * 2 + size_t(side)];
+      for (const Side side : kSides) {
+        const uint8_t v = valid_raw[shard::Episode::slot(f, side)];
         if (v > 1) add("valid", fmt::format("validity byte is {} (expected 0 or 1)", v), f, side, "valid");
         const auto pts = e.points(f, side);
         const auto ids = e.part_ids(f, side);
@@ -307,12 +306,12 @@ struct EpisodeChecker {
         check_pose(pose, f, side);
       }
     }
-    check_vector("state", e.state_dims(), [&](int f) { return e.state(f); });
-    check_vector("action", e.action_dims(), [&](int f) { return e.action(f); });
+    check_vector("state", e.info().state_names, [&](int f) { return e.state(f); });
+    check_vector("action", e.info().action_names, [&](int f) { return e.action(f); });
     check_camera_poses();
   }
 
-  void check_cloud(std::span<const float> pts, int n, double bound, int f, int side) {
+  void check_cloud(std::span<const float> pts, int n, double bound, int f, Side side) {
     // one pass: finiteness, centroid and largest radius (float lanes, vectorisable:
     // a NaN or Inf anywhere makes some r² fail `r² <= FLT_MAX`)
     float cx = 0, cy = 0, cz = 0, r2max = 0;
@@ -343,7 +342,7 @@ struct EpisodeChecker {
 
   /// A stored pose: finite, rotation block orthonormal with det > 0, last row [0 0 0 1].
   /// `what` names it in messages ("wrist pose", "camera 'wrist' pose").
-  void check_pose(std::span<const double> T, int f, std::optional<int> side, const std::string& what = "wrist pose",
+  void check_pose(std::span<const double> T, int f, std::optional<Side> side, const std::string& what = "wrist pose",
                   const std::string& field = "T_ref_wrist") {
     bool finite = true;
     for (double x : T) finite &= std::isfinite(x);
@@ -368,8 +367,8 @@ struct EpisodeChecker {
   /// Optional per-frame camera poses (camera_poses/<camera>; the reader has checked
   /// their dtype and shape).
   void check_camera_poses() {
-    for (const auto& c : e.header().at("cameras")) {
-      const std::string cam = c.at("name");
+    for (const shard::CameraInfo& c : e.info().cameras) {
+      const std::string& cam = c.name;
       if (!e.has_camera_poses(cam)) continue;
       const std::string what = "camera '" + cam + "' pose", field = "camera_poses/" + cam;
       for (int f = 0; f < e.num_frames(); ++f) check_pose(e.camera_pose(cam, f), f, {}, what, field);
@@ -377,14 +376,14 @@ struct EpisodeChecker {
   }
 
   template <typename Row>
-  void check_vector(const char* field, int dims, Row row) {
+  void check_vector(const char* field, const std::vector<std::string>& names, Row row) {
+    const int dims = int(names.size());
     if (dims == 0) return;
     for (int f = 0; f < e.num_frames(); ++f) {
       const auto r = row(f);
       for (int d = 0; d < dims; ++d) {
         if (!std::isfinite(r[size_t(d)])) {
-          const auto& names = e.header().at(std::string(field) + "_names");
-          add("nan", fmt::format("{} value '{}' is not finite", field, names[size_t(d)].get<std::string>()), f, {}, field);
+          add("nan", fmt::format("{} value '{}' is not finite", field, names[size_t(d)]), f, {}, field);
           break;
         }
       }
@@ -433,9 +432,9 @@ ShardResult check_one(const std::string& path, const CheckOptions& o, const shar
     if (!e.is_ok()) {
       Finding f;
       f.check = "episode";
-      f.shard = path;
-      f.episode = reader->entry(i).episode_id;
-      f.field = e.status().where().field;
+      f.where.path = path;
+      f.where.episode = reader->entry(i).episode_id;
+      f.where.field = e.status().where().field;
       f.message = e.status().message();
       r.findings.push_back(std::move(f));
       r.stats_ok = false;
@@ -459,9 +458,9 @@ ShardResult check_one(const std::string& path, const CheckOptions& o, const shar
     if (!st.is_ok()) {
       Finding f;
       f.check = "names";
-      f.shard = path;
-      f.episode = e->id();
-      f.field = st.where().field;
+      f.where.path = path;
+      f.where.episode = e->id();
+      f.where.field = st.where().field;
       f.message = st.message();
       r.findings.push_back(std::move(f));
       r.stats_ok = false;
@@ -475,9 +474,9 @@ Finding dataset_finding(Severity sev, std::string check, std::string where, std:
   Finding f;
   f.severity = sev;
   f.check = std::move(check);
-  f.shard = std::move(where);
-  f.episode = std::move(episode);
-  f.field = std::move(field);
+  f.where.path = std::move(where);
+  f.where.episode = std::move(episode);
+  f.where.field = std::move(field);
   f.message = std::move(message);
   return f;
 }

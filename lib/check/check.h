@@ -22,12 +22,9 @@ enum class Severity { kError, kWarning };
 struct Finding {
   Severity severity = Severity::kError;
   std::string check;    ///< short id of the check, e.g. "checksum", "nan", "timestamps"
-  std::string shard;    ///< shard file (or manifest) path
+  /// Where: `path` is the shard file (or manifest); episode, frame, side, field as set.
+  ErrorContext where;
   std::optional<uint64_t> offset;  ///< byte offset in the shard, for structural findings
-  std::string episode;
-  std::optional<int64_t> frame;
-  std::optional<int> side;
-  std::string field;
   std::string message;
 
   /// "error: <message>, <shard>, byte <offset>, episode <e>, frame <f>, side <s>, field <x> [check]"

@@ -4,7 +4,7 @@ list(LENGTH GALA_SCHEMA_FILES GALA_SCHEMA_COUNT)
 gala_embed_files(${CMAKE_CURRENT_BINARY_DIR}/embedded_schemas.cpp gala::schemas FILES ${GALA_SCHEMA_FILES})
 
 gala_add_module(core
-  SOURCES status.cpp log.cpp progress.cpp hash.cpp rng.cpp parallel.cpp file.cpp json_schema.cpp yaml.cpp
+  SOURCES status.cpp side.cpp log.cpp progress.cpp hash.cpp rng.cpp parallel.cpp file.cpp json_schema.cpp yaml.cpp
           ${CMAKE_CURRENT_BINARY_DIR}/embedded_schemas.cpp
   PUBLIC_DEPS fmt::fmt nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb PkgConfig::XXHASH valijson yaml-cpp)

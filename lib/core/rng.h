@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "core/side.h"
+
 namespace gala {
 
 /// Why a stream is drawn; part of the key so that purposes never share numbers.
@@ -28,9 +30,11 @@ class Rng {
  public:
   using result_type = uint32_t;
 
-  /// The stream for (seed, episode id, frame, side, purpose). frame and side may be -1
-  /// when a draw is per episode or per embodiment.
+  /// The stream for (seed, episode id, frame, side, purpose). frame and side (the
+  /// index_of a Side) may be -1 when a draw is per episode or per embodiment.
   Rng(uint64_t seed, std::string_view episode, int64_t frame, int side, Purpose purpose);
+  Rng(uint64_t seed, std::string_view episode, int64_t frame, Side side, Purpose purpose)
+      : Rng(seed, episode, frame, index_of(side), purpose) {}
   /// A stream from an already-derived 64-bit key.
   explicit Rng(uint64_t key);
 
@@ -63,5 +67,8 @@ class Rng {
 
 /// The 64-bit key used by Rng for the given coordinates (documented in docs/determinism.md).
 uint64_t rng_key(uint64_t seed, std::string_view episode, int64_t frame, int side, Purpose purpose);
+inline uint64_t rng_key(uint64_t seed, std::string_view episode, int64_t frame, Side side, Purpose purpose) {
+  return rng_key(seed, episode, frame, index_of(side), purpose);
+}
 
 }  // namespace gala

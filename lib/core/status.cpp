@@ -16,7 +16,7 @@ std::string ErrorContext::to_string() const {
   if (!path.empty()) add(path);
   if (!episode.empty()) add("episode " + episode);
   if (frame) add("frame " + std::to_string(*frame));
-  if (side) add(std::string("side ") + (*side == 0 ? "left" : "right"));
+  if (side) add("side " + std::string(gala::to_string(*side)));
   if (!field.empty()) add("field " + field);
   return out;
 }
@@ -37,6 +37,7 @@ Status& Status::with_episode(std::string episode) {
   return with(ErrorContext{.episode = std::move(episode)});
 }
 Status& Status::with_frame(int64_t frame) { return with(ErrorContext{.frame = frame}); }
+Status& Status::with_side(Side side) { return with(ErrorContext{.side = side}); }
 Status& Status::with_field(std::string field) { return with(ErrorContext{.field = std::move(field)}); }
 
 std::string Status::to_string() const {

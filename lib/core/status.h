@@ -8,6 +8,8 @@
 #include <utility>
 #include <variant>
 
+#include "core/side.h"
+
 namespace gala {
 
 /// What went wrong, coarsely; tools map it to exit codes with exit_code().
@@ -27,7 +29,7 @@ struct ErrorContext {
   std::string path;                 ///< file or folder
   std::string episode;              ///< episode id
   std::optional<int64_t> frame;     ///< frame index within the episode
-  std::optional<int> side;          ///< 0 left, 1 right
+  std::optional<Side> side;
   std::string field;                ///< array, key or header field
 
   bool empty() const;
@@ -53,6 +55,7 @@ class [[nodiscard]] Status {
   Status& with_path(std::string path);
   Status& with_episode(std::string episode);
   Status& with_frame(int64_t frame);
+  Status& with_side(Side side);
   Status& with_field(std::string field);
 
   /// "<message>, <where>" in the house style (lowercase, no trailing period).
@@ -75,28 +78,44 @@ Status internal_error(std::string message, ErrorContext where = {});
 /// Tool exit code for a status: 0 ok, 2 usage, 1 anything else.
 int exit_code(const Status& status);
 
-/// A value or the Status that explains why there is none.
+class StatusError;
+
+/// A value or the Status that explains why there is none. As with Abseil's StatusOr, a
+/// Result built from an OK Status holds an internal error (a Result always explains the
+/// absence of its value), and value() on an error throws StatusError carrying that
+/// Status. There is no conversion to bool (it would be ambiguous for Result<bool>):
+/// test is_ok().
 template <typename T>
 class [[nodiscard]] Result {
  public:
   Result(T value) : v_(std::move(value)) {}  // NOLINT: implicit by design
-  Result(Status status) : v_(std::move(status)) {}  // NOLINT: implicit by design
+  Result(Status status);                     // NOLINT: implicit by design
 
   bool is_ok() const { return v_.index() == 0; }
-  explicit operator bool() const { return is_ok(); }
   const Status& status() const {
     static const Status kOk;
     return is_ok() ? kOk : std::get<1>(v_);
   }
-  T& value() & { return std::get<0>(v_); }
-  const T& value() const& { return std::get<0>(v_); }
-  T&& value() && { return std::get<0>(std::move(v_)); }
-  T* operator->() { return &std::get<0>(v_); }
-  const T* operator->() const { return &std::get<0>(v_); }
-  T& operator*() & { return std::get<0>(v_); }
-  const T& operator*() const& { return std::get<0>(v_); }
+  T& value() & {
+    check_ok();
+    return std::get<0>(v_);
+  }
+  const T& value() const& {
+    check_ok();
+    return std::get<0>(v_);
+  }
+  T&& value() && {
+    check_ok();
+    return std::get<0>(std::move(v_));
+  }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
+  T& operator*() & { return value(); }
+  const T& operator*() const& { return value(); }
 
  private:
+  void check_ok() const;
+
   std::variant<T, Status> v_;
 };
 
@@ -111,6 +130,16 @@ class StatusError : public std::exception {
   Status status_;
   std::string what_;
 };
+
+template <typename T>
+Result<T>::Result(Status status) : v_(std::move(status)) {
+  if (std::get<1>(v_).is_ok()) v_ = internal_error("a Result was built from an OK status");
+}
+
+template <typename T>
+void Result<T>::check_ok() const {
+  if (!is_ok()) throw StatusError(std::get<1>(v_));
+}
 
 template <typename T>
 T value_or_throw(Result<T> r) {

@@ -5,28 +5,16 @@
 #include "core/rng.h"
 #include "embodiment/buried_cull.h"
 #include "geometry/sampling.h"
+#include "geometry/transform.h"
 
 namespace gala::embodiment {
 
 EndEffectorCloud::~EndEffectorCloud() = default;
 
-void transform_block(const Eigen::Isometry3f& T, const float* __restrict in, float* __restrict out, int n) {
-  const Eigen::Matrix<float, 3, 4>& M = T.affine();
-  const float r00 = M(0, 0), r01 = M(0, 1), r02 = M(0, 2), t0 = M(0, 3);
-  const float r10 = M(1, 0), r11 = M(1, 1), r12 = M(1, 2), t1 = M(1, 3);
-  const float r20 = M(2, 0), r21 = M(2, 1), r22 = M(2, 2), t2 = M(2, 3);
-  for (int i = 0; i < n; ++i) {
-    const float x = in[3 * i], y = in[3 * i + 1], z = in[3 * i + 2];
-    out[3 * i] = r00 * x + r01 * y + r02 * z + t0;
-    out[3 * i + 1] = r10 * x + r11 * y + r12 * z + t1;
-    out[3 * i + 2] = r20 * x + r21 * y + r22 * z + t2;
-  }
-}
-
 namespace {
 Result<geometry::Points3f> sample_link(const LinkInfo& link, int n, uint64_t seed, const std::string& key, Side which) {
   if (n == 0) return geometry::Points3f(0, 3);
-  Rng rng(seed, key, -1, int(which), Purpose::kSurfaceSample);
+  Rng rng(seed, key, -1, which, Purpose::kSurfaceSample);
   auto s = geometry::sample_surface(link.surface, n, rng);
   if (!s.is_ok()) {
     Status st = s.status();
@@ -130,14 +118,14 @@ void EndEffectorCloud::pose(const Workspace& ws, Scratch& s, float* xyz, uint8_t
 void EndEffectorCloud::pose_sample_once(Scratch& s, float* xyz, uint8_t* parts) const {
   const float* in = link_points_.data();
   for (int p = 0; p < num_parts(); ++p)
-    transform_block(s.T_common_link[p], in + 3 * offset_[p], xyz + 3 * offset_[p], allocation_[p]);
+    geometry::transform_points(s.T_common_link[p], in + 3 * offset_[p], xyz + 3 * offset_[p], allocation_[p]);
   if (parts) std::copy(part_ids_.begin(), part_ids_.end(), parts);
 }
 
 void EndEffectorCloud::pose_fps(Scratch& s, float* xyz, uint8_t* parts) const {
   s.pool.resize(pool_points_.rows(), 3);
   for (int p = 0; p < num_parts(); ++p)
-    transform_block(s.T_common_link[p], pool_points_.data() + 3 * pool_offset_[p], s.pool.data() + 3 * pool_offset_[p],
+    geometry::transform_points(s.T_common_link[p], pool_points_.data() + 3 * pool_offset_[p], s.pool.data() + 3 * pool_offset_[p],
                     pool_offset_[p + 1] - pool_offset_[p]);
   // start from the pool's first point: deterministic, independent of the frame
   const std::vector<int32_t> keep = geometry::farthest_point_sampling(s.pool, num_points_, 0);

@@ -101,7 +101,4 @@ class EndEffectorCloud {
   std::unique_ptr<BuriedPointCuller> culler_;
 };
 
-/// Maps `n` packed xyz floats by T (3×4, float), in → out (no aliasing).
-void transform_block(const Eigen::Isometry3f& T, const float* in, float* out, int n);
-
 }  // namespace gala::embodiment

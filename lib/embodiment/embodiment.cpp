@@ -119,7 +119,7 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
                           "tip link '" + side.tip_links[i] + "' is not one of the side's links");
     auto cloud = EndEffectorCloud::build(m, side, s, spec.name, spec.seed, e.num_points_, options.cloud);
     if (!cloud.is_ok()) return spec_error(spec, base, cloud.status().message());
-    e.clouds_[int(s)] = std::move(cloud).value();
+    e.clouds_[size_t(index_of(s))] = std::move(cloud).value();
   }
   e.model_ = std::move(model);
   e.spec_ = std::move(spec);
@@ -227,15 +227,19 @@ std::unique_ptr<Embodiment::FrameWorkspace> Embodiment::make_workspace() const {
 
 void Embodiment::forward(std::span<const double> q, FrameWorkspace& ws) const { model_->forward(q, *ws.kinematics); }
 
-Status Embodiment::cloud_points(Side side, FrameWorkspace& ws, float* xyz, uint8_t* parts) const {
+Status Embodiment::cloud_points(Side side, FrameWorkspace& ws, std::span<float> xyz, std::span<uint8_t> parts) const {
   if (!has_side(side))
     return invalid_argument("embodiment '" + spec_.name + "' has no " + to_string(side) + " side");
-  cloud(side).pose(*ws.kinematics, ws.scratch, xyz, parts);
+  const size_t n = size_t(num_points_);
+  if (xyz.size() != 3 * n || (!parts.empty() && parts.size() != n))
+    return invalid_argument(fmt::format("cloud buffers hold {} floats and {} part ids, the {} cloud has {} points",
+                                        xyz.size(), parts.size(), to_string(side), n));
+  cloud(side).pose(*ws.kinematics, ws.scratch, xyz.data(), parts.empty() ? nullptr : parts.data());
   return Status::ok();
 }
 
-Status Embodiment::compute_cloud(std::span<const double> q, Side side, FrameWorkspace& ws, float* xyz,
-                                 uint8_t* parts) const {
+Status Embodiment::compute_cloud(std::span<const double> q, Side side, FrameWorkspace& ws, std::span<float> xyz,
+                                 std::span<uint8_t> parts) const {
   forward(q, ws);
   return cloud_points(side, ws, xyz, parts);
 }

@@ -65,9 +65,9 @@ class Embodiment {
   const std::string& name() const { return spec_.name; }
   const EmbodimentSpec& spec() const { return spec_; }
   const KinematicModel& model() const { return *model_; }
-  bool has_side(Side s) const { return bool(clouds_[int(s)]); }
+  bool has_side(Side s) const { return bool(clouds_[size_t(index_of(s))]); }
   /// The cloud of a side; has_side(s) must hold.
-  const EndEffectorCloud& cloud(Side s) const { return *clouds_[int(s)]; }
+  const EndEffectorCloud& cloud(Side s) const { return *clouds_[size_t(index_of(s))]; }
   int num_points() const { return num_points_; }
 
   /// Binds log column names to joints through the spec's joint_map (without one: every
@@ -96,10 +96,12 @@ class Embodiment {
   void forward(std::span<const double> q, FrameWorkspace& ws) const;
   /// The cloud of `side` for the pose last computed by forward(): num_points() × 3
   /// floats (metres, that side's common frame) into `xyz`, part ids into `parts` (may
-  /// be null). Errors: invalid_argument when the embodiment has no such side.
-  Status cloud_points(Side side, FrameWorkspace& ws, float* xyz, uint8_t* parts) const;
+  /// be empty). Errors: invalid_argument when the embodiment has no such side or a span
+  /// does not hold num_points() points.
+  Status cloud_points(Side side, FrameWorkspace& ws, std::span<float> xyz, std::span<uint8_t> parts) const;
   /// forward() then cloud_points().
-  Status compute_cloud(std::span<const double> q, Side side, FrameWorkspace& ws, float* xyz, uint8_t* parts) const;
+  Status compute_cloud(std::span<const double> q, Side side, FrameWorkspace& ws, std::span<float> xyz,
+                       std::span<uint8_t> parts) const;
 
   /// Pose of `link` in the common frame of `side` for the pose last computed.
   Eigen::Isometry3d T_common_link(Side side, const FrameWorkspace& ws, int link) const;

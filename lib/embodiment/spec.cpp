@@ -26,8 +26,6 @@ const char* to_string(Kind kind) {
   return "?";
 }
 
-const char* to_string(Side side) { return side == Side::kLeft ? "left" : "right"; }
-
 namespace {
 
 using nlohmann::json;
@@ -199,10 +197,10 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
   spec.seed = doc.value("seed", uint64_t{0});
 
   for (const Side s : {Side::kLeft, Side::kRight}) {
-    const char* key = to_string(s);
+    const std::string key(to_string(s));
     if (!doc["sides"].contains(key)) continue;
     const json& js = doc["sides"][key];
-    const std::string ptr = std::string("/sides/") + key;
+    const std::string ptr = "/sides/" + key;
     SideSpec side;
     side.root_link = js["root_link"].get<std::string>();
     side.links = strings(js, "links");
@@ -219,7 +217,7 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
           return invalid_argument("invalid embodiment spec: " + w.field + ": link '" + side.links[i] +
                                       "' is listed twice", w);
         }
-    spec.sides[int(s)] = std::move(side);
+    spec.sides[size_t(index_of(s))] = std::move(side);
   }
   if (doc.contains("joint_map"))
     for (const auto& j : doc["joint_map"])

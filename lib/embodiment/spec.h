@@ -17,14 +17,11 @@ namespace gala::embodiment {
 
 /// What an embodiment is; decides e.g. whether a gripper scalar is expected.
 enum class Kind { kHumanHand, kDexterousHand, kGripper };
-/// Side index as used in shards and ErrorContext::side: 0 left, 1 right.
-enum class Side : int { kLeft = 0, kRight = 1 };
 /// Which URDF elements (or MJCF geoms) form a link's surface.
 enum class GeometrySource { kVisual, kCollision };
 enum class ModelFormat { kUrdf, kMjcf };
 
 const char* to_string(Kind kind);
-const char* to_string(Side side);
 
 /// One side (hand or arm) of an embodiment.
 struct SideSpec {
@@ -88,8 +85,8 @@ struct EmbodimentSpec {
   std::vector<std::string> state_names;    ///< native state vector names, in order
   std::vector<std::string> action_names;   ///< native action vector names, in order
 
-  bool has_side(Side s) const { return sides[int(s)].has_value(); }
-  const SideSpec& side(Side s) const { return *sides[int(s)]; }
+  bool has_side(Side s) const { return sides[size_t(index_of(s))].has_value(); }
+  const SideSpec& side(Side s) const { return *sides[size_t(index_of(s))]; }
 };
 
 /// Reads `path` (an embodiment.yaml, or a folder holding one), validates it against

@@ -20,6 +20,7 @@
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "eval/probe_metrics.h"
+#include "geometry/transform.h"
 
 namespace gala::eval {
 namespace {
@@ -34,10 +35,10 @@ std::string lower(std::string s) {
 
 // side of a state entry from its name: a left/right prefix, else the right side (gala's
 // single-arm convention: DROID and the synthetic gripper log the right arm)
-int side_of_name(const std::string& name) {
+Side side_of_name(const std::string& name) {
   const std::string n = lower(name);
-  if (n.rfind("left", 0) == 0 || n.rfind("l_", 0) == 0) return shard::kLeft;
-  return shard::kRight;
+  if (n.rfind("left", 0) == 0 || n.rfind("l_", 0) == 0) return Side::kLeft;
+  return Side::kRight;
 }
 
 // what one episode contributes, kept after the pass over the dataset
@@ -47,30 +48,15 @@ struct EpisodeData {
   int layout = 0;  // index into the finger-joint layouts
   std::vector<int> state_column;  // per state entry: its column in the state block
   std::vector<float> state;       // frames × state dims
-  std::vector<uint8_t> valid;     // frames × 2
-  std::vector<double> pose;       // frames × 2 × 16
+  std::vector<uint8_t> valid;     // frames × 2, at shard::Episode::slot(frame, side)
+  std::vector<double> pose;       // frames × 2 × 16 (T_ref_wrist)
+
+  bool valid_at(int frame, Side side) const { return valid[shard::Episode::slot(frame, side)] != 0; }
+  std::span<const double, 16> pose_at(int frame, Side side) const {
+    return std::span<const double, 16>(pose.data() + shard::Episode::slot(frame, side) * 16, 16);
+  }
   std::vector<size_t> sidecar_episode;  // per source: ordinal in that sidecar
 };
-
-Result<std::vector<std::string>> state_names_of(const shard::EpisodeView& v) {
-  std::vector<std::string> names;
-  const auto& h = v.header();
-  if (!h.contains("state_names") || !h["state_names"].is_array())
-    return invalid_argument("episode header has no state_names", {.episode = v.id(), .field = "state_names"});
-  for (const auto& n : h["state_names"]) names.push_back(n.get<std::string>());
-  if (int(names.size()) != v.state_dims())
-    return invalid_argument(fmt::format("{} state names for {} state values", names.size(), v.state_dims()),
-                            {.episode = v.id(), .field = "state_names"});
-  return names;
-}
-
-Eigen::Matrix3d rotation_of(const double* T) {
-  Eigen::Matrix3d R;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = T[4 * r + c];
-  return R;
-}
-Eigen::Vector3d translation_of(const double* T) { return {T[3], T[7], T[11]}; }
 
 // a code row: true with codes, false when every value is kNoCode; errors on a mixed or
 // out-of-range row
@@ -235,7 +221,7 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
     e.id = v.id();
     e.embodiment = v.embodiment();
     e.frames = v.num_frames();
-    GALA_ASSIGN_OR_RETURN(std::vector<std::string> names, state_names_of(v));
+    const std::vector<std::string>& names = v.info().state_names;
     for (const auto& n : names) {
       auto [it, fresh] = state_column.emplace(n, int(state_names_union.size()));
       if (fresh) state_names_union.push_back(n);
@@ -248,7 +234,7 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
       fj.embodiment = e.embodiment;
       for (size_t k = 0; k < names.size(); ++k) {
         if (!std::regex_search(names[k], finger_re)) continue;
-        const int side = side_of_name(names[k]);
+        const int side = index_of(side_of_name(names[k]));
         fj.names[side].push_back(names[k]);
         fj.index[side].push_back(int(k));
         fj.scale[side].push_back(lower(names[k]).find("gripper") != std::string::npos ? o.gripper_rad_per_unit : 1.0);
@@ -262,10 +248,10 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
     e.valid.resize(size_t(e.frames) * 2);
     e.pose.resize(size_t(e.frames) * 2 * 16);
     for (int f = 0; f < e.frames; ++f)
-      for (int side = 0; side < 2; ++side) {
-        e.valid[size_t(f) * 2 + size_t(side)] = v.valid(f, side) ? 1 : 0;
-        const auto p = v.pose(f, side);
-        std::copy(p.begin(), p.end(), e.pose.begin() + (ptrdiff_t(f) * 2 + side) * 16);
+      for (const Side side : kSides) {
+        const size_t slot = shard::Episode::slot(f, side);
+        e.valid[slot] = v.valid(f, side) ? 1 : 0;
+        std::ranges::copy(v.pose(f, side), e.pose.begin() + ptrdiff_t(slot) * 16);
       }
     for (size_t k = 0; k < sources.size(); ++k) {
       const auto it = sidecar_index[k].find(e.id);
@@ -323,7 +309,7 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
       const int g = s + horizon;
       ++ex.pairs_considered;
       int sides = 0;
-      for (int side = 0; side < 2; ++side) sides += e.valid[size_t(s) * 2 + size_t(side)] && e.valid[size_t(g) * 2 + size_t(side)];
+      for (const Side side : kSides) sides += e.valid_at(s, side) && e.valid_at(g, side);
       if (!sides) {
         ++ex.pairs_no_side;
         continue;
@@ -336,8 +322,9 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
         ++ex.pairs_no_code;
         continue;
       }
-      for (int side = 0; side < 2; ++side) {
-        if (!(e.valid[size_t(s) * 2 + size_t(side)] && e.valid[size_t(g) * 2 + size_t(side)])) continue;
+      for (const Side hand : kSides) {
+        const size_t side = size_t(index_of(hand));
+        if (!(e.valid_at(s, hand) && e.valid_at(g, hand))) continue;
         // input
         const size_t row = ex.inputs.size();
         ex.inputs.resize(row + size_t(ex.input_dim), 0.f);
@@ -350,10 +337,9 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
         for (size_t k = 0; k < sources.size(); ++k)
           sources[k].feature(sources[k].codes.at(e.sidecar_episode[k], s), x + source_at[k]);
         // targets
-        const double* Ts = e.pose.data() + (size_t(s) * 2 + size_t(side)) * 16;
-        const double* Tg = e.pose.data() + (size_t(g) * 2 + size_t(side)) * 16;
-        const Eigen::Matrix3d Rs = rotation_of(Ts), Rg = rotation_of(Tg);
-        const Eigen::Vector3d dp = Rs.transpose() * (translation_of(Tg) - translation_of(Ts));
+        const auto Ts = e.pose_at(s, hand), Tg = e.pose_at(g, hand);
+        const Eigen::Matrix3d Rs = geometry::pose_rotation(Ts), Rg = geometry::pose_rotation(Tg);
+        const Eigen::Vector3d dp = Rs.transpose() * (geometry::pose_translation(Tg) - geometry::pose_translation(Ts));
         const Eigen::Matrix3d dR = Rs.transpose() * Rg;
         for (int k = 0; k < 3; ++k) ex.dp.push_back(dp[k]);
         for (int r = 0; r < 3; ++r)

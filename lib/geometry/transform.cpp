@@ -123,6 +123,28 @@ Eigen::Matrix3d random_rotation_bounded(Rng& rng, double max_angle_rad) {
   return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
 }
 
+using RowMajor4d = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+
+Eigen::Matrix4d load_pose_matrix(std::span<const double, 16> row_major) {
+  return Eigen::Map<const RowMajor4d>(row_major.data());
+}
+Eigen::Isometry3d load_pose(std::span<const double, 16> row_major) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = pose_rotation(row_major);
+  T.translation() = pose_translation(row_major);
+  return T;
+}
+Eigen::Matrix3d pose_rotation(std::span<const double, 16> row_major) {
+  return Eigen::Map<const RowMajor4d>(row_major.data()).topLeftCorner<3, 3>();
+}
+Eigen::Vector3d pose_translation(std::span<const double, 16> row_major) {
+  return {row_major[3], row_major[7], row_major[11]};
+}
+void store_pose(const Eigen::Isometry3d& T, std::span<double, 16> row_major) { store_pose(T.matrix(), row_major); }
+void store_pose(const Eigen::Matrix4d& T, std::span<double, 16> row_major) {
+  Eigen::Map<RowMajor4d>(row_major.data()) = T;
+}
+
 void transform_points(const Eigen::Isometry3f& T, const float* in, float* out, int64_t n) {
   const Eigen::Matrix3f R = T.linear();
   const Eigen::Vector3f t = T.translation();

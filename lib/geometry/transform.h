@@ -2,6 +2,8 @@
 // (p_a = T_a_b * p_b); rotations in radians; translations in metres.
 #pragma once
 
+#include <span>
+
 #include "core/rng.h"
 #include "geometry/types.h"
 
@@ -46,6 +48,18 @@ double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b
 Eigen::Matrix3d random_rotation(Rng& rng);
 /// Rotation about a uniformly drawn axis by an angle uniform in [-max_angle, max_angle].
 Eigen::Matrix3d random_rotation_bounded(Rng& rng, double max_angle_rad);
+
+/// Poses as the shard format stores them (T_ref_wrist, T_ref_camera, EgoDex transforms):
+/// 16 doubles, a row-major 4×4 [R t; 0 1], metres.
+Eigen::Matrix4d load_pose_matrix(std::span<const double, 16> row_major);
+/// The same as an isometry (the bottom row is not read).
+Eigen::Isometry3d load_pose(std::span<const double, 16> row_major);
+/// Rotation block and translation of a stored pose.
+Eigen::Matrix3d pose_rotation(std::span<const double, 16> row_major);
+Eigen::Vector3d pose_translation(std::span<const double, 16> row_major);
+/// Writes T as a row-major 4×4 (bottom row 0 0 0 1).
+void store_pose(const Eigen::Isometry3d& T, std::span<double, 16> row_major);
+void store_pose(const Eigen::Matrix4d& T, std::span<double, 16> row_major);
 
 /// Maps `n` packed xyz float triples by T (float arithmetic); in and out may alias.
 void transform_points(const Eigen::Isometry3f& T, const float* in, float* out, int64_t n);

@@ -4,7 +4,7 @@
 namespace gala::human {
 
 std::array<std::string, kNumKeypoints> egodex_keypoint_joints(Side side) {
-  const std::string s(side_name(side));
+  const std::string s(to_string(side));
   std::array<std::string, kNumKeypoints> n;
   n[0] = s + "Hand";
   const std::array<const char*, 4> stages = {"Knuckle", "IntermediateBase", "IntermediateTip", "Tip"};
@@ -15,7 +15,7 @@ std::array<std::string, kNumKeypoints> egodex_keypoint_joints(Side side) {
 }
 
 std::array<std::string, 4> egodex_unused_joints(Side side) {
-  const std::string s(side_name(side));
+  const std::string s(to_string(side));
   return {s + "IndexFingerMetacarpal", s + "MiddleFingerMetacarpal", s + "RingFingerMetacarpal",
           s + "LittleFingerMetacarpal"};
 }

@@ -23,11 +23,11 @@ Result<HandCloudSampler> HandCloudSampler::create(const ManoModel& model, uint64
   s.seed_ = seed;
   s.episode_ = std::string(episode);
   const int total = options.fps_oversample >= 2 ? options.fps_oversample * options.num_points : options.num_points;
-  Rng rng(seed, episode, -1, int(model.side()), Purpose::kSurfaceSample);
+  Rng rng(seed, episode, -1, model.side(), Purpose::kSurfaceSample);
   Result<geometry::SurfaceSamples> samples = geometry::sample_surface(model.template_mesh(), total, rng);
   if (!samples.is_ok()) {
     Status st = samples.status();
-    return st.with(ErrorContext{.episode = std::string(episode), .side = int(model.side())});
+    return st.with(ErrorContext{.episode = std::string(episode), .side = model.side()});
   }
   s.samples_ = std::move(samples).value();
   // part id: argmax over joints of the skinning weights interpolated at the sample
@@ -91,7 +91,7 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
   mano_skin(m, options_.lbs, T_out_camera, ws);
   if (fps) {
     geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->dense);
-    Rng rng(seed_, episode_, frame, int(m.side()), Purpose::kFarthestPoint);
+    Rng rng(seed_, episode_, frame, m.side(), Purpose::kFarthestPoint);
     const int start = int(rng.below(uint64_t(samples_.size())));
     const std::vector<int32_t> keep = geometry::farthest_point_sampling(out->dense, options_.num_points, start);
     out->part_ids.resize(keep.size());

@@ -22,7 +22,7 @@ Eigen::Isometry3d hand_frame_from_keypoints(const Keypoints21& k, Side side, boo
 int native_action_size(RotationFormat format) { return 3 + (format == RotationFormat::kAxisAngle ? 3 : 6) + 60; }
 
 std::vector<std::string> native_action_names(Side side, RotationFormat format) {
-  const std::string p = std::string(side_name(side)) + "_";
+  const std::string p = std::string(to_string(side)) + "_";
   std::vector<std::string> n = {p + "wrist_x", p + "wrist_y", p + "wrist_z"};
   if (format == RotationFormat::kAxisAngle) {
     for (const char* s : {"wrist_rx", "wrist_ry", "wrist_rz"}) n.push_back(p + s);

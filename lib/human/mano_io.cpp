@@ -218,7 +218,7 @@ Status save_mano_arrays(const ManoArrays& a, const ManoFileInfo& info, const std
       const int v = info.version;
       file.createAttribute("format_version", H5::PredType::STD_I32LE, scalar).write(H5::PredType::NATIVE_INT, &v);
     }
-    put_str("side", std::string(side_name(info.side)));
+    put_str("side", std::string(to_string(info.side)));
     put_str("units", "m");
     put_str("source", info.source);
     put_str("left_shapedirs_fix", info.left_shapedirs_fix.empty() ? "unchecked" : info.left_shapedirs_fix);

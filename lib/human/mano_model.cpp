@@ -7,8 +7,6 @@
 
 namespace gala::human {
 
-std::string_view side_name(Side side) { return side == Side::kLeft ? "left" : "right"; }
-
 const std::array<std::string_view, kNumKeypoints>& openpose_keypoint_names() {
   static const std::array<std::string_view, kNumKeypoints> kNames = {
       "wrist",      "thumb_cmc",  "thumb_mcp",  "thumb_ip",   "thumb_tip",  "index_mcp",  "index_pip",

@@ -15,9 +15,6 @@
 
 namespace gala::human {
 
-/// Which hand. The values match ErrorContext::side (0 left, 1 right).
-enum class Side : int { kLeft = 0, kRight = 1 };
-std::string_view side_name(Side side);  ///< "left" or "right"
 
 inline constexpr int kNumJoints = 16;          ///< wrist + 15 finger joints
 inline constexpr int kNumPoseJoints = 15;      ///< joints with an articulation rotation

@@ -14,6 +14,8 @@
 
 #include <fmt/format.h>
 
+#include "geometry/transform.h"
+
 namespace gala::io {
 
 namespace {
@@ -28,8 +30,6 @@ constexpr double kMinVirtualDistanceM = 0.1;
 constexpr double kVirtualElevationRad = 30.0 * std::numbers::pi / 180.0;  // world view: 30° below horizontal
 
 using Mat4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
-
-Mat4 load_pose(const double* m) { return Eigen::Map<const Mat4>(m); }
 
 Status bad_option(const std::string& field, const std::string& what) {
   return invalid_argument(what, {.field = field});
@@ -51,10 +51,10 @@ Eigen::Matrix3d world_view_rotation() {
 // true when every valid wrist origin lies in front of the recorded camera and inside the image
 bool wrists_seen_by_recorded_camera(const shard::Episode& e, const shard::CameraIntrinsics& k, int width, int height) {
   for (int f = 0; f < e.num_frames(); ++f) {
-    for (int side = 0; side < shard::kNumSides; ++side) {
+    for (const Side side : kSides) {
       if (!e.is_valid(f, side)) continue;
-      const double* T = e.pose_at(f, side);
-      const double x = T[3], y = T[7], z = T[11];
+      const Eigen::Vector3d p = geometry::pose_translation(e.pose_at(f, side));
+      const double x = p.x(), y = p.y(), z = p.z();
       if (!(z >= kMinWristDepthM)) return false;  // also false for NaN
       const double u = k.fx * x / z + k.cx, v = k.fy * y / z + k.cy;
       if (!(u >= -0.5 && u <= width - 0.5 && v >= -0.5 && v <= height - 0.5)) return false;
@@ -67,10 +67,10 @@ bool wrists_seen_by_recorded_camera(const shard::Episode& e, const shard::Camera
 template <typename Fn>
 void for_each_valid_point(const shard::Episode& e, Fn&& fn) {
   for (int f = 0; f < e.num_frames(); ++f) {
-    for (int side = 0; side < shard::kNumSides; ++side) {
+    for (const Side side : kSides) {
       if (!e.is_valid(f, side)) continue;
-      const Mat4 T = load_pose(e.pose_at(f, side));
-      const float* p = e.points_at(f, side);
+      const Mat4 T = geometry::load_pose_matrix(e.pose_at(f, side));
+      const std::span<const float> p = e.points_at(f, side);
       for (int i = 0; i < e.num_points; ++i) {
         const Eigen::Vector3d q = T.topLeftCorner<3, 3>() * Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) +
                                   T.topRightCorner<3, 1>();
@@ -108,13 +108,13 @@ shard::CameraIntrinsics pinhole_intrinsics(int width, int height, double fov_deg
   return {f, f, 0.5 * (width - 1), 0.5 * (height - 1)};
 }
 
-std::array<uint8_t, 3> render_colour_rgb(int side, int part) {
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kRight = {{
+std::array<uint8_t, 3> render_colour_rgb(Side side, int part) {
+  static constexpr std::array<std::array<uint8_t, 3>, 6> kRightColours = {{
       {220, 50, 40}, {245, 210, 40}, {60, 200, 80}, {215, 70, 205}, {250, 140, 30}, {250, 175, 190}}};
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kLeft = {{
+  static constexpr std::array<std::array<uint8_t, 3>, 6> kLeftColours = {{
       {40, 80, 225}, {60, 215, 235}, {145, 90, 235}, {30, 150, 130}, {150, 190, 250}, {190, 245, 110}}};
   const int k = ((part % 6) + 6) % 6;
-  return side == shard::kLeft ? kLeft[size_t(k)] : kRight[size_t(k)];
+  return side == Side::kLeft ? kLeftColours[size_t(k)] : kRightColours[size_t(k)];
 }
 
 Result<RenderCamera> choose_render_camera(const shard::Episode& e, const RenderOptions& o) {
@@ -152,7 +152,7 @@ Result<RenderCamera> choose_render_camera(const shard::Episode& e, const RenderO
     T_ref_camera.topLeftCorner<3, 3>() = R;
     T_ref_camera.topRightCorner<3, 1>() = target - d * R.col(2);
   }
-  Eigen::Map<Mat4>(cam.T_ref_camera.data()) = T_ref_camera;
+  geometry::store_pose(Eigen::Matrix4d(T_ref_camera), cam.T_ref_camera);
   return cam;
 }
 
@@ -171,14 +171,14 @@ Result<std::string> render_frame_jpeg(const shard::Episode& e, const RenderCamer
   const auto& bg = o.background_rgb;
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(bg[2], bg[1], bg[0]));  // BGR
   std::vector<double> depth(size_t(w) * size_t(h), std::numeric_limits<double>::infinity());
-  const Mat4 T_camera_ref = load_pose(cam.T_ref_camera.data()).inverse();
-  for (int side = 0; side < shard::kNumSides; ++side) {
+  const Mat4 T_camera_ref = Mat4(geometry::load_pose_matrix(cam.T_ref_camera)).inverse();
+  for (const Side side : kSides) {
     if (!e.is_valid(frame, side)) continue;
-    const Mat4 T = T_camera_ref * load_pose(e.pose_at(frame, side));  // T_camera_wrist
+    const Mat4 T = T_camera_ref * Mat4(geometry::load_pose_matrix(e.pose_at(frame, side)));  // T_camera_wrist
     const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
     const Eigen::Vector3d t = T.topRightCorner<3, 1>();
-    const float* p = e.points_at(frame, side);
-    const uint8_t* part = e.part_ids.data() + (size_t(frame) * shard::kNumSides + size_t(side)) * size_t(e.num_points);
+    const std::span<const float> p = e.points_at(frame, side);
+    const std::span<const uint8_t> part = e.part_ids_at(frame, side);
     for (int i = 0; i < e.num_points; ++i) {
       const Eigen::Vector3d q = R * Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) + t;
       if (!(q.z() >= kNearM) || !q.allFinite()) continue;

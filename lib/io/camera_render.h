@@ -70,7 +70,7 @@ Result<std::string> render_frame_jpeg(const shard::Episode& episode, const Rende
 /// Colour (RGB) of a point of `side` (0 left, 1 right) with part id `part`: right parts
 /// 0–5 red, yellow, green, magenta, orange, pink; left parts 0–5 blue, cyan, violet,
 /// teal, light blue, lime; parts from 6 on repeat the list (part mod 6).
-std::array<uint8_t, 3> render_colour_rgb(int side, int part);
+std::array<uint8_t, 3> render_colour_rgb(Side side, int part);
 
 /// Renders every frame of `episode` with choose_render_camera's camera and stores the
 /// stream: name options.camera, the options' size and intrinsics, one JPEG per frame (a

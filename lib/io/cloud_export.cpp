@@ -31,12 +31,12 @@ Status export_frame_clouds(const shard::EpisodeView& e, int frame, const std::st
   if (frame < 0 || frame >= e.num_frames())
     return invalid_argument("frame out of range (episode has " + std::to_string(e.num_frames()) + " frames)", where);
   pcl::PointCloud<pcl::PointXYZRGBL> cloud;
-  for (int side = 0; side < shard::kNumSides; ++side) {
-    if (o.side >= 0 && side != o.side) continue;
+  for (const Side side : kSides) {
+    if (o.side && side != *o.side) continue;
     if (!e.valid(frame, side)) continue;
     const auto pts = e.points(frame, side);
     const auto ids = e.part_ids(frame, side);
-    const float dy = (side == shard::kLeft && o.side < 0) ? float(o.left_offset_y_m) : 0.f;
+    const float dy = (side == Side::kLeft && !o.side) ? float(o.left_offset_y_m) : 0.f;
     for (int i = 0; i < e.num_points(); ++i) {
       pcl::PointXYZRGBL p;
       p.x = pts[3 * size_t(i)];

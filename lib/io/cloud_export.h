@@ -3,6 +3,7 @@
 // part id as the label and a colour per part.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "core/status.h"
@@ -16,7 +17,7 @@ enum class CloudFormat { kPly, kPcd };
 Result<CloudFormat> cloud_format_for(const std::string& path);
 
 struct ExportOptions {
-  int side = -1;          ///< 0 left, 1 right, -1 both valid sides
+  std::optional<Side> side;  ///< one side, or (unset) both valid sides
   bool binary = true;     ///< binary PLY/PCD (ASCII otherwise)
   /// Left-hand points are written with this offset along +y (m) when both sides are
   /// exported, so the two hands do not overlap in a viewer. 0 keeps them in place.

@@ -126,12 +126,22 @@ Result<DroidEpisodePaths> find_droid_episode(const fs::path& input) {
   return p;
 }
 
+namespace {
+// DROID's 6-vectors (x, y, z metres, then extrinsic roll, pitch, yaw radians) as a pose.
+Eigen::Isometry3d pose_from_xyz_rpy(const double* c) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
+  T.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
+  return T;
+}
+}  // namespace
+
 Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOptions& o) {
   GALA_ASSIGN_OR_RETURN(DroidEpisodePaths paths, find_droid_episode(input));
   const std::string path = paths.trajectory.string();
   if (!o.embodiment) return invalid_argument("no embodiment given for DROID", {.path = path});
   const emb::Embodiment& e = *o.embodiment;
-  if (!e.has_side(emb::Side::kRight))
+  if (!e.has_side(Side::kRight))
     return invalid_argument("embodiment '" + e.name() + "' has no right side (DROID is a single right arm)", {.path = path});
   if (!e.spec().gripper)
     return invalid_argument("embodiment '" + e.name() + "' has no gripper mapping (DROID logs gripper_position)",
@@ -289,14 +299,14 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
   ep.fps = o.fps;
   ep.pose_frame = "world";
   ep.num_points = e.num_points();
-  ep.part_names = e.cloud(emb::Side::kRight).part_names();
+  ep.part_names = e.cloud(Side::kRight).part_names();
   for (int64_t j = 0; j < nj; ++j) ep.state_names.push_back("joint_position." + std::to_string(j));
   ep.state_names.push_back("gripper_position");
   ep.action_names = names_action;
   ep.resize(int(T));
   ep.timestamps_s = ts;
 
-  const Eigen::Isometry3d T_flange_common = e.T_flange_common(emb::Side::kRight);
+  const Eigen::Isometry3d T_flange_common = e.T_flange_common(Side::kRight);
   auto ws = e.make_workspace();
   const std::vector<double> neutral = e.neutral();
   std::vector<double> q(neutral.size());
@@ -321,21 +331,15 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
     // cloud
     std::copy(neutral.begin(), neutral.end(), q.begin());
     if (Status s = e.apply_gripper(g, q); !s) return fail(s);
-    if (Status s = enforce_limits(e, q, o.limits, f, shard::kRight, gripper_field, &tally); !s) return fail(s);
-    if (Status s = e.compute_cloud(q, emb::Side::kRight, *ws, ep.points_at(int(f), shard::kRight),
-                                   ep.part_ids_at(int(f), shard::kRight));
+    if (Status s = enforce_limits(e, q, o.limits, f, Side::kRight, gripper_field, &tally); !s) return fail(s);
+    if (Status s = e.compute_cloud(q, Side::kRight, *ws, ep.points_at(int(f), Side::kRight),
+                                   ep.part_ids_at(int(f), Side::kRight));
         !s)
-      return fail(s.with(ErrorContext{.frame = f, .side = shard::kRight}));
-    ep.valid[size_t(f) * shard::kNumSides + shard::kRight] = 1;
+      return fail(s.with(ErrorContext{.frame = f, .side = Side::kRight}));
+    ep.set_valid(int(f), Side::kRight);
 
     // wrist pose: T_base_wrist = T_base_flange · T_flange_common
-    Eigen::Isometry3d T_base_flange = Eigen::Isometry3d::Identity();
-    T_base_flange.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
-    T_base_flange.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
-    const Eigen::Matrix4d M = (T_base_flange * T_flange_common).matrix();
-    double* pose = ep.pose_at(int(f), shard::kRight);
-    for (int r = 0; r < 4; ++r)
-      for (int k = 0; k < 4; ++k) pose[r * 4 + k] = M(r, k);
+    geometry::store_pose(pose_from_xyz_rpy(c) * T_flange_common, ep.pose_at(int(f), Side::kRight));
 
     // state and action
     float* st = ep.state.data() + size_t(f) * ds;
@@ -429,13 +433,7 @@ Result<shard::Episode> read_droid_episode(const fs::path& input, const DroidOpti
             if (!std::isfinite(c[k]))
               return fail(invalid_argument(fmt::format("camera extrinsic [{}] is not finite ({})", k, c[k]),
                                            {.frame = f, .field = extr}));
-          Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
-          T_base_camera.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
-          T_base_camera.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
-          const Eigen::Matrix4d M = T_base_camera.matrix();
-          double* pose = s.pose_at(int(f));
-          for (int r = 0; r < 4; ++r)
-            for (int k = 0; k < 4; ++k) pose[r * 4 + k] = M(r, k);
+          geometry::store_pose(pose_from_xyz_rpy(c), s.pose_at(int(f)));  // T_base_camera
         }
         pose_note = extr;
       } else {

@@ -88,21 +88,21 @@ Result<EgoDexFile> read_egodex_file(const std::string& path, EgoDexCameraAxes ax
     f.intrinsics = shard::CameraIntrinsics{k.values[0], k.values[4], k.values[2], k.values[5]};
   }
 
-  for (int side = 0; side < 2; ++side) {
-    const human::Side hs = side == 0 ? human::Side::kLeft : human::Side::kRight;
+  for (const Side hs : kSides) {
+    const size_t side = size_t(index_of(hs));
     const auto joints = human::egodex_keypoint_joints(hs);
     const std::string wrist = "transforms/" + joints[0];
     if (!h5.has_dataset(wrist))
-      return invalid_argument(fmt::format("hand '{}' is missing: no dataset '{}'", human::side_name(hs), wrist),
-                              {.path = path, .side = side, .field = wrist});
+      return invalid_argument(fmt::format("hand '{}' is missing: no dataset '{}'", to_string(hs), wrist),
+                              {.path = path, .side = hs, .field = wrist});
     std::array<std::vector<Eigen::Matrix4d>, human::kNumKeypoints> poses;
     std::array<std::vector<double>, human::kNumKeypoints> conf;
     int with_conf = 0;
     for (int k = 0; k < human::kNumKeypoints; ++k) {
       const std::string name = "transforms/" + joints[size_t(k)];
       if (!h5.has_dataset(name))
-        return invalid_argument(fmt::format("joint '{}' of the {} hand is missing", joints[size_t(k)], human::side_name(hs)),
-                                {.path = path, .side = side, .field = name});
+        return invalid_argument(fmt::format("joint '{}' of the {} hand is missing", joints[size_t(k)], to_string(hs)),
+                                {.path = path, .side = hs, .field = name});
       GALA_ASSIGN_OR_RETURN(poses[size_t(k)], read_poses(h5, name, f.num_frames));
       const std::string cname = "confidences/" + joints[size_t(k)];
       if (h5.has_dataset(cname)) {
@@ -110,7 +110,7 @@ Result<EgoDexFile> read_egodex_file(const std::string& path, EgoDexCameraAxes ax
         if (c.shape != std::vector<int64_t>{f.num_frames})
           return invalid_argument(fmt::format("dataset '{}' has shape {}, expected ({},)", cname, shape_string(c.shape),
                                               f.num_frames),
-                                  {.path = path, .side = side, .field = cname});
+                                  {.path = path, .side = hs, .field = cname});
         conf[size_t(k)] = std::move(c.values);
         ++with_conf;
       }
@@ -183,9 +183,10 @@ Result<shard::Episode> convert_egodex(const std::string& path, const HumanModels
   HandTrack track;
   std::array<const human::ManoModel*, 2> m{};
   nlohmann::json masked = nlohmann::json::object();  // side -> {reason: frames}, for the run summary
-  for (int side = 0; side < 2; ++side) {
-    m[size_t(side)] = &models.get(side, TipConvention::kSmplx);
-    const std::string sname = side == 0 ? "left" : "right";
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    m[side] = &models.get(hand, TipConvention::kSmplx);
+    const std::string sname = to_string(hand);
     const human::ManoFitter fitter(*m[size_t(side)], egodex.fit);
     Result<human::SequenceFit> fit = fitter.fit_sequence(f.hands[size_t(side)]);
     auto& params = track.params[size_t(side)];

@@ -29,8 +29,8 @@ Result<HumanModels> HumanModels::load(const std::string& right_path, const std::
 Result<HumanModels> HumanModels::synthetic() {
   HumanModels m;
   m.synthetic_ = true;
-  for (int side = 0; side < 2; ++side) {
-    const human::Side s = side == 0 ? human::Side::kLeft : human::Side::kRight;
+  for (const Side s : kSides) {
+    const size_t side = size_t(index_of(s));
     for (int tips = 0; tips < 2; ++tips) {
       human::ManoModelOptions o;
       // the synthetic hand has its tip apexes at the smplx ids only
@@ -43,19 +43,21 @@ Result<HumanModels> HumanModels::synthetic() {
   return m;
 }
 
-const human::ManoModel& HumanModels::get(int side, TipConvention tips) const {
-  return *(tips == TipConvention::kSmplx ? smplx_ : manopth_)[size_t(side)];
+const human::ManoModel& HumanModels::get(Side side, TipConvention tips) const {
+  return *(tips == TipConvention::kSmplx ? smplx_ : manopth_)[size_t(index_of(side))];
 }
 
 Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array<const human::ManoModel*, 2>& models,
                                         const HumanEpisodeMeta& meta, const HumanConvertOptions& o) {
   const ErrorContext where{.path = meta.source_path, .episode = meta.id};
   int T = -1;
-  for (int side = 0; side < 2; ++side) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
     const size_t n = track.params[size_t(side)].size();
     if (n == 0) continue;
     if (track.present[size_t(side)].size() != n)
-      return invalid_argument("presence and parameters differ in length", ErrorContext{.path = meta.source_path, .episode = meta.id, .side = side});
+      return invalid_argument("presence and parameters differ in length",
+                              ErrorContext{.path = meta.source_path, .episode = meta.id, .side = hand});
     if (T >= 0 && int(n) != T) return invalid_argument(fmt::format("hands have {} and {} frames", T, n), where);
     T = int(n);
   }
@@ -76,9 +78,8 @@ Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array
                      : std::vector<std::string>{"wrist",   "index1", "index2", "index3", "middle1", "middle2",
                                                 "middle3", "pinky1", "pinky2", "pinky3", "ring1",   "ring2",
                                                 "ring3",   "thumb1", "thumb2", "thumb3"};
-  for (int side = 0; side < 2; ++side)
-    for (auto& n : human::native_action_names(side == 0 ? human::Side::kLeft : human::Side::kRight,
-                                              o.cloud.action_rotation))
+  for (const Side hand : kSides)
+    for (auto& n : human::native_action_names(hand, o.cloud.action_rotation))
       e.action_names.push_back(std::move(n));
   e.state_names = e.action_names;
   e.resize(T);
@@ -94,7 +95,8 @@ Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array
   const int N = o.cloud.num_points;
   const int A = human::native_action_size(o.cloud.action_rotation);
   nlohmann::json attrs = meta.attributes;
-  for (int side = 0; side < 2; ++side) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
     const auto& params = track.params[size_t(side)];
     if (params.empty()) continue;
     GALA_ASSIGN_OR_RETURN(human::HandCloudSampler sampler,
@@ -107,15 +109,15 @@ Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array
     const human::HandSequence& hs = *hs_r;
     for (int f = 0; f < T; ++f) {
       if (!hs.valid[size_t(f)]) continue;
-      e.valid[size_t(f) * 2 + size_t(side)] = 1;
-      std::copy_n(hs.points.data() + size_t(f) * N * 3, size_t(N) * 3, e.points_at(f, side));
-      std::copy_n(hs.part_ids.data() + size_t(f) * N, size_t(N), e.part_ids_at(f, side));
-      std::copy_n(hs.T_camera_wrist.data() + size_t(f) * 16, 16, e.pose_at(f, side));
+      e.set_valid(f, hand);
+      std::copy_n(hs.points.data() + size_t(f) * N * 3, size_t(N) * 3, e.points_at(f, hand).begin());
+      std::copy_n(hs.part_ids.data() + size_t(f) * N, size_t(N), e.part_ids_at(f, hand).begin());
+      std::copy_n(hs.T_camera_wrist.data() + size_t(f) * 16, 16, e.pose_at(f, hand).begin());
       float* act = e.action.data() + size_t(f) * e.action_names.size() + size_t(side) * size_t(A);
       std::copy_n(hs.action.data() + size_t(f) * A, size_t(A), act);
       std::copy_n(act, size_t(A), e.state.data() + size_t(f) * e.state_names.size() + size_t(side) * size_t(A));
     }
-    attrs["mirrored_" + std::string(side == 0 ? "left" : "right")] = hs.mirrored;
+    attrs["mirrored_" + std::string(to_string(hand))] = hs.mirrored;
   }
   attrs["surface_samples"] = {{"seed", o.seed}, {"num_points", N}, {"fps_oversample", o.cloud.fps_oversample}};
   e.attributes = std::move(attrs);
@@ -172,8 +174,9 @@ Result<shard::Episode> convert_mano_sequence(const std::string& path, const Huma
 
   HandTrack track;
   std::array<const human::ManoModel*, 2> m{};
-  for (int side = 0; side < 2; ++side) {
-    m[size_t(side)] = &models.get(side, s.tips);
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    m[size_t(side)] = &models.get(hand, s.tips);
     const ManoSequenceSide& h = s.sides[size_t(side)];
     if (!h.present) continue;
     auto& params = track.params[size_t(side)];
@@ -182,7 +185,7 @@ Result<shard::Episode> convert_mano_sequence(const std::string& path, const Huma
     present.assign(size_t(s.num_frames), 0);
     for (int f = 0; f < s.num_frames; ++f) {
       if (!h.valid[size_t(f)]) continue;
-      Result<human::ManoParams> pr = mano_params_at(s, side, f, *m[size_t(side)]);
+      Result<human::ManoParams> pr = mano_params_at(s, hand, f, *m[size_t(side)]);
       if (!pr.is_ok()) {
         Status st = pr.status();
         return st.with({.path = path, .episode = meta.id});

@@ -29,8 +29,8 @@ class HumanModels {
   /// The synthetic hand of human/mano_synthetic.h (tests, demos): not a real hand.
   static Result<HumanModels> synthetic();
 
-  /// Model of `side` (0 left, 1 right) with the tip vertices of `tips`.
-  const human::ManoModel& get(int side, TipConvention tips = TipConvention::kSmplx) const;
+  /// Model of `side` with the tip vertices of `tips`.
+  const human::ManoModel& get(Side side, TipConvention tips = TipConvention::kSmplx) const;
   bool is_synthetic() const { return synthetic_; }
 
  private:

@@ -14,6 +14,7 @@
 
 #include "core/file.h"
 #include "core/log.h"
+#include "geometry/transform.h"
 #include "io/hdf5_util.h"
 
 namespace gala::io {
@@ -29,22 +30,22 @@ Result<LimitPolicy> parse_limit_policy(std::string_view text) {
   return usage_error("limit policy '" + std::string(text) + "' is not clamp or reject");
 }
 
-Status enforce_limits(const emb::Embodiment& e, std::span<double> q, const LimitOptions& o, int64_t frame, int side,
+Status enforce_limits(const emb::Embodiment& e, std::span<double> q, const LimitOptions& o, int64_t frame,
+                      std::optional<Side> side,
                       const std::function<std::string(const std::string&)>& field_of, LimitTally* tally) {
   const auto v = e.limit_violations(q, o.tolerance);
   if (!v.empty()) {
     const auto& x = v.front();
     const std::string what = fmt::format("joint '{}' = {:.6g} outside [{:.6g}, {:.6g}]", x.joint, x.value, x.lower, x.upper);
     if (o.policy == LimitPolicy::kReject) {
-      ErrorContext w{.frame = frame, .field = field_of ? field_of(x.joint) : x.joint};
-      if (side >= 0) w.side = side;
+      const ErrorContext w{.frame = frame, .side = side, .field = field_of ? field_of(x.joint) : x.joint};
       return invalid_argument(what, w);
     }
     if (tally) {
       tally->values += int64_t(v.size());
       tally->frames += 1;
       if (tally->first.empty())
-        tally->first = fmt::format("frame {}{}, {}", frame, side >= 0 ? std::string(", side ") + (side ? "right" : "left") : "",
+        tally->first = fmt::format("frame {}{}, {}", frame, side ? std::string(", side ") + to_string(*side) : "",
                                    what);
     }
   }
@@ -511,15 +512,15 @@ namespace {
 struct Bound {
   const emb::Embodiment* e = nullptr;
   emb::JointBinding binding;
-  std::vector<int> sides;
+  std::vector<Side> sides;
   std::unordered_map<std::string, std::string> source_of_joint;
   std::vector<int> columns;  // bound log columns
 };
 
 /// "hand_link" for "left_hand_link" / "right_hand_link" (first side token removed).
-std::string without_side(const std::string& name, int side) {
+std::string without_side(const std::string& name, Side side) {
   static const char* kTokens[2][4] = {{"left_", "_left", "L_", "l_"}, {"right_", "_right", "R_", "r_"}};
-  for (const char* t : kTokens[side]) {
+  for (const char* t : kTokens[index_of(side)]) {
     const std::string tok(t);
     const size_t at = name.find(tok);
     const bool prefix_only = tok.size() == 2;  // L_, l_: only as a prefix
@@ -552,13 +553,14 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
       return fail(invalid_argument("embodiments '" + bound.front().e->name() + "' and '" + e.name() + "' are of different kinds"));
     Bound b;
     b.e = &e;
-    for (int s = 0; s < 2; ++s) {
-      if (!e.has_side(emb::Side(s))) continue;
+    for (const Side side : kSides) {
+      const int s = index_of(side);
+      if (!e.has_side(side)) continue;
       if (side_owner[s])
-        return fail(invalid_argument(fmt::format("side {} is given by both '{}' and '{}'", s ? "right" : "left",
+        return fail(invalid_argument(fmt::format("side {} is given by both '{}' and '{}'", to_string(side),
                                                  side_owner[s]->name(), e.name())));
       side_owner[s] = &e;
-      b.sides.push_back(s);
+      b.sides.push_back(side);
     }
     if (b.sides.empty()) return fail(invalid_argument("embodiment '" + e.name() + "' has no sides"));
     const auto required = e.required_sources();
@@ -730,11 +732,11 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
   {
     const std::vector<std::string>* names[2] = {nullptr, nullptr};
     for (int s = 0; s < 2; ++s)
-      if (side_owner[s]) names[s] = &side_owner[s]->cloud(emb::Side(s)).part_names();
+      if (side_owner[s]) names[s] = &side_owner[s]->cloud(side_at(s)).part_names();
     if (names[0] && names[1]) {
       std::vector<std::string> generic[2];
       for (int s = 0; s < 2; ++s)
-        for (const auto& n : *names[s]) generic[s].push_back(without_side(n, s));
+        for (const auto& n : *names[s]) generic[s].push_back(without_side(n, side_at(s)));
       if (*names[0] == *names[1]) {
         ep.part_names = *names[0];
       } else if (generic[0] == generic[1]) {
@@ -752,13 +754,12 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
   }
 
   // frames
-  static const double kIdentity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   LimitTally tally;
   for (const auto& b : bound) {
     const emb::Embodiment& e = *b.e;
     auto ws = e.make_workspace();
     std::vector<double> q(size_t(e.model().num_positions()));
-    const int limit_side = b.sides.size() == 1 ? b.sides.front() : -1;
+    const std::optional<Side> limit_side = b.sides.size() == 1 ? std::optional(b.sides.front()) : std::nullopt;
     auto field_of = [&b](const std::string& joint) {
       const auto it = b.source_of_joint.find(joint);
       return it == b.source_of_joint.end() ? joint : it->second;
@@ -767,14 +768,14 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
       b.binding.apply(std::span<const double>(vals.data() + size_t(f) * C, C), q);
       if (Status s = enforce_limits(e, q, o.limits, f, limit_side, field_of, &tally); !s) return fail(s);
       e.forward(q, *ws);
-      for (int s : b.sides) {
-        uint8_t* parts = ep.part_ids_at(int(f), s);
-        if (Status st = e.cloud_points(emb::Side(s), *ws, ep.points_at(int(f), s), parts); !st)
-          return fail(st.with(ErrorContext{.frame = f, .side = s}));
-        if (part_offset[s])
-          for (int i = 0; i < ep.num_points; ++i) parts[i] = uint8_t(parts[i] + part_offset[s]);
-        ep.valid[size_t(f) * shard::kNumSides + size_t(s)] = 1;
-        std::copy_n(kIdentity, 16, ep.pose_at(int(f), s));
+      for (const Side side : b.sides) {
+        const std::span<uint8_t> parts = ep.part_ids_at(int(f), side);
+        if (Status st = e.cloud_points(side, *ws, ep.points_at(int(f), side), parts); !st)
+          return fail(st.with(ErrorContext{.frame = f, .side = side}));
+        if (const int offset = part_offset[index_of(side)])
+          for (uint8_t& id : parts) id = uint8_t(id + offset);
+        ep.set_valid(int(f), side);
+        geometry::store_pose(Eigen::Isometry3d::Identity(), ep.pose_at(int(f), side));
       }
     }
   }

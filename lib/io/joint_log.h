@@ -41,14 +41,14 @@ struct LimitTally {
   std::string first;  ///< "frame F, side S, joint 'j' = v outside [a, b]"
 };
 
-/// Applies `o` to the independent joints of `q` (one frame of `side`; -1 when the
+/// Applies `o` to the independent joints of `q` (one frame of `side`; unset when the
 /// embodiment has both sides): violations beyond the tolerance fail with invalid_argument
 /// "joint 'j' = v outside [a, b]" (kReject, with frame, side and field =
 /// `field_of(joint)`), or are clamped and counted in `tally`
 /// (kClamp); values within the tolerance are clamped silently. NaN is not handled here:
 /// callers check their inputs first.
 Status enforce_limits(const embodiment::Embodiment& e, std::span<double> q, const LimitOptions& o, int64_t frame,
-                      int side, const std::function<std::string(const std::string& joint)>& field_of,
+                      std::optional<Side> side, const std::function<std::string(const std::string& joint)>& field_of,
                       LimitTally* tally);
 
 /// Logs the one clamp warning of an episode (nothing when nothing was clamped).

@@ -172,8 +172,9 @@ Result<ManoSequence> read_impl(const std::string& path) {
 
   // frame count from the hands' validity
   int T = -1;
-  for (int side = 0; side < 2; ++side) {
-    const std::string g = side == 0 ? "left" : "right";
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    const std::string g = to_string(hand);
     if (!exists(file, g)) continue;
     GALA_ASSIGN_OR_RETURN(std::vector<hsize_t> d, r.dims(g + "/valid"));
     if (d.size() != 1) return r.bad(fmt::format("dataset '{}/valid' has shape {}, expected T", g, dims_text(d)), g + "/valid");
@@ -209,8 +210,9 @@ Result<ManoSequence> read_impl(const std::string& path) {
   }
 
   const int P = s.pose_size();
-  for (int side = 0; side < 2; ++side) {
-    const std::string g = side == 0 ? "left" : "right";
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    const std::string g = to_string(hand);
     if (!exists(file, g)) continue;
     ManoSequenceSide& h = s.sides[size_t(side)];
     h.present = true;
@@ -247,7 +249,7 @@ Result<ManoSequence> read_impl(const std::string& path) {
         for (int i = 0; i < n; ++i)
           if (!std::isfinite(a[size_t(f) * size_t(n) + size_t(i)]))
             return invalid_argument(fmt::format("non-finite value at index {} in a valid frame", i),
-                                    {.path = path, .frame = f, .side = side, .field = g + "/" + name});
+                                    {.path = path, .frame = f, .side = hand, .field = g + "/" + name});
         return Status::ok();
       };
       GALA_RETURN_IF_ERROR(check(h.pose, P, "pose"));
@@ -293,13 +295,14 @@ Status write_mano_sequence(const ManoSequence& s, const std::string& path) {
   const size_t T = size_t(s.num_frames);
   const size_t P = size_t(s.pose_size());
   bool any = false;
-  for (int side = 0; side < 2; ++side) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
     const ManoSequenceSide& h = s.sides[size_t(side)];
     if (!h.present) continue;
     any = true;
     auto need = [&](const char* field, size_t have, size_t want) -> Status {
       if (have != want)
-        return invalid_argument(fmt::format("has {} values, expected {}", have, want), {.path = path, .side = side, .field = field});
+        return invalid_argument(fmt::format("has {} values, expected {}", have, want), {.path = path, .side = hand, .field = field});
       return Status::ok();
     };
     GALA_RETURN_IF_ERROR(need("valid", h.valid.size(), T));
@@ -362,10 +365,11 @@ Status write_mano_sequence(const ManoSequence& s, const std::string& path) {
         put_int(cam, "height", s.image_height);
       }
     }
-    for (int side = 0; side < 2; ++side) {
+    for (const Side hand : kSides) {
+      const size_t side = size_t(index_of(hand));
       const ManoSequenceSide& h = s.sides[size_t(side)];
       if (!h.present) continue;
-      H5::Group g = file.createGroup(side == 0 ? "left" : "right");
+      H5::Group g = file.createGroup(to_string(hand));
       {
         const hsize_t tn = T;
         H5::DataSpace sp(1, &tn);
@@ -389,9 +393,9 @@ Status write_mano_sequence(const ManoSequence& s, const std::string& path) {
   return publish_temporary(tmp, path);
 }
 
-Result<human::ManoParams> mano_params_at(const ManoSequence& s, int side, int frame, const human::ManoModel& model) {
-  const ManoSequenceSide& h = s.sides[size_t(side)];
-  const ErrorContext where{.frame = frame, .side = side, .field = std::string(side == 0 ? "left" : "right") + "/pose"};
+Result<human::ManoParams> mano_params_at(const ManoSequence& s, Side side, int frame, const human::ManoModel& model) {
+  const ManoSequenceSide& h = s.sides[size_t(index_of(side))];
+  const ErrorContext where{.frame = frame, .side = side, .field = std::string(to_string(side)) + "/pose"};
   const size_t P = size_t(s.pose_size());
   const std::span<const double> pose(h.pose.data() + size_t(frame) * P, P);
   human::ManoParams p;

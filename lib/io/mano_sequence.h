@@ -79,6 +79,6 @@ Status write_mano_sequence(const ManoSequence& seq, const std::string& path);
 
 /// The MANO parameters of hand `side` (0 left, 1 right) in `frame`, for `model` (used by
 /// the PCA basis and hands_mean). Errors: invalid_argument naming frame, side and field.
-Result<human::ManoParams> mano_params_at(const ManoSequence& seq, int side, int frame, const human::ManoModel& model);
+Result<human::ManoParams> mano_params_at(const ManoSequence& seq, Side side, int frame, const human::ManoModel& model);
 
 }  // namespace gala::io

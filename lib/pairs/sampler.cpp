@@ -166,14 +166,11 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
     EpisodeInfo info;
     bool ever[2] = {false, false};
     for (int f = 0; f < view.num_frames(); ++f)
-      for (int s = 0; s < 2; ++s) ever[s] |= view.valid(f, s);
-    if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? 0 : 1;
-    const std::string lang = view.header().value("language", std::string());
+      for (const Side s : kSides) ever[index_of(s)] |= view.valid(f, s);
+    if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? Side::kLeft : Side::kRight;
+    const std::string& lang = view.info().language;
     st->language_hash.push_back(lang.empty() ? 0 : xxh64(lang));
-    bool camera = false;
-    if (!o.camera.empty() && view.header().contains("cameras")) {
-      for (const auto& c : view.header()["cameras"]) camera |= c.value("name", std::string()) == o.camera;
-    }
+    const bool camera = !o.camera.empty() && view.info().has_camera(o.camera);
     st->has_camera.push_back(camera ? 1 : 0);
     st->episodes.push_back(std::move(view));
     st->info.push_back(info);
@@ -206,10 +203,11 @@ void PairSampler::goals_of(int64_t episode, int start, std::vector<int>* out) co
   out->clear();
   const auto& ep = s_->episodes[size_t(episode)];
   const auto& o = s_->options;
-  const int single = s_->info[size_t(episode)].single_arm_side;
+  const std::optional<Side> single = s_->info[size_t(episode)].single_arm_side;
   const auto usable = [&](int g) {
-    if (single >= 0) return ep.valid(start, single) && ep.valid(g, single);
-    return (ep.valid(start, 0) && ep.valid(g, 0)) || (ep.valid(start, 1) && ep.valid(g, 1));
+    if (single) return ep.valid(start, *single) && ep.valid(g, *single);
+    return (ep.valid(start, Side::kLeft) && ep.valid(g, Side::kLeft)) ||
+           (ep.valid(start, Side::kRight) && ep.valid(g, Side::kRight));
   };
   const int T = ep.num_frames();
   if (o.interval.unit == IntervalUnit::kFrames) {
@@ -273,24 +271,25 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
     subset = std::span<const int32_t>(idx.data(), size_t(n));
   }
 
-  const int single = s_->info[size_t(spec.episode)].single_arm_side;
-  int source[2] = {0, 1};
-  for (int side = 0; side < 2; ++side) {
-    if (single >= 0) {
-      source[side] = single;
-      info.duplicated[side] = side != single;
+  const std::optional<Side> single = s_->info[size_t(spec.episode)].single_arm_side;
+  Side source[2] = {Side::kLeft, Side::kRight};
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (single) {
+      source[side] = *single;
+      info.duplicated[side] = hand != *single;
     }
     info.valid[side] = ep.valid(s_frame, source[side]) && ep.valid(g_frame, source[side]);
-    float* sp = batch->start_at(slot, side);
-    float* gp = batch->goal_at(slot, side);
+    float* sp = batch->start_at(slot, hand);
+    float* gp = batch->goal_at(slot, hand);
     if (!info.valid[side]) {
       std::memset(sp, 0, size_t(n) * 3 * sizeof(float));
       std::memset(gp, 0, size_t(n) * 3 * sizeof(float));
       continue;
     }
     if (info.duplicated[side]) continue;  // copied from the source branch below
-    gather(ep.points(s_frame, side).data(), subset, n, sp);
-    gather(ep.points(g_frame, side).data(), subset, n, gp);
+    gather(ep.points(s_frame, hand).data(), subset, n, sp);
+    gather(ep.points(g_frame, hand).data(), subset, n, gp);
   }
 
   // normalisation: per hand, or one over every valid real branch
@@ -298,11 +297,12 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
   if (o.normalization == NormalizationScope::kBothHands) {
     float* clouds[4];
     int count = 0;
-    for (int side = 0; side < 2; ++side) {
+    for (const Side hand : kSides) {
+      const size_t side = size_t(index_of(hand));
       if (info.valid[side] && !info.duplicated[side]) {
         // earlier frame first, so that a reversed pair sums in the same order
-        clouds[count++] = spec.reversed ? batch->goal_at(slot, side) : batch->start_at(slot, side);
-        clouds[count++] = spec.reversed ? batch->start_at(slot, side) : batch->goal_at(slot, side);
+        clouds[count++] = spec.reversed ? batch->goal_at(slot, hand) : batch->start_at(slot, hand);
+        clouds[count++] = spec.reversed ? batch->start_at(slot, hand) : batch->goal_at(slot, hand);
       }
     }
     if (count > 0) {
@@ -311,9 +311,10 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
       for (int side = 0; side < 2; ++side) info.normalization[side] = *m;
     }
   } else {
-    for (int side = 0; side < 2; ++side) {
+    for (const Side hand : kSides) {
+      const size_t side = size_t(index_of(hand));
       if (!info.valid[side] || info.duplicated[side]) continue;
-      float* clouds[2] = {batch->start_at(slot, side), batch->goal_at(slot, side)};
+      float* clouds[2] = {batch->start_at(slot, hand), batch->goal_at(slot, hand)};
       if (spec.reversed) std::swap(clouds[0], clouds[1]);
       auto m = normalization_of(std::span<float* const>(clouds, 2), n, o.normalize);
       if (!m.is_ok()) return Status(m.status()).with(where);
@@ -322,24 +323,26 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
   }
 
   // augmentation A(P) = aRP + t, one per hand (or shared), the same for both ends
-  for (int side = 0; side < 2; ++side) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
     if (!info.valid[side] || info.duplicated[side]) continue;
     if (augment) {
-      const int key_side = o.shared_augmentation ? -1 : side;
+      const int key_side = o.shared_augmentation ? -1 : index_of(hand);
       Rng rng(key, "", key_index, key_side, Purpose::kAugment);
       info.augmentation[side] = geometry::sample_augmentation(o.augment_ranges, rng);
     }
-    const SimF total(info.total(side));
-    total.apply(batch->start_at(slot, side), n);
-    total.apply(batch->goal_at(slot, side), n);
+    const SimF total(info.total(hand));
+    total.apply(batch->start_at(slot, hand), n);
+    total.apply(batch->goal_at(slot, hand), n);
   }
-  for (int side = 0; side < 2; ++side) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
     if (!info.duplicated[side] || !info.valid[side]) continue;
-    const int src = source[side];
-    std::memcpy(batch->start_at(slot, side), batch->start_at(slot, src), size_t(n) * 3 * sizeof(float));
-    std::memcpy(batch->goal_at(slot, side), batch->goal_at(slot, src), size_t(n) * 3 * sizeof(float));
-    info.normalization[side] = info.normalization[src];
-    info.augmentation[side] = info.augmentation[src];
+    const Side src = source[side];
+    std::memcpy(batch->start_at(slot, hand), batch->start_at(slot, src), size_t(n) * 3 * sizeof(float));
+    std::memcpy(batch->goal_at(slot, hand), batch->goal_at(slot, src), size_t(n) * 3 * sizeof(float));
+    info.normalization[side] = info.normalization[index_of(src)];
+    info.augmentation[side] = info.augmentation[index_of(src)];
   }
   return fill_images(spec, batch, slot);
 }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -86,7 +87,9 @@ struct PairInfo {
   /// 1 when both emitted images are present (the camera has a frame at both ends).
   uint8_t image_valid = 0;
   /// The full map from stored points to emitted points: A ∘ N.
-  geometry::Sim3 total(int side) const { return augmentation[side] * normalization[side]; }
+  geometry::Sim3 total(Side side) const {
+    return augmentation[index_of(side)] * normalization[index_of(side)];
+  }
 };
 
 /// A batch of pairs. Layout of start/goal: [pair][side][point][xyz] float32, the emitted
@@ -110,10 +113,12 @@ struct PairBatch {
   uint8_t* goal_image_at(int pair) { return goal_image.data() + size_t(pair) * image_bytes(); }
   const uint8_t* start_image_at(int pair) const { return start_image.data() + size_t(pair) * image_bytes(); }
   const uint8_t* goal_image_at(int pair) const { return goal_image.data() + size_t(pair) * image_bytes(); }
-  float* start_at(int pair, int side) { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
-  float* goal_at(int pair, int side) { return goal.data() + (size_t(pair) * 2 + side) * num_points * 3; }
-  const float* start_at(int pair, int side) const { return start.data() + (size_t(pair) * 2 + side) * num_points * 3; }
-  const float* goal_at(int pair, int side) const { return goal.data() + (size_t(pair) * 2 + side) * num_points * 3; }
+  /// Offset of (pair, side)'s cloud in start and goal, floats.
+  size_t cloud_offset(int pair, Side side) const { return shard::Episode::slot(pair, side) * size_t(num_points) * 3; }
+  float* start_at(int pair, Side side) { return start.data() + cloud_offset(pair, side); }
+  float* goal_at(int pair, Side side) { return goal.data() + cloud_offset(pair, side); }
+  const float* start_at(int pair, Side side) const { return start.data() + cloud_offset(pair, side); }
+  const float* goal_at(int pair, Side side) const { return goal.data() + cloud_offset(pair, side); }
 };
 
 /// Draws and assembles pairs. Immutable after create(); every method is thread-safe.
@@ -155,7 +160,7 @@ class PairSampler {
  private:
   Status fill_images(const PairSpec& spec, PairBatch* batch, int slot) const;
   struct EpisodeInfo {
-    int single_arm_side = -1;  ///< the only side ever valid, or −1
+    std::optional<Side> single_arm_side;  ///< the only side ever valid, if one is
   };
   struct State {
     SamplerOptions options;

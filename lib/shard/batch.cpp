@@ -168,14 +168,16 @@ nlohmann::json status_json(const Status& st) {
   nlohmann::json j = {{"code", int(st.code())}, {"message", st.message()}, {"path", w.path},
                       {"episode", w.episode},   {"field", w.field}};
   if (w.frame) j["frame"] = *w.frame;
-  if (w.side) j["side"] = *w.side;
+  if (w.side) j["side"] = to_string(*w.side);
   return j;
 }
 
 Status status_from_json(const nlohmann::json& j) {
   ErrorContext w{.path = j.value("path", ""), .episode = j.value("episode", ""), .field = j.value("field", "")};
   if (j.contains("frame")) w.frame = j["frame"].get<int64_t>();
-  if (j.contains("side")) w.side = j["side"].get<int>();
+  if (j.contains("side")) {
+    if (Result<Side> side = parse_side(j["side"].get<std::string>()); side.is_ok()) w.side = *side;
+  }
   return Status(StatusCode(j.value("code", int(StatusCode::kInternal))), j.value("message", ""), w);
 }
 

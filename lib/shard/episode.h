@@ -5,16 +5,16 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "core/side.h"
 #include "core/status.h"
 
 namespace gala::shard {
 
-/// Side index used in every per-side array: 0 left, 1 right.
-enum Side : int { kLeft = 0, kRight = 1 };
-inline constexpr int kNumSides = 2;
 inline constexpr int kDefaultNumPoints = 1024;
 
 /// Pinhole intrinsics in pixels (OpenCV convention: +x right, +y down, +z forward).
@@ -37,8 +37,41 @@ struct CameraStream {
   std::vector<double> T_ref_camera;
 
   bool has_poses() const { return !T_ref_camera.empty(); }
-  double* pose_at(int frame) { return T_ref_camera.data() + size_t(frame) * 16; }
-  const double* pose_at(int frame) const { return T_ref_camera.data() + size_t(frame) * 16; }
+  std::span<double, 16> pose_at(int frame) { return std::span<double, 16>(T_ref_camera.data() + size_t(frame) * 16, 16); }
+  std::span<const double, 16> pose_at(int frame) const {
+    return std::span<const double, 16>(T_ref_camera.data() + size_t(frame) * 16, 16);
+  }
+};
+
+/// One camera as an episode header lists it.
+struct CameraInfo {
+  std::string name;
+  int width = 0;  ///< stored image size, pixels
+  int height = 0;
+  CameraIntrinsics intrinsics;
+};
+
+/// An episode's metadata as its shard header stores it (docs/formats/shard.md), parsed
+/// once by the reader. `attributes` is the free-form source metadata.
+struct EpisodeHeader {
+  int version = 0;
+  std::string id;
+  std::string dataset;
+  std::string embodiment;
+  std::string embodiment_kind;  ///< "human_hand", "dexterous_hand" or "gripper"
+  std::string source_path;
+  std::string language;
+  double fps = 0;               ///< Hz
+  std::string pose_frame;       ///< "camera" or "world"
+  int num_frames = 0;
+  int num_points = 0;
+  std::vector<std::string> part_names;
+  std::vector<std::string> state_names;
+  std::vector<std::string> action_names;
+  std::vector<CameraInfo> cameras;
+  nlohmann::json attributes = nlohmann::json::object();
+
+  bool has_camera(std::string_view name) const;
 };
 
 /// A whole episode. Array layouts (row-major, T frames, N points):
@@ -75,14 +108,26 @@ struct Episode {
 
   /// Allocates every array for `frames` frames (zeros; all sides invalid).
   void resize(int frames);
-  float* points_at(int frame, int side) { return points.data() + (size_t(frame) * kNumSides + side) * num_points * 3; }
-  const float* points_at(int frame, int side) const {
-    return points.data() + (size_t(frame) * kNumSides + side) * num_points * 3;
+
+  /// Per-(frame, side) views into the arrays above (the only place that knows the
+  /// `frame * kNumSides + side` layout); sized by num_points, so a write past a side's
+  /// cloud is a bounds error in checked builds, not a silent overwrite of the next side.
+  static size_t slot(int frame, Side side) { return size_t(frame) * kNumSides + size_t(index_of(side)); }
+  std::span<float> points_at(int frame, Side side) { return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3}; }
+  std::span<const float> points_at(int frame, Side side) const {
+    return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3};
   }
-  uint8_t* part_ids_at(int frame, int side) { return part_ids.data() + (size_t(frame) * kNumSides + side) * num_points; }
-  double* pose_at(int frame, int side) { return T_ref_wrist.data() + (size_t(frame) * kNumSides + side) * 16; }
-  const double* pose_at(int frame, int side) const { return T_ref_wrist.data() + (size_t(frame) * kNumSides + side) * 16; }
-  bool is_valid(int frame, int side) const { return valid[size_t(frame) * kNumSides + side] != 0; }
+  std::span<uint8_t> part_ids_at(int frame, Side side) { return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)}; }
+  std::span<const uint8_t> part_ids_at(int frame, Side side) const {
+    return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)};
+  }
+  /// T_ref_wrist of (frame, side), row-major 4×4 (geometry::load_pose / store_pose).
+  std::span<double, 16> pose_at(int frame, Side side) { return std::span<double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16); }
+  std::span<const double, 16> pose_at(int frame, Side side) const {
+    return std::span<const double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16);
+  }
+  bool is_valid(int frame, Side side) const { return valid[slot(frame, side)] != 0; }
+  void set_valid(int frame, Side side, bool is_valid = true) { valid[slot(frame, side)] = is_valid ? 1 : 0; }
 
   /// Checks that the metadata is present and every array has the size its layout
   /// requires (camera poses: T×16 or empty, and finite); the error names the episode

@@ -22,28 +22,28 @@ uint64_t ArrayInfo::count() const {
   return n;
 }
 
-std::span<const float> EpisodeView::points(int frame, int side) const {
-  const size_t n = size_t(num_points_) * 3;
-  return typed<float>("points").subspan((size_t(frame) * kNumSides + side) * n, n);
+std::span<const float> EpisodeView::points(int frame, Side side) const {
+  const size_t n = size_t(num_points()) * 3;
+  return typed<float>("points").subspan(Episode::slot(frame, side) * n, n);
 }
-std::span<const uint8_t> EpisodeView::part_ids(int frame, int side) const {
-  const size_t n = size_t(num_points_);
-  return typed<uint8_t>("part_ids").subspan((size_t(frame) * kNumSides + side) * n, n);
+std::span<const uint8_t> EpisodeView::part_ids(int frame, Side side) const {
+  const size_t n = size_t(num_points());
+  return typed<uint8_t>("part_ids").subspan(Episode::slot(frame, side) * n, n);
 }
-std::span<const double> EpisodeView::pose(int frame, int side) const {
-  return typed<double>("T_ref_wrist").subspan((size_t(frame) * kNumSides + side) * 16, 16);
+std::span<const double, 16> EpisodeView::pose(int frame, Side side) const {
+  return typed<double>("T_ref_wrist").subspan(Episode::slot(frame, side) * 16).first<16>();
 }
 std::span<const double> EpisodeView::camera_pose(std::string_view camera, int frame) const {
-  if (frame < 0 || frame >= num_frames_) return {};
+  if (frame < 0 || frame >= num_frames()) return {};
   auto all = typed<double>("camera_poses/" + std::string(camera));
-  if (all.size() != size_t(num_frames_) * 16) return {};
+  if (all.size() != size_t(num_frames()) * 16) return {};
   return all.subspan(size_t(frame) * 16, 16);
 }
 std::span<const float> EpisodeView::state(int frame) const {
-  return typed<float>("state").subspan(size_t(frame) * state_dims_, size_t(state_dims_));
+  return typed<float>("state").subspan(size_t(frame) * size_t(state_dims()), size_t(state_dims()));
 }
 std::span<const float> EpisodeView::action(int frame) const {
-  return typed<float>("action").subspan(size_t(frame) * action_dims_, size_t(action_dims_));
+  return typed<float>("action").subspan(size_t(frame) * size_t(action_dims()), size_t(action_dims()));
 }
 
 std::span<const unsigned char> EpisodeView::raw(std::string_view name) const {
@@ -54,29 +54,29 @@ std::span<const unsigned char> EpisodeView::raw(std::string_view name) const {
 Result<std::string_view> EpisodeView::image(std::string_view camera, int frame) const {
   const std::string cam(camera);
   auto offs = typed<uint64_t>("image_offsets/" + cam);
-  if (offs.empty()) return not_found("no camera '" + cam + "'", {.episode = id_, .field = "cameras"});
-  if (frame < 0 || frame >= num_frames_) return invalid_argument("frame out of range", {.episode = id_, .frame = frame});
+  if (offs.empty()) return not_found("no camera '" + cam + "'", {.episode = id(), .field = "cameras"});
+  if (frame < 0 || frame >= num_frames()) return invalid_argument("frame out of range", {.episode = id(), .frame = frame});
   auto blob = raw("images/" + cam);
   return std::string_view(reinterpret_cast<const char*>(blob.data()) + offs[size_t(frame)],
                           offs[size_t(frame) + 1] - offs[size_t(frame)]);
 }
 
 Result<Episode> EpisodeView::to_episode() const {
-  const auto& h = *header_;
+  const EpisodeHeader& h = *info_;
   Episode e;
-  e.id = id_;
-  e.dataset = h.at("dataset");
-  e.embodiment = h.at("embodiment");
-  e.embodiment_kind = h.at("embodiment_kind");
-  e.source_path = h.at("source_path");
-  e.language = h.at("language");
-  e.fps = h.at("fps");
-  e.pose_frame = h.at("pose_frame");
-  e.num_points = num_points_;
-  e.part_names = h.at("part_names").get<std::vector<std::string>>();
-  e.state_names = h.at("state_names").get<std::vector<std::string>>();
-  e.action_names = h.at("action_names").get<std::vector<std::string>>();
-  e.attributes = h.at("attributes");
+  e.id = h.id;
+  e.dataset = h.dataset;
+  e.embodiment = h.embodiment;
+  e.embodiment_kind = h.embodiment_kind;
+  e.source_path = h.source_path;
+  e.language = h.language;
+  e.fps = h.fps;
+  e.pose_frame = h.pose_frame;
+  e.num_points = h.num_points;
+  e.part_names = h.part_names;
+  e.state_names = h.state_names;
+  e.action_names = h.action_names;
+  e.attributes = h.attributes;
   auto copy = [&](auto* vec, std::string_view name) {
     using T = typename std::remove_reference_t<decltype(*vec)>::value_type;
     auto s = typed<T>(name);
@@ -89,14 +89,13 @@ Result<Episode> EpisodeView::to_episode() const {
   copy(&e.T_ref_wrist, "T_ref_wrist");
   copy(&e.state, "state");
   copy(&e.action, "action");
-  for (const auto& c : h.at("cameras")) {
+  for (const CameraInfo& c : h.cameras) {
     CameraStream cam;
-    cam.name = c.at("name");
-    cam.width = c.at("width");
-    cam.height = c.at("height");
-    const auto& k = c.at("intrinsics");
-    cam.intrinsics = {k.at("fx"), k.at("fy"), k.at("cx"), k.at("cy")};
-    for (int f = 0; f < num_frames_; ++f) {
+    cam.name = c.name;
+    cam.width = c.width;
+    cam.height = c.height;
+    cam.intrinsics = c.intrinsics;
+    for (int f = 0; f < h.num_frames; ++f) {
       GALA_ASSIGN_OR_RETURN(std::string_view jpg, image(cam.name, f));
       cam.jpeg.emplace_back(jpg);
     }
@@ -207,22 +206,76 @@ Status expect_shape(const ArrayInfo& a, std::initializer_list<DType> dtypes, con
   return Status::ok();
 }
 
+// The header's fields, typed (the schema has been checked, so every key is present
+// with its type).
+EpisodeHeader parse_episode_header(const nlohmann::json& h) {
+  EpisodeHeader out;
+  out.version = h.at("version");
+  out.id = h.at("episode_id");
+  out.dataset = h.at("dataset");
+  out.embodiment = h.at("embodiment");
+  out.embodiment_kind = h.at("embodiment_kind");
+  out.source_path = h.at("source_path");
+  out.language = h.at("language");
+  out.fps = h.at("fps");
+  out.pose_frame = h.at("pose_frame");
+  out.num_frames = h.at("num_frames");
+  out.num_points = h.at("num_points");
+  out.part_names = h.at("part_names").get<std::vector<std::string>>();
+  out.state_names = h.at("state_names").get<std::vector<std::string>>();
+  out.action_names = h.at("action_names").get<std::vector<std::string>>();
+  for (const auto& c : h.at("cameras")) {
+    const auto& k = c.at("intrinsics");
+    out.cameras.push_back({c.at("name"), c.at("width"), c.at("height"), {k.at("fx"), k.at("fy"), k.at("cx"), k.at("cy")}});
+  }
+  out.attributes = h.at("attributes");
+  return out;
+}
+
+const ArrayInfo* find_array(const std::vector<ArrayInfo>& arrays, std::string_view name) {
+  for (const auto& a : arrays)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
+// Every array the format requires, with its dtype and shape.
+Status check_required_arrays(const std::vector<ArrayInfo>& arrays, const EpisodeHeader& h, const ErrorContext& where) {
+  struct Required {
+    const char* name;
+    std::initializer_list<DType> dtypes;
+    std::vector<int64_t> shape;
+  };
+  const int64_t t = h.num_frames, n = h.num_points;
+  const Required required[] = {
+      {"timestamps_s", {DType::kF64}, {t}},
+      {"valid", {DType::kU8}, {t, kNumSides}},
+      {"points", {DType::kF32, DType::kF16}, {t, kNumSides, n, 3}},
+      {"part_ids", {DType::kU8}, {t, kNumSides, n}},
+      {"T_ref_wrist", {DType::kF64}, {t, kNumSides, 4, 4}},
+      {"state", {DType::kF32}, {t, int64_t(h.state_names.size())}},
+      {"action", {DType::kF32}, {t, int64_t(h.action_names.size())}},
+  };
+  for (const auto& req : required) {
+    const ArrayInfo* a = find_array(arrays, req.name);
+    ErrorContext w = where;
+    w.field = req.name;
+    if (!a) return data_loss(std::string("missing array ") + req.name, w);
+    GALA_RETURN_IF_ERROR(expect_shape(*a, req.dtypes, req.shape, w));
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
-Result<EpisodeView> ShardReader::episode(int i) const {
-  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
-  const IndexEntry& entry = entries_[size_t(i)];
-  ErrorContext where{.path = path(), .episode = entry.episode_id};
-  EpisodeView v;
-  v.file_ = file_;
-  v.id_ = entry.episode_id;
-  v.owned_ = std::make_shared<std::vector<std::vector<unsigned char>>>();
-  auto& owned = *v.owned_;
-  owned.reserve(64);
+bool EpisodeHeader::has_camera(std::string_view name) const {
+  return std::any_of(cameras.begin(), cameras.end(), [&](const CameraInfo& c) { return c.name == name; });
+}
 
+Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(int i, const ErrorContext& where,
+                                                                              std::vector<unsigned char>* storage) const {
+  const IndexEntry& entry = entries_[size_t(i)];
   BlockHeader bh;
-  owned.emplace_back();
-  auto header_bytes = read_block(entry.header_offset, &bh, &owned.back());
+  auto header_bytes = read_block(entry.header_offset, &bh, storage);
   if (!header_bytes.is_ok()) return Status(header_bytes.status()).with(where).with_field("episode_header");
   if (bh.kind != BlockKind::kEpisodeHeader || bh.episode != uint32_t(i))
     return data_loss("index does not point at this episode's header block", ErrorContext(where));
@@ -233,18 +286,18 @@ Result<EpisodeView> ShardReader::episode(int i) const {
     return data_loss(std::string("episode header is not JSON: ") + e.what(), where);
   }
   GALA_RETURN_IF_ERROR(check_json_schema(*header, "shard_episode.schema.json", where));
-  const auto& h = *header;
-  if (h.at("episode_id") != entry.episode_id) return data_loss("episode header id differs from the index", where);
-  v.num_frames_ = h.at("num_frames");
-  v.num_points_ = h.at("num_points");
-  v.state_dims_ = int(h.at("state_names").size());
-  v.action_dims_ = int(h.at("action_names").size());
-  if (uint32_t(v.num_frames_) != entry.num_frames)
-    return data_loss(fmt::format("header has {} frames, index {}", v.num_frames_, entry.num_frames), where);
+  if (header->at("episode_id") != entry.episode_id) return data_loss("episode header id differs from the index", where);
+  if (header->at("num_frames") != entry.num_frames)
+    return data_loss(fmt::format("header has {} frames, index {}", header->at("num_frames").get<int64_t>(), entry.num_frames),
+                     where);
+  return std::shared_ptr<const nlohmann::json>(std::move(header));
+}
 
-  const int64_t t = v.num_frames_, n = v.num_points_;
+Status ShardReader::read_episode_arrays(int i, const ErrorContext& where, EpisodeView* v) const {
+  const IndexEntry& entry = entries_[size_t(i)];
   Xxh64Stream fingerprint(0);
-  for (const auto& aj : h.at("arrays")) {
+  BlockHeader bh;
+  for (const auto& aj : v->header_->at("arrays")) {
     ArrayInfo a;
     a.name = aj.at("name");
     if (!parse_dtype(aj.at("dtype").get<std::string>(), &a.dtype))
@@ -253,8 +306,8 @@ Result<EpisodeView> ShardReader::episode(int i) const {
     a.offset = aj.at("offset");
     if (a.offset < entry.first_offset || a.offset >= entry.header_offset)
       return data_loss("array " + a.name + " lies outside its episode", where);
-    owned.emplace_back();
-    auto bytes = read_block(a.offset, &bh, &owned.back());
+    v->owned_->emplace_back();
+    auto bytes = read_block(a.offset, &bh, &v->owned_->back());
     if (!bytes.is_ok()) return Status(bytes.status()).with(where).with_field(a.name);
     if (bh.kind != BlockKind::kArray || bh.episode != uint32_t(i))
       return data_loss("array " + a.name + " points at a block of another kind or episode", where);
@@ -263,72 +316,65 @@ Result<EpisodeView> ShardReader::episode(int i) const {
                                    a.count() * dtype_size(a.dtype)),
                        ErrorContext{.path = path(), .episode = entry.episode_id, .field = a.name});
     if (options_.verify_checksums) fingerprint.update(bytes->data(), bytes->size());
-    v.data_[a.name] = *bytes;
-    v.arrays_.push_back(std::move(a));
+    v->data_[a.name] = *bytes;
+    v->arrays_.push_back(std::move(a));
   }
   if (options_.verify_checksums && fingerprint.digest() != entry.fingerprint)
     return data_loss("content fingerprint differs from the index", where);
+  return Status::ok();
+}
 
-  auto find = [&](const std::string& name) -> const ArrayInfo* {
-    for (const auto& a : v.arrays_)
-      if (a.name == name) return &a;
-    return nullptr;
-  };
-  struct Required {
-    const char* name;
-    std::initializer_list<DType> dtypes;
-    std::vector<int64_t> shape;
-  };
-  const Required required[] = {
-      {"timestamps_s", {DType::kF64}, {t}},
-      {"valid", {DType::kU8}, {t, kNumSides}},
-      {"points", {DType::kF32, DType::kF16}, {t, kNumSides, n, 3}},
-      {"part_ids", {DType::kU8}, {t, kNumSides, n}},
-      {"T_ref_wrist", {DType::kF64}, {t, kNumSides, 4, 4}},
-      {"state", {DType::kF32}, {t, v.state_dims_}},
-      {"action", {DType::kF32}, {t, v.action_dims_}},
-  };
-  for (const auto& req : required) {
-    const ArrayInfo* a = find(req.name);
+// Each listed camera's images; camera poses only for listed cameras, f64 [T, 4, 4].
+Status EpisodeView::check_cameras(const ErrorContext& where) const {
+  const int64_t t = num_frames();
+  for (const CameraInfo& c : info_->cameras) {
+    const ArrayInfo* offs = find_array(arrays_, "image_offsets/" + c.name);
+    const ArrayInfo* blob = find_array(arrays_, "images/" + c.name);
     ErrorContext w = where;
-    w.field = req.name;
-    if (!a) return data_loss(std::string("missing array ") + req.name, w);
-    GALA_RETURN_IF_ERROR(expect_shape(*a, req.dtypes, req.shape, w));
-  }
-  for (const auto& c : h.at("cameras")) {
-    const std::string cam = c.at("name");
-    const ArrayInfo* offs = find("image_offsets/" + cam);
-    const ArrayInfo* blob = find("images/" + cam);
-    ErrorContext w = where;
-    w.field = "images/" + cam;
-    if (!offs || !blob) return data_loss("camera " + cam + " lacks its image arrays", w);
+    w.field = "images/" + c.name;
+    if (!offs || !blob) return data_loss("camera " + c.name + " lacks its image arrays", w);
     GALA_RETURN_IF_ERROR(expect_shape(*offs, {DType::kU64}, {t + 1}, w));
-    auto o = v.typed<uint64_t>(offs->name);
+    auto o = typed<uint64_t>(offs->name);
     for (size_t k = 1; k < o.size(); ++k)
       if (o[k] < o[k - 1]) return data_loss("image offsets decrease", w);
     if (o.front() != 0 || o.back() != uint64_t(blob->count())) return data_loss("image offsets do not span the image bytes", w);
   }
-  // optional camera poses: only for listed cameras, f64 [T, 4, 4]
-  for (const auto& a : v.arrays_) {
-    const std::string prefix = "camera_poses/";
+  const std::string prefix = "camera_poses/";
+  for (const auto& a : arrays_) {
     if (a.name.rfind(prefix, 0) != 0) continue;
     const std::string cam = a.name.substr(prefix.size());
     ErrorContext w = where;
     w.field = a.name;
-    const auto& cams = h.at("cameras");
-    if (std::none_of(cams.begin(), cams.end(), [&](const nlohmann::json& c) { return c.at("name") == cam; }))
-      return data_loss("camera pose array of camera " + cam + ", which the header does not list", w);
+    if (!info_->has_camera(cam)) return data_loss("camera pose array of camera " + cam + ", which the header does not list", w);
     GALA_RETURN_IF_ERROR(expect_shape(a, {DType::kF64}, {t, 4, 4}, w));
   }
-  if (find("points")->dtype == DType::kF16) {  // decode once to float32
-    v.points_half_ = true;
-    auto half = v.typed<uint16_t>("points");
-    owned.emplace_back(half.size() * sizeof(float));
-    float* out = reinterpret_cast<float*>(owned.back().data());
-    for (size_t k = 0; k < half.size(); ++k) out[k] = half_to_float(half[k]);
-    v.data_["points"] = std::span<const unsigned char>(owned.back().data(), owned.back().size());
-  }
-  v.header_ = std::move(header);
+  return Status::ok();
+}
+
+void EpisodeView::decode_half_points() {
+  if (find_array(arrays_, "points")->dtype != DType::kF16) return;
+  points_half_ = true;
+  auto half = typed<uint16_t>("points");
+  owned_->emplace_back(half.size() * sizeof(float));
+  float* out = reinterpret_cast<float*>(owned_->back().data());
+  for (size_t k = 0; k < half.size(); ++k) out[k] = half_to_float(half[k]);
+  data_["points"] = std::span<const unsigned char>(owned_->back().data(), owned_->back().size());
+}
+
+Result<EpisodeView> ShardReader::episode(int i) const {
+  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
+  const ErrorContext where{.path = path(), .episode = entries_[size_t(i)].episode_id};
+  EpisodeView v;
+  v.file_ = file_;
+  v.owned_ = std::make_shared<std::vector<std::vector<unsigned char>>>();
+  v.owned_->reserve(64);
+  v.owned_->emplace_back();
+  GALA_ASSIGN_OR_RETURN(v.header_, read_episode_header(i, where, &v.owned_->back()));
+  v.info_ = std::make_shared<const EpisodeHeader>(parse_episode_header(*v.header_));
+  GALA_RETURN_IF_ERROR(read_episode_arrays(i, where, &v));
+  GALA_RETURN_IF_ERROR(check_required_arrays(v.arrays_, *v.info_, where));
+  GALA_RETURN_IF_ERROR(v.check_cameras(where));
+  v.decode_half_points();
   return v;
 }
 

@@ -36,26 +36,29 @@ struct ArrayInfo {
 
 class EpisodeView {
  public:
+  /// The header, parsed (everything but the array table).
+  const EpisodeHeader& info() const { return *info_; }
+  /// The header's raw JSON, for the array table and free-form fields.
   const nlohmann::json& header() const { return *header_; }
-  const std::string& id() const { return id_; }
-  std::string dataset() const { return header_->at("dataset").get<std::string>(); }
-  std::string embodiment() const { return header_->at("embodiment").get<std::string>(); }
-  std::string embodiment_kind() const { return header_->at("embodiment_kind").get<std::string>(); }
-  int num_frames() const { return num_frames_; }
-  int num_points() const { return num_points_; }
-  int state_dims() const { return state_dims_; }
-  int action_dims() const { return action_dims_; }
+  const std::string& id() const { return info_->id; }
+  const std::string& dataset() const { return info_->dataset; }
+  const std::string& embodiment() const { return info_->embodiment; }
+  const std::string& embodiment_kind() const { return info_->embodiment_kind; }
+  int num_frames() const { return info_->num_frames; }
+  int num_points() const { return info_->num_points; }
+  int state_dims() const { return int(info_->state_names.size()); }
+  int action_dims() const { return int(info_->action_names.size()); }
   const std::vector<ArrayInfo>& arrays() const { return arrays_; }
   /// Whether points are stored as float16 (they are decoded to float32 on open).
   bool points_were_half() const { return points_half_; }
 
   std::span<const double> timestamps_s() const { return typed<double>("timestamps_s"); }
-  bool valid(int frame, int side) const { return typed<uint8_t>("valid")[size_t(frame) * kNumSides + side] != 0; }
+  bool valid(int frame, Side side) const { return typed<uint8_t>("valid")[Episode::slot(frame, side)] != 0; }
   /// N×3 float32 points (x, y, z per point), metres, common frame.
-  std::span<const float> points(int frame, int side) const;
-  std::span<const uint8_t> part_ids(int frame, int side) const;
-  /// Row-major 4×4 T_ref_wrist (all zero when the side is invalid).
-  std::span<const double> pose(int frame, int side) const;
+  std::span<const float> points(int frame, Side side) const;
+  std::span<const uint8_t> part_ids(int frame, Side side) const;
+  /// Row-major 4×4 T_ref_wrist (all zero when the side is invalid; geometry::load_pose).
+  std::span<const double, 16> pose(int frame, Side side) const;
   std::span<const float> state(int frame) const;
   std::span<const float> action(int frame) const;
   /// JPEG bytes of `camera` at `frame` (empty when that frame has no image).
@@ -75,6 +78,8 @@ class EpisodeView {
 
  private:
   friend class ShardReader;
+  Status check_cameras(const ErrorContext& where) const;
+  void decode_half_points();
   template <typename T>
   std::span<const T> typed(std::string_view name) const {
     auto r = raw(name);
@@ -83,8 +88,7 @@ class EpisodeView {
 
   std::shared_ptr<const MappedFile> file_;
   std::shared_ptr<const nlohmann::json> header_;
-  std::string id_;
-  int num_frames_ = 0, num_points_ = 0, state_dims_ = 0, action_dims_ = 0;
+  std::shared_ptr<const EpisodeHeader> info_;
   bool points_half_ = false;
   std::vector<ArrayInfo> arrays_;
   std::map<std::string, std::span<const unsigned char>, std::less<>> data_;
@@ -118,6 +122,10 @@ class ShardReader {
                                                     std::vector<unsigned char>* storage) const;
 
  private:
+  Result<std::shared_ptr<const nlohmann::json>> read_episode_header(int i, const ErrorContext& where,
+                                                                   std::vector<unsigned char>* storage) const;
+  Status read_episode_arrays(int i, const ErrorContext& where, EpisodeView* v) const;
+
   std::shared_ptr<const MappedFile> file_;
   ReadOptions options_;
   FileHeader header_;

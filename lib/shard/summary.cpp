@@ -53,10 +53,10 @@ nlohmann::json describe_episode(const EpisodeView& e) {
   int valid[2] = {0, 0};
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int f = 0; f < e.num_frames(); ++f)
-    for (int s = 0; s < kNumSides; ++s) {
-      if (!e.valid(f, s)) continue;
-      ++valid[s];
-      const auto p = e.points(f, s);
+    for (const Side side : kSides) {
+      if (!e.valid(f, side)) continue;
+      ++valid[index_of(side)];
+      const auto p = e.points(f, side);
       for (size_t i = 0; i < p.size(); ++i) {
         lo[i % 3] = std::min(lo[i % 3], p[i]);
         hi[i % 3] = std::max(hi[i % 3], p[i]);

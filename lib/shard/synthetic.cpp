@@ -36,20 +36,15 @@ void sample_parts(std::vector<Part>* parts, int total, uint64_t seed, const std:
 }
 
 /// Writes the posed parts into one cloud; `T_common_part[i]` places part i.
-void pose_parts(const std::vector<Part>& parts, const std::vector<Eigen::Isometry3f>& T_common_part, float* points,
-                uint8_t* part_ids) {
+void pose_parts(const std::vector<Part>& parts, const std::vector<Eigen::Isometry3f>& T_common_part, std::span<float> points,
+                std::span<uint8_t> part_ids) {
   int64_t at = 0;
   for (size_t i = 0; i < parts.size(); ++i) {
     const auto& s = parts[i].samples;
-    geometry::transform_points(T_common_part[i], s.data(), points + 3 * at, s.rows());
+    geometry::transform_points(T_common_part[i], s.data(), points.data() + 3 * at, s.rows());
     for (int64_t k = 0; k < s.rows(); ++k) part_ids[at + k] = uint8_t(i);
     at += s.rows();
   }
-}
-
-void store_pose(const Eigen::Isometry3d& T, double* out) {
-  Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> m(out);
-  m = T.matrix();
 }
 
 // the action of frame f is the state of frame f + 1 (the last frame repeats itself)
@@ -139,13 +134,13 @@ Episode synthetic_gripper_episode(const std::string& id, const SyntheticOptions&
     T[1].translation() = Eigen::Vector3f(0.0625f, float(half_gap), 0);
     T[2].translation() = Eigen::Vector3f(0.0625f, float(-half_gap), 0);
     e.timestamps_s[size_t(f)] = f / o.fps;
-    e.valid[size_t(f) * 2 + kRight] = 1;
-    pose_parts(parts, T, e.points_at(f, kRight), e.part_ids_at(f, kRight));
+    e.set_valid(f, Side::kRight);
+    pose_parts(parts, T, e.points_at(f, Side::kRight), e.part_ids_at(f, Side::kRight));
     const double s = double(f) / o.num_frames;
     Eigen::Isometry3d T_world_wrist = Eigen::Isometry3d::Identity();
     T_world_wrist.linear() = geometry::rotation_from_rpy(std::numbers::pi, 0.1 * std::sin(phase + 3 * s), 0.2 * s);
     T_world_wrist.translation() = Eigen::Vector3d(0.5 + 0.1 * s, 0.05 * std::sin(phase + 2 * s), 0.3 - 0.15 * s);
-    store_pose(T_world_wrist, e.pose_at(f, kRight));
+    geometry::store_pose(T_world_wrist, e.pose_at(f, Side::kRight));
     float* state = e.state.data() + size_t(f) * e.state_names.size();
     for (int j = 0; j < 7; ++j) state[j] = float(0.3 * std::sin(phase + 0.7 * j + 2.0 * s));
     state[7] = float(g);
@@ -212,22 +207,22 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o)
       T[size_t(2 + k)] = hinge * along;
     }
     float* state = e.state.data() + size_t(f) * d;
-    for (int side : {kLeft, kRight}) {
-      const bool missing = side == kLeft && f >= o.num_frames / 3 && f < 2 * o.num_frames / 3;
+    for (const Side side : kSides) {
+      const bool missing = side == Side::kLeft && f >= o.num_frames / 3 && f < 2 * o.num_frames / 3;
       if (missing) continue;  // zero-filled, invalid
-      e.valid[size_t(f) * 2 + side] = 1;
-      float* pts = e.points_at(f, side);
+      e.set_valid(f, side);
+      const std::span<float> pts = e.points_at(f, side);
       pose_parts(parts, T, pts, e.part_ids_at(f, side));
-      if (side == kLeft)  // the same rule on a left hand gives the mirror image: y → −y
+      if (side == Side::kLeft)  // the same rule on a left hand gives the mirror image: y → −y
         for (int i = 0; i < o.num_points; ++i) pts[3 * i + 1] = -pts[3 * i + 1];
-      const double sign = side == kLeft ? -1.0 : 1.0;
+      const double sign = side == Side::kLeft ? -1.0 : 1.0;
       Eigen::Isometry3d T_camera_wrist = Eigen::Isometry3d::Identity();
       const Eigen::Vector3d rot(0.3 * std::sin(phase + 2 * s), sign * (0.2 + 0.1 * s), 0.1 * s);
       T_camera_wrist.linear() = geometry::rotation_from_axis_angle(rot);
       T_camera_wrist.translation() =
           Eigen::Vector3d(sign * 0.15 + 0.02 * std::sin(3 * s), 0.1 + 0.03 * std::cos(phase + 2 * s), 0.45 - 0.05 * s);
-      store_pose(T_camera_wrist, e.pose_at(f, side));
-      float* st = state + (side == kLeft ? 0 : 7);
+      geometry::store_pose(T_camera_wrist, e.pose_at(f, side));
+      float* st = state + (side == Side::kLeft ? 0 : 7);
       for (int k = 0; k < 3; ++k) st[k] = float(T_camera_wrist.translation()[k]);
       for (int k = 0; k < 3; ++k) st[3 + k] = float(rot[k]);
       st[6] = float(flex);

@@ -211,8 +211,8 @@ struct Trainer::Impl {
     const size_t cloud = size_t(all.num_points) * 2 * 3;
     for (int i = 0; i < B; ++i) {
       const int src = int((step * B + i) % all.size);
-      std::memcpy(b.start_at(i, 0), all.start_at(src, 0), cloud * sizeof(float));
-      std::memcpy(b.goal_at(i, 0), all.goal_at(src, 0), cloud * sizeof(float));
+      std::memcpy(b.start_at(i, Side::kLeft), all.start_at(src, Side::kLeft), cloud * sizeof(float));
+      std::memcpy(b.goal_at(i, Side::kLeft), all.goal_at(src, Side::kLeft), cloud * sizeof(float));
       if (image_size > 0) {
         std::memcpy(b.start_image_at(i), all.start_image_at(src), b.image_bytes());
         std::memcpy(b.goal_image_at(i), all.goal_image_at(src), b.image_bytes());

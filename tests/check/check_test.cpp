@@ -61,14 +61,14 @@ TEST_F(CheckTest, CleanDatasetHasNoFindings) {
 
 TEST_F(CheckTest, NaNIsReportedAtItsFrameAndSide) {
   Episode e = shard::synthetic_hand_episode("h0");
-  e.points_at(7, shard::kRight)[5] = std::nanf("");
+  e.points_at(7, Side::kRight)[5] = std::nanf("");
   const auto r = check_path(write({e}));
   const auto nan = with_check(r, "nan");
   ASSERT_EQ(nan.size(), 1u) << r.to_text();
-  EXPECT_EQ(nan[0].episode, "h0");
-  EXPECT_EQ(nan[0].frame, 7);
-  EXPECT_EQ(nan[0].side, shard::kRight);
-  EXPECT_EQ(nan[0].field, "points");
+  EXPECT_EQ(nan[0].where.episode, "h0");
+  EXPECT_EQ(nan[0].where.frame, 7);
+  EXPECT_EQ(nan[0].where.side, Side::kRight);
+  EXPECT_EQ(nan[0].where.field, "points");
 }
 
 TEST_F(CheckTest, NonFiniteStateNamesTheDimension) {
@@ -77,29 +77,29 @@ TEST_F(CheckTest, NonFiniteStateNamesTheDimension) {
   const auto r = check_path(write({e}));
   const auto nan = with_check(r, "nan");
   ASSERT_EQ(nan.size(), 1u) << r.to_text();
-  EXPECT_EQ(nan[0].frame, 3);
+  EXPECT_EQ(nan[0].where.frame, 3);
   EXPECT_NE(nan[0].message.find("gripper_position"), std::string::npos);
 }
 
 TEST_F(CheckTest, InvalidFrameMustBeZeroFilled) {
   Episode e = shard::synthetic_gripper_episode("g0");
-  e.points_at(2, shard::kLeft)[0] = 0.01f;  // the left side is invalid throughout
+  e.points_at(2, Side::kLeft)[0] = 0.01f;  // the left side is invalid throughout
   const auto r = check_path(write({e}));
   const auto z = with_check(r, "zero_fill");
   ASSERT_EQ(z.size(), 1u) << r.to_text();
-  EXPECT_EQ(z[0].frame, 2);
-  EXPECT_EQ(z[0].side, shard::kLeft);
+  EXPECT_EQ(z[0].where.frame, 2);
+  EXPECT_EQ(z[0].where.side, Side::kLeft);
 }
 
 TEST_F(CheckTest, CloudOutsideTheWristFrameIsCaught) {
   Episode e = shard::synthetic_gripper_episode("g0");
-  float* p = e.points_at(4, shard::kRight);
+  float* p = e.points_at(4, Side::kRight).data();
   for (int i = 0; i < e.num_points; ++i) p[3 * i + 2] += 0.5f;  // left in camera coordinates, say
   const auto r = check_path(write({e}));
   EXPECT_EQ(with_check(r, "bounds").size(), 1u) << r.to_text();
   const auto c = with_check(r, "centred");
   ASSERT_EQ(c.size(), 1u) << r.to_text();
-  EXPECT_EQ(c[0].frame, 4);
+  EXPECT_EQ(c[0].where.frame, 4);
 }
 
 TEST_F(CheckTest, TimestampsMustIncrease) {
@@ -108,20 +108,20 @@ TEST_F(CheckTest, TimestampsMustIncrease) {
   const auto r = check_path(write({e}));
   const auto t = with_check(r, "timestamps");
   ASSERT_EQ(t.size(), 1u) << r.to_text();
-  EXPECT_EQ(t[0].frame, 10);
+  EXPECT_EQ(t[0].where.frame, 10);
 }
 
 TEST_F(CheckTest, NonRigidPoseAndBadPartIds) {
   Episode e = shard::synthetic_gripper_episode("g0");
-  e.pose_at(6, shard::kRight)[0] *= 1.5;  // a scaled rotation
-  e.part_ids_at(8, shard::kRight)[0] = 9;  // only three parts
+  e.pose_at(6, Side::kRight)[0] *= 1.5;  // a scaled rotation
+  e.part_ids_at(8, Side::kRight)[0] = 9;  // only three parts
   const auto r = check_path(write({e}));
   const auto pose = with_check(r, "pose");
   ASSERT_EQ(pose.size(), 1u) << r.to_text();
-  EXPECT_EQ(pose[0].frame, 6);
+  EXPECT_EQ(pose[0].where.frame, 6);
   const auto parts = with_check(r, "part_ids");
   ASSERT_EQ(parts.size(), 1u);
-  EXPECT_EQ(parts[0].frame, 8);
+  EXPECT_EQ(parts[0].where.frame, 8);
 }
 
 TEST_F(CheckTest, DuplicateContentAndIdsAcrossShards) {
@@ -132,7 +132,7 @@ TEST_F(CheckTest, DuplicateContentAndIdsAcrossShards) {
   const auto r = check_path(d1);
   const auto dup = with_check(r, "duplicate");
   ASSERT_EQ(dup.size(), 1u) << r.to_text();
-  EXPECT_EQ(dup[0].episode, "g0-copy");
+  EXPECT_EQ(dup[0].where.episode, "g0-copy");
   EXPECT_NE(dup[0].message.find("g0"), std::string::npos);
 
   const std::string d2 = write({a}, "two");
@@ -164,8 +164,8 @@ TEST_F(CheckTest, ManifestMustAgreeWithShards) {
   const auto mf = with_check(r, "manifest");
   bool frames = false, hash = false;
   for (const auto& f : mf) {
-    frames |= f.episode == "g1" && f.field == "episodes/frames";
-    hash |= f.field == "shards/xxh64";
+    frames |= f.where.episode == "g1" && f.where.field == "episodes/frames";
+    hash |= f.where.field == "shards/xxh64";
   }
   EXPECT_TRUE(frames) << r.to_text();
   EXPECT_TRUE(hash) << r.to_text();
@@ -206,7 +206,7 @@ TEST_F(CheckTest, EveryManifestTotalIsCheckedAgainstTheShards) {
     ASSERT_TRUE(write_file_atomic(d + "/manifest.json", j.dump(1)).is_ok());
     const auto r = check_path(d);
     bool found = false;
-    for (const auto& f : with_check(r, "manifest")) found |= f.field == edit.field && f.severity == Severity::kError;
+    for (const auto& f : with_check(r, "manifest")) found |= f.where.field == edit.field && f.severity == Severity::kError;
     EXPECT_TRUE(found) << edit.field << "\n" << r.to_text();
   }
   ASSERT_TRUE(write_file_atomic(d + "/manifest.json", original.dump(1)).is_ok());
@@ -240,7 +240,7 @@ TEST_F(CheckTest, StatisticsInTheManifestAreRecomputed) {
   ASSERT_TRUE(write_file_atomic(d + "/manifest.json", j.dump()).is_ok());
   const auto r = check_path(d);
   bool stats = false;
-  for (const auto& f : with_check(r, "manifest")) stats |= f.field == "statistics";
+  for (const auto& f : with_check(r, "manifest")) stats |= f.where.field == "statistics";
   EXPECT_TRUE(stats) << r.to_text();
 }
 
@@ -337,7 +337,7 @@ Episode posed_camera_episode() {
   for (int f = 0; f < e.num_frames(); ++f) {
     const double a = 0.2 * f, c = std::cos(a), s = std::sin(a);
     const double T[16] = {c, 0, s, 0.5, 0, 1, 0, -0.2 + 0.01 * f, -s, 0, c, 0.8, 0, 0, 0, 1};
-    std::copy(T, T + 16, cam.pose_at(f));
+    std::copy(T, T + 16, cam.pose_at(f).begin());
   }
   return e;
 }
@@ -358,11 +358,11 @@ TEST_F(CheckTest, CameraPoseThatIsNotARotationNamesCameraAndFrame) {
   const auto r = check_path(write({e}), o);
   const auto pose = with_check(r, "pose");
   ASSERT_EQ(pose.size(), 2u) << r.to_text();
-  EXPECT_EQ(pose[0].frame, 2);
-  EXPECT_FALSE(pose[0].side.has_value());
-  EXPECT_EQ(pose[0].field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(pose[0].where.frame, 2);
+  EXPECT_FALSE(pose[0].where.side.has_value());
+  EXPECT_EQ(pose[0].where.field, "camera_poses/synthetic_cam");
   EXPECT_EQ(pose[0].message.rfind("camera 'synthetic_cam' pose is not a rigid transform (|RᵀR − I| = ", 0), 0u) << pose[0].message;
-  EXPECT_EQ(pose[1].frame, 4);
+  EXPECT_EQ(pose[1].where.frame, 4);
   EXPECT_EQ(pose[1].message, "camera 'synthetic_cam' pose's last row is not [0 0 0 1]");
   EXPECT_EQ(r.errors(), 2) << r.to_text();
   // within the tolerance (1e-4) is still a rotation
@@ -388,8 +388,8 @@ TEST_F(CheckTest, NonFiniteCameraPoseNamesCameraAndFrame) {
   ASSERT_EQ(r.errors(), 1) << r.to_text();
   const auto nan = with_check(r, "nan");
   ASSERT_EQ(nan.size(), 1u) << r.to_text();
-  EXPECT_EQ(nan[0].frame, 3);
-  EXPECT_EQ(nan[0].field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(nan[0].where.frame, 3);
+  EXPECT_EQ(nan[0].where.field, "camera_poses/synthetic_cam");
   EXPECT_EQ(nan[0].message, "camera 'synthetic_cam' pose holds NaN or Inf");
 }
 
@@ -408,12 +408,12 @@ TEST_F(CheckTest, CameraPoseArrayOfTheWrongShapeOrCamera) {
     return f.empty() ? Finding{} : f[0];
   };
   Finding f = episode_finding([](nlohmann::json& a) { a["shape"] = {6, 16}; }, "shape");
-  EXPECT_EQ(f.field, "camera_poses/synthetic_cam");
+  EXPECT_EQ(f.where.field, "camera_poses/synthetic_cam");
   EXPECT_EQ(f.message, "array camera_poses/synthetic_cam has shape [6,16], expected [6,4,4]");
   f = episode_finding([](nlohmann::json& a) { a["dtype"] = "u64"; }, "dtype");
   EXPECT_EQ(f.message, "array camera_poses/synthetic_cam has dtype u64");
   f = episode_finding([](nlohmann::json& a) { a["name"] = "camera_poses/ghost"; }, "ghost");
-  EXPECT_EQ(f.field, "camera_poses/ghost");
+  EXPECT_EQ(f.where.field, "camera_poses/ghost");
   EXPECT_EQ(f.message, "camera pose array of camera ghost, which the header does not list");
 }
 

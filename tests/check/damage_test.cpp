@@ -50,10 +50,10 @@ class DamageTest : public ::testing::TestWithParam<shard::Codec> {
     bool named = false;
     for (const auto& f : r.findings) {
       if (f.severity != Severity::kError) continue;
-      if (f.shard == paths_[damaged]) named = true;
+      if (f.where.path == paths_[damaged]) named = true;
       for (size_t k = 0; k < paths_.size(); ++k) {
         if (k != damaged) {
-          ASSERT_NE(f.shard, paths_[k]) << what << ": undamaged shard reported: " << f.to_string();
+          ASSERT_NE(f.where.path, paths_[k]) << what << ": undamaged shard reported: " << f.to_string();
         }
       }
     }

@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <type_traits>
+
+#include "core/side.h"
+
 namespace gala {
 namespace {
 
@@ -22,7 +26,7 @@ TEST(StatusTest, ContextPrintsOnlySetPartsInOrder) {
   Status s = invalid_argument("value is NaN", {.field = "points"});
   s.with_frame(12).with_episode("ep7").with_path("/data/a.gshard");
   EXPECT_EQ(s.to_string(), "value is NaN, /data/a.gshard, episode ep7, frame 12, field points");
-  ErrorContext side{.side = 1};
+  ErrorContext side{.side = Side::kRight};
   s.with(side);
   EXPECT_EQ(s.where().to_string(), "/data/a.gshard, episode ep7, frame 12, side right, field points");
 }
@@ -64,4 +68,43 @@ TEST(StatusTest, ValueOrThrowCarriesStatus) {
 }
 
 }  // namespace
+TEST(ResultTest, BuiltFromAnOkStatusIsAnInternalError) {
+  const Result<int> r = Status::ok();
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInternal);
+}
+
+TEST(ResultTest, ValueOfAnErrorThrowsItsStatus) {
+  Result<int> r = not_found("no such episode", {.episode = "e3"});
+  try {
+    (void)r.value();
+    FAIL() << "value() of an error returned";
+  } catch (const StatusError& e) {
+    EXPECT_EQ(e.status().code(), StatusCode::kNotFound);
+    EXPECT_EQ(e.status().where().episode, "e3");
+  }
+}
+
+TEST(ResultTest, BoolResultsAreReadThroughValue) {
+  const Result<bool> no = false;
+  ASSERT_TRUE(no.is_ok());  // an ok Result holding false
+  EXPECT_FALSE(*no);
+  static_assert(!std::is_constructible_v<bool, Result<bool>>, "no conversion to bool");
+}
+
+TEST(SideTest, NamesParseBackAndIndexTheArrays) {
+  for (const Side side : kSides) {
+    const Result<Side> parsed = parse_side(to_string(side));
+    ASSERT_TRUE(parsed.is_ok());
+    EXPECT_EQ(*parsed, side);
+    EXPECT_EQ(side_at(index_of(side)), side);
+    EXPECT_NE(opposite(side), side);
+  }
+  EXPECT_EQ(index_of(Side::kLeft), 0);
+  EXPECT_EQ(index_of(Side::kRight), 1);
+  const Result<Side> bad = parse_side("Right");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().message(), "unknown side 'Right' (expected left or right)");
+}
+
 }  // namespace gala

@@ -326,19 +326,38 @@ TEST(KinematicsTest, DeterministicAndParallelIdentical) {
   std::vector<float> seq(frames * n * 3), par(frames * n * 3);
   auto ws = e.make_workspace();
   for (int f = 0; f < frames; ++f)
-    ASSERT_TRUE(e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *ws, seq.data() + f * n * 3, nullptr).is_ok());
+    ASSERT_TRUE(e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *ws, {seq.data() + f * n * 3, size_t(n) * 3}, {}).is_ok());
   parallel_for(
       frames,
       [&](int64_t begin, int64_t end) {
         auto w = e.make_workspace();
         for (int64_t f = begin; f < end; ++f)
-          (void)e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *w, par.data() + f * n * 3, nullptr);
+          (void)e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *w, {par.data() + f * n * 3, size_t(n) * 3}, {});
       },
       2, 4);
   EXPECT_EQ(std::memcmp(seq.data(), par.data(), sizeof(float) * seq.size()), 0);
   // temporal correspondence: part ids are the same every frame
   const Posed p0 = testing::pose(e, Side::kLeft, e.neutral());
   EXPECT_EQ(p0.parts, e.cloud(Side::kLeft).part_ids());
+}
+
+TEST(KinematicsTest, CloudBuffersMustHoldTheCloud) {
+  auto e = Embodiment::load(shipped("xhand_left"));
+  ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+  const int n = (*e)->num_points();
+  auto ws = (*e)->make_workspace();
+  std::vector<float> xyz(size_t(n) * 3 - 3);  // one point short
+  std::vector<uint8_t> parts(static_cast<size_t>(n), uint8_t{0});
+  const Status short_xyz = (*e)->compute_cloud((*e)->neutral(), Side::kLeft, *ws, xyz, parts);
+  EXPECT_EQ(short_xyz.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(short_xyz.message().find("the left cloud has " + std::to_string(n) + " points"), std::string::npos)
+      << short_xyz.to_string();
+  xyz.resize(size_t(n) * 3);
+  parts.resize(size_t(n) + 1);
+  EXPECT_FALSE((*e)->compute_cloud((*e)->neutral(), Side::kLeft, *ws, xyz, parts).is_ok());
+  EXPECT_TRUE((*e)->compute_cloud((*e)->neutral(), Side::kLeft, *ws, xyz, {}).is_ok());
+  // the embodiment has no right side
+  EXPECT_FALSE((*e)->compute_cloud((*e)->neutral(), Side::kRight, *ws, xyz, {}).is_ok());
 }
 
 TEST(KinematicsTest, FarthestPointModeKeepsExactCount) {

@@ -56,7 +56,7 @@ inline Posed pose(const Embodiment& e, Side side, const std::vector<double>& q) 
   Posed out;
   out.xyz.resize(e.num_points(), 3);
   out.parts.resize(e.num_points());
-  EXPECT_TRUE(e.compute_cloud(q, side, *ws, out.xyz.data(), out.parts.data()).is_ok());
+  EXPECT_TRUE(e.compute_cloud(q, side, *ws, {out.xyz.data(), size_t(out.xyz.size())}, out.parts).is_ok());
   return out;
 }
 

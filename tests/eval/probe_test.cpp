@@ -49,8 +49,8 @@ Episode blank_episode(const std::string& id, int frames, std::vector<std::string
   return e;
 }
 
-void set_pose(Episode* e, int frame, int side, const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
-  Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> T(e->pose_at(frame, side));
+void set_pose(Episode* e, int frame, Side side, const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
+  Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> T(e->pose_at(frame, side).data());
   T.setIdentity();
   T.topLeftCorner<3, 3>() = R;
   T.topRightCorner<3, 1>() = p;
@@ -86,12 +86,12 @@ TEST(ProbeTest, TargetsMatchHandComputedValues) {
   const Eigen::Vector3d p0(0.1, 0.2, 0.3);
   const Eigen::Matrix3d R2 = R0 * rot(20, {1, 0, 0});
   const Eigen::Vector3d p2 = p0 + R0 * Eigen::Vector3d(0.05, -0.02, 0.01);
-  set_pose(&a, 0, shard::kRight, R0, p0);
-  set_pose(&a, 2, shard::kRight, R2, p2);
-  set_pose(&a, 0, shard::kLeft, Eigen::Matrix3d::Identity(), {0, 0, 0});
-  set_pose(&a, 2, shard::kLeft, rot(90, {0, 0, 1}), {0.1, 0, 0});  // left start frame = world: dp = (0.1, 0, 0)
+  set_pose(&a, 0, Side::kRight, R0, p0);
+  set_pose(&a, 2, Side::kRight, R2, p2);
+  set_pose(&a, 0, Side::kLeft, Eigen::Matrix3d::Identity(), {0, 0, 0});
+  set_pose(&a, 2, Side::kLeft, rot(90, {0, 0, 1}), {0.1, 0, 0});  // left start frame = world: dp = (0.1, 0, 0)
   // frame 1: only the right hand, frame 3: nothing → pair (1, 3) has no side
-  set_pose(&a, 1, shard::kRight, R0, p0);
+  set_pose(&a, 1, Side::kRight, R0, p0);
   for (int f = 0; f < 4; ++f) {
     set_state(&a, f, "left_wrist_x", 0.5f * f);
     set_state(&a, f, "left_flexion", 0.1f * f);
@@ -103,7 +103,7 @@ TEST(ProbeTest, TargetsMatchHandComputedValues) {
   Episode b = blank_episode("gripper", 3, {"joint_1", "gripper_position"});
   b.embodiment = "test_gripper";
   b.embodiment_kind = "gripper";
-  for (int f = 0; f < 3; ++f) set_pose(&b, f, shard::kRight, Eigen::Matrix3d::Identity(), {0, 0, 0.01 * f});
+  for (int f = 0; f < 3; ++f) set_pose(&b, f, Side::kRight, Eigen::Matrix3d::Identity(), {0, 0, 0.01 * f});
   set_state(&b, 0, "gripper_position", 0.25f);
   set_state(&b, 2, "gripper_position", 0.75f);
   set_state(&b, 0, "joint_1", 1.0f);
@@ -225,7 +225,7 @@ std::vector<Episode> random_walk_episodes(int n) {
     Eigen::Vector3d p(0, 0, 0);
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     for (int f = 0; f < kFrames; ++f) {
-      set_pose(&e, f, shard::kRight, R, p);
+      set_pose(&e, f, Side::kRight, R, p);
       set_state(&e, f, "arm_joint", float(arm));
       set_state(&e, f, "right_index_joint1", float(q));
       q += 0.1 * rng.normal();

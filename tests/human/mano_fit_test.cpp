@@ -100,7 +100,7 @@ TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
       EXPECT_NEAR(fit.frames[i].max_error_mm, worst * 1e3, 1e-6);
       EXPECT_TRUE(fit.frames[i].valid) << "frame " << i << " residual " << fit.frames[i].residual_mm;
     }
-    EXPECT_GE(within, 38) << side_name(m->side());
+    EXPECT_GE(within, 38) << to_string(m->side());
     EXPECT_EQ(fit.num_valid, 40);
     EXPECT_FALSE(fit.converted_from_millimetres);
     // the shape is recovered well enough to predict the rest joints within 2.5 mm (the
@@ -140,7 +140,7 @@ TEST(ManoFit, ColdStartRecoversStrongPoses) {
         HandObservation o;
         o.keypoints = mano_keypoints(*m, p);
         const FrameFit f = ManoFitter(*m).fit_frame(o, p.betas, nullptr);
-        EXPECT_LT(f.max_error_mm, 2.0) << side_name(m->side()) << " flex " << flex << " phase " << phase;
+        EXPECT_LT(f.max_error_mm, 2.0) << to_string(m->side()) << " flex " << flex << " phase " << phase;
         FitOptions opt;
         opt.prior_toward_hands_mean = true;
         EXPECT_LT(ManoFitter(*m, opt).fit_frame(o, p.betas, nullptr).max_error_mm, 2.0);

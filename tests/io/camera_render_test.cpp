@@ -22,8 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using shard::Episode;
-using shard::kLeft;
-using shard::kRight;
 
 /// A camera-frame episode with `frames` frames of `points` points, all sides invalid.
 Episode tiny_episode(int frames, int points) {
@@ -42,9 +40,9 @@ Episode tiny_episode(int frames, int points) {
 }
 
 /// Makes (frame, side) valid with the identity rotation at `t` (metres, camera frame).
-void place(Episode* e, int frame, int side, double x, double y, double z) {
-  e->valid[size_t(frame) * 2 + size_t(side)] = 1;
-  double* T = e->pose_at(frame, side);
+void place(Episode* e, int frame, Side side, double x, double y, double z) {
+  e->set_valid(frame, side);
+  double* T = e->pose_at(frame, side).data();
   for (int i = 0; i < 16; ++i) T[i] = (i % 5 == 0) ? 1.0 : 0.0;
   T[3] = x;
   T[7] = y;
@@ -103,7 +101,7 @@ TEST(CameraRenderTest, IntrinsicsFollowTheFieldOfView) {
 
 TEST(CameraRenderTest, SinglePointLandsAtTheProjectedPixel) {
   Episode e = tiny_episode(1, 1);
-  place(&e, 0, kRight, 0.1, -0.06, 0.5);  // the point sits at the wrist origin
+  place(&e, 0, Side::kRight, 0.1, -0.06, 0.5);  // the point sits at the wrist origin
   RenderOptions o;
   o.width = 96;
   o.height = 80;
@@ -120,21 +118,21 @@ TEST(CameraRenderTest, SinglePointLandsAtTheProjectedPixel) {
   const cv::Mat img = decode(cam.jpeg[0]);
   ASSERT_EQ(img.cols, 96);
   ASSERT_EQ(img.rows, 80);
-  const Blob b = find(img, render_colour_rgb(kRight, 0), 60);
+  const Blob b = find(img, render_colour_rgb(Side::kRight, 0), 60);
   ASSERT_GT(b.count, 0);
   EXPECT_NEAR(b.cx, 57.0, 0.75);
   EXPECT_NEAR(b.cy, 34.0, 0.75);
   EXPECT_LE(b.max_x - b.min_x, 3);  // a 3×3 splat, give or take JPEG blur
   // the pixel itself is the right side's part-0 colour, the corners are background
-  EXPECT_LE(colour_distance(img, 57, 34, render_colour_rgb(kRight, 0)), 40);
+  EXPECT_LE(colour_distance(img, 57, 34, render_colour_rgb(Side::kRight, 0)), 40);
   EXPECT_LE(colour_distance(img, 2, 2, o.background_rgb), 8);
   EXPECT_LE(colour_distance(img, 93, 77, o.background_rgb), 8);
 }
 
 TEST(CameraRenderTest, PointsInTheCommonFrameAreMovedByTheWristPose) {
   Episode e = tiny_episode(1, 1);
-  place(&e, 0, kLeft, 0.0, 0.0, 0.4);
-  double* T = e.pose_at(0, kLeft);  // rotate 90° about camera z: common +x → camera +y
+  place(&e, 0, Side::kLeft, 0.0, 0.0, 0.4);
+  double* T = e.pose_at(0, Side::kLeft).data();  // rotate 90° about camera z: common +x → camera +y
   T[0] = 0, T[1] = -1, T[4] = 1, T[5] = 0;
   e.points = {0.1f, 0, 0, 0, 0, 0};  // left: (0.1, 0, 0) in its common frame
   e.part_ids = {0, 0};
@@ -143,7 +141,7 @@ TEST(CameraRenderTest, PointsInTheCommonFrameAreMovedByTheWristPose) {
   ASSERT_TRUE(add_rendered_camera(&e, o).is_ok());
   const cv::Mat img = decode(e.cameras[0].jpeg[0]);
   // p_camera = (0, 0.1, 0.4) → u = 47.5, v = 48 · 0.25 + 47.5 = 59.5 → pixel (48, 60)
-  const Blob b = find(img, render_colour_rgb(kLeft, 1), 60);
+  const Blob b = find(img, render_colour_rgb(Side::kLeft, 1), 60);
   ASSERT_GT(b.count, 0);
   EXPECT_NEAR(b.cx, 48.0, 0.75);
   EXPECT_NEAR(b.cy, 60.0, 0.75);
@@ -153,14 +151,14 @@ TEST(CameraRenderTest, NearestPointWinsThePixel) {
   for (const bool left_in_front : {true, false}) {
     Episode e = tiny_episode(1, 1);
     // both on the optical axis: the same pixel, at depths 0.4 and 0.6
-    place(&e, 0, kLeft, 0, 0, left_in_front ? 0.4 : 0.6);
-    place(&e, 0, kRight, 0, 0, left_in_front ? 0.6 : 0.4);
+    place(&e, 0, Side::kLeft, 0, 0, left_in_front ? 0.4 : 0.6);
+    place(&e, 0, Side::kRight, 0, 0, left_in_front ? 0.6 : 0.4);
     RenderOptions o;
     o.point_radius_px = 2;
     ASSERT_TRUE(add_rendered_camera(&e, o).is_ok());
     const cv::Mat img = decode(e.cameras[0].jpeg[0]);
-    const auto front = render_colour_rgb(left_in_front ? kLeft : kRight, 0);
-    const auto back = render_colour_rgb(left_in_front ? kRight : kLeft, 0);
+    const auto front = render_colour_rgb(left_in_front ? Side::kLeft : Side::kRight, 0);
+    const auto back = render_colour_rgb(left_in_front ? Side::kRight : Side::kLeft, 0);
     EXPECT_LE(colour_distance(img, 48, 48, front), 40) << "left in front: " << left_in_front;
     EXPECT_GT(colour_distance(img, 48, 48, back), 80) << "left in front: " << left_in_front;
   }
@@ -168,19 +166,19 @@ TEST(CameraRenderTest, NearestPointWinsThePixel) {
 
 TEST(CameraRenderTest, InvalidSideDrawsNothing) {
   Episode e = tiny_episode(2, 1);
-  place(&e, 0, kLeft, 0, 0, 0.5);
-  place(&e, 0, kRight, 0.1, 0, 0.5);
-  place(&e, 1, kLeft, 0, 0, 0.5);
-  place(&e, 1, kRight, 0.1, 0, 0.5);
-  e.valid[1 * 2 + kRight] = 0;  // frame 1: the right side is present in the arrays but invalid
-  e.valid[0 * 2 + kLeft] = 0;   // frame 0: the left side likewise
+  place(&e, 0, Side::kLeft, 0, 0, 0.5);
+  place(&e, 0, Side::kRight, 0.1, 0, 0.5);
+  place(&e, 1, Side::kLeft, 0, 0, 0.5);
+  place(&e, 1, Side::kRight, 0.1, 0, 0.5);
+  e.set_valid(1, Side::kRight, 0);  // frame 1: the right side is present in the arrays but invalid
+  e.set_valid(0, Side::kLeft, 0);   // frame 0: the left side likewise
   RenderOptions o;
   ASSERT_TRUE(add_rendered_camera(&e, o).is_ok());
   const cv::Mat f0 = decode(e.cameras[0].jpeg[0]), f1 = decode(e.cameras[0].jpeg[1]);
-  EXPECT_EQ(find(f0, render_colour_rgb(kLeft, 0), 60).count, 0);
-  EXPECT_GT(find(f0, render_colour_rgb(kRight, 0), 60).count, 0);
-  EXPECT_GT(find(f1, render_colour_rgb(kLeft, 0), 60).count, 0);
-  EXPECT_EQ(find(f1, render_colour_rgb(kRight, 0), 60).count, 0);
+  EXPECT_EQ(find(f0, render_colour_rgb(Side::kLeft, 0), 60).count, 0);
+  EXPECT_GT(find(f0, render_colour_rgb(Side::kRight, 0), 60).count, 0);
+  EXPECT_GT(find(f1, render_colour_rgb(Side::kLeft, 0), 60).count, 0);
+  EXPECT_EQ(find(f1, render_colour_rgb(Side::kRight, 0), 60).count, 0);
   // a frame with no valid side is plain background
   e.valid.assign(e.valid.size(), 0);
   ASSERT_TRUE(add_rendered_camera(&e, o).is_ok());
@@ -190,8 +188,8 @@ TEST(CameraRenderTest, InvalidSideDrawsNothing) {
 
 TEST(CameraRenderTest, WristsBehindTheCameraGiveAVirtualViewThatSeesThem) {
   Episode e = tiny_episode(2, 1);
-  place(&e, 0, kRight, 0.0, 0.0, -0.3);  // behind the recorded camera
-  place(&e, 1, kRight, 0.2, 0.0, -0.3);
+  place(&e, 0, Side::kRight, 0.0, 0.0, -0.3);  // behind the recorded camera
+  place(&e, 1, Side::kRight, 0.2, 0.0, -0.3);
   RenderOptions o;
   auto cam = choose_render_camera(e, o);
   ASSERT_TRUE(cam.is_ok()) << cam.status().to_string();
@@ -211,8 +209,8 @@ TEST(CameraRenderTest, WristsBehindTheCameraGiveAVirtualViewThatSeesThem) {
   EXPECT_EQ(e.attributes["rendered_cameras"]["synthetic_cam"]["view"], "virtual");
   EXPECT_NEAR(e.cameras[0].intrinsics.fx, fx, 1e-9);  // the stream stores what was used
   // frame 0 at the left edge of the central 85%, frame 1 at the right edge
-  const Blob b0 = find(decode(e.cameras[0].jpeg[0]), render_colour_rgb(kRight, 0), 60);
-  const Blob b1 = find(decode(e.cameras[0].jpeg[1]), render_colour_rgb(kRight, 0), 60);
+  const Blob b0 = find(decode(e.cameras[0].jpeg[0]), render_colour_rgb(Side::kRight, 0), 60);
+  const Blob b1 = find(decode(e.cameras[0].jpeg[1]), render_colour_rgb(Side::kRight, 0), 60);
   ASSERT_GT(b0.count, 0);
   ASSERT_GT(b1.count, 0);
   EXPECT_NEAR(b0.cx, 47.5 - 0.85 * 48, 1.0);
@@ -241,7 +239,7 @@ TEST(CameraRenderTest, SyntheticGripperStaysInViewAndItsPadsClose) {
     if (f == 0) first = fg;
     if (f == 29) last = fg;
     // the two pads (right side, parts 1 and 2): their joint horizontal extent
-    const Blob a = find(img, render_colour_rgb(kRight, 1), 50), b = find(img, render_colour_rgb(kRight, 2), 50);
+    const Blob a = find(img, render_colour_rgb(Side::kRight, 1), 50), b = find(img, render_colour_rgb(Side::kRight, 2), 50);
     ASSERT_GT(a.count, 0) << f;
     ASSERT_GT(b.count, 0) << f;
     pad_width.push_back(std::max(a.max_x, b.max_x) - std::min(a.min_x, b.min_x) + 1);
@@ -270,10 +268,10 @@ TEST(CameraRenderTest, SyntheticHandsUseTheRecordedCameraAndTheLeftHandGoesMissi
     EXPECT_LE(fg.max_x, 93) << f;
     EXPECT_GE(fg.min_y, 2) << f;
     EXPECT_LE(fg.max_y, 93) << f;
-    const Blob left_palm = find(img, render_colour_rgb(kLeft, 0), 50);
-    const Blob right_palm = find(img, render_colour_rgb(kRight, 0), 50);
+    const Blob left_palm = find(img, render_colour_rgb(Side::kLeft, 0), 50);
+    const Blob right_palm = find(img, render_colour_rgb(Side::kRight, 0), 50);
     EXPECT_GT(right_palm.count, 10) << f;
-    if (e.is_valid(f, kLeft)) {
+    if (e.is_valid(f, Side::kLeft)) {
       EXPECT_GT(left_palm.count, 10) << f;
       EXPECT_LT(left_palm.cx, right_palm.cx) << f;  // the left hand at camera −x
     } else {

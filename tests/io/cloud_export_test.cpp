@@ -31,11 +31,11 @@ TEST(CloudExportTest, PlyHoldsTheFramePointsAndLabels) {
   auto v = r->episode(0);
   ASSERT_TRUE(v.is_ok());
   const std::string ply = (dir / "f.ply").string();
-  ASSERT_TRUE(export_frame_clouds(*v, 0, ply, {.side = 1}).is_ok());
+  ASSERT_TRUE(export_frame_clouds(*v, 0, ply, {.side = Side::kRight}).is_ok());
   pcl::PointCloud<pcl::PointXYZRGBL> cloud;
   ASSERT_EQ(pcl::io::loadPLYFile(ply, cloud), 0);
   ASSERT_EQ(cloud.size(), 128u);
-  const float* p = e.points_at(0, shard::kRight);
+  const float* p = e.points_at(0, Side::kRight).data();
   for (size_t i = 0; i < cloud.size(); ++i) {
     ASSERT_EQ(cloud[i].x, p[3 * i]);
     ASSERT_EQ(cloud[i].y, p[3 * i + 1]);
@@ -43,7 +43,7 @@ TEST(CloudExportTest, PlyHoldsTheFramePointsAndLabels) {
     ASSERT_EQ(cloud[i].label, 256u + e.part_ids[(0 * 2 + 1) * 128 + i]);
   }
   // the left hand is missing in the middle third: exporting it there is an error
-  const Status s = export_frame_clouds(*v, 3, ply, {.side = 0});
+  const Status s = export_frame_clouds(*v, 3, ply, {.side = Side::kLeft});
   EXPECT_FALSE(s.is_ok());
   EXPECT_EQ(s.where().frame, 3);
   fs::remove_all(dir);

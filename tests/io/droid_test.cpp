@@ -184,8 +184,8 @@ int part_of(const shard::Episode& e, const std::string& name) {
 Eigen::Vector3d centroid(const shard::Episode& e, int f, int part) {
   Eigen::Vector3d s = Eigen::Vector3d::Zero();
   int n = 0;
-  const float* p = e.points_at(f, shard::kRight);
-  const uint8_t* ids = e.part_ids.data() + (size_t(f) * 2 + shard::kRight) * e.num_points;
+  const float* p = e.points_at(f, Side::kRight).data();
+  const uint8_t* ids = e.part_ids_at(f, Side::kRight).data();
   for (int i = 0; i < e.num_points; ++i)
     if (ids[i] == part) {
       s += Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
@@ -258,7 +258,7 @@ TEST_F(DroidTest, WristPoseIsTheFlangePoseComposedWithTheSpecOffset) {
   T_flange_common.block<3, 1>(0, 1) = Eigen::Vector3d(0, -1, 0);
   T_flange_common.block<3, 1>(0, 2) = Eigen::Vector3d(1, 0, 0);
   T_flange_common.block<3, 1>(0, 3) = Eigen::Vector3d(0, 0, 0.011);
-  EXPECT_LT((gripper()->T_flange_common(emb::Side::kRight).matrix() - T_flange_common).norm(), 1e-12);
+  EXPECT_LT((gripper()->T_flange_common(Side::kRight).matrix() - T_flange_common).norm(), 1e-12);
   for (int f = 0; f < kT; ++f) {
     const auto c = cartesian_at(f);
     // scipy "xyz" (extrinsic): R = Rz(yaw) · Ry(pitch) · Rx(roll)
@@ -269,7 +269,7 @@ TEST_F(DroidTest, WristPoseIsTheFlangePoseComposedWithTheSpecOffset) {
                                               .toRotationMatrix();
     T_base_flange.block<3, 1>(0, 3) = Eigen::Vector3d(c[0], c[1], c[2]);
     const Eigen::Matrix4d want = T_base_flange * T_flange_common;
-    const Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> got(e->pose_at(f, shard::kRight));
+    const Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> got(e->pose_at(f, Side::kRight).data());
     EXPECT_LT((got - want).norm(), 1e-12) << "frame " << f;
     // the gripper's approach axis (+x of the common frame) is the flange's +z
     EXPECT_LT((got.block<3, 1>(0, 0) - T_base_flange.block<3, 1>(0, 2)).norm(), 1e-12);
@@ -304,13 +304,13 @@ TEST_F(DroidTest, LeftSideInvalidAndZero) {
   auto e = read_droid_episode(dir_ / "ep", options());
   ASSERT_TRUE(e.is_ok()) << e.status().to_string();
   for (int f = 0; f < kT; ++f) {
-    EXPECT_FALSE(e->is_valid(f, shard::kLeft));
-    EXPECT_TRUE(e->is_valid(f, shard::kRight));
-    const float* p = e->points_at(f, shard::kLeft);
+    EXPECT_FALSE(e->is_valid(f, Side::kLeft));
+    EXPECT_TRUE(e->is_valid(f, Side::kRight));
+    const float* p = e->points_at(f, Side::kLeft).data();
     EXPECT_TRUE(std::all_of(p, p + 3 * e->num_points, [](float x) { return x == 0.f; }));
-    const uint8_t* ids = e->part_ids.data() + (size_t(f) * 2 + shard::kLeft) * e->num_points;
+    const uint8_t* ids = e->part_ids_at(f, Side::kLeft).data();
     EXPECT_TRUE(std::all_of(ids, ids + e->num_points, [](uint8_t x) { return x == 0; }));
-    const double* T = e->pose_at(f, shard::kLeft);
+    const double* T = e->pose_at(f, Side::kLeft).data();
     EXPECT_TRUE(std::all_of(T, T + 16, [](double x) { return x == 0.0; }));
   }
 }
@@ -393,12 +393,12 @@ TEST_F(DroidTest, CameraPosesAreTheLeftExtrinsicsInTheBaseFrame) {
                                          .finished();
   using RowMajor4d = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
   for (int f = 0; f < kT; ++f) {
-    const Eigen::Map<const RowMajor4d> got(ext.pose_at(f));
+    const Eigen::Map<const RowMajor4d> got(ext.pose_at(f).data());
     EXPECT_LT((got - T_base_ext).norm(), 1e-12) << "frame " << f;
   }
   // a point 1 m ahead of the camera, 0.1 m right and 0.2 m down in the image (OpenCV
   // camera axes) lies 1 m along base +x from the camera, 0.1 m toward −y, 0.2 m lower
-  const Eigen::Map<const RowMajor4d> T_base_camera(ext.pose_at(5));
+  const Eigen::Map<const RowMajor4d> T_base_camera(ext.pose_at(5).data());
   const Eigen::Vector4d p_base = T_base_camera * Eigen::Vector4d(0.1, 0.2, 1.0, 1.0);
   EXPECT_LT((p_base.head<3>() - Eigen::Vector3d(1.3, -0.6, 0.2)).norm(), 1e-12) << p_base.transpose();
   // the wrist camera moves: each step is its own extrinsic, R = Rz(yaw) · Ry(pitch) · Rx(roll)
@@ -410,7 +410,7 @@ TEST_F(DroidTest, CameraPosesAreTheLeftExtrinsicsInTheBaseFrame) {
                                   Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
                                      .toRotationMatrix();
     want.block<3, 1>(0, 3) = Eigen::Vector3d(c[0], c[1], c[2]);
-    const Eigen::Map<const RowMajor4d> got(wrist.pose_at(f));
+    const Eigen::Map<const RowMajor4d> got(wrist.pose_at(f).data());
     EXPECT_LT((got - want).norm(), 1e-12) << "frame " << f;
   }
   EXPECT_TRUE(e->check_shapes().is_ok());
@@ -594,7 +594,7 @@ TEST(DroidBadInputTest, GripperOutsideLimitsClampedOrRejected) {
   write_episode(d / "ep", "clamp", 8, &L, 0);
   auto e = read_droid_episode(d / "ep", options());
   ASSERT_TRUE(e.is_ok()) << e.status().to_string();
-  EXPECT_TRUE(std::equal(e->points_at(5, shard::kRight), e->points_at(5, shard::kRight) + 3072, e->points_at(6, shard::kRight)));
+  EXPECT_TRUE(std::ranges::equal(e->points_at(5, Side::kRight), e->points_at(6, Side::kRight)));
   EXPECT_EQ(e->state[5 * 8 + 7], 1.3f);  // the native state keeps the logged value
   fs::remove_all(d);
 }
@@ -741,7 +741,7 @@ TEST(DroidToolTest, PartsAreByteIdenticalToOneJobAndCheckClean) {
   ASSERT_TRUE(ep->has_camera_poses("exterior_1"));
   const auto pose = ep->camera_pose("wrist", 2);
   ASSERT_EQ(pose.size(), 16u);
-  EXPECT_TRUE(std::equal(pose.begin(), pose.end(), direct->cameras[1].pose_at(2)));
+  EXPECT_TRUE(std::ranges::equal(pose, direct->cameras[1].pose_at(2)));
 
   // a bad episode is named and skipped; the run exits 1
   std::ofstream(d / "raw" / "ep2" / "trajectory.h5") << "broken";

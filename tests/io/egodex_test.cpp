@@ -69,9 +69,9 @@ Eigen::Matrix4d world_camera(int f, bool arkit_axes) {
 }
 
 // the true camera-frame keypoints of each hand in frame f
-human::Keypoints21 true_keypoints(int side, int f) {
-  human::ManoParams p = human::testing::example_params(models().get(side), 0.15 * f + side, 0.5);
-  if (side == 0) p.trans.x() -= 0.2;
+human::Keypoints21 true_keypoints(Side side, int f) {
+  human::ManoParams p = human::testing::example_params(models().get(side), 0.15 * f + index_of(side), 0.5);
+  if (side == Side::kLeft) p.trans.x() -= 0.2;
   return human::mano_keypoints(models().get(side), p);
 }
 
@@ -101,8 +101,8 @@ std::string write_egodex(const fs::path& path, const EgoDexSpec& s) {
   }
   put_f32(f, "transforms/camera", {N, 4, 4}, cam);
   put_f32(f, "camera/intrinsic", {3, 3}, {736.6339f, 0, 960, 0, 736.6339f, 540, 0, 0, 1});
-  for (int side = 0; side < 2; ++side) {
-    const human::Side hs = side == 0 ? human::Side::kLeft : human::Side::kRight;
+  for (const Side side : kSides) {
+    const Side hs = side;
     const auto names = human::egodex_keypoint_joints(hs);
     std::vector<std::vector<float>> poses(21, std::vector<float>(N * 16));
     for (int t = 0; t < s.frames; ++t) {
@@ -113,19 +113,19 @@ std::string write_egodex(const fs::path& path, const EgoDexSpec& s) {
         Tcj.topRightCorner<3, 1>() = kp.row(k).transpose();
         const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> Twj = world_camera(t, false) * Tcj;
         for (int i = 0; i < 16; ++i)
-          poses[size_t(k)][size_t(t) * 16 + size_t(i)] = side == 1 && s.nan_right_hand ? NAN : float(Twj.data()[i]);
+          poses[size_t(k)][size_t(t) * 16 + size_t(i)] = side == Side::kRight && s.nan_right_hand ? NAN : float(Twj.data()[i]);
       }
     }
     for (int k = 0; k < 21; ++k) {
       const std::string name = "transforms/" + names[size_t(k)];
       if (name == s.drop_dataset) continue;
-      if (s.bad_shape && k == 0 && side == 1)
+      if (s.bad_shape && k == 0 && side == Side::kRight)
         put_f32(f, name, {N, 16}, poses[size_t(k)]);
       else
         put_f32(f, name, {N, 4, 4}, poses[size_t(k)]);
       if (s.confidences) {
         std::vector<float> c(N, 0.9f);
-        if (side == 1)
+        if (side == Side::kRight)
           for (int t : s.low_confidence_frames) c[size_t(t)] = 0.1f;
         put_f32(f, "confidences/" + names[size_t(k)], {N}, c);
       }
@@ -149,7 +149,7 @@ TEST(EgoDexFile, JointsAreMovedIntoTheCameraFrame) {
     ASSERT_TRUE(f.intrinsics.has_value());
     EXPECT_NEAR(f.intrinsics->cx, 960, 1e-9);
     EXPECT_TRUE(f.has_confidences[0]);
-    for (int side = 0; side < 2; ++side)
+    for (const Side side : kSides)
       for (int t : {0, 7, 15}) {
         const human::Keypoints21 kp = true_keypoints(side, t);
         EXPECT_LT((f.hands[size_t(side)][size_t(t)].keypoints - kp).cwiseAbs().maxCoeff(), 2e-6 * 10)
@@ -210,10 +210,10 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
   EXPECT_DOUBLE_EQ(e.fps, 30);
   const auto& fit = e.attributes["fit"];
   int within = 0, fitted = 0;
-  for (int side = 0; side < 2; ++side) {
-    const auto& sa = fit[side == 0 ? "left" : "right"];
+  for (const Side side : kSides) {
+    const auto& sa = fit[to_string(side)];
     for (int t = 0; t < 16; ++t) {
-      const bool low = side == 1 && (t == 5 || t == 6);
+      const bool low = side == Side::kRight && (t == 5 || t == 6);
       EXPECT_EQ(e.is_valid(t, side), !low) << "side " << side << " frame " << t;
       if (low) {
         EXPECT_EQ(sa["status"][t], int(human::FitStatus::kLowConfidence));
@@ -225,8 +225,8 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
       // the wrist pose follows the hand frame of the true keypoints
       bool ok = false;
       const Eigen::Isometry3d T =
-          human::hand_frame_from_keypoints(true_keypoints(side, t), side == 0 ? human::Side::kLeft : human::Side::kRight, &ok);
-      const double* P = e.pose_at(t, side);
+          human::hand_frame_from_keypoints(true_keypoints(side, t), side, &ok);
+      const double* P = e.pose_at(t, side).data();
       EXPECT_LT((Eigen::Vector3d(P[3], P[7], P[11]) - T.translation()).norm(), 0.004);
       EXPECT_LT((Eigen::Vector3d(P[0], P[4], P[8]) - T.rotation().col(0)).norm(), 0.1);
     }
@@ -276,8 +276,8 @@ TEST(EgoDexConvert, AHandThatIsNaNEverywhereIsMaskedAndReported) {
   const std::string path = write_egodex(d / "part1" / "task" / "0.hdf5", s);
   const shard::Episode e = value_or_throw(convert_egodex(path, models(), {}, {}));
   for (int t = 0; t < s.frames; ++t) {
-    EXPECT_TRUE(e.is_valid(t, 0)) << t;
-    EXPECT_FALSE(e.is_valid(t, 1)) << t;
+    EXPECT_TRUE(e.is_valid(t, Side::kLeft)) << t;
+    EXPECT_FALSE(e.is_valid(t, Side::kRight)) << t;
   }
   EXPECT_EQ(e.attributes["masked"], nlohmann::json::parse(R"({"right": {"non-finite": 8}})"));
   // the tool says so in its summary (a warning: the hand has no cloud at all)

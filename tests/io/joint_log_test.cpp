@@ -168,8 +168,8 @@ TEST_F(JointLogTest, CsvAndHdf5InRadiansAndDegreesGiveTheSameClouds) {
     EXPECT_EQ(e->embodiment_kind, "dexterous_hand");
     EXPECT_EQ(e->num_frames(), kT);
     for (int f = 0; f < kT; ++f) {
-      EXPECT_TRUE(e->is_valid(f, shard::kLeft));
-      EXPECT_TRUE(e->is_valid(f, shard::kRight));
+      EXPECT_TRUE(e->is_valid(f, Side::kLeft));
+      EXPECT_TRUE(e->is_valid(f, Side::kRight));
       EXPECT_NEAR(e->timestamps_s[size_t(f)], 0.05 * f, 1e-9);
     }
     EXPECT_NEAR(e->fps, 20.0, 1e-6);
@@ -185,8 +185,8 @@ TEST_F(JointLogTest, CsvAndHdf5InRadiansAndDegreesGiveTheSameClouds) {
   for (int j = 0; j < 12; ++j) q[size_t(right.model().find_position(xhand_name(1, j)))] = xhand_q(3, j, 1);
   auto ws = right.make_workspace();
   std::vector<float> xyz(3 * 1024);
-  ASSERT_TRUE(right.compute_cloud(q, emb::Side::kRight, *ws, xyz.data(), nullptr).is_ok());
-  EXPECT_TRUE(std::equal(xyz.begin(), xyz.end(), rad->points_at(3, shard::kRight)));
+  ASSERT_TRUE(right.compute_cloud(q, Side::kRight, *ws, xyz, {}).is_ok());
+  EXPECT_TRUE(std::ranges::equal(xyz, rad->points_at(3, Side::kRight)));
 
   // native state: the specs' state_names (left, then right); action: the action.* columns
   ASSERT_EQ(rad->state_names.size(), 24u);
@@ -218,16 +218,15 @@ TEST_F(JointLogTest, OneHandFillsItsSideOnly) {
   EXPECT_EQ(e->part_names.front(), "right_hand_link");
   EXPECT_EQ(e->state_names.size(), 12u);
   for (int f = 0; f < kT; ++f) {
-    EXPECT_FALSE(e->is_valid(f, shard::kLeft));
-    const float* p = e->points_at(f, shard::kLeft);
+    EXPECT_FALSE(e->is_valid(f, Side::kLeft));
+    const float* p = e->points_at(f, Side::kLeft).data();
     EXPECT_TRUE(std::all_of(p, p + 3072, [](float x) { return x == 0.f; }));
-    const double* T = e->pose_at(f, shard::kLeft);
+    const double* T = e->pose_at(f, Side::kLeft).data();
     EXPECT_TRUE(std::all_of(T, T + 16, [](double x) { return x == 0.0; }));
     EXPECT_TRUE(std::equal(p + 0, p + 0, p));
-    EXPECT_TRUE(std::equal(e->points_at(f, shard::kRight), e->points_at(f, shard::kRight) + 3072,
-                           both->points_at(f, shard::kRight)));
+    EXPECT_TRUE(std::ranges::equal(e->points_at(f, Side::kRight), both->points_at(f, Side::kRight)));
     // joint logs have no arm pose: the identity in "world"
-    const double* R = e->pose_at(f, shard::kRight);
+    const double* R = e->pose_at(f, Side::kRight).data();
     for (int k = 0; k < 16; ++k) EXPECT_EQ(R[k], k % 5 == 0 ? 1.0 : 0.0);
   }
   // the left hand's 12 columns are neither joints, state nor action here

@@ -78,13 +78,13 @@ ManoSequence make_sequence(int T, int left_missing = 2, uint64_t salt = 0) {
   s.intrinsics = shard::CameraIntrinsics{600, 610, 320, 240};
   s.image_width = 640;
   s.image_height = 480;
-  for (int side = 0; side < 2; ++side) {
-    auto& h = s.sides[size_t(side)];
+  for (const Side side : kSides) {
+    auto& h = s.sides[size_t(index_of(side))];
     h.present = true;
     for (int f = 0; f < T; ++f) {
-      const bool ok = !(side == 0 && f == left_missing);
-      human::ManoParams p = example_params(models().get(side), 0.3 * f + side + 0.1 * double(salt));
-      if (side == 0) p.trans.x() -= 0.15;
+      const bool ok = !(side == Side::kLeft && f == left_missing);
+      human::ManoParams p = example_params(models().get(side), 0.3 * f + index_of(side) + 0.1 * double(salt));
+      if (side == Side::kLeft) p.trans.x() -= 0.15;
       const auto aa = p.pose.to_axis_angle();
       h.valid.push_back(ok);
       h.pose.insert(h.pose.end(), aa.begin(), aa.end());
@@ -117,11 +117,11 @@ TEST(ManoSequence, WriteReadRoundTripAllPoseForms) {
   EXPECT_EQ(r.intrinsics->fy, 610);
 
   // rotation matrices and PCA give the same parameters as axis-angle
-  const human::ManoModel& m = models().get(1);
-  const human::ManoParams ref = value_or_throw(mano_params_at(s, 1, 3, m));
+  const human::ManoModel& m = models().get(Side::kRight);
+  const human::ManoParams ref = value_or_throw(mano_params_at(s, Side::kRight, 3, m));
   ManoSequence rm = s;
   rm.pose_format = ManoPoseFormat::kRotmat;
-  for (int side = 0; side < 2; ++side) {
+  for (const Side side : kSides) {
     rm.sides[size_t(side)].pose.clear();
     for (int f = 0; f < 4; ++f) {
       const human::ManoParams p = value_or_throw(mano_params_at(s, side, f, models().get(side)));
@@ -131,14 +131,14 @@ TEST(ManoSequence, WriteReadRoundTripAllPoseForms) {
     }
   }
   const ManoSequence rr = value_or_throw(read_mano_sequence(write_seq(rm, d / "rotmat.h5")));
-  const human::ManoParams pr = value_or_throw(mano_params_at(rr, 1, 3, m));
+  const human::ManoParams pr = value_or_throw(mano_params_at(rr, Side::kRight, 3, m));
   for (int j = 0; j < 16; ++j) EXPECT_LT((pr.pose.rotations[size_t(j)] - ref.pose.rotations[size_t(j)]).norm(), 1e-9);
 
   ManoSequence pca = s;
   pca.pose_format = ManoPoseFormat::kPca;
   pca.pca_components = 45;
   const Eigen::MatrixXd& C = m.arrays().hands_components;
-  for (int side = 0; side < 2; ++side) {
+  for (const Side side : kSides) {
     auto& pose = pca.sides[size_t(side)].pose;
     for (int f = 0; f < 4; ++f) {
       Eigen::Map<Eigen::Matrix<double, 45, 1>> art(pose.data() + f * 48 + 3);
@@ -146,7 +146,7 @@ TEST(ManoSequence, WriteReadRoundTripAllPoseForms) {
     }
   }
   const ManoSequence rp = value_or_throw(read_mano_sequence(write_seq(pca, d / "pca.h5")));
-  const human::ManoParams pp = value_or_throw(mano_params_at(rp, 1, 3, m));
+  const human::ManoParams pp = value_or_throw(mano_params_at(rp, Side::kRight, 3, m));
   for (int j = 0; j < 16; ++j) EXPECT_LT((pp.pose.rotations[size_t(j)] - ref.pose.rotations[size_t(j)]).norm(), 1e-6);
   fs::remove_all(d);
 }
@@ -241,9 +241,9 @@ TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
   EXPECT_EQ(e.state_names, e.action_names);
 
   for (int f = 0; f < 5; ++f)
-    for (int side = 0; side < 2; ++side) {
+    for (const Side side : kSides) {
       SCOPED_TRACE(testing::Message() << "frame " << f << " side " << side);
-      const bool expect_valid = !(side == 0 && f == 2);
+      const bool expect_valid = !(side == Side::kLeft && f == 2);
       ASSERT_EQ(e.is_valid(f, side), expect_valid);
       if (!expect_valid) {
         for (int i = 0; i < 16; ++i) EXPECT_EQ(e.pose_at(f, side)[i], 0.0);
@@ -260,15 +260,15 @@ TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
       for (int t = 0; t < 5; ++t) kp_mano.row(16 + t) = V.row(m.tip_vertices()[size_t(t)]);
       const human::Keypoints21 kp = human::mano_to_openpose(kp_mano);
       bool ok = false;
-      const Eigen::Isometry3d T = human::hand_frame_from_keypoints(kp, side == 0 ? human::Side::kLeft : human::Side::kRight, &ok);
+      const Eigen::Isometry3d T = human::hand_frame_from_keypoints(kp, side, &ok);
       ASSERT_TRUE(ok);
-      const double* pose = e.pose_at(f, side);
+      const double* pose = e.pose_at(f, side).data();
       for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c) EXPECT_NEAR(pose[4 * r + c], T.matrix()(r, c), 1e-5);
       // the same fixed samples, interpolated on the reference mesh and moved to the wrist frame
       const human::HandCloudSampler sampler = value_or_throw(human::HandCloudSampler::create(m, 11, "seq_007", o.cloud));
       const auto& smp = sampler.samples();
-      const float* pts = e.points_at(f, side);
+      const float* pts = e.points_at(f, side).data();
       double worst = 0;
       for (int i = 0; i < 1024; ++i) {
         const auto& F = m.arrays().faces.row(smp.face[size_t(i)]);
@@ -303,8 +303,8 @@ TEST(ManoConvert, MirrorLeftIsExplicit) {
   EXPECT_EQ(mir.attributes["mirrored_left"], true);
   EXPECT_EQ(plain.attributes["mirrored_left"], false);
   for (int i = 0; i < 1024; ++i) {
-    EXPECT_FLOAT_EQ(mir.points_at(1, 0)[3 * i + 1], -plain.points_at(1, 0)[3 * i + 1]);
-    EXPECT_FLOAT_EQ(mir.points_at(1, 1)[3 * i + 1], plain.points_at(1, 1)[3 * i + 1]);  // right untouched
+    EXPECT_FLOAT_EQ(mir.points_at(1, Side::kLeft)[3 * i + 1], -plain.points_at(1, Side::kLeft)[3 * i + 1]);
+    EXPECT_FLOAT_EQ(mir.points_at(1, Side::kRight)[3 * i + 1], plain.points_at(1, Side::kRight)[3 * i + 1]);  // right untouched
   }
   fs::remove_all(d);
 }

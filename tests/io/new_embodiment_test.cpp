@@ -161,8 +161,8 @@ TEST_F(NewEmbodimentTest, ConvertsAJointLogAndTheShardChecksClean) {
   auto finger_centroid = [&](int frame) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
     int n = 0;
-    const auto p = e->points(frame, shard::kRight);
-    const auto ids = e->part_ids(frame, shard::kRight);
+    const auto p = e->points(frame, Side::kRight);
+    const auto ids = e->part_ids(frame, Side::kRight);
     for (int i = 0; i < 1024; ++i)
       if (ids[size_t(i)] == 1) {
         s += Eigen::Vector3d(p[3 * size_t(i)], p[3 * size_t(i) + 1], p[3 * size_t(i) + 2]);
@@ -176,7 +176,7 @@ TEST_F(NewEmbodimentTest, ConvertsAJointLogAndTheShardChecksClean) {
   EXPECT_NEAR(straight.z(), 0.0, 1e-3);
   EXPECT_NEAR(flexed.x(), 0.08, 1e-3);
   EXPECT_NEAR(flexed.z(), 0.02, 1e-3);
-  EXPECT_FALSE(e->valid(0, shard::kLeft));
+  EXPECT_FALSE(e->valid(0, Side::kLeft));
   EXPECT_FLOAT_EQ(e->state(9)[0], 90.0f);  // the native state as logged (the spec scales degrees)
 }
 

@@ -41,7 +41,7 @@ TEST(PairFileTest, RoundTripKeepsEverything) {
     EXPECT_EQ(a.valid[1], b.valid[1]);
     EXPECT_EQ(a.duplicated[0], b.duplicated[0]);
     EXPECT_EQ(a.language_hash, b.language_hash);
-    EXPECT_EQ(a.total(1).matrix(), b.total(1).matrix());
+    EXPECT_EQ(a.total(Side::kRight).matrix(), b.total(Side::kRight).matrix());
   }
   std::filesystem::remove(path);
 }

@@ -47,15 +47,15 @@ TEST(SamplerTest, NormalisationMatchesGeometryModuleAndMapsStoredPoints) {
   ASSERT_TRUE(s.fill_spec({.episode = e, .start_frame = 0, .goal_frame = 5}, false, 0, 0, &b, 0).is_ok());
   for (int side = 0; side < 2; ++side) {
     ASSERT_TRUE(b.info[0].valid[side]);
-    const auto n = value_or_throw(geometry::pair_normalization(cloud(ep.points(0, side).data(), 256), {},
-                                                               cloud(ep.points(5, side).data(), 256), {}));
+    const auto n = value_or_throw(geometry::pair_normalization(cloud(ep.points(0, side_at(side)).data(), 256), {},
+                                                               cloud(ep.points(5, side_at(side)).data(), 256), {}));
     EXPECT_NEAR(b.info[0].normalization[side].scale, n.scale, 1e-9 * n.scale);
     EXPECT_LT((b.info[0].normalization[side].translation - n.translation).norm(), 1e-9);
     // every emitted point is N(stored point)
     for (int i = 0; i < 256; i += 17) {
-      const Eigen::Vector3d p(ep.points(5, side)[3 * i], ep.points(5, side)[3 * i + 1], ep.points(5, side)[3 * i + 2]);
+      const Eigen::Vector3d p(ep.points(5, side_at(side))[3 * i], ep.points(5, side_at(side))[3 * i + 1], ep.points(5, side_at(side))[3 * i + 2]);
       const Eigen::Vector3d q = n.apply(p);
-      for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.goal_at(0, side)[3 * i + k], q[k], 1e-5);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.goal_at(0, side_at(side))[3 * i + k], q[k], 1e-5);
     }
   }
 }
@@ -81,22 +81,22 @@ TEST(SamplerTest, AugmentationScalesTheStartGoalChamferByASquaredOnly) {
       const double r = aug.info[0].normalization[side].scale;
       EXPECT_NE(a, 1.0);
       const auto cd = [&](const PairBatch& b) {
-        return value_or_throw(geometry::chamfer_distance(cloud(b.start_at(0, side), 256), {},
-                                                         cloud(b.goal_at(0, side), 256), {}))
+        return value_or_throw(geometry::chamfer_distance(cloud(b.start_at(0, side_at(side)), 256), {},
+                                                         cloud(b.goal_at(0, side_at(side)), 256), {}))
             .total();
       };
-      const double raw = value_or_throw(geometry::chamfer_distance(cloud(ep.points(spec.start_frame, side).data(), 256),
-                                                                   {}, cloud(ep.points(spec.goal_frame, side).data(), 256), {}))
+      const double raw = value_or_throw(geometry::chamfer_distance(cloud(ep.points(spec.start_frame, side_at(side)).data(), 256),
+                                                                   {}, cloud(ep.points(spec.goal_frame, side_at(side)).data(), 256), {}))
                              .total();
       if (raw < 1e-12) continue;  // the gripper stays closed at the end: no motion
       ++checked;
       EXPECT_NEAR(cd(plain), r * r * raw, 1e-4 * r * r * raw);
       EXPECT_NEAR(cd(aug), a * a * cd(plain), 1e-4 * a * a * cd(plain));
       // and the applied transform is recorded: undoing A ∘ N gives the stored points back
-      const geometry::Sim3 inv = aug.info[0].total(side).inverse();
-      const Eigen::Vector3d back = inv.apply(Eigen::Vector3d(aug.start_at(0, side)[0], aug.start_at(0, side)[1],
-                                                             aug.start_at(0, side)[2]));
-      const float* stored = ep.points(spec.start_frame, side).data();
+      const geometry::Sim3 inv = aug.info[0].total(side_at(side)).inverse();
+      const Eigen::Vector3d back = inv.apply(Eigen::Vector3d(aug.start_at(0, side_at(side))[0], aug.start_at(0, side_at(side))[1],
+                                                             aug.start_at(0, side_at(side))[2]));
+      const float* stored = ep.points(spec.start_frame, side_at(side)).data();
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(back[k], stored[k], 1e-5);
     }
   }
@@ -138,8 +138,8 @@ TEST(SamplerTest, SingleArmGripperIsDuplicatedIntoBothBranches) {
   EXPECT_EQ(b.info[0].valid[1], 1);
   EXPECT_EQ(b.info[0].duplicated[0], 1);  // the gripper is the right side
   EXPECT_EQ(b.info[0].duplicated[1], 0);
-  EXPECT_EQ(std::vector<float>(b.start_at(0, 0), b.start_at(0, 1)),
-            std::vector<float>(b.start_at(0, 1), b.start_at(0, 1) + 256 * 3));
+  EXPECT_EQ(std::vector<float>(b.start_at(0, Side::kLeft), b.start_at(0, Side::kRight)),
+            std::vector<float>(b.start_at(0, Side::kRight), b.start_at(0, Side::kRight) + 256 * 3));
 
   SamplerOptions off;
   off.duplicate_single_arm = false;
@@ -147,7 +147,7 @@ TEST(SamplerTest, SingleArmGripperIsDuplicatedIntoBothBranches) {
   ASSERT_TRUE(s2.fill_spec({.episode = e, .start_frame = 2, .goal_frame = 9}, true, 0, 0, &b, 0).is_ok());
   EXPECT_EQ(b.info[0].valid[0], 0);
   EXPECT_EQ(b.info[0].duplicated[0], 0);
-  EXPECT_EQ(b.start_at(0, 0)[0], 0.0f);
+  EXPECT_EQ(b.start_at(0, Side::kLeft)[0], 0.0f);
 }
 
 TEST(SamplerTest, MissingHandIsMaskedAndZero) {
@@ -155,13 +155,13 @@ TEST(SamplerTest, MissingHandIsMaskedAndZero) {
   const int64_t e = find_episode(s, "hand");
   const auto& ep = s.episode(e);
   int f = 0;
-  while (ep.valid(f, 0)) ++f;  // the left hand goes missing for the middle third
+  while (ep.valid(f, Side::kLeft)) ++f;  // the left hand goes missing for the middle third
   PairBatch b;
   b.resize(1, s.num_points());
   ASSERT_TRUE(s.fill_spec({.episode = e, .start_frame = f, .goal_frame = f + 1}, true, 0, 0, &b, 0).is_ok());
   EXPECT_EQ(b.info[0].valid[0], 0);
   EXPECT_EQ(b.info[0].valid[1], 1);
-  for (int i = 0; i < 256 * 3; ++i) ASSERT_EQ(b.start_at(0, 0)[i], 0.0f);
+  for (int i = 0; i < 256 * 3; ++i) ASSERT_EQ(b.start_at(0, Side::kLeft)[i], 0.0f);
 }
 
 TEST(SamplerTest, GoalsStayInTheIntervalInFramesAndSeconds) {
@@ -206,20 +206,20 @@ TEST(SamplerTest, SubsetKeepsPointCorrespondence) {
   ASSERT_TRUE(s.fill_spec({.episode = e, .start_frame = 0, .goal_frame = 0 + 1}, false, 0, 0, &b, 0).is_ok());
   // each emitted start point is the normalised image of some stored point
   const auto& ep = s.episode(e);
-  const auto inv = b.info[0].total(1).inverse();
-  const Eigen::Vector3d p = inv.apply(Eigen::Vector3d(b.start_at(0, 1)[0], b.start_at(0, 1)[1], b.start_at(0, 1)[2]));
+  const auto inv = b.info[0].total(Side::kRight).inverse();
+  const Eigen::Vector3d p = inv.apply(Eigen::Vector3d(b.start_at(0, Side::kRight)[0], b.start_at(0, Side::kRight)[1], b.start_at(0, Side::kRight)[2]));
   double best = 1e9;
   int best_i = -1;
   for (int i = 0; i < 256; ++i) {
-    const auto q = ep.points(0, 1).subspan(size_t(i) * 3, 3);
+    const auto q = ep.points(0, Side::kRight).subspan(size_t(i) * 3, 3);
     const double d = (p - Eigen::Vector3d(q[0], q[1], q[2])).norm();
     if (d < best) best = d, best_i = i;
   }
   EXPECT_LT(best, 1e-5);
   // the goal's first point is the same stored index at the goal frame
-  const auto inv_g = b.info[0].total(1).inverse();
-  const Eigen::Vector3d g = inv_g.apply(Eigen::Vector3d(b.goal_at(0, 1)[0], b.goal_at(0, 1)[1], b.goal_at(0, 1)[2]));
-  const auto q = ep.points(1, 1).subspan(size_t(best_i) * 3, 3);
+  const auto inv_g = b.info[0].total(Side::kRight).inverse();
+  const Eigen::Vector3d g = inv_g.apply(Eigen::Vector3d(b.goal_at(0, Side::kRight)[0], b.goal_at(0, Side::kRight)[1], b.goal_at(0, Side::kRight)[2]));
+  const auto q = ep.points(1, Side::kRight).subspan(size_t(best_i) * 3, 3);
   EXPECT_LT((g - Eigen::Vector3d(q[0], q[1], q[2])).norm(), 1e-5);
 }
 

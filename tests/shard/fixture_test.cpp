@@ -29,8 +29,8 @@ TEST(FixtureTest, V1UncompressedFloat32WithImages) {
   EXPECT_EQ(g->num_points(), 64);
   EXPECT_EQ(g->state(3)[7], 1.0f);  // the gripper has closed by the last frame
   EXPECT_EQ(g->state(0)[7], 0.0f);
-  EXPECT_FALSE(g->valid(0, kLeft));
-  EXPECT_TRUE(g->valid(0, kRight));
+  EXPECT_FALSE(g->valid(0, Side::kLeft));
+  EXPECT_TRUE(g->valid(0, Side::kRight));
   auto img = g->image("synthetic_cam", 2);
   ASSERT_TRUE(img.is_ok());
   EXPECT_EQ(img->substr(0, 2), "\xff\xd8");
@@ -52,7 +52,7 @@ TEST(FixtureTest, V1ZstdFloat16MatchesTheFloat32Fixture) {
     ASSERT_TRUE(f.is_ok());
     EXPECT_TRUE(h->points_were_half());
     for (int frame = 0; frame < 4; ++frame) {
-      for (int side = 0; side < 2; ++side) {
+      for (const Side side : kSides) {
         ASSERT_EQ(h->valid(frame, side), f->valid(frame, side));
         const auto a = h->points(frame, side), b = f->points(frame, side);
         for (size_t k = 0; k < a.size(); ++k) ASSERT_EQ(a[k], half_to_float(float_to_half(b[k])));

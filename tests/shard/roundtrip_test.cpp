@@ -105,9 +105,9 @@ TEST_F(RoundTripTest, PointsAreViewsIntoTheMappedFile) {
   ASSERT_TRUE(r.is_ok());
   auto v = r->episode(0);
   ASSERT_TRUE(v.is_ok());
-  auto pts = v->points(5, kRight);
+  auto pts = v->points(5, Side::kRight);
   ASSERT_EQ(pts.size(), size_t(e.num_points) * 3);
-  EXPECT_EQ(std::memcmp(pts.data(), e.points_at(5, kRight), pts.size() * 4), 0);
+  EXPECT_EQ(std::memcmp(pts.data(), e.points_at(5, Side::kRight).data(), pts.size() * 4), 0);
   auto file = MappedFile::open(path("v.gshard"));
   // the span lies inside the shard's own mapping, 64-byte aligned, not in a heap copy
   const auto raw = v->raw("points");
@@ -116,9 +116,9 @@ TEST_F(RoundTripTest, PointsAreViewsIntoTheMappedFile) {
   EXPECT_FALSE(v->points_were_half());
   // invalid frames read back as invalid and zero
   const int missing = e.num_frames() / 2;
-  EXPECT_FALSE(v->valid(missing, kLeft));
-  for (float x : v->points(missing, kLeft)) ASSERT_EQ(x, 0.f);
-  EXPECT_TRUE(v->valid(missing, kRight));
+  EXPECT_FALSE(v->valid(missing, Side::kLeft));
+  for (float x : v->points(missing, Side::kLeft)) ASSERT_EQ(x, 0.f);
+  EXPECT_TRUE(v->valid(missing, Side::kRight));
 }
 
 TEST_F(RoundTripTest, Float16PointsWithinHalfPrecision) {
@@ -129,8 +129,8 @@ TEST_F(RoundTripTest, Float16PointsWithinHalfPrecision) {
   auto v = r->episode(0);
   ASSERT_TRUE(v.is_ok()) << v.status().to_string();
   EXPECT_TRUE(v->points_were_half());
-  auto pts = v->points(3, kRight);
-  const float* ref = e.points_at(3, kRight);
+  auto pts = v->points(3, Side::kRight);
+  const float* ref = e.points_at(3, Side::kRight).data();
   for (size_t i = 0; i < pts.size(); ++i) ASSERT_NEAR(pts[i], ref[i], 1e-4f);  // |x| < 0.25 m
   EXPECT_LT(fs::file_size(path("h.gshard")), e.points.size() * 4);
 }
@@ -149,7 +149,7 @@ TEST_F(RoundTripTest, RandomAccessByIdAndFrame) {
   ASSERT_TRUE(v.is_ok());
   EXPECT_EQ(v->num_frames(), 13);
   EXPECT_EQ(v->state(12)[7], eps[3].state[12 * 8 + 7]);
-  EXPECT_EQ(v->pose(4, kRight)[3], eps[3].T_ref_wrist[(4 * 2 + 1) * 16 + 3]);
+  EXPECT_EQ(v->pose(4, Side::kRight)[3], eps[3].T_ref_wrist[(4 * 2 + 1) * 16 + 3]);
 }
 
 TEST_F(RoundTripTest, DatasetWriterRollsShardsAtTheCapAndWritesManifest) {
@@ -300,9 +300,9 @@ Episode tiny_camera_episode() {
   e.resize(3);
   for (int f = 0; f < 3; ++f) {
     e.timestamps_s[size_t(f)] = f / 15.0;
-    e.valid[size_t(f) * 2 + kRight] = 1;
-    for (int k = 0; k < 12; ++k) e.points_at(f, kRight)[k] = 0.01f * float(k - f);
-    double* T = e.pose_at(f, kRight);
+    e.set_valid(f, Side::kRight, 1);
+    for (int k = 0; k < 12; ++k) e.points_at(f, Side::kRight)[k] = 0.01f * float(k - f);
+    double* T = e.pose_at(f, Side::kRight).data();
     T[0] = T[5] = T[10] = T[15] = 1;
     T[3] = 0.1 * f;
     e.state[size_t(f)] = 0.5f * float(f);
@@ -359,7 +359,7 @@ TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
     for (int f = 0; f < 3; ++f) {
       const auto T = v->camera_pose("wrist", f);
       ASSERT_EQ(T.size(), 16u);
-      EXPECT_EQ(std::memcmp(T.data(), e.cameras[0].pose_at(f), 16 * sizeof(double)), 0) << "frame " << f;
+      EXPECT_EQ(std::memcmp(T.data(), e.cameras[0].pose_at(f).data(), 16 * sizeof(double)), 0) << "frame " << f;
       EXPECT_TRUE(v->camera_pose("ext", f).empty());
     }
     EXPECT_TRUE(v->camera_pose("wrist", 3).empty());

@@ -10,9 +10,9 @@ namespace gala::shard {
 namespace {
 
 // mean of the points of one part of one cloud
-Eigen::Vector3d part_mean(const Episode& e, int frame, int side, int part) {
-  const float* p = e.points_at(frame, side);
-  const uint8_t* ids = e.part_ids.data() + (size_t(frame) * kNumSides + side) * e.num_points;
+Eigen::Vector3d part_mean(const Episode& e, int frame, Side side, int part) {
+  const float* p = e.points_at(frame, side).data();
+  const uint8_t* ids = e.part_ids_at(frame, side).data();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int n = 0;
   for (int i = 0; i < e.num_points; ++i) {
@@ -27,29 +27,29 @@ Eigen::Vector3d part_mean(const Episode& e, int frame, int side, int part) {
 TEST(SyntheticTest, HandAxesFollowTheFrameConvention) {
   const Episode e = synthetic_hand_episode("h", {.num_frames = 9});
   const int frame = 0;  // both hands valid
-  ASSERT_TRUE(e.is_valid(frame, kLeft));
-  ASSERT_TRUE(e.is_valid(frame, kRight));
-  for (int side : {kLeft, kRight}) {
+  ASSERT_TRUE(e.is_valid(frame, Side::kLeft));
+  ASSERT_TRUE(e.is_valid(frame, Side::kRight));
+  for (const Side side : kSides) {
     const Eigen::Vector3d palm = part_mean(e, frame, side, 0), thumb = part_mean(e, frame, side, 1);
     const Eigen::Vector3d middle = part_mean(e, frame, side, 3), pinky = part_mean(e, frame, side, 5);
     EXPECT_GT(middle.x(), palm.x()) << "+x points from the wrist toward the fingers";
     EXPECT_GT(palm.x(), 0.0);
     // right: +y toward the little finger, thumb at −y; left: the mirror image
-    const double s = side == kRight ? 1.0 : -1.0;
+    const double s = side == Side::kRight ? 1.0 : -1.0;
     EXPECT_LT(s * thumb.y(), 0.0) << "side " << side;
     EXPECT_GT(s * pinky.y(), 0.0) << "side " << side;
   }
   // flexed fingers move toward +z (out of the palm, into the grasp)
   const Episode flexed = synthetic_hand_episode("h", {.num_frames = 9});
   double max_flex_z = -1;
-  for (int f = 0; f < flexed.num_frames(); ++f) max_flex_z = std::max(max_flex_z, part_mean(flexed, f, kRight, 3).z());
+  for (int f = 0; f < flexed.num_frames(); ++f) max_flex_z = std::max(max_flex_z, part_mean(flexed, f, Side::kRight, 3).z());
   EXPECT_GT(max_flex_z, 0.01);
 }
 
 TEST(SyntheticTest, LeftHandIsTheMirrorOfTheRight) {
   const Episode e = synthetic_hand_episode("h", {.num_frames = 3});
-  const float* l = e.points_at(0, kLeft);
-  const float* r = e.points_at(0, kRight);
+  const float* l = e.points_at(0, Side::kLeft).data();
+  const float* r = e.points_at(0, Side::kRight).data();
   for (int i = 0; i < e.num_points; ++i) {
     ASSERT_EQ(l[3 * i], r[3 * i]);
     ASSERT_EQ(l[3 * i + 1], -r[3 * i + 1]);
@@ -62,7 +62,7 @@ TEST(SyntheticTest, GripperPadsCloseMonotonicallyWithTheLog) {
   double prev_gap = 1e9, prev_g = -1;
   for (int f = 0; f < e.num_frames(); ++f) {
     const double g = e.state[size_t(f) * 8 + 7];
-    const double gap = (part_mean(e, f, kRight, 1) - part_mean(e, f, kRight, 2)).norm();
+    const double gap = (part_mean(e, f, Side::kRight, 1) - part_mean(e, f, Side::kRight, 2)).norm();
     if (g > prev_g) EXPECT_LT(gap, prev_gap) << "frame " << f;
     else EXPECT_NEAR(gap, prev_gap, 1e-6) << "frame " << f;
     // pad centres are 8 mm apart more than the pad surfaces
@@ -71,7 +71,7 @@ TEST(SyntheticTest, GripperPadsCloseMonotonicallyWithTheLog) {
     prev_g = g;
   }
   EXPECT_EQ(e.state[size_t(e.num_frames() - 1) * 8 + 7], 1.0f);
-  for (int f = 0; f < e.num_frames(); ++f) EXPECT_FALSE(e.is_valid(f, kLeft));
+  for (int f = 0; f < e.num_frames(); ++f) EXPECT_FALSE(e.is_valid(f, Side::kLeft));
 }
 
 }  // namespace
