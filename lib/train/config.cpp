@@ -22,41 +22,44 @@ T get(const json& j, const char* key, T fallback) {
   return j.contains(key) && !j[key].is_null() ? j[key].get<T>() : fallback;
 }
 
-}  // namespace
-
-Result<json> yaml_to_json(const std::string& text, const std::string& display_path) {
-  GALA_ASSIGN_OR_RETURN(YamlJson yaml, parse_yaml(text, "configuration", ErrorContext{.path = display_path}));
-  if (!yaml.doc.is_object() && !yaml.doc.is_null())
-    return invalid_argument("configuration must be a YAML mapping", ErrorContext{.path = display_path});
-  return yaml.doc.is_null() ? json::object() : std::move(yaml.doc);
+// the schema's verdict: the first three specific violations, the first one's path as the field
+Status check_schema(const json& doc, const std::string& display_path) {
+  GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "train_config.schema.json"));
+  if (violations.empty()) return Status::ok();
+  violations = specific_violations(std::move(violations));
+  std::string msg = "invalid training configuration: ";
+  for (size_t i = 0; i < std::min<size_t>(violations.size(), 3); ++i) {
+    if (i) msg += "; ";
+    msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + schema_message(violations[i].message);
+  }
+  return invalid_argument(msg, ErrorContext{.path = display_path, .field = violations[0].json_path});
 }
 
-Result<TrainConfig> config_from_json(const json& doc, const std::string& display_path) {
-  GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "train_config.schema.json"));
-  if (!violations.empty()) {
-    violations = specific_violations(std::move(violations));
-    std::string msg = "invalid training configuration: ";
-    for (size_t i = 0; i < std::min<size_t>(violations.size(), 3); ++i) {
-      if (i) msg += "; ";
-      msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + schema_message(violations[i].message);
-    }
-    return invalid_argument(msg, ErrorContext{.path = display_path, .field = violations[0].json_path});
+// data.augment: the pair augmentation of the sampler
+void read_augment(const json& a, pairs::SamplerOptions& s) {
+  s.augment = get<bool>(a, "enabled", s.augment);
+  if (a.contains("scale")) {
+    s.augment_ranges.scale_min = a["scale"][0].get<double>();
+    s.augment_ranges.scale_max = a["scale"][1].get<double>();
   }
-  TrainConfig c;
-  c.source = doc;
-  c.seed = get<uint64_t>(doc, "seed", c.seed);
-  c.device = get<std::string>(doc, "device", c.device);
-  c.threads = get<int>(doc, "threads", c.threads);
-  c.output = get<std::string>(doc, "output", c.output);
+  s.augment_ranges.max_rotation_rad =
+      get<double>(a, "max_rotation_deg", s.augment_ranges.max_rotation_rad * 180 / std::numbers::pi) *
+      std::numbers::pi / 180;
+  if (a.contains("translation")) {
+    for (int k = 0; k < 3; ++k) s.augment_ranges.translation_max[k] = a["translation"][size_t(k)].get<double>();
+  }
+  s.shared_augmentation = get<bool>(a, "shared", s.shared_augmentation);
+}
 
-  const json d = doc.value("data", json::object());
-  DataConfig& dc = c.data;
+// the data section; the sampler draws from the run's seed
+DataConfig read_data(const json& d, uint64_t seed) {
+  DataConfig dc;
   dc.dataset = get<std::string>(d, "dataset", "");
   dc.fixed_pairs = get<std::string>(d, "fixed_pairs", "");
   dc.loader_threads = get<int>(d, "loader_threads", dc.loader_threads);
   dc.prefetch = get<int>(d, "prefetch", dc.prefetch);
   pairs::SamplerOptions& s = dc.sampler;
-  s.seed = c.seed;
+  s.seed = seed;
   s.num_points = 256;
   if (d.contains("interval")) {
     const json& iv = d["interval"];
@@ -71,29 +74,30 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
                         : pairs::NormalizationScope::kPerHand;
   s.normalize.centre = get<std::string>(d, "centre", "centroid") == "bounding_box" ? geometry::PairCentre::kBoundingBox
                                                                                    : geometry::PairCentre::kCentroid;
-  if (d.contains("augment")) {
-    const json& a = d["augment"];
-    s.augment = get<bool>(a, "enabled", s.augment);
-    if (a.contains("scale")) {
-      s.augment_ranges.scale_min = a["scale"][0].get<double>();
-      s.augment_ranges.scale_max = a["scale"][1].get<double>();
-    }
-    s.augment_ranges.max_rotation_rad =
-        get<double>(a, "max_rotation_deg", s.augment_ranges.max_rotation_rad * 180 / std::numbers::pi) *
-        std::numbers::pi / 180;
-    if (a.contains("translation")) {
-      for (int k = 0; k < 3; ++k) s.augment_ranges.translation_max[k] = a["translation"][size_t(k)].get<double>();
-    }
-    s.shared_augmentation = get<bool>(a, "shared", s.shared_augmentation);
-  }
+  if (d.contains("augment")) read_augment(d["augment"], s);
   s.reverse_probability = get<double>(d, "reverse_probability", s.reverse_probability);
   s.duplicate_single_arm = get<bool>(d, "duplicate_single_arm", s.duplicate_single_arm);
   s.pairs_per_epoch = get<int64_t>(d, "pairs_per_epoch", s.pairs_per_epoch);
   s.camera = get<std::string>(d, "camera", s.camera);
   s.image_size = get<int>(d, "image_size", s.image_size);
+  return dc;
+}
 
-  const json m = doc.value("model", json::object());
-  ModelConfig& mc = c.model;
+// model.visual: the image branch
+VisualConfig read_visual(const json& v) {
+  VisualConfig vc;
+  vc.enabled = get<bool>(v, "enabled", vc.enabled);
+  vc.width = get<int>(v, "width", vc.width);
+  vc.torchscript = get<std::string>(v, "torchscript", vc.torchscript);
+  vc.latent_tokens = get<int>(v, "latent_tokens", vc.latent_tokens);
+  vc.code_dim = get<int>(v, "code_dim", vc.code_dim);
+  vc.codebook_size = get<int>(v, "codebook_size", vc.codebook_size);
+  return vc;
+}
+
+// the model section
+ModelConfig read_model(const json& m) {
+  ModelConfig mc;
   if (m.contains("encoder")) {
     const json& e = m["encoder"];
     mc.centroids = get<int>(e, "centroids", mc.centroids);
@@ -118,16 +122,13 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   mc.uemr = get<bool>(m, "uemr", mc.uemr);
   mc.language_buckets = get<int>(m, "language_buckets", mc.language_buckets);
   mc.point_clouds = get<bool>(m, "point_clouds", mc.point_clouds);
-  if (m.contains("visual")) {
-    const json& v = m["visual"];
-    VisualConfig& vc = mc.visual;
-    vc.enabled = get<bool>(v, "enabled", vc.enabled);
-    vc.width = get<int>(v, "width", vc.width);
-    vc.torchscript = get<std::string>(v, "torchscript", vc.torchscript);
-    vc.latent_tokens = get<int>(v, "latent_tokens", vc.latent_tokens);
-    vc.code_dim = get<int>(v, "code_dim", vc.code_dim);
-    vc.codebook_size = get<int>(v, "codebook_size", vc.codebook_size);
-  }
+  if (m.contains("visual")) mc.visual = read_visual(m["visual"]);
+  return mc;
+}
+
+// rules between the model and the data sections; the ablations switch off what they drop
+Status reconcile_model_and_data(ModelConfig& mc, DataConfig& dc, const std::string& display_path) {
+  pairs::SamplerOptions& s = dc.sampler;
   if (!mc.point_clouds && !mc.visual.enabled)
     return invalid_argument("model.point_clouds false (the image-only ablation) needs model.visual.enabled",
                             ErrorContext{.path = display_path, .field = "/model/point_clouds"});
@@ -144,9 +145,12 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
     s.augment = false;
     mc.bidirectional = false;
   }
+  return Status::ok();
+}
 
-  const json t = doc.value("train", json::object());
-  OptimConfig& oc = c.train;
+// the train section (the optimiser)
+OptimConfig read_optim(const json& t) {
+  OptimConfig oc;
   oc.steps = get<int64_t>(t, "steps", oc.steps);
   oc.batch_size = get<int>(t, "batch_size", oc.batch_size);
   oc.learning_rate = get<double>(t, "learning_rate", oc.learning_rate);
@@ -154,7 +158,31 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   oc.grad_clip = get<double>(t, "grad_clip", oc.grad_clip);
   oc.log_every = get<int>(t, "log_every", oc.log_every);
   oc.checkpoint_every = get<int>(t, "checkpoint_every", oc.checkpoint_every);
-  if (dc.dataset.empty() && dc.fixed_pairs.empty())
+  return oc;
+}
+
+}  // namespace
+
+Result<json> yaml_to_json(const std::string& text, const std::string& display_path) {
+  GALA_ASSIGN_OR_RETURN(YamlJson yaml, parse_yaml(text, "configuration", ErrorContext{.path = display_path}));
+  if (!yaml.doc.is_object() && !yaml.doc.is_null())
+    return invalid_argument("configuration must be a YAML mapping", ErrorContext{.path = display_path});
+  return yaml.doc.is_null() ? json::object() : std::move(yaml.doc);
+}
+
+Result<TrainConfig> config_from_json(const json& doc, const std::string& display_path) {
+  GALA_RETURN_IF_ERROR(check_schema(doc, display_path));
+  TrainConfig c;
+  c.source = doc;
+  c.seed = get<uint64_t>(doc, "seed", c.seed);
+  c.device = get<std::string>(doc, "device", c.device);
+  c.threads = get<int>(doc, "threads", c.threads);
+  c.output = get<std::string>(doc, "output", c.output);
+  c.data = read_data(doc.value("data", json::object()), c.seed);
+  c.model = read_model(doc.value("model", json::object()));
+  GALA_RETURN_IF_ERROR(reconcile_model_and_data(c.model, c.data, display_path));
+  c.train = read_optim(doc.value("train", json::object()));
+  if (c.data.dataset.empty() && c.data.fixed_pairs.empty())
     return invalid_argument("configuration needs data.dataset or data.fixed_pairs",
                             ErrorContext{.path = display_path, .field = "/data/dataset"});
   return c;
