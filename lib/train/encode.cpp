@@ -24,85 +24,92 @@ nlohmann::json codebook_json(const std::vector<float>& flat, int codes) {
   return rows;
 }
 
-}  // namespace
+// one sidecar per branch the model has
+struct Branch {
+  pairs::LatentCodes codes;
+  bool visual = false;
+};
 
-std::string visual_codes_path(const std::string& geometric_path) {
-  const std::string ext = ".glc";
-  if (geometric_path.size() >= ext.size() &&
-      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
-    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glc";
-  return geometric_path + ".visual.glc";
-}
-
-Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
-                                                const EncodeOptions& o) {
-  namespace fs = std::filesystem;
+Status check_encode_options(const EncodeOptions& o) {
   if (o.horizon < 1) return invalid_argument("horizon must be at least 1 frame", ErrorContext{.field = "horizon"});
   if (o.batch_size < 1) return invalid_argument("batch size must be at least 1", ErrorContext{.field = "batch"});
-  GALA_ASSIGN_OR_RETURN(auto encoder, LatentEncoder::load(checkpoint, o.threads));
-  GALA_ASSIGN_OR_RETURN(const auto ds, shard::Dataset::open(dataset));
-  // the training pipeline's normalisation, without augmentation or reversal, goal at s + H
-  pairs::SamplerOptions so = encoder->config().data.sampler;
+  return Status::ok();
+}
+
+// the training pipeline's normalisation, without augmentation or reversal, goal at s + H
+Result<pairs::SamplerOptions> encode_sampler_options(const LatentEncoder& encoder, const std::string& checkpoint,
+                                                     const EncodeOptions& o) {
+  pairs::SamplerOptions so = encoder.config().data.sampler;
   so.augment = false;
   so.reverse_probability = 0;
   so.interval = {pairs::IntervalUnit::kFrames, double(o.horizon), double(o.horizon)};
-  so.num_points = encoder->num_points();
+  so.num_points = encoder.num_points();
   so.pairs_per_epoch = 0;
-  if (encoder->has_visual()) {
+  if (encoder.has_visual()) {
     if (!o.camera.empty()) so.camera = o.camera;
     if (so.camera.empty())
       return invalid_argument("the model's visual branch was trained from a pair file: name the camera stream (--camera)",
                               ErrorContext{.path = checkpoint, .field = "camera"});
-    so.image_size = encoder->image_size();
+    so.image_size = encoder.image_size();
   } else {
     so.camera.clear();
   }
-  auto sampler_r = pairs::PairSampler::create(ds, so);
-  if (!sampler_r.is_ok()) return Status(sampler_r.status()).with_path(dataset);
-  const pairs::PairSampler& sampler = *sampler_r;
+  return so;
+}
 
-  const nlohmann::json common = {{"checkpoint", fs::path(checkpoint).filename().string()},
-                                 {"checkpoint_step", encoder->info().step},
-                                 {"config_hash", hex64(xxh64(encoder->info().config.dump()))},
-                                 {"dataset_manifest_hash", dataset_manifest_hash(dataset)},
-                                 {"training_manifest_hash", encoder->info().manifest_hash},
-                                 {"uemr", encoder->config().model.uemr},
-                                 {"num_points", encoder->num_points()},
-                                 {"sampler", pairs::options_to_json(so)}};
-  // one sidecar per branch the model has
-  struct Branch {
-    pairs::LatentCodes codes;
-    bool visual = false;
-  };
+// the description every sidecar shares: where the codes come from and how pairs were made
+nlohmann::json common_description(const LatentEncoder& encoder, const std::string& checkpoint,
+                                  const std::string& dataset, const pairs::SamplerOptions& so) {
+  return {{"checkpoint", std::filesystem::path(checkpoint).filename().string()},
+          {"checkpoint_step", encoder.info().step},
+          {"config_hash", hex64(xxh64(encoder.info().config.dump()))},
+          {"dataset_manifest_hash", dataset_manifest_hash(dataset)},
+          {"training_manifest_hash", encoder.info().manifest_hash},
+          {"uemr", encoder.config().model.uemr},
+          {"num_points", encoder.num_points()},
+          {"sampler", pairs::options_to_json(so)}};
+}
+
+Branch make_branch(bool visual, int codes_per_frame, int codebook_size, const nlohmann::json& description,
+                   int horizon) {
+  Branch b;
+  b.visual = visual;
+  b.codes.codes_per_frame = codes_per_frame;
+  b.codes.codebook_size = codebook_size;
+  b.codes.description = description;
+  b.codes.horizon = horizon;
+  return b;
+}
+
+// the geometric branch first, then the visual one
+std::vector<Branch> make_branches(const LatentEncoder& encoder, const nlohmann::json& common,
+                                  const pairs::SamplerOptions& so, int horizon) {
   std::vector<Branch> branches;
-  const auto& mc = encoder->config().model;
-  if (encoder->has_geometric()) {
-    Branch b;
-    b.codes.codes_per_frame = encoder->codes_per_pair();
-    b.codes.codebook_size = encoder->codebook_size();
-    b.codes.description = common;
-    b.codes.description.update({{"branch", "geometric"},
-                                {"latent_tokens", mc.latent_tokens},
-                                {"code_dim", mc.code_dim},
-                                {"codebook", codebook_json(encoder->codebook(), mc.codebook_size)}});
-    branches.push_back(std::move(b));
+  const auto& mc = encoder.config().model;
+  if (encoder.has_geometric()) {
+    nlohmann::json d = common;
+    d.update({{"branch", "geometric"},
+              {"latent_tokens", mc.latent_tokens},
+              {"code_dim", mc.code_dim},
+              {"codebook", codebook_json(encoder.codebook(), mc.codebook_size)}});
+    branches.push_back(make_branch(false, encoder.codes_per_pair(), encoder.codebook_size(), d, horizon));
   }
-  if (encoder->has_visual()) {
-    Branch b;
-    b.visual = true;
-    b.codes.codes_per_frame = encoder->visual_codes_per_pair();
-    b.codes.codebook_size = encoder->visual_codebook_size();
-    b.codes.description = common;
-    b.codes.description.update({{"branch", "visual"},
-                                {"latent_tokens", mc.visual.latent_tokens},
-                                {"code_dim", mc.visual.code_dim},
-                                {"camera", so.camera},
-                                {"image_size", encoder->image_size()},
-                                {"codebook", codebook_json(encoder->visual_codebook(), mc.visual.codebook_size)}});
-    branches.push_back(std::move(b));
+  if (encoder.has_visual()) {
+    nlohmann::json d = common;
+    d.update({{"branch", "visual"},
+              {"latent_tokens", mc.visual.latent_tokens},
+              {"code_dim", mc.visual.code_dim},
+              {"camera", so.camera},
+              {"image_size", encoder.image_size()},
+              {"codebook", codebook_json(encoder.visual_codebook(), mc.visual.codebook_size)}});
+    branches.push_back(make_branch(true, encoder.visual_codes_per_pair(), encoder.visual_codebook_size(), d, horizon));
   }
-  for (auto& b : branches) b.codes.horizon = o.horizon;
+  return branches;
+}
 
+// encodes every (episode, start frame) with a pair into the branches' rows, a batch at a time
+Status encode_pairs(const LatentEncoder& encoder, const pairs::PairSampler& sampler, const EncodeOptions& o,
+                    std::vector<Branch>& branches) {
   struct Pending {
     size_t episode;
     int frame;
@@ -113,7 +120,7 @@ Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, c
   const auto flush = [&]() -> Status {
     if (pending.empty()) return Status::ok();
     batch.size = int(pending.size());
-    GALA_ASSIGN_OR_RETURN(const PairCodes codes, encoder->encode(batch));
+    GALA_ASSIGN_OR_RETURN(const PairCodes codes, encoder.encode(batch));
     for (auto& b : branches) {
       const std::vector<int32_t>& src = b.visual ? codes.visual : codes.geometric;
       const size_t w = size_t(b.codes.codes_per_frame);
@@ -145,6 +152,13 @@ Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, c
   }
   GALA_RETURN_IF_ERROR(flush());
   progress.finish();
+  return Status::ok();
+}
+
+// the sidecars: the geometric one at `output` (default: in the dataset's folder), the visual one beside it
+Result<std::vector<std::string>> write_branches(const std::vector<Branch>& branches, const std::string& dataset,
+                                                const EncodeOptions& o) {
+  namespace fs = std::filesystem;
   std::string path = o.output;
   if (path.empty()) {
     const fs::path root = fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
@@ -157,6 +171,30 @@ Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, c
     written.push_back(p);
   }
   return written;
+}
+
+}  // namespace
+
+std::string visual_codes_path(const std::string& geometric_path) {
+  const std::string ext = ".glc";
+  if (geometric_path.size() >= ext.size() &&
+      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
+    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glc";
+  return geometric_path + ".visual.glc";
+}
+
+Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
+                                                const EncodeOptions& o) {
+  GALA_RETURN_IF_ERROR(check_encode_options(o));
+  GALA_ASSIGN_OR_RETURN(auto encoder, LatentEncoder::load(checkpoint, o.threads));
+  GALA_ASSIGN_OR_RETURN(const auto ds, shard::Dataset::open(dataset));
+  GALA_ASSIGN_OR_RETURN(const pairs::SamplerOptions so, encode_sampler_options(*encoder, checkpoint, o));
+  auto sampler = pairs::PairSampler::create(ds, so);
+  if (!sampler.is_ok()) return Status(sampler.status()).with_path(dataset);
+  const nlohmann::json common = common_description(*encoder, checkpoint, dataset, so);
+  std::vector<Branch> branches = make_branches(*encoder, common, so, o.horizon);
+  GALA_RETURN_IF_ERROR(encode_pairs(*encoder, *sampler, o, branches));
+  return write_branches(branches, dataset, o);
 }
 
 }  // namespace gala::train
