@@ -30,9 +30,10 @@ double average_precision(const std::vector<uint8_t>& rel) {
   return hits > 0 ? sum / hits : 0.0;
 }
 
-Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalItem>& items, const RetrievalOptions& o) {
-  if (items.empty()) return invalid_argument("no retrieval items");
-  if (o.precision_k < 1) return invalid_argument("precision k must be at least 1");
+namespace {
+
+// ℓ2-normalised copies of the features, which all have the first one's length
+Result<std::vector<std::vector<float>>> unit_features(const std::vector<RetrievalItem>& items) {
   const size_t dim = items.front().feature.size();
   std::vector<std::vector<float>> unit(items.size());
   for (size_t i = 0; i < items.size(); ++i) {
@@ -50,62 +51,64 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
     unit[i].resize(dim);
     for (size_t k = 0; k < dim; ++k) unit[i][k] = float(f[k] * inv);
   }
-  std::map<std::string, std::vector<size_t>> by_embodiment;
-  for (size_t i = 0; i < items.size(); ++i) by_embodiment[items[i].embodiment].push_back(i);
-  if (by_embodiment.size() < 2) return invalid_argument("retrieval across embodiments needs at least two embodiments");
+  return unit;
+}
 
-  RetrievalReport report;
-  report.precision_k = o.precision_k;
-  for (const auto& [eq, queries] : by_embodiment) {
-    for (const auto& [eg, gallery] : by_embodiment) {
-      if (eq == eg) continue;
-      PairMetrics pm;
-      pm.query_embodiment = eq;
-      pm.gallery_embodiment = eg;
-      std::set<std::string> gallery_labels;
-      for (size_t g : gallery) gallery_labels.insert(items[g].label);
-      // per class: sums of the three metrics over its queries
-      std::map<std::string, std::array<double, 4>> per_class;  // r1, pk, ap, count
-      std::vector<std::pair<float, size_t>> ranked(gallery.size());
-      std::vector<uint8_t> rel(gallery.size());
-      for (size_t q : queries) {
-        if (!gallery_labels.count(items[q].label)) {
-          ++pm.skipped;
-          continue;
-        }
-        for (size_t j = 0; j < gallery.size(); ++j) {
-          double dot = 0;
-          const auto& a = unit[q];
-          const auto& b = unit[gallery[j]];
-          for (size_t k = 0; k < dim; ++k) dot += double(a[k]) * b[k];
-          ranked[j] = {float(dot), j};
-        }
-        std::stable_sort(ranked.begin(), ranked.end(),
-                         [](const auto& x, const auto& y) { return x.first > y.first; });
-        for (size_t j = 0; j < ranked.size(); ++j) rel[j] = items[gallery[ranked[j].second]].label == items[q].label;
-        const size_t k = std::min<size_t>(size_t(o.precision_k), rel.size());
-        auto& c = per_class[items[q].label];
-        c[0] += rel[0];
-        c[1] += double(std::accumulate(rel.begin(), rel.begin() + long(k), 0)) / double(k);
-        c[2] += average_precision(rel);
-        c[3] += 1;
-        ++pm.queries;
-      }
-      if (per_class.empty()) {
-        report.pairs.push_back(pm);
-        continue;
-      }
-      for (const auto& [label, c] : per_class) {
-        pm.recall_at_1 += c[0] / c[3];
-        pm.precision_at_k += c[1] / c[3];
-        pm.mean_ap += c[2] / c[3];
-      }
-      pm.recall_at_1 /= double(per_class.size());
-      pm.precision_at_k /= double(per_class.size());
-      pm.mean_ap /= double(per_class.size());
-      report.pairs.push_back(pm);
-    }
+// relevance flags of `gallery` to query q, in the order of cosine similarity (ties: the
+// earlier gallery item first); `ranked` is scratch of the gallery's size
+void rank_gallery(const std::vector<RetrievalItem>& items, const std::vector<std::vector<float>>& unit, size_t q,
+                  const std::vector<size_t>& gallery, std::vector<std::pair<float, size_t>>& ranked,
+                  std::vector<uint8_t>& rel) {
+  const size_t dim = unit[q].size();
+  for (size_t j = 0; j < gallery.size(); ++j) {
+    double dot = 0;
+    const auto& a = unit[q];
+    const auto& b = unit[gallery[j]];
+    for (size_t k = 0; k < dim; ++k) dot += double(a[k]) * b[k];
+    ranked[j] = {float(dot), j};
   }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  for (size_t j = 0; j < ranked.size(); ++j) rel[j] = items[gallery[ranked[j].second]].label == items[q].label;
+}
+
+// the metrics of one directed pair: `queries` of one embodiment against `gallery` of another
+PairMetrics score_pair(const std::vector<RetrievalItem>& items, const std::vector<std::vector<float>>& unit,
+                       const std::vector<size_t>& queries, const std::vector<size_t>& gallery, int precision_k) {
+  PairMetrics pm;
+  std::set<std::string> gallery_labels;
+  for (size_t g : gallery) gallery_labels.insert(items[g].label);
+  // per class: sums of the three metrics over its queries
+  std::map<std::string, std::array<double, 4>> per_class;  // r1, pk, ap, count
+  std::vector<std::pair<float, size_t>> ranked(gallery.size());
+  std::vector<uint8_t> rel(gallery.size());
+  for (size_t q : queries) {
+    if (!gallery_labels.count(items[q].label)) {
+      ++pm.skipped;
+      continue;
+    }
+    rank_gallery(items, unit, q, gallery, ranked, rel);
+    const size_t k = std::min<size_t>(size_t(precision_k), rel.size());
+    auto& c = per_class[items[q].label];
+    c[0] += rel[0];
+    c[1] += double(std::accumulate(rel.begin(), rel.begin() + long(k), 0)) / double(k);
+    c[2] += average_precision(rel);
+    c[3] += 1;
+    ++pm.queries;
+  }
+  if (per_class.empty()) return pm;
+  for (const auto& [label, c] : per_class) {
+    pm.recall_at_1 += c[0] / c[3];
+    pm.precision_at_k += c[1] / c[3];
+    pm.mean_ap += c[2] / c[3];
+  }
+  pm.recall_at_1 /= double(per_class.size());
+  pm.precision_at_k /= double(per_class.size());
+  pm.mean_ap /= double(per_class.size());
+  return pm;
+}
+
+// the report's totals: the macro average over the directed pairs that scored a query
+Status average_over_pairs(RetrievalReport& report) {
   int scored = 0;
   for (const auto& p : report.pairs) {
     if (p.queries == 0) continue;
@@ -118,6 +121,31 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
   report.recall_at_1 /= scored;
   report.precision_at_k /= scored;
   report.mean_ap /= scored;
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalItem>& items, const RetrievalOptions& o) {
+  if (items.empty()) return invalid_argument("no retrieval items");
+  if (o.precision_k < 1) return invalid_argument("precision k must be at least 1");
+  GALA_ASSIGN_OR_RETURN(const std::vector<std::vector<float>> unit, unit_features(items));
+  std::map<std::string, std::vector<size_t>> by_embodiment;
+  for (size_t i = 0; i < items.size(); ++i) by_embodiment[items[i].embodiment].push_back(i);
+  if (by_embodiment.size() < 2) return invalid_argument("retrieval across embodiments needs at least two embodiments");
+
+  RetrievalReport report;
+  report.precision_k = o.precision_k;
+  for (const auto& [eq, queries] : by_embodiment) {
+    for (const auto& [eg, gallery] : by_embodiment) {
+      if (eq == eg) continue;
+      PairMetrics pm = score_pair(items, unit, queries, gallery, o.precision_k);
+      pm.query_embodiment = eq;
+      pm.gallery_embodiment = eg;
+      report.pairs.push_back(std::move(pm));
+    }
+  }
+  GALA_RETURN_IF_ERROR(average_over_pairs(report));
   return report;
 }
 
@@ -250,17 +278,41 @@ Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::s
   return out;
 }
 
-Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
-                                                         const std::vector<LatentSource>& sources,
-                                                         const shard::Dataset* dataset,
-                                                         const std::string& annotations_path) {
-  if (sources.empty()) return invalid_argument("no latent-code file to take the features from");
-  if (annotations.empty()) return invalid_argument("no annotations", {.path = annotations_path});
+namespace {
 
-  // the sidecars agree: one horizon, the same episodes with the same frame counts
-  std::vector<std::unordered_map<std::string, size_t>> index(sources.size());
+using EpisodeIndex = std::unordered_map<std::string, size_t>;  // episode id → its row in a sidecar's episode list
+
+std::vector<EpisodeIndex> index_episodes(const std::vector<LatentSource>& sources) {
+  std::vector<EpisodeIndex> index(sources.size());
   for (size_t k = 0; k < sources.size(); ++k)
     for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) index[k].emplace(sources[k].codes.episode_ids[i], i);
+  return index;
+}
+
+// every episode of `a` is in `b` (whose index is `b_index`) with the same frame count;
+// the messages name the pair of files compared, `first` and `s`
+Status episodes_contained(const LatentSource& first, const LatentSource& s, const LatentSource& a,
+                          const LatentSource& b, const EpisodeIndex& b_index) {
+  for (size_t i = 0; i < a.codes.episode_ids.size(); ++i) {
+    const std::string& id = a.codes.episode_ids[i];
+    const auto it = b_index.find(id);
+    if (it == b_index.end())
+      return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' is in {} but not "
+                                          "in {}",
+                                          first.name, s.name, id, a.name, b.name),
+                              {.path = b.name, .episode = id});
+    if (a.codes.episode_frames[i] != b.codes.episode_frames[it->second])
+      return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' has {} frames in "
+                                          "{} but {} in {}",
+                                          first.name, s.name, id, a.codes.episode_frames[i], a.name,
+                                          b.codes.episode_frames[it->second], b.name),
+                              {.path = b.name, .episode = id, .field = "episodes.frames"});
+  }
+  return Status::ok();
+}
+
+// the sidecars agree: one horizon, the same episodes with the same frame counts
+Status check_sources_agree(const std::vector<LatentSource>& sources, const std::vector<EpisodeIndex>& index) {
   const LatentSource& first = sources.front();
   const int H = first.codes.horizon;
   for (size_t k = 1; k < sources.size(); ++k) {
@@ -269,28 +321,112 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
       return invalid_argument(fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon,
                                           first.name, H),
                               {.path = s.name, .field = "header.horizon"});
-    // every episode of `a` is in `b` (whose index is index[kb]) with the same frame count
-    const auto differ = [&](const LatentSource& a, const LatentSource& b, size_t kb) -> Status {
-      for (size_t i = 0; i < a.codes.episode_ids.size(); ++i) {
-        const std::string& id = a.codes.episode_ids[i];
-        const auto it = index[kb].find(id);
-        if (it == index[kb].end())
-          return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' is in {} but not "
-                                              "in {}",
-                                              first.name, s.name, id, a.name, b.name),
-                                  {.path = b.name, .episode = id});
-        if (a.codes.episode_frames[i] != b.codes.episode_frames[it->second])
-          return invalid_argument(fmt::format("latent-code files {} and {} hold different episodes: '{}' has {} frames in "
-                                              "{} but {} in {}",
-                                              first.name, s.name, id, a.codes.episode_frames[i], a.name,
-                                              b.codes.episode_frames[it->second], b.name),
-                                  {.path = b.name, .episode = id, .field = "episodes.frames"});
-      }
-      return Status::ok();
-    };
-    GALA_RETURN_IF_ERROR(differ(first, s, k));
-    GALA_RETURN_IF_ERROR(differ(s, first, 0));
+    GALA_RETURN_IF_ERROR(episodes_contained(first, s, first, s, index[k]));
+    GALA_RETURN_IF_ERROR(episodes_contained(first, s, s, first, index[0]));
   }
+  return Status::ok();
+}
+
+// the annotation an item is built from, and how errors name it
+struct AnnotationSite {
+  const RetrievalAnnotation& a;
+  std::string at;  ///< "line N" or "annotation N"
+  const std::string& annotations_path;
+  ErrorContext ctx(std::string field) const {
+    return ErrorContext{.path = annotations_path, .episode = a.episode, .frame = a.start, .field = std::move(field)};
+  }
+};
+
+// the frame count of the annotated episode in the sidecars, once the pair (start,
+// start + H) is known to lie in it as they encode it
+Result<int> annotated_episode_frames(const AnnotationSite& site, const LatentSource& first, const EpisodeIndex& index) {
+  const RetrievalAnnotation& a = site.a;
+  const std::string& at = site.at;
+  const int H = first.codes.horizon;
+  const auto it = index.find(a.episode);
+  if (it == index.end())
+    return not_found(fmt::format("{}: episode '{}' is not in latent-code file {}", at, a.episode, first.name),
+                     site.ctx("episode"));
+  const int frames = first.codes.episode_frames[it->second];
+  if (a.start < 0 || a.start >= frames)
+    return invalid_argument(fmt::format("{}: start {} is outside episode '{}' (frames 0 to {})", at, a.start, a.episode,
+                                        frames - 1),
+                            site.ctx("start"));
+  if (a.goal && *a.goal != a.start + H)
+    return invalid_argument(fmt::format("{}: goal {} is not start + horizon = {} + {} = {} (the pair the latent-code "
+                                        "files encode)",
+                                        at, *a.goal, a.start, H, a.start + H),
+                            site.ctx("goal"));
+  return frames;
+}
+
+// the annotation's embodiment, else that of the episode in `dataset` (which must have
+// the sidecars' frame count); `first_name` names the first sidecar
+Result<std::string> item_embodiment(const AnnotationSite& site, int frames, const shard::Dataset* dataset,
+                                    const std::string& first_name) {
+  const RetrievalAnnotation& a = site.a;
+  const std::string& at = site.at;
+  std::string embodiment = a.embodiment;
+  if (dataset) {
+    const int64_t d = dataset->find(a.episode);
+    if (d >= 0) {
+      GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset->episode(d));
+      if (v.num_frames() != frames)
+        return invalid_argument(fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}",
+                                            at, a.episode, v.num_frames(), frames, first_name),
+                                site.ctx("episode"));
+      if (embodiment.empty()) embodiment = v.embodiment();
+    } else if (embodiment.empty()) {
+      return not_found(fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at,
+                                   a.episode),
+                       site.ctx("embodiment"));
+    }
+  }
+  if (embodiment.empty())
+    return invalid_argument(fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given",
+                                        at),
+                            site.ctx("embodiment"));
+  return embodiment;
+}
+
+// the concatenated features (`dim` values) of the sidecar rows (episode, start)
+Result<std::vector<float>> item_feature(const AnnotationSite& site, const std::vector<LatentSource>& sources,
+                                        const std::vector<EpisodeIndex>& index, int frames, int dim) {
+  const RetrievalAnnotation& a = site.a;
+  const std::string& at = site.at;
+  const int H = sources.front().codes.horizon;
+  std::vector<float> feature;
+  feature.resize(size_t(dim));
+  float* out = feature.data();
+  for (size_t k = 0; k < sources.size(); ++k) {
+    const LatentSource& s = sources[k];
+    const int32_t* c = s.codes.at(index[k].at(a.episode), a.start);
+    auto has = s.row_has_codes(c, a.episode, a.start);
+    if (!has.is_ok()) return data_loss(at + ": " + has.status().message(), site.ctx("codes"));
+    if (!*has)
+      return invalid_argument(
+          fmt::format("{}: latent-code file {} has no codes for episode '{}' at start {} (-1: no pair there, {})", at,
+                      s.name, a.episode, a.start,
+                      a.start + H >= frames ? fmt::format("start + horizon {} is past the episode's last frame {}",
+                                                          a.start + H, frames - 1)
+                                            : std::string("nothing valid at both ends")),
+          site.ctx("codes"));
+    s.feature(c, out);
+    out += s.feature_dim();
+  }
+  return feature;
+}
+
+}  // namespace
+
+Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
+                                                         const std::vector<LatentSource>& sources,
+                                                         const shard::Dataset* dataset,
+                                                         const std::string& annotations_path) {
+  if (sources.empty()) return invalid_argument("no latent-code file to take the features from");
+  if (annotations.empty()) return invalid_argument("no annotations", {.path = annotations_path});
+  const std::vector<EpisodeIndex> index = index_episodes(sources);
+  GALA_RETURN_IF_ERROR(check_sources_agree(sources, index));
 
   int dim = 0;
   for (const auto& s : sources) dim += s.feature_dim();
@@ -298,69 +434,14 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
   items.reserve(annotations.size());
   for (size_t n = 0; n < annotations.size(); ++n) {
     const RetrievalAnnotation& a = annotations[n];
-    const std::string at = where_of(a, n);
-    const auto ctx = [&](std::string field = {}) {
-      return ErrorContext{.path = annotations_path, .episode = a.episode, .frame = a.start, .field = std::move(field)};
-    };
-    const auto it = index[0].find(a.episode);
-    if (it == index[0].end())
-      return not_found(fmt::format("{}: episode '{}' is not in latent-code file {}", at, a.episode, first.name),
-                       ctx("episode"));
-    const size_t e = it->second;
-    const int frames = first.codes.episode_frames[e];
-    if (a.start < 0 || a.start >= frames)
-      return invalid_argument(fmt::format("{}: start {} is outside episode '{}' (frames 0 to {})", at, a.start, a.episode,
-                                          frames - 1),
-                              ctx("start"));
-    if (a.goal && *a.goal != a.start + H)
-      return invalid_argument(fmt::format("{}: goal {} is not start + horizon = {} + {} = {} (the pair the latent-code "
-                                          "files encode)",
-                                          at, *a.goal, a.start, H, a.start + H),
-                              ctx("goal"));
-
+    const AnnotationSite site{a, where_of(a, n), annotations_path};
+    GALA_ASSIGN_OR_RETURN(const int frames, annotated_episode_frames(site, sources.front(), index[0]));
     RetrievalItem item;
     item.label = a.label;
     item.episode = a.episode;
     item.start = a.start;
-    item.embodiment = a.embodiment;
-    if (dataset) {
-      const int64_t d = dataset->find(a.episode);
-      if (d >= 0) {
-        GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset->episode(d));
-        if (v.num_frames() != frames)
-          return invalid_argument(fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}",
-                                              at, a.episode, v.num_frames(), frames, first.name),
-                                  ctx("episode"));
-        if (item.embodiment.empty()) item.embodiment = v.embodiment();
-      } else if (item.embodiment.empty()) {
-        return not_found(fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at,
-                                     a.episode),
-                         ctx("embodiment"));
-      }
-    }
-    if (item.embodiment.empty())
-      return invalid_argument(fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given",
-                                          at),
-                              ctx("embodiment"));
-
-    item.feature.resize(size_t(dim));
-    float* out = item.feature.data();
-    for (size_t k = 0; k < sources.size(); ++k) {
-      const LatentSource& s = sources[k];
-      const int32_t* c = s.codes.at(index[k].at(a.episode), a.start);
-      auto has = s.row_has_codes(c, a.episode, a.start);
-      if (!has.is_ok()) return data_loss(at + ": " + has.status().message(), ctx("codes"));
-      if (!*has)
-        return invalid_argument(
-            fmt::format("{}: latent-code file {} has no codes for episode '{}' at start {} (-1: no pair there, {})", at,
-                        s.name, a.episode, a.start,
-                        a.start + H >= frames ? fmt::format("start + horizon {} is past the episode's last frame {}",
-                                                            a.start + H, frames - 1)
-                                              : std::string("nothing valid at both ends")),
-            ctx("codes"));
-      s.feature(c, out);
-      out += s.feature_dim();
-    }
+    GALA_ASSIGN_OR_RETURN(item.embodiment, item_embodiment(site, frames, dataset, sources.front().name));
+    GALA_ASSIGN_OR_RETURN(item.feature, item_feature(site, sources, index, frames, dim));
     items.push_back(std::move(item));
   }
   return items;
