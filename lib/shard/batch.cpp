@@ -297,6 +297,183 @@ nlohmann::json failures_json(const std::vector<BatchFailure>& failures) {
   return out;
 }
 
+// ---- the steps of run_batch -------------------------------------------------------------
+
+Status check_batch_options(const BatchOptions& o) {
+  if (o.part_count < 1 || o.part_index < 0 || o.part_index >= o.part_count)
+    return usage_error(fmt::format("part {}/{} is out of range", o.part_index, o.part_count));
+  if (o.inputs_per_group < 1) return usage_error("inputs per group must be at least 1");
+  return Status::ok();
+}
+
+// every job of the batch writes the same batch description; a different one means the
+// folder holds another batch (other inputs, grouping or config)
+nlohmann::json batch_description(const std::vector<std::string>& inputs, const BatchOptions& o, int64_t groups) {
+  Xxh64Stream list_hash(0);
+  for (const auto& in : inputs) list_hash.update(in.data(), in.size() + 1);  // with the NUL
+  return {{"format", "gala-batch"},
+          {"version", 1},
+          {"prefix", o.writer.shard_prefix},
+          {"inputs", int64_t(inputs.size())},
+          {"inputs_per_group", o.inputs_per_group},
+          {"groups", groups},
+          {"input_list_xxh64", hex64(list_hash.digest())},
+          {"config_hash", o.writer.config_hash}};
+}
+
+// writes the batch description, or checks that the folder's is the same
+Status claim_batch_folder(const std::string& batch_path, const nlohmann::json& batch) {
+  std::error_code ec;
+  if (fs::exists(batch_path, ec)) {
+    auto text = read_file(batch_path);
+    nlohmann::json old;
+    try {
+      if (text.is_ok()) old = nlohmann::json::parse(*text);
+    } catch (const std::exception&) {
+    }
+    if (old != batch)
+      return invalid_argument("the output folder holds a batch of other inputs, grouping or config; use another folder",
+                              {.path = batch_path});
+    return Status::ok();
+  }
+  return write_file_atomic(batch_path, batch.dump(1) + "\n");
+}
+
+/// Removes the scratch folder of isolated conversions when the run ends.
+struct RemoveScratch {
+  fs::path dir;
+  bool on;
+  ~RemoveScratch() {
+    std::error_code e;
+    if (on) fs::remove_all(dir, e);
+  }
+};
+
+// ids of the groups other parts have finished: an input here may repeat one of them
+EpisodeIds ids_of_other_parts(const std::string& out_dir, int64_t groups, const BatchOptions& o) {
+  EpisodeIds ids(out_dir);
+  for (int64_t g = 0; g < groups; ++g)
+    if (g % o.part_count != o.part_index)
+      if (std::optional<Manifest> done = done_group(out_dir, o.writer.shard_prefix, g))
+        ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
+  return ids;
+}
+
+/// What the steps of one job share while it converts its groups.
+struct BatchJob {
+  const std::vector<std::string>& inputs;
+  const std::string& out_dir;
+  const ConvertFn& convert;
+  const BatchOptions& o;
+  const fs::path& scratch;
+  EpisodeIds& ids;
+  BatchReport& report;
+  Progress& progress;
+
+  const std::string& prefix() const { return o.writer.shard_prefix; }
+  /// Inputs [begin, end) of group g.
+  std::pair<int64_t, int64_t> range(int64_t g) const {
+    const int64_t begin = g * o.inputs_per_group;
+    return {begin, std::min<int64_t>(int64_t(inputs.size()), begin + o.inputs_per_group)};
+  }
+};
+
+// with resume, whether group g is done (its episodes claimed and its inputs counted);
+// a group whose inputs failed last time is converted again
+bool resume_done_group(BatchJob& job, int64_t g) {
+  const auto [begin, end] = job.range(g);
+  if (std::optional<Manifest> done = done_group(job.out_dir, job.prefix(), g)) {
+    job.ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
+    job.report.resumed += end - begin;
+    ++job.report.groups_resumed;
+    job.progress.add(end - begin);
+    return true;
+  }
+  std::error_code ec;
+  if (fs::exists(fs::path(job.out_dir) / group_failures_name(job.prefix(), g), ec)) {
+    log::info("group {}: some inputs failed last time; converting the group again", g);
+    ++job.report.groups_retried;
+  }
+  return false;
+}
+
+// checks and writes one converted input of group g, then frees its episodes; the
+// status is the input's (a failure skips it or stops the run)
+Status store_input(BatchJob& job, int64_t g, const std::string& input, Result<std::vector<Episode>>& r,
+                   DatasetWriter& writer) {
+  Status st = r.status();
+  if (st.is_ok()) st = job.ids.check(*r, input, g);
+  if (st.is_ok()) {
+    job.ids.claim(*r, input, g);
+    st = write_episodes(*r, input, &writer, &job.report);
+  }
+  r = std::vector<Episode>{};  // free the episodes now
+  return st;
+}
+
+// convert a window of inputs in parallel (each into its own slot), then write the
+// window in input order and free it: memory stays at a few episodes per thread
+Status convert_group_inputs(BatchJob& job, int64_t g, DatasetWriter& writer) {
+  const BatchOptions& o = job.o;
+  const auto [begin, end] = job.range(g);
+  const int64_t window = 2 * int64_t(o.threads > 0 ? o.threads : default_threads());
+  for (int64_t w0 = begin; w0 < end; w0 += window) {
+    const int64_t w1 = std::min(end, w0 + window);
+    std::vector<Result<std::vector<Episode>>> results =
+        convert_window(job.inputs, w0, w1, job.convert, o, job.scratch, &job.progress);
+    for (int64_t k = 0; k < w1 - w0; ++k) {
+      const std::string& input = job.inputs[size_t(w0 + k)];
+      const Status st = store_input(job, g, input, results[size_t(k)], writer);
+      if (!st.is_ok()) {
+        if (o.stop_on_error) return st;
+        log::warn("skipped input: {}", st.to_string());
+        job.report.failures.push_back({input, st});
+        continue;
+      }
+      ++job.report.converted;
+    }
+  }
+  return Status::ok();
+}
+
+// failures are recorded before the fragment manifest, so a group with failed inputs
+// is never taken as done (resume retries it); a clean group drops an old record
+Status record_group_failures(const BatchJob& job, int64_t g, size_t failures_before) {
+  const std::vector<BatchFailure>& failures = job.report.failures;
+  const fs::path failed = fs::path(job.out_dir) / group_failures_name(job.prefix(), g);
+  std::error_code ec;
+  if (failures.size() > failures_before) {
+    const std::vector<BatchFailure> mine_failed(failures.begin() + long(failures_before), failures.end());
+    return write_file_atomic(failed.string(), failures_json(mine_failed).dump(1) + "\n");
+  }
+  if (fs::exists(failed, ec) && !fs::remove(failed, ec))
+    return io_error("cannot remove the old failure record: " + ec.message(), {.path = failed.string()});
+  return Status::ok();
+}
+
+// converts group g into its shards and fragment manifest
+Status convert_group(BatchJob& job, int64_t g) {
+  const std::string& prefix = job.prefix();
+  // the fragment manifest marks the group done: it goes first and comes back last;
+  // temporaries of this group's names are a killed job's (this job is their only
+  // writer now); other parts' jobs may be writing theirs in the same folder
+  const fs::path fragment = fs::path(job.out_dir) / group_manifest_name(prefix, g);
+  std::error_code ec;
+  fs::remove(fragment, ec);
+  remove_stale_temporaries(job.out_dir, fmt::format("{}-{:05}", prefix, g) + "-");
+  remove_stale_temporaries(job.out_dir, fmt::format("{}-{:05}", prefix, g) + ".");
+  const size_t failures_before = job.report.failures.size();
+  DatasetWriteOptions w = job.o.writer;
+  w.shard_prefix = fmt::format("{}-{:05}", prefix, g);
+  w.manifest_name = group_manifest_name(prefix, g);
+  GALA_ASSIGN_OR_RETURN(DatasetWriter writer, DatasetWriter::create(job.out_dir, w));
+  GALA_RETURN_IF_ERROR(convert_group_inputs(job, g, writer));
+  GALA_RETURN_IF_ERROR(record_group_failures(job, g, failures_before));
+  GALA_RETURN_IF_ERROR(writer.finish().status());
+  ++job.report.groups_written;
+  return Status::ok();
+}
+
 }  // namespace
 
 std::string MaskedFrames::to_string() const {
@@ -356,9 +533,7 @@ Result<std::vector<BatchFailure>> recorded_failures(const std::string& out_dir, 
 Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std::string& out_dir,
                               const ConvertFn& convert, const BatchOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  if (o.part_count < 1 || o.part_index < 0 || o.part_index >= o.part_count)
-    return usage_error(fmt::format("part {}/{} is out of range", o.part_index, o.part_count));
-  if (o.inputs_per_group < 1) return usage_error("inputs per group must be at least 1");
+  GALA_RETURN_IF_ERROR(check_batch_options(o));
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) return io_error("cannot create output folder: " + ec.message(), {.path = out_dir});
@@ -366,32 +541,8 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
   const std::string prefix = o.writer.shard_prefix;
   const int64_t n = int64_t(inputs.size());
   const int64_t groups = (n + o.inputs_per_group - 1) / o.inputs_per_group;
-  // every job of the batch writes the same batch description; a different one means the
-  // folder holds another batch (other inputs, grouping or config)
-  Xxh64Stream list_hash(0);
-  for (const auto& in : inputs) list_hash.update(in.data(), in.size() + 1);  // with the NUL
-  const nlohmann::json batch = {{"format", "gala-batch"},
-                                {"version", 1},
-                                {"prefix", prefix},
-                                {"inputs", n},
-                                {"inputs_per_group", o.inputs_per_group},
-                                {"groups", groups},
-                                {"input_list_xxh64", hex64(list_hash.digest())},
-                                {"config_hash", o.writer.config_hash}};
   const std::string batch_path = (fs::path(out_dir) / batch_file_name(prefix)).string();
-  if (fs::exists(batch_path, ec)) {
-    auto text = read_file(batch_path);
-    nlohmann::json old;
-    try {
-      if (text.is_ok()) old = nlohmann::json::parse(*text);
-    } catch (const std::exception&) {
-    }
-    if (old != batch)
-      return invalid_argument("the output folder holds a batch of other inputs, grouping or config; use another folder",
-                              {.path = batch_path});
-  } else {
-    GALA_RETURN_IF_ERROR(write_file_atomic(batch_path, batch.dump(1) + "\n"));
-  }
+  GALA_RETURN_IF_ERROR(claim_batch_folder(batch_path, batch_description(inputs, o, groups)));
   BatchReport report;
   std::vector<int64_t> mine;
   for (int64_t g = o.part_index; g < groups; g += o.part_count) {
@@ -405,84 +556,12 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
     fs::create_directories(scratch, ec);
     if (ec) return io_error("cannot create a scratch folder: " + ec.message(), {.path = scratch.string()});
   }
-  struct RemoveScratch {
-    fs::path dir;
-    bool on;
-    ~RemoveScratch() {
-      std::error_code e;
-      if (on) fs::remove_all(dir, e);
-    }
-  } remove_scratch{scratch, o.isolate};
-  // ids of the groups other parts have finished: an input here may repeat one of them
-  EpisodeIds ids(out_dir);
-  for (int64_t g = 0; g < groups; ++g)
-    if (g % o.part_count != o.part_index)
-      if (std::optional<Manifest> done = done_group(out_dir, prefix, g))
-        ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
+  const RemoveScratch remove_scratch{scratch, o.isolate};
+  EpisodeIds ids = ids_of_other_parts(out_dir, groups, o);
+  BatchJob job{inputs, out_dir, convert, o, scratch, ids, report, progress};
   for (const int64_t g : mine) {
-    const int64_t begin = g * o.inputs_per_group, end = std::min<int64_t>(n, begin + o.inputs_per_group);
-    if (o.resume) {
-      if (std::optional<Manifest> done = done_group(out_dir, prefix, g)) {
-        ids.claim_group(std::make_shared<const Manifest>(std::move(*done)), g);
-        report.resumed += end - begin;
-        ++report.groups_resumed;
-        progress.add(end - begin);
-        continue;
-      }
-      if (fs::exists(fs::path(out_dir) / group_failures_name(prefix, g), ec)) {
-        log::info("group {}: some inputs failed last time; converting the group again", g);
-        ++report.groups_retried;
-      }
-    }
-    // the fragment manifest marks the group done: it goes first and comes back last;
-    // temporaries of this group's names are a killed job's (this job is their only
-    // writer now); other parts' jobs may be writing theirs in the same folder
-    const fs::path fragment = fs::path(out_dir) / group_manifest_name(prefix, g);
-    fs::remove(fragment, ec);
-    remove_stale_temporaries(out_dir, fmt::format("{}-{:05}", prefix, g) + "-");
-    remove_stale_temporaries(out_dir, fmt::format("{}-{:05}", prefix, g) + ".");
-    const size_t failures_before = report.failures.size();
-    DatasetWriteOptions w = o.writer;
-    w.shard_prefix = fmt::format("{}-{:05}", prefix, g);
-    w.manifest_name = group_manifest_name(prefix, g);
-    GALA_ASSIGN_OR_RETURN(DatasetWriter writer, DatasetWriter::create(out_dir, w));
-    // convert a window of inputs in parallel (each into its own slot), then write the
-    // window in input order and free it: memory stays at a few episodes per thread
-    const int64_t window = 2 * int64_t(o.threads > 0 ? o.threads : default_threads());
-    for (int64_t w0 = begin; w0 < end; w0 += window) {
-      const int64_t w1 = std::min(end, w0 + window);
-      std::vector<Result<std::vector<Episode>>> results =
-          convert_window(inputs, w0, w1, convert, o, scratch, &progress);
-      for (int64_t k = 0; k < w1 - w0; ++k) {
-        const std::string& input = inputs[size_t(w0 + k)];
-        auto& r = results[size_t(k)];
-        Status st = r.status();
-        if (st.is_ok()) st = ids.check(*r, input, g);
-        if (st.is_ok()) {
-          ids.claim(*r, input, g);
-          st = write_episodes(*r, input, &writer, &report);
-        }
-        r = std::vector<Episode>{};  // free the episodes now
-        if (!st.is_ok()) {
-          if (o.stop_on_error) return st;
-          log::warn("skipped input: {}", st.to_string());
-          report.failures.push_back({input, st});
-          continue;
-        }
-        ++report.converted;
-      }
-    }
-    // failures are recorded before the fragment manifest, so a group with failed inputs
-    // is never taken as done (resume retries it); a clean group drops an old record
-    const fs::path failed = fs::path(out_dir) / group_failures_name(prefix, g);
-    if (report.failures.size() > failures_before) {
-      const std::vector<BatchFailure> mine_failed(report.failures.begin() + long(failures_before), report.failures.end());
-      GALA_RETURN_IF_ERROR(write_file_atomic(failed.string(), failures_json(mine_failed).dump(1) + "\n"));
-    } else if (fs::exists(failed, ec) && !fs::remove(failed, ec)) {
-      return io_error("cannot remove the old failure record: " + ec.message(), {.path = failed.string()});
-    }
-    GALA_RETURN_IF_ERROR(writer.finish().status());
-    ++report.groups_written;
+    if (o.resume && resume_done_group(job, g)) continue;
+    GALA_RETURN_IF_ERROR(convert_group(job, g));
   }
   progress.finish();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
