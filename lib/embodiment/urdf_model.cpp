@@ -90,12 +90,8 @@ Result<CheckedMesh> geometry_mesh(const urdf::Geometry& g, const fs::path& base_
   return unsupported("unknown URDF geometry type");
 }
 
-}  // namespace
-
-Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const fs::path& base_dir,
-                                                   const std::string& display_path, const ModelOptions& options) {
-  ErrorContext where;
-  where.path = display_path;
+// urdfdom's model of `xml`, or its own words on why it rejected the file
+Result<urdf::ModelInterfaceSharedPtr> parse_urdf_xml(const std::string& xml, const ErrorContext& where) {
   std::vector<std::string> messages;
   const urdf::ModelInterfaceSharedPtr urdf_model = parse_captured(xml, &messages);
   if (!urdf_model) {
@@ -104,6 +100,103 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
     if (messages.empty()) msg += ": urdfdom rejected the file without a message";
     return invalid_argument(msg, where);
   }
+  return urdf_model;
+}
+
+// appends the joint above `info` (its parent is already in `link_index`)
+Status add_parent_joint(const urdf::Joint& uj, const std::map<std::string, int>& link_index, const ErrorContext& where,
+                        ModelBuilder& b, LinkInfo& info) {
+  JointInfo j;
+  j.name = uj.name;
+  j.parent_link = link_index.at(uj.parent_link_name);
+  j.child_link = int(b.links().size());
+  j.T_parent_joint = to_isometry(uj.parent_to_joint_origin_transform);
+  j.axis = Eigen::Vector3d(uj.axis.x, uj.axis.y, uj.axis.z);
+  switch (uj.type) {
+    case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
+    case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
+    case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
+    case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
+    default: {
+      ErrorContext w = where;
+      w.field = "joint " + uj.name;
+      return unsupported("URDF joint '" + uj.name + "' has an unsupported type (floating or planar)", w);
+    }
+  }
+  if (j.type != JointType::kFixed) {
+    if (j.axis.norm() < 1e-12) {
+      ErrorContext w = where;
+      w.field = "joint " + uj.name;
+      return invalid_argument("URDF joint '" + uj.name + "' has a zero axis", w);
+    }
+    j.axis.normalize();
+    j.position = int(b.position_joint().size());
+    b.position_joint().push_back(int(b.joints().size()));
+    if (uj.limits && j.type != JointType::kContinuous) {
+      j.limited = true;
+      j.lower = uj.limits->lower;
+      j.upper = uj.limits->upper;
+    }
+  }
+  info.parent_joint = int(b.joints().size());
+  b.joints().push_back(j);
+  return Status::ok();
+}
+
+// the link's visual or collision geometry, in the link frame, as its surface
+Status add_link_geometry(const urdf::Link& link, const fs::path& base_dir, const ModelOptions& options,
+                         const ErrorContext& where, MeshCache& cache, LinkInfo& info) {
+  const auto& elements_visual = link.visual_array;
+  const auto& elements_collision = link.collision_array;
+  auto add = [&](const urdf::GeometrySharedPtr& g, const urdf::Pose& origin) -> Status {
+    if (!g) return Status::ok();
+    std::string source;
+    auto mesh = geometry_mesh(*g, base_dir, options, info.name, &cache, &source);
+    if (!mesh.is_ok()) {
+      Status s = mesh.status();
+      ErrorContext w = where;
+      w.field = "link " + info.name;
+      return s.with(w);
+    }
+    add_link_surface(info, mesh->mesh.transformed(to_isometry(origin)), source, mesh->closed);
+    return Status::ok();
+  };
+  if (options.geometry == GeometrySource::kVisual) {
+    for (const auto& v : elements_visual)
+      if (v) GALA_RETURN_IF_ERROR(add(v->geometry, v->origin));
+  } else {
+    for (const auto& c : elements_collision)
+      if (c) GALA_RETURN_IF_ERROR(add(c->geometry, c->origin));
+  }
+  return Status::ok();
+}
+
+// mimic tags, once every joint has its position index
+Status apply_mimics(const urdf::ModelInterface& urdf_model, const ErrorContext& where, ModelBuilder& b) {
+  for (auto& j : b.joints()) {
+    const urdf::JointConstSharedPtr uj = urdf_model.getJoint(j.name);
+    if (!uj || !uj->mimic || j.position < 0) continue;
+    const int src = b.m.find_position(uj->mimic->joint_name);
+    if (src < 0) {
+      ErrorContext w = where;
+      w.field = "joint " + j.name;
+      return invalid_argument("URDF joint '" + j.name + "' mimics unknown or fixed joint '" + uj->mimic->joint_name + "'",
+                              w);
+    }
+    j.mimic_of = src;
+    j.multiplier = uj->mimic->multiplier;
+    j.offset = uj->mimic->offset;
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const fs::path& base_dir,
+                                                   const std::string& display_path, const ModelOptions& options) {
+  ErrorContext where;
+  where.path = display_path;
+  GALA_ASSIGN_OR_RETURN(const urdf::ModelInterfaceSharedPtr urdf_model, parse_urdf_xml(xml, where));
   auto model = std::make_shared<KinematicModel>();
   ModelBuilder b{*model};
   b.format() = ModelFormat::kUrdf;
@@ -119,84 +212,13 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
     queue.pop_front();
     LinkInfo info;
     info.name = link->name;
-    if (link->parent_joint) {
-      const urdf::Joint& uj = *link->parent_joint;
-      JointInfo j;
-      j.name = uj.name;
-      j.parent_link = link_index.at(uj.parent_link_name);
-      j.child_link = int(b.links().size());
-      j.T_parent_joint = to_isometry(uj.parent_to_joint_origin_transform);
-      j.axis = Eigen::Vector3d(uj.axis.x, uj.axis.y, uj.axis.z);
-      switch (uj.type) {
-        case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
-        case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
-        case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
-        case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
-        default: {
-          ErrorContext w = where;
-          w.field = "joint " + uj.name;
-          return unsupported("URDF joint '" + uj.name + "' has an unsupported type (floating or planar)", w);
-        }
-      }
-      if (j.type != JointType::kFixed) {
-        if (j.axis.norm() < 1e-12) {
-          ErrorContext w = where;
-          w.field = "joint " + uj.name;
-          return invalid_argument("URDF joint '" + uj.name + "' has a zero axis", w);
-        }
-        j.axis.normalize();
-        j.position = int(b.position_joint().size());
-        b.position_joint().push_back(int(b.joints().size()));
-        if (uj.limits && j.type != JointType::kContinuous) {
-          j.limited = true;
-          j.lower = uj.limits->lower;
-          j.upper = uj.limits->upper;
-        }
-      }
-      info.parent_joint = int(b.joints().size());
-      b.joints().push_back(j);
-    }
-    const auto& elements_visual = link->visual_array;
-    const auto& elements_collision = link->collision_array;
-    auto add = [&](const urdf::GeometrySharedPtr& g, const urdf::Pose& origin) -> Status {
-      if (!g) return Status::ok();
-      std::string source;
-      auto mesh = geometry_mesh(*g, base_dir, options, info.name, &cache, &source);
-      if (!mesh.is_ok()) {
-        Status s = mesh.status();
-        ErrorContext w = where;
-        w.field = "link " + info.name;
-        return s.with(w);
-      }
-      add_link_surface(info, mesh->mesh.transformed(to_isometry(origin)), source, mesh->closed);
-      return Status::ok();
-    };
-    if (options.geometry == GeometrySource::kVisual) {
-      for (const auto& v : elements_visual)
-        if (v) GALA_RETURN_IF_ERROR(add(v->geometry, v->origin));
-    } else {
-      for (const auto& c : elements_collision)
-        if (c) GALA_RETURN_IF_ERROR(add(c->geometry, c->origin));
-    }
+    if (link->parent_joint) GALA_RETURN_IF_ERROR(add_parent_joint(*link->parent_joint, link_index, where, b, info));
+    GALA_RETURN_IF_ERROR(add_link_geometry(*link, base_dir, options, where, cache, info));
     link_index[info.name] = int(b.links().size());
     b.links().push_back(std::move(info));
     for (const auto& child : link->child_links) queue.push_back(child);
   }
-  // mimic tags, now that every joint has its position index
-  for (auto& j : b.joints()) {
-    const urdf::JointConstSharedPtr uj = urdf_model->getJoint(j.name);
-    if (!uj || !uj->mimic || j.position < 0) continue;
-    const int src = model->find_position(uj->mimic->joint_name);
-    if (src < 0) {
-      ErrorContext w = where;
-      w.field = "joint " + j.name;
-      return invalid_argument("URDF joint '" + j.name + "' mimics unknown or fixed joint '" + uj->mimic->joint_name + "'",
-                              w);
-    }
-    j.mimic_of = src;
-    j.multiplier = uj->mimic->multiplier;
-    j.offset = uj->mimic->offset;
-  }
+  GALA_RETURN_IF_ERROR(apply_mimics(*urdf_model, where, b));
   Status s = b.finalize();
   if (!s.is_ok()) return s.with(where);
   return model;
