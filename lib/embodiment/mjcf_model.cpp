@@ -105,32 +105,23 @@ Result<geometry::TriangleMesh> geom_mesh(const mjModel* m, int g, std::string* s
   }
 }
 
-}  // namespace
+std::string name_of(const mjModel* m, int adr) { return std::string(m->names + adr); }
 
-Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const ModelOptions& options) {
-  ErrorContext where;
-  where.path = path.string();
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return not_found("MJCF model not found", where);
-  char error[1024] = {0};
-  mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
-  if (!raw) return invalid_argument(std::string("malformed MJCF: ") + error, where);
-  auto model = std::make_shared<MjcfModel>(raw);
-  const mjModel* m = raw;
-  ModelBuilder b{*model};
-  b.format() = ModelFormat::kMjcf;
-  b.source_path() = path;
-
-  auto name_of = [&](int adr) { return std::string(m->names + adr); };
+// bodies other than the world are links, in MuJoCo's order (parents first)
+void add_bodies(const mjModel* m, ModelBuilder& b) {
   for (int body = 1; body < m->nbody; ++body) {
     LinkInfo info;
-    info.name = name_of(m->name_bodyadr[body]);
+    info.name = name_of(m, m->name_bodyadr[body]);
     if (info.name.empty()) info.name = "body" + std::to_string(body);
     b.links().push_back(std::move(info));
   }
+}
+
+// hinge and slide joints, one position each, in MuJoCo's order
+Status add_joints(const mjModel* m, const ErrorContext& where, MjcfModel& model, ModelBuilder& b) {
   for (int j = 0; j < m->njnt; ++j) {
     const int type = m->jnt_type[j];
-    const std::string name = name_of(m->name_jntadr[j]);
+    const std::string name = name_of(m, m->name_jntadr[j]);
     if (type == mjJNT_FREE || type == mjJNT_BALL) {
       ErrorContext w = where;
       w.field = "joint " + name;
@@ -151,11 +142,15 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
     info.position = int(b.position_joint().size());
     if (b.links()[body - 1].parent_joint < 0) b.links()[body - 1].parent_joint = int(b.joints().size());
     b.position_joint().push_back(int(b.joints().size()));
-    model->qpos_adr_.push_back(m->jnt_qposadr[j]);
+    model.qpos_adr_.push_back(m->jnt_qposadr[j]);
     b.joints().push_back(info);
   }
-  // geoms: visual = no contacts (contype = conaffinity = 0), collision = the rest; if the
-  // model has none of the asked kind, all geoms are used
+  return Status::ok();
+}
+
+// geoms: visual = no contacts (contype = conaffinity = 0), collision = the rest; if the
+// model has none of the asked kind, all geoms are used
+Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& options, ModelBuilder& b) {
   auto is_visual = [&](int g) { return m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0; };
   bool any = false;
   for (int g = 0; g < m->ngeom; ++g)
@@ -186,7 +181,11 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
     add_link_surface(link, checked.mesh.transformed(pose_of(m->geom_pos + 3 * g, m->geom_quat + 4 * g)), source,
                      checked.closed);
   }
-  // linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
+  return Status::ok();
+}
+
+// linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
+void add_equality_mimics(const mjModel* m, const fs::path& path, ModelBuilder& b) {
   for (int e = 0; e < m->neq; ++e) {
     if (m->eq_type[e] != mjEQ_JOINT || !m->eq_active[e]) continue;
     const int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
@@ -200,6 +199,28 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
     follower.multiplier = c[1];
     follower.offset = c[0] + q1_0 - c[1] * q2_0;
   }
+}
+
+}  // namespace
+
+Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const ModelOptions& options) {
+  ErrorContext where;
+  where.path = path.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return not_found("MJCF model not found", where);
+  char error[1024] = {0};
+  mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
+  if (!raw) return invalid_argument(std::string("malformed MJCF: ") + error, where);
+  auto model = std::make_shared<MjcfModel>(raw);
+  const mjModel* m = raw;
+  ModelBuilder b{*model};
+  b.format() = ModelFormat::kMjcf;
+  b.source_path() = path;
+
+  add_bodies(m, b);
+  GALA_RETURN_IF_ERROR(add_joints(m, where, *model, b));
+  GALA_RETURN_IF_ERROR(add_geoms(m, path, options, b));
+  add_equality_mimics(m, path, b);
   Status s = b.finalize();
   if (!s.is_ok()) return s.with(where);
   return std::shared_ptr<KinematicModel>(model);
