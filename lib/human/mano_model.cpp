@@ -48,12 +48,8 @@ Status check_finite(const M& m, std::string_view field) {
   return Status::ok();
 }
 
-}  // namespace
-
-Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOptions& options,
-                                    ManoModelReport* report) {
-  ManoModelReport local;
-  ManoModelReport& rep = report ? *report : local;
+// every array has MANO's layout for V vertices, and the kinematic tree is MANO's
+Status check_shapes(const ManoArrays& a) {
   const Eigen::Index V = a.v_template.rows();
   if (V < 4) return shape_error("v_template", dims(V, 3), "V×3 with V ≥ 4 (MANO: 778×3)");
   if (a.faces.rows() < 1) return shape_error("f", dims(a.faces.rows(), 3), "F×3 with F ≥ 1 (MANO: 1538×3)");
@@ -75,6 +71,12 @@ Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOpti
   if (a.parents != kManoParents)
     return invalid_argument("kintree parents are not MANO's 16-joint tree [-1,0,1,2,0,4,5,0,7,8,0,10,11,0,13,14]",
                             {.field = "kintree_parents"});
+  return Status::ok();
+}
+
+// finite values, face indices in range, weights and regressor rows that sum to 1, tips in range
+Status check_values(const ManoArrays& a, const ManoModelOptions& options) {
+  const Eigen::Index V = a.v_template.rows();
   GALA_RETURN_IF_ERROR(check_finite(a.v_template, "v_template"));
   GALA_RETURN_IF_ERROR(check_finite(a.weights, "weights"));
   GALA_RETURN_IF_ERROR(check_finite(a.posedirs, "posedirs"));
@@ -103,8 +105,11 @@ Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOpti
     if (options.tip_vertices[t] < 0 || options.tip_vertices[t] >= V)
       return invalid_argument(fmt::format("tip vertex {} is outside [0, {})", options.tip_vertices[t], V),
                               {.field = "tip_vertices"});
+  return Status::ok();
+}
 
-  // millimetres: a real hand spans ~0.2 m; a template far larger is in mm
+// millimetres: a real hand spans ~0.2 m; a template far larger is in mm
+void convert_millimetres(const ManoModelOptions& options, ManoArrays& a, ManoModelReport& rep) {
   const Eigen::Vector3d extent = a.v_template.colwise().maxCoeff() - a.v_template.colwise().minCoeff();
   if (extent.maxCoeff() > options.millimetre_extent_threshold_m) {
     a.v_template *= 1e-3;
@@ -114,6 +119,18 @@ Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOpti
     rep.notes.push_back(fmt::format("model template spans {:.4g} units: read as millimetres, scaled to metres",
                                     extent.maxCoeff()));
   }
+}
+
+}  // namespace
+
+Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOptions& options,
+                                    ManoModelReport* report) {
+  ManoModelReport local;
+  ManoModelReport& rep = report ? *report : local;
+  GALA_RETURN_IF_ERROR(check_shapes(a));
+  GALA_RETURN_IF_ERROR(check_values(a, options));
+  convert_millimetres(options, a, rep);
+  const Eigen::Index V = a.v_template.rows();
 
   ManoModel m;
   m.side_ = side;
