@@ -140,15 +140,9 @@ std::vector<std::string> strings(const json& j, const char* key) {
   return out;
 }
 
-}  // namespace
-
-Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::filesystem::path& base_dir,
-                                  const std::string& display_path) {
-  ErrorContext where;
-  where.path = display_path;
-  GALA_ASSIGN_OR_RETURN(const YamlJson yaml, parse_yaml(yaml_text, "embodiment spec", where));
+// schema violations of the document, the first three with their YAML lines
+Status check_schema(const YamlJson& yaml, const ErrorContext& where) {
   const json& doc = yaml.doc;
-
   GALA_ASSIGN_OR_RETURN(auto violations, validate_json(doc, "embodiment.schema.json"));
   if (!violations.empty()) {
     violations = specific_violations(std::move(violations));
@@ -165,13 +159,12 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
     w.field = violations[0].json_path;
     return invalid_argument(msg, w);
   }
+  return Status::ok();
+}
 
-  EmbodimentSpec spec;
-  spec.spec_path = display_path;
-  spec.name = doc["name"].get<std::string>();
-  const std::string kind = doc["kind"].get<std::string>();
-  spec.kind = kind == "human_hand" ? Kind::kHumanHand : kind == "gripper" ? Kind::kGripper : Kind::kDexterousHand;
-  spec.description = doc.value("description", "");
+// the model file (relative to the spec's folder), its format and the mesh search path
+Status parse_model(const json& doc, const std::filesystem::path& base_dir, const ErrorContext& where,
+                   EmbodimentSpec& spec) {
   const std::filesystem::path model = doc["model"].get<std::string>();
   spec.model_path = (model.is_absolute() ? model : base_dir / model).lexically_normal();
   if (doc.contains("model_format")) {
@@ -194,33 +187,32 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
     const std::filesystem::path sp = p;
     spec.mesh_search_path.push_back((sp.is_absolute() ? sp : base_dir / sp).lexically_normal());
   }
-  spec.geometry = doc.value("geometry", "visual") == "collision" ? GeometrySource::kCollision : GeometrySource::kVisual;
-  spec.points = doc.value("points", 1024);
-  spec.seed = doc.value("seed", uint64_t{0});
+  return Status::ok();
+}
 
-  for (const Side s : {Side::kLeft, Side::kRight}) {
-    const char* key = to_string(s);
-    if (!doc["sides"].contains(key)) continue;
-    const json& js = doc["sides"][key];
-    const std::string ptr = std::string("/sides/") + key;
-    SideSpec side;
-    side.root_link = js["root_link"].get<std::string>();
-    side.links = strings(js, "links");
-    side.tip_links = strings(js, "tip_links");
-    GALA_ASSIGN_OR_RETURN(side.T_root_common, parse_pose(js["frame"], ptr + "/frame", where));
-    if (js.contains("flange_to_root")) {
-      GALA_ASSIGN_OR_RETURN(side.T_flange_root, parse_pose(js["flange_to_root"], ptr + "/flange_to_root", where));
-    }
-    for (size_t i = 0; i < side.links.size(); ++i)
-      for (size_t k = 0; k < i; ++k)
-        if (side.links[i] == side.links[k]) {
-          ErrorContext w = where;
-          w.field = ptr + "/links/" + std::to_string(i);
-          return invalid_argument("invalid embodiment spec: " + w.field + ": link '" + side.links[i] +
-                                      "' is listed twice", w);
-        }
-    spec.sides[int(s)] = std::move(side);
+// one side's links and frames; `ptr` is the side's JSON pointer
+Result<SideSpec> parse_side(const json& js, const std::string& ptr, const ErrorContext& where) {
+  SideSpec side;
+  side.root_link = js["root_link"].get<std::string>();
+  side.links = strings(js, "links");
+  side.tip_links = strings(js, "tip_links");
+  GALA_ASSIGN_OR_RETURN(side.T_root_common, parse_pose(js["frame"], ptr + "/frame", where));
+  if (js.contains("flange_to_root")) {
+    GALA_ASSIGN_OR_RETURN(side.T_flange_root, parse_pose(js["flange_to_root"], ptr + "/flange_to_root", where));
   }
+  for (size_t i = 0; i < side.links.size(); ++i)
+    for (size_t k = 0; k < i; ++k)
+      if (side.links[i] == side.links[k]) {
+        ErrorContext w = where;
+        w.field = ptr + "/links/" + std::to_string(i);
+        return invalid_argument("invalid embodiment spec: " + w.field + ": link '" + side.links[i] +
+                                    "' is listed twice", w);
+      }
+  return side;
+}
+
+// joint map, couplings and gripper mapping (already checked by the schema)
+void parse_joint_rules(const json& doc, EmbodimentSpec& spec) {
   if (doc.contains("joint_map"))
     for (const auto& j : doc["joint_map"])
       spec.joint_map.push_back({j["source"].get<std::string>(), j["joint"].get<std::string>(),
@@ -236,6 +228,39 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
       g.joints.push_back({j["joint"].get<std::string>(), j["open"].get<double>(), j["closed"].get<double>()});
     spec.gripper = std::move(g);
   }
+}
+
+}  // namespace
+
+Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::filesystem::path& base_dir,
+                                  const std::string& display_path) {
+  ErrorContext where;
+  where.path = display_path;
+  GALA_ASSIGN_OR_RETURN(const YamlJson yaml, parse_yaml(yaml_text, "embodiment spec", where));
+  const json& doc = yaml.doc;
+
+  GALA_RETURN_IF_ERROR(check_schema(yaml, where));
+
+  EmbodimentSpec spec;
+  spec.spec_path = display_path;
+  spec.name = doc["name"].get<std::string>();
+  const std::string kind = doc["kind"].get<std::string>();
+  spec.kind = kind == "human_hand" ? Kind::kHumanHand : kind == "gripper" ? Kind::kGripper : Kind::kDexterousHand;
+  spec.description = doc.value("description", "");
+  GALA_RETURN_IF_ERROR(parse_model(doc, base_dir, where, spec));
+  spec.geometry = doc.value("geometry", "visual") == "collision" ? GeometrySource::kCollision : GeometrySource::kVisual;
+  spec.points = doc.value("points", 1024);
+  spec.seed = doc.value("seed", uint64_t{0});
+
+  for (const Side s : {Side::kLeft, Side::kRight}) {
+    const char* key = to_string(s);
+    if (!doc["sides"].contains(key)) continue;
+    const json& js = doc["sides"][key];
+    const std::string ptr = std::string("/sides/") + key;
+    GALA_ASSIGN_OR_RETURN(SideSpec side, parse_side(js, ptr, where));
+    spec.sides[int(s)] = std::move(side);
+  }
+  parse_joint_rules(doc, spec);
   spec.finger_joints = strings(doc, "finger_joints");
   spec.state_names = strings(doc, "state_names");
   spec.action_names = strings(doc, "action_names");
