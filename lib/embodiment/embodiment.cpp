@@ -29,14 +29,8 @@ Status spec_error(const EmbodimentSpec& spec, const std::string& field, const st
   return invalid_argument("invalid embodiment spec: " + field + ": " + what, w);
 }
 
-}  // namespace
-
-Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path, const LoadOptions& options) {
-  GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path));
-  return from_spec(std::move(spec), options);
-}
-
-Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec spec, const LoadOptions& options) {
+// the spec's model, with the spec's path on errors that name no file
+Result<std::shared_ptr<KinematicModel>> load_spec_model(const EmbodimentSpec& spec, const LoadOptions& options) {
   ModelOptions mo;
   mo.geometry = spec.geometry;
   mo.mesh_search_path = spec.mesh_search_path;
@@ -47,76 +41,119 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     if (s.where().path.empty()) s.with_path(spec.model_path.string());
     return s;
   }
-  std::shared_ptr<KinematicModel> model = std::move(loaded).value();
-  const KinematicModel& m = *model;
+  return std::move(loaded).value();
+}
 
-  auto movable = [&](const std::string& joint, const std::string& field) -> Status {
-    const int j = m.find_joint(joint);
-    if (j < 0) return spec_error(spec, field, "unknown joint '" + joint + "' (model joints: " + joint_list(m) + ")");
-    if (m.joints()[j].position < 0) return spec_error(spec, field, "joint '" + joint + "' is fixed");
-    return Status::ok();
-  };
-  // a joint driven by a mimic tag (or a coupling, checked below) cannot also be set from the log
-  auto driven = [&](const std::string& joint, const std::string& field) -> Status {
-    const JointInfo& j = m.joints()[m.find_joint(joint)];
-    if (j.mimic_of >= 0)
-      return spec_error(spec, field, "joint '" + joint + "' follows '" + m.position_joint(j.mimic_of).name +
-                                         "' (mimic); map the joint it follows instead");
-    return Status::ok();
-  };
+// the joint exists and is not fixed
+Status check_movable(const EmbodimentSpec& spec, const KinematicModel& m, const std::string& joint,
+                     const std::string& field) {
+  const int j = m.find_joint(joint);
+  if (j < 0) return spec_error(spec, field, "unknown joint '" + joint + "' (model joints: " + joint_list(m) + ")");
+  if (m.joints()[j].position < 0) return spec_error(spec, field, "joint '" + joint + "' is fixed");
+  return Status::ok();
+}
+
+// a joint driven by a mimic tag (or a coupling, checked below) cannot also be set from the log
+Status check_not_driven(const EmbodimentSpec& spec, const KinematicModel& m, const std::string& joint,
+                        const std::string& field) {
+  const JointInfo& j = m.joints()[m.find_joint(joint)];
+  if (j.mimic_of >= 0)
+    return spec_error(spec, field, "joint '" + joint + "' follows '" + m.position_joint(j.mimic_of).name +
+                                       "' (mimic); map the joint it follows instead");
+  return Status::ok();
+}
+
+// each mapped joint moves, follows no other and is mapped once
+Status check_joint_map(const EmbodimentSpec& spec, const KinematicModel& m) {
   for (size_t i = 0; i < spec.joint_map.size(); ++i) {
     const std::string field = fmt::format("/joint_map/{}/joint", i);
-    GALA_RETURN_IF_ERROR(movable(spec.joint_map[i].joint, field));
-    GALA_RETURN_IF_ERROR(driven(spec.joint_map[i].joint, field));
+    GALA_RETURN_IF_ERROR(check_movable(spec, m, spec.joint_map[i].joint, field));
+    GALA_RETURN_IF_ERROR(check_not_driven(spec, m, spec.joint_map[i].joint, field));
     for (size_t k = 0; k < i; ++k)
       if (spec.joint_map[k].joint == spec.joint_map[i].joint)
         return spec_error(spec, field, "joint '" + spec.joint_map[i].joint + "' is already mapped by /joint_map/" +
                                            std::to_string(k));
   }
+  return Status::ok();
+}
+
+// couplings between movable joints that the log does not set
+Status add_couplings(const EmbodimentSpec& spec, KinematicModel& model) {
+  const KinematicModel& m = model;
   for (size_t i = 0; i < spec.couplings.size(); ++i) {
     const Coupling& c = spec.couplings[i];
-    GALA_RETURN_IF_ERROR(movable(c.joint, fmt::format("/couplings/{}/joint", i)));
-    GALA_RETURN_IF_ERROR(movable(c.follows, fmt::format("/couplings/{}/follows", i)));
+    GALA_RETURN_IF_ERROR(check_movable(spec, m, c.joint, fmt::format("/couplings/{}/joint", i)));
+    GALA_RETURN_IF_ERROR(check_movable(spec, m, c.follows, fmt::format("/couplings/{}/follows", i)));
     for (size_t k = 0; k < spec.joint_map.size(); ++k)
       if (spec.joint_map[k].joint == c.joint)
         return spec_error(spec, fmt::format("/couplings/{}/joint", i),
                           "joint '" + c.joint + "' is set from the log by /joint_map/" + std::to_string(k) +
                               " and cannot also follow '" + c.follows + "'");
-    Status s = model->add_coupling(c.joint, c.follows, c.multiplier, c.offset);
+    Status s = model.add_coupling(c.joint, c.follows, c.multiplier, c.offset);
     if (!s.is_ok()) return spec_error(spec, fmt::format("/couplings/{}", i), s.message());
   }
-  Embodiment e;
+  return Status::ok();
+}
+
+// the model positions of the gripper's joints (none without a gripper mapping)
+Result<std::vector<int>> gripper_positions(const EmbodimentSpec& spec, const KinematicModel& m) {
+  std::vector<int> out;
   if (spec.gripper) {
     for (size_t i = 0; i < spec.gripper->joints.size(); ++i) {
       const std::string field = fmt::format("/gripper/joints/{}/joint", i);
-      GALA_RETURN_IF_ERROR(movable(spec.gripper->joints[i].joint, field));
-      GALA_RETURN_IF_ERROR(driven(spec.gripper->joints[i].joint, field));
-      e.gripper_position_.push_back(m.find_position(spec.gripper->joints[i].joint));
+      GALA_RETURN_IF_ERROR(check_movable(spec, m, spec.gripper->joints[i].joint, field));
+      GALA_RETURN_IF_ERROR(check_not_driven(spec, m, spec.gripper->joints[i].joint, field));
+      out.push_back(m.find_position(spec.gripper->joints[i].joint));
     }
   }
+  return out;
+}
+
+// a side's root, links (each with a surface) and tip links exist in the model; `base` is its pointer
+Status check_side_links(const EmbodimentSpec& spec, const KinematicModel& m, const SideSpec& side,
+                        const std::string& base) {
+  if (m.find_link(side.root_link) < 0)
+    return spec_error(spec, base + "/root_link", "unknown link '" + side.root_link + "' (model links: " + link_list(m) + ")");
+  for (size_t i = 0; i < side.links.size(); ++i) {
+    const int l = m.find_link(side.links[i]);
+    const std::string field = fmt::format("{}/links/{}", base, i);
+    if (l < 0) return spec_error(spec, field, "unknown link '" + side.links[i] + "' (model links: " + link_list(m) + ")");
+    if (m.link(l).surface.empty())
+      return spec_error(spec, field, "link '" + side.links[i] + "' has no " +
+                                         (spec.geometry == GeometrySource::kVisual ? "visual" : "collision") +
+                                         " geometry in " + spec.model_path.string());
+  }
+  for (size_t i = 0; i < side.tip_links.size(); ++i)
+    if (std::find(side.links.begin(), side.links.end(), side.tip_links[i]) == side.links.end())
+      return spec_error(spec, fmt::format("{}/tip_links/{}", base, i),
+                        "tip link '" + side.tip_links[i] + "' is not one of the side's links");
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path, const LoadOptions& options) {
+  GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path));
+  return from_spec(std::move(spec), options);
+}
+
+Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec spec, const LoadOptions& options) {
+  GALA_ASSIGN_OR_RETURN(std::shared_ptr<KinematicModel> model, load_spec_model(spec, options));
+  const KinematicModel& m = *model;
+
+  GALA_RETURN_IF_ERROR(check_joint_map(spec, m));
+  GALA_RETURN_IF_ERROR(add_couplings(spec, *model));
+  Embodiment e;
+  GALA_ASSIGN_OR_RETURN(e.gripper_position_, gripper_positions(spec, m));
   for (size_t i = 0; i < spec.finger_joints.size(); ++i)
-    GALA_RETURN_IF_ERROR(movable(spec.finger_joints[i], fmt::format("/finger_joints/{}", i)));
+    GALA_RETURN_IF_ERROR(check_movable(spec, m, spec.finger_joints[i], fmt::format("/finger_joints/{}", i)));
 
   e.num_points_ = options.points > 0 ? options.points : spec.points;
   for (const Side s : {Side::kLeft, Side::kRight}) {
     if (!spec.has_side(s)) continue;
     const SideSpec& side = spec.side(s);
     const std::string base = std::string("/sides/") + to_string(s);
-    if (m.find_link(side.root_link) < 0)
-      return spec_error(spec, base + "/root_link", "unknown link '" + side.root_link + "' (model links: " + link_list(m) + ")");
-    for (size_t i = 0; i < side.links.size(); ++i) {
-      const int l = m.find_link(side.links[i]);
-      const std::string field = fmt::format("{}/links/{}", base, i);
-      if (l < 0) return spec_error(spec, field, "unknown link '" + side.links[i] + "' (model links: " + link_list(m) + ")");
-      if (m.link(l).surface.empty())
-        return spec_error(spec, field, "link '" + side.links[i] + "' has no " +
-                                           (spec.geometry == GeometrySource::kVisual ? "visual" : "collision") +
-                                           " geometry in " + spec.model_path.string());
-    }
-    for (size_t i = 0; i < side.tip_links.size(); ++i)
-      if (std::find(side.links.begin(), side.links.end(), side.tip_links[i]) == side.links.end())
-        return spec_error(spec, fmt::format("{}/tip_links/{}", base, i),
-                          "tip link '" + side.tip_links[i] + "' is not one of the side's links");
+    GALA_RETURN_IF_ERROR(check_side_links(spec, m, side, base));
     auto cloud = EndEffectorCloud::build(m, side, s, spec.name, spec.seed, e.num_points_, options.cloud);
     if (!cloud.is_ok()) return spec_error(spec, base, cloud.status().message());
     e.clouds_[int(s)] = std::move(cloud).value();
