@@ -1,6 +1,6 @@
 # gala: datasets of wrist-frame end-effector point clouds for geometry-aware latent actions.
 cmake_minimum_required(VERSION 3.22)
-# C is enabled only because VTK (pulled in by PCL's io component) needs MPI::MPI_C
+# C is enabled only because VTK (pulled in by PCL's io component, in lib/io) needs MPI::MPI_C
 project(gala VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -38,7 +38,6 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
-include(GalaDependencies)
 
 add_subdirectory(lib)
 add_subdirectory(tools)
@@ -54,13 +53,15 @@ if(GALA_BUILD_TESTS OR GALA_BUILD_FUZZERS)
   add_subdirectory(fuzz)  # replay harnesses in the suite; libFuzzer targets with GALA_BUILD_FUZZERS
 endif()
 
-# install + export so that find_package(gala) works downstream
+# install + export so that find_package(gala [COMPONENTS ...]) works downstream: one
+# component per module, each with its own targets and dependency files (gala_add_module);
+# galaConfig.cmake loads only the requested components and the modules they link
 include(CMakePackageConfigHelpers)
-install(EXPORT galaTargets NAMESPACE gala:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+get_property(GALA_INSTALLED_MODULES GLOBAL PROPERTY GALA_MODULES)
 configure_package_config_file(cmake/galaConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
-  cmake/GalaDependencies.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
 install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gala/schemas)

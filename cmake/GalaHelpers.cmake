@@ -2,27 +2,134 @@
 
 set(GALA_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-missing-field-initializers -Wno-restrict)
 
-# gala_add_module(<name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
-# Builds library gala_<name> with alias gala::<name>, from sources in lib/<name>/.
+# gala_module(<name> [REQUIRES <module>...] [PUBLIC_PACKAGES <pkg>...] [PRIVATE_PACKAGES <pkg>...]
+#             [HEADER_ONLY_PACKAGES <pkg>...])
+# The first call in lib/<name>/CMakeLists.txt: declares the gala modules <name> links and
+# finds the packages it links (each <pkg> one quoted find_package argument list, or
+# "PKG_CONFIG <prefix> <module>" for pkg_check_modules), in the module's own directory.
+# PUBLIC: its installed headers include them; PRIVATE: its sources only, but a static
+# library's consumer links them too; HEADER_ONLY: private and never linked, so a consumer
+# does not need them (link them as $<BUILD_INTERFACE:...>). gala_add_module writes the
+# lists to gala-<name>-deps.cmake, which galaConfig.cmake reads per requested component.
+# When a required module is not built (GALA_SKIP_MODULES), the module is left out: a
+# macro's return() returns from the calling CMakeLists.txt.
+macro(gala_module name)
+  cmake_parse_arguments(_gm "" "" "REQUIRES;PUBLIC_PACKAGES;PRIVATE_PACKAGES;HEADER_ONLY_PACKAGES" ${ARGN})
+  set(_gm_missing "")
+  foreach(_gm_dep IN LISTS _gm_REQUIRES)
+    if(NOT TARGET gala_${_gm_dep})
+      list(APPEND _gm_missing ${_gm_dep})
+    endif()
+  endforeach()
+  if(_gm_missing)
+    list(JOIN _gm_missing ", " _gm_missing)
+    message(STATUS "gala: module ${name} left out: it needs ${_gm_missing} (not built)")
+    return()
+  endif()
+  foreach(_gm_pkg IN LISTS _gm_PUBLIC_PACKAGES _gm_PRIVATE_PACKAGES _gm_HEADER_ONLY_PACKAGES)
+    separate_arguments(_gm_args UNIX_COMMAND "${_gm_pkg}")
+    list(POP_FRONT _gm_args _gm_first)
+    if(_gm_first STREQUAL "PKG_CONFIG")
+      find_package(PkgConfig REQUIRED)
+      pkg_check_modules(${_gm_args} REQUIRED IMPORTED_TARGET GLOBAL)
+    else()
+      find_package(${_gm_first} ${_gm_args} REQUIRED)
+    endif()
+  endforeach()
+  set(GALA_MODULE_NAME ${name})
+  set(GALA_MODULE_REQUIRES ${_gm_REQUIRES})
+  set(GALA_MODULE_PUBLIC_PACKAGES ${_gm_PUBLIC_PACKAGES})
+  set(GALA_MODULE_PRIVATE_PACKAGES ${_gm_PRIVATE_PACKAGES})
+endmacro()
+
+# gala_add_module(<name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
+#                 [HEADERS ...] [INTERNAL_HEADERS ...])
+# Builds library gala_<name> with alias gala::<name>, from sources in lib/<name>/, after
+# gala_module(<name> ...). Installs it as component <name> of the gala package: its own
+# export set (gala-<name>-targets.cmake), its dependency file (gala-<name>-deps.cmake) and
+# its public headers under include/gala/<name>/: HEADERS when given, else every *.h of
+# the folder but INTERNAL_HEADERS. Consumers include <gala/<name>/x.h> or "<name>/x.h".
 function(gala_add_module name)
-  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;HEADERS;INTERNAL_HEADERS" ${ARGN})
+  if(NOT GALA_MODULE_NAME STREQUAL name)
+    message(FATAL_ERROR "gala_add_module(${name}): call gala_module(${name} ...) first")
+  endif()
+  # the gala modules linked must be the declared ones, so that the package config finds
+  # exactly what a component needs
+  foreach(dep IN LISTS M_PUBLIC_DEPS M_PRIVATE_DEPS)
+    if(dep MATCHES "^gala::(.+)$")
+      if(NOT CMAKE_MATCH_1 IN_LIST GALA_MODULE_REQUIRES)
+        message(FATAL_ERROR "gala_add_module(${name}) links ${dep}: add ${CMAKE_MATCH_1} to gala_module(${name} REQUIRES ...)")
+      endif()
+    endif()
+  endforeach()
   add_library(gala_${name} ${M_SOURCES})
   add_library(gala::${name} ALIAS gala_${name})
   set_target_properties(gala_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME gala_${name})
+  # installed: <gala/shard/reader.h> and, as the library's own headers write it, "core/status.h"
   target_include_directories(gala_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/gala>)
   target_compile_options(gala_${name} PRIVATE ${GALA_WARNINGS})
   target_link_libraries(gala_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
-  install(TARGETS gala_${name} EXPORT galaTargets
+
+  set_property(GLOBAL APPEND PROPERTY GALA_MODULES ${name})
+  install(TARGETS gala_${name} EXPORT gala-${name}-targets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gala/${name}
-    FILES_MATCHING PATTERN "*.h")
+  install(EXPORT gala-${name}-targets NAMESPACE gala:: FILE gala-${name}-targets.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+
+  # a consumer of a static library links its private dependencies as well
+  get_target_property(type gala_${name} TYPE)
+  set(packages ${GALA_MODULE_PUBLIC_PACKAGES})
+  if(type STREQUAL "STATIC_LIBRARY")
+    list(APPEND packages ${GALA_MODULE_PRIVATE_PACKAGES})
+  endif()
+  list(JOIN GALA_MODULE_REQUIRES " " requires)
+  set(body "# gala::${name}: the gala modules and the packages a consumer of it needs; read by\n")
+  string(APPEND body "# galaConfig.cmake. Generated by gala_add_module (${type}), do not edit.\n")
+  string(APPEND body "set(_gala_${name}_modules ${requires})\n")
+  string(APPEND body "set(_gala_${name}_packages")
+  foreach(pkg IN LISTS packages)
+    string(APPEND body "\n  \"${pkg}\"")
+  endforeach()
+  string(APPEND body ")\n")
+  file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/cmake/gala-${name}-deps.cmake CONTENT "${body}" @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/cmake/gala-${name}-deps.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+
+  if(M_HEADERS)
+    set(headers ${M_HEADERS})
+  else()
+    file(GLOB headers RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+    list(REMOVE_ITEM headers ${M_INTERNAL_HEADERS})
+  endif()
+  list(TRANSFORM headers PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gala/${name})
 endfunction()
 
-# gala_add_tool(<name> SOURCES ... DEPS ...): a thin command-line main, installed.
+# gala_modules_built(<var> <deps>...): <var> true when every gala::<module> among <deps>
+# is built (GALA_SKIP_MODULES leaves some out).
+function(gala_modules_built var)
+  foreach(dep IN LISTS ARGN)
+    if(dep MATCHES "^gala::(.+)$")
+      if(NOT TARGET gala_${CMAKE_MATCH_1})
+        set(${var} FALSE PARENT_SCOPE)
+        return()
+      endif()
+    endif()
+  endforeach()
+  set(${var} TRUE PARENT_SCOPE)
+endfunction()
+
+# gala_add_tool(<name> SOURCES ... DEPS ...): a thin command-line main, installed; left
+# out when a gala module it links is not built.
 function(gala_add_tool name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  gala_modules_built(built ${T_DEPS})
+  if(NOT built)
+    return()
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_compile_options(${name} PRIVATE ${GALA_WARNINGS})
   target_link_libraries(${name} PRIVATE ${T_DEPS})

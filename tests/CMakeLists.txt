@@ -1,8 +1,13 @@
 # Tests mirror lib/: one GoogleTest binary per module, plus CLI tests of every tool.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-foreach(d core geometry shard check embodiment human io pairs train eval tools install crash docs)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt AND NOT d IN_LIST GALA_SKIP_MODULES)
+# A module's tests are added when the module is built (GALA_SKIP_MODULES leaves some
+# out, with the modules that link them); the other folders say what they need.
+foreach(d core geometry shard check embodiment human io pairs train eval)
+  if(TARGET gala_${d})
     add_subdirectory(${d})
   endif()
+endforeach()
+foreach(d tools install cmake crash docs)
+  add_subdirectory(${d})
 endforeach()

@@ -1,10 +1,13 @@
 # gala::embodiment: embodiment specs, URDF/MJCF kinematics, link-surface clouds.
 # CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp.
-# its dependencies are found in cmake/GalaDependencies.cmake (shared with downstream users)
+gala_module(embodiment REQUIRES geometry core
+  PUBLIC_PACKAGES "Eigen3 3.4 NO_MODULE"
+  PRIVATE_PACKAGES urdfdom console_bridge assimp mujoco "CGAL 5.5" "embree 3")
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
           buried_cull.cpp embodiment.cpp
   PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
   PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco
-               CGAL::CGAL embree)
+               CGAL::CGAL embree
+  INTERNAL_HEADERS model_builder.h)

@@ -1,7 +1,11 @@
 # Readers and writers of outside formats: raw dataset readers and converters (DROID, joint
 # logs, MANO sequences, EgoDex, video) and PLY/PCD export. PCL, OpenCV and HDF5 stay here.
-# Every .cpp in this folder is part of the module.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# Every .cpp in this folder is part of the module. PCL's io component links VTK, whose
+# VTK::mpi needs the C language enabled (the top-level project enables it).
+gala_module(io REQUIRES shard embodiment human core
+  PRIVATE_PACKAGES "PCL 1.13 COMPONENTS common filters io"
+                   "OpenCV 4 COMPONENTS core imgproc imgcodecs videoio"
+                   "HDF5 COMPONENTS CXX")
 file(GLOB GALA_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(SORT GALA_IO_SOURCES)
 gala_add_module(io

@@ -1,6 +1,6 @@
-find_package(Threads REQUIRED)
 # OpenCV decodes camera frames for the visual branch (image.cpp); it stays private.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+gala_module(pairs REQUIRES shard geometry core
+  PRIVATE_PACKAGES Threads "OpenCV 4 COMPONENTS core imgproc imgcodecs")
 gala_add_module(pairs
   SOURCES sampler.cpp loader.cpp pair_file.cpp latent_codes.cpp image.cpp
   PUBLIC_DEPS gala::shard gala::geometry gala::core

@@ -1,6 +1,11 @@
 # Tests of lib/io: every *_test.cpp here is part of io_test. Raw files are written by the
 # tests themselves in the datasets' own layouts.
+if(NOT TARGET gala-check)
+  return()  # the converter tests run gala-check (gala::check left out)
+endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+find_package(HDF5 REQUIRED COMPONENTS CXX)
 file(GLOB GALA_IO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(SORT GALA_IO_TESTS)
 gala_add_test(io_test SOURCES ${GALA_IO_TESTS}

@@ -1,6 +1,6 @@
 # Trainer tests: registered only when the libtorch trainer is built. They include no
 # torch header (train/ops.h and train/trainer.h are torch-free), so they compile fast.
-if(NOT TARGET gala_train)
+if(NOT TARGET gala_train OR NOT TARGET gala_io)
   return()
 endif()
 gala_add_test(train_test
