@@ -24,7 +24,8 @@ if [ ! -f "$build_dir/CMakeCache.txt" ]; then
 fi
 cmake --build "$build_dir" -j "${GALA_JOBS:-$(nproc)}"
 # HDF5 1.10 asks for absurd allocations on some damaged files and handles the failure;
-# tests/lsan.supp names third-party leaks only. install_export cannot link sanitized
-# libraries into its plain downstream project; the kill -9 trials are about timing.
+# tests/lsan.supp names third-party leaks only. install_export and install_shard_only
+# cannot link sanitized libraries into their plain downstream projects; the kill -9
+# trials are about timing.
 ASAN_OPTIONS="allocator_may_return_null=1:${ASAN_OPTIONS:-}" LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" \
-  ctest --test-dir "$build_dir" --output-on-failure -j "${GALA_JOBS:-$(nproc)}" -LE crash -E install_export "$@"
+  ctest --test-dir "$build_dir" --output-on-failure -j "${GALA_JOBS:-$(nproc)}" -LE crash -E 'install_(export|shard_only)' "$@"
