@@ -270,11 +270,13 @@ struct EpisodeChecker {
     if (o.expected_points > 0 && n != o.expected_points)
       add("points", fmt::format("clouds have {} points, expected {}", n, o.expected_points), {}, {}, "num_points");
     const auto ts = e.timestamps_s();
+    int64_t next_bad = shard::first_non_increasing(ts);
     for (int f = 0; f < t; ++f) {
       if (!std::isfinite(ts[size_t(f)])) add("nan", "timestamp is not finite", f, {}, "timestamps_s");
-      else if (f > 0 && !(ts[size_t(f)] > ts[size_t(f) - 1]))
+      else if (f == next_bad)
         add("timestamps", fmt::format("timestamp {:.6f} s does not increase (previous {:.6f} s)", ts[size_t(f)], ts[size_t(f) - 1]),
             f, {}, "timestamps_s");
+      if (f == next_bad) next_bad = shard::first_non_increasing(ts, f + 1);
     }
     const auto valid_raw = e.raw("valid");
     const double bound = o.bounds.for_kind(e.embodiment_kind());

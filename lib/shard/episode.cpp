@@ -1,6 +1,7 @@
 // Episode allocation and shape checks.
 #include "shard/episode.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -60,6 +61,12 @@ Status Episode::check_shapes() const {
     }
   }
   return Status::ok();
+}
+
+int64_t first_non_increasing(std::span<const double> values, int64_t from) {
+  for (int64_t f = std::max<int64_t>(from, 1); f < int64_t(values.size()); ++f)
+    if (!(values[size_t(f)] > values[size_t(f) - 1])) return f;
+  return -1;
 }
 
 }  // namespace gala::shard

@@ -43,6 +43,11 @@ struct CameraStream {
   }
 };
 
+/// The one rule for timestamps: each frame's time must exceed the previous frame's (a
+/// NaN never does). Returns the first frame f ≥ `from` (from ≥ 1) where values[f] is
+/// not greater than values[f − 1], or -1 when there is none.
+int64_t first_non_increasing(std::span<const double> values, int64_t from = 1);
+
 /// One camera as an episode header lists it.
 struct CameraInfo {
   std::string name;
