@@ -114,7 +114,7 @@ std::string episode_source(const std::string& out_dir, const Manifest& m, const 
   auto reader = ShardReader::open((fs::path(out_dir) / m.shards.at(e.shard).path).string());
   if (!reader.is_ok()) return "?";
   auto view = reader->episode(int(e.index));
-  return view.is_ok() ? view->header().value("source_path", std::string("?")) : std::string("?");
+  return view.is_ok() ? view->info().source_path : std::string("?");
 }
 
 /// Which group and input gave each episode id. An input whose id an earlier group, or

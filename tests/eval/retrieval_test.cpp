@@ -1,5 +1,6 @@
 // Retrieval metrics against a ranking worked out by hand; items built from annotations
 // and latent-code sidecars (features, embodiments, errors); gala-retrieval as a program.
+#include "temp_dir.h"
 #include "eval/retrieval.h"
 
 #include <fmt/format.h>
@@ -95,7 +96,7 @@ TEST(RetrievalTest, BadInputNamesTheItem) {
 }
 
 TEST(RetrievalTest, LoadsJsonLines) {
-  const auto path = std::filesystem::temp_directory_path() / ("gala_ret_" + std::to_string(::getpid()) + ".jsonl");
+  const auto path = gala::test_support::scratch_dir("ret") / "items.jsonl";
   std::ofstream(path) << "{\"embodiment\": \"A\", \"label\": \"grasp\", \"feature\": [1, 0]}\n\n"
                       << "{\"embodiment\": \"B\", \"label\": \"grasp\", \"feature\": [0.5, 0.5]}\n"
                       << "{\"embodiment\": \"B\", \"feature\": [1]}\n";
@@ -106,7 +107,7 @@ TEST(RetrievalTest, LoadsJsonLines) {
 }
 
 TEST(RetrievalTest, ItemsFileRoundTripsExactly) {
-  const auto path = fs::temp_directory_path() / ("gala_ret_rt_" + std::to_string(::getpid()) + ".jsonl");
+  const auto path = gala::test_support::scratch_dir("ret_rt") / "items.jsonl";
   auto items = worked_example();
   items[4].feature = {0.1f, 1.0f / 3.0f};
   items[0].episode = "ep \"0\"";

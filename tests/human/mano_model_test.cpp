@@ -1,5 +1,6 @@
 // The MANO model: synthetic model properties, validation messages, millimetre detection,
 // the left shapedirs defect, and the HDF5 model file (round trip and bad files).
+#include "temp_dir.h"
 #include "human/mano_model.h"
 
 #include <gtest/gtest.h>
@@ -17,8 +18,7 @@ namespace gala::human {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("gala_human_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  static const auto dir = gala::test_support::scratch_dir("human_test");
   return (dir / name).string();
 }
 

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <numbers>
 
+#include "temp_dir.h"
 #include "io/camera_render.h"
 #include "shard/reader.h"
 #include "shard/synthetic.h"
@@ -341,8 +342,7 @@ TEST(CameraRenderTest, BadOptionsAreInvalidArgumentsNamingTheField) {
 }
 
 TEST(CameraRenderTest, ExampleDatasetPrepareHookStoresDecodableFrames) {
-  const fs::path dir = fs::temp_directory_path() / ("gala_render_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = gala::test_support::scratch_dir("render");
   shard::ExampleDatasetOptions o;
   o.gripper_episodes = 1;
   o.hand_episodes = 1;

@@ -1,5 +1,6 @@
 // PLY/PCD export through PCL: the file holds exactly the valid clouds' points, where
 // the shard has them.
+#include "temp_dir.h"
 #include "io/cloud_export.h"
 
 #include <gtest/gtest.h>
@@ -18,8 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(CloudExportTest, PlyHoldsTheFramePointsAndLabels) {
-  const fs::path dir = fs::temp_directory_path() / ("gala_export_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = gala::test_support::scratch_dir("export");
   const shard::Episode e = shard::synthetic_hand_episode("h", {.num_frames = 6, .num_points = 128});
   {
     auto w = shard::ShardWriter::create((dir / "s.gshard").string());

@@ -1,6 +1,7 @@
 // The conversion job's rules in the library: the config hash (pinned: changing it would
 // refuse every batch folder written before), the seed rules, content hashes and the
 // intrinsics file with its errors.
+#include "temp_dir.h"
 #include "io/conversion_setup.h"
 
 #include <gtest/gtest.h>
@@ -36,8 +37,7 @@ TEST(ConversionSetup, SeedRules) {
 }
 
 TEST(ConversionSetup, IntrinsicsFileAndContentHash) {
-  const fs::path d = fs::temp_directory_path() / ("gala_conv_setup_" + std::to_string(::getpid()));
-  fs::create_directories(d);
+  const fs::path d = gala::test_support::scratch_dir("conv_setup");
   const std::string good = (d / "k.json").string(), bad = (d / "bad.json").string(), text = (d / "t.json").string();
   std::ofstream(good) << R"({"13062452": [600, 610, 320, 240], "*": [500, 500, 160, 120]})";
   std::ofstream(bad) << R"({"wrist": [600, 610, 320]})";

@@ -1,6 +1,7 @@
 // Tests of the DROID reader on raw episodes written in code in DROID's layout
 // (trajectory.h5 through the HDF5 C++ API, metadata JSON, an mp4v MP4), and of
 // `gala-convert droid` as a program (batch parts byte-identical, gala-check clean).
+#include "temp_dir.h"
 #include "deadline.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
@@ -30,12 +31,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace emb = gala::embodiment;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gala_droid_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+// cleaned up when the test process exits
+fs::path temp_dir(const std::string& name) { return gala::test_support::scratch_dir("droid_" + name); }
 
 std::shared_ptr<const emb::Embodiment> gripper() {
   static const auto e = value_or_throw(emb::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / "robotiq_2f85"));

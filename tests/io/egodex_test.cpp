@@ -1,5 +1,6 @@
 // Tests of the EgoDex reader and converter on files written in the native layout in code:
 // synthetic MANO keypoints placed in an ARKit-like world, fitted back and converted.
+#include "temp_dir.h"
 #include "deadline.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
@@ -24,12 +25,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gala_egodex_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+// cleaned up when the test process exits
+fs::path temp_dir(const std::string& name) { return gala::test_support::scratch_dir("egodex_" + name); }
 
 const HumanModels& models() {
   static const HumanModels m = value_or_throw(HumanModels::synthetic());

@@ -2,6 +2,7 @@
 // radians and degrees give the same clouds, GR00T-style modality slicing (Fourier hands),
 // and every bad input with its exact message.
 #include <gtest/gtest.h>
+#include "temp_dir.h"
 #include "deadline.h"
 #include <unistd.h>
 
@@ -25,12 +26,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace emb = gala::embodiment;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gala_joints_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+// cleaned up when the test process exits
+fs::path temp_dir(const std::string& name) { return gala::test_support::scratch_dir("joints_" + name); }
 
 std::shared_ptr<const emb::Embodiment> shipped(const std::string& name) {
   static std::map<std::string, std::shared_ptr<const emb::Embodiment>> cache;

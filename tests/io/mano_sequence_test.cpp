@@ -1,5 +1,6 @@
 // Tests of the MANO sequence file and the `mano` converter: files written in code with the
 // synthetic model, values checked against an independent skinning (tests/human/test_util.h).
+#include "temp_dir.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -27,12 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 using human::testing::example_params;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gala_manoseq_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+// cleaned up when the test process exits
+fs::path temp_dir(const std::string& name) { return gala::test_support::scratch_dir("manoseq_" + name); }
 
 // small HDF5 C API writers for damaging files
 void put_doubles(hid_t f, const char* name, std::vector<hsize_t> dims, const double* data) {

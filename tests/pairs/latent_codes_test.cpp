@@ -1,4 +1,5 @@
 // Latent-code sidecars: round trip, and a data_loss naming the field for damage.
+#include "temp_dir.h"
 #include "pairs/latent_codes.h"
 
 #include <gtest/gtest.h>
@@ -21,8 +22,7 @@ TEST(LatentCodesTest, RoundTripAndDamage) {
   c.at(a, 0)[2] = 7;
   c.at(b, 1)[0] = 15;
   c.description["checkpoint"] = "final.pt";
-  const std::string path =
-      (std::filesystem::temp_directory_path() / ("gala_codes_" + std::to_string(::getpid()) + ".glc")).string();
+  const std::string path = (gala::test_support::scratch_dir("codes") / "codes.glc").string();
   ASSERT_TRUE(write_latent_codes(path, c).is_ok());
   const LatentCodes r = value_or_throw(read_latent_codes(path));
   EXPECT_EQ(r.episode_ids, c.episode_ids);

@@ -1,5 +1,6 @@
 // Pair-set files: round trip (with and without images), version 1 unchanged, and a
 // distinct data_loss per damaged field.
+#include "temp_dir.h"
 #include "pairs/pair_file.h"
 
 #include <gtest/gtest.h>
@@ -18,7 +19,8 @@ namespace gala::pairs {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("gala_pairfile_" + std::to_string(::getpid()) + name)).string();
+  static const auto dir = gala::test_support::scratch_dir("pairfile");
+  return (dir / name).string();
 }
 
 TEST(PairFileTest, RoundTripKeepsEverything) {

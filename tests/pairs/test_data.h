@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "temp_dir.h"
 #include "core/status.h"
 #include "shard/reader.h"
 #include "shard/synthetic.h"
@@ -19,8 +20,7 @@ namespace gala::pairs::testing {
 /// 2 gripper + 2 hand episodes of 20 frames, 256 points, at 15 Hz.
 inline const shard::Dataset& example_dataset() {
   static const shard::Dataset ds = [] {
-    const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_test_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir);
+    const auto dir = gala::test_support::scratch_dir("pairs_test");
     shard::ExampleDatasetOptions o;
     o.gripper_episodes = 2;
     o.hand_episodes = 2;
@@ -53,8 +53,7 @@ struct CameraDatasetSpec {
 /// A gripper episode "g0" (64 points) with a PNG camera stream per `spec`, optionally
 /// followed by "g1" without one; written into a temp folder and opened.
 inline shard::Dataset camera_dataset(const CameraDatasetSpec& spec) {
-  const auto dir = std::filesystem::temp_directory_path() / ("gala_pairs_" + spec.name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const auto dir = gala::test_support::scratch_dir("pairs_" + spec.name);
   shard::Episode e = shard::synthetic_gripper_episode("g0", {.num_frames = spec.frames, .num_points = 64});
   shard::CameraStream cam;
   cam.name = spec.camera;

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "temp_dir.h"
 #include "core/status.h"
 #include "io/camera_render.h"
 #include "shard/synthetic.h"
@@ -16,12 +17,7 @@
 namespace gala::train::testing {
 
 inline std::filesystem::path temp_dir() {
-  static const auto dir = [] {
-    const auto d = std::filesystem::temp_directory_path() / ("gala_train_test_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(d);
-    std::filesystem::create_directories(d);
-    return d;
-  }();
+  static const auto dir = gala::test_support::scratch_dir("train_test");
   return dir;
 }
 
