@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "core/parallel.h"
+#include "geometry/transform.h"
 
 namespace gala::human {
 
@@ -137,15 +138,15 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
         ManoWorkspace ws(sampler.model());
         HandFrame f = sampler.make_frame();
         for (int64_t t = begin; t < end; ++t) {
-          Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> T_cw(&out.T_camera_wrist[size_t(t) * 16]);
-          T_cw.setIdentity();
+          const std::span<double, 16> T_cw(&out.T_camera_wrist[size_t(t) * 16], 16);
+          geometry::store_pose(Eigen::Isometry3d::Identity(), T_cw);
           if (!present.empty() && !present[size_t(t)]) continue;
           sampler.compute(params[size_t(t)], &ws, &f, t);
           if (!f.valid) continue;
           std::copy_n(f.part_ids.data(), size_t(N), &out.part_ids[size_t(t) * size_t(N)]);
           out.valid[size_t(t)] = 1;
           std::copy_n(f.points.data(), size_t(N) * 3, &out.points[size_t(t) * size_t(N) * 3]);
-          T_cw = f.T_camera_wrist.matrix();
+          geometry::store_pose(f.T_camera_wrist, T_cw);
           for (int k = 0; k < kNumKeypoints; ++k)
             for (int c = 0; c < 3; ++c)
               out.keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] = float(f.keypoints_camera(k, c));
