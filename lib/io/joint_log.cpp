@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -327,10 +328,8 @@ Result<std::string> get_string(const nlohmann::json& j, const std::string& key, 
   return j[key].get<std::string>();
 }
 
-}  // namespace
-
-Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file) {
-  const std::string path = file.string();
+/// The descriptor file as a JSON object with only known keys.
+Result<nlohmann::json> read_descriptor_json(const std::string& path) {
   auto text = read_file(path);
   if (!text.is_ok()) return not_found("joint log descriptor not found", {.path = path});
   nlohmann::json j;
@@ -340,61 +339,65 @@ Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file
     return invalid_argument(std::string("joint log descriptor is not valid JSON: ") + e.what(), {.path = path});
   }
   if (!j.is_object()) return descriptor_error(path, "/", "expected a JSON object");
-  Hdf5LogDescriptor d;
-  d.path = path;
   static const std::set<std::string> kKeys = {"time", "columns", "state_vector", "action_vector", "modality",
                                                "language_attribute"};
   for (const auto& [k, v] : j.items())
     if (!kKeys.count(k))
       return descriptor_error(path, "/" + k,
                               "unknown key (expected time, columns, state_vector, action_vector, modality, language_attribute)");
-  if (j.contains("time")) {
-    const auto& t = j["time"];
-    if (t.is_string()) {
-      d.time_dataset = t.get<std::string>();
-    } else if (t.is_object()) {
-      GALA_ASSIGN_OR_RETURN(d.time_dataset, get_string(t, "dataset", "/time/dataset", path));
-      if (t.contains("unit")) {
-        if (!t["unit"].is_string()) return descriptor_error(path, "/time/unit", "expected one of s, ms, us, ns");
-        auto u = parse_time_unit(t["unit"].get<std::string>());
-        if (!u.is_ok()) return descriptor_error(path, "/time/unit", "expected one of s, ms, us, ns");
-        d.time_unit = *u;
-      }
-    } else {
-      return descriptor_error(path, "/time", "expected a dataset name or {dataset, unit}");
+  return j;
+}
+
+/// "time": a dataset name or {dataset, unit}.
+Status parse_descriptor_time(const nlohmann::json& t, const std::string& path, Hdf5LogDescriptor& d) {
+  if (t.is_string()) {
+    d.time_dataset = t.get<std::string>();
+    return Status::ok();
+  }
+  if (!t.is_object()) return descriptor_error(path, "/time", "expected a dataset name or {dataset, unit}");
+  GALA_ASSIGN_OR_RETURN(d.time_dataset, get_string(t, "dataset", "/time/dataset", path));
+  if (t.contains("unit")) {
+    if (!t["unit"].is_string()) return descriptor_error(path, "/time/unit", "expected one of s, ms, us, ns");
+    auto u = parse_time_unit(t["unit"].get<std::string>());
+    if (!u.is_ok()) return descriptor_error(path, "/time/unit", "expected one of s, ms, us, ns");
+    d.time_unit = *u;
+  }
+  return Status::ok();
+}
+
+/// One entry of "columns": {dataset, names | name, prefix} at pointer `at`.
+Result<Hdf5LogDescriptor::Columns> parse_descriptor_columns(const nlohmann::json& c, const std::string& at,
+                                                            const std::string& path) {
+  if (!c.is_object()) return descriptor_error(path, at, "expected an object {dataset, names, prefix}");
+  if (!c.contains("dataset")) return descriptor_error(path, at, "missing required key 'dataset'");
+  Hdf5LogDescriptor::Columns col;
+  GALA_ASSIGN_OR_RETURN(col.dataset, get_string(c, "dataset", at + "/dataset", path));
+  for (const auto& [k, v] : c.items())
+    if (k != "dataset" && k != "names" && k != "name" && k != "prefix")
+      return descriptor_error(path, at + "/" + k, "unknown key (expected dataset, names, name, prefix)");
+  if (c.contains("name")) {
+    GALA_ASSIGN_OR_RETURN(std::string n, get_string(c, "name", at + "/name", path));
+    col.names = {n};
+  }
+  if (c.contains("names")) {
+    if (!c["names"].is_array()) return descriptor_error(path, at + "/names", "expected a list of strings");
+    for (size_t k = 0; k < c["names"].size(); ++k) {
+      if (!c["names"][k].is_string() || c["names"][k].get<std::string>().empty())
+        return descriptor_error(path, at + "/names/" + std::to_string(k), "expected a non-empty string");
+      col.names.push_back(c["names"][k].get<std::string>());
     }
   }
-  if (j.contains("columns")) {
-    if (!j["columns"].is_array()) return descriptor_error(path, "/columns", "expected a list of {dataset, names, prefix}");
-    for (size_t i = 0; i < j["columns"].size(); ++i) {
-      const auto& c = j["columns"][i];
-      const std::string at = "/columns/" + std::to_string(i);
-      if (!c.is_object()) return descriptor_error(path, at, "expected an object {dataset, names, prefix}");
-      if (!c.contains("dataset")) return descriptor_error(path, at, "missing required key 'dataset'");
-      Hdf5LogDescriptor::Columns col;
-      GALA_ASSIGN_OR_RETURN(col.dataset, get_string(c, "dataset", at + "/dataset", path));
-      for (const auto& [k, v] : c.items())
-        if (k != "dataset" && k != "names" && k != "name" && k != "prefix")
-          return descriptor_error(path, at + "/" + k, "unknown key (expected dataset, names, name, prefix)");
-      if (c.contains("name")) {
-        GALA_ASSIGN_OR_RETURN(std::string n, get_string(c, "name", at + "/name", path));
-        col.names = {n};
-      }
-      if (c.contains("names")) {
-        if (!c["names"].is_array()) return descriptor_error(path, at + "/names", "expected a list of strings");
-        for (size_t k = 0; k < c["names"].size(); ++k) {
-          if (!c["names"][k].is_string() || c["names"][k].get<std::string>().empty())
-            return descriptor_error(path, at + "/names/" + std::to_string(k), "expected a non-empty string");
-          col.names.push_back(c["names"][k].get<std::string>());
-        }
-      }
-      if (c.contains("prefix")) {
-        if (!c["prefix"].is_string()) return descriptor_error(path, at + "/prefix", "expected a string");
-        col.prefix = c["prefix"].get<std::string>();
-      }
-      d.columns.push_back(std::move(col));
-    }
+  if (c.contains("prefix")) {
+    if (!c["prefix"].is_string()) return descriptor_error(path, at + "/prefix", "expected a string");
+    col.prefix = c["prefix"].get<std::string>();
   }
+  return col;
+}
+
+/// "state_vector", "action_vector", "modality" (relative to the descriptor's folder) and
+/// "language_attribute".
+Status parse_descriptor_vectors(const nlohmann::json& j, const std::filesystem::path& file, Hdf5LogDescriptor& d) {
+  const std::string path = file.string();
   if (j.contains("state_vector")) {
     GALA_ASSIGN_OR_RETURN(d.state_vector, get_string(j, "state_vector", "/state_vector", path));
   }
@@ -410,6 +413,25 @@ Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file
   if (j.contains("language_attribute")) {
     GALA_ASSIGN_OR_RETURN(d.language_attribute, get_string(j, "language_attribute", "/language_attribute", path));
   }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file) {
+  const std::string path = file.string();
+  GALA_ASSIGN_OR_RETURN(const nlohmann::json j, read_descriptor_json(path));
+  Hdf5LogDescriptor d;
+  d.path = path;
+  if (j.contains("time")) GALA_RETURN_IF_ERROR(parse_descriptor_time(j["time"], path, d));
+  if (j.contains("columns")) {
+    if (!j["columns"].is_array()) return descriptor_error(path, "/columns", "expected a list of {dataset, names, prefix}");
+    for (size_t i = 0; i < j["columns"].size(); ++i) {
+      GALA_ASSIGN_OR_RETURN(auto col, parse_descriptor_columns(j["columns"][i], "/columns/" + std::to_string(i), path));
+      d.columns.push_back(std::move(col));
+    }
+  }
+  GALA_RETURN_IF_ERROR(parse_descriptor_vectors(j, file, d));
   if (d.columns.empty() && d.state_vector.empty())
     return descriptor_error(path, "/columns", "the descriptor names no columns and no state_vector");
   if ((!d.state_vector.empty() || !d.action_vector.empty()) && !d.modality)
@@ -417,73 +439,83 @@ Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file
   return d;
 }
 
-Result<JointLog> read_joint_hdf5(const std::filesystem::path& file, const Hdf5LogDescriptor& d) {
-  GALA_ASSIGN_OR_RETURN(H5Reader h5, H5Reader::open(file));
-  const std::string p = file.string();
-  JointLog log;
-  log.path = p;
-  log.format = "hdf5";
-  // every block of columns as (names, T × k values)
-  struct Block {
-    std::string dataset;
-    std::vector<std::string> names;
-    H5Array a;
-  };
-  std::vector<Block> blocks;
-  int64_t rows = -1;
+namespace {
+
+/// Columns of one dataset: their names and the T × k values.
+struct Block {
+  std::string dataset;
+  std::vector<std::string> names;
+  H5Array a;
+};
+
+/// Reads the datasets of one log: each (T,) or (T, k), all with the same T.
+struct BlockReader {
+  const H5Reader& h5;
+  std::string path;
+  int64_t rows = -1;  // -1 until the first dataset is read
   std::string rows_from;
-  auto take = [&](const std::string& dataset) -> Result<H5Array> {
+
+  Result<H5Array> take(const std::string& dataset) {
     GALA_ASSIGN_OR_RETURN(H5Array a, h5.read(dataset));
     if (a.shape.empty() || a.shape.size() > 2)
       return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T,) or (T, k)", dataset, shape_string(a.shape)),
-                              {.path = p, .field = dataset});
+                              {.path = path, .field = dataset});
     if (rows >= 0 && a.rows() != rows)
-      return invalid_argument(
-          fmt::format("dataset '{}' has {} rows, '{}' has {}", dataset, a.rows(), rows_from, rows), {.path = p, .field = dataset});
+      return invalid_argument(fmt::format("dataset '{}' has {} rows, '{}' has {}", dataset, a.rows(), rows_from, rows),
+                              {.path = path, .field = dataset});
     rows = a.rows();
     rows_from = dataset;
     return a;
-  };
-  auto basename = [](const std::string& ds) {
-    const size_t s = ds.find_last_of('/');
-    return s == std::string::npos ? ds : ds.substr(s + 1);
-  };
-  if (!d.time_dataset.empty()) {
-    GALA_ASSIGN_OR_RETURN(H5Array t, take(d.time_dataset));
-    if (t.cols() != 1)
-      return invalid_argument(fmt::format("time dataset '{}' has shape {}, expected (T,)", d.time_dataset, shape_string(t.shape)),
-                              {.path = p, .field = d.time_dataset});
-    for (double v : t.values) log.time_s.push_back(v * seconds_per(d.time_unit));
-    log.time_name = d.time_dataset;
   }
-  for (size_t i = 0; i < d.columns.size(); ++i) {
-    const auto& c = d.columns[i];
-    GALA_ASSIGN_OR_RETURN(H5Array a, take(c.dataset));
-    Block b{c.dataset, {}, std::move(a)};
-    const int64_t k = b.a.cols();
-    if (!c.names.empty() && int64_t(c.names.size()) != k)
-      return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, {}) for the {} names of /columns/{}", c.dataset,
-                                          shape_string(b.a.shape), c.names.size(), c.names.size(), i),
-                              {.path = p, .field = c.dataset});
-    for (int64_t j = 0; j < k; ++j)
-      b.names.push_back(c.prefix + (!c.names.empty()      ? c.names[size_t(j)]
-                                    : b.a.shape.size() == 1 ? basename(c.dataset)
-                                                            : basename(c.dataset) + "." + std::to_string(j)));
-    blocks.push_back(std::move(b));
-  }
-  for (int v = 0; v < 2; ++v) {
-    const std::string& ds = v == 0 ? d.state_vector : d.action_vector;
-    if (ds.empty()) continue;
-    GALA_ASSIGN_OR_RETURN(H5Array a, take(ds));
-    const auto& slices = v == 0 ? d.modality->state : d.modality->action;
-    auto names = slice_names(slices, a.cols(), v == 0 ? "" : "action.", basename(ds));
-    if (!names.is_ok()) return Status(names.status()).with_path(p).with_field(ds);
-    (v == 0 ? log.native_state : log.native_action) = *names;
-    blocks.push_back({ds, std::move(names).value(), std::move(a)});
-  }
-  for (const auto& b : blocks) log.names.insert(log.names.end(), b.names.begin(), b.names.end());
-  GALA_RETURN_IF_ERROR(check_unique(log.names, p));
-  if (log.names.empty()) return invalid_argument("joint log has no value columns", {.path = p});
+};
+
+std::string dataset_basename(const std::string& ds) {
+  const size_t s = ds.find_last_of('/');
+  return s == std::string::npos ? ds : ds.substr(s + 1);
+}
+
+Status read_time_block(BlockReader& r, const Hdf5LogDescriptor& d, JointLog& log) {
+  GALA_ASSIGN_OR_RETURN(H5Array t, r.take(d.time_dataset));
+  if (t.cols() != 1)
+    return invalid_argument(fmt::format("time dataset '{}' has shape {}, expected (T,)", d.time_dataset, shape_string(t.shape)),
+                            {.path = r.path, .field = d.time_dataset});
+  for (double v : t.values) log.time_s.push_back(v * seconds_per(d.time_unit));
+  log.time_name = d.time_dataset;
+  return Status::ok();
+}
+
+/// Entry i of the descriptor's columns.
+Result<Block> read_column_block(BlockReader& r, const Hdf5LogDescriptor& d, size_t i) {
+  const auto& c = d.columns[i];
+  GALA_ASSIGN_OR_RETURN(H5Array a, r.take(c.dataset));
+  Block b{c.dataset, {}, std::move(a)};
+  const int64_t k = b.a.cols();
+  if (!c.names.empty() && int64_t(c.names.size()) != k)
+    return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, {}) for the {} names of /columns/{}", c.dataset,
+                                        shape_string(b.a.shape), c.names.size(), c.names.size(), i),
+                            {.path = r.path, .field = c.dataset});
+  for (int64_t j = 0; j < k; ++j)
+    b.names.push_back(c.prefix + (!c.names.empty()      ? c.names[size_t(j)]
+                                  : b.a.shape.size() == 1 ? dataset_basename(c.dataset)
+                                                          : dataset_basename(c.dataset) + "." + std::to_string(j)));
+  return b;
+}
+
+/// The state (v = 0) or action (v = 1) vector named by modality slices; nullopt when the
+/// descriptor names none.
+Result<std::optional<Block>> read_vector_block(BlockReader& r, const Hdf5LogDescriptor& d, int v, JointLog& log) {
+  const std::string& ds = v == 0 ? d.state_vector : d.action_vector;
+  if (ds.empty()) return std::optional<Block>();
+  GALA_ASSIGN_OR_RETURN(H5Array a, r.take(ds));
+  const auto& slices = v == 0 ? d.modality->state : d.modality->action;
+  auto names = slice_names(slices, a.cols(), v == 0 ? "" : "action.", dataset_basename(ds));
+  if (!names.is_ok()) return Status(names.status()).with_path(r.path).with_field(ds);
+  (v == 0 ? log.native_state : log.native_action) = *names;
+  return std::optional<Block>(Block{ds, std::move(names).value(), std::move(a)});
+}
+
+/// The blocks side by side as the log's rows × names values.
+void interleave_blocks(const std::vector<Block>& blocks, int64_t rows, JointLog& log) {
   const size_t width = log.names.size();
   log.values.resize(size_t(std::max<int64_t>(rows, 0)) * width);
   size_t col = 0;
@@ -493,6 +525,31 @@ Result<JointLog> read_joint_hdf5(const std::filesystem::path& file, const Hdf5Lo
       for (int64_t j = 0; j < k; ++j) log.values[size_t(r) * width + col + size_t(j)] = b.a.at(r, j);
     col += size_t(k);
   }
+}
+
+}  // namespace
+
+Result<JointLog> read_joint_hdf5(const std::filesystem::path& file, const Hdf5LogDescriptor& d) {
+  GALA_ASSIGN_OR_RETURN(H5Reader h5, H5Reader::open(file));
+  const std::string p = file.string();
+  JointLog log;
+  log.path = p;
+  log.format = "hdf5";
+  BlockReader reader{h5, p};
+  if (!d.time_dataset.empty()) GALA_RETURN_IF_ERROR(read_time_block(reader, d, log));
+  std::vector<Block> blocks;
+  for (size_t i = 0; i < d.columns.size(); ++i) {
+    GALA_ASSIGN_OR_RETURN(Block b, read_column_block(reader, d, i));
+    blocks.push_back(std::move(b));
+  }
+  for (int v = 0; v < 2; ++v) {
+    GALA_ASSIGN_OR_RETURN(std::optional<Block> b, read_vector_block(reader, d, v, log));
+    if (b) blocks.push_back(std::move(*b));
+  }
+  for (const auto& b : blocks) log.names.insert(log.names.end(), b.names.begin(), b.names.end());
+  GALA_RETURN_IF_ERROR(check_unique(log.names, p));
+  if (log.names.empty()) return invalid_argument("joint log has no value columns", {.path = p});
+  interleave_blocks(blocks, reader.rows, log);
   log.attributes = h5.attributes("");
   if (!d.language_attribute.empty()) {
     auto a = h5.attribute("", d.language_attribute);
@@ -530,65 +587,77 @@ std::string without_side(const std::string& name, Side side) {
   return name;
 }
 
-}  // namespace
+/// The first six names, then "and N more".
+std::string short_list(const std::vector<std::string>& names) {
+  std::string list;
+  for (size_t i = 0; i < names.size() && i < 6; ++i) list += (i ? ", " : "") + names[i];
+  if (names.size() > 6) list += fmt::format(" and {} more", names.size() - 6);
+  return list;
+}
 
-Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisodeOptions& o) {
-  const std::string path = log.path;
-  const std::string id = !o.episode_id.empty() ? o.episode_id : std::filesystem::path(path).stem().string();
-  const ErrorContext where{.path = path, .episode = id};
-  auto fail = [&](Status s) { return s.with(where); };
-  if (o.embodiments.empty() || o.embodiments.size() > 2)
-    return fail(invalid_argument("give one or two embodiments (one per side, or one with both sides)"));
-  const int64_t T = log.rows();
-  if (T <= 0) return fail(invalid_argument("joint log has no rows"));
-  const size_t C = log.names.size();
-
-  // bind every embodiment; each side once
+/// Every embodiment bound to the log (sorted by first side) and the owner of each side.
+struct Bindings {
   std::vector<Bound> bound;
-  const emb::Embodiment* side_owner[2] = {nullptr, nullptr};
-  for (const auto& ep : o.embodiments) {
-    if (!ep) return fail(invalid_argument("embodiment not loaded"));
-    const emb::Embodiment& e = *ep;
-    if (!bound.empty() && emb::to_string(e.spec().kind) != emb::to_string(bound.front().e->spec().kind))
-      return fail(invalid_argument("embodiments '" + bound.front().e->name() + "' and '" + e.name() + "' are of different kinds"));
-    Bound b;
-    b.e = &e;
-    for (const Side side : kSides) {
-      const int s = index_of(side);
-      if (!e.has_side(side)) continue;
-      if (side_owner[s])
-        return fail(invalid_argument(fmt::format("side {} is given by both '{}' and '{}'", to_string(side),
-                                                 side_owner[s]->name(), e.name())));
-      side_owner[s] = &e;
-      b.sides.push_back(side);
-    }
-    if (b.sides.empty()) return fail(invalid_argument("embodiment '" + e.name() + "' has no sides"));
-    const auto required = e.required_sources();
-    std::vector<std::string> missing;
-    for (const auto& r : required)
-      if (log.find(r) < 0) missing.push_back(r);
-    if (!missing.empty()) {
-      std::string list;
-      for (size_t i = 0; i < missing.size() && i < 6; ++i) list += (i ? ", " : "") + missing[i];
-      if (missing.size() > 6) list += fmt::format(" and {} more", missing.size() - 6);
-      return fail(not_found(fmt::format("log lacks {} joint columns of embodiment '{}': {}", missing.size(), e.name(), list),
-                            {.field = missing.front()}));
-    }
-    auto binding = e.bind(log.names);
-    if (!binding.is_ok()) return fail(binding.status());
-    b.binding = std::move(binding).value();
-    b.columns = b.binding.columns();
-    if (e.spec().joint_map.empty()) {
-      for (const auto& r : required) b.source_of_joint[r] = r;
-    } else {
-      for (const auto& m : e.spec().joint_map) b.source_of_joint.emplace(m.joint, m.source);
-    }
-    bound.push_back(std::move(b));
-  }
-  std::sort(bound.begin(), bound.end(), [](const Bound& a, const Bound& b) { return a.sides.front() < b.sides.front(); });
+  std::array<const emb::Embodiment*, 2> side_owner = {nullptr, nullptr};
+};
 
-  // angle columns (degrees → radians)
-  std::vector<char> angular(C, 0);
+/// The sides of `e` for `b`, each side claimed by one embodiment only.
+Status claim_sides(const emb::Embodiment& e, Bindings& bs, Bound& b) {
+  for (const Side side : kSides) {
+    const int s = index_of(side);
+    if (!e.has_side(side)) continue;
+    if (bs.side_owner[s])
+      return invalid_argument(
+          fmt::format("side {} is given by both '{}' and '{}'", to_string(side), bs.side_owner[s]->name(), e.name()));
+    bs.side_owner[s] = &e;
+    b.sides.push_back(side);
+  }
+  if (b.sides.empty()) return invalid_argument("embodiment '" + e.name() + "' has no sides");
+  return Status::ok();
+}
+
+Result<Bound> bind_embodiment(const JointLog& log, const emb::Embodiment& e, Bindings& bs) {
+  Bound b;
+  b.e = &e;
+  GALA_RETURN_IF_ERROR(claim_sides(e, bs, b));
+  const auto required = e.required_sources();
+  std::vector<std::string> missing;
+  for (const auto& r : required)
+    if (log.find(r) < 0) missing.push_back(r);
+  if (!missing.empty())
+    return not_found(
+        fmt::format("log lacks {} joint columns of embodiment '{}': {}", missing.size(), e.name(), short_list(missing)),
+        {.field = missing.front()});
+  GALA_ASSIGN_OR_RETURN(b.binding, e.bind(log.names));
+  b.columns = b.binding.columns();
+  if (e.spec().joint_map.empty()) {
+    for (const auto& r : required) b.source_of_joint[r] = r;
+  } else {
+    for (const auto& m : e.spec().joint_map) b.source_of_joint.emplace(m.joint, m.source);
+  }
+  return b;
+}
+
+Result<Bindings> bind_all(const JointLog& log, const JointEpisodeOptions& o) {
+  Bindings bs;
+  for (const auto& ep : o.embodiments) {
+    if (!ep) return invalid_argument("embodiment not loaded");
+    const emb::Embodiment& e = *ep;
+    if (!bs.bound.empty() && emb::to_string(e.spec().kind) != emb::to_string(bs.bound.front().e->spec().kind))
+      return invalid_argument("embodiments '" + bs.bound.front().e->name() + "' and '" + e.name() +
+                              "' are of different kinds");
+    GALA_ASSIGN_OR_RETURN(Bound b, bind_embodiment(log, e, bs));
+    bs.bound.push_back(std::move(b));
+  }
+  std::sort(bs.bound.begin(), bs.bound.end(),
+            [](const Bound& a, const Bound& b) { return a.sides.front() < b.sides.front(); });
+  return bs;
+}
+
+/// Per column: 1 for a revolute or continuous joint's column, 2 for its "action." twin,
+/// else 0 (the columns that `degrees` converts).
+std::vector<char> angle_columns(const JointLog& log, const std::vector<Bound>& bound) {
+  std::vector<char> angular(log.names.size(), 0);
   for (const auto& b : bound) {
     const auto& m = b.e->model();
     std::vector<std::string> entries;
@@ -603,54 +672,64 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
       if (type == emb::JointType::kRevolute || type == emb::JointType::kContinuous) angular[size_t(b.columns[i])] = 1;
     }
   }
-  for (size_t c = 0; c < C; ++c) {
+  for (size_t c = 0; c < log.names.size(); ++c) {
     const std::string& n = log.names[c];
     if (n.rfind("action.", 0) == 0) {
       const int twin = log.find(std::string_view(n).substr(7));
       if (twin >= 0 && angular[size_t(twin)]) angular[c] = 2;
     }
   }
+  return angular;
+}
 
-  // native state and action columns
-  auto resolve = [&](const std::vector<std::string>& names, const char* what, std::vector<int>* out) -> Status {
-    for (const auto& n : names) {
-      const int c = log.find(n);
-      if (c < 0) return not_found(fmt::format("unknown {} column '{}'", what, n), {.field = n});
-      out->push_back(c);
-    }
-    return Status::ok();
-  };
-  std::vector<int> state_cols, action_cols;
-  if (!o.state_columns.empty()) {
-    if (Status s = resolve(o.state_columns, "state", &state_cols); !s) return fail(s);
-  } else if (!log.native_state.empty()) {
-    if (Status s = resolve(log.native_state, "state", &state_cols); !s) return fail(s);
-  } else {
-    bool all = true;
-    std::vector<std::string> spec_names;
-    for (const auto& b : bound)
-      for (const auto& n : b.e->spec().state_names) {
-        spec_names.push_back(n);
-        all &= log.find(n) >= 0;
-      }
-    if (all && !spec_names.empty()) {
-      if (Status s = resolve(spec_names, "state", &state_cols); !s) return fail(s);
-    } else {
-      for (const auto& b : bound)
-        for (int c : b.columns)
-          if (std::find(state_cols.begin(), state_cols.end(), c) == state_cols.end()) state_cols.push_back(c);
-    }
+/// Column indices of `names` (state or action, for messages).
+Result<std::vector<int>> resolve_columns(const JointLog& log, const std::vector<std::string>& names, const char* what) {
+  std::vector<int> out;
+  for (const auto& n : names) {
+    const int c = log.find(n);
+    if (c < 0) return not_found(fmt::format("unknown {} column '{}'", what, n), {.field = n});
+    out.push_back(c);
   }
-  if (!o.action_columns.empty()) {
-    if (Status s = resolve(o.action_columns, "action", &action_cols); !s) return fail(s);
-  } else if (!log.native_action.empty()) {
-    if (Status s = resolve(log.native_action, "action", &action_cols); !s) return fail(s);
-  } else {
-    for (size_t c = 0; c < C; ++c)
-      if (log.names[c].rfind("action.", 0) == 0 || log.names[c].rfind("action/", 0) == 0) action_cols.push_back(int(c));
-  }
+  return out;
+}
 
-  // unused columns
+/// State columns: as given, else the log's native state, else the specs' state names when
+/// the log has them all, else every bound joint column.
+Result<std::vector<int>> state_columns(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound) {
+  if (!o.state_columns.empty()) return resolve_columns(log, o.state_columns, "state");
+  if (!log.native_state.empty()) return resolve_columns(log, log.native_state, "state");
+  bool all = true;
+  std::vector<std::string> spec_names;
+  for (const auto& b : bound)
+    for (const auto& n : b.e->spec().state_names) {
+      spec_names.push_back(n);
+      all &= log.find(n) >= 0;
+    }
+  if (all && !spec_names.empty()) return resolve_columns(log, spec_names, "state");
+  std::vector<int> cols;
+  for (const auto& b : bound)
+    for (int c : b.columns)
+      if (std::find(cols.begin(), cols.end(), c) == cols.end()) cols.push_back(c);
+  return cols;
+}
+
+/// Action columns: as given, else the log's native action, else every "action." or
+/// "action/" column.
+Result<std::vector<int>> action_columns(const JointLog& log, const JointEpisodeOptions& o) {
+  if (!o.action_columns.empty()) return resolve_columns(log, o.action_columns, "action");
+  if (!log.native_action.empty()) return resolve_columns(log, log.native_action, "action");
+  std::vector<int> cols;
+  for (size_t c = 0; c < log.names.size(); ++c)
+    if (log.names[c].rfind("action.", 0) == 0 || log.names[c].rfind("action/", 0) == 0) cols.push_back(int(c));
+  return cols;
+}
+
+/// Per column whether it is a joint, state or action column; the others fail with
+/// strict_columns, else they are ignored with a warning.
+Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound,
+                                       const std::vector<int>& state_cols, const std::vector<int>& action_cols,
+                                       const std::string& id) {
+  const size_t C = log.names.size();
   std::vector<char> used(C, 0);
   for (const auto& b : bound)
     for (int c : b.columns) used[size_t(c)] = 1;
@@ -660,26 +739,34 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
   for (size_t c = 0; c < C; ++c)
     if (!used[c]) unused.push_back(log.names[c]);
   if (!unused.empty()) {
-    if (o.strict_columns) return fail(invalid_argument("unknown column '" + unused.front() + "'", {.field = unused.front()}));
-    std::string list;
-    for (size_t i = 0; i < unused.size() && i < 6; ++i) list += (i ? ", " : "") + unused[i];
-    if (unused.size() > 6) list += fmt::format(" and {} more", unused.size() - 6);
-    log::warn("{}, episode {}: {} log columns are not joints, state or action, ignored: {}", path, id, unused.size(), list);
+    if (o.strict_columns) return invalid_argument("unknown column '" + unused.front() + "'", {.field = unused.front()});
+    log::warn("{}, episode {}: {} log columns are not joints, state or action, ignored: {}", log.path, id, unused.size(),
+              short_list(unused));
   }
+  return used;
+}
 
-  // values: NaN checks on every used column, degrees → radians
+/// The log's values with every used column checked finite and angles in radians.
+Result<std::vector<double>> checked_values(const JointLog& log, const JointEpisodeOptions& o, const std::vector<char>& used,
+                                           const std::vector<char>& angular) {
+  const size_t C = log.names.size();
   std::vector<double> vals = log.values;
-  for (int64_t f = 0; f < T; ++f) {
+  for (int64_t f = 0; f < log.rows(); ++f) {
     double* row = vals.data() + size_t(f) * C;
     for (size_t c = 0; c < C; ++c) {
       if (!used[c]) continue;
       if (!std::isfinite(row[c]))
-        return fail(invalid_argument(fmt::format("value is not finite ({})", row[c]), {.frame = f, .field = log.names[c]}));
+        return invalid_argument(fmt::format("value is not finite ({})", row[c]), {.frame = f, .field = log.names[c]});
       if (o.degrees && angular[c]) row[c] *= std::numbers::pi / 180.0;
     }
   }
+  return vals;
+}
 
-  // times
+/// The episode's metadata and names, sized for the log's rows (no frame filled yet).
+Result<shard::Episode> episode_header(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound,
+                                      const std::string& id, const std::vector<int>& state_cols,
+                                      const std::vector<int>& action_cols) {
   shard::Episode ep;
   ep.id = id;
   ep.dataset = o.dataset;
@@ -687,118 +774,166 @@ Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisode
   if (ep.embodiment.empty())
     for (size_t i = 0; i < bound.size(); ++i) ep.embodiment += (i ? "+" : "") + bound[i].e->name();
   ep.embodiment_kind = emb::to_string(bound.front().e->spec().kind);
-  ep.source_path = path;
+  ep.source_path = log.path;
   ep.language = !o.language.empty() ? o.language : log.language;
   ep.pose_frame = "world";
   ep.num_points = bound.front().e->num_points();
   for (const auto& b : bound)
     if (b.e->num_points() != ep.num_points)
-      return fail(invalid_argument(fmt::format("embodiments '{}' and '{}' have different point counts ({} and {})",
-                                               bound.front().e->name(), b.e->name(), ep.num_points, b.e->num_points())));
+      return invalid_argument(fmt::format("embodiments '{}' and '{}' have different point counts ({} and {})",
+                                          bound.front().e->name(), b.e->name(), ep.num_points, b.e->num_points()));
   for (int c : state_cols) ep.state_names.push_back(log.names[size_t(c)]);
   for (int c : action_cols) ep.action_names.push_back(log.names[size_t(c)]);
-  ep.resize(int(T));
-  double time_origin = 0;
-  if (!log.time_s.empty()) {
-    if (int64_t(log.time_s.size()) != T) return fail(internal_error("time column and values differ in length"));
-    time_origin = log.time_s[0];
-    for (int64_t f = 0; f < T; ++f) {
-      const double t = log.time_s[size_t(f)];
-      if (!std::isfinite(t))
-        return fail(invalid_argument(fmt::format("time is not finite ({})", t), {.frame = f, .field = log.time_name}));
-      if (f > 0 && !(t > log.time_s[size_t(f) - 1]))
-        return fail(invalid_argument(fmt::format("time does not increase ({:.9g} s after {:.9g} s)", t, log.time_s[size_t(f) - 1]),
-                                     {.frame = f, .field = log.time_name}));
-      ep.timestamps_s[size_t(f)] = t - time_origin;
-    }
-    if (o.fps > 0) {
-      ep.fps = o.fps;
-    } else if (T >= 2) {
-      std::vector<double> dt(size_t(T - 1));
-      for (int64_t f = 1; f < T; ++f) dt[size_t(f - 1)] = log.time_s[size_t(f)] - log.time_s[size_t(f - 1)];
-      std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-      ep.fps = 1.0 / dt[dt.size() / 2];
-    } else {
-      return fail(invalid_argument("a one-frame log needs a frame rate (fps)", {.field = log.time_name}));
-    }
-  } else {
-    if (!(o.fps > 0)) return fail(invalid_argument("the log has no time column: give a frame rate (fps)"));
+  ep.resize(int(log.rows()));
+  return ep;
+}
+
+/// options.fps, else 1 / the median step of the log's times.
+Result<double> frame_rate(const JointLog& log, double fps) {
+  const int64_t T = log.rows();
+  if (fps > 0) return fps;
+  if (T < 2) return invalid_argument("a one-frame log needs a frame rate (fps)", {.field = log.time_name});
+  std::vector<double> dt(size_t(T - 1));
+  for (int64_t f = 1; f < T; ++f) dt[size_t(f - 1)] = log.time_s[size_t(f)] - log.time_s[size_t(f - 1)];
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  return 1.0 / dt[dt.size() / 2];
+}
+
+/// Timestamps relative to the first time (finite, increasing) and the frame rate; a log
+/// without times needs options.fps. Sets *time_origin to the first time (s).
+Status fill_times(const JointLog& log, const JointEpisodeOptions& o, shard::Episode& ep, double* time_origin) {
+  const int64_t T = log.rows();
+  if (log.time_s.empty()) {
+    if (!(o.fps > 0)) return invalid_argument("the log has no time column: give a frame rate (fps)");
     ep.fps = o.fps;
     for (int64_t f = 0; f < T; ++f) ep.timestamps_s[size_t(f)] = double(f) / o.fps;
+    return Status::ok();
   }
-
-  // part names: shared when both sides' links agree up to the side token, else concatenated
-  int part_offset[2] = {0, 0};
-  {
-    const std::vector<std::string>* names[2] = {nullptr, nullptr};
-    for (int s = 0; s < 2; ++s)
-      if (side_owner[s]) names[s] = &side_owner[s]->cloud(side_at(s)).part_names();
-    if (names[0] && names[1]) {
-      std::vector<std::string> generic[2];
-      for (int s = 0; s < 2; ++s)
-        for (const auto& n : *names[s]) generic[s].push_back(without_side(n, side_at(s)));
-      if (*names[0] == *names[1]) {
-        ep.part_names = *names[0];
-      } else if (generic[0] == generic[1]) {
-        ep.part_names = generic[0];
-      } else {
-        ep.part_names = *names[0];
-        ep.part_names.insert(ep.part_names.end(), names[1]->begin(), names[1]->end());
-        part_offset[1] = int(names[0]->size());
-        if (ep.part_names.size() > 255)
-          return fail(invalid_argument(fmt::format("{} part names for both sides do not fit uint8 part ids", ep.part_names.size())));
-      }
-    } else {
-      ep.part_names = *names[side_owner[0] ? 0 : 1];
-    }
-  }
-
-  // frames
-  LimitTally tally;
-  for (const auto& b : bound) {
-    const emb::Embodiment& e = *b.e;
-    auto ws = e.make_workspace();
-    std::vector<double> q(size_t(e.model().num_positions()));
-    const std::optional<Side> limit_side = b.sides.size() == 1 ? std::optional(b.sides.front()) : std::nullopt;
-    auto field_of = [&b](const std::string& joint) {
-      const auto it = b.source_of_joint.find(joint);
-      return it == b.source_of_joint.end() ? joint : it->second;
-    };
-    for (int64_t f = 0; f < T; ++f) {
-      b.binding.apply(std::span<const double>(vals.data() + size_t(f) * C, C), q);
-      if (Status s = enforce_limits(e, q, o.limits, f, limit_side, field_of, &tally); !s) return fail(s);
-      e.forward(q, *ws);
-      for (const Side side : b.sides) {
-        const std::span<uint8_t> parts = ep.part_ids_at(int(f), side);
-        if (Status st = e.cloud_points(side, *ws, ep.points_at(int(f), side), parts); !st)
-          return fail(st.with(ErrorContext{.frame = f, .side = side}));
-        if (const int offset = part_offset[index_of(side)])
-          for (uint8_t& id : parts) id = uint8_t(id + offset);
-        ep.set_valid(int(f), side);
-        geometry::store_pose(Eigen::Isometry3d::Identity(), ep.pose_at(int(f), side));
-      }
-    }
-  }
-  warn_clamped(tally, path, id);
-
-  // state and action
-  const size_t ds = state_cols.size(), da = action_cols.size();
+  if (int64_t(log.time_s.size()) != T) return internal_error("time column and values differ in length");
+  *time_origin = log.time_s[0];
+  // the first bad frame wins; at one frame, not finite before not increasing
+  const int64_t not_increasing = shard::first_non_increasing(log.time_s);
   for (int64_t f = 0; f < T; ++f) {
+    const double t = log.time_s[size_t(f)];
+    if (!std::isfinite(t))
+      return invalid_argument(fmt::format("time is not finite ({})", t), {.frame = f, .field = log.time_name});
+    if (f == not_increasing)
+      return invalid_argument(fmt::format("time does not increase ({:.9g} s after {:.9g} s)", t, log.time_s[size_t(f) - 1]),
+                              {.frame = f, .field = log.time_name});
+    ep.timestamps_s[size_t(f)] = t - *time_origin;
+  }
+  GALA_ASSIGN_OR_RETURN(ep.fps, frame_rate(log, o.fps));
+  return Status::ok();
+}
+
+/// Part names: shared when both sides' links agree up to the side token, else
+/// concatenated. Returns the offset of the right side's part ids.
+Result<int> merge_part_names(const std::array<const emb::Embodiment*, 2>& side_owner, shard::Episode& ep) {
+  const std::vector<std::string>* names[2] = {nullptr, nullptr};
+  for (int s = 0; s < 2; ++s)
+    if (side_owner[s]) names[s] = &side_owner[s]->cloud(side_at(s)).part_names();
+  if (!names[0] || !names[1]) {
+    ep.part_names = *names[side_owner[0] ? 0 : 1];
+    return 0;
+  }
+  std::vector<std::string> generic[2];
+  for (int s = 0; s < 2; ++s)
+    for (const auto& n : *names[s]) generic[s].push_back(without_side(n, side_at(s)));
+  if (*names[0] == *names[1]) {
+    ep.part_names = *names[0];
+    return 0;
+  }
+  if (generic[0] == generic[1]) {
+    ep.part_names = generic[0];
+    return 0;
+  }
+  ep.part_names = *names[0];
+  ep.part_names.insert(ep.part_names.end(), names[1]->begin(), names[1]->end());
+  if (ep.part_names.size() > 255)
+    return invalid_argument(fmt::format("{} part names for both sides do not fit uint8 part ids", ep.part_names.size()));
+  return int(names[0]->size());
+}
+
+/// Every frame of one embodiment's sides: limits, forward kinematics, clouds (part ids
+/// offset per side), identity wrist poses.
+Status fill_clouds(const Bound& b, const std::vector<double>& vals, size_t C, const LimitOptions& limits,
+                   const std::array<int, 2>& part_offset, shard::Episode& ep, LimitTally* tally) {
+  const emb::Embodiment& e = *b.e;
+  auto ws = e.make_workspace();
+  std::vector<double> q(size_t(e.model().num_positions()));
+  const std::optional<Side> limit_side = b.sides.size() == 1 ? std::optional(b.sides.front()) : std::nullopt;
+  auto field_of = [&b](const std::string& joint) {
+    const auto it = b.source_of_joint.find(joint);
+    return it == b.source_of_joint.end() ? joint : it->second;
+  };
+  for (int64_t f = 0; f < ep.num_frames(); ++f) {
+    b.binding.apply(std::span<const double>(vals.data() + size_t(f) * C, C), q);
+    GALA_RETURN_IF_ERROR(enforce_limits(e, q, limits, f, limit_side, field_of, tally));
+    e.forward(q, *ws);
+    for (const Side side : b.sides) {
+      const std::span<uint8_t> parts = ep.part_ids_at(int(f), side);
+      if (Status st = e.cloud_points(side, *ws, ep.points_at(int(f), side), parts); !st)
+        return st.with(ErrorContext{.frame = f, .side = side});
+      if (const int offset = part_offset[size_t(index_of(side))])
+        for (uint8_t& id : parts) id = uint8_t(id + offset);
+      ep.set_valid(int(f), side);
+      geometry::store_pose(Eigen::Isometry3d::Identity(), ep.pose_at(int(f), side));
+    }
+  }
+  return Status::ok();
+}
+
+/// Native state and action of every frame, from the (converted) values.
+void fill_state_action(const std::vector<double>& vals, size_t C, const std::vector<int>& state_cols,
+                       const std::vector<int>& action_cols, shard::Episode& ep) {
+  const size_t ds = state_cols.size(), da = action_cols.size();
+  for (int64_t f = 0; f < ep.num_frames(); ++f) {
     const double* row = vals.data() + size_t(f) * C;
     for (size_t k = 0; k < ds; ++k) ep.state[size_t(f) * ds + k] = float(row[state_cols[k]]);
     for (size_t k = 0; k < da; ++k) ep.action[size_t(f) * da + k] = float(row[action_cols[k]]);
   }
+}
+
+/// The episode; errors carry no path or episode (joint_log_episode adds them).
+Result<shard::Episode> build_episode(const JointLog& log, const JointEpisodeOptions& o, const std::string& id) {
+  if (o.embodiments.empty() || o.embodiments.size() > 2)
+    return invalid_argument("give one or two embodiments (one per side, or one with both sides)");
+  if (log.rows() <= 0) return invalid_argument("joint log has no rows");
+  const size_t C = log.names.size();
+  GALA_ASSIGN_OR_RETURN(const Bindings bs, bind_all(log, o));
+  const std::vector<char> angular = angle_columns(log, bs.bound);
+  GALA_ASSIGN_OR_RETURN(const std::vector<int> state_cols, state_columns(log, o, bs.bound));
+  GALA_ASSIGN_OR_RETURN(const std::vector<int> action_cols, action_columns(log, o));
+  GALA_ASSIGN_OR_RETURN(const std::vector<char> used, used_columns(log, o, bs.bound, state_cols, action_cols, id));
+  GALA_ASSIGN_OR_RETURN(const std::vector<double> vals, checked_values(log, o, used, angular));
+  GALA_ASSIGN_OR_RETURN(shard::Episode ep, episode_header(log, o, bs.bound, id, state_cols, action_cols));
+  double time_origin = 0;
+  GALA_RETURN_IF_ERROR(fill_times(log, o, ep, &time_origin));
+  GALA_ASSIGN_OR_RETURN(const int right_offset, merge_part_names(bs.side_owner, ep));
+  LimitTally tally;
+  for (const auto& b : bs.bound) GALA_RETURN_IF_ERROR(fill_clouds(b, vals, C, o.limits, {0, right_offset}, ep, &tally));
+  warn_clamped(tally, log.path, id);
+  fill_state_action(vals, C, state_cols, action_cols, ep);
 
   nlohmann::json embodiments = nlohmann::json::array();
-  for (const auto& b : bound) embodiments.push_back(b.e->name());
+  for (const auto& b : bs.bound) embodiments.push_back(b.e->name());
   ep.attributes = {{"source_format", log.format},
                    {"embodiments", embodiments},
                    {"angle_units_in_log", o.degrees ? "deg" : "rad"},
                    {"time_origin_s", time_origin},
                    {"wrist_pose", "identity: joint logs carry no arm pose"}};
-  if (part_offset[1]) ep.attributes["right_part_id_offset"] = part_offset[1];
+  if (right_offset) ep.attributes["right_part_id_offset"] = right_offset;
   if (!log.attributes.empty()) ep.attributes["log_attributes"] = log.attributes;
-  if (Status s = ep.check_shapes(); !s) return fail(s);
+  GALA_RETURN_IF_ERROR(ep.check_shapes());
+  return ep;
+}
+
+}  // namespace
+
+Result<shard::Episode> joint_log_episode(const JointLog& log, const JointEpisodeOptions& o) {
+  const std::string id = !o.episode_id.empty() ? o.episode_id : std::filesystem::path(log.path).stem().string();
+  auto ep = build_episode(log, o, id);
+  if (!ep.is_ok()) return Status(ep.status()).with(ErrorContext{.path = log.path, .episode = id});
   return ep;
 }
 
