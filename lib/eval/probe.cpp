@@ -169,10 +169,10 @@ int64_t ProbeExamples::episodes_in(ProbeSplit s) const {
   return std::count(episode_split.begin(), episode_split.end(), s);
 }
 
-Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const std::vector<LatentSource>& sources,
-                                           const ProbeInputOptions& o) {
-  const auto t0 = Clock::now();
-  ProbeExamples ex;
+namespace {
+
+// the options that can be checked before any file is read
+Status check_input_options(const std::vector<LatentSource>& sources, const ProbeInputOptions& o) {
   if (!(o.split.train > 0) || o.split.validation < 0 || o.split.train + o.split.validation >= 1.0 + 1e-12)
     return invalid_argument(fmt::format("split fractions {} (train) and {} (validation) must be positive, leaving room "
                                         "for a test split",
@@ -180,9 +180,12 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
                             {.field = "split"});
   if (!o.use_state && sources.empty())
     return invalid_argument("no probe input: the state is disabled and no latent-code file is given");
+  return Status::ok();
+}
 
-  // horizon: the sidecars agree with each other and with the option
-  int horizon = o.horizon;
+// horizon: the sidecars agree with each other and with the option
+Result<int> agreed_horizon(const std::vector<LatentSource>& sources, int option) {
+  int horizon = option;
   std::string horizon_from = horizon > 0 ? "the horizon option" : "";
   for (const auto& s : sources) {
     if (horizon <= 0) {
@@ -195,169 +198,265 @@ Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const 
     }
   }
   if (horizon <= 0) return invalid_argument("no horizon: give one when no latent-code file is given", {.field = "horizon"});
-  ex.horizon = horizon;
+  return horizon;
+}
 
-  std::regex finger_re;
+Result<std::regex> finger_regex(const std::string& pattern) {
   try {
-    finger_re = std::regex(o.finger_joints, std::regex::ECMAScript | std::regex::icase);
+    return std::regex(pattern, std::regex::ECMAScript | std::regex::icase);
   } catch (const std::regex_error& e) {
-    return invalid_argument(fmt::format("finger-joint regex '{}' is invalid: {}", o.finger_joints, e.what()),
+    return invalid_argument(fmt::format("finger-joint regex '{}' is invalid: {}", pattern, e.what()),
                             {.field = "finger_joints"});
   }
+}
 
-  std::vector<std::unordered_map<std::string, size_t>> sidecar_index(sources.size());
-  for (size_t k = 0; k < sources.size(); ++k)
-    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) sidecar_index[k].emplace(sources[k].codes.episode_ids[i], i);
-
-  // pass over the dataset: state layouts, finger joints, the arrays the targets need
-  std::vector<EpisodeData> eps(static_cast<size_t>(dataset.num_episodes()));
+// what the pass over the dataset gathers: per episode its arrays, over the dataset the
+// state layouts and embodiments
+struct DatasetPass {
+  std::vector<EpisodeData> eps;
   std::map<std::string, int> state_column;  // name → column of the state block
   std::vector<std::string> state_names_union;
   std::map<std::string, int> embodiment_index;
   std::map<std::pair<std::string, std::vector<std::string>>, int> layouts;
+};
+
+// the finger joints of one state layout: the state names the regex finds, per side
+FingerJoints finger_joints_of(const std::string& embodiment, const std::vector<std::string>& names,
+                              const std::regex& finger_re, double gripper_rad_per_unit) {
+  FingerJoints fj;
+  fj.embodiment = embodiment;
+  for (size_t k = 0; k < names.size(); ++k) {
+    if (!std::regex_search(names[k], finger_re)) continue;
+    const int side = index_of(side_of_name(names[k]));
+    fj.names[side].push_back(names[k]);
+    fj.index[side].push_back(int(k));
+    fj.scale[side].push_back(lower(names[k]).find("gripper") != std::string::npos ? gripper_rad_per_unit : 1.0);
+  }
+  return fj;
+}
+
+// the state columns, embodiment and finger-joint layout of episode `e` (state `names`);
+// a layout seen for the first time joins ex->finger_joints
+void add_layout(const std::vector<std::string>& names, const std::regex& finger_re, const ProbeInputOptions& o,
+                EpisodeData* e, DatasetPass* pass, ProbeExamples* ex) {
+  for (const auto& n : names) {
+    auto [it, fresh] = pass->state_column.emplace(n, int(pass->state_names_union.size()));
+    if (fresh) pass->state_names_union.push_back(n);
+    e->state_column.push_back(it->second);
+  }
+  pass->embodiment_index.emplace(e->embodiment, int(pass->embodiment_index.size()));
+  auto [lit, fresh] = pass->layouts.emplace(std::make_pair(e->embodiment, names), int(ex->finger_joints.size()));
+  if (fresh) {
+    FingerJoints fj = finger_joints_of(e->embodiment, names, finger_re, o.gripper_rad_per_unit);
+    for (int side = 0; side < 2; ++side) ex->finger_slots = std::max(ex->finger_slots, int(fj.index[side].size()));
+    ex->finger_joints.push_back(std::move(fj));
+  }
+  e->layout = lit->second;
+}
+
+// the arrays the targets need: state, validity and wrist poses
+void copy_arrays(const shard::EpisodeView& v, EpisodeData* e) {
+  const auto st = v.raw("state");
+  e->state.assign(reinterpret_cast<const float*>(st.data()), reinterpret_cast<const float*>(st.data()) + st.size() / 4);
+  e->valid.resize(size_t(e->frames) * 2);
+  e->pose.resize(size_t(e->frames) * 2 * 16);
+  for (int f = 0; f < e->frames; ++f)
+    for (const Side side : kSides) {
+      const size_t slot = shard::Episode::slot(f, side);
+      e->valid[slot] = v.valid(f, side) ? 1 : 0;
+      std::ranges::copy(v.pose(f, side), e->pose.begin() + ptrdiff_t(slot) * 16);
+    }
+}
+
+using SidecarIndex = std::vector<std::unordered_map<std::string, size_t>>;  // per source: episode id → ordinal
+
+SidecarIndex index_sidecars(const std::vector<LatentSource>& sources) {
+  SidecarIndex index(sources.size());
+  for (size_t k = 0; k < sources.size(); ++k)
+    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) index[k].emplace(sources[k].codes.episode_ids[i], i);
+  return index;
+}
+
+// the ordinal of episode `e` in each sidecar; an error when one lacks it or has another
+// number of frames
+Status match_sidecars(const std::vector<LatentSource>& sources, const SidecarIndex& index, EpisodeData* e) {
+  for (size_t k = 0; k < sources.size(); ++k) {
+    const auto it = index[k].find(e->id);
+    if (it == index[k].end())
+      return not_found(fmt::format("episode '{}' is not in latent-code file {}", e->id, sources[k].name),
+                       {.path = sources[k].name, .episode = e->id});
+    const int frames = sources[k].codes.episode_frames[it->second];
+    if (frames != e->frames)
+      return invalid_argument(fmt::format("episode '{}' has {} frames in the dataset but {} in latent-code file {}", e->id,
+                                          e->frames, frames, sources[k].name),
+                              {.path = sources[k].name, .episode = e->id, .field = "episodes.frames"});
+    e->sidecar_episode.push_back(it->second);
+  }
+  return Status::ok();
+}
+
+// pass over the dataset: state layouts, finger joints, the arrays the targets need
+Result<DatasetPass> read_dataset(const shard::Dataset& dataset, const std::vector<LatentSource>& sources,
+                                 const std::regex& finger_re, const ProbeInputOptions& o, ProbeExamples* ex) {
+  const SidecarIndex sidecar_index = index_sidecars(sources);
+  DatasetPass pass;
+  pass.eps.resize(static_cast<size_t>(dataset.num_episodes()));
   for (int64_t i = 0; i < dataset.num_episodes(); ++i) {
     GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset.episode(i));
-    EpisodeData& e = eps[size_t(i)];
+    EpisodeData& e = pass.eps[size_t(i)];
     e.id = v.id();
     e.embodiment = v.embodiment();
     e.frames = v.num_frames();
-    const std::vector<std::string>& names = v.info().state_names;
-    for (const auto& n : names) {
-      auto [it, fresh] = state_column.emplace(n, int(state_names_union.size()));
-      if (fresh) state_names_union.push_back(n);
-      e.state_column.push_back(it->second);
-    }
-    embodiment_index.emplace(e.embodiment, int(embodiment_index.size()));
-    auto [lit, fresh] = layouts.emplace(std::make_pair(e.embodiment, names), int(ex.finger_joints.size()));
-    if (fresh) {
-      FingerJoints fj;
-      fj.embodiment = e.embodiment;
-      for (size_t k = 0; k < names.size(); ++k) {
-        if (!std::regex_search(names[k], finger_re)) continue;
-        const int side = index_of(side_of_name(names[k]));
-        fj.names[side].push_back(names[k]);
-        fj.index[side].push_back(int(k));
-        fj.scale[side].push_back(lower(names[k]).find("gripper") != std::string::npos ? o.gripper_rad_per_unit : 1.0);
-      }
-      for (int side = 0; side < 2; ++side) ex.finger_slots = std::max(ex.finger_slots, int(fj.index[side].size()));
-      ex.finger_joints.push_back(std::move(fj));
-    }
-    e.layout = lit->second;
-    const auto st = v.raw("state");
-    e.state.assign(reinterpret_cast<const float*>(st.data()), reinterpret_cast<const float*>(st.data()) + st.size() / 4);
-    e.valid.resize(size_t(e.frames) * 2);
-    e.pose.resize(size_t(e.frames) * 2 * 16);
-    for (int f = 0; f < e.frames; ++f)
-      for (const Side side : kSides) {
-        const size_t slot = shard::Episode::slot(f, side);
-        e.valid[slot] = v.valid(f, side) ? 1 : 0;
-        std::ranges::copy(v.pose(f, side), e.pose.begin() + ptrdiff_t(slot) * 16);
-      }
-    for (size_t k = 0; k < sources.size(); ++k) {
-      const auto it = sidecar_index[k].find(e.id);
-      if (it == sidecar_index[k].end())
-        return not_found(fmt::format("episode '{}' is not in latent-code file {}", e.id, sources[k].name),
-                         {.path = sources[k].name, .episode = e.id});
-      const int frames = sources[k].codes.episode_frames[it->second];
-      if (frames != e.frames)
-        return invalid_argument(fmt::format("episode '{}' has {} frames in the dataset but {} in latent-code file {}", e.id,
-                                            e.frames, frames, sources[k].name),
-                                {.path = sources[k].name, .episode = e.id, .field = "episodes.frames"});
-      e.sidecar_episode.push_back(it->second);
-    }
+    add_layout(v.info().state_names, finger_re, o, &e, &pass, ex);
+    copy_arrays(v, &e);
+    GALA_RETURN_IF_ERROR(match_sidecars(sources, sidecar_index, &e));
   }
+  return pass;
+}
 
-  // input layout
+// where each block starts in an input row; -1 for a block that is absent
+struct InputLayout {
+  int state_at = -1, embodiment_at = -1, side_at = -1;
+  std::vector<int> source_at;  // per source
+};
+
+// the input blocks: state, embodiment one-hot, side one-hot, one per sidecar
+InputLayout lay_out_inputs(const DatasetPass& pass, const std::vector<LatentSource>& sources, bool use_state,
+                           ProbeExamples* ex) {
   auto add_block = [&](std::string name, int size, std::string detail) {
-    ex.blocks.push_back({std::move(name), ex.input_dim, size, std::move(detail)});
-    ex.input_dim += size;
+    ex->blocks.push_back({std::move(name), ex->input_dim, size, std::move(detail)});
+    ex->input_dim += size;
   };
-  int state_at = -1, embodiment_at = -1;
-  if (o.use_state && !state_names_union.empty()) {
-    state_at = ex.input_dim;
-    add_block("state", int(state_names_union.size()),
-              eps.empty() || state_names_union.size() == eps.front().state_column.size()
+  InputLayout at;
+  if (use_state && !pass.state_names_union.empty()) {
+    at.state_at = ex->input_dim;
+    add_block("state", int(pass.state_names_union.size()),
+              pass.eps.empty() || pass.state_names_union.size() == pass.eps.front().state_column.size()
                   ? "start-frame state"
                   : "start-frame state, union of the episodes' state names (absent entries 0)");
   }
-  if (o.use_state && embodiment_index.size() > 1) {
-    embodiment_at = ex.input_dim;
-    add_block("embodiment", int(embodiment_index.size()), "one-hot");
+  if (use_state && pass.embodiment_index.size() > 1) {
+    at.embodiment_at = ex->input_dim;
+    add_block("embodiment", int(pass.embodiment_index.size()), "one-hot");
   }
-  const int side_at = ex.input_dim;
+  at.side_at = ex->input_dim;
   add_block("side", 2, "one-hot (left, right)");
-  std::vector<int> source_at;
   for (const auto& s : sources) {
-    source_at.push_back(ex.input_dim);
+    at.source_at.push_back(ex->input_dim);
     const std::string label = s.branch.empty() ? std::filesystem::path(s.name).filename().string() : s.branch;
     add_block(label, s.feature_dim(),
               s.one_hot ? fmt::format("{} codes one-hot over {} (no codebook in the description)", s.codes.codes_per_frame,
                                       s.codes.codebook_size)
                         : fmt::format("{} codes x {}-d codebook", s.codes.codes_per_frame, s.code_dim));
   }
+  return at;
+}
 
-  // examples
-  const int F = ex.finger_slots;
-  for (size_t i = 0; i < eps.size(); ++i) {
-    const EpisodeData& e = eps[i];
+// what every example of the dataset shares
+struct ExampleInputs {
+  const std::vector<LatentSource>& sources;
+  const InputLayout& at;
+  const std::map<std::string, int>& embodiment_index;
+  int horizon;
+};
+
+// true when every sidecar has codes for start frame `s` of `e`, false when one has none
+Result<bool> all_sources_have_codes(const std::vector<LatentSource>& sources, const EpisodeData& e, int s) {
+  for (size_t k = 0; k < sources.size(); ++k) {
+    GALA_ASSIGN_OR_RETURN(const bool has, sources[k].row_has_codes(sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
+    if (!has) return false;
+  }
+  return true;
+}
+
+// the input row of (e, start frame s, side): zeros but for the blocks that apply
+void append_input(const ExampleInputs& in, const EpisodeData& e, int s, size_t side, ProbeExamples* ex) {
+  const size_t row = ex->inputs.size();
+  ex->inputs.resize(row + size_t(ex->input_dim), 0.f);
+  float* x = ex->inputs.data() + row;
+  const size_t ds = e.state_column.size();
+  const float* st = e.state.data() + size_t(s) * ds;
+  if (in.at.state_at >= 0)
+    for (size_t k = 0; k < ds; ++k) x[in.at.state_at + e.state_column[k]] = st[k];
+  if (in.at.embodiment_at >= 0) x[in.at.embodiment_at + in.embodiment_index.at(e.embodiment)] = 1.f;
+  x[in.at.side_at + side] = 1.f;
+  for (size_t k = 0; k < in.sources.size(); ++k)
+    in.sources[k].feature(in.sources[k].codes.at(e.sidecar_episode[k], s), x + in.at.source_at[k]);
+}
+
+// the targets of (e, s → g, hand): Δp and ΔR in the start wrist frame, Δq of the finger joints
+void append_targets(const EpisodeData& e, const FingerJoints& fj, int s, int g, Side hand, ProbeExamples* ex) {
+  const size_t side = size_t(index_of(hand));
+  const auto Ts = e.pose_at(s, hand), Tg = e.pose_at(g, hand);
+  const Eigen::Matrix3d Rs = geometry::pose_rotation(Ts), Rg = geometry::pose_rotation(Tg);
+  const Eigen::Vector3d dp = Rs.transpose() * (geometry::pose_translation(Tg) - geometry::pose_translation(Ts));
+  const Eigen::Matrix3d dR = Rs.transpose() * Rg;
+  for (int k = 0; k < 3; ++k) ex->dp.push_back(dp[k]);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) ex->dR.push_back(dR(r, c));
+  const size_t ds = e.state_column.size();
+  const float* st = e.state.data() + size_t(s) * ds;
+  const float* sg = e.state.data() + size_t(g) * ds;
+  const size_t nj = fj.index[side].size();
+  for (int k = 0; k < ex->finger_slots; ++k) {
+    const bool has = size_t(k) < nj;
+    const int idx = has ? fj.index[side][size_t(k)] : 0;
+    ex->dq.push_back(has ? (double(sg[idx]) - double(st[idx])) * fj.scale[side][size_t(k)] : 0.0);
+    ex->dq_mask.push_back(has ? 1 : 0);
+  }
+}
+
+// the examples of episode `i`: every start frame with a goal `horizon` frames later, per
+// side valid at both ends, when every sidecar has codes there
+Status add_episode_examples(const ExampleInputs& in, int64_t i, const EpisodeData& e, ProbeSplit split,
+                            ProbeExamples* ex) {
+  const FingerJoints& fj = ex->finger_joints[size_t(e.layout)];
+  for (int s = 0; s + in.horizon < e.frames; ++s) {
+    const int g = s + in.horizon;
+    ++ex->pairs_considered;
+    int sides = 0;
+    for (const Side side : kSides) sides += e.valid_at(s, side) && e.valid_at(g, side);
+    if (!sides) {
+      ++ex->pairs_no_side;
+      continue;
+    }
+    GALA_ASSIGN_OR_RETURN(const bool have_codes, all_sources_have_codes(in.sources, e, s));
+    if (!have_codes) {
+      ++ex->pairs_no_code;
+      continue;
+    }
+    for (const Side hand : kSides) {
+      const size_t side = size_t(index_of(hand));
+      if (!(e.valid_at(s, hand) && e.valid_at(g, hand))) continue;
+      append_input(in, e, s, side, ex);
+      append_targets(e, fj, s, g, hand, ex);
+      ex->episode.push_back(i);
+      ex->start.push_back(s);
+      ex->side.push_back(int(side));
+      ex->split.push_back(split);
+    }
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const std::vector<LatentSource>& sources,
+                                           const ProbeInputOptions& o) {
+  const auto t0 = Clock::now();
+  ProbeExamples ex;
+  GALA_RETURN_IF_ERROR(check_input_options(sources, o));
+  GALA_ASSIGN_OR_RETURN(ex.horizon, agreed_horizon(sources, o.horizon));
+  GALA_ASSIGN_OR_RETURN(const std::regex finger_re, finger_regex(o.finger_joints));
+  GALA_ASSIGN_OR_RETURN(const DatasetPass pass, read_dataset(dataset, sources, finger_re, o, &ex));
+  const InputLayout at = lay_out_inputs(pass, sources, o.use_state, &ex);
+  const ExampleInputs in{sources, at, pass.embodiment_index, ex.horizon};
+  for (size_t i = 0; i < pass.eps.size(); ++i) {
+    const EpisodeData& e = pass.eps[i];
     const ProbeSplit split = probe_split(e.id, o.split);
     ex.episode_ids.push_back(e.id);
     ex.episode_split.push_back(split);
-    const FingerJoints& fj = ex.finger_joints[size_t(e.layout)];
-    const size_t ds = e.state_column.size();
-    for (int s = 0; s + horizon < e.frames; ++s) {
-      const int g = s + horizon;
-      ++ex.pairs_considered;
-      int sides = 0;
-      for (const Side side : kSides) sides += e.valid_at(s, side) && e.valid_at(g, side);
-      if (!sides) {
-        ++ex.pairs_no_side;
-        continue;
-      }
-      bool have_codes = true;
-      for (size_t k = 0; k < sources.size() && have_codes; ++k) {
-        GALA_ASSIGN_OR_RETURN(have_codes, sources[k].row_has_codes(sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
-      }
-      if (!have_codes) {
-        ++ex.pairs_no_code;
-        continue;
-      }
-      for (const Side hand : kSides) {
-        const size_t side = size_t(index_of(hand));
-        if (!(e.valid_at(s, hand) && e.valid_at(g, hand))) continue;
-        // input
-        const size_t row = ex.inputs.size();
-        ex.inputs.resize(row + size_t(ex.input_dim), 0.f);
-        float* x = ex.inputs.data() + row;
-        const float* st = e.state.data() + size_t(s) * ds;
-        if (state_at >= 0)
-          for (size_t k = 0; k < ds; ++k) x[state_at + e.state_column[k]] = st[k];
-        if (embodiment_at >= 0) x[embodiment_at + embodiment_index.at(e.embodiment)] = 1.f;
-        x[side_at + side] = 1.f;
-        for (size_t k = 0; k < sources.size(); ++k)
-          sources[k].feature(sources[k].codes.at(e.sidecar_episode[k], s), x + source_at[k]);
-        // targets
-        const auto Ts = e.pose_at(s, hand), Tg = e.pose_at(g, hand);
-        const Eigen::Matrix3d Rs = geometry::pose_rotation(Ts), Rg = geometry::pose_rotation(Tg);
-        const Eigen::Vector3d dp = Rs.transpose() * (geometry::pose_translation(Tg) - geometry::pose_translation(Ts));
-        const Eigen::Matrix3d dR = Rs.transpose() * Rg;
-        for (int k = 0; k < 3; ++k) ex.dp.push_back(dp[k]);
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) ex.dR.push_back(dR(r, c));
-        const float* sg = e.state.data() + size_t(g) * ds;
-        const size_t nj = fj.index[side].size();
-        for (int k = 0; k < F; ++k) {
-          const bool has = size_t(k) < nj;
-          const int idx = has ? fj.index[side][size_t(k)] : 0;
-          ex.dq.push_back(has ? (double(sg[idx]) - double(st[idx])) * fj.scale[side][size_t(k)] : 0.0);
-          ex.dq_mask.push_back(has ? 1 : 0);
-        }
-        ex.episode.push_back(int64_t(i));
-        ex.start.push_back(s);
-        ex.side.push_back(side);
-        ex.split.push_back(split);
-      }
-    }
+    GALA_RETURN_IF_ERROR(add_episode_examples(in, int64_t(i), e, split, &ex));
   }
   ex.build_seconds = seconds_since(t0);
   return ex;
