@@ -3,6 +3,7 @@
 #include "pairs/sampler.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -101,6 +102,123 @@ Result<geometry::Sim3> normalization_of(std::span<float* const> clouds, int n, c
   m.scale = r < o.min_radius_m ? 1.0 : 1.0 / r;
   m.translation = -m.scale * c;
   return m;
+}
+
+// one pair being assembled into slot `slot` of `batch`: the frames after the reversal,
+// `n` points per emitted cloud
+struct PairSlot {
+  const shard::EpisodeView& ep;
+  PairBatch* batch;
+  int slot;
+  int n;
+  int s_frame, g_frame;
+  bool reversed;
+  PairInfo& info;
+
+  float* start(Side hand) const { return batch->start_at(slot, hand); }
+  float* goal(Side hand) const { return batch->goal_at(slot, hand); }
+  size_t cloud_bytes() const { return size_t(n) * 3 * sizeof(float); }
+};
+
+// point subset: a partial Fisher–Yates shuffle, one per pair; empty (every point) when
+// the pair keeps all stored points
+std::span<const int32_t> point_subset(int stored_points, int n, uint64_t key, int64_t key_index) {
+  thread_local std::vector<int32_t> idx;
+  if (n >= stored_points) return {};
+  idx.resize(size_t(stored_points));
+  for (int i = 0; i < stored_points; ++i) idx[size_t(i)] = i;
+  Rng rng(key, "", key_index, -1, Purpose::kAugment);
+  for (int i = 0; i < n; ++i) std::swap(idx[size_t(i)], idx[size_t(i) + rng.below(uint64_t(stored_points - i))]);
+  return std::span<const int32_t>(idx.data(), size_t(n));
+}
+
+// per branch: the stored side it comes from (the only side of a single-arm episode for
+// both), its validity, and the stored points of a real branch; invalid branches zeroed
+std::array<Side, 2> gather_branches(const PairSlot& p, std::optional<Side> single, std::span<const int32_t> subset) {
+  std::array<Side, 2> source = {Side::kLeft, Side::kRight};
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (single) {
+      source[side] = *single;
+      p.info.duplicated[side] = hand != *single;
+    }
+    p.info.valid[side] = p.ep.valid(p.s_frame, source[side]) && p.ep.valid(p.g_frame, source[side]);
+    float* sp = p.start(hand);
+    float* gp = p.goal(hand);
+    if (!p.info.valid[side]) {
+      std::memset(sp, 0, p.cloud_bytes());
+      std::memset(gp, 0, p.cloud_bytes());
+      continue;
+    }
+    if (p.info.duplicated[side]) continue;  // copied from the source branch later
+    gather(p.ep.points(p.s_frame, hand).data(), subset, p.n, sp);
+    gather(p.ep.points(p.g_frame, hand).data(), subset, p.n, gp);
+  }
+  return source;
+}
+
+// normalisation, one over every valid real branch
+Status normalize_both_hands(const PairSlot& p, const geometry::NormalizeOptions& o, const ErrorContext& where) {
+  float* clouds[4];
+  int count = 0;
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (p.info.valid[side] && !p.info.duplicated[side]) {
+      // earlier frame first, so that a reversed pair sums in the same order
+      clouds[count++] = p.reversed ? p.goal(hand) : p.start(hand);
+      clouds[count++] = p.reversed ? p.start(hand) : p.goal(hand);
+    }
+  }
+  if (count > 0) {
+    auto m = normalization_of(std::span<float* const>(clouds, size_t(count)), p.n, o);
+    if (!m.is_ok()) return Status(m.status()).with(where);
+    for (int side = 0; side < 2; ++side) p.info.normalization[side] = *m;
+  }
+  return Status::ok();
+}
+
+// normalisation, one per valid real branch
+Status normalize_each_hand(const PairSlot& p, const geometry::NormalizeOptions& o, const ErrorContext& where) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (!p.info.valid[side] || p.info.duplicated[side]) continue;
+    float* clouds[2] = {p.start(hand), p.goal(hand)};
+    if (p.reversed) std::swap(clouds[0], clouds[1]);
+    auto m = normalization_of(std::span<float* const>(clouds, 2), p.n, o);
+    if (!m.is_ok()) return Status(m.status()).with(where);
+    p.info.normalization[side] = *m;
+  }
+  return Status::ok();
+}
+
+// augmentation A(P) = aRP + t, one per hand (or shared), the same for both ends; then
+// the total map A ∘ N applied to each valid real branch
+void augment_branches(const PairSlot& p, const SamplerOptions& o, bool augment, uint64_t key, int64_t key_index) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (!p.info.valid[side] || p.info.duplicated[side]) continue;
+    if (augment) {
+      const int key_side = o.shared_augmentation ? -1 : index_of(hand);
+      Rng rng(key, "", key_index, key_side, Purpose::kAugment);
+      p.info.augmentation[side] = geometry::sample_augmentation(o.augment_ranges, rng);
+    }
+    const SimF total(p.info.total(hand));
+    total.apply(p.start(hand), p.n);
+    total.apply(p.goal(hand), p.n);
+  }
+}
+
+// a duplicated branch: the clouds and maps of its source branch
+void copy_duplicated(const PairSlot& p, const std::array<Side, 2>& source) {
+  for (const Side hand : kSides) {
+    const size_t side = size_t(index_of(hand));
+    if (!p.info.duplicated[side] || !p.info.valid[side]) continue;
+    const Side src = source[side];
+    std::memcpy(p.start(hand), p.start(src), p.cloud_bytes());
+    std::memcpy(p.goal(hand), p.goal(src), p.cloud_bytes());
+    p.info.normalization[side] = p.info.normalization[index_of(src)];
+    p.info.augmentation[side] = p.info.augmentation[index_of(src)];
+  }
 }
 
 }  // namespace
@@ -250,100 +368,28 @@ Status PairSampler::fill(int64_t global_index, PairBatch* batch, int slot) const
 Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_index, int64_t epoch,
                               PairBatch* batch, int slot) const {
   const auto& o = s_->options;
-  const auto& ep = s_->episodes[size_t(spec.episode)];
-  const int n = s_->out_points;
   const uint64_t key = epoch_key(o.seed, epoch);
   PairInfo& info = batch->info[size_t(slot)];
   info = PairInfo{};
   info.spec = spec;
   info.language_hash = s_->language_hash[size_t(spec.episode)];
-  const int s_frame = spec.reversed ? spec.goal_frame : spec.start_frame;
-  const int g_frame = spec.reversed ? spec.start_frame : spec.goal_frame;
-
-  // point subset: a partial Fisher–Yates shuffle, one per pair
-  thread_local std::vector<int32_t> idx;
-  std::span<const int32_t> subset;
-  if (n < s_->stored_points) {
-    idx.resize(size_t(s_->stored_points));
-    for (int i = 0; i < s_->stored_points; ++i) idx[size_t(i)] = i;
-    Rng rng(key, "", key_index, -1, Purpose::kAugment);
-    for (int i = 0; i < n; ++i) std::swap(idx[size_t(i)], idx[size_t(i) + rng.below(uint64_t(s_->stored_points - i))]);
-    subset = std::span<const int32_t>(idx.data(), size_t(n));
-  }
-
-  const std::optional<Side> single = s_->info[size_t(spec.episode)].single_arm_side;
-  Side source[2] = {Side::kLeft, Side::kRight};
-  for (const Side hand : kSides) {
-    const size_t side = size_t(index_of(hand));
-    if (single) {
-      source[side] = *single;
-      info.duplicated[side] = hand != *single;
-    }
-    info.valid[side] = ep.valid(s_frame, source[side]) && ep.valid(g_frame, source[side]);
-    float* sp = batch->start_at(slot, hand);
-    float* gp = batch->goal_at(slot, hand);
-    if (!info.valid[side]) {
-      std::memset(sp, 0, size_t(n) * 3 * sizeof(float));
-      std::memset(gp, 0, size_t(n) * 3 * sizeof(float));
-      continue;
-    }
-    if (info.duplicated[side]) continue;  // copied from the source branch below
-    gather(ep.points(s_frame, hand).data(), subset, n, sp);
-    gather(ep.points(g_frame, hand).data(), subset, n, gp);
-  }
+  const PairSlot p{.ep = s_->episodes[size_t(spec.episode)],
+                   .batch = batch,
+                   .slot = slot,
+                   .n = s_->out_points,
+                   .s_frame = spec.reversed ? spec.goal_frame : spec.start_frame,
+                   .g_frame = spec.reversed ? spec.start_frame : spec.goal_frame,
+                   .reversed = spec.reversed,
+                   .info = info};
+  const std::span<const int32_t> subset = point_subset(s_->stored_points, p.n, key, key_index);
+  const std::array<Side, 2> source = gather_branches(p, s_->info[size_t(spec.episode)].single_arm_side, subset);
 
   // normalisation: per hand, or one over every valid real branch
-  const ErrorContext where{.episode = ep.id(), .frame = s_frame, .field = "points"};
-  if (o.normalization == NormalizationScope::kBothHands) {
-    float* clouds[4];
-    int count = 0;
-    for (const Side hand : kSides) {
-      const size_t side = size_t(index_of(hand));
-      if (info.valid[side] && !info.duplicated[side]) {
-        // earlier frame first, so that a reversed pair sums in the same order
-        clouds[count++] = spec.reversed ? batch->goal_at(slot, hand) : batch->start_at(slot, hand);
-        clouds[count++] = spec.reversed ? batch->start_at(slot, hand) : batch->goal_at(slot, hand);
-      }
-    }
-    if (count > 0) {
-      auto m = normalization_of(std::span<float* const>(clouds, size_t(count)), n, o.normalize);
-      if (!m.is_ok()) return Status(m.status()).with(where);
-      for (int side = 0; side < 2; ++side) info.normalization[side] = *m;
-    }
-  } else {
-    for (const Side hand : kSides) {
-      const size_t side = size_t(index_of(hand));
-      if (!info.valid[side] || info.duplicated[side]) continue;
-      float* clouds[2] = {batch->start_at(slot, hand), batch->goal_at(slot, hand)};
-      if (spec.reversed) std::swap(clouds[0], clouds[1]);
-      auto m = normalization_of(std::span<float* const>(clouds, 2), n, o.normalize);
-      if (!m.is_ok()) return Status(m.status()).with(where);
-      info.normalization[side] = *m;
-    }
-  }
-
-  // augmentation A(P) = aRP + t, one per hand (or shared), the same for both ends
-  for (const Side hand : kSides) {
-    const size_t side = size_t(index_of(hand));
-    if (!info.valid[side] || info.duplicated[side]) continue;
-    if (augment) {
-      const int key_side = o.shared_augmentation ? -1 : index_of(hand);
-      Rng rng(key, "", key_index, key_side, Purpose::kAugment);
-      info.augmentation[side] = geometry::sample_augmentation(o.augment_ranges, rng);
-    }
-    const SimF total(info.total(hand));
-    total.apply(batch->start_at(slot, hand), n);
-    total.apply(batch->goal_at(slot, hand), n);
-  }
-  for (const Side hand : kSides) {
-    const size_t side = size_t(index_of(hand));
-    if (!info.duplicated[side] || !info.valid[side]) continue;
-    const Side src = source[side];
-    std::memcpy(batch->start_at(slot, hand), batch->start_at(slot, src), size_t(n) * 3 * sizeof(float));
-    std::memcpy(batch->goal_at(slot, hand), batch->goal_at(slot, src), size_t(n) * 3 * sizeof(float));
-    info.normalization[side] = info.normalization[index_of(src)];
-    info.augmentation[side] = info.augmentation[index_of(src)];
-  }
+  const ErrorContext where{.episode = p.ep.id(), .frame = p.s_frame, .field = "points"};
+  GALA_RETURN_IF_ERROR(o.normalization == NormalizationScope::kBothHands ? normalize_both_hands(p, o.normalize, where)
+                                                                         : normalize_each_hand(p, o.normalize, where));
+  augment_branches(p, o, augment, key, key_index);
+  copy_duplicated(p, source);
   return fill_images(spec, batch, slot);
 }
 
