@@ -129,31 +129,26 @@ uint64_t resync(const unsigned char* p, uint64_t from, uint64_t limit) {
   return limit;
 }
 
-}  // namespace
-
-bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::vector<Finding>* out) {
-  const std::string& path = file.path();
-  const unsigned char* p = file.data();
-  const uint64_t size = file.size();
-  const size_t before = out->size();
-  std::vector<FormatIssue> issues;
-  shard::FileHeader fh;
-  if (!shard::decode_file_header(p, size, &fh, &issues)) add_issues(path, issues, out);
-  if (size < shard::kFileHeaderSize) return false;
-  issues.clear();
-
-  // the trailer; a truncated file has none
+// the end of the block area and, when the file has a sound one, its trailer
+struct TrailerScan {
   shard::Trailer trailer;
-  bool trailer_ok = false;
-  uint64_t limit = size;  // end of the block area
+  bool ok = false;
+  uint64_t limit = 0;  // end of the block area
+};
+
+// the trailer; a truncated file has none
+TrailerScan check_trailer(const std::string& path, const unsigned char* p, uint64_t size, std::vector<Finding>* out) {
+  TrailerScan t;
+  t.limit = size;
+  std::vector<FormatIssue> issues;
   if (size % shard::kAlignment != 0) {
     out->push_back(structural(path, size, "file_size",
                               fmt::format("file is {} bytes, not a multiple of 64: the shard is truncated", size),
                               "truncated"));
   } else if (size >= shard::kFileHeaderSize + shard::kTrailerSize) {
-    trailer_ok = shard::decode_trailer(p + size - shard::kTrailerSize, shard::kTrailerSize, size - shard::kTrailerSize,
-                                       &trailer, &issues);
-    if (!trailer_ok) {
+    t.ok = shard::decode_trailer(p + size - shard::kTrailerSize, shard::kTrailerSize, size - shard::kTrailerSize,
+                                 &t.trailer, &issues);
+    if (!t.ok) {
       for (auto& i : issues) {
         Finding f = structural(path, i.offset, i.field, i.message,
                                i.field == "trailer.magic" || i.field == "trailer.file_size" ? "truncated" : "header");
@@ -161,16 +156,45 @@ bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::ve
         out->push_back(std::move(f));
       }
     }
-    issues.clear();
-    limit = size - shard::kTrailerSize;
+    t.limit = size - shard::kTrailerSize;
   } else {
     out->push_back(structural(path, size, "trailer", "file too short for a trailer: the shard is truncated", "truncated"));
   }
+  return t;
+}
 
-  // walk every block from the first to the trailer: headers, payloads, padding
-  std::map<uint64_t, BlockHeader> blocks;
+// the payload and padding of the block at `offset` (header `bh`, decoded); false when
+// the payload runs past the block area, which ends the walk
+bool check_block(const std::string& path, const unsigned char* p, uint64_t offset, uint64_t limit, const BlockHeader& bh,
+                 bool verify_payloads, std::vector<Finding>* out) {
+  if (bh.stored_size > limit - offset - shard::kBlockHeaderSize) {
+    out->push_back(structural(path, offset + 8, "block_header.stored_size",
+                              fmt::format("block claims {} payload bytes, past the end of the block area", bh.stored_size),
+                              "truncated"));
+    return false;
+  }
+  const unsigned char* payload = p + offset + shard::kBlockHeaderSize;
+  if (verify_payloads && xxh64(payload, bh.stored_size) != bh.payload_xxh64)
+    out->push_back(structural(path, offset, "block.payload", "payload checksum mismatch", "checksum"));
+  else if (bh.codec == Codec::kZstd) {
+    const unsigned long long raw = ZSTD_getFrameContentSize(payload, bh.stored_size);
+    if (raw != bh.raw_size)
+      out->push_back(structural(path, offset, "block.payload",
+                                fmt::format("zstd frame holds {} bytes, header says {}", raw, bh.raw_size), "codec"));
+  }
+  const uint64_t padded = shard::align_up(bh.stored_size);
+  if (!all_zero(payload + bh.stored_size, size_t(padded - bh.stored_size)))
+    out->push_back(structural(path, offset + shard::kBlockHeaderSize + bh.stored_size, "block.padding",
+                              "padding bytes after a payload are not zero", "padding"));
+  return true;
+}
+
+// walk every block from the first to the trailer: headers, payloads, padding; the
+// blocks found go to `blocks`; returns the offset where the walk stopped
+uint64_t walk_blocks(const std::string& path, const unsigned char* p, uint64_t limit, bool verify_payloads,
+                     std::map<uint64_t, BlockHeader>* blocks, std::vector<Finding>* out) {
   uint64_t offset = shard::kFileHeaderSize;
-  std::vector<unsigned char> scratch;
+  std::vector<FormatIssue> issues;
   while (offset < limit) {
     BlockHeader bh;
     if (offset + shard::kBlockHeaderSize > limit) {
@@ -183,57 +207,60 @@ bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::ve
       offset = resync(p, offset + shard::kAlignment, limit);  // keep looking for later damage
       continue;
     }
-    if (bh.stored_size > limit - offset - shard::kBlockHeaderSize) {
-      out->push_back(structural(path, offset + 8, "block_header.stored_size",
-                                fmt::format("block claims {} payload bytes, past the end of the block area", bh.stored_size),
-                                "truncated"));
-      break;
-    }
-    const unsigned char* payload = p + offset + shard::kBlockHeaderSize;
-    if (verify_payloads && xxh64(payload, bh.stored_size) != bh.payload_xxh64)
-      out->push_back(structural(path, offset, "block.payload", "payload checksum mismatch", "checksum"));
-    else if (bh.codec == Codec::kZstd) {
-      const unsigned long long raw = ZSTD_getFrameContentSize(payload, bh.stored_size);
-      if (raw != bh.raw_size)
-        out->push_back(structural(path, offset, "block.payload",
-                                  fmt::format("zstd frame holds {} bytes, header says {}", raw, bh.raw_size), "codec"));
-    }
-    const uint64_t padded = shard::align_up(bh.stored_size);
-    if (!all_zero(payload + bh.stored_size, size_t(padded - bh.stored_size)))
-      out->push_back(structural(path, offset + shard::kBlockHeaderSize + bh.stored_size, "block.padding",
-                                "padding bytes after a payload are not zero", "padding"));
-    blocks[offset] = bh;
+    if (!check_block(path, p, offset, limit, bh, verify_payloads, out)) break;
+    (*blocks)[offset] = bh;
     offset = bh.next_offset(offset);
   }
-  if (offset > limit && trailer_ok)
-    out->push_back(structural(path, limit, "trailer", "the last block runs into the trailer", "structure"));
+  return offset;
+}
 
-  // the index agrees with the blocks
-  if (trailer_ok) {
-    auto it = blocks.find(trailer.index_offset);
-    if (it == blocks.end() || it->second.kind != BlockKind::kIndex) {
-      out->push_back(structural(path, trailer.index_offset, "trailer.index_offset", "trailer does not point at an index block"));
-    } else {
-      std::vector<shard::IndexEntry> entries;
-      const unsigned char* ip = p + trailer.index_offset + shard::kBlockHeaderSize;
-      if (!shard::decode_index(ip, size_t(it->second.stored_size), trailer.index_offset, &entries, &issues)) {
-        add_issues(path, issues, out);
-      } else {
-        if (entries.size() != trailer.episode_count)
-          out->push_back(structural(path, trailer.index_offset, "trailer.episode_count",
-                                    fmt::format("index lists {} episodes, trailer {}", entries.size(), trailer.episode_count)));
-        for (size_t i = 0; i < entries.size(); ++i) {
-          auto h = blocks.find(entries[i].header_offset);
-          if (h == blocks.end() || h->second.kind != BlockKind::kEpisodeHeader || h->second.episode != i) {
-            Finding f = structural(path, entries[i].header_offset, "index",
-                                   fmt::format("index entry {} does not point at its episode header block", i));
-            f.where.episode = entries[i].episode_id;
-            out->push_back(std::move(f));
-          }
-        }
-      }
+// the index agrees with the blocks
+void check_index(const std::string& path, const unsigned char* p, const shard::Trailer& trailer,
+                 const std::map<uint64_t, BlockHeader>& blocks, std::vector<Finding>* out) {
+  auto it = blocks.find(trailer.index_offset);
+  if (it == blocks.end() || it->second.kind != BlockKind::kIndex) {
+    out->push_back(structural(path, trailer.index_offset, "trailer.index_offset", "trailer does not point at an index block"));
+    return;
+  }
+  std::vector<shard::IndexEntry> entries;
+  std::vector<FormatIssue> issues;
+  const unsigned char* ip = p + trailer.index_offset + shard::kBlockHeaderSize;
+  if (!shard::decode_index(ip, size_t(it->second.stored_size), trailer.index_offset, &entries, &issues)) {
+    add_issues(path, issues, out);
+    return;
+  }
+  if (entries.size() != trailer.episode_count)
+    out->push_back(structural(path, trailer.index_offset, "trailer.episode_count",
+                              fmt::format("index lists {} episodes, trailer {}", entries.size(), trailer.episode_count)));
+  for (size_t i = 0; i < entries.size(); ++i) {
+    auto h = blocks.find(entries[i].header_offset);
+    if (h == blocks.end() || h->second.kind != BlockKind::kEpisodeHeader || h->second.episode != i) {
+      Finding f = structural(path, entries[i].header_offset, "index",
+                             fmt::format("index entry {} does not point at its episode header block", i));
+      f.where.episode = entries[i].episode_id;
+      out->push_back(std::move(f));
     }
   }
+}
+
+}  // namespace
+
+bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::vector<Finding>* out) {
+  const std::string& path = file.path();
+  const unsigned char* p = file.data();
+  const uint64_t size = file.size();
+  const size_t before = out->size();
+  std::vector<FormatIssue> issues;
+  shard::FileHeader fh;
+  if (!shard::decode_file_header(p, size, &fh, &issues)) add_issues(path, issues, out);
+  if (size < shard::kFileHeaderSize) return false;
+
+  const TrailerScan t = check_trailer(path, p, size, out);
+  std::map<uint64_t, BlockHeader> blocks;
+  const uint64_t end = walk_blocks(path, p, t.limit, verify_payloads, &blocks, out);
+  if (end > t.limit && t.ok)
+    out->push_back(structural(path, t.limit, "trailer", "the last block runs into the trailer", "structure"));
+  if (t.ok) check_index(path, p, t.trailer, blocks, out);
   return out->size() == before;
 }
 
@@ -510,123 +537,174 @@ void check_declared_counts(const shard::Manifest& m, const Report& mf) {
   }
 }
 
+namespace {
+
+// every shard on its own, in parallel; the results in the order of `paths`
+std::vector<ShardResult> check_each_shard(const std::vector<std::string>& paths, const shard::Manifest* manifest,
+                                          const CheckOptions& o) {
+  std::vector<ShardResult> results(paths.size());
+  Progress progress("check", int64_t(paths.size()), "shards", o.progress);
+  parallel_for(int64_t(paths.size()), [&](int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) {
+      const shard::ShardRecord* rec =
+          manifest && size_t(i) < manifest->shards.size() ? &manifest->shards[size_t(i)] : nullptr;
+      results[size_t(i)] = check_one(paths[size_t(i)], o, rec);
+      progress.add();
+    }
+  }, o.threads);
+  return results;
+}
+
+// what the shards add up to across the dataset
+struct DatasetTotals {
+  shard::DatasetStats stats;
+  bool stats_ok = true;
+  std::map<std::string, std::string> id_to_shard;
+  std::map<uint64_t, std::string> fingerprint_to_id;
+};
+
+// episode ids used twice, and episodes with the same content under another id
+void check_duplicates(const std::vector<shard::IndexEntry>& entries, const std::string& path, DatasetTotals* totals,
+                      CheckReport* report) {
+  for (const auto& e : entries) {
+    auto [it, fresh] = totals->id_to_shard.emplace(e.episode_id, path);
+    if (!fresh)
+      report->findings.push_back(dataset_finding(Severity::kError, "duplicate", path,
+                                                 "episode id also used in " + it->second, e.episode_id));
+    auto [ft, ffresh] = totals->fingerprint_to_id.emplace(e.fingerprint, e.episode_id);
+    if (!ffresh && ft->second != e.episode_id)
+      report->findings.push_back(dataset_finding(Severity::kError, "duplicate", path,
+                                                 "same content as episode " + ft->second + " (fingerprint " + hex64(e.fingerprint) + ")",
+                                                 e.episode_id));
+  }
+}
+
+// the counts and findings of shard `path` (result `r`, its findings moved out) into the
+// report, its statistics and episodes into the totals
+void merge_shard(ShardResult& r, const std::string& path, DatasetTotals* totals, CheckReport* report) {
+  report->episodes += r.episodes;
+  report->frames += r.frames;
+  report->bytes += r.bytes;
+  report->suppressed += r.suppressed;
+  for (auto& f : r.findings) report->findings.push_back(std::move(f));
+  totals->stats_ok &= r.stats_ok && r.opened;
+  if (r.opened && !totals->stats.merge(r.stats).is_ok()) {
+    report->findings.push_back(dataset_finding(Severity::kError, "names", path,
+                                               "state or action names differ between episodes of one embodiment"));
+    totals->stats_ok = false;
+  }
+  check_duplicates(r.entries, path, totals, report);
+}
+
+// zero-variance dimensions across the dataset
+void check_zero_variance(const shard::DatasetStats& stats, CheckReport* report) {
+  for (const auto& [embodiment, es] : stats.by_embodiment()) {
+    for (const auto* vs : {&es.state, &es.action}) {
+      const char* field = vs == &es.state ? "state" : "action";
+      for (size_t d = 0; d < vs->dims.size(); ++d) {
+        if (vs->dims[d].count > 1 && vs->dims[d].min == vs->dims[d].max)
+          report->findings.push_back(dataset_finding(
+              Severity::kWarning, "zero_variance", "embodiment " + embodiment,
+              fmt::format("{} dimension '{}' is constant ({}) over {} frames", field, vs->names[d], vs->dims[d].min, vs->dims[d].count),
+              {}, field));
+      }
+    }
+  }
+}
+
+// adds a manifest error to the report
+struct ManifestFindings {
+  CheckReport* report;
+  const std::string& manifest_path;
+  void operator()(std::string message, std::string episode = {}, std::string field = {}) const {
+    report->findings.push_back(dataset_finding(Severity::kError, "manifest", manifest_path, std::move(message),
+                                               std::move(episode), std::move(field)));
+  }
+};
+
+// each listed shard exists and has the size, hash, episodes and frames the manifest gives
+void check_manifest_shards(const shard::Manifest& manifest, const std::vector<ShardResult>& results,
+                           const ManifestFindings& mf) {
+  for (size_t s = 0; s < manifest.shards.size() && s < results.size(); ++s) {
+    const auto& rec = manifest.shards[s];
+    if (!results[s].exists) {
+      mf("shard " + rec.path + " is listed but missing", {}, "shards");
+      continue;
+    }
+    if (results[s].bytes != rec.size_bytes)
+      mf(fmt::format("shard {} is {} bytes, manifest says {}", rec.path, results[s].bytes, rec.size_bytes), {}, "shards/size_bytes");
+    else if (results[s].hash_matches == false)
+      mf("shard " + rec.path + " does not match its manifest hash", {}, "shards/xxh64");
+    const auto& entries = results[s].entries;
+    if (results[s].opened && entries.size() != rec.episodes)
+      mf(fmt::format("shard {} holds {} episodes, manifest says {}", rec.path, entries.size(), rec.episodes), {}, "shards/episodes");
+    uint64_t frames = 0;
+    for (const auto& e : entries) frames += e.num_frames;
+    if (results[s].opened && frames != rec.frames)
+      mf(fmt::format("shard {} holds {} frames, manifest says {}", rec.path, frames, rec.frames), {}, "shards/frames");
+  }
+}
+
+// each listed episode is where the manifest places it, with its frames and fingerprint
+void check_manifest_episodes(const shard::Manifest& manifest, const std::vector<ShardResult>& results,
+                             const ManifestFindings& mf) {
+  for (const auto& ep : manifest.episodes) {
+    if (ep.shard >= results.size() || !results[ep.shard].opened) continue;
+    const auto& entries = results[ep.shard].entries;
+    if (ep.index >= entries.size() || entries[ep.index].episode_id != ep.id) {
+      mf("manifest places the episode where the shard does not hold it", ep.id, "episodes");
+      continue;
+    }
+    if (entries[ep.index].num_frames != ep.frames)
+      mf(fmt::format("episode has {} frames, manifest says {}", entries[ep.index].num_frames, ep.frames), ep.id, "episodes/frames");
+    if (entries[ep.index].fingerprint != ep.fingerprint) mf("content fingerprint differs from the manifest", ep.id, "episodes/fingerprint");
+  }
+}
+
+// shards in the folder that the manifest does not list
+void check_unlisted_shards(const shard::Manifest& manifest, const std::string& manifest_path, CheckReport* report) {
+  const fs::path root = fs::path(manifest_path).parent_path();
+  std::set<std::string> listed_paths;
+  for (const auto& rec : manifest.shards) listed_paths.insert(rec.path);
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(root.empty() ? fs::path(".") : root, ec)) {
+    const auto name = entry.path().filename().string();
+    if (entry.path().extension() == ".gshard" && !listed_paths.count(name))
+      report->findings.push_back(dataset_finding(Severity::kWarning, "manifest", manifest_path,
+                                                 "shard " + name + " is in the folder but not in the manifest", {}, "shards"));
+  }
+}
+
+// manifest and shards agree
+void check_manifest(const shard::Manifest& manifest, const std::string& manifest_path,
+                    const std::vector<ShardResult>& results, const DatasetTotals& totals, CheckReport* report) {
+  const ManifestFindings mf{report, manifest_path};
+  check_manifest_shards(manifest, results, mf);
+  check_manifest_episodes(manifest, results, mf);
+  int64_t listed = int64_t(manifest.episodes.size());
+  if (listed != report->episodes)
+    mf(fmt::format("manifest lists {} episodes, shards hold {}", listed, report->episodes), {}, "episodes");
+  check_declared_counts(manifest, mf);
+  if (listed == 0 && report->episodes == 0)
+    report->findings.push_back(dataset_finding(Severity::kError, "empty", manifest_path,
+                                               "the dataset holds no episodes (did every input fail?)", {}, "episodes"));
+  if (totals.stats_ok && totals.stats.to_json() != manifest.statistics.to_json())
+    mf("statistics differ from those recomputed from the shards", {}, "statistics");
+  check_unlisted_shards(manifest, manifest_path, report);
+}
+
+}  // namespace
+
 CheckReport check_shards(const std::vector<std::string>& paths, const shard::Manifest* manifest,
                          const std::string& manifest_path, const CheckOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   CheckReport report;
   report.shards = int(paths.size());
-  std::vector<ShardResult> results(paths.size());
-  {
-    Progress progress("check", int64_t(paths.size()), "shards", o.progress);
-    parallel_for(int64_t(paths.size()), [&](int64_t b, int64_t e) {
-      for (int64_t i = b; i < e; ++i) {
-        const shard::ShardRecord* rec =
-            manifest && size_t(i) < manifest->shards.size() ? &manifest->shards[size_t(i)] : nullptr;
-        results[size_t(i)] = check_one(paths[size_t(i)], o, rec);
-        progress.add();
-      }
-    }, o.threads);
-  }
-  shard::DatasetStats stats;
-  bool stats_ok = true;
-  std::map<std::string, std::string> id_to_shard;
-  std::map<uint64_t, std::string> fingerprint_to_id;
-  for (size_t s = 0; s < results.size(); ++s) {
-    auto& r = results[s];
-    report.episodes += r.episodes;
-    report.frames += r.frames;
-    report.bytes += r.bytes;
-    report.suppressed += r.suppressed;
-    for (auto& f : r.findings) report.findings.push_back(std::move(f));
-    stats_ok &= r.stats_ok && r.opened;
-    if (r.opened && !stats.merge(r.stats).is_ok()) {
-      report.findings.push_back(dataset_finding(Severity::kError, "names", paths[s],
-                                                "state or action names differ between episodes of one embodiment"));
-      stats_ok = false;
-    }
-    for (const auto& e : r.entries) {
-      auto [it, fresh] = id_to_shard.emplace(e.episode_id, paths[s]);
-      if (!fresh)
-        report.findings.push_back(dataset_finding(Severity::kError, "duplicate", paths[s],
-                                                  "episode id also used in " + it->second, e.episode_id));
-      auto [ft, ffresh] = fingerprint_to_id.emplace(e.fingerprint, e.episode_id);
-      if (!ffresh && ft->second != e.episode_id)
-        report.findings.push_back(dataset_finding(Severity::kError, "duplicate", paths[s],
-                                                  "same content as episode " + ft->second + " (fingerprint " + hex64(e.fingerprint) + ")",
-                                                  e.episode_id));
-    }
-  }
-  // zero-variance dimensions across the dataset
-  if (stats_ok) {
-    for (const auto& [embodiment, es] : stats.by_embodiment()) {
-      for (const auto* vs : {&es.state, &es.action}) {
-        const char* field = vs == &es.state ? "state" : "action";
-        for (size_t d = 0; d < vs->dims.size(); ++d) {
-          if (vs->dims[d].count > 1 && vs->dims[d].min == vs->dims[d].max)
-            report.findings.push_back(dataset_finding(
-                Severity::kWarning, "zero_variance", "embodiment " + embodiment,
-                fmt::format("{} dimension '{}' is constant ({}) over {} frames", field, vs->names[d], vs->dims[d].min, vs->dims[d].count),
-                {}, field));
-        }
-      }
-    }
-  }
-  // manifest and shards agree
-  if (manifest) {
-    const fs::path root = fs::path(manifest_path).parent_path();
-    auto mf = [&](std::string message, std::string episode = {}, std::string field = {}) {
-      report.findings.push_back(dataset_finding(Severity::kError, "manifest", manifest_path, std::move(message),
-                                                std::move(episode), std::move(field)));
-    };
-    for (size_t s = 0; s < manifest->shards.size() && s < results.size(); ++s) {
-      const auto& rec = manifest->shards[s];
-      if (!results[s].exists) {
-        mf("shard " + rec.path + " is listed but missing", {}, "shards");
-        continue;
-      }
-      if (results[s].bytes != rec.size_bytes)
-        mf(fmt::format("shard {} is {} bytes, manifest says {}", rec.path, results[s].bytes, rec.size_bytes), {}, "shards/size_bytes");
-      else if (results[s].hash_matches == false)
-        mf("shard " + rec.path + " does not match its manifest hash", {}, "shards/xxh64");
-      const auto& entries = results[s].entries;
-      if (results[s].opened && entries.size() != rec.episodes)
-        mf(fmt::format("shard {} holds {} episodes, manifest says {}", rec.path, entries.size(), rec.episodes), {}, "shards/episodes");
-      uint64_t frames = 0;
-      for (const auto& e : entries) frames += e.num_frames;
-      if (results[s].opened && frames != rec.frames)
-        mf(fmt::format("shard {} holds {} frames, manifest says {}", rec.path, frames, rec.frames), {}, "shards/frames");
-    }
-    for (const auto& ep : manifest->episodes) {
-      if (ep.shard >= results.size() || !results[ep.shard].opened) continue;
-      const auto& entries = results[ep.shard].entries;
-      if (ep.index >= entries.size() || entries[ep.index].episode_id != ep.id) {
-        mf("manifest places the episode where the shard does not hold it", ep.id, "episodes");
-        continue;
-      }
-      if (entries[ep.index].num_frames != ep.frames)
-        mf(fmt::format("episode has {} frames, manifest says {}", entries[ep.index].num_frames, ep.frames), ep.id, "episodes/frames");
-      if (entries[ep.index].fingerprint != ep.fingerprint) mf("content fingerprint differs from the manifest", ep.id, "episodes/fingerprint");
-    }
-    int64_t listed = int64_t(manifest->episodes.size());
-    if (listed != report.episodes)
-      mf(fmt::format("manifest lists {} episodes, shards hold {}", listed, report.episodes), {}, "episodes");
-    check_declared_counts(*manifest, mf);
-    if (listed == 0 && report.episodes == 0)
-      report.findings.push_back(dataset_finding(Severity::kError, "empty", manifest_path,
-                                                "the dataset holds no episodes (did every input fail?)", {}, "episodes"));
-    if (stats_ok && stats.to_json() != manifest->statistics.to_json())
-      mf("statistics differ from those recomputed from the shards", {}, "statistics");
-    // shards in the folder that the manifest does not list
-    std::set<std::string> listed_paths;
-    for (const auto& rec : manifest->shards) listed_paths.insert(rec.path);
-    std::error_code ec;
-    for (const auto& entry : fs::directory_iterator(root.empty() ? fs::path(".") : root, ec)) {
-      const auto name = entry.path().filename().string();
-      if (entry.path().extension() == ".gshard" && !listed_paths.count(name))
-        report.findings.push_back(dataset_finding(Severity::kWarning, "manifest", manifest_path,
-                                                  "shard " + name + " is in the folder but not in the manifest", {}, "shards"));
-    }
-  }
+  std::vector<ShardResult> results = check_each_shard(paths, manifest, o);
+  DatasetTotals totals;
+  for (size_t s = 0; s < results.size(); ++s) merge_shard(results[s], paths[s], &totals, &report);
+  if (totals.stats_ok) check_zero_variance(totals.stats, &report);
+  if (manifest) check_manifest(*manifest, manifest_path, results, totals, &report);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
