@@ -22,6 +22,81 @@ struct ArraySpec {
   size_t bytes;
 };
 
+// an episode's arrays in the order they are written, with the buffers (f16 points,
+// concatenated JPEGs and their offsets) the specs point into; filled in place and never
+// copied, so the pointers stay valid
+struct EpisodeArrays {
+  std::vector<uint16_t> half;
+  std::vector<std::vector<uint64_t>> image_offsets;
+  std::vector<std::string> image_blobs;
+  std::vector<ArraySpec> specs;
+};
+
+void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
+  const int64_t t = e.num_frames(), n = e.num_points;
+  auto& arrays = out.specs;
+  arrays.push_back({"timestamps_s", DType::kF64, {t}, e.timestamps_s.data(), e.timestamps_s.size() * 8});
+  arrays.push_back({"valid", DType::kU8, {t, kNumSides}, e.valid.data(), e.valid.size()});
+  if (points_dtype == DType::kF16) {
+    out.half.resize(e.points.size());
+    for (size_t i = 0; i < out.half.size(); ++i) out.half[i] = float_to_half(e.points[i]);
+    arrays.push_back({"points", DType::kF16, {t, kNumSides, n, 3}, out.half.data(), out.half.size() * 2});
+  } else {
+    arrays.push_back({"points", DType::kF32, {t, kNumSides, n, 3}, e.points.data(), e.points.size() * 4});
+  }
+  arrays.push_back({"part_ids", DType::kU8, {t, kNumSides, n}, e.part_ids.data(), e.part_ids.size()});
+  arrays.push_back({"T_ref_wrist", DType::kF64, {t, kNumSides, 4, 4}, e.T_ref_wrist.data(), e.T_ref_wrist.size() * 8});
+  arrays.push_back({"state", DType::kF32, {t, int64_t(e.state_names.size())}, e.state.data(), e.state.size() * 4});
+  arrays.push_back({"action", DType::kF32, {t, int64_t(e.action_names.size())}, e.action.data(), e.action.size() * 4});
+  out.image_offsets.resize(e.cameras.size());
+  out.image_blobs.resize(e.cameras.size());
+  for (size_t c = 0; c < e.cameras.size(); ++c) {
+    auto& offs = out.image_offsets[c];
+    auto& blob = out.image_blobs[c];
+    offs.push_back(0);
+    for (const auto& j : e.cameras[c].jpeg) {
+      blob += j;
+      offs.push_back(blob.size());
+    }
+    arrays.push_back({"image_offsets/" + e.cameras[c].name, DType::kU64, {t + 1}, offs.data(), offs.size() * 8});
+    arrays.push_back({"images/" + e.cameras[c].name, DType::kU8, {int64_t(blob.size())}, blob.data(), blob.size()});
+  }
+  // optional per-frame camera poses, after every image array; a stream without poses
+  // writes nothing here, so its bytes are those of a shard from before this array existed
+  for (const auto& c : e.cameras)
+    if (c.has_poses())
+      arrays.push_back({"camera_poses/" + c.name, DType::kF64, {t, 4, 4}, c.T_ref_camera.data(), c.T_ref_camera.size() * 8});
+}
+
+// the episode header block's JSON: metadata, names, cameras, the array table and the
+// fingerprint of the raw array payloads
+nlohmann::json episode_header(const Episode& e, nlohmann::json array_table, uint64_t fingerprint) {
+  nlohmann::json h;
+  h["format"] = "gala-episode";
+  h["version"] = kFormatVersion;
+  h["episode_id"] = e.id;
+  h["dataset"] = e.dataset;
+  h["embodiment"] = e.embodiment;
+  h["embodiment_kind"] = e.embodiment_kind;
+  h["source_path"] = e.source_path;
+  h["language"] = e.language;
+  h["fps"] = e.fps;
+  h["pose_frame"] = e.pose_frame;
+  h["num_frames"] = e.num_frames();
+  h["num_points"] = e.num_points;
+  h["part_names"] = e.part_names;
+  h["state_names"] = e.state_names;
+  h["action_names"] = e.action_names;
+  auto& cams = h["cameras"] = nlohmann::json::array();
+  for (const auto& c : e.cameras)
+    cams.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height},
+                    {"intrinsics", {{"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy}, {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}});
+  h["attributes"] = e.attributes;
+  h["arrays"] = std::move(array_table);
+  h["fingerprint"] = hex64(fingerprint);
+  return h;
+}
+
 }  // namespace
 
 uint64_t estimated_episode_bytes(const Episode& e, const WriteOptions& o) {
@@ -96,48 +171,15 @@ Result<uint64_t> ShardWriter::write_block(BlockKind kind, const void* data, size
 
 Status ShardWriter::add(const Episode& e) {
   GALA_RETURN_IF_ERROR(e.check_shapes());
-  const int64_t t = e.num_frames(), n = e.num_points;
   const uint32_t ordinal = uint32_t(entries_.size());
-
-  std::vector<uint16_t> half;
-  std::vector<ArraySpec> arrays;
-  arrays.push_back({"timestamps_s", DType::kF64, {t}, e.timestamps_s.data(), e.timestamps_s.size() * 8});
-  arrays.push_back({"valid", DType::kU8, {t, kNumSides}, e.valid.data(), e.valid.size()});
-  if (options_.points_dtype == DType::kF16) {
-    half.resize(e.points.size());
-    for (size_t i = 0; i < half.size(); ++i) half[i] = float_to_half(e.points[i]);
-    arrays.push_back({"points", DType::kF16, {t, kNumSides, n, 3}, half.data(), half.size() * 2});
-  } else {
-    arrays.push_back({"points", DType::kF32, {t, kNumSides, n, 3}, e.points.data(), e.points.size() * 4});
-  }
-  arrays.push_back({"part_ids", DType::kU8, {t, kNumSides, n}, e.part_ids.data(), e.part_ids.size()});
-  arrays.push_back({"T_ref_wrist", DType::kF64, {t, kNumSides, 4, 4}, e.T_ref_wrist.data(), e.T_ref_wrist.size() * 8});
-  arrays.push_back({"state", DType::kF32, {t, int64_t(e.state_names.size())}, e.state.data(), e.state.size() * 4});
-  arrays.push_back({"action", DType::kF32, {t, int64_t(e.action_names.size())}, e.action.data(), e.action.size() * 4});
-  std::vector<std::vector<uint64_t>> image_offsets(e.cameras.size());
-  std::vector<std::string> image_blobs(e.cameras.size());
-  for (size_t c = 0; c < e.cameras.size(); ++c) {
-    auto& offs = image_offsets[c];
-    offs.push_back(0);
-    for (const auto& j : e.cameras[c].jpeg) {
-      image_blobs[c] += j;
-      offs.push_back(image_blobs[c].size());
-    }
-    arrays.push_back({"image_offsets/" + e.cameras[c].name, DType::kU64, {t + 1}, offs.data(), offs.size() * 8});
-    arrays.push_back({"images/" + e.cameras[c].name, DType::kU8, {int64_t(image_blobs[c].size())},
-                      image_blobs[c].data(), image_blobs[c].size()});
-  }
-  // optional per-frame camera poses, after every image array; a stream without poses
-  // writes nothing here, so its bytes are those of a shard from before this array existed
-  for (const auto& c : e.cameras)
-    if (c.has_poses())
-      arrays.push_back({"camera_poses/" + c.name, DType::kF64, {t, 4, 4}, c.T_ref_camera.data(), c.T_ref_camera.size() * 8});
+  EpisodeArrays arrays;
+  collect_arrays(e, options_.points_dtype, arrays);
 
   Xxh64Stream fingerprint(0);
   nlohmann::json array_table = nlohmann::json::array();
   uint64_t first_offset = 0;
-  for (size_t i = 0; i < arrays.size(); ++i) {
-    const auto& a = arrays[i];
+  for (size_t i = 0; i < arrays.specs.size(); ++i) {
+    const auto& a = arrays.specs[i];
     // JPEG bytes are already compressed: never spend zstd on them
     const Codec codec = a.name.rfind("images/", 0) == 0 ? Codec::kNone : options_.codec;
     GALA_ASSIGN_OR_RETURN(uint64_t off, write_block(BlockKind::kArray, a.data, a.bytes, ordinal, &fingerprint, codec));
@@ -145,30 +187,7 @@ Status ShardWriter::add(const Episode& e) {
     array_table.push_back({{"name", a.name}, {"dtype", dtype_name(a.dtype)}, {"shape", a.shape}, {"offset", off}});
   }
 
-  nlohmann::json h;
-  h["format"] = "gala-episode";
-  h["version"] = kFormatVersion;
-  h["episode_id"] = e.id;
-  h["dataset"] = e.dataset;
-  h["embodiment"] = e.embodiment;
-  h["embodiment_kind"] = e.embodiment_kind;
-  h["source_path"] = e.source_path;
-  h["language"] = e.language;
-  h["fps"] = e.fps;
-  h["pose_frame"] = e.pose_frame;
-  h["num_frames"] = t;
-  h["num_points"] = n;
-  h["part_names"] = e.part_names;
-  h["state_names"] = e.state_names;
-  h["action_names"] = e.action_names;
-  auto& cams = h["cameras"] = nlohmann::json::array();
-  for (const auto& c : e.cameras)
-    cams.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height},
-                    {"intrinsics", {{"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy}, {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}});
-  h["attributes"] = e.attributes;
-  h["arrays"] = array_table;
-  h["fingerprint"] = hex64(fingerprint.digest());
-  const std::string header_text = h.dump();
+  const std::string header_text = episode_header(e, std::move(array_table), fingerprint.digest()).dump();
   GALA_ASSIGN_OR_RETURN(uint64_t header_offset,
                         write_block(BlockKind::kEpisodeHeader, header_text.data(), header_text.size(), ordinal, nullptr,
                                     options_.codec));
@@ -177,11 +196,11 @@ Status ShardWriter::add(const Episode& e) {
   entry.header_offset = header_offset;
   entry.first_offset = first_offset;
   entry.end_offset = file_.offset();
-  entry.num_frames = uint32_t(t);
+  entry.num_frames = uint32_t(e.num_frames());
   entry.fingerprint = fingerprint.digest();
   entry.episode_id = e.id;
   entries_.push_back(std::move(entry));
-  frames_ += uint64_t(t);
+  frames_ += uint64_t(e.num_frames());
   return Status::ok();
 }
 
