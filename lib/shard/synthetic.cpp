@@ -151,7 +151,14 @@ Episode synthetic_gripper_episode(const std::string& id, const SyntheticOptions&
   return e;
 }
 
-Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o) {
+namespace {
+
+// the synthetic hand's fingers, index … pinky: offsets along y and lengths, metres
+constexpr double kFingerY[4] = {-0.03, -0.01, 0.01, 0.03};
+constexpr double kFingerLength[4] = {0.07, 0.08, 0.075, 0.06};
+
+// an episode of the synthetic hand with its metadata and names, `num_frames` empty frames
+Episode empty_synthetic_hand_episode(const std::string& id, const SyntheticOptions& o) {
   Episode e;
   e.id = id;
   e.dataset = "synthetic_egodex";
@@ -169,63 +176,83 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o)
   }
   e.action_names = e.state_names;
   e.resize(o.num_frames);
+  return e;
+}
 
-  // right hand in its common frame (docs/frames.md): palm from the wrist along +x, fingers
-  // continue along +x, +y toward the little finger so the thumb is on the −y side, fingers
-  // flex toward +z (out of the palm, into the grasp)
-  const double finger_y[4] = {-0.03, -0.01, 0.01, 0.03};  // index … pinky
-  const double finger_len[4] = {0.07, 0.08, 0.075, 0.06};
+// right hand in its common frame (docs/frames.md): palm from the wrist along +x, fingers
+// continue along +x, +y toward the little finger so the thumb is on the −y side, fingers
+// flex toward +z (out of the palm, into the grasp); parts named as `part_names`
+std::vector<Part> synthetic_hand_parts(const std::vector<std::string>& part_names, const SyntheticOptions& o) {
   std::vector<Part> parts = {{"palm", TriangleMesh::box({0.09, 0.08, 0.025}), {}},
                              {"thumb", TriangleMesh::box({0.06, 0.018, 0.018}), {}}};
-  for (int k = 0; k < 4; ++k) parts.push_back({e.part_names[size_t(2 + k)], TriangleMesh::box({finger_len[k], 0.016, 0.016}), {}});
+  for (int k = 0; k < 4; ++k)
+    parts.push_back({part_names[size_t(2 + k)], TriangleMesh::box({kFingerLength[k], 0.016, 0.016}), {}});
   sample_parts(&parts, o.num_points, o.seed, "synthetic_hand");
+  return parts;
+}
 
+// T_common_part of the palm, thumb and four fingers at flexion `flex` (radians)
+std::vector<Eigen::Isometry3f> synthetic_hand_part_poses(size_t num_parts, double flex) {
+  std::vector<Eigen::Isometry3f> T(num_parts, Eigen::Isometry3f::Identity());
+  T[0].translation() = Eigen::Vector3f(0.045f, 0, 0);
+  {  // thumb: from the palm's −y side, angled out, flexes toward +z
+    Eigen::Isometry3f base = Eigen::Isometry3f::Identity();
+    base.translation() = Eigen::Vector3f(0.03f, -0.045f, 0);
+    base.linear() = (Eigen::AngleAxisf(-0.6f, Eigen::Vector3f::UnitZ()) *
+                     Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY())).toRotationMatrix();
+    Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
+    along.translation() = Eigen::Vector3f(0.03f, 0, 0);
+    T[1] = base * along;
+  }
+  for (int k = 0; k < 4; ++k) {  // finger k hinges at the palm's far edge about -y (flexes to +z)
+    Eigen::Isometry3f hinge = Eigen::Isometry3f::Identity();
+    hinge.translation() = Eigen::Vector3f(0.09f, float(kFingerY[k]), 0);
+    hinge.linear() = Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY()).toRotationMatrix();
+    Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
+    along.translation() = Eigen::Vector3f(float(kFingerLength[k] / 2), 0, 0);
+    T[size_t(2 + k)] = hinge * along;
+  }
+  return T;
+}
+
+// one valid hand in frame f: the posed cloud (mirrored for the left hand), T_camera_wrist
+// and its state (wrist translation in metres, axis-angle in radians, flexion in radians)
+void write_synthetic_hand(Episode& e, int f, Side side, const std::vector<Part>& parts,
+                          const std::vector<Eigen::Isometry3f>& T, double phase, double s, double flex) {
+  e.set_valid(f, side);
+  const std::span<float> pts = e.points_at(f, side);
+  pose_parts(parts, T, pts, e.part_ids_at(f, side));
+  if (side == Side::kLeft)  // the same rule on a left hand gives the mirror image: y → −y
+    for (int i = 0; i < e.num_points; ++i) pts[3 * i + 1] = -pts[3 * i + 1];
+  const double sign = side == Side::kLeft ? -1.0 : 1.0;
+  Eigen::Isometry3d T_camera_wrist = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d rot(0.3 * std::sin(phase + 2 * s), sign * (0.2 + 0.1 * s), 0.1 * s);
+  T_camera_wrist.linear() = geometry::rotation_from_axis_angle(rot);
+  T_camera_wrist.translation() =
+      Eigen::Vector3d(sign * 0.15 + 0.02 * std::sin(3 * s), 0.1 + 0.03 * std::cos(phase + 2 * s), 0.45 - 0.05 * s);
+  geometry::store_pose(T_camera_wrist, e.pose_at(f, side));
+  float* st = e.state.data() + size_t(f) * e.state_names.size() + (side == Side::kLeft ? 0 : 7);
+  for (int k = 0; k < 3; ++k) st[k] = float(T_camera_wrist.translation()[k]);
+  for (int k = 0; k < 3; ++k) st[3 + k] = float(rot[k]);
+  st[6] = float(flex);
+}
+
+}  // namespace
+
+Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& o) {
+  Episode e = empty_synthetic_hand_episode(id, o);
+  const std::vector<Part> parts = synthetic_hand_parts(e.part_names, o);
   Rng noise(o.seed, id, -1, -1, Purpose::kSynthetic);
   const double phase = noise.uniform(0, 2 * std::numbers::pi);
-  const size_t d = e.state_names.size();
   for (int f = 0; f < o.num_frames; ++f) {
     e.timestamps_s[size_t(f)] = f / o.fps;
     const double s = double(f) / std::max(1, o.num_frames - 1);
     const double flex = 0.9 * (0.5 - 0.5 * std::cos(phase + 2 * std::numbers::pi * s));  // rad
-    std::vector<Eigen::Isometry3f> T(parts.size(), Eigen::Isometry3f::Identity());
-    T[0].translation() = Eigen::Vector3f(0.045f, 0, 0);
-    {  // thumb: from the palm's −y side, angled out, flexes toward +z
-      Eigen::Isometry3f base = Eigen::Isometry3f::Identity();
-      base.translation() = Eigen::Vector3f(0.03f, -0.045f, 0);
-      base.linear() = (Eigen::AngleAxisf(-0.6f, Eigen::Vector3f::UnitZ()) *
-                       Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY())).toRotationMatrix();
-      Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
-      along.translation() = Eigen::Vector3f(0.03f, 0, 0);
-      T[1] = base * along;
-    }
-    for (int k = 0; k < 4; ++k) {  // finger k hinges at the palm's far edge about -y (flexes to +z)
-      Eigen::Isometry3f hinge = Eigen::Isometry3f::Identity();
-      hinge.translation() = Eigen::Vector3f(0.09f, float(finger_y[k]), 0);
-      hinge.linear() = Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY()).toRotationMatrix();
-      Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
-      along.translation() = Eigen::Vector3f(float(finger_len[k] / 2), 0, 0);
-      T[size_t(2 + k)] = hinge * along;
-    }
-    float* state = e.state.data() + size_t(f) * d;
+    const std::vector<Eigen::Isometry3f> T = synthetic_hand_part_poses(parts.size(), flex);
     for (const Side side : kSides) {
       const bool missing = side == Side::kLeft && f >= o.num_frames / 3 && f < 2 * o.num_frames / 3;
       if (missing) continue;  // zero-filled, invalid
-      e.set_valid(f, side);
-      const std::span<float> pts = e.points_at(f, side);
-      pose_parts(parts, T, pts, e.part_ids_at(f, side));
-      if (side == Side::kLeft)  // the same rule on a left hand gives the mirror image: y → −y
-        for (int i = 0; i < o.num_points; ++i) pts[3 * i + 1] = -pts[3 * i + 1];
-      const double sign = side == Side::kLeft ? -1.0 : 1.0;
-      Eigen::Isometry3d T_camera_wrist = Eigen::Isometry3d::Identity();
-      const Eigen::Vector3d rot(0.3 * std::sin(phase + 2 * s), sign * (0.2 + 0.1 * s), 0.1 * s);
-      T_camera_wrist.linear() = geometry::rotation_from_axis_angle(rot);
-      T_camera_wrist.translation() =
-          Eigen::Vector3d(sign * 0.15 + 0.02 * std::sin(3 * s), 0.1 + 0.03 * std::cos(phase + 2 * s), 0.45 - 0.05 * s);
-      geometry::store_pose(T_camera_wrist, e.pose_at(f, side));
-      float* st = state + (side == Side::kLeft ? 0 : 7);
-      for (int k = 0; k < 3; ++k) st[k] = float(T_camera_wrist.translation()[k]);
-      for (int k = 0; k < 3; ++k) st[3 + k] = float(rot[k]);
-      st[6] = float(flex);
+      write_synthetic_hand(e, f, side, parts, T, phase, s, flex);
     }
   }
   actions_from_next_state(&e);
