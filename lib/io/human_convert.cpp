@@ -47,22 +47,28 @@ const human::ManoModel& HumanModels::get(Side side, TipConvention tips) const {
   return *(tips == TipConvention::kSmplx ? smplx_ : manopth_)[size_t(index_of(side))];
 }
 
-Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array<const human::ManoModel*, 2>& models,
-                                        const HumanEpisodeMeta& meta, const HumanConvertOptions& o) {
+namespace {
+
+// the common frame count of the hands that have parameters
+Result<int> track_frame_count(const HandTrack& track, const HumanEpisodeMeta& meta) {
   const ErrorContext where{.path = meta.source_path, .episode = meta.id};
   int T = -1;
   for (const Side hand : kSides) {
     const size_t side = size_t(index_of(hand));
-    const size_t n = track.params[size_t(side)].size();
+    const size_t n = track.params[side].size();
     if (n == 0) continue;
-    if (track.present[size_t(side)].size() != n)
+    if (track.present[side].size() != n)
       return invalid_argument("presence and parameters differ in length",
                               ErrorContext{.path = meta.source_path, .episode = meta.id, .side = hand});
     if (T >= 0 && int(n) != T) return invalid_argument(fmt::format("hands have {} and {} frames", T, n), where);
     T = int(n);
   }
   if (T <= 0) return invalid_argument("no hand has any frame", where);
+  return T;
+}
 
+// an episode of T frames with the metadata, names and timestamps; clouds still empty
+Result<shard::Episode> empty_hand_episode(const HumanEpisodeMeta& meta, const HumanConvertOptions& o, int T) {
   shard::Episode e;
   e.id = meta.id;
   e.dataset = meta.dataset;
@@ -91,59 +97,79 @@ Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array
   } else {
     for (int f = 0; f < T; ++f) e.timestamps_s[size_t(f)] = f / meta.fps;
   }
+  return e;
+}
 
-  const int N = o.cloud.num_points;
+// samples and skins one hand over every frame into `e`; returns whether it was mirrored
+Result<bool> fill_hand(shard::Episode& e, Side hand, const HandTrack& track, const human::ManoModel& model,
+                       const HumanEpisodeMeta& meta, const HumanConvertOptions& o) {
+  const size_t side = size_t(index_of(hand));
+  const int T = e.num_frames(), N = o.cloud.num_points;
   const int A = human::native_action_size(o.cloud.action_rotation);
+  GALA_ASSIGN_OR_RETURN(human::HandCloudSampler sampler, human::HandCloudSampler::create(model, o.seed, meta.id, o.cloud));
+  Result<human::HandSequence> hs_r = human::compute_hand_sequence(sampler, track.params[side], track.present[side], 1);
+  if (!hs_r.is_ok()) {
+    Status s = hs_r.status();
+    return s.with({.path = meta.source_path, .episode = meta.id});
+  }
+  const human::HandSequence& hs = *hs_r;
+  for (int f = 0; f < T; ++f) {
+    if (!hs.valid[size_t(f)]) continue;
+    e.set_valid(f, hand);
+    std::copy_n(hs.points.data() + size_t(f) * N * 3, size_t(N) * 3, e.points_at(f, hand).begin());
+    std::copy_n(hs.part_ids.data() + size_t(f) * N, size_t(N), e.part_ids_at(f, hand).begin());
+    std::copy_n(hs.T_camera_wrist.data() + size_t(f) * 16, 16, e.pose_at(f, hand).begin());
+    float* act = e.action.data() + size_t(f) * e.action_names.size() + side * size_t(A);
+    std::copy_n(hs.action.data() + size_t(f) * A, size_t(A), act);
+    std::copy_n(act, size_t(A), e.state.data() + size_t(f) * e.state_names.size() + side * size_t(A));
+  }
+  return hs.mirrored;
+}
+
+// the paired video's first T frames as JPEG, intrinsics scaled to the stored size
+Result<shard::CameraStream> camera_from_video(const HumanEpisodeMeta& meta, const HumanConvertOptions& o, int T) {
+  const ErrorContext where{.path = meta.source_path, .episode = meta.id};
+  if (meta.video.empty()) return invalid_argument("images requested but the episode has no paired video", where);
+  if (!meta.intrinsics)
+    return invalid_argument("images requested but the episode has no camera intrinsics", ErrorContext{.path = meta.source_path, .episode = meta.id, .field = "intrinsics"});
+  VideoJpegOptions vo;
+  vo.width = o.image_width;
+  vo.jpeg_quality = o.jpeg_quality;
+  vo.max_frames = T;
+  Result<VideoJpeg> v = read_video_jpeg(meta.video, vo);
+  if (!v.is_ok()) {
+    Status s = v.status();
+    return s.with(where);
+  }
+  shard::CameraStream cam;
+  cam.name = o.camera_name;
+  cam.width = v->width;
+  cam.height = v->height;
+  cam.jpeg = std::move(v->jpeg);
+  cam.jpeg.resize(size_t(T));  // frames the video lacks have no image
+  const int ref_w = meta.image_width > 0 ? meta.image_width : v->source_width;
+  const int ref_h = meta.image_height > 0 ? meta.image_height : v->source_height;
+  cam.intrinsics = scale_intrinsics(*meta.intrinsics, ref_w, ref_h, cam.width, cam.height);
+  return cam;
+}
+
+}  // namespace
+
+Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array<const human::ManoModel*, 2>& models,
+                                        const HumanEpisodeMeta& meta, const HumanConvertOptions& o) {
+  GALA_ASSIGN_OR_RETURN(const int T, track_frame_count(track, meta));
+  GALA_ASSIGN_OR_RETURN(shard::Episode e, empty_hand_episode(meta, o, T));
   nlohmann::json attrs = meta.attributes;
   for (const Side hand : kSides) {
     const size_t side = size_t(index_of(hand));
-    const auto& params = track.params[size_t(side)];
-    if (params.empty()) continue;
-    GALA_ASSIGN_OR_RETURN(human::HandCloudSampler sampler,
-                          human::HandCloudSampler::create(*models[size_t(side)], o.seed, meta.id, o.cloud));
-    Result<human::HandSequence> hs_r = human::compute_hand_sequence(sampler, params, track.present[size_t(side)], 1);
-    if (!hs_r.is_ok()) {
-      Status s = hs_r.status();
-      return s.with(where);
-    }
-    const human::HandSequence& hs = *hs_r;
-    for (int f = 0; f < T; ++f) {
-      if (!hs.valid[size_t(f)]) continue;
-      e.set_valid(f, hand);
-      std::copy_n(hs.points.data() + size_t(f) * N * 3, size_t(N) * 3, e.points_at(f, hand).begin());
-      std::copy_n(hs.part_ids.data() + size_t(f) * N, size_t(N), e.part_ids_at(f, hand).begin());
-      std::copy_n(hs.T_camera_wrist.data() + size_t(f) * 16, 16, e.pose_at(f, hand).begin());
-      float* act = e.action.data() + size_t(f) * e.action_names.size() + size_t(side) * size_t(A);
-      std::copy_n(hs.action.data() + size_t(f) * A, size_t(A), act);
-      std::copy_n(act, size_t(A), e.state.data() + size_t(f) * e.state_names.size() + size_t(side) * size_t(A));
-    }
-    attrs["mirrored_" + std::string(to_string(hand))] = hs.mirrored;
+    if (track.params[side].empty()) continue;
+    GALA_ASSIGN_OR_RETURN(const bool mirrored, fill_hand(e, hand, track, *models[side], meta, o));
+    attrs["mirrored_" + std::string(to_string(hand))] = mirrored;
   }
-  attrs["surface_samples"] = {{"seed", o.seed}, {"num_points", N}, {"fps_oversample", o.cloud.fps_oversample}};
+  attrs["surface_samples"] = {{"seed", o.seed}, {"num_points", o.cloud.num_points}, {"fps_oversample", o.cloud.fps_oversample}};
   e.attributes = std::move(attrs);
-
   if (o.images) {
-    if (meta.video.empty()) return invalid_argument("images requested but the episode has no paired video", where);
-    if (!meta.intrinsics)
-      return invalid_argument("images requested but the episode has no camera intrinsics", ErrorContext{.path = meta.source_path, .episode = meta.id, .field = "intrinsics"});
-    VideoJpegOptions vo;
-    vo.width = o.image_width;
-    vo.jpeg_quality = o.jpeg_quality;
-    vo.max_frames = T;
-    Result<VideoJpeg> v = read_video_jpeg(meta.video, vo);
-    if (!v.is_ok()) {
-      Status s = v.status();
-      return s.with(where);
-    }
-    shard::CameraStream cam;
-    cam.name = o.camera_name;
-    cam.width = v->width;
-    cam.height = v->height;
-    cam.jpeg = std::move(v->jpeg);
-    cam.jpeg.resize(size_t(T));  // frames the video lacks have no image
-    const int ref_w = meta.image_width > 0 ? meta.image_width : v->source_width;
-    const int ref_h = meta.image_height > 0 ? meta.image_height : v->source_height;
-    cam.intrinsics = scale_intrinsics(*meta.intrinsics, ref_w, ref_h, cam.width, cam.height);
+    GALA_ASSIGN_OR_RETURN(shard::CameraStream cam, camera_from_video(meta, o, T));
     e.cameras.push_back(std::move(cam));
   }
   GALA_RETURN_IF_ERROR(e.check_shapes());
