@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "geometry/transform.h"
 #include "human/egodex.h"
 #include "io/hdf5_util.h"
 
@@ -39,7 +40,7 @@ Result<std::vector<Eigen::Matrix4d>> read_poses(const H5Reader& h5, const std::s
                             {.path = h5.path(), .field = name});
   std::vector<Eigen::Matrix4d> out(size_t(a.shape[0]));
   for (size_t f = 0; f < out.size(); ++f)
-    out[f] = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(a.values.data() + f * 16);
+    out[f] = geometry::load_pose_matrix(std::span<const double, 16>(a.values.data() + f * 16, 16));
   return out;
 }
 
