@@ -27,13 +27,15 @@ constexpr Target kTargets[] = {{'S', "robotiq_2f85", "embodiment.yaml"},
 
 void init() {
   for (const char* f : {"robotiq_2f85", "xhand_right", "xhand_right_mjcf"})
-    fs::copy(source_dir() / "embodiments" / f, scratch() / f, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+    fs::copy(source_dir() / "embodiments" / f, scratch() / f,
+             fs::copy_options::recursive | fs::copy_options::overwrite_existing);
 }
 
 void write_seeds(const fs::path& dir) {
   for (const auto& t : kTargets)
-    write_seed(dir, std::string(1, t.tag) + "-" + t.folder + "-" + t.file,
-               std::string(1, t.tag) + value_or_throw(read_file((source_dir() / "embodiments" / t.folder / t.file).string())));
+    write_seed(
+        dir, std::string(1, t.tag) + "-" + t.folder + "-" + t.file,
+        std::string(1, t.tag) + value_or_throw(read_file((source_dir() / "embodiments" / t.folder / t.file).string())));
 }
 
 void run_one(const uint8_t* data, size_t size) {
@@ -42,7 +44,8 @@ void run_one(const uint8_t* data, size_t size) {
   for (const auto& t : kTargets)
     if (t.tag == char(data[0])) target = &t;
   if (!target) return;
-  const std::string original = value_or_throw(read_file((source_dir() / "embodiments" / target->folder / target->file).string()));
+  const std::string original =
+      value_or_throw(read_file((source_dir() / "embodiments" / target->folder / target->file).string()));
   write_scratch(std::string(target->folder) + "/" + target->file, data + 1, size - 1);
   const fs::path spec = scratch() / (target->tag == 'M' ? "xhand_right_mjcf" : target->folder) / "embodiment.yaml";
   embodiment::LoadOptions lo;

@@ -35,7 +35,8 @@ const fs::path& scratch() {
 
 std::string write_scratch(const std::string& name, const uint8_t* data, size_t size) {
   const fs::path p = scratch() / name;
-  std::ofstream(p, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), std::streamsize(size));
+  std::ofstream(p, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), std::streamsize(size));
   return p.string();
 }
 
@@ -58,7 +59,8 @@ void write_h5(const fs::path& path, const std::map<std::string, H5Data>& dataset
     const hid_t sp = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
     const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_obj_track_times(dcpl, 0);  // no time stamps: the same seed bytes on every run
-    const hid_t ds = H5Dcreate2(f, name.c_str(), d.integer ? H5T_STD_I64LE : H5T_IEEE_F64LE, sp, lcpl, dcpl, H5P_DEFAULT);
+    const hid_t ds =
+        H5Dcreate2(f, name.c_str(), d.integer ? H5T_STD_I64LE : H5T_IEEE_F64LE, sp, lcpl, dcpl, H5P_DEFAULT);
     H5Pclose(dcpl);
     if (d.integer) {
       std::vector<int64_t> v(d.values.begin(), d.values.end());

@@ -64,7 +64,8 @@ void write_seeds(const std::filesystem::path& dir) {
   write_seed(dir, "sequence.h5", "S" + value_or_throw(read_file(seq)));
   // a (small) synthetic model file
   const std::string model = (scratch() / "seed-model.h5").string();
-  throw_if_error(human::save_mano_arrays(human::make_synthetic_mano_arrays(Side::kRight), {.source = "synthetic"}, model));
+  throw_if_error(
+      human::save_mano_arrays(human::make_synthetic_mano_arrays(Side::kRight), {.source = "synthetic"}, model));
   write_seed(dir, "model.h5", "O" + value_or_throw(read_file(model)));
   // an EgoDex file: camera, intrinsics, 21 joints per hand with confidences
   std::map<std::string, H5Data> e;
@@ -100,8 +101,12 @@ void run_one(const uint8_t* data, size_t size) {
   const uint8_t* body = data + 1;
   const size_t n = size - 1;
   switch (data[0]) {
-    case 'S': (void)io::convert_mano_sequence(write_scratch("input-seq.h5", body, n), *models, {}); break;
-    case 'O': (void)human::load_mano_model(write_scratch("input-model.h5", body, n)); break;
+    case 'S':
+      (void)io::convert_mano_sequence(write_scratch("input-seq.h5", body, n), *models, {});
+      break;
+    case 'O':
+      (void)human::load_mano_model(write_scratch("input-model.h5", body, n));
+      break;
     case 'E': {
       std::filesystem::create_directories(scratch() / "part1" / "task");
       io::EgoDexConvertOptions o;
@@ -109,7 +114,8 @@ void run_one(const uint8_t* data, size_t size) {
       (void)io::convert_egodex(write_scratch("part1/task/input.hdf5", body, n), *models, o, {});
       break;
     }
-    default: break;
+    default:
+      break;
   }
 }
 

@@ -62,8 +62,9 @@ void write_seeds(const std::filesystem::path& dir) {
   write_h5(h5, {{"t", t}, {"q", q}}, {{"task", "wave"}});
   write_seed(dir, "log.h5", "H" + value_or_throw(read_file(h5.string())));
   write_seed(dir, "descriptor.json", "D" + descriptor_json());
-  write_seed(dir, "modality.json",
-             R"(M{"state": {"right_hand": {"start": 0, "end": 12}}, "action": {"right_hand": {"start": 0, "end": 12}}})");
+  write_seed(
+      dir, "modality.json",
+      R"(M{"state": {"right_hand": {"start": 0, "end": 12}}, "action": {"right_hand": {"start": 0, "end": 12}}})");
 }
 
 void run_one(const uint8_t* data, size_t size) {
@@ -82,9 +83,14 @@ void run_one(const uint8_t* data, size_t size) {
       (void)io::read_joint_log_episode(write_scratch("input.h5", body, n), read, episode_options());
       break;
     }
-    case 'D': (void)io::load_hdf5_descriptor(write_scratch("input-descriptor.json", body, n)); break;
-    case 'M': (void)io::parse_modality(std::string(reinterpret_cast<const char*>(body), n), "modality.json"); break;
-    default: break;
+    case 'D':
+      (void)io::load_hdf5_descriptor(write_scratch("input-descriptor.json", body, n));
+      break;
+    case 'M':
+      (void)io::parse_modality(std::string(reinterpret_cast<const char*>(body), n), "modality.json");
+      break;
+    default:
+      break;
   }
 }
 

@@ -58,12 +58,22 @@ std::string mutate(const std::vector<std::string>& seeds, std::mt19937_64& rng) 
   for (int k = 0; k < edits && !s.empty(); ++k) {
     const size_t at = rng() % s.size();
     switch (rng() % 6) {
-      case 0: s[at] = char(s[at] ^ (1u << (rng() % 8))); break;                       // bit flip
-      case 1: s[at] = char(rng()); break;                                                // random byte
-      case 2: s.resize(at); break;                                                       // truncation
-      case 3: s.insert(at, 1 + rng() % 16, char(rng())); break;                          // insertion
-      case 4: s[at] = char("\0\xff\x7f\x80 0-9.eE,\n"[rng() % 14]); break;               // interesting byte
-      default: {                                                                         // splice another seed
+      case 0:
+        s[at] = char(s[at] ^ (1u << (rng() % 8)));
+        break;  // bit flip
+      case 1:
+        s[at] = char(rng());
+        break;  // random byte
+      case 2:
+        s.resize(at);
+        break;  // truncation
+      case 3:
+        s.insert(at, 1 + rng() % 16, char(rng()));
+        break;  // insertion
+      case 4:
+        s[at] = char("\0\xff\x7f\x80 0-9.eE,\n"[rng() % 14]);
+        break;    // interesting byte
+      default: {  // splice another seed
         const std::string& o = seeds[rng() % seeds.size()];
         if (!o.empty()) s.replace(at, std::min(s.size() - at, size_t(1 + rng() % 64)), o.substr(rng() % o.size(), 64));
       }
@@ -80,10 +90,14 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   std::vector<fs::path> regression_dirs;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (!std::strcmp(argv[i], "--mutations") && i + 1 < argc) mutations = std::atol(argv[++i]);
-    else regression_dirs.emplace_back(argv[i]);
+    if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--mutations") && i + 1 < argc)
+      mutations = std::atol(argv[++i]);
+    else
+      regression_dirs.emplace_back(argv[i]);
   }
   std::set_terminate([] {
     try {

@@ -19,11 +19,13 @@ void write_seeds(const std::filesystem::path& dir) {
       o.shard.codec = codec;
       o.shard.points_dtype = dtype;
       auto w = value_or_throw(shard::DatasetWriter::create(out.string(), o));
-      const shard::SyntheticOptions so{.seed = uint64_t(k + 1), .num_frames = 3, .num_points = 8, .with_images = k == 0};
+      const shard::SyntheticOptions so{
+          .seed = uint64_t(k + 1), .num_frames = 3, .num_points = 8, .with_images = k == 0};
       throw_if_error(w.add(shard::synthetic_gripper_episode("g", so)));
       throw_if_error(w.add(shard::synthetic_hand_episode("h", so)));
       value_or_throw(w.finish());
-      write_seed(dir, "shard-" + std::to_string(k) + ".gshard", value_or_throw(read_file((out / "shard-00000.gshard").string())));
+      write_seed(dir, "shard-" + std::to_string(k) + ".gshard",
+                 value_or_throw(read_file((out / "shard-00000.gshard").string())));
       ++k;
     }
 }

@@ -20,16 +20,21 @@ void add_common_options(CLI::App* sub, ConvertCommon* c) {
       ->check(CLI::PositiveNumber);
   sub->add_flag("--stop-on-error", c->stop_on_error, "stop at the first bad input instead of skipping it");
   sub->add_flag("--no-resume", c->no_resume, "redo groups that are already converted");
-  sub->add_option("--codec", c->codec, "block compression")->check(CLI::IsMember({"none", "zstd"}))->capture_default_str();
+  sub->add_option("--codec", c->codec, "block compression")
+      ->check(CLI::IsMember({"none", "zstd"}))
+      ->capture_default_str();
   sub->add_option("--points-dtype", c->points_dtype, "point storage type")
       ->check(CLI::IsMember({"f32", "f16"}))
       ->capture_default_str();
-  sub->add_option("--max-shard-mib", c->max_shard_mib, "shard size cap (MiB)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--max-shard-mib", c->max_shard_mib, "shard size cap (MiB)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_option("-j,--threads", c->threads, "inputs converted in parallel (0: all cores)");
   auto* isolate = sub->add_flag("--isolate", c->isolate,
                                 "convert each input in its own process: a reader that crashes or hangs on a damaged "
                                 "file fails that input only");
-  sub->add_option("--input-timeout", c->input_timeout_s, "with --isolate: kill an input's process after this many seconds")
+  sub->add_option("--input-timeout", c->input_timeout_s,
+                  "with --isolate: kill an input's process after this many seconds")
       ->check(CLI::PositiveNumber)
       ->needs(isolate);
   sub->add_option("--seed", c->seed, "global seed of the conversion's random choices")->capture_default_str();
@@ -56,25 +61,32 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
   o.writer.shard.points_dtype = c.points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;
   o.writer.shard.max_shard_bytes = uint64_t(c.max_shard_mib * 1024 * 1024);
   o.writer.created_by = "gala-convert " + format;
-  o.writer.config_hash = io::conversion_config_hash(
-      {.format = format, .seed = c.seed, .codec = c.codec, .points_dtype = c.points_dtype, .group_size = c.group_size,
-       .converter = config});
+  o.writer.config_hash = io::conversion_config_hash({.format = format,
+                                                     .seed = c.seed,
+                                                     .codec = c.codec,
+                                                     .points_dtype = c.points_dtype,
+                                                     .group_size = c.group_size,
+                                                     .converter = config});
   auto r = shard::run_batch(*inputs, c.output, convert, o);
   if (!r.is_ok()) return report(r.status());
-  log::info("part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s{}",
-            o.part_index, o.part_count, r->inputs, r->converted, r->resumed, r->failures.size(), r->episodes, r->frames,
-            r->seconds,
-            r->groups_retried ? fmt::format(" ({} groups with earlier failures converted again)", r->groups_retried) : "");
+  log::info(
+      "part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s{}",
+      o.part_index, o.part_count, r->inputs, r->converted, r->resumed, r->failures.size(), r->episodes, r->frames,
+      r->seconds,
+      r->groups_retried ? fmt::format(" ({} groups with earlier failures converted again)", r->groups_retried) : "");
   for (const auto& m : r->masked) {
     // a side with no valid frame at all is worth a warning; partial masking is routine
-    if (m.side_empty()) log::warn("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
-    else log::info("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
+    if (m.side_empty())
+      log::warn("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
+    else
+      log::info("masked: {}, episode {}: {}", m.input, m.episode, m.to_string());
   }
   for (const auto& f : r->failures) log::error("failed input: {}", f.status.to_string());
   if (o.part_count == 1) {
     auto m = shard::finalize_batch(c.output);
     if (!m.is_ok()) return report(m.status());
-    log::info("wrote {} with {} episodes in {} shards", c.output + "/manifest.json", m->episodes.size(), m->shards.size());
+    log::info("wrote {} with {} episodes in {} shards", c.output + "/manifest.json", m->episodes.size(),
+              m->shards.size());
   } else {
     log::info("when every part is done, run: gala-convert merge {}", c.output);
   }
@@ -94,8 +106,8 @@ ConvertCommand add_merge_command(CLI::App& app) {
     auto failed = shard::recorded_failures(output);
     if (!failed.is_ok()) return report(failed.status());
     for (const auto& f : *failed) log::warn("not in the dataset, failed input: {}", f.status.message());
-    log::info("wrote {}/manifest.json: {} episodes, {} frames, {} shards", output, m->episodes.size(), m->total_frames(),
-              m->shards.size());
+    log::info("wrote {}/manifest.json: {} episodes, {} frames, {} shards", output, m->episodes.size(),
+              m->total_frames(), m->shards.size());
     return 0;
   };
   return cmd;
@@ -106,31 +118,33 @@ ConvertCommand add_synthetic_command(CLI::App& app) {
   // frame count: the smallest real batch, used by the examples and CLI tests.
   static ConvertCommon c;
   ConvertCommand cmd;
-  cmd.app = app.add_subcommand("synthetic", "synthetic episodes from text files saying 'gripper [frames]' or 'hand [frames]'");
+  cmd.app = app.add_subcommand("synthetic",
+                               "synthetic episodes from text files saying 'gripper [frames]' or 'hand [frames]'");
   add_common_options(cmd.app, &c);
   cmd.run = [] {
     const uint64_t seed = c.seed;
-    return run_conversion(c, "synthetic", nlohmann::json::object(),
-                          [seed](const std::string& input, int64_t index) -> Result<std::vector<shard::Episode>> {
-                            GALA_ASSIGN_OR_RETURN(std::string text, read_file(input));
-                            char kind[16] = {0};
-                            int frames = 30;
-                            if (std::sscanf(text.c_str(), "%15s %d", kind, &frames) < 1 || frames < 1)
-                              return invalid_argument("expected 'gripper [frames]' or 'hand [frames]'", {.path = input});
-                            const std::string id = std::filesystem::path(input).stem().string();
-                            shard::SyntheticOptions so{.seed = io::input_seed(seed, index), .num_frames = frames};
-                            if (std::string(kind) == "gripper") {
-                              std::vector<shard::Episode> out;
-                              out.push_back(shard::synthetic_gripper_episode(id, so));
-                              return out;
-                            }
-                            if (std::string(kind) == "hand") {
-                              std::vector<shard::Episode> out;
-                              out.push_back(shard::synthetic_hand_episode(id, so));
-                              return out;
-                            }
-                            return invalid_argument("unknown synthetic kind '" + std::string(kind) + "'", {.path = input});
-                          });
+    return run_conversion(
+        c, "synthetic", nlohmann::json::object(),
+        [seed](const std::string& input, int64_t index) -> Result<std::vector<shard::Episode>> {
+          GALA_ASSIGN_OR_RETURN(std::string text, read_file(input));
+          char kind[16] = {0};
+          int frames = 30;
+          if (std::sscanf(text.c_str(), "%15s %d", kind, &frames) < 1 || frames < 1)
+            return invalid_argument("expected 'gripper [frames]' or 'hand [frames]'", {.path = input});
+          const std::string id = std::filesystem::path(input).stem().string();
+          shard::SyntheticOptions so{.seed = io::input_seed(seed, index), .num_frames = frames};
+          if (std::string(kind) == "gripper") {
+            std::vector<shard::Episode> out;
+            out.push_back(shard::synthetic_gripper_episode(id, so));
+            return out;
+          }
+          if (std::string(kind) == "hand") {
+            std::vector<shard::Episode> out;
+            out.push_back(shard::synthetic_hand_episode(id, so));
+            return out;
+          }
+          return invalid_argument("unknown synthetic kind '" + std::string(kind) + "'", {.path = input});
+        });
   };
   return cmd;
 }

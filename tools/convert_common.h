@@ -39,7 +39,7 @@ struct ConvertCommon {
   int threads = 0;
   bool isolate = false;        ///< each input in a child process (a crashing reader fails that input only)
   double input_timeout_s = 0;  ///< with isolate: seconds before a child is killed (0: no limit)
-  uint64_t seed = 0;  ///< global seed of every random choice of the conversion
+  uint64_t seed = 0;           ///< global seed of every random choice of the conversion
 };
 
 /// Adds the shared options to a subcommand.
@@ -90,7 +90,7 @@ struct RobotCli {
 void add_robot_options(CLI::App* sub, RobotCli* r, bool several);
 /// Loads the embodiments and fills `limits`; `config` receives the options and spec/model content hashes.
 Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_setup(const RobotCli& r, uint64_t seed,
-                                                                                   io::LimitOptions* limits,
-                                                                                   nlohmann::json* config);
+                                                                                    io::LimitOptions* limits,
+                                                                                    nlohmann::json* config);
 
 }  // namespace gala::tools

@@ -31,8 +31,8 @@ void add_robot_options(CLI::App* sub, RobotCli* r, bool several) {
 }
 
 Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_setup(const RobotCli& r, uint64_t seed,
-                                                                                   io::LimitOptions* limits,
-                                                                                   nlohmann::json* config) {
+                                                                                    io::LimitOptions* limits,
+                                                                                    nlohmann::json* config) {
   if (r.fps_oversample == 1 || r.fps_oversample < 0) return usage_error("--fps-oversample must be 0 or at least 2");
   if (r.num_points < 0) return usage_error("--num-points must not be negative");
   GALA_ASSIGN_OR_RETURN(limits->policy, io::parse_limit_policy(r.on_limit));
@@ -52,15 +52,20 @@ Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_se
     spec.seed = io::spec_seed_under(spec.seed, seed);
     // content hashes, not paths: jobs on other machines see other paths
     nlohmann::json h = {{"name", spec.name}};
-    for (const auto& [key, file] : {std::pair{"spec_xxh64", spec.spec_path}, std::pair{"model_xxh64", spec.model_path}}) {
+    for (const auto& [key, file] :
+         {std::pair{"spec_xxh64", spec.spec_path}, std::pair{"model_xxh64", spec.model_path}}) {
       if (Result<std::string> hash = io::file_content_hash(file.string()); hash.is_ok()) h[key] = *hash;
     }
     hashes.push_back(std::move(h));
     GALA_ASSIGN_OR_RETURN(auto e, embodiment::Embodiment::from_spec(std::move(spec), lo));
     out.push_back(std::move(e));
   }
-  config->update({{"embodiments", hashes}, {"on_limit", r.on_limit}, {"limit_tolerance", r.limit_tolerance},
-                  {"num_points", r.num_points}, {"fps_oversample", r.fps_oversample}, {"cull_buried", r.cull_buried}});
+  config->update({{"embodiments", hashes},
+                  {"on_limit", r.on_limit},
+                  {"limit_tolerance", r.limit_tolerance},
+                  {"num_points", r.num_points},
+                  {"fps_oversample", r.fps_oversample},
+                  {"cull_buried", r.cull_buried}});
   return out;
 }
 
@@ -87,8 +92,9 @@ ConvertCommand add_droid_command(CLI::App& app) {
   cmd.app->add_flag("--strict-video", strict_video, "fail an episode whose video has fewer frames than steps");
   cmd.app->add_option("--fps", fps, "nominal control rate, Hz")->capture_default_str()->check(CLI::PositiveNumber);
   cmd.run = [] {
-    nlohmann::json config = {{"images", images}, {"image_width", image_width}, {"jpeg_quality", jpeg_quality},
-                             {"cameras", cameras}, {"fps", fps}, {"strict_video", strict_video}};
+    nlohmann::json config = {
+        {"images", images}, {"image_width", image_width},  {"jpeg_quality", jpeg_quality}, {"cameras", cameras},
+        {"fps", fps},       {"strict_video", strict_video}};
     if (r.embodiments.size() != 1) return report(usage_error("droid takes one --embodiment (the gripper)"));
     io::DroidOptions o;
     auto es = load_robot_setup(r, c.seed, &o.limits, &config);
@@ -108,12 +114,13 @@ ConvertCommand add_droid_command(CLI::App& app) {
     o.video.width = image_width;
     o.video.jpeg_quality = jpeg_quality;
     o.allow_short_video = !strict_video;
-    return run_conversion(c, "droid", config, [o](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
-      GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_droid_episode(input, o));
-      std::vector<shard::Episode> out;  // not an initializer list: that would copy the episode
-      out.push_back(std::move(e));
-      return out;
-    });
+    return run_conversion(c, "droid", config,
+                          [o](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
+                            GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_droid_episode(input, o));
+                            std::vector<shard::Episode> out;  // not an initializer list: that would copy the episode
+                            out.push_back(std::move(e));
+                            return out;
+                          });
   };
   return cmd;
 }

@@ -13,19 +13,23 @@ ConvertCommand add_egodex_command(CLI::App& app) {
   static int iterations = 30;
   static std::string camera_axes = "auto";
   ConvertCommand cmd;
-  cmd.app = app.add_subcommand("egodex", "native EgoDex HDF5 files to hand-cloud shards (MANO fitted to the skeletons)");
+  cmd.app =
+      app.add_subcommand("egodex", "native EgoDex HDF5 files to hand-cloud shards (MANO fitted to the skeletons)");
   add_common_options(cmd.app, &c);
   add_hand_options(cmd.app, &h);
-  cmd.app->add_option("--min-confidence", min_confidence, "frames whose mean joint confidence is below this are invalid")
+  cmd.app
+      ->add_option("--min-confidence", min_confidence, "frames whose mean joint confidence is below this are invalid")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  cmd.app->add_option("--max-residual-mm", max_residual_mm, "frames whose mean fit error is above this (mm) are invalid")
+  cmd.app
+      ->add_option("--max-residual-mm", max_residual_mm, "frames whose mean fit error is above this (mm) are invalid")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd.app->add_option("--fit-iterations", iterations, "Levenberg-Marquardt iterations per frame")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  cmd.app->add_option("--camera-axes", camera_axes, "axes of transforms/camera (auto: OpenCV unless hands lie at z < 0)")
+  cmd.app
+      ->add_option("--camera-axes", camera_axes, "axes of transforms/camera (auto: OpenCV unless hands lie at z < 0)")
       ->check(CLI::IsMember({"auto", "opencv", "arkit"}))
       ->capture_default_str();
   cmd.run = [] {
@@ -37,16 +41,19 @@ ConvertCommand add_egodex_command(CLI::App& app) {
     e.fit.min_mean_confidence = min_confidence;
     e.fit.max_residual_mm = max_residual_mm;
     e.fit.max_iterations = iterations;
-    e.camera_axes = camera_axes == "opencv" ? io::EgoDexCameraAxes::kOpenCv
+    e.camera_axes = camera_axes == "opencv"  ? io::EgoDexCameraAxes::kOpenCv
                     : camera_axes == "arkit" ? io::EgoDexCameraAxes::kArkit
                                              : io::EgoDexCameraAxes::kAuto;
-    config.update({{"min_confidence", min_confidence}, {"max_residual_mm", max_residual_mm},
-                   {"fit_iterations", iterations}, {"camera_axes", camera_axes}});
+    config.update({{"min_confidence", min_confidence},
+                   {"max_residual_mm", max_residual_mm},
+                   {"fit_iterations", iterations},
+                   {"camera_axes", camera_axes}});
     const io::HumanModels& m = *models;
-    return run_conversion(c, "egodex", config, [&m, o, e](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
-      GALA_ASSIGN_OR_RETURN(shard::Episode ep, io::convert_egodex(input, m, e, o));
-      return std::vector<shard::Episode>{std::move(ep)};
-    });
+    return run_conversion(c, "egodex", config,
+                          [&m, o, e](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
+                            GALA_ASSIGN_OR_RETURN(shard::Episode ep, io::convert_egodex(input, m, e, o));
+                            return std::vector<shard::Episode>{std::move(ep)};
+                          });
   };
   return cmd;
 }

@@ -16,9 +16,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-checksums", no_checksums, "skip checksum verification (faster, finds less)");
   app.add_flag("--structure-only", structure_only, "skip content checks (NaN, bounds, timestamps, ...)");
   app.add_option("--points", options.expected_points, "expected points per cloud (0: any)")->capture_default_str();
-  app.add_option("--bound-human", options.bounds.human_hand_m, "max distance of a point from the wrist, human hands (m)")
+  app.add_option("--bound-human", options.bounds.human_hand_m,
+                 "max distance of a point from the wrist, human hands (m)")
       ->capture_default_str();
-  app.add_option("--bound-dexterous", options.bounds.dexterous_hand_m, "the same for dexterous hands (m)")->capture_default_str();
+  app.add_option("--bound-dexterous", options.bounds.dexterous_hand_m, "the same for dexterous hands (m)")
+      ->capture_default_str();
   app.add_option("--bound-gripper", options.bounds.gripper_m, "the same for grippers (m)")->capture_default_str();
   app.add_option("-j,--threads", options.threads, "shards checked in parallel (0: all cores)");
   app.add_flag("-q,--quiet", quiet, "no progress output");
@@ -44,8 +46,10 @@ int main(int argc, char** argv) {
       }
       report = gala::check::check_shards(inputs, nullptr, "", options);
     }
-    if (json) std::cout << report.to_json().dump(1) << "\n";
-    else std::cout << report.to_text();
+    if (json)
+      std::cout << report.to_json().dump(1) << "\n";
+    else
+      std::cout << report.to_text();
     return report.errors() > 0 || (strict && report.warnings() > 0) ? 1 : 0;
   });
 }

@@ -7,12 +7,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Convert raw datasets into gala shards (one subcommand per format)", "gala-convert"};
   app.require_subcommand(1);
   std::vector<gala::tools::ConvertCommand> commands = {
-      gala::tools::add_synthetic_command(app),
-      gala::tools::add_mano_command(app),
-      gala::tools::add_egodex_command(app),
-      gala::tools::add_droid_command(app),
-      gala::tools::add_joints_command(app),
-      gala::tools::add_merge_command(app),
+      gala::tools::add_synthetic_command(app), gala::tools::add_mano_command(app),
+      gala::tools::add_egodex_command(app),    gala::tools::add_droid_command(app),
+      gala::tools::add_joints_command(app),    gala::tools::add_merge_command(app),
   };
   return gala::tools::run_tool(app, argc, argv, [&] {
     for (const auto& c : commands)

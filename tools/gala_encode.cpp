@@ -9,8 +9,12 @@ int main(int argc, char** argv) {
   gala::train::EncodeOptions o;
   app.add_option("checkpoint", checkpoint, "checkpoint written by gala-train")->required();
   app.add_option("dataset", dataset, "dataset folder, manifest or shard")->required();
-  app.add_option("--horizon", o.horizon, "frames from start to goal")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("-o,--output", o.output, "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc); visual codes go to <path minus .glc>.visual.glc");
+  app.add_option("--horizon", o.horizon, "frames from start to goal")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("-o,--output", o.output,
+                 "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc); visual codes go to <path minus "
+                 ".glc>.visual.glc");
   app.add_option("--batch", o.batch_size, "pairs per forward pass")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--threads", o.threads, "torch threads")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--camera", o.camera, "camera stream for the visual branch (default: the training configuration's)");

@@ -16,7 +16,9 @@ int main(int argc, char** argv) {
   app.add_option("-e,--episode", episode, "episode id (or #N for the N-th episode of the input)");
   app.add_option("-f,--frame", frame, "frame index for --export")->capture_default_str();
   app.add_option("--export", export_path, "write the frame's clouds to this .ply or .pcd file (needs --episode)");
-  app.add_option("--side", side, "side to export")->check(CLI::IsMember({"left", "right", "both"}))->capture_default_str();
+  app.add_option("--side", side, "side to export")
+      ->check(CLI::IsMember({"left", "right", "both"}))
+      ->capture_default_str();
   app.add_option("--left-offset", left_offset, "shift left-hand points by this much along +y when exporting both (m)");
   app.add_flag("--ascii", ascii, "ASCII instead of binary PLY/PCD");
   app.add_flag("--json", json, "print the summary as JSON");
@@ -51,7 +53,8 @@ int main(int argc, char** argv) {
       if (side != "both") o.side = gala::parse_side(side).value();
       o.binary = !ascii;
       o.left_offset_y_m = left_offset;
-      if (const auto s = gala::io::export_frame_clouds(view, frame, export_path, o); !s.is_ok()) return gala::tools::report(s);
+      if (const auto s = gala::io::export_frame_clouds(view, frame, export_path, o); !s.is_ok())
+        return gala::tools::report(s);
       gala::log::info("wrote frame {} of episode {} to {}", frame, view.id(), export_path);
       return 0;
     }

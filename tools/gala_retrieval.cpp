@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   bool json = false;
   gala::eval::RetrievalOptions o;
   app.add_option("items", input, "JSON Lines file: one {embodiment, label, feature} per line");
-  app.add_option("--annotations", annotations, "JSON Lines file: one {episode, start, label[, goal, embodiment]} per line");
+  app.add_option("--annotations", annotations,
+                 "JSON Lines file: one {episode, start, label[, goal, embodiment]} per line");
   app.add_option("--codes", codes, "latent-code sidecar (repeatable): the features, concatenated in order")
       ->allow_extra_args(false);
   app.add_option("--dataset", dataset, "dataset folder, manifest or shard: embodiments of unannotated episodes");

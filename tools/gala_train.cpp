@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   app.add_option("--output", output, "run folder (overrides output)");
   app.add_option("--resume", resume, "continue from this checkpoint");
   app.add_option("--steps", steps, "total steps (overrides train.steps)")->check(CLI::NonNegativeNumber);
-  app.add_option("--device", device, "cpu, cuda or auto (overrides device)")->check(CLI::IsMember({"cpu", "cuda", "auto"}));
+  app.add_option("--device", device, "cpu, cuda or auto (overrides device)")
+      ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
   app.add_option("--threads", threads, "torch threads (overrides threads)")->check(CLI::PositiveNumber);
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   return gala::tools::run_tool(app, argc, argv, [&] {

@@ -60,7 +60,8 @@ fs::path droid_episode() {
     std::vector<double> cp, gp, jp, sec, ns, jv;
     for (int t = 0; t < kSteps; ++t) {
       const double s = double(t) / kSteps;
-      for (double x : {0.5 + 0.1 * s, 0.1 * std::sin(6 * s), 0.3 - 0.1 * s, M_PI - 0.1 * s, 0.05 * s, 0.3 * s}) cp.push_back(x);
+      for (double x : {0.5 + 0.1 * s, 0.1 * std::sin(6 * s), 0.3 - 0.1 * s, M_PI - 0.1 * s, 0.05 * s, 0.3 * s})
+        cp.push_back(x);
       gp.push_back(0.5 - 0.5 * std::cos(4 * s));
       for (int j = 0; j < 7; ++j) jp.push_back(0.2 * std::sin(s + j));
       for (int j = 0; j < 7; ++j) jv.push_back(0.1 * std::cos(s + j));
@@ -171,14 +172,15 @@ void BM_JointLogCsvTwoHands(benchmark::State& state) {
   {
     std::string s = "time";
     for (const char* side : {"left", "right"})
-      for (const char* j : {"thumb_bend_joint", "thumb_rota_joint1", "thumb_rota_joint2", "index_bend_joint", "index_joint1",
-                            "index_joint2", "mid_joint1", "mid_joint2", "ring_joint1", "ring_joint2", "pinky_joint1",
-                            "pinky_joint2"})
+      for (const char* j :
+           {"thumb_bend_joint", "thumb_rota_joint1", "thumb_rota_joint2", "index_bend_joint", "index_joint1",
+            "index_joint2", "mid_joint1", "mid_joint2", "ring_joint1", "ring_joint2", "pinky_joint1", "pinky_joint2"})
         s += fmt::format(",{}_hand_{}", side, j);
     s += "\n";
     for (int t = 0; t < kSteps; ++t) {
       s += fmt::format("{}", 0.05 * t);
-      for (int k = 0; k < 24; ++k) s += fmt::format(",{:.6f}", k % 12 == 3 ? 0.1 * std::sin(0.1 * t) : 0.6 + 0.5 * std::sin(0.05 * t + k));
+      for (int k = 0; k < 24; ++k)
+        s += fmt::format(",{:.6f}", k % 12 == 3 ? 0.1 * std::sin(0.1 * t) : 0.6 + 0.5 * std::sin(0.05 * t + k));
       s += "\n";
     }
     std::ofstream(csv) << s;

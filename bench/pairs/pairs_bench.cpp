@@ -97,7 +97,8 @@ void BM_DecodeWholeFrame(benchmark::State& state) {
   const std::string& b = large_jpeg();
   cv::Mat small;
   for (auto _ : state) {
-    const cv::Mat full = cv::imdecode(cv::Mat(1, int(b.size()), CV_8UC1, const_cast<char*>(b.data())), cv::IMREAD_COLOR);
+    const cv::Mat full =
+        cv::imdecode(cv::Mat(1, int(b.size()), CV_8UC1, const_cast<char*>(b.data())), cv::IMREAD_COLOR);
     cv::resize(full(cv::Rect(280, 0, 720, 720)), small, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
     benchmark::DoNotOptimize(small.data);
   }

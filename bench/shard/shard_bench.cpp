@@ -18,8 +18,9 @@ const std::vector<shard::Episode>& episodes() {
   static const std::vector<shard::Episode> eps = [] {
     std::vector<shard::Episode> out;
     for (int i = 0; i < 8; ++i)
-      out.push_back(i % 2 ? shard::synthetic_hand_episode("h" + std::to_string(i), {.seed = uint64_t(i), .num_frames = 150})
-                          : shard::synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i), .num_frames = 150}));
+      out.push_back(
+          i % 2 ? shard::synthetic_hand_episode("h" + std::to_string(i), {.seed = uint64_t(i), .num_frames = 150})
+                : shard::synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i), .num_frames = 150}));
     return out;
   }();
   return eps;

@@ -19,7 +19,7 @@ const std::string& dataset() {
     shard::ExampleDatasetOptions o;
     o.gripper_episodes = 4;
     o.hand_episodes = 4;
-    o.episode.num_frames = 120;  // 1024 stored points per cloud
+    o.episode.num_frames = 120;                                                 // 1024 stored points per cloud
     o.prepare = [](shard::Episode& e) { return io::add_rendered_camera(&e); };  // 96 × 96 JPEG
     value_or_throw(shard::write_example_dataset(d.string(), o));
     return d.string();
@@ -60,6 +60,14 @@ void BM_TrainStep(benchmark::State& state) {
   state.counters["data_wait_share"] = wait_s / step_s;
   state.counters["parameters"] = double(trainer->num_parameters());
 }
-BENCHMARK(BM_TrainStep)->Args({0, 2})->Args({0, 1})->Args({1, 2})->Args({2, 2})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5);
+BENCHMARK(BM_TrainStep)
+    ->Args({0, 2})
+    ->Args({0, 1})
+    ->Args({1, 2})
+    ->Args({2, 2})
+    ->Args({3, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(5);
 
 }  // namespace

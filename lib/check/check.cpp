@@ -85,8 +85,8 @@ std::string CheckReport::to_text() const {
 nlohmann::json CheckReport::to_json() const {
   nlohmann::json j;
   j["ok"] = errors() == 0;
-  j["summary"] = {{"shards", shards}, {"episodes", episodes}, {"frames", frames}, {"bytes", bytes},
-                  {"seconds", seconds}, {"errors", errors()}, {"warnings", warnings()}, {"suppressed", suppressed}};
+  j["summary"] = {{"shards", shards},   {"episodes", episodes}, {"frames", frames},       {"bytes", bytes},
+                  {"seconds", seconds}, {"errors", errors()},   {"warnings", warnings()}, {"suppressed", suppressed}};
   auto& fj = j["findings"] = nlohmann::json::array();
   for (const auto& f : findings) fj.push_back(f.to_json());
   return j;
@@ -158,19 +158,20 @@ TrailerScan check_trailer(const std::string& path, const unsigned char* p, uint6
     }
     t.limit = size - shard::kTrailerSize;
   } else {
-    out->push_back(structural(path, size, "trailer", "file too short for a trailer: the shard is truncated", "truncated"));
+    out->push_back(
+        structural(path, size, "trailer", "file too short for a trailer: the shard is truncated", "truncated"));
   }
   return t;
 }
 
 // the payload and padding of the block at `offset` (header `bh`, decoded); false when
 // the payload runs past the block area, which ends the walk
-bool check_block(const std::string& path, const unsigned char* p, uint64_t offset, uint64_t limit, const BlockHeader& bh,
-                 bool verify_payloads, std::vector<Finding>* out) {
+bool check_block(const std::string& path, const unsigned char* p, uint64_t offset, uint64_t limit,
+                 const BlockHeader& bh, bool verify_payloads, std::vector<Finding>* out) {
   if (bh.stored_size > limit - offset - shard::kBlockHeaderSize) {
-    out->push_back(structural(path, offset + 8, "block_header.stored_size",
-                              fmt::format("block claims {} payload bytes, past the end of the block area", bh.stored_size),
-                              "truncated"));
+    out->push_back(structural(
+        path, offset + 8, "block_header.stored_size",
+        fmt::format("block claims {} payload bytes, past the end of the block area", bh.stored_size), "truncated"));
     return false;
   }
   const unsigned char* payload = p + offset + shard::kBlockHeaderSize;
@@ -219,7 +220,8 @@ void check_index(const std::string& path, const unsigned char* p, const shard::T
                  const std::map<uint64_t, BlockHeader>& blocks, std::vector<Finding>* out) {
   auto it = blocks.find(trailer.index_offset);
   if (it == blocks.end() || it->second.kind != BlockKind::kIndex) {
-    out->push_back(structural(path, trailer.index_offset, "trailer.index_offset", "trailer does not point at an index block"));
+    out->push_back(
+        structural(path, trailer.index_offset, "trailer.index_offset", "trailer does not point at an index block"));
     return;
   }
   std::vector<shard::IndexEntry> entries;
@@ -230,8 +232,9 @@ void check_index(const std::string& path, const unsigned char* p, const shard::T
     return;
   }
   if (entries.size() != trailer.episode_count)
-    out->push_back(structural(path, trailer.index_offset, "trailer.episode_count",
-                              fmt::format("index lists {} episodes, trailer {}", entries.size(), trailer.episode_count)));
+    out->push_back(
+        structural(path, trailer.index_offset, "trailer.episode_count",
+                   fmt::format("index lists {} episodes, trailer {}", entries.size(), trailer.episode_count)));
   for (size_t i = 0; i < entries.size(); ++i) {
     auto h = blocks.find(entries[i].header_offset);
     if (h == blocks.end() || h->second.kind != BlockKind::kEpisodeHeader || h->second.episode != i) {
@@ -299,9 +302,11 @@ struct EpisodeChecker {
     const auto ts = e.timestamps_s();
     int64_t next_bad = shard::first_non_increasing(ts);
     for (int f = 0; f < t; ++f) {
-      if (!std::isfinite(ts[size_t(f)])) add("nan", "timestamp is not finite", f, {}, "timestamps_s");
+      if (!std::isfinite(ts[size_t(f)]))
+        add("nan", "timestamp is not finite", f, {}, "timestamps_s");
       else if (f == next_bad)
-        add("timestamps", fmt::format("timestamp {:.6f} s does not increase (previous {:.6f} s)", ts[size_t(f)], ts[size_t(f) - 1]),
+        add("timestamps",
+            fmt::format("timestamp {:.6f} s does not increase (previous {:.6f} s)", ts[size_t(f)], ts[size_t(f) - 1]),
             f, {}, "timestamps_s");
       if (f == next_bad) next_bad = shard::first_non_increasing(ts, f + 1);
     }
@@ -362,11 +367,13 @@ struct EpisodeChecker {
     }
     const double rmax = std::sqrt(double(r2max));
     if (rmax > bound)
-      add("bounds", fmt::format("a point lies {:.3f} m from the wrist (bound {:.2f} m for {})", rmax, bound, e.embodiment_kind()),
+      add("bounds",
+          fmt::format("a point lies {:.3f} m from the wrist (bound {:.2f} m for {})", rmax, bound, e.embodiment_kind()),
           f, side, "points");
     const double c = std::sqrt(double(cx) * cx + double(cy) * cy + double(cz) * cz) / n;
     if (c > o.bounds.centroid_fraction * bound)
-      add("centred", fmt::format("cloud centroid is {:.3f} m from the wrist: not in the wrist frame?", c), f, side, "points");
+      add("centred", fmt::format("cloud centroid is {:.3f} m from the wrist: not in the wrist frame?", c), f, side,
+          "points");
   }
 
   /// A stored pose: finite, rotation block orthonormal with det > 0, last row [0 0 0 1].
@@ -386,11 +393,13 @@ struct EpisodeChecker {
         for (int k = 0; k < 3; ++k) dot += T[size_t(4 * k + a)] * T[size_t(4 * k + b)];
         worst = std::max(worst, std::fabs(dot - (a == b ? 1.0 : 0.0)));
       }
-    double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) + T[2] * (T[4] * T[9] - T[5] * T[8]);
+    double det =
+        T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) + T[2] * (T[4] * T[9] - T[5] * T[8]);
     if (worst > o.rotation_tolerance || det < 0)
-      add("pose", fmt::format("{} is not a rigid transform (|RᵀR − I| = {:.2g}, det {:.3f})", what, worst, det), f, side,
-          field);
-    if (T[12] != 0 || T[13] != 0 || T[14] != 0 || T[15] != 1) add("pose", what + "'s last row is not [0 0 0 1]", f, side, field);
+      add("pose", fmt::format("{} is not a rigid transform (|RᵀR − I| = {:.2g}, det {:.3f})", what, worst, det), f,
+          side, field);
+    if (T[12] != 0 || T[13] != 0 || T[14] != 0 || T[15] != 1)
+      add("pose", what + "'s last row is not [0 0 0 1]", f, side, field);
   }
 
   /// Optional per-frame camera poses (camera_poses/<camera>; the reader has checked
@@ -498,8 +507,8 @@ ShardResult check_one(const std::string& path, const CheckOptions& o, const shar
   return r;
 }
 
-Finding dataset_finding(Severity sev, std::string check, std::string where, std::string message, std::string episode = {},
-                        std::string field = {}) {
+Finding dataset_finding(Severity sev, std::string check, std::string where, std::string message,
+                        std::string episode = {}, std::string field = {}) {
   Finding f;
   f.severity = sev;
   f.check = std::move(check);
@@ -520,8 +529,8 @@ void check_declared_counts(const shard::Manifest& m, const Report& mf) {
   const nlohmann::json actual = m.to_json()["counts"];
   for (const char* key : {"shards", "episodes", "frames"})
     if (m.declared_counts.value(key, nlohmann::json()) != actual[key])
-      mf(fmt::format("counts.{} is {}, the manifest's lists give {}", key, m.declared_counts.value(key, nlohmann::json()).dump(),
-                     actual[key].dump()),
+      mf(fmt::format("counts.{} is {}, the manifest's lists give {}", key,
+                     m.declared_counts.value(key, nlohmann::json()).dump(), actual[key].dump()),
          {}, std::string("counts/") + key);
   for (const char* key : {"by_embodiment", "by_dataset"}) {
     const nlohmann::json declared = m.declared_counts.value(key, nlohmann::json::object());
@@ -544,14 +553,17 @@ std::vector<ShardResult> check_each_shard(const std::vector<std::string>& paths,
                                           const CheckOptions& o) {
   std::vector<ShardResult> results(paths.size());
   Progress progress("check", int64_t(paths.size()), "shards", o.progress);
-  parallel_for(int64_t(paths.size()), [&](int64_t b, int64_t e) {
-    for (int64_t i = b; i < e; ++i) {
-      const shard::ShardRecord* rec =
-          manifest && size_t(i) < manifest->shards.size() ? &manifest->shards[size_t(i)] : nullptr;
-      results[size_t(i)] = check_one(paths[size_t(i)], o, rec);
-      progress.add();
-    }
-  }, o.threads);
+  parallel_for(
+      int64_t(paths.size()),
+      [&](int64_t b, int64_t e) {
+        for (int64_t i = b; i < e; ++i) {
+          const shard::ShardRecord* rec =
+              manifest && size_t(i) < manifest->shards.size() ? &manifest->shards[size_t(i)] : nullptr;
+          results[size_t(i)] = check_one(paths[size_t(i)], o, rec);
+          progress.add();
+        }
+      },
+      o.threads);
   return results;
 }
 
@@ -569,13 +581,13 @@ void check_duplicates(const std::vector<shard::IndexEntry>& entries, const std::
   for (const auto& e : entries) {
     auto [it, fresh] = totals->id_to_shard.emplace(e.episode_id, path);
     if (!fresh)
-      report->findings.push_back(dataset_finding(Severity::kError, "duplicate", path,
-                                                 "episode id also used in " + it->second, e.episode_id));
+      report->findings.push_back(
+          dataset_finding(Severity::kError, "duplicate", path, "episode id also used in " + it->second, e.episode_id));
     auto [ft, ffresh] = totals->fingerprint_to_id.emplace(e.fingerprint, e.episode_id);
     if (!ffresh && ft->second != e.episode_id)
-      report->findings.push_back(dataset_finding(Severity::kError, "duplicate", path,
-                                                 "same content as episode " + ft->second + " (fingerprint " + hex64(e.fingerprint) + ")",
-                                                 e.episode_id));
+      report->findings.push_back(dataset_finding(
+          Severity::kError, "duplicate", path,
+          "same content as episode " + ft->second + " (fingerprint " + hex64(e.fingerprint) + ")", e.episode_id));
   }
 }
 
@@ -603,10 +615,11 @@ void check_zero_variance(const shard::DatasetStats& stats, CheckReport* report) 
       const char* field = vs == &es.state ? "state" : "action";
       for (size_t d = 0; d < vs->dims.size(); ++d) {
         if (vs->dims[d].count > 1 && vs->dims[d].min == vs->dims[d].max)
-          report->findings.push_back(dataset_finding(
-              Severity::kWarning, "zero_variance", "embodiment " + embodiment,
-              fmt::format("{} dimension '{}' is constant ({}) over {} frames", field, vs->names[d], vs->dims[d].min, vs->dims[d].count),
-              {}, field));
+          report->findings.push_back(
+              dataset_finding(Severity::kWarning, "zero_variance", "embodiment " + embodiment,
+                              fmt::format("{} dimension '{}' is constant ({}) over {} frames", field, vs->names[d],
+                                          vs->dims[d].min, vs->dims[d].count),
+                              {}, field));
       }
     }
   }
@@ -632,12 +645,14 @@ void check_manifest_shards(const shard::Manifest& manifest, const std::vector<Sh
       continue;
     }
     if (results[s].bytes != rec.size_bytes)
-      mf(fmt::format("shard {} is {} bytes, manifest says {}", rec.path, results[s].bytes, rec.size_bytes), {}, "shards/size_bytes");
+      mf(fmt::format("shard {} is {} bytes, manifest says {}", rec.path, results[s].bytes, rec.size_bytes), {},
+         "shards/size_bytes");
     else if (results[s].hash_matches == false)
       mf("shard " + rec.path + " does not match its manifest hash", {}, "shards/xxh64");
     const auto& entries = results[s].entries;
     if (results[s].opened && entries.size() != rec.episodes)
-      mf(fmt::format("shard {} holds {} episodes, manifest says {}", rec.path, entries.size(), rec.episodes), {}, "shards/episodes");
+      mf(fmt::format("shard {} holds {} episodes, manifest says {}", rec.path, entries.size(), rec.episodes), {},
+         "shards/episodes");
     uint64_t frames = 0;
     for (const auto& e : entries) frames += e.num_frames;
     if (results[s].opened && frames != rec.frames)
@@ -656,8 +671,10 @@ void check_manifest_episodes(const shard::Manifest& manifest, const std::vector<
       continue;
     }
     if (entries[ep.index].num_frames != ep.frames)
-      mf(fmt::format("episode has {} frames, manifest says {}", entries[ep.index].num_frames, ep.frames), ep.id, "episodes/frames");
-    if (entries[ep.index].fingerprint != ep.fingerprint) mf("content fingerprint differs from the manifest", ep.id, "episodes/fingerprint");
+      mf(fmt::format("episode has {} frames, manifest says {}", entries[ep.index].num_frames, ep.frames), ep.id,
+         "episodes/frames");
+    if (entries[ep.index].fingerprint != ep.fingerprint)
+      mf("content fingerprint differs from the manifest", ep.id, "episodes/fingerprint");
   }
 }
 
@@ -671,7 +688,8 @@ void check_unlisted_shards(const shard::Manifest& manifest, const std::string& m
     const auto name = entry.path().filename().string();
     if (entry.path().extension() == ".gshard" && !listed_paths.count(name))
       report->findings.push_back(dataset_finding(Severity::kWarning, "manifest", manifest_path,
-                                                 "shard " + name + " is in the folder but not in the manifest", {}, "shards"));
+                                                 "shard " + name + " is in the folder but not in the manifest", {},
+                                                 "shards"));
   }
 }
 
@@ -687,7 +705,8 @@ void check_manifest(const shard::Manifest& manifest, const std::string& manifest
   check_declared_counts(manifest, mf);
   if (listed == 0 && report->episodes == 0)
     report->findings.push_back(dataset_finding(Severity::kError, "empty", manifest_path,
-                                               "the dataset holds no episodes (did every input fail?)", {}, "episodes"));
+                                               "the dataset holds no episodes (did every input fail?)", {},
+                                               "episodes"));
   if (totals.stats_ok && totals.stats.to_json() != manifest.statistics.to_json())
     mf("statistics differ from those recomputed from the shards", {}, "statistics");
   check_unlisted_shards(manifest, manifest_path, report);

@@ -21,7 +21,7 @@ enum class Severity { kError, kWarning };
 
 struct Finding {
   Severity severity = Severity::kError;
-  std::string check;    ///< short id of the check, e.g. "checksum", "nan", "timestamps"
+  std::string check;  ///< short id of the check, e.g. "checksum", "nan", "timestamps"
   /// Where: `path` is the shard file (or manifest); episode, frame, side, field as set.
   ErrorContext where;
   std::optional<uint64_t> offset;  ///< byte offset in the shard, for structural findings
@@ -47,11 +47,11 @@ struct CheckOptions {
   /// hash matches the manifest skips the per-block payload hashes (one pass instead of
   /// two); a mismatch triggers them to locate the damage.
   bool verify_checksums = true;
-  bool content = true;           ///< NaN/Inf, zero fill, poses, bounds, timestamps, part ids
-  int expected_points = 1024;    ///< points per cloud; 0 accepts any count
+  bool content = true;         ///< NaN/Inf, zero fill, poses, bounds, timestamps, part ids
+  int expected_points = 1024;  ///< points per cloud; 0 accepts any count
   SizeBounds bounds;
-  double rotation_tolerance = 1e-4;  ///< max |RᵀR − I| entry of a stored pose
-  int threads = 0;                   ///< shards checked in parallel (<= 0: default)
+  double rotation_tolerance = 1e-4;      ///< max |RᵀR − I| entry of a stored pose
+  int threads = 0;                       ///< shards checked in parallel (<= 0: default)
   size_t max_findings_per_episode = 20;  ///< further findings of one episode are counted, not listed
   ProgressOptions progress{.quiet = true};
 };

@@ -91,7 +91,8 @@ std::vector<SchemaViolation> specific_violations(std::vector<SchemaViolation> vi
       specific.push_back(v);
   if (!specific.empty()) violations = std::move(specific);
   std::stable_sort(violations.begin(), violations.end(), [](const auto& a, const auto& b) {
-    return std::count(a.json_path.begin(), a.json_path.end(), '/') > std::count(b.json_path.begin(), b.json_path.end(), '/');
+    return std::count(a.json_path.begin(), a.json_path.end(), '/') >
+           std::count(b.json_path.begin(), b.json_path.end(), '/');
   });
   return violations;
 }
@@ -108,8 +109,10 @@ Status check_json_schema(const nlohmann::json& doc, std::string_view schema_name
   std::string message = "does not match " + std::string(schema_name) + ":";
   const size_t shown = std::min<size_t>(violations.size(), 5);
   for (size_t i = 0; i < shown; ++i) message += " " + violations[i].json_path + ": " + violations[i].message + ";";
-  if (violations.size() > shown) message += " and " + std::to_string(violations.size() - shown) + " more";
-  else message.pop_back();
+  if (violations.size() > shown)
+    message += " and " + std::to_string(violations.size() - shown) + " more";
+  else
+    message.pop_back();
   return invalid_argument(message, where);
 }
 

@@ -31,8 +31,7 @@ void write(Level l, std::string_view message) {
   if (l == Level::kInfo) {
     std::fprintf(stderr, "%s: %.*s\n", program_name().c_str(), int(message.size()), message.data());
   } else {
-    std::fprintf(stderr, "%s: %s: %.*s\n", program_name().c_str(), kNames[int(l)], int(message.size()),
-                 message.data());
+    std::fprintf(stderr, "%s: %s: %.*s\n", program_name().c_str(), kNames[int(l)], int(message.size()), message.data());
   }
 }
 

@@ -19,8 +19,7 @@ int default_threads() {
   return hw > 0 ? int(hw) : 1;
 }
 
-void parallel_for(int64_t n, const std::function<void(int64_t, int64_t)>& body, int threads,
-                  int64_t grain) {
+void parallel_for(int64_t n, const std::function<void(int64_t, int64_t)>& body, int threads, int64_t grain) {
   if (n <= 0) return;
   if (threads <= 0) threads = default_threads();
   if (grain < 1) grain = 1;

@@ -14,7 +14,7 @@ int default_threads();
 /// threads (<= 0: default_threads()). Chunks hold at least `grain` indices. Results must
 /// not depend on the chunking: gala's determinism rests on that. Exceptions thrown by
 /// `body` propagate to the caller.
-void parallel_for(int64_t n, const std::function<void(int64_t begin, int64_t end)>& body,
-                  int threads = 0, int64_t grain = 1);
+void parallel_for(int64_t n, const std::function<void(int64_t begin, int64_t end)>& body, int threads = 0,
+                  int64_t grain = 1);
 
 }  // namespace gala

@@ -17,8 +17,7 @@ std::string format_duration(double s) {
 
 Progress::Progress(std::string label, int64_t total, std::string unit, ProgressOptions options)
     : label_(std::move(label)), unit_(std::move(unit)), total_(total), options_(options) {
-  terminal_ = options_.force_terminal >= 0 ? options_.force_terminal == 1
-                                           : ::isatty(::fileno(options_.stream)) == 1;
+  terminal_ = options_.force_terminal >= 0 ? options_.force_terminal == 1 : ::isatty(::fileno(options_.stream)) == 1;
   start_ = last_print_ = std::chrono::steady_clock::now();
 }
 
@@ -29,8 +28,10 @@ std::string Progress::line() const {
   const int64_t done = done_.load();
   const double rate = elapsed > 0 ? double(done) / elapsed : 0.0;
   std::string out = fmt::format("{}: {}", label_, done);
-  if (total_ > 0) out += fmt::format("/{} {} ({:.1f}%)", total_, unit_, 100.0 * double(done) / double(total_));
-  else out += " " + unit_;
+  if (total_ > 0)
+    out += fmt::format("/{} {} ({:.1f}%)", total_, unit_, 100.0 * double(done) / double(total_));
+  else
+    out += " " + unit_;
   out += fmt::format(", {:.1f} {}/s", rate, unit_);
   if (total_ > 0 && done < total_ && rate > 0) out += ", eta " + format_duration(double(total_ - done) / rate);
   if (total_ > 0 && done >= total_) out += ", " + format_duration(elapsed);

@@ -12,11 +12,11 @@
 namespace gala {
 
 struct ProgressOptions {
-  bool quiet = false;                  ///< print nothing
-  std::FILE* stream = stderr;          ///< where to print
-  int force_terminal = -1;             ///< -1 detect with isatty, 0 plain lines, 1 redrawn line
-  double plain_interval_s = 10.0;      ///< seconds between plain lines
-  double terminal_interval_s = 0.2;    ///< seconds between redraws
+  bool quiet = false;                ///< print nothing
+  std::FILE* stream = stderr;        ///< where to print
+  int force_terminal = -1;           ///< -1 detect with isatty, 0 plain lines, 1 redrawn line
+  double plain_interval_s = 10.0;    ///< seconds between plain lines
+  double terminal_interval_s = 0.2;  ///< seconds between redraws
 };
 
 /// Counts finished units (episodes, frames, bytes) towards a known total; thread-safe.

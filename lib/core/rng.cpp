@@ -21,11 +21,17 @@ void philox4x32(const uint32_t counter[4], const uint32_t key[2], uint32_t out[4
     const uint32_t n1 = uint32_t(p1);
     const uint32_t n2 = uint32_t(p0 >> 32) ^ c3 ^ k1;
     const uint32_t n3 = uint32_t(p0);
-    c0 = n0; c1 = n1; c2 = n2; c3 = n3;
+    c0 = n0;
+    c1 = n1;
+    c2 = n2;
+    c3 = n3;
     k0 += kW0;
     k1 += kW1;
   }
-  out[0] = c0; out[1] = c1; out[2] = c2; out[3] = c3;
+  out[0] = c0;
+  out[1] = c1;
+  out[2] = c2;
+  out[3] = c3;
 }
 
 uint64_t rng_key(uint64_t seed, std::string_view episode, int64_t frame, int side, Purpose purpose) {

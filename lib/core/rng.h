@@ -12,14 +12,14 @@ namespace gala {
 
 /// Why a stream is drawn; part of the key so that purposes never share numbers.
 enum class Purpose : uint32_t {
-  kSurfaceSample = 1,   ///< surface sample positions (faces and barycentrics)
-  kFarthestPoint = 2,   ///< farthest-point sampling start index
-  kPairInterval = 3,    ///< start–goal interval choice
-  kAugment = 4,         ///< pair-consistent Sim(3) augmentation
-  kShuffle = 5,         ///< epoch order
-  kSynthetic = 6,       ///< synthetic example and test data
-  kModelInit = 7,       ///< model parameters
-  kUser = 100,          ///< first value free for downstream code
+  kSurfaceSample = 1,  ///< surface sample positions (faces and barycentrics)
+  kFarthestPoint = 2,  ///< farthest-point sampling start index
+  kPairInterval = 3,   ///< start–goal interval choice
+  kAugment = 4,        ///< pair-consistent Sim(3) augmentation
+  kShuffle = 5,        ///< epoch order
+  kSynthetic = 6,      ///< synthetic example and test data
+  kModelInit = 7,      ///< model parameters
+  kUser = 100,         ///< first value free for downstream code
 };
 
 /// Philox4x32-10 block generator; `counter` advances by one per 4 outputs.

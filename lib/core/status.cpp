@@ -3,9 +3,7 @@
 
 namespace gala {
 
-bool ErrorContext::empty() const {
-  return path.empty() && episode.empty() && !frame && !side && field.empty();
-}
+bool ErrorContext::empty() const { return path.empty() && episode.empty() && !frame && !side && field.empty(); }
 
 std::string ErrorContext::to_string() const {
   std::string out;
@@ -33,9 +31,7 @@ Status& Status::with(const ErrorContext& outer) {
   return *this;
 }
 Status& Status::with_path(std::string path) { return with(ErrorContext{.path = std::move(path)}); }
-Status& Status::with_episode(std::string episode) {
-  return with(ErrorContext{.episode = std::move(episode)});
-}
+Status& Status::with_episode(std::string episode) { return with(ErrorContext{.episode = std::move(episode)}); }
 Status& Status::with_frame(int64_t frame) { return with(ErrorContext{.frame = frame}); }
 Status& Status::with_side(Side side) { return with(ErrorContext{.side = side}); }
 Status& Status::with_field(std::string field) { return with(ErrorContext{.field = std::move(field)}); }
@@ -47,7 +43,9 @@ std::string Status::to_string() const {
   return out;
 }
 
-Status invalid_argument(std::string m, ErrorContext w) { return {StatusCode::kInvalidArgument, std::move(m), std::move(w)}; }
+Status invalid_argument(std::string m, ErrorContext w) {
+  return {StatusCode::kInvalidArgument, std::move(m), std::move(w)};
+}
 Status usage_error(std::string m) { return {StatusCode::kUsage, std::move(m)}; }
 Status not_found(std::string m, ErrorContext w) { return {StatusCode::kNotFound, std::move(m), std::move(w)}; }
 Status io_error(std::string m, ErrorContext w) { return {StatusCode::kIoError, std::move(m), std::move(w)}; }

@@ -26,11 +26,11 @@ enum class StatusCode : uint8_t {
 
 /// Where a problem is; every part is optional and printed only when set.
 struct ErrorContext {
-  std::string path;                 ///< file or folder
-  std::string episode;              ///< episode id
-  std::optional<int64_t> frame;     ///< frame index within the episode
+  std::string path;              ///< file or folder
+  std::string episode;           ///< episode id
+  std::optional<int64_t> frame;  ///< frame index within the episode
   std::optional<Side> side;
-  std::string field;                ///< array, key or header field
+  std::string field;  ///< array, key or header field
 
   bool empty() const;
   /// "path, episode E, frame F, side right, field X" (only the parts that are set).
@@ -156,15 +156,14 @@ inline void throw_if_error(const Status& s) {
 #define GALA_CONCAT_(a, b) GALA_CONCAT_INNER_(a, b)
 
 /// Returns the Status from the enclosing function when `expr` is an error.
-#define GALA_RETURN_IF_ERROR(expr)             \
-  do {                                         \
-    ::gala::Status gala_status_ = (expr);      \
+#define GALA_RETURN_IF_ERROR(expr)                  \
+  do {                                              \
+    ::gala::Status gala_status_ = (expr);           \
     if (!gala_status_.is_ok()) return gala_status_; \
   } while (0)
 
 /// `GALA_ASSIGN_OR_RETURN(auto x, f())`: unwraps a Result or returns its Status.
-#define GALA_ASSIGN_OR_RETURN(lhs, expr) \
-  GALA_ASSIGN_OR_RETURN_IMPL_(GALA_CONCAT_(gala_result_, __LINE__), lhs, expr)
+#define GALA_ASSIGN_OR_RETURN(lhs, expr) GALA_ASSIGN_OR_RETURN_IMPL_(GALA_CONCAT_(gala_result_, __LINE__), lhs, expr)
 #define GALA_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr) \
   auto tmp = (expr);                                \
   if (!tmp.is_ok()) return tmp.status();            \

@@ -99,7 +99,8 @@ struct Converter {
         }
         return o;
       }
-      default: return json(nullptr);
+      default:
+        return json(nullptr);
     }
   }
 };

@@ -11,7 +11,7 @@ namespace gala::embodiment {
 
 struct BuriedPointCuller::Impl {
   RTCDevice device = nullptr;
-  std::vector<RTCScene> part_scene;  // nullptr for parts without a closed surface
+  std::vector<RTCScene> part_scene;           // nullptr for parts without a closed surface
   std::vector<Eigen::AlignedBox3f> part_box;  // link-frame bounds of each closed part
   ~Impl() {
     for (RTCScene s : part_scene)
@@ -52,7 +52,8 @@ Result<std::unique_ptr<BuriedPointCuller>> BuriedPointCuller::create(const Kinem
     c->impl_->part_scene.push_back(scene);
     c->impl_->part_box.resize(c->impl_->part_scene.size());
     Eigen::AlignedBox3f box;
-    for (int i = 0; i < info.surface.num_vertices(); ++i) box.extend(info.surface.vertices.row(i).transpose().cast<float>());
+    for (int i = 0; i < info.surface.num_vertices(); ++i)
+      box.extend(info.surface.vertices.row(i).transpose().cast<float>());
     c->impl_->part_box.back() = box;
   }
   return c;

@@ -16,7 +16,8 @@ namespace gala::embodiment {
 class BuriedPointCuller {
  public:
   /// Errors: unsupported when Embree cannot create a device.
-  static Result<std::unique_ptr<BuriedPointCuller>> create(const KinematicModel& model, const std::vector<int>& part_link);
+  static Result<std::unique_ptr<BuriedPointCuller>> create(const KinematicModel& model,
+                                                           const std::vector<int>& part_link);
   ~BuriedPointCuller();
 
   /// Per-thread, per-frame state: inverse part transforms and posed bounds.

@@ -89,7 +89,8 @@ Result<std::shared_ptr<const EndEffectorCloud>> EndEffectorCloud::build(const Ki
       const int at = c->pool_offset_[p];
       c->pool_offset_[p + 1] = at + alloc[p];
       const std::string key = embodiment_name + "/" + c->part_names_[p] + "/fps-pool";
-      GALA_ASSIGN_OR_RETURN(geometry::Points3f pts, sample_link(model.link(c->part_link_[p]), alloc[p], seed, key, which));
+      GALA_ASSIGN_OR_RETURN(geometry::Points3f pts,
+                            sample_link(model.link(c->part_link_[p]), alloc[p], seed, key, which));
       c->pool_points_.middleRows(at, alloc[p]) = pts;
       for (int i = 0; i < alloc[p]; ++i) c->pool_parts_[at + i] = uint8_t(p);
     }
@@ -125,8 +126,8 @@ void EndEffectorCloud::pose_sample_once(Scratch& s, float* xyz, uint8_t* parts) 
 void EndEffectorCloud::pose_fps(Scratch& s, float* xyz, uint8_t* parts) const {
   s.pool.resize(pool_points_.rows(), 3);
   for (int p = 0; p < num_parts(); ++p)
-    geometry::transform_points(s.T_common_link[p], pool_points_.data() + 3 * pool_offset_[p], s.pool.data() + 3 * pool_offset_[p],
-                    pool_offset_[p + 1] - pool_offset_[p]);
+    geometry::transform_points(s.T_common_link[p], pool_points_.data() + 3 * pool_offset_[p],
+                               s.pool.data() + 3 * pool_offset_[p], pool_offset_[p + 1] - pool_offset_[p]);
   // start from the pool's first point: deterministic, independent of the frame
   const std::vector<int32_t> keep = geometry::farthest_point_sampling(s.pool, num_points_, 0);
   for (int i = 0; i < num_points_; ++i) {

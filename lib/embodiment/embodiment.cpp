@@ -58,8 +58,9 @@ Status check_not_driven(const EmbodimentSpec& spec, const KinematicModel& m, con
                         const std::string& field) {
   const JointInfo& j = m.joints()[m.find_joint(joint)];
   if (j.mimic_of >= 0)
-    return spec_error(spec, field, "joint '" + joint + "' follows '" + m.position_joint(j.mimic_of).name +
-                                       "' (mimic); map the joint it follows instead");
+    return spec_error(spec, field,
+                      "joint '" + joint + "' follows '" + m.position_joint(j.mimic_of).name +
+                          "' (mimic); map the joint it follows instead");
   return Status::ok();
 }
 
@@ -71,8 +72,9 @@ Status check_joint_map(const EmbodimentSpec& spec, const KinematicModel& m) {
     GALA_RETURN_IF_ERROR(check_not_driven(spec, m, spec.joint_map[i].joint, field));
     for (size_t k = 0; k < i; ++k)
       if (spec.joint_map[k].joint == spec.joint_map[i].joint)
-        return spec_error(spec, field, "joint '" + spec.joint_map[i].joint + "' is already mapped by /joint_map/" +
-                                           std::to_string(k));
+        return spec_error(
+            spec, field,
+            "joint '" + spec.joint_map[i].joint + "' is already mapped by /joint_map/" + std::to_string(k));
   }
   return Status::ok();
 }
@@ -113,15 +115,18 @@ Result<std::vector<int>> gripper_positions(const EmbodimentSpec& spec, const Kin
 Status check_side_links(const EmbodimentSpec& spec, const KinematicModel& m, const SideSpec& side,
                         const std::string& base) {
   if (m.find_link(side.root_link) < 0)
-    return spec_error(spec, base + "/root_link", "unknown link '" + side.root_link + "' (model links: " + link_list(m) + ")");
+    return spec_error(spec, base + "/root_link",
+                      "unknown link '" + side.root_link + "' (model links: " + link_list(m) + ")");
   for (size_t i = 0; i < side.links.size(); ++i) {
     const int l = m.find_link(side.links[i]);
     const std::string field = fmt::format("{}/links/{}", base, i);
-    if (l < 0) return spec_error(spec, field, "unknown link '" + side.links[i] + "' (model links: " + link_list(m) + ")");
+    if (l < 0)
+      return spec_error(spec, field, "unknown link '" + side.links[i] + "' (model links: " + link_list(m) + ")");
     if (m.link(l).surface.empty())
-      return spec_error(spec, field, "link '" + side.links[i] + "' has no " +
-                                         (spec.geometry == GeometrySource::kVisual ? "visual" : "collision") +
-                                         " geometry in " + spec.model_path.string());
+      return spec_error(spec, field,
+                        "link '" + side.links[i] + "' has no " +
+                            (spec.geometry == GeometrySource::kVisual ? "visual" : "collision") + " geometry in " +
+                            spec.model_path.string());
   }
   for (size_t i = 0; i < side.tip_links.size(); ++i)
     if (std::find(side.links.begin(), side.links.end(), side.tip_links[i]) == side.links.end())
@@ -132,7 +137,8 @@ Status check_side_links(const EmbodimentSpec& spec, const KinematicModel& m, con
 
 }  // namespace
 
-Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path, const LoadOptions& options) {
+Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path,
+                                                           const LoadOptions& options) {
   GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path));
   return from_spec(std::move(spec), options);
 }
@@ -265,8 +271,7 @@ std::unique_ptr<Embodiment::FrameWorkspace> Embodiment::make_workspace() const {
 void Embodiment::forward(std::span<const double> q, FrameWorkspace& ws) const { model_->forward(q, *ws.kinematics); }
 
 Status Embodiment::cloud_points(Side side, FrameWorkspace& ws, std::span<float> xyz, std::span<uint8_t> parts) const {
-  if (!has_side(side))
-    return invalid_argument("embodiment '" + spec_.name + "' has no " + to_string(side) + " side");
+  if (!has_side(side)) return invalid_argument("embodiment '" + spec_.name + "' has no " + to_string(side) + " side");
   const size_t n = size_t(num_points_);
   if (xyz.size() != 3 * n || (!parts.empty() && parts.size() != n))
     return invalid_argument(fmt::format("cloud buffers hold {} floats and {} part ids, the {} cloud has {} points",

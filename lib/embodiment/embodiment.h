@@ -16,9 +16,9 @@
 namespace gala::embodiment {
 
 struct LoadOptions {
-  CloudOptions cloud;          ///< sampling mode, culling
-  int points = 0;              ///< > 0 overrides the spec's `points`
-  bool repair_meshes = true;   ///< CGAL check/repair of mesh files at load
+  CloudOptions cloud;         ///< sampling mode, culling
+  int points = 0;             ///< > 0 overrides the spec's `points`
+  bool repair_meshes = true;  ///< CGAL check/repair of mesh files at load
 };
 
 /// A joint position outside its limits.

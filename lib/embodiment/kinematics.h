@@ -47,14 +47,14 @@ struct LinkInfo {
   int parent_joint = -1;  ///< joint whose child this is (-1 for the root)
   geometry::TriangleMesh surface;
   std::vector<std::string> sources;  ///< mesh files or primitive names, for messages
-  bool closed = true;  ///< every part is a closed surface (primitives, or files that CGAL found closed)
+  bool closed = true;                ///< every part is a closed surface (primitives, or files that CGAL found closed)
 };
 
 /// Mutable per-thread state: joint positions as last used and the pose of every link.
 class Workspace {
  public:
   virtual ~Workspace() = default;
-  std::vector<double> q;                       ///< positions after mimic rules
+  std::vector<double> q;                        ///< positions after mimic rules
   std::vector<Eigen::Isometry3d> T_model_link;  ///< maps link frame to model base frame
 };
 
@@ -120,11 +120,10 @@ class KinematicModel {
 /// scaled) and box/cylinder/sphere primitives. Errors: not_found (file or a mesh: the
 /// message lists the URI and the paths tried), invalid_argument for a malformed URDF
 /// (with urdfdom's message) or unsupported joint types (floating, planar).
-Result<std::shared_ptr<KinematicModel>> load_urdf(const std::filesystem::path& path,
-                                                        const ModelOptions& options = {});
+Result<std::shared_ptr<KinematicModel>> load_urdf(const std::filesystem::path& path, const ModelOptions& options = {});
 /// As load_urdf from text; `base_dir` resolves relative mesh URIs.
 Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const std::filesystem::path& base_dir,
-                                                         const std::string& display_path, const ModelOptions& options = {});
+                                                   const std::string& display_path, const ModelOptions& options = {});
 
 /// Loads an MJCF through MuJoCo: links are bodies, hinge and slide joints are positions
 /// (ball and free joints are rejected), geoms give the surfaces (mesh geoms from the
@@ -132,11 +131,10 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
 /// tessellated), linear joint equalities become mimic rules. forward() sets qpos by
 /// joint and runs mj_kinematics in a per-workspace mjData. Errors: not_found,
 /// invalid_argument with MuJoCo's message.
-Result<std::shared_ptr<KinematicModel>> load_mjcf(const std::filesystem::path& path,
-                                                        const ModelOptions& options = {});
+Result<std::shared_ptr<KinematicModel>> load_mjcf(const std::filesystem::path& path, const ModelOptions& options = {});
 
 /// load_urdf or load_mjcf by `format`.
 Result<std::shared_ptr<KinematicModel>> load_model(const std::filesystem::path& path, ModelFormat format,
-                                                         const ModelOptions& options = {});
+                                                   const ModelOptions& options = {});
 
 }  // namespace gala::embodiment

@@ -77,16 +77,24 @@ geometry::TriangleMesh capsule(double radius, double half_length) {
 Result<geometry::TriangleMesh> geom_mesh(const mjModel* m, int g, std::string* source) {
   const mjtNum* size = m->geom_size + 3 * g;
   switch (m->geom_type[g]) {
-    case mjGEOM_SPHERE: *source = "sphere"; return geometry::TriangleMesh::sphere(size[0]);
-    case mjGEOM_CAPSULE: *source = "capsule"; return capsule(size[0], size[1]);
+    case mjGEOM_SPHERE:
+      *source = "sphere";
+      return geometry::TriangleMesh::sphere(size[0]);
+    case mjGEOM_CAPSULE:
+      *source = "capsule";
+      return capsule(size[0], size[1]);
     case mjGEOM_ELLIPSOID: {
       *source = "ellipsoid";
       geometry::TriangleMesh s = geometry::TriangleMesh::sphere(1.0, 3);
       s.scale({size[0], size[1], size[2]});
       return s;
     }
-    case mjGEOM_CYLINDER: *source = "cylinder"; return geometry::TriangleMesh::cylinder(size[0], 2 * size[1]);
-    case mjGEOM_BOX: *source = "box"; return geometry::TriangleMesh::box({2 * size[0], 2 * size[1], 2 * size[2]});
+    case mjGEOM_CYLINDER:
+      *source = "cylinder";
+      return geometry::TriangleMesh::cylinder(size[0], 2 * size[1]);
+    case mjGEOM_BOX:
+      *source = "box";
+      return geometry::TriangleMesh::box({2 * size[0], 2 * size[1], 2 * size[2]});
     case mjGEOM_MESH: {
       const int id = m->geom_dataid[g];
       const char* name = m->names + m->name_meshadr[id];
@@ -101,7 +109,8 @@ Result<geometry::TriangleMesh> geom_mesh(const mjModel* m, int g, std::string* s
       for (int f = 0; f < nf; ++f) mesh.faces.row(f) << face[3 * f], face[3 * f + 1], face[3 * f + 2];
       return mesh;
     }
-    default: return geometry::TriangleMesh{};  // planes and height fields have no end-effector surface
+    default:
+      return geometry::TriangleMesh{};  // planes and height fields have no end-effector surface
   }
 }
 
@@ -125,11 +134,13 @@ Status add_joints(const mjModel* m, const ErrorContext& where, MjcfModel& model,
     if (type == mjJNT_FREE || type == mjJNT_BALL) {
       ErrorContext w = where;
       w.field = "joint " + name;
-      return unsupported("MJCF joint '" + name + "' is a ball or free joint; end-effector models use hinge and slide joints", w);
+      return unsupported(
+          "MJCF joint '" + name + "' is a ball or free joint; end-effector models use hinge and slide joints", w);
     }
     JointInfo info;
     info.name = name.empty() ? "joint" + std::to_string(j) : name;
-    info.type = type == mjJNT_SLIDE ? JointType::kPrismatic : (m->jnt_limited[j] ? JointType::kRevolute : JointType::kContinuous);
+    info.type = type == mjJNT_SLIDE ? JointType::kPrismatic
+                                    : (m->jnt_limited[j] ? JointType::kRevolute : JointType::kContinuous);
     const int body = m->jnt_bodyid[j];
     info.child_link = body - 1;
     info.parent_link = m->body_parentid[body] - 1;
@@ -155,7 +166,9 @@ Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& opt
   bool any = false;
   for (int g = 0; g < m->ngeom; ++g)
     any |= m->geom_bodyid[g] > 0 && is_visual(g) == (options.geometry == GeometrySource::kVisual);
-  if (!any) log::info("{}: no {} geoms, using all geoms", path.string(), options.geometry == GeometrySource::kVisual ? "visual" : "collision");
+  if (!any)
+    log::info("{}: no {} geoms, using all geoms", path.string(),
+              options.geometry == GeometrySource::kVisual ? "visual" : "collision");
   std::map<int, CheckedMesh> mesh_cache;  // by mesh asset: checked once
   for (int g = 0; g < m->ngeom; ++g) {
     const int body = m->geom_bodyid[g];
@@ -169,8 +182,10 @@ Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& opt
       auto it = mesh_cache.find(id);
       if (it == mesh_cache.end()) {
         GALA_ASSIGN_OR_RETURN(geometry::TriangleMesh mesh, geom_mesh(m, g, &source));
-        it = mesh_cache.emplace(id, check_mesh(std::move(mesh), link.name, path.string() + " (" + source + ")",
-                                               options.repair_meshes)).first;
+        it = mesh_cache
+                 .emplace(id, check_mesh(std::move(mesh), link.name, path.string() + " (" + source + ")",
+                                         options.repair_meshes))
+                 .first;
       }
       source = std::string("mesh ") + (m->names + m->name_meshadr[id]);
       checked = it->second;

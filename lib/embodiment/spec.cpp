@@ -19,9 +19,12 @@ namespace gala::embodiment {
 
 const char* to_string(Kind kind) {
   switch (kind) {
-    case Kind::kHumanHand: return "human_hand";
-    case Kind::kDexterousHand: return "dexterous_hand";
-    case Kind::kGripper: return "gripper";
+    case Kind::kHumanHand:
+      return "human_hand";
+    case Kind::kDexterousHand:
+      return "dexterous_hand";
+    case Kind::kGripper:
+      return "gripper";
   }
   return "?";
 }
@@ -37,7 +40,8 @@ const json* subschema_at(const json& schema, const std::string& pointer) {
       const std::string ref = (*s)["$ref"].get<std::string>();
       if (ref.rfind("#/definitions/", 0) != 0) return static_cast<const json*>(nullptr);
       const std::string name = ref.substr(14);
-      if (!schema.contains("definitions") || !schema["definitions"].contains(name)) return static_cast<const json*>(nullptr);
+      if (!schema.contains("definitions") || !schema["definitions"].contains(name))
+        return static_cast<const json*>(nullptr);
       s = &schema["definitions"][name];
     }
     return s;
@@ -104,7 +108,8 @@ Result<Eigen::Isometry3d> parse_pose(const json& j, const std::string& pointer, 
   if (has_rpy && (has_x || has_z)) {
     ErrorContext w = where;
     w.field = pointer;
-    return invalid_argument("invalid embodiment spec: " + pointer + ": give either rpy or x_axis and z_axis, not both", w);
+    return invalid_argument("invalid embodiment spec: " + pointer + ": give either rpy or x_axis and z_axis, not both",
+                            w);
   }
   if (has_x != has_z) {
     ErrorContext w = where;
@@ -119,8 +124,8 @@ Result<Eigen::Isometry3d> parse_pose(const json& j, const std::string& pointer, 
     if (x.norm() < 1e-9 || z.norm() < 1e-9 || std::abs(x.normalized().dot(z.normalized())) > 1e-6) {
       ErrorContext w = where;
       w.field = pointer;
-      return invalid_argument("invalid embodiment spec: " + pointer +
-                                  ": x_axis and z_axis must be non-zero and orthogonal", w);
+      return invalid_argument(
+          "invalid embodiment spec: " + pointer + ": x_axis and z_axis must be non-zero and orthogonal", w);
     }
     Eigen::Matrix3d R;
     R.col(0) = x.normalized();
@@ -176,8 +181,8 @@ Status parse_model(const json& doc, const std::filesystem::path& base_dir, const
     } else {
       ErrorContext w = where;
       w.field = "/model";
-      return invalid_argument("invalid embodiment spec: /model: cannot tell URDF from MJCF by the extension '" +
-                                  ext + "' of " + model.string() + "; set model_format: urdf or mjcf",
+      return invalid_argument("invalid embodiment spec: /model: cannot tell URDF from MJCF by the extension '" + ext +
+                                  "' of " + model.string() + "; set model_format: urdf or mjcf",
                               w);
     }
   }
@@ -203,8 +208,8 @@ Result<SideSpec> parse_side_spec(const json& js, const std::string& ptr, const E
       if (side.links[i] == side.links[k]) {
         ErrorContext w = where;
         w.field = ptr + "/links/" + std::to_string(i);
-        return invalid_argument("invalid embodiment spec: " + w.field + ": link '" + side.links[i] +
-                                    "' is listed twice", w);
+        return invalid_argument(
+            "invalid embodiment spec: " + w.field + ": link '" + side.links[i] + "' is listed twice", w);
       }
   return side;
 }
@@ -213,8 +218,8 @@ Result<SideSpec> parse_side_spec(const json& js, const std::string& ptr, const E
 void parse_joint_rules(const json& doc, EmbodimentSpec& spec) {
   if (doc.contains("joint_map"))
     for (const auto& j : doc["joint_map"])
-      spec.joint_map.push_back({j["source"].get<std::string>(), j["joint"].get<std::string>(),
-                                j.value("scale", 1.0), j.value("offset", 0.0)});
+      spec.joint_map.push_back({j["source"].get<std::string>(), j["joint"].get<std::string>(), j.value("scale", 1.0),
+                                j.value("offset", 0.0)});
   if (doc.contains("couplings"))
     for (const auto& j : doc["couplings"])
       spec.couplings.push_back({j["joint"].get<std::string>(), j["follows"].get<std::string>(),

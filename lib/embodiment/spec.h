@@ -70,13 +70,13 @@ struct EmbodimentSpec {
   std::string name;
   Kind kind = Kind::kDexterousHand;
   std::string description;
-  std::filesystem::path spec_path;  ///< the embodiment.yaml this came from
+  std::filesystem::path spec_path;   ///< the embodiment.yaml this came from
   std::filesystem::path model_path;  ///< absolute (resolved against the spec's folder)
   ModelFormat model_format = ModelFormat::kUrdf;
   std::vector<std::filesystem::path> mesh_search_path;  ///< absolute, in order
   GeometrySource geometry = GeometrySource::kVisual;
-  int points = 1024;                  ///< points per cloud
-  uint64_t seed = 0;                  ///< surface sampling seed
+  int points = 1024;                             ///< points per cloud
+  uint64_t seed = 0;                             ///< surface sampling seed
   std::array<std::optional<SideSpec>, 2> sides;  ///< indexed by Side
   std::vector<JointSource> joint_map;
   std::vector<Coupling> couplings;

@@ -49,7 +49,8 @@ urdf::ModelInterfaceSharedPtr parse_captured(const std::string& xml, std::vector
 Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  T.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  T.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   return T;
 }
 
@@ -113,10 +114,18 @@ Status add_parent_joint(const urdf::Joint& uj, const std::map<std::string, int>&
   j.T_parent_joint = to_isometry(uj.parent_to_joint_origin_transform);
   j.axis = Eigen::Vector3d(uj.axis.x, uj.axis.y, uj.axis.z);
   switch (uj.type) {
-    case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
-    case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
-    case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
-    case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
+    case urdf::Joint::REVOLUTE:
+      j.type = JointType::kRevolute;
+      break;
+    case urdf::Joint::CONTINUOUS:
+      j.type = JointType::kContinuous;
+      break;
+    case urdf::Joint::PRISMATIC:
+      j.type = JointType::kPrismatic;
+      break;
+    case urdf::Joint::FIXED:
+      j.type = JointType::kFixed;
+      break;
     default: {
       ErrorContext w = where;
       w.field = "joint " + uj.name;
@@ -180,8 +189,8 @@ Status apply_mimics(const urdf::ModelInterface& urdf_model, const ErrorContext& 
     if (src < 0) {
       ErrorContext w = where;
       w.field = "joint " + j.name;
-      return invalid_argument("URDF joint '" + j.name + "' mimics unknown or fixed joint '" + uj->mimic->joint_name + "'",
-                              w);
+      return invalid_argument(
+          "URDF joint '" + j.name + "' mimics unknown or fixed joint '" + uj->mimic->joint_name + "'", w);
     }
     j.mimic_of = src;
     j.multiplier = uj->mimic->multiplier;

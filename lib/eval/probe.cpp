@@ -45,7 +45,7 @@ Side side_of_name(const std::string& name) {
 struct EpisodeData {
   std::string id, embodiment;
   int frames = 0;
-  int layout = 0;  // index into the finger-joint layouts
+  int layout = 0;                 // index into the finger-joint layouts
   std::vector<int> state_column;  // per state entry: its column in the state block
   std::vector<float> state;       // frames × state dims
   std::vector<uint8_t> valid;     // frames × 2, at shard::Episode::slot(frame, side)
@@ -76,14 +76,18 @@ Result<bool> LatentSource::row_has_codes(const int32_t* c, const std::string& ep
   }
   if (none == 0) return true;
   if (none == codes.codes_per_frame) return false;
-  return data_loss(fmt::format("the row of episode '{}' frame {} in {} mixes codes and -1", episode, frame, name), where);
+  return data_loss(fmt::format("the row of episode '{}' frame {} in {} mixes codes and -1", episode, frame, name),
+                   where);
 }
 
 const char* to_string(ProbeSplit s) {
   switch (s) {
-    case ProbeSplit::kTrain: return "train";
-    case ProbeSplit::kValidation: return "validation";
-    case ProbeSplit::kTest: return "test";
+    case ProbeSplit::kTrain:
+      return "train";
+    case ProbeSplit::kValidation:
+      return "validation";
+    case ProbeSplit::kTest:
+      return "test";
   }
   return "?";
 }
@@ -131,15 +135,16 @@ Result<LatentSource> make_latent_source(pairs::LatentCodes codes, std::string na
   if (d.is_object() && d.contains("codebook")) {
     const auto& cb = d["codebook"];
     if (!cb.is_array() || int(cb.size()) != K)
-      return bad("description.codebook", fmt::format("codebook has {} rows, the header says {} codes",
-                                                     cb.is_array() ? cb.size() : 0, K));
+      return bad("description.codebook",
+                 fmt::format("codebook has {} rows, the header says {} codes", cb.is_array() ? cb.size() : 0, K));
     for (int k = 0; k < K; ++k) {
       const auto& row = cb[size_t(k)];
       if (!row.is_array() || row.empty())
         return bad("description.codebook", fmt::format("codebook row {} is not a list of numbers", k));
       if (k == 0) s.code_dim = int(row.size());
       if (int(row.size()) != s.code_dim)
-        return bad("description.codebook", fmt::format("codebook row {} has {} values, row 0 has {}", k, row.size(), s.code_dim));
+        return bad("description.codebook",
+                   fmt::format("codebook row {} has {} values, row 0 has {}", k, row.size(), s.code_dim));
       for (const auto& v : row) {
         if (!v.is_number() || !std::isfinite(v.get<double>()))
           return bad("description.codebook", fmt::format("codebook row {} has a value that is not a finite number", k));
@@ -147,7 +152,8 @@ Result<LatentSource> make_latent_source(pairs::LatentCodes codes, std::string na
       }
     }
     if (declared_dim && declared_dim != s.code_dim)
-      return bad("description.code_dim", fmt::format("code_dim {} but codebook rows have {} values", declared_dim, s.code_dim));
+      return bad("description.code_dim",
+                 fmt::format("code_dim {} but codebook rows have {} values", declared_dim, s.code_dim));
   } else {
     s.one_hot = true;
     s.code_dim = K;
@@ -192,12 +198,13 @@ Result<int> agreed_horizon(const std::vector<LatentSource>& sources, int option)
       horizon = s.codes.horizon;
       horizon_from = s.name;
     } else if (s.codes.horizon != horizon) {
-      return invalid_argument(fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon,
-                                          horizon_from, horizon),
-                              {.path = s.name, .field = "header.horizon"});
+      return invalid_argument(
+          fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon, horizon_from, horizon),
+          {.path = s.name, .field = "header.horizon"});
     }
   }
-  if (horizon <= 0) return invalid_argument("no horizon: give one when no latent-code file is given", {.field = "horizon"});
+  if (horizon <= 0)
+    return invalid_argument("no horizon: give one when no latent-code file is given", {.field = "horizon"});
   return horizon;
 }
 
@@ -273,7 +280,8 @@ using SidecarIndex = std::vector<std::unordered_map<std::string, size_t>>;  // p
 SidecarIndex index_sidecars(const std::vector<LatentSource>& sources) {
   SidecarIndex index(sources.size());
   for (size_t k = 0; k < sources.size(); ++k)
-    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) index[k].emplace(sources[k].codes.episode_ids[i], i);
+    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i)
+      index[k].emplace(sources[k].codes.episode_ids[i], i);
   return index;
 }
 
@@ -287,8 +295,8 @@ Status match_sidecars(const std::vector<LatentSource>& sources, const SidecarInd
                        {.path = sources[k].name, .episode = e->id});
     const int frames = sources[k].codes.episode_frames[it->second];
     if (frames != e->frames)
-      return invalid_argument(fmt::format("episode '{}' has {} frames in the dataset but {} in latent-code file {}", e->id,
-                                          e->frames, frames, sources[k].name),
+      return invalid_argument(fmt::format("episode '{}' has {} frames in the dataset but {} in latent-code file {}",
+                                          e->id, e->frames, frames, sources[k].name),
                               {.path = sources[k].name, .episode = e->id, .field = "episodes.frames"});
     e->sidecar_episode.push_back(it->second);
   }
@@ -345,8 +353,8 @@ InputLayout lay_out_inputs(const DatasetPass& pass, const std::vector<LatentSour
     at.source_at.push_back(ex->input_dim);
     const std::string label = s.branch.empty() ? std::filesystem::path(s.name).filename().string() : s.branch;
     add_block(label, s.feature_dim(),
-              s.one_hot ? fmt::format("{} codes one-hot over {} (no codebook in the description)", s.codes.codes_per_frame,
-                                      s.codes.codebook_size)
+              s.one_hot ? fmt::format("{} codes one-hot over {} (no codebook in the description)",
+                                      s.codes.codes_per_frame, s.codes.codebook_size)
                         : fmt::format("{} codes x {}-d codebook", s.codes.codes_per_frame, s.code_dim));
   }
   return at;
@@ -363,7 +371,8 @@ struct ExampleInputs {
 // true when every sidecar has codes for start frame `s` of `e`, false when one has none
 Result<bool> all_sources_have_codes(const std::vector<LatentSource>& sources, const EpisodeData& e, int s) {
   for (size_t k = 0; k < sources.size(); ++k) {
-    GALA_ASSIGN_OR_RETURN(const bool has, sources[k].row_has_codes(sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
+    GALA_ASSIGN_OR_RETURN(const bool has,
+                          sources[k].row_has_codes(sources[k].codes.at(e.sidecar_episode[k], s), e.id, s));
     if (!has) return false;
   }
   return true;
@@ -625,7 +634,8 @@ struct Standardiser {
   // column statistics over `rows` of a (value, mask) source; constant or empty columns get scale 1
   template <typename Get>
   void fit(const std::vector<int64_t>& rows, int dims, const Get& get) {
-    std::vector<double> s(size_t(dims), 0), ss(size_t(dims), 0), n(size_t(dims), 0), v(static_cast<size_t>(dims)), m(static_cast<size_t>(dims));
+    std::vector<double> s(size_t(dims), 0), ss(size_t(dims), 0), n(size_t(dims), 0), v(static_cast<size_t>(dims)),
+        m(static_cast<size_t>(dims));
     for (int64_t r : rows) {
       get(r, v.data(), m.data());
       for (int k = 0; k < dims; ++k)
@@ -687,7 +697,8 @@ void matrices(const ProbeExamples& ex, const ProbeData& d, ProbeSplit split, Eig
     for (int k = 0; k < I; ++k) (*x)(int64_t(j), k) = float((xr[k] - d.in.mean[size_t(k)]) / d.in.scale[size_t(k)]);
     target_row(ex, rows[j], yv.data(), mv.data());
     for (int k = 0; k < O; ++k) {
-      (*y)(int64_t(j), k) = mv[size_t(k)] > 0 ? float((yv[size_t(k)] - d.out.mean[size_t(k)]) / d.out.scale[size_t(k)]) : 0.f;
+      (*y)(int64_t(j), k) =
+          mv[size_t(k)] > 0 ? float((yv[size_t(k)] - d.out.mean[size_t(k)]) / d.out.scale[size_t(k)]) : 0.f;
       (*m)(int64_t(j), k) = float(mv[size_t(k)]);
     }
   }
@@ -701,10 +712,12 @@ ProbeScores score(const ProbeExamples& ex, const ProbeData& d, ProbeSplit split,
   std::vector<double> yhat(static_cast<size_t>(O)), yv(static_cast<size_t>(O)), mv(static_cast<size_t>(O));
   double pos = 0, rot = 0, fin = 0;
   for (size_t j = 0; j < rows.size(); ++j) {
-    for (int k = 0; k < O; ++k) yhat[size_t(k)] = double(pred(int64_t(j), k)) * d.out.unscale[size_t(k)] + d.out.mean[size_t(k)];
+    for (int k = 0; k < O; ++k)
+      yhat[size_t(k)] = double(pred(int64_t(j), k)) * d.out.unscale[size_t(k)] + d.out.mean[size_t(k)];
     target_row(ex, rows[j], yv.data(), mv.data());
     const Eigen::Vector3d dp_hat(yhat[0], yhat[1], yhat[2]), dp(yv[0], yv[1], yv[2]);
-    const Eigen::Matrix3d R = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(ex.dR.data() + size_t(rows[j]) * 9);
+    const Eigen::Matrix3d R =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(ex.dR.data() + size_t(rows[j]) * 9);
     pos += position_error_cm(dp_hat, dp);
     rot += rotation_error_deg(rotation_from_6d(yhat.data() + 3), R);
     const uint8_t* mask = ex.dq_mask.data() + size_t(rows[j]) * size_t(F);
@@ -723,13 +736,15 @@ ProbeScores score(const ProbeExamples& ex, const ProbeData& d, ProbeSplit split,
 }
 
 Status check_splits(const ProbeExamples& ex) {
-  const int64_t tr = ex.count(ProbeSplit::kTrain), va = ex.count(ProbeSplit::kValidation), te = ex.count(ProbeSplit::kTest);
+  const int64_t tr = ex.count(ProbeSplit::kTrain), va = ex.count(ProbeSplit::kValidation),
+                te = ex.count(ProbeSplit::kTest);
   if (tr == 0 || te == 0)
-    return invalid_argument(fmt::format("the probe needs train and test examples; the split gives {} train, {} validation "
-                                        "and {} test examples ({} / {} / {} episodes)",
-                                        tr, va, te, ex.episodes_in(ProbeSplit::kTrain),
-                                        ex.episodes_in(ProbeSplit::kValidation), ex.episodes_in(ProbeSplit::kTest)),
-                            {.field = "split"});
+    return invalid_argument(
+        fmt::format("the probe needs train and test examples; the split gives {} train, {} validation "
+                    "and {} test examples ({} / {} / {} episodes)",
+                    tr, va, te, ex.episodes_in(ProbeSplit::kTrain), ex.episodes_in(ProbeSplit::kValidation),
+                    ex.episodes_in(ProbeSplit::kTest)),
+        {.field = "split"});
   if (ex.input_dim <= 0) return invalid_argument("the probe has no input", {.field = "inputs"});
   return Status::ok();
 }
@@ -737,7 +752,9 @@ Status check_splits(const ProbeExamples& ex) {
 }  // namespace
 
 nlohmann::json ProbeScores::to_json() const {
-  nlohmann::json j = {{"position_cm", position_cm}, {"rotation_deg", rotation_deg}, {"examples", examples},
+  nlohmann::json j = {{"position_cm", position_cm},
+                      {"rotation_deg", rotation_deg},
+                      {"examples", examples},
                       {"finger_examples", finger_examples}};
   j["finger_deg"] = finger_examples ? nlohmann::json(finger_deg) : nlohmann::json(nullptr);
   return j;
@@ -800,7 +817,9 @@ Result<ProbeReport> run_probe(const ProbeExamples& ex, const MlpOptions& o, cons
     rep.seeds.push_back(std::move(**r));
   }
   const double n = double(rep.seeds.size());
-  auto field = [](ProbeScores& s, int k) -> double& { return k == 0 ? s.position_cm : k == 1 ? s.rotation_deg : s.finger_deg; };
+  auto field = [](ProbeScores& s, int k) -> double& {
+    return k == 0 ? s.position_cm : k == 1 ? s.rotation_deg : s.finger_deg;
+  };
   for (int k = 0; k < 3; ++k) {
     double sum = 0, sq = 0;
     for (auto& r : rep.seeds) sum += field(r.test, k);
@@ -834,7 +853,8 @@ nlohmann::json ProbeReport::to_json() const {
                        {"train_seconds", r.train_seconds}});
   j["seeds"] = seeds_j;
   nlohmann::json blocks_j = nlohmann::json::array();
-  for (const auto& b : blocks) blocks_j.push_back({{"name", b.name}, {"offset", b.offset}, {"size", b.size}, {"detail", b.detail}});
+  for (const auto& b : blocks)
+    blocks_j.push_back({{"name", b.name}, {"offset", b.offset}, {"size", b.size}, {"detail", b.detail}});
   j["inputs"] = {{"dim", input_dim}, {"blocks", blocks_j}};
   nlohmann::json fj = nlohmann::json::array();
   for (const auto& f : finger_joints)
@@ -845,9 +865,14 @@ nlohmann::json ProbeReport::to_json() const {
   j["split"] = {{"examples", {{"train", examples[0]}, {"validation", examples[1]}, {"test", examples[2]}}},
                 {"episodes", {{"train", episodes[0]}, {"validation", episodes[1]}, {"test", episodes[2]}}}};
   j["skipped_pairs"] = {{"no_valid_side", pairs_no_side}, {"no_code", pairs_no_code}};
-  j["mlp"] = {{"hidden", mlp.hidden},         {"layers", 2},           {"epochs", mlp.epochs},
-              {"batch_size", mlp.batch_size}, {"learning_rate", mlp.learning_rate}, {"weight_decay", mlp.weight_decay},
-              {"patience", mlp.patience},     {"rotation_output", "6d"}};
+  j["mlp"] = {{"hidden", mlp.hidden},
+              {"layers", 2},
+              {"epochs", mlp.epochs},
+              {"batch_size", mlp.batch_size},
+              {"learning_rate", mlp.learning_rate},
+              {"weight_decay", mlp.weight_decay},
+              {"patience", mlp.patience},
+              {"rotation_output", "6d"}};
   const int64_t n = examples[0] + examples[1] + examples[2];
   j["timing"] = {{"build_seconds", build_seconds},
                  {"examples_per_second", build_seconds > 0 ? double(n) / build_seconds : 0.0},
@@ -856,21 +881,26 @@ nlohmann::json ProbeReport::to_json() const {
 }
 
 std::string ProbeReport::to_text() const {
-  std::string out = fmt::format("fine-grained motion probe, horizon {}: {} / {} / {} examples (train / validation / test) "
-                                "from {} / {} / {} episodes\n",
-                                horizon, examples[0], examples[1], examples[2], episodes[0], episodes[1], episodes[2]);
+  std::string out = fmt::format(
+      "fine-grained motion probe, horizon {}: {} / {} / {} examples (train / validation / test) "
+      "from {} / {} / {} episodes\n",
+      horizon, examples[0], examples[1], examples[2], episodes[0], episodes[1], episodes[2]);
   out += fmt::format("inputs ({}):", input_dim);
   for (size_t i = 0; i < blocks.size(); ++i)
     out += fmt::format("{} {} {} ({})", i ? "," : "", blocks[i].name, blocks[i].size, blocks[i].detail);
   out += "\n";
-  auto finger = [](const ProbeScores& s) { return s.finger_examples ? fmt::format("{:14.3f}", s.finger_deg) : fmt::format("{:>14}", "-"); };
-  out += fmt::format("{:<14}{:>10}{:>11}{:>14}{:>16}\n", "seed", "pos (cm)", "rot (deg)", "finger (deg)", "epochs (best)");
+  auto finger = [](const ProbeScores& s) {
+    return s.finger_examples ? fmt::format("{:14.3f}", s.finger_deg) : fmt::format("{:>14}", "-");
+  };
+  out +=
+      fmt::format("{:<14}{:>10}{:>11}{:>14}{:>16}\n", "seed", "pos (cm)", "rot (deg)", "finger (deg)", "epochs (best)");
   for (const auto& r : seeds)
-    out += fmt::format("{:<14}{:10.3f}{:11.3f}{}{:>16}\n", r.seed, r.test.position_cm, r.test.rotation_deg, finger(r.test),
-                       fmt::format("{} ({})", r.fit.epochs_run, r.fit.best_epoch));
+    out += fmt::format("{:<14}{:10.3f}{:11.3f}{}{:>16}\n", r.seed, r.test.position_cm, r.test.rotation_deg,
+                       finger(r.test), fmt::format("{} ({})", r.fit.epochs_run, r.fit.best_epoch));
   out += fmt::format("{:<14}{:10.3f}{:11.3f}{}\n", "mean", mean.position_cm, mean.rotation_deg, finger(mean));
   out += fmt::format("{:<14}{:10.3f}{:11.3f}{}\n", "std", stddev.position_cm, stddev.rotation_deg, finger(stddev));
-  out += fmt::format("{:<14}{:10.3f}{:11.3f}{}\n", "train mean", baseline.position_cm, baseline.rotation_deg, finger(baseline));
+  out += fmt::format("{:<14}{:10.3f}{:11.3f}{}\n", "train mean", baseline.position_cm, baseline.rotation_deg,
+                     finger(baseline));
   return out;
 }
 

@@ -48,12 +48,12 @@ ProbeSplit probe_split(std::string_view episode_id, const SplitOptions& options)
 /// of codebook[code] over its codes_per_frame codes, or one-hot vectors of the codes when
 /// the description has no codebook.
 struct LatentSource {
-  std::string name;            ///< file path or a label, for messages and the report
-  std::string branch;          ///< description.branch ("geometric", "visual"), or empty
+  std::string name;    ///< file path or a label, for messages and the report
+  std::string branch;  ///< description.branch ("geometric", "visual"), or empty
   pairs::LatentCodes codes;
-  bool one_hot = false;        ///< no description.codebook: one-hot of each code
-  int code_dim = 0;            ///< D (codebook) or K (one-hot): values per code
-  std::vector<float> codebook; ///< K × D row-major post-quantisation vectors (empty when one-hot)
+  bool one_hot = false;         ///< no description.codebook: one-hot of each code
+  int code_dim = 0;             ///< D (codebook) or K (one-hot): values per code
+  std::vector<float> codebook;  ///< K × D row-major post-quantisation vectors (empty when one-hot)
   int feature_dim() const { return codes.codes_per_frame * code_dim; }
   /// Writes the feature of codes `c` (codes_per_frame values in [0, K)) to `out`.
   void feature(const int32_t* c, float* out) const;
@@ -71,7 +71,7 @@ Result<LatentSource> make_latent_source(pairs::LatentCodes codes, std::string na
 Result<LatentSource> load_latent_source(const std::string& path);
 
 struct ProbeInputOptions {
-  bool use_state = true;                         ///< start-frame state (and side) in the input
+  bool use_state = true;                             ///< start-frame state (and side) in the input
   std::string finger_joints = kDefaultFingerJoints;  ///< regex over state names, see above
   double gripper_rad_per_unit = kDefaultGripperRadPerUnit;
   /// Frames from start to goal. 0: taken from the sidecars; required without sidecars,
@@ -82,7 +82,7 @@ struct ProbeInputOptions {
 
 /// A named slice of the input vector.
 struct FeatureBlock {
-  std::string name;    ///< "state", "embodiment", "side", or the sidecar's branch/name
+  std::string name;  ///< "state", "embodiment", "side", or the sidecar's branch/name
   int offset = 0, size = 0;
   std::string detail;  ///< e.g. "4 codes × 32-d codebook" or "4 codes one-hot (no codebook)"
 };
@@ -100,23 +100,23 @@ struct FingerJoints {
 struct ProbeExamples {
   int horizon = 0;
   int input_dim = 0;
-  int finger_slots = 0;              ///< most finger joints of any side: width of dq
+  int finger_slots = 0;  ///< most finger joints of any side: width of dq
   std::vector<FeatureBlock> blocks;
-  std::vector<float> inputs;         ///< n × input_dim, raw (standardised later on train statistics)
-  std::vector<double> dp;            ///< n × 3: R_s^T (p_g − p_s), metres, start wrist frame
-  std::vector<double> dR;            ///< n × 9 row-major: R_s^T R_g
-  std::vector<double> dq;            ///< n × finger_slots: q(g) − q(s), radians (0 past the side's joints)
-  std::vector<uint8_t> dq_mask;      ///< n × finger_slots: 1 where the side has that joint
-  std::vector<int64_t> episode;      ///< dataset ordinal
-  std::vector<int> start;            ///< start frame s
-  std::vector<int> side;             ///< 0 left, 1 right
+  std::vector<float> inputs;     ///< n × input_dim, raw (standardised later on train statistics)
+  std::vector<double> dp;        ///< n × 3: R_s^T (p_g − p_s), metres, start wrist frame
+  std::vector<double> dR;        ///< n × 9 row-major: R_s^T R_g
+  std::vector<double> dq;        ///< n × finger_slots: q(g) − q(s), radians (0 past the side's joints)
+  std::vector<uint8_t> dq_mask;  ///< n × finger_slots: 1 where the side has that joint
+  std::vector<int64_t> episode;  ///< dataset ordinal
+  std::vector<int> start;        ///< start frame s
+  std::vector<int> side;         ///< 0 left, 1 right
   std::vector<ProbeSplit> split;
-  std::vector<std::string> episode_ids;       ///< by dataset ordinal
-  std::vector<ProbeSplit> episode_split;      ///< by dataset ordinal
-  std::vector<FingerJoints> finger_joints;    ///< one per distinct state layout
-  int64_t pairs_considered = 0;      ///< start frames with s + horizon inside the episode
-  int64_t pairs_no_side = 0;         ///< skipped: no side valid at both ends
-  int64_t pairs_no_code = 0;         ///< skipped: a sidecar has no code for the row (-1)
+  std::vector<std::string> episode_ids;     ///< by dataset ordinal
+  std::vector<ProbeSplit> episode_split;    ///< by dataset ordinal
+  std::vector<FingerJoints> finger_joints;  ///< one per distinct state layout
+  int64_t pairs_considered = 0;             ///< start frames with s + horizon inside the episode
+  int64_t pairs_no_side = 0;                ///< skipped: no side valid at both ends
+  int64_t pairs_no_code = 0;                ///< skipped: a sidecar has no code for the row (-1)
   double build_seconds = 0;
 
   int64_t size() const { return int64_t(start.size()); }
@@ -141,23 +141,23 @@ class Mlp {
   int inputs() const { return int(w[0].rows()); }
   int outputs() const { return int(w[2].cols()); }
 
-  Eigen::MatrixXf w[3];      ///< layer weights, in × out
-  Eigen::RowVectorXf b[3];   ///< layer biases
+  Eigen::MatrixXf w[3];     ///< layer weights, in × out
+  Eigen::RowVectorXf b[3];  ///< layer biases
 };
 
 struct MlpOptions {
-  int hidden = 256;            ///< width of both hidden layers
-  int epochs = 200;            ///< most passes over the training split
+  int hidden = 256;  ///< width of both hidden layers
+  int epochs = 200;  ///< most passes over the training split
   int batch_size = 256;
-  double learning_rate = 1e-3; ///< Adam (β1 0.9, β2 0.999, ε 1e-8)
-  double weight_decay = 0;     ///< decoupled (AdamW-style), per step
-  int patience = 20;           ///< stop after this many epochs without a better validation loss
+  double learning_rate = 1e-3;  ///< Adam (β1 0.9, β2 0.999, ε 1e-8)
+  double weight_decay = 0;      ///< decoupled (AdamW-style), per step
+  int patience = 20;            ///< stop after this many epochs without a better validation loss
 };
 
 /// What a fit did.
 struct MlpFit {
   int epochs_run = 0;
-  int best_epoch = 0;            ///< 1-based epoch whose weights are kept (lowest validation loss)
+  int best_epoch = 0;  ///< 1-based epoch whose weights are kept (lowest validation loss)
   double best_validation_loss = 0;
   double final_train_loss = 0;
 };
@@ -178,9 +178,9 @@ Eigen::Matrix3d rotation_from_6d(const double* six);
 
 /// Mean errors over one split.
 struct ProbeScores {
-  double position_cm = 0;     ///< mean over examples
-  double rotation_deg = 0;    ///< mean over examples
-  double finger_deg = 0;      ///< mean over examples that have finger joints (per example: mean over its joints)
+  double position_cm = 0;   ///< mean over examples
+  double rotation_deg = 0;  ///< mean over examples
+  double finger_deg = 0;    ///< mean over examples that have finger joints (per example: mean over its joints)
   int64_t examples = 0;
   int64_t finger_examples = 0;
   nlohmann::json to_json() const;
@@ -195,9 +195,9 @@ struct ProbeSeedResult {
 
 struct ProbeReport {
   std::vector<ProbeSeedResult> seeds;
-  ProbeScores mean;          ///< test scores averaged over seeds
-  ProbeScores stddev;        ///< their population standard deviation over seeds
-  ProbeScores baseline;      ///< test scores of predicting the training mean (no input)
+  ProbeScores mean;      ///< test scores averaged over seeds
+  ProbeScores stddev;    ///< their population standard deviation over seeds
+  ProbeScores baseline;  ///< test scores of predicting the training mean (no input)
   MlpOptions mlp;
   int horizon = 0, input_dim = 0, finger_slots = 0;
   std::vector<FeatureBlock> blocks;

@@ -44,9 +44,9 @@ Result<std::vector<std::vector<float>>> unit_features(const std::vector<Retrieva
     double n2 = 0;
     for (float v : f) n2 += double(v) * v;
     if (!(n2 > 0) || !std::isfinite(n2))
-      return invalid_argument(fmt::format("item {} ({}, {}) has a zero or non-finite feature", i, items[i].embodiment,
-                                          items[i].label),
-                              {.field = "feature"});
+      return invalid_argument(
+          fmt::format("item {} ({}, {}) has a zero or non-finite feature", i, items[i].embodiment, items[i].label),
+          {.field = "feature"});
     const double inv = 1.0 / std::sqrt(n2);
     unit[i].resize(dim);
     for (size_t k = 0; k < dim; ++k) unit[i][k] = float(f[k] * inv);
@@ -150,24 +150,28 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
 }
 
 nlohmann::json RetrievalReport::to_json() const {
-  nlohmann::json j = {{"recall_at_1", recall_at_1}, {"precision_at_k", precision_at_k}, {"k", precision_k},
-                      {"mean_ap", mean_ap}};
+  nlohmann::json j = {
+      {"recall_at_1", recall_at_1}, {"precision_at_k", precision_at_k}, {"k", precision_k}, {"mean_ap", mean_ap}};
   auto& pj = j["pairs"] = nlohmann::json::array();
   for (const auto& p : pairs)
-    pj.push_back({{"query", p.query_embodiment}, {"gallery", p.gallery_embodiment}, {"recall_at_1", p.recall_at_1},
-                  {"precision_at_k", p.precision_at_k}, {"mean_ap", p.mean_ap}, {"queries", p.queries},
+    pj.push_back({{"query", p.query_embodiment},
+                  {"gallery", p.gallery_embodiment},
+                  {"recall_at_1", p.recall_at_1},
+                  {"precision_at_k", p.precision_at_k},
+                  {"mean_ap", p.mean_ap},
+                  {"queries", p.queries},
                   {"skipped", p.skipped}});
   return j;
 }
 
 std::string RetrievalReport::to_text() const {
-  std::string out = fmt::format("{:<20} {:<20} {:>7} {:>7} {:>7} {:>8}\n", "query", "gallery", "R@1", fmt::format("P@{}", precision_k),
-                                "mAP", "queries");
+  std::string out = fmt::format("{:<20} {:<20} {:>7} {:>7} {:>7} {:>8}\n", "query", "gallery", "R@1",
+                                fmt::format("P@{}", precision_k), "mAP", "queries");
   for (const auto& p : pairs)
     out += fmt::format("{:<20} {:<20} {:>7.2f} {:>7.2f} {:>7.2f} {:>8}\n", p.query_embodiment, p.gallery_embodiment,
                        100 * p.recall_at_1, 100 * p.precision_at_k, 100 * p.mean_ap, p.queries);
-  out += fmt::format("{:<41} {:>7.2f} {:>7.2f} {:>7.2f}\n", "macro average (%)", 100 * recall_at_1, 100 * precision_at_k,
-                     100 * mean_ap);
+  out += fmt::format("{:<41} {:>7.2f} {:>7.2f} {:>7.2f}\n", "macro average (%)", 100 * recall_at_1,
+                     100 * precision_at_k, 100 * mean_ap);
   return out;
 }
 
@@ -285,7 +289,8 @@ using EpisodeIndex = std::unordered_map<std::string, size_t>;  // episode id →
 std::vector<EpisodeIndex> index_episodes(const std::vector<LatentSource>& sources) {
   std::vector<EpisodeIndex> index(sources.size());
   for (size_t k = 0; k < sources.size(); ++k)
-    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i) index[k].emplace(sources[k].codes.episode_ids[i], i);
+    for (size_t i = 0; i < sources[k].codes.episode_ids.size(); ++i)
+      index[k].emplace(sources[k].codes.episode_ids[i], i);
   return index;
 }
 
@@ -318,9 +323,9 @@ Status check_sources_agree(const std::vector<LatentSource>& sources, const std::
   for (size_t k = 1; k < sources.size(); ++k) {
     const LatentSource& s = sources[k];
     if (s.codes.horizon != H)
-      return invalid_argument(fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon,
-                                          first.name, H),
-                              {.path = s.name, .field = "header.horizon"});
+      return invalid_argument(
+          fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon, first.name, H),
+          {.path = s.name, .field = "header.horizon"});
     GALA_RETURN_IF_ERROR(episodes_contained(first, s, first, s, index[k]));
     GALA_RETURN_IF_ERROR(episodes_contained(first, s, s, first, index[0]));
   }
@@ -349,9 +354,9 @@ Result<int> annotated_episode_frames(const AnnotationSite& site, const LatentSou
                      site.ctx("episode"));
   const int frames = first.codes.episode_frames[it->second];
   if (a.start < 0 || a.start >= frames)
-    return invalid_argument(fmt::format("{}: start {} is outside episode '{}' (frames 0 to {})", at, a.start, a.episode,
-                                        frames - 1),
-                            site.ctx("start"));
+    return invalid_argument(
+        fmt::format("{}: start {} is outside episode '{}' (frames 0 to {})", at, a.start, a.episode, frames - 1),
+        site.ctx("start"));
   if (a.goal && *a.goal != a.start + H)
     return invalid_argument(fmt::format("{}: goal {} is not start + horizon = {} + {} = {} (the pair the latent-code "
                                         "files encode)",
@@ -372,20 +377,21 @@ Result<std::string> item_embodiment(const AnnotationSite& site, int frames, cons
     if (d >= 0) {
       GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset->episode(d));
       if (v.num_frames() != frames)
-        return invalid_argument(fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}",
-                                            at, a.episode, v.num_frames(), frames, first_name),
-                                site.ctx("episode"));
+        return invalid_argument(
+            fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}", at, a.episode,
+                        v.num_frames(), frames, first_name),
+            site.ctx("episode"));
       if (embodiment.empty()) embodiment = v.embodiment();
     } else if (embodiment.empty()) {
-      return not_found(fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at,
-                                   a.episode),
-                       site.ctx("embodiment"));
+      return not_found(
+          fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at, a.episode),
+          site.ctx("embodiment"));
     }
   }
   if (embodiment.empty())
-    return invalid_argument(fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given",
-                                        at),
-                            site.ctx("embodiment"));
+    return invalid_argument(
+        fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given", at),
+        site.ctx("embodiment"));
   return embodiment;
 }
 

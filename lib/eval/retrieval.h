@@ -72,12 +72,12 @@ Status write_retrieval_items(const std::string& path, const std::vector<Retrieva
 /// One annotated transition: the start–goal pair (start, start + H) of an episode, H the
 /// horizon of the latent-code sidecars.
 struct RetrievalAnnotation {
-  std::string episode;            ///< episode id, as in the sidecars (and the dataset)
-  int start = 0;                  ///< start frame s
-  std::string label;              ///< motion class, e.g. "grasp", "hold", "release"
-  std::optional<int> goal;        ///< goal frame when annotated; must be start + H
-  std::string embodiment;         ///< empty: the dataset episode's embodiment
-  int64_t line = 0;               ///< 1-based line of the annotation file (0: made in code)
+  std::string episode;      ///< episode id, as in the sidecars (and the dataset)
+  int start = 0;            ///< start frame s
+  std::string label;        ///< motion class, e.g. "grasp", "hold", "release"
+  std::optional<int> goal;  ///< goal frame when annotated; must be start + H
+  std::string embodiment;   ///< empty: the dataset episode's embodiment
+  int64_t line = 0;         ///< 1-based line of the annotation file (0: made in code)
 };
 
 /// Reads annotations from JSON Lines, one per line:

@@ -22,7 +22,9 @@ struct Cloud {
   size_t kdtree_get_point_count() const { return x.size(); }
   float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t(i) + dim]; }
   template <class BBox>
-  bool kdtree_get_bbox(BBox&) const { return false; }
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
 };
 
 // the one pair score: float inputs, differences and sum in double, x then y then z

@@ -63,8 +63,8 @@ Result<Sim3> pair_normalization(const Eigen::Ref<const Points3f>& start, std::sp
   });
   if (count == 0) return invalid_argument("no valid point in start or goal");
 
-  const Eigen::Vector3d centre = options.centre == PairCentre::kCentroid ? Eigen::Vector3d(sum / double(count))
-                                                                         : Eigen::Vector3d(0.5 * (lo + hi));
+  const Eigen::Vector3d centre =
+      options.centre == PairCentre::kCentroid ? Eigen::Vector3d(sum / double(count)) : Eigen::Vector3d(0.5 * (lo + hi));
   double radius_sq = 0;
   for_each_valid(start, start_mask, goal, goal_mask,
                  [&](const Eigen::Vector3d& p) { radius_sq = std::max(radius_sq, (p - centre).squaredNorm()); });

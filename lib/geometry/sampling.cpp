@@ -82,8 +82,7 @@ Result<SurfaceSamples> sample_surface(const TriangleMesh& mesh, int n, Rng& rng)
   return s;
 }
 
-void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples,
-                         Points3f* out) {
+void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples, Points3f* out) {
   const int n = samples.size();
   out->resize(n, 3);
   for (int i = 0; i < n; ++i) {

@@ -14,9 +14,9 @@ namespace gala::geometry {
 
 /// Fixed samples on a mesh surface: point i lies on face[i] at barycentric[i].
 struct SurfaceSamples {
-  std::vector<int32_t> face;                                         ///< face index per sample
+  std::vector<int32_t> face;                                             ///< face index per sample
   Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> barycentric;  ///< (w0, w1, w2), sum 1
-  Points3f points;                                                   ///< positions on the mesh as sampled
+  Points3f points;                                                       ///< positions on the mesh as sampled
 
   int size() const { return int(face.size()); }
 };
@@ -31,8 +31,7 @@ Result<SurfaceSamples> sample_surface(const TriangleMesh& mesh, int n, Rng& rng)
 /// Positions of `samples` on a mesh with the same faces and new vertex positions
 /// (`vertices` V×3, e.g. a skinned MANO mesh); resizes `out` to samples.size() rows and
 /// writes them. Face indices are not checked: `faces` must be those that were sampled.
-void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples,
-                         Points3f* out);
+void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples, Points3f* out);
 
 /// Splits `total` points across parts in proportion to `weights` (e.g. link areas):
 /// largest-remainder rounding, ties to the lower index, sums exactly to `total`. Parts
@@ -48,7 +47,6 @@ Result<std::vector<int>> allocate_by_weight(const std::vector<double>& weights, 
 /// min(k, N) distinct indices (squared distances compared in float), deterministic for
 /// equal input (ties go to the lowest index). k <= 0, an empty cloud or a start_index
 /// outside [0, N) give no indices. Points must be finite.
-std::vector<int32_t> farthest_point_sampling(const Eigen::Ref<const Points3f>& points, int k,
-                                             int start_index = 0);
+std::vector<int32_t> farthest_point_sampling(const Eigen::Ref<const Points3f>& points, int k, int start_index = 0);
 
 }  // namespace gala::geometry

@@ -149,7 +149,8 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
           geometry::store_pose(f.T_camera_wrist, T_cw);
           for (int k = 0; k < kNumKeypoints; ++k)
             for (int c = 0; c < 3; ++c)
-              out.keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] = float(f.keypoints_camera(k, c));
+              out.keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] =
+                  float(f.keypoints_camera(k, c));
           std::copy_n(f.action.data(), size_t(A), &out.action[size_t(t) * size_t(A)]);
         }
       },

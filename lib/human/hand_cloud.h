@@ -42,15 +42,15 @@ struct HandCloudOptions {
 
 /// One hand in one frame.
 struct HandFrame {
-  bool valid = false;                 ///< false: non-finite parameters or a degenerate hand frame
-  geometry::Points3f points;          ///< num_points × 3, metres, wrist frame (mirrored if `mirrored`)
+  bool valid = false;         ///< false: non-finite parameters or a degenerate hand frame
+  geometry::Points3f points;  ///< num_points × 3, metres, wrist frame (mirrored if `mirrored`)
   Eigen::Isometry3d T_camera_wrist = Eigen::Isometry3d::Identity();  ///< wrist frame → camera frame
-  Keypoints21 keypoints_camera;       ///< OpenPose order, metres, camera frame
-  Keypoints21 keypoints_wrist;        ///< OpenPose order, metres, wrist frame (never mirrored)
-  std::vector<float> action;          ///< native action (native_action_names), never mirrored
-  std::vector<uint8_t> part_ids;      ///< part id per point (PartLabels); fixed per episode unless fps_oversample
-  geometry::Points3f dense;           ///< scratch: all fixed samples when fps_oversample ≥ 2
-  bool mirrored = false;              ///< points are mirrored: p_camera = T_camera_wrist · M · p with M = chirality_mirror()
+  Keypoints21 keypoints_camera;                                      ///< OpenPose order, metres, camera frame
+  Keypoints21 keypoints_wrist;    ///< OpenPose order, metres, wrist frame (never mirrored)
+  std::vector<float> action;      ///< native action (native_action_names), never mirrored
+  std::vector<uint8_t> part_ids;  ///< part id per point (PartLabels); fixed per episode unless fps_oversample
+  geometry::Points3f dense;       ///< scratch: all fixed samples when fps_oversample ≥ 2
+  bool mirrored = false;  ///< points are mirrored: p_camera = T_camera_wrist · M · p with M = chirality_mirror()
 };
 
 /// Fixed surface samples of one hand for one episode, and their part ids. Keeps a
@@ -95,13 +95,14 @@ struct HandSequence {
   int num_frames = 0;
   int num_points = 0;
   int action_size = 0;
-  bool mirrored = false;              ///< points of this (left) hand are mirrored (see HandFrame)
-  std::vector<uint8_t> valid;         ///< per frame: present and HandFrame::valid
-  std::vector<float> points;          ///< num_frames × num_points × 3, metres, wrist frame (zeros when invalid)
-  std::vector<uint8_t> part_ids;      ///< num_frames × num_points (fixed per episode unless fps_oversample; zeros when invalid)
-  std::vector<double> T_camera_wrist; ///< num_frames × 4 × 4, row-major (identity when invalid)
+  bool mirrored = false;       ///< points of this (left) hand are mirrored (see HandFrame)
+  std::vector<uint8_t> valid;  ///< per frame: present and HandFrame::valid
+  std::vector<float> points;   ///< num_frames × num_points × 3, metres, wrist frame (zeros when invalid)
+  std::vector<uint8_t>
+      part_ids;  ///< num_frames × num_points (fixed per episode unless fps_oversample; zeros when invalid)
+  std::vector<double> T_camera_wrist;   ///< num_frames × 4 × 4, row-major (identity when invalid)
   std::vector<float> keypoints_camera;  ///< num_frames × 21 × 3, OpenPose order, metres
-  std::vector<float> action;          ///< num_frames × action_size (native_action_names; zeros when invalid)
+  std::vector<float> action;            ///< num_frames × action_size (native_action_names; zeros when invalid)
 };
 
 /// Runs sampler.compute over every frame on up to `threads` threads (<= 0: default),

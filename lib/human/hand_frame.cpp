@@ -27,7 +27,8 @@ std::vector<std::string> native_action_names(Side side, RotationFormat format) {
   if (format == RotationFormat::kAxisAngle) {
     for (const char* s : {"wrist_rx", "wrist_ry", "wrist_rz"}) n.push_back(p + s);
   } else {
-    for (const char* s : {"wrist_r00", "wrist_r10", "wrist_r20", "wrist_r01", "wrist_r11", "wrist_r21"}) n.push_back(p + s);
+    for (const char* s : {"wrist_r00", "wrist_r10", "wrist_r20", "wrist_r01", "wrist_r11", "wrist_r21"})
+      n.push_back(p + s);
   }
   const auto& names = openpose_keypoint_names();
   for (int i = 1; i < kNumKeypoints; ++i)
@@ -35,8 +36,8 @@ std::vector<std::string> native_action_names(Side side, RotationFormat format) {
   return n;
 }
 
-void native_action(const Eigen::Isometry3d& T_camera_wrist, const Keypoints21& keypoints_camera,
-                   RotationFormat format, float* out) {
+void native_action(const Eigen::Isometry3d& T_camera_wrist, const Keypoints21& keypoints_camera, RotationFormat format,
+                   float* out) {
   int o = 0;
   for (int c = 0; c < 3; ++c) out[o++] = float(T_camera_wrist.translation()[c]);
   const Eigen::Matrix3d R = T_camera_wrist.linear();

@@ -44,7 +44,7 @@ std::vector<std::string> native_action_names(Side side, RotationFormat format);
 /// Writes the native action of one hand into out[0 .. native_action_size(format)):
 /// T_camera_wrist's translation and rotation, then keypoints 1..20 mapped into the wrist
 /// frame (p_wrist = T_camera_wrist⁻¹ · p_camera). Never mirrored.
-void native_action(const Eigen::Isometry3d& T_camera_wrist, const Keypoints21& keypoints_camera,
-                   RotationFormat format, float* out);
+void native_action(const Eigen::Isometry3d& T_camera_wrist, const Keypoints21& keypoints_camera, RotationFormat format,
+                   float* out);
 
 }  // namespace gala::human

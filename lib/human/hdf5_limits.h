@@ -41,9 +41,10 @@ inline Status check_readable_extent(hid_t dataset, const std::vector<hsize_t>& d
                             {.path = path, .field = name});
   const uint64_t stored = H5Dget_storage_size(dataset);
   if (needed > (uint64_t(16) << 20) && needed / 1024 > stored)
-    return invalid_argument(fmt::format("dataset '{}' claims {} bytes but the file stores {} bytes of it (damaged file?)",
-                                        name, needed, stored),
-                            {.path = path, .field = name});
+    return invalid_argument(
+        fmt::format("dataset '{}' claims {} bytes but the file stores {} bytes of it (damaged file?)", name, needed,
+                    stored),
+        {.path = path, .field = name});
   return Status::ok();
 }
 

@@ -133,8 +133,8 @@ struct Solver {
   const ManoModel& m;
   const FitOptions& opt;
 
-  double cost(const ShapeData& s, const State& x, const Target& tg, Eigen::Matrix<double, kRes, 1>* r,
-              JacK* J, Eigen::Matrix<double, kNumArticulation, 1>* rp,
+  double cost(const ShapeData& s, const State& x, const Target& tg, Eigen::Matrix<double, kRes, 1>* r, JacK* J,
+              Eigen::Matrix<double, kNumArticulation, 1>* rp,
               Eigen::Matrix<double, kNumArticulation, kNumArticulation>* Jp) const {
     Eigen::Matrix<double, kNumKeypoints, 3> P;
     evaluate(s, x, &P, J);
@@ -314,11 +314,16 @@ State state_of(const ManoParams& p) {
 
 std::string_view fit_status_name(FitStatus s) {
   switch (s) {
-    case FitStatus::kOk: return "ok";
-    case FitStatus::kMissing: return "missing";
-    case FitStatus::kNonFinite: return "non-finite";
-    case FitStatus::kLowConfidence: return "low-confidence";
-    case FitStatus::kHighResidual: return "high-residual";
+    case FitStatus::kOk:
+      return "ok";
+    case FitStatus::kMissing:
+      return "missing";
+    case FitStatus::kNonFinite:
+      return "non-finite";
+    case FitStatus::kLowConfidence:
+      return "low-confidence";
+    case FitStatus::kHighResidual:
+      return "high-residual";
   }
   return "unknown";
 }
@@ -383,9 +388,12 @@ FrameFit ManoFitter::fit_frame(const HandObservation& obs, const Betas& betas, c
   out.params.betas = betas;
   out.residual_mm = mean_mm;
   out.max_error_mm = max_mm;
-  if (mean_conf < options_.min_mean_confidence) out.status = FitStatus::kLowConfidence;
-  else if (mean_mm > options_.max_residual_mm) out.status = FitStatus::kHighResidual;
-  else out.status = FitStatus::kOk;
+  if (mean_conf < options_.min_mean_confidence)
+    out.status = FitStatus::kLowConfidence;
+  else if (mean_mm > options_.max_residual_mm)
+    out.status = FitStatus::kHighResidual;
+  else
+    out.status = FitStatus::kOk;
   out.valid = out.status == FitStatus::kOk;
   return out;
 }

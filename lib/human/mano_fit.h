@@ -31,36 +31,35 @@ enum class FitStatus : uint8_t {
 std::string_view fit_status_name(FitStatus s);
 
 struct FitOptions {
-  int max_iterations = 30;           ///< LM iterations per frame
-  double pose_prior_weight = 5e-4;   ///< metres of residual per radian of articulation
-  bool prior_toward_hands_mean = false;  ///< pose prior centre: false the flat hand, true the model's hands_mean
-  double shape_prior_weight = 2e-4;  ///< metres of residual per unit beta
-  bool fit_shape = true;             ///< fit betas per episode (else betas = 0)
-  int shape_frames = 12;             ///< frames (evenly spread) used to fit the shape
-  int shape_rounds = 4;              ///< alternations of pose refits and shape steps
-  double max_residual_mm = 10.0;     ///< mean keypoint error above this marks a frame invalid
-  double min_mean_confidence = 0.5;  ///< mean confidence below this marks a frame invalid
+  int max_iterations = 30;                ///< LM iterations per frame
+  double pose_prior_weight = 5e-4;        ///< metres of residual per radian of articulation
+  bool prior_toward_hands_mean = false;   ///< pose prior centre: false the flat hand, true the model's hands_mean
+  double shape_prior_weight = 2e-4;       ///< metres of residual per unit beta
+  bool fit_shape = true;                  ///< fit betas per episode (else betas = 0)
+  int shape_frames = 12;                  ///< frames (evenly spread) used to fit the shape
+  int shape_rounds = 4;                   ///< alternations of pose refits and shape steps
+  double max_residual_mm = 10.0;          ///< mean keypoint error above this marks a frame invalid
+  double min_mean_confidence = 0.5;       ///< mean confidence below this marks a frame invalid
   double min_keypoint_confidence = 0.05;  ///< keypoints below this (or non-finite) are ignored
-  double retry_residual_mm = 4.0;    ///< a warm-started frame worse than this is retried from a rigid start
+  double retry_residual_mm = 4.0;         ///< a warm-started frame worse than this is retried from a rigid start
   /// Weight of each keypoint (OpenPose order), multiplied by its confidence.
-  std::array<double, kNumKeypoints> keypoint_weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
-                                                        1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  std::array<double, kNumKeypoints> keypoint_weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
 };
 
 /// The fit of one frame.
 struct FrameFit {
-  ManoParams params;           ///< fitted parameters (camera frame, metres, radians)
+  ManoParams params;  ///< fitted parameters (camera frame, metres, radians)
   bool valid = false;
   FitStatus status = FitStatus::kMissing;
-  double residual_mm = 0;      ///< mean Euclidean keypoint error over the used keypoints, mm
-  double max_error_mm = 0;     ///< largest keypoint error, mm
+  double residual_mm = 0;   ///< mean Euclidean keypoint error over the used keypoints, mm
+  double max_error_mm = 0;  ///< largest keypoint error, mm
   int iterations = 0;
 };
 
 /// The fit of an episode.
 struct SequenceFit {
   Eigen::Matrix<double, kNumBetas, 1> betas = Eigen::Matrix<double, kNumBetas, 1>::Zero();  ///< episode shape
-  std::vector<FrameFit> frames;  ///< one per input frame, in order
+  std::vector<FrameFit> frames;             ///< one per input frame, in order
   bool converted_from_millimetres = false;  ///< input keypoints were millimetres
   int num_valid = 0;
 };

@@ -83,16 +83,17 @@ Result<ManoArrays> read_impl(const std::string& path, ManoFileInfo* info) {
     return invalid_argument("not a gala MANO model file: missing string attribute 'format'",
                             {.path = path, .field = "format"});
   if (format != kManoFileFormat)
-    return invalid_argument(fmt::format("not a gala MANO model file: format is '{}', expected '{}'", format,
-                                        kManoFileFormat),
-                            {.path = path, .field = "format"});
+    return invalid_argument(
+        fmt::format("not a gala MANO model file: format is '{}', expected '{}'", format, kManoFileFormat),
+        {.path = path, .field = "format"});
   ManoFileInfo fi;
   if (!file.attrExists("format_version"))
     return invalid_argument("missing attribute 'format_version'", {.path = path, .field = "format_version"});
   {
     H5::Attribute at = file.openAttribute("format_version");
     if (at.getTypeClass() != H5T_INTEGER)
-      return invalid_argument("attribute 'format_version' is not an integer", {.path = path, .field = "format_version"});
+      return invalid_argument("attribute 'format_version' is not an integer",
+                              {.path = path, .field = "format_version"});
     int v = 0;
     at.read(H5::PredType::NATIVE_INT, &v);
     if (v < kManoFileVersionMin || v > kManoFileVersionMax)
@@ -176,8 +177,10 @@ Result<ManoPair> load_mano_pair(const std::string& right_path, const std::string
   ManoFileInfo ri, li;
   GALA_ASSIGN_OR_RETURN(ManoArrays ra, read_mano_arrays(right_path, &ri));
   GALA_ASSIGN_OR_RETURN(ManoArrays la, read_mano_arrays(left_path, &li));
-  if (ri.side != Side::kRight) return invalid_argument("expected a right-hand model", {.path = right_path, .field = "side"});
-  if (li.side != Side::kLeft) return invalid_argument("expected a left-hand model", {.path = left_path, .field = "side"});
+  if (ri.side != Side::kRight)
+    return invalid_argument("expected a right-hand model", {.path = right_path, .field = "side"});
+  if (li.side != Side::kLeft)
+    return invalid_argument("expected a left-hand model", {.path = left_path, .field = "side"});
   Result<bool> fixed = fix_left_shapedirs(&la, ra);
   if (!fixed.is_ok()) {
     Status s = fixed.status();

@@ -16,8 +16,8 @@ inline constexpr int kManoFileVersionMax = 1;
 struct ManoFileInfo {
   Side side = Side::kRight;
   int version = 1;
-  std::string source;               ///< e.g. "MANO_RIGHT.pkl" or "synthetic"
-  std::string left_shapedirs_fix;   ///< "applied", "not-needed", "unchecked" (left models)
+  std::string source;              ///< e.g. "MANO_RIGHT.pkl" or "synthetic"
+  std::string left_shapedirs_fix;  ///< "applied", "not-needed", "unchecked" (left models)
 };
 
 /// Reads the arrays and attributes of a model file. Errors: io_error (cannot open, not

@@ -42,8 +42,7 @@ ManoWorkspace::ManoWorkspace(const ManoModel& model) {
   for (auto& T : joint_transforms) T.setIdentity();
 }
 
-void mano_pose_joints(const ManoModel& model, const ManoParams& params, const LbsOptions& options,
-                      ManoWorkspace* ws) {
+void mano_pose_joints(const ManoModel& model, const ManoParams& params, const LbsOptions& options, ManoWorkspace* ws) {
   const bool shape_blend = options.shape_blend_shapes;
   if (!ws->shape_cached || ws->cached_shape_blend != shape_blend || ws->cached_betas != params.betas) {
     const Eigen::Matrix<double, kNumBetas, 1> b =

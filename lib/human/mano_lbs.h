@@ -33,15 +33,14 @@ struct ManoWorkspace {
 
   // outputs of the last evaluation
   std::array<Eigen::Isometry3d, kNumJoints> joint_transforms;  ///< G_j: joint j frame → camera (incl. trans)
-  Joints16 joints;             ///< posed joint positions, metres, camera frame
-  geometry::Points3d vertices; ///< V×3 skinned vertices in the frame requested from mano_skin
-  Keypoints21 keypoints;       ///< OpenPose order, metres, camera frame (after mano_skin)
+  Joints16 joints;                                             ///< posed joint positions, metres, camera frame
+  geometry::Points3d vertices;  ///< V×3 skinned vertices in the frame requested from mano_skin
+  Keypoints21 keypoints;        ///< OpenPose order, metres, camera frame (after mano_skin)
 };
 
 /// Stage 1: shape (cached), rest joints and forward kinematics. Fills joint_transforms and
 /// joints (camera frame = frame of params.trans and the global orientation).
-void mano_pose_joints(const ManoModel& model, const ManoParams& params, const LbsOptions& options,
-                      ManoWorkspace* ws);
+void mano_pose_joints(const ManoModel& model, const ManoParams& params, const LbsOptions& options, ManoWorkspace* ws);
 
 /// Stage 2 (after mano_pose_joints): pose blend shapes and skinning. Writes vertices in the
 /// frame `T_out_camera` maps the camera frame to (identity: camera frame), and the 21

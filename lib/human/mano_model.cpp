@@ -9,9 +9,9 @@ namespace gala::human {
 
 const std::array<std::string_view, kNumKeypoints>& openpose_keypoint_names() {
   static const std::array<std::string_view, kNumKeypoints> kNames = {
-      "wrist",      "thumb_cmc",  "thumb_mcp",  "thumb_ip",   "thumb_tip",  "index_mcp",  "index_pip",
-      "index_dip",  "index_tip",  "middle_mcp", "middle_pip", "middle_dip", "middle_tip", "ring_mcp",
-      "ring_pip",   "ring_dip",   "ring_tip",   "pinky_mcp",  "pinky_pip",  "pinky_dip",  "pinky_tip"};
+      "wrist",     "thumb_cmc", "thumb_mcp",  "thumb_ip",   "thumb_tip",  "index_mcp",  "index_pip",
+      "index_dip", "index_tip", "middle_mcp", "middle_pip", "middle_dip", "middle_tip", "ring_mcp",
+      "ring_pip",  "ring_dip",  "ring_tip",   "pinky_mcp",  "pinky_pip",  "pinky_dip",  "pinky_tip"};
   return kNames;
 }
 
@@ -114,15 +114,14 @@ void convert_millimetres(const ManoModelOptions& options, ManoArrays& a, ManoMod
     a.posedirs *= 1e-3;
     a.shapedirs *= 1e-3;
     rep.converted_from_millimetres = true;
-    rep.notes.push_back(fmt::format("model template spans {:.4g} units: read as millimetres, scaled to metres",
-                                    extent.maxCoeff()));
+    rep.notes.push_back(
+        fmt::format("model template spans {:.4g} units: read as millimetres, scaled to metres", extent.maxCoeff()));
   }
 }
 
 }  // namespace
 
-Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOptions& options,
-                                    ManoModelReport* report) {
+Result<ManoModel> ManoModel::create(ManoArrays a, Side side, const ManoModelOptions& options, ManoModelReport* report) {
   ManoModelReport local;
   ManoModelReport& rep = report ? *report : local;
   GALA_RETURN_IF_ERROR(check_shapes(a));
@@ -180,10 +179,10 @@ Joints16 ManoModel::rest_joints(const Eigen::Matrix<double, kNumBetas, 1>& betas
 
 Result<bool> fix_left_shapedirs(ManoArrays* left, const ManoArrays& right) {
   if (left->shapedirs.rows() != right.shapedirs.rows() || left->shapedirs.cols() != right.shapedirs.cols())
-    return invalid_argument(fmt::format("left shapedirs ({}×{}) and right shapedirs ({}×{}) differ in shape",
-                                        left->shapedirs.rows(), left->shapedirs.cols(), right.shapedirs.rows(),
-                                        right.shapedirs.cols()),
-                            {.field = "shapedirs"});
+    return invalid_argument(
+        fmt::format("left shapedirs ({}×{}) and right shapedirs ({}×{}) differ in shape", left->shapedirs.rows(),
+                    left->shapedirs.cols(), right.shapedirs.rows(), right.shapedirs.cols()),
+        {.field = "shapedirs"});
   double diff = 0;
   const Eigen::Index V = left->shapedirs.rows() / 3;
   for (Eigen::Index v = 0; v < V; ++v)

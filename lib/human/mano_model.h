@@ -15,13 +15,12 @@
 
 namespace gala::human {
 
-
-inline constexpr int kNumJoints = 16;          ///< wrist + 15 finger joints
-inline constexpr int kNumPoseJoints = 15;      ///< joints with an articulation rotation
-inline constexpr int kNumPoseFeatures = 135;   ///< 15 × 9 entries of (R − I)
-inline constexpr int kNumArticulation = 45;    ///< 15 × 3 axis-angle values
-inline constexpr int kNumBetas = 10;           ///< shape coefficients
-inline constexpr int kNumKeypoints = 21;       ///< 16 joints + 5 fingertips
+inline constexpr int kNumJoints = 16;         ///< wrist + 15 finger joints
+inline constexpr int kNumPoseJoints = 15;     ///< joints with an articulation rotation
+inline constexpr int kNumPoseFeatures = 135;  ///< 15 × 9 entries of (R − I)
+inline constexpr int kNumArticulation = 45;   ///< 15 × 3 axis-angle values
+inline constexpr int kNumBetas = 10;          ///< shape coefficients
+inline constexpr int kNumKeypoints = 21;      ///< 16 joints + 5 fingertips
 
 /// MANO's kinematic tree: 0 wrist; 1–3 index; 4–6 middle; 7–9 pinky; 10–12 ring;
 /// 13–15 thumb (each finger base → tip). Parent of joint j, −1 for the root.
@@ -37,8 +36,8 @@ inline constexpr std::array<int, 5> kManopthTipVerticesLeft = {745, 317, 445, 55
 /// OpenPose order from MANO order: openpose[i] = mano21[kManoToOpenPose[i]], where mano21
 /// is the 16 joints followed by the tips (thumb, index, middle, ring, pinky). OpenPose
 /// order is wrist, then thumb, index, middle, ring, pinky, each base → tip (4 points).
-inline constexpr std::array<int, kNumKeypoints> kManoToOpenPose = {0, 13, 14, 15, 16, 1, 2, 3, 17, 4, 5,
-                                                                   6, 18, 10, 11, 12, 19, 7, 8, 9, 20};
+inline constexpr std::array<int, kNumKeypoints> kManoToOpenPose = {0, 13, 14, 15, 16, 1,  2, 3, 17, 4, 5,
+                                                                   6, 18, 10, 11, 12, 19, 7, 8, 9,  20};
 /// Names of the 21 keypoints in OpenPose order (wrist, thumb_cmc … pinky_tip).
 const std::array<std::string_view, kNumKeypoints>& openpose_keypoint_names();
 
@@ -54,16 +53,16 @@ Keypoints21 openpose_to_mano(const Keypoints21& openpose_order);
 
 /// The arrays of a MANO model as in the official pickle, in metres. V vertices, F faces.
 struct ManoArrays {
-  geometry::Points3d v_template;  ///< V×3 rest vertices (flat hand, zero shape), metres
-  geometry::Faces faces;          ///< F×3 vertex indices
-  Eigen::MatrixXd weights;        ///< V×16 skinning weights, rows sum to 1
-  Eigen::MatrixXd posedirs;       ///< (3V)×135: row 3v+c = displacement of coordinate c of
-                                  ///< vertex v per entry of the flattened (R_j − I), metres
-  Eigen::MatrixXd shapedirs;      ///< (3V)×10: row 3v+c per unit beta, metres
-  Eigen::MatrixXd j_regressor;    ///< 16×V: joints = j_regressor · vertices
+  geometry::Points3d v_template;                       ///< V×3 rest vertices (flat hand, zero shape), metres
+  geometry::Faces faces;                               ///< F×3 vertex indices
+  Eigen::MatrixXd weights;                             ///< V×16 skinning weights, rows sum to 1
+  Eigen::MatrixXd posedirs;                            ///< (3V)×135: row 3v+c = displacement of coordinate c of
+                                                       ///< vertex v per entry of the flattened (R_j − I), metres
+  Eigen::MatrixXd shapedirs;                           ///< (3V)×10: row 3v+c per unit beta, metres
+  Eigen::MatrixXd j_regressor;                         ///< 16×V: joints = j_regressor · vertices
   std::array<int, kNumJoints> parents = kManoParents;  ///< must equal kManoParents
-  Eigen::MatrixXd hands_components;  ///< 45×45 PCA basis, one component per row (radians)
-  Eigen::VectorXd hands_mean;        ///< 45 mean articulation, axis-angle radians
+  Eigen::MatrixXd hands_components;                    ///< 45×45 PCA basis, one component per row (radians)
+  Eigen::VectorXd hands_mean;                          ///< 45 mean articulation, axis-angle radians
 };
 
 /// Options applied when a model is built from arrays.
@@ -94,8 +93,8 @@ class ManoModel {
   static Result<ManoModel> create(ManoArrays arrays, Side side, const ManoModelOptions& options = {},
                                   ManoModelReport* report = nullptr);
 
-  Side side() const { return side_; }                    ///< which hand the model is
-  const ManoArrays& arrays() const { return a_; }         ///< the validated arrays, metres
+  Side side() const { return side_; }                             ///< which hand the model is
+  const ManoArrays& arrays() const { return a_; }                 ///< the validated arrays, metres
   int num_vertices() const { return int(a_.v_template.rows()); }  ///< V (778 for MANO)
   int num_faces() const { return int(a_.faces.rows()); }          ///< F (1538 for MANO)
   /// Tip vertex ids (thumb, index, middle, ring, pinky) used for keypoints.
@@ -106,8 +105,8 @@ class ManoModel {
   Joints16 rest_joints(const Eigen::Matrix<double, kNumBetas, 1>& betas) const;
 
   // derived data used by the skinning and fitting code (read-only)
-  const Eigen::MatrixXf& posedirs_f() const { return posedirs_f_; }    ///< (3V)×135 float
-  const Eigen::MatrixXf& shapedirs_f() const { return shapedirs_f_; }  ///< (3V)×10 float
+  const Eigen::MatrixXf& posedirs_f() const { return posedirs_f_; }      ///< (3V)×135 float
+  const Eigen::MatrixXf& shapedirs_f() const { return shapedirs_f_; }    ///< (3V)×10 float
   const Eigen::VectorXf& v_template_f() const { return v_template_f_; }  ///< 3V float
   /// Sparse skinning weights: vertex v uses entries [weight_begin[v], weight_begin[v+1]).
   const std::vector<int32_t>& weight_begin() const { return w_begin_; }
@@ -124,8 +123,8 @@ class ManoModel {
   geometry::TriangleMesh mesh_;
   Eigen::MatrixXf posedirs_f_, shapedirs_f_;
   Eigen::VectorXf v_template_f_;
-  Eigen::Matrix<double, kNumJoints * 3, 1> j_template_;             // regressor · template
-  Eigen::Matrix<double, kNumJoints * 3, kNumBetas> j_shapedirs_;    // regressor · shapedirs
+  Eigen::Matrix<double, kNumJoints * 3, 1> j_template_;           // regressor · template
+  Eigen::Matrix<double, kNumJoints * 3, kNumBetas> j_shapedirs_;  // regressor · shapedirs
   std::vector<int32_t> w_begin_;
   std::vector<uint8_t> w_joint_;
   std::vector<float> w_value_;

@@ -38,7 +38,8 @@ Result<ManoPose> ManoPose::from_pca(const Eigen::Vector3d& global_axis_angle, st
   if (coeffs.size() > size_t(kNumArticulation))
     return invalid_argument(fmt::format("{} PCA coefficients given, at most 45 exist", coeffs.size()),
                             {.field = "pca"});
-  if (!global_axis_angle.allFinite()) return invalid_argument("global orientation is not finite", {.field = "global_orient"});
+  if (!global_axis_angle.allFinite())
+    return invalid_argument("global orientation is not finite", {.field = "global_orient"});
   Eigen::Matrix<double, kNumArticulation, 1> art = Eigen::Matrix<double, kNumArticulation, 1>::Zero();
   const Eigen::MatrixXd& C = model.arrays().hands_components;
   for (size_t k = 0; k < coeffs.size(); ++k) {
@@ -63,8 +64,7 @@ Result<ManoPose> ManoPose::from_rotation_matrices(std::span<const double> r) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) R(a, b) = r[9 * j + 3 * a + b];
     const char* field = j == 0 ? "global_orient" : "hand_pose";
-    if (!R.allFinite())
-      return invalid_argument(fmt::format("rotation of joint {} is not finite", j), {.field = field});
+    if (!R.allFinite()) return invalid_argument(fmt::format("rotation of joint {} is not finite", j), {.field = field});
     if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-2 || R.determinant() < 0)
       return invalid_argument(fmt::format("matrix of joint {} is not a rotation (|RᵀR − I| > 0.01 or det < 0)", j),
                               {.field = field});

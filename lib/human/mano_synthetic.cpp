@@ -35,12 +35,26 @@ struct Finger {
 std::array<Finger, 5> right_fingers() {
   const Eigen::Vector3d palm_out(0, -1, 0);
   return {{
-      {{1, 2, 3}, {0.092, 0, -0.026}, Eigen::Vector3d(1, 0, -0.08).normalized(), {0.040, 0.024, 0.020}, 0.0090, palm_out},
+      {{1, 2, 3},
+       {0.092, 0, -0.026},
+       Eigen::Vector3d(1, 0, -0.08).normalized(),
+       {0.040, 0.024, 0.020},
+       0.0090,
+       palm_out},
       {{4, 5, 6}, {0.095, 0, -0.005}, Eigen::Vector3d(1, 0, 0.0).normalized(), {0.045, 0.028, 0.022}, 0.0095, palm_out},
       {{7, 8, 9}, {0.082, 0, 0.033}, Eigen::Vector3d(1, 0, 0.15).normalized(), {0.033, 0.019, 0.018}, 0.0080, palm_out},
-      {{10, 11, 12}, {0.090, 0, 0.015}, Eigen::Vector3d(1, 0, 0.07).normalized(), {0.042, 0.027, 0.021}, 0.0090, palm_out},
-      {{13, 14, 15}, {0.020, -0.006, -0.028}, Eigen::Vector3d(0.75, -0.25, -0.62).normalized(), {0.040, 0.032, 0.026},
-       0.0110, Eigen::Vector3d(0.1, -0.6, 0.8).normalized()},
+      {{10, 11, 12},
+       {0.090, 0, 0.015},
+       Eigen::Vector3d(1, 0, 0.07).normalized(),
+       {0.042, 0.027, 0.021},
+       0.0090,
+       palm_out},
+      {{13, 14, 15},
+       {0.020, -0.006, -0.028},
+       Eigen::Vector3d(0.75, -0.25, -0.62).normalized(),
+       {0.040, 0.032, 0.026},
+       0.0110,
+       Eigen::Vector3d(0.1, -0.6, 0.8).normalized()},
   }};
 }
 
@@ -79,7 +93,7 @@ struct HandMesh {
   std::vector<Vert> verts;
   std::vector<Eigen::Vector3i> faces;
   std::array<std::vector<int>, kNumJoints> regressor_ring;  // vertex ring averaged per joint
-  std::array<int, 5> tip_vertex{};                           // apex per finger (mesh order)
+  std::array<int, 5> tip_vertex{};                          // apex per finger (mesh order)
 };
 
 // palm: rings along x, ellipse in (y, z); ring 3 sits at x = 0 around the wrist joint
@@ -119,10 +133,10 @@ void add_palm(const std::array<Finger, 5>& fingers, HandMesh* mesh) {
     v.w[0] = 1.0 - b;
     v.w[fingers[nearest].joints[0]] += b;
     const double cz = palm_centre_z(v.p.x());
-    v.sd.col(0) = 0.02 * v.p;                                     // overall scale about the wrist
-    v.sd(2, 2) = 0.03 * (v.p.z() - cz);                           // palm width
-    v.sd(1, 3) = 0.05 * v.p.y();                                  // thickness
-    v.sd(0, 4) = 0.02 * v.p.x();                                  // palm length
+    v.sd.col(0) = 0.02 * v.p;            // overall scale about the wrist
+    v.sd(2, 2) = 0.03 * (v.p.z() - cz);  // palm width
+    v.sd(1, 3) = 0.05 * v.p.y();         // thickness
+    v.sd(0, 4) = 0.02 * v.p.x();         // palm length
   }
 }
 
@@ -163,9 +177,18 @@ Vert finger_vertex(const Finger& F, const Eigen::Vector3d& p, const Eigen::Vecto
 void add_finger(const Finger& F, int f, HandMesh* mesh) {
   auto& verts = mesh->verts;
   const double L1 = F.len[0], L2 = F.len[1], L3 = F.len[2], L = L1 + L2 + L3;
-  const std::array<double, kFingerRings> stations = {
-      -0.012, 0.0, L1 / 4, L1 / 2, 3 * L1 / 4, L1, L1 + L2 / 3, L1 + 2 * L2 / 3, L1 + L2, L1 + L2 + L3 / 3,
-      L1 + L2 + 2 * L3 / 3, L - 0.4 * F.radius};
+  const std::array<double, kFingerRings> stations = {-0.012,
+                                                     0.0,
+                                                     L1 / 4,
+                                                     L1 / 2,
+                                                     3 * L1 / 4,
+                                                     L1,
+                                                     L1 + L2 / 3,
+                                                     L1 + 2 * L2 / 3,
+                                                     L1 + L2,
+                                                     L1 + L2 + L3 / 3,
+                                                     L1 + L2 + 2 * L3 / 3,
+                                                     L - 0.4 * F.radius};
   const Eigen::Vector3d up(0, 1, 0);
   const Eigen::Vector3d u = (up - up.dot(F.dir) * F.dir).normalized();
   const Eigen::Vector3d w = F.dir.cross(u);

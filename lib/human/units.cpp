@@ -20,7 +20,8 @@ Result<LengthUnit> detect_keypoint_unit(std::span<const Keypoints21> frames) {
     const double d = (k.row(9) - k.row(0)).norm();
     if (std::isfinite(d) && d > 0) sizes.push_back(d);
   }
-  if (sizes.empty()) return invalid_argument("no frame has finite wrist and middle-MCP keypoints", {.field = "keypoints"});
+  if (sizes.empty())
+    return invalid_argument("no frame has finite wrist and middle-MCP keypoints", {.field = "keypoints"});
   const double m = median(std::move(sizes));
   if (m >= 0.02 && m <= 0.3) return LengthUnit::kMetres;
   if (m >= 20 && m <= 300) return LengthUnit::kMillimetres;

@@ -22,10 +22,10 @@ namespace {
 
 constexpr int kMaxImageSide = 4096;
 constexpr int kMaxRadius = 16;
-constexpr double kMinWristDepthM = 0.05;   // recorded camera: wrists at least this far in front
-constexpr double kNearM = 0.01;            // points closer than this to the camera are dropped
-constexpr double kFitFraction = 0.85;      // virtual camera: content within this part of the half-image
-constexpr double kMinFitDepthM = 0.05;     // virtual camera: every point at least this far in front
+constexpr double kMinWristDepthM = 0.05;  // recorded camera: wrists at least this far in front
+constexpr double kNearM = 0.01;           // points closer than this to the camera are dropped
+constexpr double kFitFraction = 0.85;     // virtual camera: content within this part of the half-image
+constexpr double kMinFitDepthM = 0.05;    // virtual camera: every point at least this far in front
 constexpr double kMinVirtualDistanceM = 0.1;
 constexpr double kVirtualElevationRad = 30.0 * std::numbers::pi / 180.0;  // world view: 30° below horizontal
 
@@ -72,8 +72,8 @@ void for_each_valid_point(const shard::Episode& e, Fn&& fn) {
       const Mat4 T = geometry::load_pose_matrix(e.pose_at(f, side));
       const std::span<const float> p = e.points_at(f, side);
       for (int i = 0; i < e.num_points; ++i) {
-        const Eigen::Vector3d q = T.topLeftCorner<3, 3>() * Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) +
-                                  T.topRightCorner<3, 1>();
+        const Eigen::Vector3d q =
+            T.topLeftCorner<3, 3>() * Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) + T.topRightCorner<3, 1>();
         if (q.allFinite()) fn(q);
       }
     }
@@ -109,10 +109,10 @@ shard::CameraIntrinsics pinhole_intrinsics(int width, int height, double fov_deg
 }
 
 std::array<uint8_t, 3> render_colour_rgb(Side side, int part) {
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kRightColours = {{
-      {220, 50, 40}, {245, 210, 40}, {60, 200, 80}, {215, 70, 205}, {250, 140, 30}, {250, 175, 190}}};
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kLeftColours = {{
-      {40, 80, 225}, {60, 215, 235}, {145, 90, 235}, {30, 150, 130}, {150, 190, 250}, {190, 245, 110}}};
+  static constexpr std::array<std::array<uint8_t, 3>, 6> kRightColours = {
+      {{220, 50, 40}, {245, 210, 40}, {60, 200, 80}, {215, 70, 205}, {250, 140, 30}, {250, 175, 190}}};
+  static constexpr std::array<std::array<uint8_t, 3>, 6> kLeftColours = {
+      {{40, 80, 225}, {60, 215, 235}, {145, 90, 235}, {30, 150, 130}, {150, 190, 250}, {190, 245, 110}}};
   const int k = ((part % 6) + 6) % 6;
   return side == Side::kLeft ? kLeftColours[size_t(k)] : kRightColours[size_t(k)];
 }
@@ -163,9 +163,9 @@ Result<std::string> render_frame_jpeg(const shard::Episode& e, const RenderCamer
     return invalid_argument(fmt::format("frame {} is not in 0..{}", frame, e.num_frames() - 1),
                             {.episode = e.id, .frame = frame});
   if (cam.width != o.width || cam.height != o.height)
-    return invalid_argument(fmt::format("camera is {}x{}, options ask for {}x{}", cam.width, cam.height, o.width,
-                                        o.height),
-                            {.episode = e.id, .field = "width"});
+    return invalid_argument(
+        fmt::format("camera is {}x{}, options ask for {}x{}", cam.width, cam.height, o.width, o.height),
+        {.episode = e.id, .field = "width"});
   const int w = o.width, h = o.height, r = o.point_radius_px;
   const auto& k = cam.intrinsics;
   const auto& bg = o.background_rgb;

@@ -20,9 +20,8 @@ Result<CloudFormat> cloud_format_for(const std::string& path) {
 
 namespace {
 // a qualitative palette, one colour per part id (cycled)
-constexpr uint8_t kPalette[][3] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},
-                                   {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
-                                   {188, 189, 34},  {23, 190, 207}};
+constexpr uint8_t kPalette[][3] = {{31, 119, 180}, {255, 127, 14},  {44, 160, 44},   {214, 39, 40},  {148, 103, 189},
+                                   {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
 }  // namespace
 
 Status export_frame_clouds(const shard::EpisodeView& e, int frame, const std::string& path, const ExportOptions& o) {

@@ -18,7 +18,7 @@ Result<CloudFormat> cloud_format_for(const std::string& path);
 
 struct ExportOptions {
   std::optional<Side> side;  ///< one side, or (unset) both valid sides
-  bool binary = true;     ///< binary PLY/PCD (ASCII otherwise)
+  bool binary = true;        ///< binary PLY/PCD (ASCII otherwise)
   /// Left-hand points are written with this offset along +y (m) when both sides are
   /// exported, so the two hands do not overlap in a viewer. 0 keeps them in place.
   double left_offset_y_m = 0.0;

@@ -18,8 +18,8 @@ namespace gala::io {
 /// What a batch's config hash covers: the format and the options that change the bytes
 /// written (never paths: jobs on other machines see other paths).
 struct ConversionConfig {
-  std::string format;        ///< "droid", "joints", "mano", "egodex", "synthetic"
-  uint64_t seed = 0;         ///< global seed (--seed)
+  std::string format;  ///< "droid", "joints", "mano", "egodex", "synthetic"
+  uint64_t seed = 0;   ///< global seed (--seed)
   std::string codec = "none";
   std::string points_dtype = "f32";
   int group_size = 64;

@@ -29,8 +29,8 @@ constexpr const char* kExtrinsics = "observation/camera_extrinsics/";  // + <ser
 
 /// One camera named by the metadata (or found in recordings/MP4).
 struct Camera {
-  std::string name;    // stream name in the shard
-  std::string key;     // metadata prefix ("wrist", "ext1"), empty without metadata
+  std::string name;  // stream name in the shard
+  std::string key;   // metadata prefix ("wrist", "ext1"), empty without metadata
   std::string serial;
   std::string mp4_hint;  // metadata <key>_mp4_path, may be empty
 };
@@ -175,7 +175,8 @@ Status check_embodiment(const DroidOptions& o, const std::string& path) {
   if (!o.embodiment) return invalid_argument("no embodiment given for DROID", {.path = path});
   const emb::Embodiment& e = *o.embodiment;
   if (!e.has_side(Side::kRight))
-    return invalid_argument("embodiment '" + e.name() + "' has no right side (DROID is a single right arm)", {.path = path});
+    return invalid_argument("embodiment '" + e.name() + "' has no right side (DROID is a single right arm)",
+                            {.path = path});
   if (!e.spec().gripper)
     return invalid_argument("embodiment '" + e.name() + "' has no gripper mapping (DROID logs gripper_position)",
                             {.path = path});
@@ -210,8 +211,8 @@ std::string episode_id(const nlohmann::json& meta, const DroidEpisodePaths& path
 
 Status check_rows(const H5Array& a, const std::string& name, int64_t T) {
   if (a.shape.empty() || a.rows() != T)
-    return invalid_argument(fmt::format("dataset '{}' has shape {}, expected {} rows like '{}'", name, shape_string(a.shape), T,
-                                        kCartesian),
+    return invalid_argument(fmt::format("dataset '{}' has shape {}, expected {} rows like '{}'", name,
+                                        shape_string(a.shape), T, kCartesian),
                             {.field = name});
   return Status::ok();
 }
@@ -231,13 +232,15 @@ Result<RobotState> read_robot_state(const Source& s) {
   r.cp = std::move(cp).value();
   if (r.cp.shape.size() != 2 || r.cp.shape[1] != 6)
     return s.fail(invalid_argument(
-        fmt::format("dataset '{}' has shape {}, expected (T, 6)", kCartesian, shape_string(r.cp.shape)), {.field = kCartesian}));
+        fmt::format("dataset '{}' has shape {}, expected (T, 6)", kCartesian, shape_string(r.cp.shape)),
+        {.field = kCartesian}));
   r.T = r.cp.rows();
   if (r.T == 0) return s.fail(invalid_argument("trajectory has no steps", {.field = kCartesian}));
   GALA_ASSIGN_OR_RETURN(r.gp, read_step_rows(s, kGripper, r.T));
   if (r.gp.cols() != 1)
-    return s.fail(invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T,)", kGripper, shape_string(r.gp.shape)),
-                                   {.field = kGripper}));
+    return s.fail(
+        invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T,)", kGripper, shape_string(r.gp.shape)),
+                         {.field = kGripper}));
   r.joints_name = kJoints;
   if (!s.h5.has_dataset(kJoints) && s.h5.has_dataset(kJointsSingular)) r.joints_name = kJointsSingular;
   GALA_ASSIGN_OR_RETURN(r.jp, read_step_rows(s, r.joints_name, r.T));
@@ -314,8 +317,9 @@ Result<Times> robot_times(const Source& s, int64_t T, bool has_s, bool has_ns) {
     if (!std::isfinite(s_at(f)) || !std::isfinite(ns_at(f)))
       return s.fail(invalid_argument("robot timestamp is not finite", {.frame = f, .field = time_field}));
   // integer arithmetic when both parts are integral (nanosecond exact)
-  const bool integral = std::all_of(sec.values.begin(), sec.values.end(), [](double v) { return v == std::floor(v); }) &&
-                        std::all_of(ns.values.begin(), ns.values.end(), [](double v) { return v == std::floor(v); });
+  const bool integral =
+      std::all_of(sec.values.begin(), sec.values.end(), [](double v) { return v == std::floor(v); }) &&
+      std::all_of(ns.values.begin(), ns.values.end(), [](double v) { return v == std::floor(v); });
   Times t;
   t.ts.resize(size_t(T));
   for (int64_t f = 0; f < T; ++f) {
@@ -327,9 +331,10 @@ Result<Times> robot_times(const Source& s, int64_t T, bool has_s, bool has_ns) {
     }
   }
   if (const int64_t f = shard::first_non_increasing(t.ts); f >= 0)
-    return s.fail(invalid_argument(fmt::format("robot timestamp does not increase ({:.9f} s after {:.9f} s from the first step)",
-                                               t.ts[size_t(f)], t.ts[size_t(f) - 1]),
-                                   {.frame = f, .field = time_field}));
+    return s.fail(
+        invalid_argument(fmt::format("robot timestamp does not increase ({:.9f} s after {:.9f} s from the first step)",
+                                     t.ts[size_t(f)], t.ts[size_t(f) - 1]),
+                         {.frame = f, .field = time_field}));
   t.origin = {{"robot_timestamp_seconds", s_at(0)}, {"robot_timestamp_nanos", ns_at(0)}};
   return t;
 }
@@ -346,8 +351,8 @@ Result<Times> read_times(const Source& s, int64_t T, double fps) {
 }
 
 /// The episode's metadata and names, sized for T steps (no frame filled yet).
-shard::Episode episode_header(const Source& s, const DroidOptions& o, const nlohmann::json& h5_attrs, const RobotState& r,
-                              const Actions& actions, const Times& times) {
+shard::Episode episode_header(const Source& s, const DroidOptions& o, const nlohmann::json& h5_attrs,
+                              const RobotState& r, const Actions& actions, const Times& times) {
   const emb::Embodiment& e = *o.embodiment;
   shard::Episode ep;
   ep.id = s.id;
@@ -379,7 +384,8 @@ Status check_step_finite(const Source& s, const RobotState& r, int64_t f) {
                                      {.frame = f, .field = kCartesian}));
   const double g = r.gp.values[size_t(f)];
   if (!std::isfinite(g))
-    return s.fail(invalid_argument(fmt::format("gripper_position is not finite ({})", g), {.frame = f, .field = kGripper}));
+    return s.fail(
+        invalid_argument(fmt::format("gripper_position is not finite ({})", g), {.frame = f, .field = kGripper}));
   const double* jr = r.jp.values.data() + size_t(f * r.nj);
   for (int64_t k = 0; k < r.nj; ++k)
     if (!std::isfinite(jr[k]))
@@ -410,7 +416,8 @@ Status store_state_action(const Source& s, const RobotState& r, const Actions& a
 }
 
 /// Every step: right gripper cloud, wrist pose T_base_wrist, state and action.
-Status fill_steps(const Source& s, const DroidOptions& o, const RobotState& r, const Actions& actions, shard::Episode& ep) {
+Status fill_steps(const Source& s, const DroidOptions& o, const RobotState& r, const Actions& actions,
+                  shard::Episode& ep) {
   const emb::Embodiment& e = *o.embodiment;
   const Eigen::Isometry3d T_flange_common = e.T_flange_common(Side::kRight);
   auto ws = e.make_workspace();
@@ -455,7 +462,8 @@ Result<fs::path> find_video(const Source& s, const DroidOptions& o, const Camera
     tried += (tried.empty() ? "" : ", ") + p.string();
     if (fs::is_regular_file(p, ec)) return p;
   }
-  const std::string msg = "video of camera '" + cam.name + "' (serial " + cam.serial + ") not found (tried " + tried + ")";
+  const std::string msg =
+      "video of camera '" + cam.name + "' (serial " + cam.serial + ") not found (tried " + tried + ")";
   if (!o.cameras.empty()) return s.fail(not_found(msg));
   log::warn("{}, episode {}: {}; camera skipped", s.path, s.id, msg);
   return fs::path();
@@ -469,10 +477,10 @@ Result<VideoJpeg> read_camera_video(const Source& s, const DroidOptions& o, cons
   if (!v.is_ok()) return s.fail(v.status());
   if (int64_t(v->jpeg.size()) < T) {
     if (!o.allow_short_video)
-      return s.fail(
-          invalid_argument(fmt::format("video has {} frames for {} steps", v->jpeg.size(), T), {.path = video.string()}));
-    log::warn("{}, episode {}: video {} has {} frames for {} steps; the last steps have no image", s.path, s.id, video.string(),
-              v->jpeg.size(), T);
+      return s.fail(invalid_argument(fmt::format("video has {} frames for {} steps", v->jpeg.size(), T),
+                                     {.path = video.string()}));
+    log::warn("{}, episode {}: video {} has {} frames for {} steps; the last steps have no image", s.path, s.id,
+              video.string(), v->jpeg.size(), T);
     v->jpeg.resize(size_t(T));
   }
   return std::move(v).value();
@@ -501,8 +509,8 @@ Result<std::string> read_camera_poses(const Source& s, const Camera& cam, int64_
   GALA_ASSIGN_OR_RETURN(H5Array x, s.h5.read(extr));
   if (Status st = check_rows(x, extr, T); !st) return s.fail(st);
   if (x.shape.size() != 2 || x.shape[1] != 6)
-    return s.fail(invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, 6)", extr, shape_string(x.shape)),
-                                   {.field = extr}));
+    return s.fail(invalid_argument(
+        fmt::format("dataset '{}' has shape {}, expected (T, 6)", extr, shape_string(x.shape)), {.field = extr}));
   stream.T_ref_camera.resize(size_t(T) * 16);
   for (int64_t f = 0; f < T; ++f) {
     const double* c = x.values.data() + size_t(f) * 6;

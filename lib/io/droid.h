@@ -22,7 +22,7 @@ struct DroidOptions {
   /// flange_to_root and frame give T_flange_common.
   std::shared_ptr<const embodiment::Embodiment> embodiment;
   std::string dataset = "droid";
-  double fps = 15;  ///< nominal control rate, Hz (DROID: 15)
+  double fps = 15;      ///< nominal control rate, Hz (DROID: 15)
   LimitOptions limits;  ///< for the gripper joints (gripper_position outside [0, 1])
   bool images = false;  ///< decode the camera MP4s into JPEG streams
   /// Cameras to keep, by metadata name ("wrist", "ext1", "ext2") or serial; empty = all.

@@ -35,9 +35,9 @@ Result<std::vector<Eigen::Matrix4d>> read_poses(const H5Reader& h5, const std::s
     return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (N, 4, 4)", name, shape_string(a.shape)),
                             {.path = h5.path(), .field = name});
   if (expected_frames >= 0 && a.shape[0] != expected_frames)
-    return invalid_argument(fmt::format("dataset '{}' has {} frames, transforms/camera has {}", name, a.shape[0],
-                                        expected_frames),
-                            {.path = h5.path(), .field = name});
+    return invalid_argument(
+        fmt::format("dataset '{}' has {} frames, transforms/camera has {}", name, a.shape[0], expected_frames),
+        {.path = h5.path(), .field = name});
   std::vector<Eigen::Matrix4d> out(size_t(a.shape[0]));
   for (size_t f = 0; f < out.size(); ++f)
     out[f] = geometry::load_pose_matrix(std::span<const double, 16>(a.values.data() + f * 16, 16));
@@ -48,10 +48,12 @@ Result<std::vector<Eigen::Matrix4d>> read_poses(const H5Reader& h5, const std::s
 Status read_camera_poses(const H5Reader& h5, EgoDexFile& f) {
   const std::string& path = h5.path();
   if (!h5.has_dataset("transforms/camera"))
-    return invalid_argument("not an EgoDex file: no dataset 'transforms/camera'", {.path = path, .field = "transforms/camera"});
+    return invalid_argument("not an EgoDex file: no dataset 'transforms/camera'",
+                            {.path = path, .field = "transforms/camera"});
   GALA_ASSIGN_OR_RETURN(f.T_world_camera, read_poses(h5, "transforms/camera", -1));
   f.num_frames = int(f.T_world_camera.size());
-  if (f.num_frames == 0) return invalid_argument("the file has no frames", {.path = path, .field = "transforms/camera"});
+  if (f.num_frames == 0)
+    return invalid_argument("the file has no frames", {.path = path, .field = "transforms/camera"});
   for (int t = 0; t < f.num_frames; ++t)
     if (!f.T_world_camera[size_t(t)].allFinite())
       return invalid_argument("camera pose is not finite", {.path = path, .frame = t, .field = "transforms/camera"});
@@ -64,10 +66,12 @@ Status read_intrinsics(const H5Reader& h5, EgoDexFile& f) {
   if (!h5.has_dataset("camera/intrinsic")) return Status::ok();
   GALA_ASSIGN_OR_RETURN(H5Array k, h5.read("camera/intrinsic"));
   if (k.shape != std::vector<int64_t>{3, 3})
-    return invalid_argument(fmt::format("dataset 'camera/intrinsic' has shape {}, expected (3, 3)", shape_string(k.shape)),
-                            {.path = path, .field = "camera/intrinsic"});
+    return invalid_argument(
+        fmt::format("dataset 'camera/intrinsic' has shape {}, expected (3, 3)", shape_string(k.shape)),
+        {.path = path, .field = "camera/intrinsic"});
   if (!(k.values[0] > 0) || !(k.values[4] > 0) || !std::isfinite(k.values[2]) || !std::isfinite(k.values[5]))
-    return invalid_argument("camera intrinsics are not a valid pinhole matrix", {.path = path, .field = "camera/intrinsic"});
+    return invalid_argument("camera intrinsics are not a valid pinhole matrix",
+                            {.path = path, .field = "camera/intrinsic"});
   f.intrinsics = shard::CameraIntrinsics{k.values[0], k.values[4], k.values[2], k.values[5]};
   return Status::ok();
 }
@@ -97,9 +101,9 @@ Result<HandJoints> read_hand_joints(const H5Reader& h5, Side hs, int num_frames)
     if (h5.has_dataset(cname)) {
       GALA_ASSIGN_OR_RETURN(H5Array c, h5.read(cname));
       if (c.shape != std::vector<int64_t>{num_frames})
-        return invalid_argument(fmt::format("dataset '{}' has shape {}, expected ({},)", cname, shape_string(c.shape),
-                                            num_frames),
-                                {.path = path, .side = hs, .field = cname});
+        return invalid_argument(
+            fmt::format("dataset '{}' has shape {}, expected ({},)", cname, shape_string(c.shape), num_frames),
+            {.path = path, .side = hs, .field = cname});
       j.conf[size_t(k)] = std::move(c.values);
       ++j.with_conf;
     }

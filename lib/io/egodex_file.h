@@ -44,12 +44,12 @@ EgoDexDescription select_egodex_description(const nlohmann::json& attributes);
 struct EgoDexFile {
   int num_frames = 0;
   std::optional<shard::CameraIntrinsics> intrinsics;  ///< `camera/intrinsic`, pixels (1920×1080 video)
-  std::vector<Eigen::Matrix4d> T_world_camera;         ///< per frame, `transforms/camera`
+  std::vector<Eigen::Matrix4d> T_world_camera;        ///< per frame, `transforms/camera`
   /// Per side ([0] left, [1] right) and frame: the 21 MANO keypoints (OpenPose order)
   /// p_camera = T_world_camera⁻¹ · T_world_joint · 0, and their confidences.
   std::array<std::vector<human::HandObservation>, 2> hands;
-  std::array<bool, 2> has_confidences{};  ///< false: no `confidences/*` for that hand (all 1)
-  bool converted_from_arkit_axes = false; ///< camera axes were ARKit's and were converted
+  std::array<bool, 2> has_confidences{};   ///< false: no `confidences/*` for that hand (all 1)
+  bool converted_from_arkit_axes = false;  ///< camera axes were ARKit's and were converted
   EgoDexDescription description;
   nlohmann::json attributes = nlohmann::json::object();  ///< every readable root attribute
 };

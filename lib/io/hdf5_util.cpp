@@ -85,7 +85,8 @@ Result<std::vector<hsize_t>> extent(const H5::DataSpace& sp, const std::string& 
                             {.path = path, .field = dataset});
   std::vector<hsize_t> dims(static_cast<size_t>(rank));
   if (!dims.empty() && sp.getSimpleExtentDims(dims.data()) < 0)
-    return invalid_argument(fmt::format("dataset '{}' has a damaged dataspace", dataset), {.path = path, .field = dataset});
+    return invalid_argument(fmt::format("dataset '{}' has a damaged dataspace", dataset),
+                            {.path = path, .field = dataset});
   return dims;
 }
 
@@ -223,9 +224,14 @@ struct OpenObject {
   std::optional<H5::DataSet> dataset;
   OpenObject(H5::H5File& file, const std::string& name) {
     switch (object_type(file.getId(), name)) {
-      case H5I_GROUP: group.emplace(file.openGroup(name.empty() ? "/" : name)); break;
-      case H5I_DATASET: dataset.emplace(file.openDataSet(name)); break;
-      default: break;
+      case H5I_GROUP:
+        group.emplace(file.openGroup(name.empty() ? "/" : name));
+        break;
+      case H5I_DATASET:
+        dataset.emplace(file.openDataSet(name));
+        break;
+      default:
+        break;
     }
   }
   H5::H5Object* object() {

@@ -79,14 +79,13 @@ Result<shard::Episode> empty_hand_episode(const HumanEpisodeMeta& meta, const Hu
   e.fps = meta.fps;
   e.pose_frame = "camera";
   e.num_points = o.cloud.num_points;
-  e.part_names = o.cloud.part_labels == human::PartLabels::kFingerSegments
-                     ? std::vector<std::string>{"palm", "thumb", "index", "middle", "ring", "pinky"}
-                     : std::vector<std::string>{"wrist",   "index1", "index2", "index3", "middle1", "middle2",
-                                                "middle3", "pinky1", "pinky2", "pinky3", "ring1",   "ring2",
-                                                "ring3",   "thumb1", "thumb2", "thumb3"};
+  e.part_names =
+      o.cloud.part_labels == human::PartLabels::kFingerSegments
+          ? std::vector<std::string>{"palm", "thumb", "index", "middle", "ring", "pinky"}
+          : std::vector<std::string>{"wrist",  "index1", "index2", "index3", "middle1", "middle2", "middle3", "pinky1",
+                                     "pinky2", "pinky3", "ring1",  "ring2",  "ring3",   "thumb1",  "thumb2",  "thumb3"};
   for (const Side hand : kSides)
-    for (auto& n : human::native_action_names(hand, o.cloud.action_rotation))
-      e.action_names.push_back(std::move(n));
+    for (auto& n : human::native_action_names(hand, o.cloud.action_rotation)) e.action_names.push_back(std::move(n));
   e.state_names = e.action_names;
   e.resize(T);
   if (!meta.timestamps_s.empty()) {
@@ -106,7 +105,8 @@ Result<bool> fill_hand(shard::Episode& e, Side hand, const HandTrack& track, con
   const size_t side = size_t(index_of(hand));
   const int T = e.num_frames(), N = o.cloud.num_points;
   const int A = human::native_action_size(o.cloud.action_rotation);
-  GALA_ASSIGN_OR_RETURN(human::HandCloudSampler sampler, human::HandCloudSampler::create(model, o.seed, meta.id, o.cloud));
+  GALA_ASSIGN_OR_RETURN(human::HandCloudSampler sampler,
+                        human::HandCloudSampler::create(model, o.seed, meta.id, o.cloud));
   Result<human::HandSequence> hs_r = human::compute_hand_sequence(sampler, track.params[side], track.present[side], 1);
   if (!hs_r.is_ok()) {
     Status s = hs_r.status();
@@ -131,7 +131,8 @@ Result<shard::CameraStream> camera_from_video(const HumanEpisodeMeta& meta, cons
   const ErrorContext where{.path = meta.source_path, .episode = meta.id};
   if (meta.video.empty()) return invalid_argument("images requested but the episode has no paired video", where);
   if (!meta.intrinsics)
-    return invalid_argument("images requested but the episode has no camera intrinsics", ErrorContext{.path = meta.source_path, .episode = meta.id, .field = "intrinsics"});
+    return invalid_argument("images requested but the episode has no camera intrinsics",
+                            ErrorContext{.path = meta.source_path, .episode = meta.id, .field = "intrinsics"});
   VideoJpegOptions vo;
   vo.width = o.image_width;
   vo.jpeg_quality = o.jpeg_quality;
@@ -166,7 +167,8 @@ Result<shard::Episode> hands_to_episode(const HandTrack& track, const std::array
     GALA_ASSIGN_OR_RETURN(const bool mirrored, fill_hand(e, hand, track, *models[side], meta, o));
     attrs["mirrored_" + std::string(to_string(hand))] = mirrored;
   }
-  attrs["surface_samples"] = {{"seed", o.seed}, {"num_points", o.cloud.num_points}, {"fps_oversample", o.cloud.fps_oversample}};
+  attrs["surface_samples"] = {
+      {"seed", o.seed}, {"num_points", o.cloud.num_points}, {"fps_oversample", o.cloud.fps_oversample}};
   e.attributes = std::move(attrs);
   if (o.images) {
     GALA_ASSIGN_OR_RETURN(shard::CameraStream cam, camera_from_video(meta, o, T));

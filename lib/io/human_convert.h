@@ -40,7 +40,7 @@ class HumanModels {
 
 /// Options of the episode builder.
 struct HumanConvertOptions {
-  uint64_t seed = 0;              ///< global seed: surface samples use Rng(seed, episode id, −1, side, kSurfaceSample)
+  uint64_t seed = 0;  ///< global seed: surface samples use Rng(seed, episode id, −1, side, kSurfaceSample)
   human::HandCloudOptions cloud;  ///< points, part labels, mirror_left_to_right, action rotation format
   bool images = false;            ///< decode the paired video into JPEG camera frames
   int image_width = 320;          ///< stored image width, pixels (height keeps the aspect ratio)
@@ -58,11 +58,11 @@ struct HandTrack {
 /// Episode metadata the builder copies through.
 struct HumanEpisodeMeta {
   std::string id, dataset, source_path, language;
-  double fps = 0;                               ///< Hz
-  std::vector<double> timestamps_s;             ///< T seconds, or empty (frame / fps)
+  double fps = 0;                                     ///< Hz
+  std::vector<double> timestamps_s;                   ///< T seconds, or empty (frame / fps)
   std::optional<shard::CameraIntrinsics> intrinsics;  ///< of the source video, pixels
-  int image_width = 0, image_height = 0;        ///< size the intrinsics refer to (0: the video's size)
-  std::string video;                            ///< paired video path (may be empty)
+  int image_width = 0, image_height = 0;              ///< size the intrinsics refer to (0: the video's size)
+  std::string video;                                  ///< paired video path (may be empty)
   nlohmann::json attributes = nlohmann::json::object();
 };
 

@@ -32,12 +32,13 @@ Result<LimitPolicy> parse_limit_policy(std::string_view text) {
 }
 
 Status enforce_limits(const emb::Embodiment& e, std::span<double> q, const LimitOptions& o, int64_t frame,
-                      std::optional<Side> side,
-                      const std::function<std::string(const std::string&)>& field_of, LimitTally* tally) {
+                      std::optional<Side> side, const std::function<std::string(const std::string&)>& field_of,
+                      LimitTally* tally) {
   const auto v = e.limit_violations(q, o.tolerance);
   if (!v.empty()) {
     const auto& x = v.front();
-    const std::string what = fmt::format("joint '{}' = {:.6g} outside [{:.6g}, {:.6g}]", x.joint, x.value, x.lower, x.upper);
+    const std::string what =
+        fmt::format("joint '{}' = {:.6g} outside [{:.6g}, {:.6g}]", x.joint, x.value, x.lower, x.upper);
     if (o.policy == LimitPolicy::kReject) {
       const ErrorContext w{.frame = frame, .side = side, .field = field_of ? field_of(x.joint) : x.joint};
       return invalid_argument(what, w);
@@ -46,8 +47,8 @@ Status enforce_limits(const emb::Embodiment& e, std::span<double> q, const Limit
       tally->values += int64_t(v.size());
       tally->frames += 1;
       if (tally->first.empty())
-        tally->first = fmt::format("frame {}{}, {}", frame, side ? std::string(", side ") + to_string(*side) : "",
-                                   what);
+        tally->first =
+            fmt::format("frame {}{}, {}", frame, side ? std::string(", side ") + to_string(*side) : "", what);
     }
   }
   e.clamp_to_limits(q);
@@ -56,8 +57,8 @@ Status enforce_limits(const emb::Embodiment& e, std::span<double> q, const Limit
 
 void warn_clamped(const LimitTally& t, const std::string& path, const std::string& episode) {
   if (t.values == 0) return;
-  log::warn("{}, episode {}: clamped {} joint values in {} frames into their limits (first: {})", path, episode, t.values,
-            t.frames, t.first);
+  log::warn("{}, episode {}: clamped {} joint values in {} frames into their limits (first: {})", path, episode,
+            t.values, t.frames, t.first);
 }
 
 Result<TimeUnit> parse_time_unit(std::string_view text) {
@@ -70,10 +71,14 @@ Result<TimeUnit> parse_time_unit(std::string_view text) {
 
 double seconds_per(TimeUnit u) {
   switch (u) {
-    case TimeUnit::kSeconds: return 1.0;
-    case TimeUnit::kMilliseconds: return 1e-3;
-    case TimeUnit::kMicroseconds: return 1e-6;
-    case TimeUnit::kNanoseconds: return 1e-9;
+    case TimeUnit::kSeconds:
+      return 1.0;
+    case TimeUnit::kMilliseconds:
+      return 1e-3;
+    case TimeUnit::kMicroseconds:
+      return 1e-6;
+    case TimeUnit::kNanoseconds:
+      return 1e-9;
   }
   return 1.0;
 }
@@ -120,9 +125,7 @@ Result<Modality> parse_modality(const std::string& text, const std::string& path
   if (!j.is_object()) return invalid_argument("modality file: expected a JSON object", {.path = path});
   Modality m;
   // grouped (GR00T) form when a "state" or "action" group holds slice objects
-  auto is_group = [&](const char* k) {
-    return j.contains(k) && j[k].is_object() && !j[k].contains("start");
-  };
+  auto is_group = [&](const char* k) { return j.contains(k) && j[k].is_object() && !j[k].contains("start"); };
   if (is_group("state") || is_group("action")) {
     if (j.contains("state")) {
       GALA_ASSIGN_OR_RETURN(m.state, parse_slices(j["state"], "/state", path));
@@ -149,8 +152,8 @@ Result<std::vector<std::string>> slice_names(const std::vector<ModalitySlice>& s
   for (size_t s = 0; s < slices.size(); ++s) {
     const ModalitySlice& sl = slices[s];
     if (sl.end > dims)
-      return invalid_argument(fmt::format("modality slice '{}' [{}, {}) is beyond the {} values of '{}'", sl.key, sl.start,
-                                          sl.end, dims, vector),
+      return invalid_argument(fmt::format("modality slice '{}' [{}, {}) is beyond the {} values of '{}'", sl.key,
+                                          sl.start, sl.end, dims, vector),
                               {.field = vector});
     for (int i = sl.start; i < sl.end; ++i) {
       if (owner[size_t(i)] >= 0)
@@ -231,8 +234,9 @@ Result<std::vector<std::string>> rename_vector(std::vector<std::string>* names, 
   if (column_of.empty()) return std::vector<std::string>{};
   for (size_t i = 0; i < column_of.size(); ++i)
     if (column_of[i] < 0)
-      return not_found(fmt::format("missing column '{}.{}' of the {}-value vector '{}'", vector, i, column_of.size(), vector),
-                       {.path = path, .field = vector + "." + std::to_string(i)});
+      return not_found(
+          fmt::format("missing column '{}.{}' of the {}-value vector '{}'", vector, i, column_of.size(), vector),
+          {.path = path, .field = vector + "." + std::to_string(i)});
   auto sliced = slice_names(slices, int64_t(column_of.size()), prefix, vector);
   if (!sliced.is_ok()) return Status(sliced.status()).with_path(path);
   for (size_t i = 0; i < column_of.size(); ++i) (*names)[size_t(column_of[i])] = (*sliced)[i];
@@ -277,8 +281,9 @@ Result<JointLog> read_joint_csv(const std::filesystem::path& path, const CsvLogO
       if (!o.time_column.empty()) {
         const auto it = std::find(header.begin(), header.end(), o.time_column);
         if (it == header.end())
-          return not_found("missing time column '" + o.time_column + "' (set the time column, or none and a frame rate)",
-                           {.path = p, .field = o.time_column});
+          return not_found(
+              "missing time column '" + o.time_column + "' (set the time column, or none and a frame rate)",
+              {.path = p, .field = o.time_column});
         time_col = int(it - header.begin());
       }
       for (size_t c = 0; c < header.size(); ++c)
@@ -286,8 +291,9 @@ Result<JointLog> read_joint_csv(const std::filesystem::path& path, const CsvLogO
       continue;
     }
     if (cells.size() != header.size())
-      return invalid_argument(fmt::format("line {} has {} cells, the header has {}", line_no, cells.size(), header.size()),
-                              {.path = p, .frame = row});
+      return invalid_argument(
+          fmt::format("line {} has {} cells, the header has {}", line_no, cells.size(), header.size()),
+          {.path = p, .frame = row});
     for (size_t c = 0; c < cells.size(); ++c) {
       double v;
       if (!parse_number(cells[c], &v))
@@ -305,7 +311,8 @@ Result<JointLog> read_joint_csv(const std::filesystem::path& path, const CsvLogO
   if (!o.time_column.empty()) log.time_name = o.time_column;
   if (o.modality) {
     GALA_ASSIGN_OR_RETURN(log.native_state, rename_vector(&log.names, o.state_vector, o.modality->state, "", p));
-    GALA_ASSIGN_OR_RETURN(log.native_action, rename_vector(&log.names, o.action_vector, o.modality->action, "action.", p));
+    GALA_ASSIGN_OR_RETURN(log.native_action,
+                          rename_vector(&log.names, o.action_vector, o.modality->action, "action.", p));
     GALA_RETURN_IF_ERROR(check_unique(log.names, p));
   }
   if (log.names.empty()) return invalid_argument("joint log has no value columns", {.path = p});
@@ -339,12 +346,13 @@ Result<nlohmann::json> read_descriptor_json(const std::string& path) {
     return invalid_argument(std::string("joint log descriptor is not valid JSON: ") + e.what(), {.path = path});
   }
   if (!j.is_object()) return descriptor_error(path, "/", "expected a JSON object");
-  static const std::set<std::string> kKeys = {"time", "columns", "state_vector", "action_vector", "modality",
-                                               "language_attribute"};
+  static const std::set<std::string> kKeys = {"time",          "columns",  "state_vector",
+                                              "action_vector", "modality", "language_attribute"};
   for (const auto& [k, v] : j.items())
     if (!kKeys.count(k))
-      return descriptor_error(path, "/" + k,
-                              "unknown key (expected time, columns, state_vector, action_vector, modality, language_attribute)");
+      return descriptor_error(
+          path, "/" + k,
+          "unknown key (expected time, columns, state_vector, action_vector, modality, language_attribute)");
   return j;
 }
 
@@ -425,7 +433,8 @@ Result<Hdf5LogDescriptor> load_hdf5_descriptor(const std::filesystem::path& file
   d.path = path;
   if (j.contains("time")) GALA_RETURN_IF_ERROR(parse_descriptor_time(j["time"], path, d));
   if (j.contains("columns")) {
-    if (!j["columns"].is_array()) return descriptor_error(path, "/columns", "expected a list of {dataset, names, prefix}");
+    if (!j["columns"].is_array())
+      return descriptor_error(path, "/columns", "expected a list of {dataset, names, prefix}");
     for (size_t i = 0; i < j["columns"].size(); ++i) {
       GALA_ASSIGN_OR_RETURN(auto col, parse_descriptor_columns(j["columns"][i], "/columns/" + std::to_string(i), path));
       d.columns.push_back(std::move(col));
@@ -458,8 +467,9 @@ struct BlockReader {
   Result<H5Array> take(const std::string& dataset) {
     GALA_ASSIGN_OR_RETURN(H5Array a, h5.read(dataset));
     if (a.shape.empty() || a.shape.size() > 2)
-      return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T,) or (T, k)", dataset, shape_string(a.shape)),
-                              {.path = path, .field = dataset});
+      return invalid_argument(
+          fmt::format("dataset '{}' has shape {}, expected (T,) or (T, k)", dataset, shape_string(a.shape)),
+          {.path = path, .field = dataset});
     if (rows >= 0 && a.rows() != rows)
       return invalid_argument(fmt::format("dataset '{}' has {} rows, '{}' has {}", dataset, a.rows(), rows_from, rows),
                               {.path = path, .field = dataset});
@@ -477,8 +487,9 @@ std::string dataset_basename(const std::string& ds) {
 Status read_time_block(BlockReader& r, const Hdf5LogDescriptor& d, JointLog& log) {
   GALA_ASSIGN_OR_RETURN(H5Array t, r.take(d.time_dataset));
   if (t.cols() != 1)
-    return invalid_argument(fmt::format("time dataset '{}' has shape {}, expected (T,)", d.time_dataset, shape_string(t.shape)),
-                            {.path = r.path, .field = d.time_dataset});
+    return invalid_argument(
+        fmt::format("time dataset '{}' has shape {}, expected (T,)", d.time_dataset, shape_string(t.shape)),
+        {.path = r.path, .field = d.time_dataset});
   for (double v : t.values) log.time_s.push_back(v * seconds_per(d.time_unit));
   log.time_name = d.time_dataset;
   return Status::ok();
@@ -491,11 +502,11 @@ Result<Block> read_column_block(BlockReader& r, const Hdf5LogDescriptor& d, size
   Block b{c.dataset, {}, std::move(a)};
   const int64_t k = b.a.cols();
   if (!c.names.empty() && int64_t(c.names.size()) != k)
-    return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, {}) for the {} names of /columns/{}", c.dataset,
-                                        shape_string(b.a.shape), c.names.size(), c.names.size(), i),
+    return invalid_argument(fmt::format("dataset '{}' has shape {}, expected (T, {}) for the {} names of /columns/{}",
+                                        c.dataset, shape_string(b.a.shape), c.names.size(), c.names.size(), i),
                             {.path = r.path, .field = c.dataset});
   for (int64_t j = 0; j < k; ++j)
-    b.names.push_back(c.prefix + (!c.names.empty()      ? c.names[size_t(j)]
+    b.names.push_back(c.prefix + (!c.names.empty()        ? c.names[size_t(j)]
                                   : b.a.shape.size() == 1 ? dataset_basename(c.dataset)
                                                           : dataset_basename(c.dataset) + "." + std::to_string(j)));
   return b;
@@ -554,7 +565,8 @@ Result<JointLog> read_joint_hdf5(const std::filesystem::path& file, const Hdf5Lo
   if (!d.language_attribute.empty()) {
     auto a = h5.attribute("", d.language_attribute);
     if (!a || !a->is_string())
-      return not_found("missing string attribute '" + d.language_attribute + "'", {.path = p, .field = d.language_attribute});
+      return not_found("missing string attribute '" + d.language_attribute + "'",
+                       {.path = p, .field = d.language_attribute});
     log.language = a->get<std::string>();
   }
   return log;
@@ -695,7 +707,8 @@ Result<std::vector<int>> resolve_columns(const JointLog& log, const std::vector<
 
 /// State columns: as given, else the log's native state, else the specs' state names when
 /// the log has them all, else every bound joint column.
-Result<std::vector<int>> state_columns(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound) {
+Result<std::vector<int>> state_columns(const JointLog& log, const JointEpisodeOptions& o,
+                                       const std::vector<Bound>& bound) {
   if (!o.state_columns.empty()) return resolve_columns(log, o.state_columns, "state");
   if (!log.native_state.empty()) return resolve_columns(log, log.native_state, "state");
   bool all = true;
@@ -726,9 +739,9 @@ Result<std::vector<int>> action_columns(const JointLog& log, const JointEpisodeO
 
 /// Per column whether it is a joint, state or action column; the others fail with
 /// strict_columns, else they are ignored with a warning.
-Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound,
-                                       const std::vector<int>& state_cols, const std::vector<int>& action_cols,
-                                       const std::string& id) {
+Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOptions& o,
+                                       const std::vector<Bound>& bound, const std::vector<int>& state_cols,
+                                       const std::vector<int>& action_cols, const std::string& id) {
   const size_t C = log.names.size();
   std::vector<char> used(C, 0);
   for (const auto& b : bound)
@@ -740,15 +753,15 @@ Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOp
     if (!used[c]) unused.push_back(log.names[c]);
   if (!unused.empty()) {
     if (o.strict_columns) return invalid_argument("unknown column '" + unused.front() + "'", {.field = unused.front()});
-    log::warn("{}, episode {}: {} log columns are not joints, state or action, ignored: {}", log.path, id, unused.size(),
-              short_list(unused));
+    log::warn("{}, episode {}: {} log columns are not joints, state or action, ignored: {}", log.path, id,
+              unused.size(), short_list(unused));
   }
   return used;
 }
 
 /// The log's values with every used column checked finite and angles in radians.
-Result<std::vector<double>> checked_values(const JointLog& log, const JointEpisodeOptions& o, const std::vector<char>& used,
-                                           const std::vector<char>& angular) {
+Result<std::vector<double>> checked_values(const JointLog& log, const JointEpisodeOptions& o,
+                                           const std::vector<char>& used, const std::vector<char>& angular) {
   const size_t C = log.names.size();
   std::vector<double> vals = log.values;
   for (int64_t f = 0; f < log.rows(); ++f) {
@@ -764,9 +777,9 @@ Result<std::vector<double>> checked_values(const JointLog& log, const JointEpiso
 }
 
 /// The episode's metadata and names, sized for the log's rows (no frame filled yet).
-Result<shard::Episode> episode_header(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound,
-                                      const std::string& id, const std::vector<int>& state_cols,
-                                      const std::vector<int>& action_cols) {
+Result<shard::Episode> episode_header(const JointLog& log, const JointEpisodeOptions& o,
+                                      const std::vector<Bound>& bound, const std::string& id,
+                                      const std::vector<int>& state_cols, const std::vector<int>& action_cols) {
   shard::Episode ep;
   ep.id = id;
   ep.dataset = o.dataset;
@@ -818,8 +831,9 @@ Status fill_times(const JointLog& log, const JointEpisodeOptions& o, shard::Epis
     if (!std::isfinite(t))
       return invalid_argument(fmt::format("time is not finite ({})", t), {.frame = f, .field = log.time_name});
     if (f == not_increasing)
-      return invalid_argument(fmt::format("time does not increase ({:.9g} s after {:.9g} s)", t, log.time_s[size_t(f) - 1]),
-                              {.frame = f, .field = log.time_name});
+      return invalid_argument(
+          fmt::format("time does not increase ({:.9g} s after {:.9g} s)", t, log.time_s[size_t(f) - 1]),
+          {.frame = f, .field = log.time_name});
     ep.timestamps_s[size_t(f)] = t - *time_origin;
   }
   GALA_ASSIGN_OR_RETURN(ep.fps, frame_rate(log, o.fps));
@@ -850,7 +864,8 @@ Result<int> merge_part_names(const std::array<const emb::Embodiment*, 2>& side_o
   ep.part_names = *names[0];
   ep.part_names.insert(ep.part_names.end(), names[1]->begin(), names[1]->end());
   if (ep.part_names.size() > 255)
-    return invalid_argument(fmt::format("{} part names for both sides do not fit uint8 part ids", ep.part_names.size()));
+    return invalid_argument(
+        fmt::format("{} part names for both sides do not fit uint8 part ids", ep.part_names.size()));
   return int(names[0]->size());
 }
 
@@ -946,7 +961,8 @@ Result<shard::Episode> read_joint_log_episode(const std::filesystem::path& path,
     return joint_log_episode(log, options);
   }
   if (ext == ".h5" || ext == ".hdf5") {
-    if (!read.hdf5) return invalid_argument("an HDF5 joint log needs a descriptor (--descriptor)", {.path = path.string()});
+    if (!read.hdf5)
+      return invalid_argument("an HDF5 joint log needs a descriptor (--descriptor)", {.path = path.string()});
     GALA_ASSIGN_OR_RETURN(JointLog log, read_joint_hdf5(path, *read.hdf5));
     return joint_log_episode(log, options);
   }

@@ -63,15 +63,15 @@ double seconds_per(TimeUnit unit);
 
 /// A table of logged values: T rows of named columns, plus per-row times.
 struct JointLog {
-  std::string path;                ///< file it came from (for messages)
-  std::vector<std::string> names;  ///< column names, in log order (time column excluded)
-  std::vector<double> values;      ///< T × names.size(), row-major, as logged (NaN kept)
-  std::vector<double> time_s;      ///< T times, seconds (empty: the log has none)
-  std::string time_name;           ///< column or dataset the times came from
-  std::string language;            ///< instruction, when the log carries one
+  std::string path;                        ///< file it came from (for messages)
+  std::vector<std::string> names;          ///< column names, in log order (time column excluded)
+  std::vector<double> values;              ///< T × names.size(), row-major, as logged (NaN kept)
+  std::vector<double> time_s;              ///< T times, seconds (empty: the log has none)
+  std::string time_name;                   ///< column or dataset the times came from
+  std::string language;                    ///< instruction, when the log carries one
   std::vector<std::string> native_state;   ///< columns of the log's own state vector (modality slices), in order
   std::vector<std::string> native_action;  ///< columns of the log's own action vector, in order
-  std::string format;              ///< "csv" or "hdf5"
+  std::string format;                      ///< "csv" or "hdf5"
   nlohmann::json attributes = nlohmann::json::object();  ///< file-level metadata
 
   int64_t rows() const { return names.empty() ? int64_t(time_s.size()) : int64_t(values.size() / names.size()); }
@@ -156,9 +156,9 @@ struct JointEpisodeOptions {
   std::vector<std::shared_ptr<const embodiment::Embodiment>> embodiments;
   std::string embodiment_name;  ///< shard embodiment name (empty: the names joined by '+')
   std::string dataset = "joint_log";
-  std::string episode_id;       ///< empty: the log file's stem
-  std::string language;         ///< empty: the log's own
-  double fps = 0;               ///< nominal rate, Hz; 0 = from the log's times (1 / median step)
+  std::string episode_id;  ///< empty: the log file's stem
+  std::string language;    ///< empty: the log's own
+  double fps = 0;          ///< nominal rate, Hz; 0 = from the log's times (1 / median step)
   /// Angle columns (those bound to revolute or continuous joints, and their
   /// "action.<name>" twins) are in degrees: converted to radians for the clouds and in the
   /// stored state and action.

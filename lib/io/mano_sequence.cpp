@@ -183,7 +183,8 @@ Result<int> read_frame_count(const SeqReader& r) {
     const std::string g = to_string(hand);
     if (!exists(r.file, g)) continue;
     GALA_ASSIGN_OR_RETURN(std::vector<hsize_t> d, r.dims(g + "/valid"));
-    if (d.size() != 1) return r.bad(fmt::format("dataset '{}/valid' has shape {}, expected T", g, dims_text(d)), g + "/valid");
+    if (d.size() != 1)
+      return r.bad(fmt::format("dataset '{}/valid' has shape {}, expected T", g, dims_text(d)), g + "/valid");
     if (T >= 0 && int(d[0]) != T)
       return r.bad(fmt::format("hands disagree on the frame count: {} vs {}", T, d[0]), g + "/valid");
     T = int(d[0]);
@@ -305,7 +306,8 @@ Status check_sequence_sizes(const ManoSequence& s, const std::string& path) {
     any = true;
     auto need = [&](const char* field, size_t have, size_t want) -> Status {
       if (have != want)
-        return invalid_argument(fmt::format("has {} values, expected {}", have, want), {.path = path, .side = hand, .field = field});
+        return invalid_argument(fmt::format("has {} values, expected {}", have, want),
+                                {.path = path, .side = hand, .field = field});
       return Status::ok();
     };
     GALA_RETURN_IF_ERROR(need("valid", h.valid.size(), T));
@@ -317,7 +319,8 @@ Status check_sequence_sizes(const ManoSequence& s, const std::string& path) {
   }
   if (!any) return invalid_argument("a MANO sequence needs at least one hand", {.path = path});
   if (!s.timestamps_s.empty() && s.timestamps_s.size() != T)
-    return invalid_argument("timestamps_s length differs from the frame count", {.path = path, .field = "timestamps_s"});
+    return invalid_argument("timestamps_s length differs from the frame count",
+                            {.path = path, .field = "timestamps_s"});
   return Status::ok();
 }
 
@@ -398,18 +401,24 @@ struct SeqWriter {
 
 const char* pose_format_name(ManoPoseFormat f) {
   switch (f) {
-    case ManoPoseFormat::kAxisAngle: return "axis_angle";
-    case ManoPoseFormat::kPca: return "pca";
-    case ManoPoseFormat::kRotmat: return "rotmat";
+    case ManoPoseFormat::kAxisAngle:
+      return "axis_angle";
+    case ManoPoseFormat::kPca:
+      return "pca";
+    case ManoPoseFormat::kRotmat:
+      return "rotmat";
   }
   return "?";
 }
 
 int ManoSequence::pose_size() const {
   switch (pose_format) {
-    case ManoPoseFormat::kAxisAngle: return 48;
-    case ManoPoseFormat::kPca: return 3 + pca_components;
-    case ManoPoseFormat::kRotmat: return 144;
+    case ManoPoseFormat::kAxisAngle:
+      return 48;
+    case ManoPoseFormat::kPca:
+      return 3 + pca_components;
+    case ManoPoseFormat::kRotmat:
+      return 144;
   }
   return 0;
 }
@@ -456,10 +465,13 @@ Result<human::ManoParams> mano_params_at(const ManoSequence& s, Side side, int f
   human::ManoParams p;
   Result<human::ManoPose> pr = [&]() -> Result<human::ManoPose> {
     switch (s.pose_format) {
-      case ManoPoseFormat::kAxisAngle: return human::ManoPose::from_axis_angle(pose, model, s.hand_mean);
+      case ManoPoseFormat::kAxisAngle:
+        return human::ManoPose::from_axis_angle(pose, model, s.hand_mean);
       case ManoPoseFormat::kPca:
-        return human::ManoPose::from_pca(Eigen::Vector3d(pose[0], pose[1], pose[2]), pose.subspan(3), model, s.hand_mean);
-      case ManoPoseFormat::kRotmat: return human::ManoPose::from_rotation_matrices(pose);
+        return human::ManoPose::from_pca(Eigen::Vector3d(pose[0], pose[1], pose[2]), pose.subspan(3), model,
+                                         s.hand_mean);
+      case ManoPoseFormat::kRotmat:
+        return human::ManoPose::from_rotation_matrices(pose);
     }
     return internal_error("unknown pose format");
   }();

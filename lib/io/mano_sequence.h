@@ -34,34 +34,34 @@ enum class TipConvention { kSmplx, kManopth };
 /// One hand over the episode. Arrays are frame-major; lengths are metres in memory
 /// (the file's `units` attribute is applied by the reader).
 struct ManoSequenceSide {
-  bool present = false;           ///< the file has this hand's group
-  std::vector<uint8_t> valid;     ///< T: 1 where the hand has parameters in that frame
-  std::vector<double> pose;       ///< T × pose_size() (see ManoPoseFormat)
-  std::vector<double> betas;      ///< T × 10 (the file may hold one shared row: it is repeated)
-  std::vector<double> trans;      ///< T × 3, metres, camera frame (added to every vertex)
-  int num_vertices = 0;           ///< V of `vertices` (0: not stored)
-  std::vector<float> vertices;    ///< optional T × V × 3, metres, camera frame
-  std::vector<float> keypoints;   ///< optional T × 21 × 3, OpenPose order, metres, camera frame
+  bool present = false;          ///< the file has this hand's group
+  std::vector<uint8_t> valid;    ///< T: 1 where the hand has parameters in that frame
+  std::vector<double> pose;      ///< T × pose_size() (see ManoPoseFormat)
+  std::vector<double> betas;     ///< T × 10 (the file may hold one shared row: it is repeated)
+  std::vector<double> trans;     ///< T × 3, metres, camera frame (added to every vertex)
+  int num_vertices = 0;          ///< V of `vertices` (0: not stored)
+  std::vector<float> vertices;   ///< optional T × V × 3, metres, camera frame
+  std::vector<float> keypoints;  ///< optional T × 21 × 3, OpenPose order, metres, camera frame
 };
 
 /// A whole MANO sequence file in memory.
 struct ManoSequence {
   int num_frames = 0;
-  double fps = 0;                        ///< Hz
-  std::string language;                  ///< task instruction, may be empty
-  std::string dataset;                   ///< e.g. "hoi4d", "hamer"; may be empty
-  std::string episode_id;                ///< may be empty (the converter then uses the file stem)
-  std::string source;                    ///< what the exporter read, free text
+  double fps = 0;          ///< Hz
+  std::string language;    ///< task instruction, may be empty
+  std::string dataset;     ///< e.g. "hoi4d", "hamer"; may be empty
+  std::string episode_id;  ///< may be empty (the converter then uses the file stem)
+  std::string source;      ///< what the exporter read, free text
   ManoPoseFormat pose_format = ManoPoseFormat::kAxisAngle;
-  int pca_components = 0;                ///< k for kPca (1–45)
+  int pca_components = 0;                              ///< k for kPca (1–45)
   human::HandMean hand_mean = human::HandMean::kFlat;  ///< attribute hand_mean "flat" | "add_mean"
   TipConvention tips = TipConvention::kSmplx;
-  std::vector<double> timestamps_s;      ///< T seconds, or empty (then frame / fps)
+  std::vector<double> timestamps_s;                   ///< T seconds, or empty (then frame / fps)
   std::optional<shard::CameraIntrinsics> intrinsics;  ///< pixels, for image_width × image_height
-  int image_width = 0, image_height = 0; ///< size the intrinsics refer to (0: unknown)
-  std::string video;                     ///< paired video, relative to the file's folder; may be empty
-  std::string left_conversion;           ///< how left-hand parameters were made (e.g. HaMeR mirroring)
-  std::array<ManoSequenceSide, 2> sides; ///< [0] left, [1] right
+  int image_width = 0, image_height = 0;              ///< size the intrinsics refer to (0: unknown)
+  std::string video;                                  ///< paired video, relative to the file's folder; may be empty
+  std::string left_conversion;                        ///< how left-hand parameters were made (e.g. HaMeR mirroring)
+  std::array<ManoSequenceSide, 2> sides;              ///< [0] left, [1] right
 
   /// Values per frame of `pose` for this format (48, 3 + k or 144).
   int pose_size() const;

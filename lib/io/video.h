@@ -13,9 +13,9 @@
 namespace gala::io {
 
 struct VideoJpegOptions {
-  int width = 0;           ///< stored width in pixels (height keeps the aspect ratio); 0 = source size
-  int jpeg_quality = 90;   ///< JPEG quality, 1–100
-  int64_t max_frames = -1; ///< stop after this many frames (< 0: every frame)
+  int width = 0;            ///< stored width in pixels (height keeps the aspect ratio); 0 = source size
+  int jpeg_quality = 90;    ///< JPEG quality, 1–100
+  int64_t max_frames = -1;  ///< stop after this many frames (< 0: every frame)
 };
 
 /// The frames of one video as JPEG images.

@@ -26,7 +26,9 @@ Status write_latent_codes(const std::string& path, const LatentCodes& c) {
   nlohmann::json eps = nlohmann::json::array();
   for (size_t i = 0; i < c.episode_ids.size(); ++i)
     eps.push_back({{"id", c.episode_ids[i]}, {"frames", c.episode_frames[i]}, {"row", c.episode_row[i]}});
-  const nlohmann::json j = {{"format", "gala-latent-codes"}, {"version", kLatentCodesVersion}, {"episodes", eps},
+  const nlohmann::json j = {{"format", "gala-latent-codes"},
+                            {"version", kLatentCodesVersion},
+                            {"episodes", eps},
                             {"description", c.description}};
   const std::string js = j.dump();
   const uint64_t data_at = 64 + align64(js.size());
@@ -58,8 +60,8 @@ Result<LatentCodes> read_latent_codes(const std::string& path) {
   if (get_le<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
   const uint16_t version = get_le<uint16_t>(p, 8);
   if (version != kLatentCodesVersion)
-    return fail("header.version", "unsupported latent-code file version " + std::to_string(version) +
-                                      " (this build reads 1)");
+    return fail("header.version",
+                "unsupported latent-code file version " + std::to_string(version) + " (this build reads 1)");
   LatentCodes c;
   c.codes_per_frame = int(get_le<uint32_t>(p, 16));
   c.codebook_size = int(get_le<uint32_t>(p, 20));
@@ -71,7 +73,8 @@ Result<LatentCodes> read_latent_codes(const std::string& path) {
   if (c.codes_per_frame <= 0) return fail("header.codes_per_frame", "codes per frame is zero");
   if (js > bytes.size() || data_at + rows * uint64_t(c.codes_per_frame) * 4 != bytes.size())
     return fail("header.rows", "file size " + std::to_string(bytes.size()) + " does not match the header");
-  if (get_le<uint64_t>(p, 40) != xxh64(p + 64, bytes.size() - 64)) return fail("payload_checksum", "payload checksum mismatch");
+  if (get_le<uint64_t>(p, 40) != xxh64(p + 64, bytes.size() - 64))
+    return fail("payload_checksum", "payload checksum mismatch");
   const auto j = nlohmann::json::parse(bytes.substr(64, js), nullptr, false);
   if (j.is_discarded() || !j.contains("episodes") || j["episodes"].size() != episodes)
     return fail("description", "description is not valid JSON or lists another episode count");

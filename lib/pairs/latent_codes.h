@@ -20,9 +20,9 @@ inline constexpr uint16_t kLatentCodesVersion = 1;
 inline constexpr int32_t kNoCode = -1;
 
 struct LatentCodes {
-  int codes_per_frame = 0;   ///< N_p (UEMR) or 2·N_p (left codes, then right)
-  int codebook_size = 0;     ///< K_G: codes are in [0, K_G) or kNoCode
-  int horizon = 0;           ///< frames from start to goal
+  int codes_per_frame = 0;  ///< N_p (UEMR) or 2·N_p (left codes, then right)
+  int codebook_size = 0;    ///< K_G: codes are in [0, K_G) or kNoCode
+  int horizon = 0;          ///< frames from start to goal
   std::vector<std::string> episode_ids;
   std::vector<int> episode_frames;
   /// Row of each episode's frame 0 in `codes` (rows are codes_per_frame wide).

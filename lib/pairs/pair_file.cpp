@@ -82,8 +82,8 @@ Status write_pair_file(const std::string& path, const PairSet& set) {
   if (rec > UINT32_MAX) return bad("a record of " + std::to_string(rec) + " bytes does not fit the u32 record size");
   // version 1 without images keeps every file written before images byte for byte
   const uint16_t version = b.image_size > 0 ? kPairFileImageVersion : kPairFileVersion;
-  nlohmann::json j = {{"format", "gala-pairs"}, {"version", version}, {"episodes", set.episode_ids},
-                      {"description", set.description}};
+  nlohmann::json j = {
+      {"format", "gala-pairs"}, {"version", version}, {"episodes", set.episode_ids}, {"description", set.description}};
   const std::string js = j.dump();
   const uint64_t records_at = kPairHeaderSize + align64(js.size());
   std::string out(records_at + rec * uint64_t(b.size), '\0');
@@ -135,7 +135,8 @@ Result<PairSet> read_pair_file(const std::string& path) {
   if (get_le<uint64_t>(p, 56) != xxh64(p, 56)) return fail("header.checksum", "header checksum mismatch");
   const uint16_t version = get_le<uint16_t>(p, 8);
   if (version < kPairFileVersion || version > kPairFileImageVersion)
-    return fail("header.version", "unsupported pair file version " + std::to_string(version) + " (this build reads 1 and 2)");
+    return fail("header.version",
+                "unsupported pair file version " + std::to_string(version) + " (this build reads 1 and 2)");
   if (get_le<uint32_t>(p, 12) != kPairHeaderSize) return fail("header.header_size", "header size is not 64");
   const uint32_t n = get_le<uint32_t>(p, 16);
   const uint32_t rec = get_le<uint32_t>(p, 20);
@@ -147,8 +148,8 @@ Result<PairSet> read_pair_file(const std::string& path) {
   if (version == kPairFileImageVersion && side == 0)
     return fail("header.image_size", "version 2 holds images but the image size is 0");
   if (side > uint32_t(kPairFileMaxImageSize))
-    return fail("header.image_size", "image size " + std::to_string(side) + " exceeds " +
-                                         std::to_string(kPairFileMaxImageSize));
+    return fail("header.image_size",
+                "image size " + std::to_string(side) + " exceeds " + std::to_string(kPairFileMaxImageSize));
   if (get_le<uint32_t>(p, 52) != 0) return fail("header.reserved", "reserved header bytes 52-55 are not zero");
   if (n == 0 || rec != pair_record_size(n, side))
     return fail("header.record_size", "record size " + std::to_string(rec) + " does not match " + std::to_string(n) +
@@ -184,8 +185,8 @@ Result<PairSet> read_pair_file(const std::string& path) {
     if (image > 0) {
       q.image_valid = get_le<uint8_t>(p, at + 17);
       if (q.image_valid > 1)
-        return fail("record.image_valid", "pair " + std::to_string(i) + " has image_valid " +
-                                              std::to_string(q.image_valid) + " (0 or 1)");
+        return fail("record.image_valid",
+                    "pair " + std::to_string(i) + " has image_valid " + std::to_string(q.image_valid) + " (0 or 1)");
     }
     if (q.spec.episode >= int64_t(set.episode_ids.size()))
       return fail("record.episode", "pair " + std::to_string(i) + " names episode ordinal " +

@@ -365,8 +365,8 @@ Status PairSampler::fill(int64_t global_index, PairBatch* batch, int slot) const
   return fill_spec(draw(epoch, index), s_->options.augment, index, epoch, batch, slot);
 }
 
-Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_index, int64_t epoch,
-                              PairBatch* batch, int slot) const {
+Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_index, int64_t epoch, PairBatch* batch,
+                              int slot) const {
   const auto& o = s_->options;
   const uint64_t key = epoch_key(o.seed, epoch);
   PairInfo& info = batch->info[size_t(slot)];
@@ -412,7 +412,8 @@ Status PairSampler::fill_images(const PairSpec& spec, PairBatch* batch, int slot
     if (present) {
       for (int k = 0; k < 2; ++k) {
         const Status st = decode_square_rgb(jpeg[k], batch->image_size, out[k]);
-        if (!st.is_ok()) return Status(st).with(ErrorContext{.episode = ep.id(), .frame = frames[k], .field = "images/" + o.camera});
+        if (!st.is_ok())
+          return Status(st).with(ErrorContext{.episode = ep.id(), .frame = frames[k], .field = "images/" + o.camera});
       }
       info.image_valid = 1;
       return Status::ok();
@@ -424,7 +425,8 @@ Status PairSampler::fill_images(const PairSpec& spec, PairBatch* batch, int slot
 }
 
 Status PairSampler::make_batch(int64_t first, int count, PairBatch* out) const {
-  if (out->size != count || out->num_points != s_->out_points || out->image_size != image_size()) prepare_batch(count, out);
+  if (out->size != count || out->num_points != s_->out_points || out->image_size != image_size())
+    prepare_batch(count, out);
   for (int i = 0; i < count; ++i) GALA_RETURN_IF_ERROR(fill(first + i, out, i));
   return Status::ok();
 }

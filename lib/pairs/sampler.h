@@ -66,7 +66,7 @@ struct SamplerOptions {
 
 /// Which frames of which episode make a pair (before normalisation).
 struct PairSpec {
-  int64_t episode = 0;    ///< dataset ordinal
+  int64_t episode = 0;  ///< dataset ordinal
   int32_t start_frame = 0;
   int32_t goal_frame = 0;
   bool reversed = false;  ///< the emitted start is goal_frame's cloud and vice versa
@@ -87,9 +87,7 @@ struct PairInfo {
   /// 1 when both emitted images are present (the camera has a frame at both ends).
   uint8_t image_valid = 0;
   /// The full map from stored points to emitted points: A ∘ N.
-  geometry::Sim3 total(Side side) const {
-    return augmentation[index_of(side)] * normalization[index_of(side)];
-  }
+  geometry::Sim3 total(Side side) const { return augmentation[index_of(side)] * normalization[index_of(side)]; }
 };
 
 /// A batch of pairs. Layout of start/goal: [pair][side][point][xyz] float32, the emitted

@@ -135,10 +135,11 @@ class EpisodeIds {
     for (const auto& e : episodes) {
       if (auto it = owner_.find(e.id); it != owner_.end() && it->second.group <= group) {
         const Owner& o = it->second;
-        const std::string first = o.fragment ? episode_source(out_dir_, *o.fragment, o.fragment->episodes[o.index]) : o.input;
-        return invalid_argument(fmt::format("duplicate episode id '{}': input {} (group {}) already gave it", e.id, first,
-                                            o.group),
-                                {.path = input, .episode = e.id, .field = "id"});
+        const std::string first =
+            o.fragment ? episode_source(out_dir_, *o.fragment, o.fragment->episodes[o.index]) : o.input;
+        return invalid_argument(
+            fmt::format("duplicate episode id '{}': input {} (group {}) already gave it", e.id, first, o.group),
+            {.path = input, .episode = e.id, .field = "id"});
       }
       if (!own.insert(e.id).second)
         return invalid_argument("duplicate episode id '" + e.id + "' twice in one input",
@@ -165,8 +166,11 @@ class EpisodeIds {
 
 nlohmann::json status_json(const Status& st) {
   const ErrorContext& w = st.where();
-  nlohmann::json j = {{"code", int(st.code())}, {"message", st.message()}, {"path", w.path},
-                      {"episode", w.episode},   {"field", w.field}};
+  nlohmann::json j = {{"code", int(st.code())},
+                      {"message", st.message()},
+                      {"path", w.path},
+                      {"episode", w.episode},
+                      {"field", w.field}};
   if (w.frame) j["frame"] = *w.frame;
   if (w.side) j["side"] = to_string(*w.side);
   return j;
@@ -260,22 +264,27 @@ Result<std::vector<Episode>> convert_in_child(const ConvertFn& convert, const st
 std::vector<Result<std::vector<Episode>>> convert_window(const std::vector<std::string>& inputs, int64_t w0, int64_t w1,
                                                          const ConvertFn& convert, const BatchOptions& o,
                                                          const fs::path& scratch, Progress* progress) {
-  std::vector<Result<std::vector<Episode>>> results(size_t(w1 - w0), Result<std::vector<Episode>>(std::vector<Episode>{}));
-  parallel_for(w1 - w0, [&](int64_t b, int64_t e) {
-    for (int64_t k = b; k < e; ++k) {
-      const std::string& input = inputs[size_t(w0 + k)];
-      auto& r = results[size_t(k)];
-      try {
-        r = o.isolate ? convert_in_child(convert, input, w0 + k, scratch, o.input_timeout_s) : convert(input, w0 + k);
-      } catch (const StatusError& err) {
-        r = err.status();
-      } catch (const std::exception& err) {
-        r = internal_error(std::string("converter threw: ") + err.what());
-      }
-      if (!r.is_ok()) r = Status(r.status()).with_path(input);
-      progress->add();
-    }
-  }, o.threads);
+  std::vector<Result<std::vector<Episode>>> results(size_t(w1 - w0),
+                                                    Result<std::vector<Episode>>(std::vector<Episode>{}));
+  parallel_for(
+      w1 - w0,
+      [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+          const std::string& input = inputs[size_t(w0 + k)];
+          auto& r = results[size_t(k)];
+          try {
+            r = o.isolate ? convert_in_child(convert, input, w0 + k, scratch, o.input_timeout_s)
+                          : convert(input, w0 + k);
+          } catch (const StatusError& err) {
+            r = err.status();
+          } catch (const std::exception& err) {
+            r = internal_error(std::string("converter threw: ") + err.what());
+          }
+          if (!r.is_ok()) r = Status(r.status()).with_path(input);
+          progress->add();
+        }
+      },
+      o.threads);
   return results;
 }
 
@@ -572,9 +581,9 @@ Result<BatchReport> run_batch(const std::vector<std::string>& inputs, const std:
 
 std::string batch_file_name(const std::string& prefix) { return prefix + ".batch.json"; }
 
-
 Status send_back_duplicates(const std::string& out_dir, const std::string& prefix,
-                            const std::vector<std::pair<int64_t, std::string>>& groups, const std::vector<Manifest>& parts) {
+                            const std::vector<std::pair<int64_t, std::string>>& groups,
+                            const std::vector<Manifest>& parts) {
   // groups of different parts were converted without seeing each other: an episode id
   // that an earlier group already has makes the later group a duplicate. That group is
   // sent back (its fragment manifest removed, the input recorded as failed) so that its
@@ -600,7 +609,8 @@ Status send_back_duplicates(const std::string& out_dir, const std::string& prefi
                                            failures_json(failures).dump(1) + "\n"));
     std::error_code ec;
     fs::remove(groups[k].second, ec);
-    for (const auto& f : failures) list += fmt::format("{}group {}: {}, {}", list.empty() ? "" : "; ", g, f.input, f.status.message());
+    for (const auto& f : failures)
+      list += fmt::format("{}group {}: {}, {}", list.empty() ? "" : "; ", g, f.input, f.status.message());
   }
   return invalid_argument(fmt::format("{} group(s) repeat episode ids of earlier groups and were sent back for "
                                       "conversion again; run their --part jobs again, then merge: {}",
@@ -637,15 +647,18 @@ Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& p
   std::vector<int64_t> missing;
   const int64_t last = std::max<int64_t>(groups - 1, found.back().first);
   for (int64_t g = 0, k = 0; g <= last; ++g) {
-    if (k < int64_t(found.size()) && found[size_t(k)].first == g) ++k;
-    else missing.push_back(g);
+    if (k < int64_t(found.size()) && found[size_t(k)].first == g)
+      ++k;
+    else
+      missing.push_back(g);
   }
   if (!missing.empty() && !allow_missing) {
     std::string list;
     for (size_t i = 0; i < missing.size() && i < 10; ++i) list += (i ? ", " : "") + std::to_string(missing[i]);
     if (missing.size() > 10) list += ", …";
-    return not_found(fmt::format("{} groups not converted yet (groups {}): run the remaining --part jobs", missing.size(), list),
-                     {.path = out_dir});
+    return not_found(
+        fmt::format("{} groups not converted yet (groups {}): run the remaining --part jobs", missing.size(), list),
+        {.path = out_dir});
   }
   std::vector<Manifest> parts;
   for (const auto& [g, path] : found) {
@@ -657,7 +670,8 @@ Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& p
   // every group is done, so no job writes here any more: a killed one's leftovers go
   remove_stale_temporaries(out_dir, missing.empty() ? std::string() : std::string(kManifestFileName));
   if (merged.episodes.empty())
-    return invalid_argument("no episode was converted (every input failed?): manifest.json not written", {.path = out_dir});
+    return invalid_argument("no episode was converted (every input failed?): manifest.json not written",
+                            {.path = out_dir});
   GALA_RETURN_IF_ERROR(merged.save((fs::path(out_dir) / kManifestFileName).string()));
   return merged;
 }

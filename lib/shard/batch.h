@@ -20,18 +20,18 @@
 namespace gala::shard {
 
 struct BatchOptions {
-  int part_index = 0;         ///< this job's part, 0-based (--part i/N)
-  int part_count = 1;         ///< number of parts
-  int inputs_per_group = 64;  ///< inputs per group (the unit of partitioning and resume)
-  bool stop_on_error = false; ///< a failed input stops the run instead of being skipped
-  bool resume = true;         ///< skip groups whose fragment manifest and shards exist
-  int threads = 0;            ///< inputs of a group converted in parallel (<= 0: all cores)
+  int part_index = 0;          ///< this job's part, 0-based (--part i/N)
+  int part_count = 1;          ///< number of parts
+  int inputs_per_group = 64;   ///< inputs per group (the unit of partitioning and resume)
+  bool stop_on_error = false;  ///< a failed input stops the run instead of being skipped
+  bool resume = true;          ///< skip groups whose fragment manifest and shards exist
+  int threads = 0;             ///< inputs of a group converted in parallel (<= 0: all cores)
   /// Converts each input in a child process (fork), so that a reader that crashes or
   /// hangs on a damaged file (HDF5 1.10 does on some) fails that input only; the
   /// episodes come back through a scratch shard in the output folder, bit for bit.
   bool isolate = false;
   double input_timeout_s = 0;  ///< with isolate: a child running longer is killed (0: no limit)
-  DatasetWriteOptions writer; ///< codec, dtype, size cap; writer.shard_prefix is the base name
+  DatasetWriteOptions writer;  ///< codec, dtype, size cap; writer.shard_prefix is the base name
   ProgressOptions progress;
 };
 
@@ -58,12 +58,12 @@ struct MaskedFrames {
 };
 
 struct BatchReport {
-  int64_t inputs = 0;          ///< inputs in this part
-  int64_t converted = 0;       ///< inputs converted now
-  int64_t resumed = 0;         ///< inputs in groups skipped because they were done
+  int64_t inputs = 0;     ///< inputs in this part
+  int64_t converted = 0;  ///< inputs converted now
+  int64_t resumed = 0;    ///< inputs in groups skipped because they were done
   int64_t episodes = 0, frames = 0;
   int groups_written = 0, groups_resumed = 0;
-  int groups_retried = 0;      ///< groups converted again because an input had failed
+  int groups_retried = 0;  ///< groups converted again because an input had failed
   std::vector<BatchFailure> failures;
   std::vector<MaskedFrames> masked;  ///< episodes of converted inputs with masked frames
   double seconds = 0;
@@ -86,7 +86,8 @@ Result<Manifest> finalize_batch(const std::string& out_dir, const std::string& p
 /// group order beside their manifests. Errors: some group was sent back (message names
 /// every duplicate with both inputs).
 Status send_back_duplicates(const std::string& out_dir, const std::string& prefix,
-                            const std::vector<std::pair<int64_t, std::string>>& groups, const std::vector<Manifest>& parts);
+                            const std::vector<std::pair<int64_t, std::string>>& groups,
+                            const std::vector<Manifest>& parts);
 
 /// Expands arguments into a sorted, de-duplicated list of inputs: plain paths, glob
 /// patterns (`*`, `?`, `[...]`), and `@file` list files (one path or pattern per line,

@@ -27,8 +27,8 @@ Status Episode::check_shapes() const {
   if (dataset.empty()) return bad("dataset", "dataset name is empty");
   if (embodiment.empty()) return bad("embodiment", "embodiment name is empty");
   if (embodiment_kind != "human_hand" && embodiment_kind != "dexterous_hand" && embodiment_kind != "gripper")
-    return bad("embodiment_kind", "embodiment kind '" + embodiment_kind +
-                                      "' is not one of human_hand, dexterous_hand, gripper");
+    return bad("embodiment_kind",
+               "embodiment kind '" + embodiment_kind + "' is not one of human_hand, dexterous_hand, gripper");
   if (pose_frame != "camera" && pose_frame != "world")
     return bad("pose_frame", "pose frame '" + pose_frame + "' is not camera or world");
   if (!(fps > 0)) return bad("fps", fmt::format("fps {} is not positive", fps));
@@ -48,16 +48,19 @@ Status Episode::check_shapes() const {
   GALA_RETURN_IF_ERROR(need("action", action.size(), t * action_names.size()));
   for (const auto& cam : cameras) {
     if (cam.name.empty()) return bad("cameras", "camera stream without a name");
-    if (cam.jpeg.size() != t) return bad("cameras/" + cam.name, fmt::format("has {} images for {} frames", cam.jpeg.size(), t));
+    if (cam.jpeg.size() != t)
+      return bad("cameras/" + cam.name, fmt::format("has {} images for {} frames", cam.jpeg.size(), t));
     if (cam.has_poses()) {
       const std::string field = "camera_poses/" + cam.name;
       if (cam.T_ref_camera.size() != t * 16)
-        return bad(field, fmt::format("has {} values, expected {} for {} frames (or none)", cam.T_ref_camera.size(), t * 16, t));
+        return bad(field, fmt::format("has {} values, expected {} for {} frames (or none)", cam.T_ref_camera.size(),
+                                      t * 16, t));
       for (size_t f = 0; f < t; ++f)
         for (size_t k = 0; k < 16; ++k)
           if (!std::isfinite(cam.T_ref_camera[f * 16 + k]))
-            return invalid_argument(fmt::format("camera '{}' pose is not finite ({})", cam.name, cam.T_ref_camera[f * 16 + k]),
-                                    ErrorContext{.episode = id, .frame = int64_t(f), .field = field});
+            return invalid_argument(
+                fmt::format("camera '{}' pose is not finite ({})", cam.name, cam.T_ref_camera[f * 16 + k]),
+                ErrorContext{.episode = id, .frame = int64_t(f), .field = field});
     }
   }
   return Status::ok();

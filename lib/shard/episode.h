@@ -25,10 +25,10 @@ struct CameraIntrinsics {
 /// One camera stream of an episode: one JPEG per frame (empty string = no image) and,
 /// optionally, the camera's pose per frame.
 struct CameraStream {
-  std::string name;     ///< e.g. "exterior_1_left", "ego"
-  int width = 0;        ///< stored image size, pixels
+  std::string name;  ///< e.g. "exterior_1_left", "ego"
+  int width = 0;     ///< stored image size, pixels
   int height = 0;
-  CameraIntrinsics intrinsics;  ///< for the stored (resized) image
+  CameraIntrinsics intrinsics;    ///< for the stored (resized) image
   std::vector<std::string> jpeg;  ///< per frame, JPEG bytes
   /// Per frame, T_ref_camera: the camera's pose in the episode's `pose_frame`, T×16
   /// row-major 4×4, metres (p_ref = T_ref_camera · p_camera; camera axes OpenCV: +x
@@ -37,7 +37,9 @@ struct CameraStream {
   std::vector<double> T_ref_camera;
 
   bool has_poses() const { return !T_ref_camera.empty(); }
-  std::span<double, 16> pose_at(int frame) { return std::span<double, 16>(T_ref_camera.data() + size_t(frame) * 16, 16); }
+  std::span<double, 16> pose_at(int frame) {
+    return std::span<double, 16>(T_ref_camera.data() + size_t(frame) * 16, 16);
+  }
   std::span<const double, 16> pose_at(int frame) const {
     return std::span<const double, 16>(T_ref_camera.data() + size_t(frame) * 16, 16);
   }
@@ -66,8 +68,8 @@ struct EpisodeHeader {
   std::string embodiment_kind;  ///< "human_hand", "dexterous_hand" or "gripper"
   std::string source_path;
   std::string language;
-  double fps = 0;               ///< Hz
-  std::string pose_frame;       ///< "camera" or "world"
+  double fps = 0;          ///< Hz
+  std::string pose_frame;  ///< "camera" or "world"
   int num_frames = 0;
   int num_points = 0;
   std::vector<std::string> part_names;
@@ -86,13 +88,13 @@ struct EpisodeHeader {
 ///   state T×Ds; action T×Da.
 /// Invalid (frame, side) entries are all zero in points, part_ids and T_ref_wrist.
 struct Episode {
-  std::string id;              ///< unique within a dataset
-  std::string dataset;         ///< e.g. "droid", "hoi4d"
-  std::string embodiment;      ///< e.g. "robotiq_2f85", "mano"
-  std::string embodiment_kind; ///< "human_hand", "dexterous_hand" or "gripper"
-  std::string source_path;     ///< raw input this episode came from
-  std::string language;        ///< instruction; may be empty
-  double fps = 0;              ///< nominal frame rate, Hz
+  std::string id;                     ///< unique within a dataset
+  std::string dataset;                ///< e.g. "droid", "hoi4d"
+  std::string embodiment;             ///< e.g. "robotiq_2f85", "mano"
+  std::string embodiment_kind;        ///< "human_hand", "dexterous_hand" or "gripper"
+  std::string source_path;            ///< raw input this episode came from
+  std::string language;               ///< instruction; may be empty
+  double fps = 0;                     ///< nominal frame rate, Hz
   std::string pose_frame = "camera";  ///< frame of T_ref_wrist: "camera" or "world"
   int num_points = kDefaultNumPoints;
 
@@ -118,16 +120,22 @@ struct Episode {
   /// `frame * kNumSides + side` layout); sized by num_points, so a write past a side's
   /// cloud is a bounds error in checked builds, not a silent overwrite of the next side.
   static size_t slot(int frame, Side side) { return size_t(frame) * kNumSides + size_t(index_of(side)); }
-  std::span<float> points_at(int frame, Side side) { return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3}; }
+  std::span<float> points_at(int frame, Side side) {
+    return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3};
+  }
   std::span<const float> points_at(int frame, Side side) const {
     return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3};
   }
-  std::span<uint8_t> part_ids_at(int frame, Side side) { return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)}; }
+  std::span<uint8_t> part_ids_at(int frame, Side side) {
+    return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)};
+  }
   std::span<const uint8_t> part_ids_at(int frame, Side side) const {
     return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)};
   }
   /// T_ref_wrist of (frame, side), row-major 4×4 (geometry::load_pose / store_pose).
-  std::span<double, 16> pose_at(int frame, Side side) { return std::span<double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16); }
+  std::span<double, 16> pose_at(int frame, Side side) {
+    return std::span<double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16);
+  }
   std::span<const double, 16> pose_at(int frame, Side side) const {
     return std::span<const double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16);
   }

@@ -11,8 +11,6 @@
 
 namespace gala::shard {
 
-
-
 namespace {
 
 void seal(std::string* s) {  // xxh64 of bytes [0, 56) into [56, 64)
@@ -110,12 +108,11 @@ bool decode_file_header(const unsigned char* p, size_t n, FileHeader* out, std::
                     kLowestReadableVersion));
   if (out->min_reader_version > kFormatVersion)
     add(issues, 10, "file_header.min_reader_version",
-        fmt::format("file needs a reader of version {} or newer; this build reads up to {}",
-                    out->min_reader_version, kFormatVersion));
+        fmt::format("file needs a reader of version {} or newer; this build reads up to {}", out->min_reader_version,
+                    kFormatVersion));
   if (out->min_reader_version > out->format_version)
     add(issues, 10, "file_header.min_reader_version",
-        fmt::format("min_reader_version {} exceeds format_version {}", out->min_reader_version,
-                    out->format_version));
+        fmt::format("min_reader_version {} exceeds format_version {}", out->min_reader_version, out->format_version));
   if (get_le<uint32_t>(p, 12) != kFileHeaderSize)
     add(issues, 12, "file_header.header_size", fmt::format("header size {} (expected 64)", get_le<uint32_t>(p, 12)));
   if (get_le<uint32_t>(p, 16) != kAlignment)
@@ -136,7 +133,8 @@ bool decode_block_header(const unsigned char* p, size_t n, uint64_t offset, Bloc
     add(issues, offset, "block_header", fmt::format("truncated block header ({} of 64 bytes)", n));
     return false;
   }
-  if (std::memcmp(p, kBlockMagic, 4) != 0) add(issues, offset, "block_header.magic", "bad block magic (expected \"GBLK\")");
+  if (std::memcmp(p, kBlockMagic, 4) != 0)
+    add(issues, offset, "block_header.magic", "bad block magic (expected \"GBLK\")");
   if (!sealed(p)) add(issues, offset + 56, "block_header.checksum", "block header checksum mismatch");
   const uint16_t kind = get_le<uint16_t>(p, 4);
   const uint8_t codec = get_le<uint8_t>(p, 6);
@@ -151,7 +149,8 @@ bool decode_block_header(const unsigned char* p, size_t n, uint64_t offset, Bloc
   if (codec == 0 && out->raw_size != out->stored_size)
     add(issues, offset + 16, "block_header.raw_size",
         fmt::format("uncompressed block with raw size {} != stored size {}", out->raw_size, out->stored_size));
-  if (p[7] != 0 || !zero_bytes(p + 36, 20)) add(issues, offset + 36, "block_header.reserved", "reserved bytes are not zero");
+  if (p[7] != 0 || !zero_bytes(p + 36, 20))
+    add(issues, offset + 36, "block_header.reserved", "reserved bytes are not zero");
   return issues->size() == before;
 }
 
@@ -162,13 +161,15 @@ bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* 
     return false;
   }
   if (std::memcmp(p, kTrailerMagic, 8) != 0)
-    add(issues, offset, "trailer.magic", "bad trailer magic (expected \"GALAEND\"): the shard is truncated or was not finished");
+    add(issues, offset, "trailer.magic",
+        "bad trailer magic (expected \"GALAEND\"): the shard is truncated or was not finished");
   if (!sealed(p)) add(issues, offset + 56, "trailer.checksum", "trailer checksum mismatch");
   out->index_offset = get_le<uint64_t>(p, 8);
   out->file_size = get_le<uint64_t>(p, 16);
   out->episode_count = get_le<uint32_t>(p, 24);
   out->total_frames = get_le<uint64_t>(p, 32);
-  if (!zero_bytes(p + 28, 4) || !zero_bytes(p + 40, 16)) add(issues, offset + 40, "trailer.reserved", "reserved bytes are not zero");
+  if (!zero_bytes(p + 28, 4) || !zero_bytes(p + 40, 16))
+    add(issues, offset + 40, "trailer.reserved", "reserved bytes are not zero");
   if (out->file_size != offset + kTrailerSize)
     add(issues, offset + 16, "trailer.file_size",
         fmt::format("trailer says the file is {} bytes but it is {} bytes", out->file_size, offset + kTrailerSize));
@@ -193,8 +194,8 @@ bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector
   }
   const uint64_t need = kIndexHeaderSize + uint64_t(count) * kIndexEntrySize + ids_size;
   if (need != n) {
-    add(issues, offset, "index.size", fmt::format("index of {} entries and {} id bytes needs {} bytes, payload has {}",
-                                                  count, ids_size, need, n));
+    add(issues, offset, "index.size",
+        fmt::format("index of {} entries and {} id bytes needs {} bytes, payload has {}", count, ids_size, need, n));
     return false;
   }
   const unsigned char* ids = p + kIndexHeaderSize + uint64_t(count) * kIndexEntrySize;
@@ -231,11 +232,16 @@ Status issues_to_status(const std::vector<FormatIssue>& issues, const std::strin
 
 std::string_view dtype_name(DType t) {
   switch (t) {
-    case DType::kU8: return "u8";
-    case DType::kU64: return "u64";
-    case DType::kF16: return "f16";
-    case DType::kF32: return "f32";
-    case DType::kF64: return "f64";
+    case DType::kU8:
+      return "u8";
+    case DType::kU64:
+      return "u64";
+    case DType::kF16:
+      return "f16";
+    case DType::kF32:
+      return "f32";
+    case DType::kF64:
+      return "f64";
   }
   return "?";
 }
@@ -252,11 +258,15 @@ bool parse_dtype(std::string_view name, DType* out) {
 
 size_t dtype_size(DType t) {
   switch (t) {
-    case DType::kU8: return 1;
-    case DType::kF16: return 2;
-    case DType::kF32: return 4;
+    case DType::kU8:
+      return 1;
+    case DType::kF16:
+      return 2;
+    case DType::kF32:
+      return 4;
     case DType::kU64:
-    case DType::kF64: return 8;
+    case DType::kF64:
+      return 8;
   }
   return 0;
 }

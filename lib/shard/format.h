@@ -43,9 +43,9 @@ struct FileHeader {
 struct BlockHeader {
   BlockKind kind = BlockKind::kArray;
   Codec codec = Codec::kNone;
-  uint64_t stored_size = 0;  ///< payload bytes in the file
-  uint64_t raw_size = 0;     ///< payload bytes after decompression
-  uint64_t payload_xxh64 = 0;  ///< XXH64 (seed 0) of the stored payload bytes
+  uint64_t stored_size = 0;       ///< payload bytes in the file
+  uint64_t raw_size = 0;          ///< payload bytes after decompression
+  uint64_t payload_xxh64 = 0;     ///< XXH64 (seed 0) of the stored payload bytes
   uint32_t episode = kNoEpisode;  ///< episode ordinal in the shard; kNoEpisode for the index
   /// Offset of the next block: this block's offset + 64 + stored size rounded up to 64.
   uint64_t next_offset(uint64_t offset) const { return offset + kBlockHeaderSize + align_up(stored_size); }
@@ -63,7 +63,7 @@ struct IndexEntry {
   uint64_t first_offset = 0;   ///< offset of the episode's first block
   uint64_t end_offset = 0;     ///< one past the episode's last block (= header block end)
   uint32_t num_frames = 0;
-  uint64_t fingerprint = 0;    ///< XXH64 of the raw payloads of the episode's array blocks, in order
+  uint64_t fingerprint = 0;  ///< XXH64 of the raw payloads of the episode's array blocks, in order
   std::string episode_id;
 };
 
@@ -85,8 +85,7 @@ std::string encode_index(const std::vector<IndexEntry>& entries);
 bool decode_file_header(const unsigned char* p, size_t n, FileHeader* out, std::vector<FormatIssue>* issues);
 bool decode_block_header(const unsigned char* p, size_t n, uint64_t offset, BlockHeader* out,
                          std::vector<FormatIssue>* issues);
-bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* out,
-                    std::vector<FormatIssue>* issues);
+bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* out, std::vector<FormatIssue>* issues);
 /// Decodes an index payload (already checksum-verified by the caller).
 bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector<IndexEntry>* out,
                   std::vector<FormatIssue>* issues);

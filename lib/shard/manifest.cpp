@@ -27,13 +27,21 @@ nlohmann::json Manifest::to_json() const {
   j["config_hash"] = config_hash;
   auto& sj = j["shards"] = nlohmann::json::array();
   for (const auto& s : shards)
-    sj.push_back({{"path", s.path}, {"size_bytes", s.size_bytes}, {"xxh64", hex64(s.xxh64)},
-                  {"episodes", s.episodes}, {"frames", s.frames}});
+    sj.push_back({{"path", s.path},
+                  {"size_bytes", s.size_bytes},
+                  {"xxh64", hex64(s.xxh64)},
+                  {"episodes", s.episodes},
+                  {"frames", s.frames}});
   auto& ej = j["episodes"] = nlohmann::json::array();
   std::map<std::string, std::pair<uint64_t, uint64_t>> by_embodiment, by_dataset;
   for (const auto& e : episodes) {
-    ej.push_back({{"id", e.id}, {"dataset", e.dataset}, {"embodiment", e.embodiment}, {"shard", e.shard},
-                  {"index", e.index}, {"frames", e.frames}, {"fingerprint", hex64(e.fingerprint)}});
+    ej.push_back({{"id", e.id},
+                  {"dataset", e.dataset},
+                  {"embodiment", e.embodiment},
+                  {"shard", e.shard},
+                  {"index", e.index},
+                  {"frames", e.frames},
+                  {"fingerprint", hex64(e.fingerprint)}});
     auto& a = by_embodiment[e.embodiment];
     ++a.first;
     a.second += e.frames;
@@ -81,7 +89,8 @@ Result<Manifest> Manifest::from_json(const nlohmann::json& j, const std::string&
     r.index = e.at("index").get<uint32_t>();
     r.frames = e.at("frames").get<uint32_t>();
     if (!parse_hex64(e.at("fingerprint").get<std::string>(), &r.fingerprint))
-      return invalid_argument("fingerprint is not 16 hex digits", {.path = path, .episode = r.id, .field = "fingerprint"});
+      return invalid_argument("fingerprint is not 16 hex digits",
+                              {.path = path, .episode = r.id, .field = "fingerprint"});
     if (r.shard >= m.shards.size())
       return invalid_argument(fmt::format("episode refers to shard {} of {}", r.shard, m.shards.size()),
                               {.path = path, .episode = r.id, .field = "shard"});

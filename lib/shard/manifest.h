@@ -18,9 +18,9 @@ inline constexpr int kManifestVersion = 1;
 inline constexpr const char* kManifestFileName = "manifest.json";
 
 struct ShardRecord {
-  std::string path;          ///< relative to the manifest's folder
+  std::string path;  ///< relative to the manifest's folder
   uint64_t size_bytes = 0;
-  uint64_t xxh64 = 0;        ///< XXH64 (seed 0) of the whole file
+  uint64_t xxh64 = 0;  ///< XXH64 (seed 0) of the whole file
   uint32_t episodes = 0;
   uint64_t frames = 0;
 };
@@ -29,8 +29,8 @@ struct EpisodeRecord {
   std::string id;
   std::string dataset;
   std::string embodiment;
-  uint32_t shard = 0;   ///< index into Manifest::shards
-  uint32_t index = 0;   ///< episode ordinal within that shard
+  uint32_t shard = 0;  ///< index into Manifest::shards
+  uint32_t index = 0;  ///< episode ordinal within that shard
   uint32_t frames = 0;
   uint64_t fingerprint = 0;  ///< content fingerprint (as in the shard index)
 };

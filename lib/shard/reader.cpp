@@ -55,7 +55,8 @@ Result<std::string_view> EpisodeView::image(std::string_view camera, int frame) 
   const std::string cam(camera);
   auto offs = typed<uint64_t>("image_offsets/" + cam);
   if (offs.empty()) return not_found("no camera '" + cam + "'", {.episode = id(), .field = "cameras"});
-  if (frame < 0 || frame >= num_frames()) return invalid_argument("frame out of range", {.episode = id(), .frame = frame});
+  if (frame < 0 || frame >= num_frames())
+    return invalid_argument("frame out of range", {.episode = id(), .frame = frame});
   auto blob = raw("images/" + cam);
   return std::string_view(reinterpret_cast<const char*>(blob.data()) + offs[size_t(frame)],
                           offs[size_t(frame) + 1] - offs[size_t(frame)]);
@@ -121,8 +122,9 @@ Result<ShardReader> ShardReader::open(std::shared_ptr<const MappedFile> file, co
   std::vector<FormatIssue> issues;
   if (!decode_file_header(p, size, &r.header_, &issues)) return issues_to_status(issues, path);
   if (size < kFileHeaderSize + kBlockHeaderSize + kTrailerSize || size % kAlignment != 0) {
-    return data_loss(fmt::format("file is {} bytes: truncated (a shard is a multiple of 64 bytes with a trailer)", size),
-                     {.path = path, .field = "trailer"});
+    return data_loss(
+        fmt::format("file is {} bytes: truncated (a shard is a multiple of 64 bytes with a trailer)", size),
+        {.path = path, .field = "trailer"});
   }
   if (!decode_trailer(p + size - kTrailerSize, kTrailerSize, size - kTrailerSize, &r.trailer_, &issues))
     return issues_to_status(issues, path);
@@ -137,8 +139,9 @@ Result<ShardReader> ShardReader::open(std::shared_ptr<const MappedFile> file, co
   if (!decode_index(index->data(), index->size(), r.trailer_.index_offset, &r.entries_, &issues))
     return issues_to_status(issues, path);
   if (r.entries_.size() != r.trailer_.episode_count)
-    return data_loss(fmt::format("index lists {} episodes, trailer says {}", r.entries_.size(), r.trailer_.episode_count),
-                     {.path = path, .field = "trailer.episode_count"});
+    return data_loss(
+        fmt::format("index lists {} episodes, trailer says {}", r.entries_.size(), r.trailer_.episode_count),
+        {.path = path, .field = "trailer.episode_count"});
   uint64_t frames = 0, prev_end = kFileHeaderSize;
   for (size_t i = 0; i < r.entries_.size(); ++i) {
     const auto& e = r.entries_[i];
@@ -194,9 +197,7 @@ Status expect_shape(const ArrayInfo& a, std::initializer_list<DType> dtypes, con
                     const ErrorContext& where) {
   bool dtype_ok = false;
   for (DType t : dtypes) dtype_ok |= a.dtype == t;
-  if (!dtype_ok)
-    return data_loss(fmt::format("array {} has dtype {}", a.name, dtype_name(a.dtype)),
-                     where);
+  if (!dtype_ok) return data_loss(fmt::format("array {} has dtype {}", a.name, dtype_name(a.dtype)), where);
   if (a.shape != shape) {
     std::string want, have;
     for (auto d : shape) want += (want.empty() ? "" : ",") + std::to_string(d);
@@ -226,7 +227,8 @@ EpisodeHeader parse_episode_header(const nlohmann::json& h) {
   out.action_names = h.at("action_names").get<std::vector<std::string>>();
   for (const auto& c : h.at("cameras")) {
     const auto& k = c.at("intrinsics");
-    out.cameras.push_back({c.at("name"), c.at("width"), c.at("height"), {k.at("fx"), k.at("fy"), k.at("cx"), k.at("cy")}});
+    out.cameras.push_back(
+        {c.at("name"), c.at("width"), c.at("height"), {k.at("fx"), k.at("fy"), k.at("cx"), k.at("cy")}});
   }
   out.attributes = h.at("attributes");
   return out;
@@ -271,8 +273,8 @@ bool EpisodeHeader::has_camera(std::string_view name) const {
   return std::any_of(cameras.begin(), cameras.end(), [&](const CameraInfo& c) { return c.name == name; });
 }
 
-Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(int i, const ErrorContext& where,
-                                                                              std::vector<unsigned char>* storage) const {
+Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(
+    int i, const ErrorContext& where, std::vector<unsigned char>* storage) const {
   const IndexEntry& entry = entries_[size_t(i)];
   BlockHeader bh;
   auto header_bytes = read_block(entry.header_offset, &bh, storage);
@@ -288,8 +290,9 @@ Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(i
   GALA_RETURN_IF_ERROR(check_json_schema(*header, "shard_episode.schema.json", where));
   if (header->at("episode_id") != entry.episode_id) return data_loss("episode header id differs from the index", where);
   if (header->at("num_frames") != entry.num_frames)
-    return data_loss(fmt::format("header has {} frames, index {}", header->at("num_frames").get<int64_t>(), entry.num_frames),
-                     where);
+    return data_loss(
+        fmt::format("header has {} frames, index {}", header->at("num_frames").get<int64_t>(), entry.num_frames),
+        where);
   return std::shared_ptr<const nlohmann::json>(std::move(header));
 }
 
@@ -337,7 +340,8 @@ Status EpisodeView::check_cameras(const ErrorContext& where) const {
     auto o = typed<uint64_t>(offs->name);
     for (size_t k = 1; k < o.size(); ++k)
       if (o[k] < o[k - 1]) return data_loss("image offsets decrease", w);
-    if (o.front() != 0 || o.back() != uint64_t(blob->count())) return data_loss("image offsets do not span the image bytes", w);
+    if (o.front() != 0 || o.back() != uint64_t(blob->count()))
+      return data_loss("image offsets do not span the image bytes", w);
   }
   const std::string prefix = "camera_poses/";
   for (const auto& a : arrays_) {
@@ -345,7 +349,8 @@ Status EpisodeView::check_cameras(const ErrorContext& where) const {
     const std::string cam = a.name.substr(prefix.size());
     ErrorContext w = where;
     w.field = a.name;
-    if (!info_->has_camera(cam)) return data_loss("camera pose array of camera " + cam + ", which the header does not list", w);
+    if (!info_->has_camera(cam))
+      return data_loss("camera pose array of camera " + cam + ", which the header does not list", w);
     GALA_RETURN_IF_ERROR(expect_shape(a, {DType::kF64}, {t, 4, 4}, w));
   }
   return Status::ok();
@@ -362,7 +367,8 @@ void EpisodeView::decode_half_points() {
 }
 
 Result<EpisodeView> ShardReader::episode(int i) const {
-  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
+  if (i < 0 || i >= num_episodes())
+    return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
   const ErrorContext where{.path = path(), .episode = entries_[size_t(i)].episode_id};
   EpisodeView v;
   v.file_ = file_;

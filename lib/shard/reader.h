@@ -123,7 +123,7 @@ class ShardReader {
 
  private:
   Result<std::shared_ptr<const nlohmann::json>> read_episode_header(int i, const ErrorContext& where,
-                                                                   std::vector<unsigned char>* storage) const;
+                                                                    std::vector<unsigned char>* storage) const;
   Status read_episode_arrays(int i, const ErrorContext& where, EpisodeView* v) const;
 
   std::shared_ptr<const MappedFile> file_;

@@ -12,9 +12,9 @@ bool ExactSum::add(double v) {
   if (v == 0.0) return true;
   if (!std::isfinite(v)) return false;
   int exp;
-  const double frac = std::frexp(std::fabs(v), &exp);  // |v| = frac · 2^exp, frac in [0.5, 1)
+  const double frac = std::frexp(std::fabs(v), &exp);    // |v| = frac · 2^exp, frac in [0.5, 1)
   const uint64_t mant = uint64_t(std::ldexp(frac, 53));  // exact: 53-bit integer
-  const int shift = exp - 53 - kLowExponent;              // bit position of mant's lowest bit
+  const int shift = exp - 53 - kLowExponent;             // bit position of mant's lowest bit
   if (shift < 0) {
     if ((mant & ((uint64_t(1) << std::min(-shift, 63)) - 1)) != 0 || -shift > 63) return false;
   }
@@ -82,9 +82,12 @@ bool ExactSum::from_hex(const std::string& hex, ExactSum* out) {
     uint64_t v = 0;
     for (char c : hex.substr(size_t(16 * (kLimbs - 1 - i)), 16)) {
       int d;
-      if (c >= '0' && c <= '9') d = c - '0';
-      else if (c >= 'a' && c <= 'f') d = c - 'a' + 10;
-      else return false;
+      if (c >= '0' && c <= '9')
+        d = c - '0';
+      else if (c >= 'a' && c <= 'f')
+        d = c - 'a' + 10;
+      else
+        return false;
       v = (v << 4) | uint64_t(d);
     }
     out->limbs_[i] = v;
@@ -153,9 +156,10 @@ Status merge_names(const std::string& embodiment, const char* what, VectorStats*
     while (k < names.size() && k < into->names.size() && names[k] == into->names[k]) ++k;
     const std::string a = k < into->names.size() ? "'" + into->names[k] + "'" : "absent";
     const std::string b = k < names.size() ? "'" + names[k] + "'" : "absent";
-    return invalid_argument(fmt::format("{} of embodiment {} differ between episodes: entry {} is {} in one and {} in another",
-                                        what, embodiment, k, a, b),
-                            {.field = what});
+    return invalid_argument(
+        fmt::format("{} of embodiment {} differ between episodes: entry {} is {} in one and {} in another", what,
+                    embodiment, k, a, b),
+        {.field = what});
   }
   return Status::ok();
 }
@@ -179,8 +183,13 @@ nlohmann::json vector_json(const VectorStats& s) {
   j["non_finite"] = s.non_finite;
   auto& dims = j["dims"] = nlohmann::json::array();
   for (const auto& d : s.dims) {
-    dims.push_back({{"count", d.count}, {"mean", d.mean()}, {"std", d.std()}, {"min", d.min}, {"max", d.max},
-                    {"sum_fixed", d.sum.to_hex()}, {"sum_sq_fixed", d.sum_sq.to_hex()}});
+    dims.push_back({{"count", d.count},
+                    {"mean", d.mean()},
+                    {"std", d.std()},
+                    {"min", d.min},
+                    {"max", d.max},
+                    {"sum_fixed", d.sum.to_hex()},
+                    {"sum_sq_fixed", d.sum_sq.to_hex()}});
   }
   return j;
 }
@@ -203,7 +212,8 @@ Result<VectorStats> vector_from_json(const nlohmann::json& j, const std::string&
   } catch (const std::exception& e) {
     return invalid_argument(std::string("bad statistics: ") + e.what(), {.field = where});
   }
-  if (s.dims.size() != s.names.size()) return invalid_argument("statistics dims and names differ in length", {.field = where});
+  if (s.dims.size() != s.names.size())
+    return invalid_argument("statistics dims and names differ in length", {.field = where});
   return s;
 }
 

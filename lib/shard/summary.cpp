@@ -45,8 +45,9 @@ nlohmann::json describe_dataset(const Dataset& d) {
 nlohmann::json describe_episode(const EpisodeView& e) {
   const auto& h = e.header();
   nlohmann::json j;
-  for (const char* k : {"episode_id", "dataset", "embodiment", "embodiment_kind", "source_path", "language", "fps",
-                        "pose_frame", "num_frames", "num_points", "part_names", "state_names", "action_names", "cameras"})
+  for (const char* k :
+       {"episode_id", "dataset", "embodiment", "embodiment_kind", "source_path", "language", "fps", "pose_frame",
+        "num_frames", "num_points", "part_names", "state_names", "action_names", "cameras"})
     j[k] = h.at(k);
   const auto ts = e.timestamps_s();
   j["duration_s"] = ts.back() - ts.front();
@@ -83,16 +84,18 @@ nlohmann::json describe_episode(const EpisodeView& e) {
 }
 
 std::string format_dataset_summary(const nlohmann::json& j) {
-  std::string out = fmt::format("dataset {}: {} shards, {} episodes, {} frames, {:.1f} MB\n", j["root"].get<std::string>(),
-                                j["shards"].size(), j["episodes"].get<int64_t>(), j["frames"].get<uint64_t>(),
-                                double(j["bytes"].get<uint64_t>()) / 1e6);
+  std::string out = fmt::format("dataset {}: {} shards, {} episodes, {} frames, {:.1f} MB\n",
+                                j["root"].get<std::string>(), j["shards"].size(), j["episodes"].get<int64_t>(),
+                                j["frames"].get<uint64_t>(), double(j["bytes"].get<uint64_t>()) / 1e6);
   if (!j["by_embodiment"].empty()) {
     out += "by embodiment:\n";
     for (const auto& [k, v] : j["by_embodiment"].items())
-      out += fmt::format("  {:<24} {:>8} episodes {:>10} frames\n", k, v["episodes"].get<uint64_t>(), v["frames"].get<uint64_t>());
+      out += fmt::format("  {:<24} {:>8} episodes {:>10} frames\n", k, v["episodes"].get<uint64_t>(),
+                         v["frames"].get<uint64_t>());
     out += "by dataset:\n";
     for (const auto& [k, v] : j["by_dataset"].items())
-      out += fmt::format("  {:<24} {:>8} episodes {:>10} frames\n", k, v["episodes"].get<uint64_t>(), v["frames"].get<uint64_t>());
+      out += fmt::format("  {:<24} {:>8} episodes {:>10} frames\n", k, v["episodes"].get<uint64_t>(),
+                         v["frames"].get<uint64_t>());
   }
   if (j.contains("statistics")) {
     for (const auto& [name, s] : j["statistics"].items()) {
@@ -116,9 +119,9 @@ std::string format_dataset_summary(const nlohmann::json& j) {
 }
 
 std::string format_episode_summary(const nlohmann::json& j) {
-  std::string out = fmt::format("episode {} ({} / {}, {})\n", j["episode_id"].get<std::string>(),
-                                j["dataset"].get<std::string>(), j["embodiment"].get<std::string>(),
-                                j["embodiment_kind"].get<std::string>());
+  std::string out =
+      fmt::format("episode {} ({} / {}, {})\n", j["episode_id"].get<std::string>(), j["dataset"].get<std::string>(),
+                  j["embodiment"].get<std::string>(), j["embodiment_kind"].get<std::string>());
   out += fmt::format("  source    {}\n", j["source_path"].get<std::string>());
   out += fmt::format("  language  {}\n", j["language"].get<std::string>());
   out += fmt::format("  frames    {} at {} fps ({:.2f} s), {} points per cloud ({})\n", j["num_frames"].get<int>(),
@@ -130,7 +133,8 @@ std::string format_episode_summary(const nlohmann::json& j) {
     const auto& lo = j["points_extent_m"]["min"];
     const auto& hi = j["points_extent_m"]["max"];
     out += fmt::format("  extent    x [{:.3f}, {:.3f}] y [{:.3f}, {:.3f}] z [{:.3f}, {:.3f}] m\n", lo[0].get<double>(),
-                       hi[0].get<double>(), lo[1].get<double>(), hi[1].get<double>(), lo[2].get<double>(), hi[2].get<double>());
+                       hi[0].get<double>(), lo[1].get<double>(), hi[1].get<double>(), lo[2].get<double>(),
+                       hi[2].get<double>());
   }
   auto join = [](const nlohmann::json& a) {
     std::string s;

@@ -36,8 +36,8 @@ void sample_parts(std::vector<Part>* parts, int total, uint64_t seed, const std:
 }
 
 /// Writes the posed parts into one cloud; `T_common_part[i]` places part i.
-void pose_parts(const std::vector<Part>& parts, const std::vector<Eigen::Isometry3f>& T_common_part, std::span<float> points,
-                std::span<uint8_t> part_ids) {
+void pose_parts(const std::vector<Part>& parts, const std::vector<Eigen::Isometry3f>& T_common_part,
+                std::span<float> points, std::span<uint8_t> part_ids) {
   int64_t at = 0;
   for (size_t i = 0; i < parts.size(); ++i) {
     const auto& s = parts[i].samples;
@@ -198,8 +198,9 @@ std::vector<Eigen::Isometry3f> synthetic_hand_part_poses(size_t num_parts, doubl
   {  // thumb: from the palm's −y side, angled out, flexes toward +z
     Eigen::Isometry3f base = Eigen::Isometry3f::Identity();
     base.translation() = Eigen::Vector3f(0.03f, -0.045f, 0);
-    base.linear() = (Eigen::AngleAxisf(-0.6f, Eigen::Vector3f::UnitZ()) *
-                     Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY())).toRotationMatrix();
+    base.linear() =
+        (Eigen::AngleAxisf(-0.6f, Eigen::Vector3f::UnitZ()) * Eigen::AngleAxisf(-float(flex), Eigen::Vector3f::UnitY()))
+            .toRotationMatrix();
     Eigen::Isometry3f along = Eigen::Isometry3f::Identity();
     along.translation() = Eigen::Vector3f(0.03f, 0, 0);
     T[1] = base * along;

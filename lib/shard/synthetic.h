@@ -38,8 +38,8 @@ Episode synthetic_hand_episode(const std::string& id, const SyntheticOptions& op
 struct ExampleDatasetOptions {
   int gripper_episodes = 4;
   int hand_episodes = 4;
-  SyntheticOptions episode;        ///< seed, frames, points, images of every episode
-  DatasetWriteOptions writer;      ///< codec, dtype, shard size cap, names
+  SyntheticOptions episode;    ///< seed, frames, points, images of every episode
+  DatasetWriteOptions writer;  ///< codec, dtype, shard size cap, names
   /// Called on each episode after it is generated and before it is written (e.g. to add
   /// rendered camera images, io::add_rendered_camera); empty = nothing. An error stops
   /// the writing and is returned with the episode id.

@@ -65,7 +65,8 @@ void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
   // writes nothing here, so its bytes are those of a shard from before this array existed
   for (const auto& c : e.cameras)
     if (c.has_poses())
-      arrays.push_back({"camera_poses/" + c.name, DType::kF64, {t, 4, 4}, c.T_ref_camera.data(), c.T_ref_camera.size() * 8});
+      arrays.push_back(
+          {"camera_poses/" + c.name, DType::kF64, {t, 4, 4}, c.T_ref_camera.data(), c.T_ref_camera.size() * 8});
 }
 
 // the episode header block's JSON: metadata, names, cameras, the array table and the
@@ -89,8 +90,12 @@ nlohmann::json episode_header(const Episode& e, nlohmann::json array_table, uint
   h["action_names"] = e.action_names;
   auto& cams = h["cameras"] = nlohmann::json::array();
   for (const auto& c : e.cameras)
-    cams.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height},
-                    {"intrinsics", {{"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy}, {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}});
+    cams.push_back(
+        {{"name", c.name},
+         {"width", c.width},
+         {"height", c.height},
+         {"intrinsics",
+          {{"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy}, {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}});
   h["attributes"] = e.attributes;
   h["arrays"] = std::move(array_table);
   h["fingerprint"] = hex64(fingerprint);
@@ -188,9 +193,8 @@ Status ShardWriter::add(const Episode& e) {
   }
 
   const std::string header_text = episode_header(e, std::move(array_table), fingerprint.digest()).dump();
-  GALA_ASSIGN_OR_RETURN(uint64_t header_offset,
-                        write_block(BlockKind::kEpisodeHeader, header_text.data(), header_text.size(), ordinal, nullptr,
-                                    options_.codec));
+  GALA_ASSIGN_OR_RETURN(uint64_t header_offset, write_block(BlockKind::kEpisodeHeader, header_text.data(),
+                                                            header_text.size(), ordinal, nullptr, options_.codec));
 
   IndexEntry entry;
   entry.header_offset = header_offset;
@@ -249,13 +253,15 @@ Status DatasetWriter::add(const Episode& e) {
     GALA_RETURN_IF_ERROR(close_shard());
   if (!current_) {
     const std::string name = fmt::format("{}-{:05}.gshard", options_.shard_prefix, manifest_.shards.size());
-    GALA_ASSIGN_OR_RETURN(ShardWriter w, ShardWriter::create((std::filesystem::path(dir_) / name).string(), options_.shard));
+    GALA_ASSIGN_OR_RETURN(ShardWriter w,
+                          ShardWriter::create((std::filesystem::path(dir_) / name).string(), options_.shard));
     current_ = std::make_unique<ShardWriter>(std::move(w));
   }
   const uint32_t index = uint32_t(current_->episodes());
   GALA_RETURN_IF_ERROR(current_->add(e));
   GALA_RETURN_IF_ERROR(add_stored_statistics(e));
-  pending_.push_back({e.id, e.dataset, e.embodiment, uint32_t(manifest_.shards.size()), index, uint32_t(e.num_frames()), 0});
+  pending_.push_back(
+      {e.id, e.dataset, e.embodiment, uint32_t(manifest_.shards.size()), index, uint32_t(e.num_frames()), 0});
   return Status::ok();
 }
 
@@ -275,8 +281,8 @@ Status DatasetWriter::close_shard() {
   for (size_t i = 0; i < pending_.size(); ++i) pending_[i].fingerprint = s.entries[i].fingerprint;
   manifest_.episodes.insert(manifest_.episodes.end(), pending_.begin(), pending_.end());
   pending_.clear();
-  manifest_.shards.push_back({std::filesystem::path(s.path).filename().string(), s.size_bytes, s.xxh64,
-                              uint32_t(s.entries.size()), s.frames});
+  manifest_.shards.push_back(
+      {std::filesystem::path(s.path).filename().string(), s.size_bytes, s.xxh64, uint32_t(s.entries.size()), s.frames});
   return Status::ok();
 }
 

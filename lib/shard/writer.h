@@ -17,9 +17,9 @@
 namespace gala::shard {
 
 struct WriteOptions {
-  Codec codec = Codec::kNone;       ///< per-block compression
-  int zstd_level = 3;               ///< when codec is kZstd
-  DType points_dtype = DType::kF32; ///< kF32 or kF16
+  Codec codec = Codec::kNone;                      ///< per-block compression
+  int zstd_level = 3;                              ///< when codec is kZstd
+  DType points_dtype = DType::kF32;                ///< kF32 or kF16
   uint64_t max_shard_bytes = uint64_t(256) << 20;  ///< a shard is closed before it would pass this
 };
 
@@ -48,8 +48,8 @@ class ShardWriter {
  private:
   Status write_bytes(const void* data, size_t n);
   /// Writes one block; returns its offset. Adds the raw payload to `fingerprint` if set.
-  Result<uint64_t> write_block(BlockKind kind, const void* data, size_t n, uint32_t episode,
-                               Xxh64Stream* fingerprint, Codec codec);
+  Result<uint64_t> write_block(BlockKind kind, const void* data, size_t n, uint32_t episode, Xxh64Stream* fingerprint,
+                               Codec codec);
 
   AtomicFile file_;
   WriteOptions options_;

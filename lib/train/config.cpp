@@ -30,7 +30,8 @@ Status check_schema(const json& doc, const std::string& display_path) {
   std::string msg = "invalid training configuration: ";
   for (size_t i = 0; i < std::min<size_t>(violations.size(), 3); ++i) {
     if (i) msg += "; ";
-    msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " + schema_message(violations[i].message);
+    msg += (violations[i].json_path.empty() ? "/" : violations[i].json_path) + ": " +
+           schema_message(violations[i].message);
   }
   return invalid_argument(msg, ErrorContext{.path = display_path, .field = violations[0].json_path});
 }
@@ -64,7 +65,7 @@ DataConfig read_data(const json& d, uint64_t seed) {
   if (d.contains("interval")) {
     const json& iv = d["interval"];
     s.interval.unit = get<std::string>(iv, "unit", "frames") == "seconds" ? pairs::IntervalUnit::kSeconds
-                                                                         : pairs::IntervalUnit::kFrames;
+                                                                          : pairs::IntervalUnit::kFrames;
     s.interval.min = get<double>(iv, "min", s.interval.min);
     s.interval.max = get<double>(iv, "max", s.interval.max);
   }
@@ -137,9 +138,9 @@ Status reconcile_model_and_data(ModelConfig& mc, DataConfig& dc, const std::stri
                             ErrorContext{.path = display_path, .field = "/data/camera"});
   if (!mc.visual.enabled) s.camera.clear();  // no images decoded for a model that ignores them
   if (mc.dim % mc.heads != 0)
-    return invalid_argument("model.dim " + std::to_string(mc.dim) + " is not a multiple of model.heads " +
-                                std::to_string(mc.heads),
-                            ErrorContext{.path = display_path, .field = "/model/heads"});
+    return invalid_argument(
+        "model.dim " + std::to_string(mc.dim) + " is not a multiple of model.heads " + std::to_string(mc.heads),
+        ErrorContext{.path = display_path, .field = "/model/heads"});
   if (!mc.uemr) {
     // the paper's "no UEMR" ablation switches off all three designs
     s.augment = false;

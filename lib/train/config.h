@@ -14,11 +14,11 @@ namespace gala::train {
 
 /// The data section: where pairs come from and how they are prepared.
 struct DataConfig {
-  std::string dataset;        ///< manifest, folder with manifest.json, or one .gshard
-  std::string fixed_pairs;    ///< optional pair file (gala-pairs); cycled instead of sampling
+  std::string dataset;            ///< manifest, folder with manifest.json, or one .gshard
+  std::string fixed_pairs;        ///< optional pair file (gala-pairs); cycled instead of sampling
   pairs::SamplerOptions sampler;  ///< seed is the run's seed; num_points defaults to 256 here
   int loader_threads = 1;
-  int prefetch = 4;           ///< batches assembled ahead
+  int prefetch = 4;  ///< batches assembled ahead
 };
 
 /// The visual branch (model.visual): image tokens of the start and goal frames in the
@@ -26,37 +26,37 @@ struct DataConfig {
 /// codebook and commitment losses) and an image decoder D_I(I_s, Q(Z_I)) → Î_g trained
 /// with the mean squared pixel error (the L_I terms of Eq. 5).
 struct VisualConfig {
-  bool enabled = false;       ///< needs data.camera
-  int width = 32;             ///< channels of the first CNN layer (the others use 2·width)
-  std::string torchscript;    ///< optional frozen TorchScript encoder: (B, 3, S, S) RGB in [0, 1] → (B, T, C)
-  int latent_tokens = 4;      ///< N_I
+  bool enabled = false;     ///< needs data.camera
+  int width = 32;           ///< channels of the first CNN layer (the others use 2·width)
+  std::string torchscript;  ///< optional frozen TorchScript encoder: (B, 3, S, S) RGB in [0, 1] → (B, T, C)
+  int latent_tokens = 4;    ///< N_I
   int code_dim = 32;
-  int codebook_size = 64;     ///< K_I
+  int codebook_size = 64;  ///< K_I
 };
 
 /// The model section (sizes of the reference latent-action model).
 struct ModelConfig {
-  bool point_clouds = true;   ///< false: the "GALA w/o PC" ablation (image pairs only; needs model.visual)
-  int centroids = 32;         ///< local groups per cloud = cloud tokens
-  int neighbours = 16;        ///< points per group (k nearest to the centroid)
-  int encoder_width = 64;     ///< channels of the point MLP
-  std::string torchscript;    ///< optional frozen TorchScript encoder: (B, N, 3) → (B, T, C)
-  int dim = 64;               ///< transformer width
+  bool point_clouds = true;  ///< false: the "GALA w/o PC" ablation (image pairs only; needs model.visual)
+  int centroids = 32;        ///< local groups per cloud = cloud tokens
+  int neighbours = 16;       ///< points per group (k nearest to the centroid)
+  int encoder_width = 64;    ///< channels of the point MLP
+  std::string torchscript;   ///< optional frozen TorchScript encoder: (B, N, 3) → (B, T, C)
+  int dim = 64;              ///< transformer width
   int heads = 4;
   int layers = 2;
-  int latent_tokens = 4;      ///< N_p
+  int latent_tokens = 4;  ///< N_p
   int code_dim = 32;
-  int codebook_size = 64;     ///< K_G
+  int codebook_size = 64;  ///< K_G
   double ema_decay = 0.99;
   double ema_epsilon = 1e-5;
-  double commitment = 0.25;   ///< β
+  double commitment = 0.25;           ///< β
   double dead_code_threshold = 0.03;  ///< EMA count below which a code is restarted
-  int restart_every = 25;     ///< steps between dead-code checks; 0 = never
+  int restart_every = 25;             ///< steps between dead-code checks; 0 = never
   int decoder_width = 64;
   double lambda_geometric = 1.0;  ///< λ_G
   bool bidirectional = true;
-  bool uemr = true;           ///< false: separate left/right latents, no pair augmentation, forward only
-  int language_buckets = 0;   ///< hashed language embedding buckets; 0 = no language token
+  bool uemr = true;          ///< false: separate left/right latents, no pair augmentation, forward only
+  int language_buckets = 0;  ///< hashed language embedding buckets; 0 = no language token
   VisualConfig visual;
 };
 
@@ -65,9 +65,9 @@ struct OptimConfig {
   int batch_size = 32;
   double learning_rate = 1e-3;
   double weight_decay = 0;
-  double grad_clip = 1.0;     ///< max gradient norm; 0 = off
-  int log_every = 10;         ///< console line every this many steps (JSONL gets every step)
-  int checkpoint_every = 0;   ///< steps; 0 = only at the end
+  double grad_clip = 1.0;    ///< max gradient norm; 0 = off
+  int log_every = 10;        ///< console line every this many steps (JSONL gets every step)
+  int checkpoint_every = 0;  ///< steps; 0 = only at the end
 };
 
 struct TrainConfig {
@@ -78,7 +78,7 @@ struct TrainConfig {
   DataConfig data;
   ModelConfig model;
   OptimConfig train;
-  nlohmann::json source;       ///< the validated document as read (stored in checkpoints)
+  nlohmann::json source;  ///< the validated document as read (stored in checkpoints)
 };
 
 /// YAML text → JSON (scalars typed: quoted stays a string; true/false, null, integers,

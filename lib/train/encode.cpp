@@ -48,8 +48,9 @@ Result<pairs::SamplerOptions> encode_sampler_options(const LatentEncoder& encode
   if (encoder.has_visual()) {
     if (!o.camera.empty()) so.camera = o.camera;
     if (so.camera.empty())
-      return invalid_argument("the model's visual branch was trained from a pair file: name the camera stream (--camera)",
-                              ErrorContext{.path = checkpoint, .field = "camera"});
+      return invalid_argument(
+          "the model's visual branch was trained from a pair file: name the camera stream (--camera)",
+          ErrorContext{.path = checkpoint, .field = "camera"});
     so.image_size = encoder.image_size();
   } else {
     so.camera.clear();

@@ -31,19 +31,20 @@ PointEncoderImpl::PointEncoderImpl(const ModelConfig& c, int n)
   for (int i = 0; i < centroids; ++i) idx.push_back(int64_t(i) * n / centroids);
   centroid_index = register_buffer("centroid_index", torch::tensor(idx, torch::kLong));
   const int w = c.encoder_width;
-  local = register_module("local", torch::nn::Sequential(torch::nn::Linear(3, w), torch::nn::ReLU(),
-                                                         torch::nn::Linear(w, w), torch::nn::ReLU(),
-                                                         torch::nn::Linear(w, w)));
+  local = register_module("local",
+                          torch::nn::Sequential(torch::nn::Linear(3, w), torch::nn::ReLU(), torch::nn::Linear(w, w),
+                                                torch::nn::ReLU(), torch::nn::Linear(w, w)));
   position = register_module("position", torch::nn::Linear(3, w));
 }
 
 torch::Tensor PointEncoderImpl::forward(const torch::Tensor& p) {
   const int64_t B = p.size(0), N = p.size(1);
   const auto cent = p.index_select(1, centroid_index);  // (B, M, 3)
-  const auto d = cent.pow(2).sum(-1).unsqueeze(2) + p.pow(2).sum(-1).unsqueeze(1) - 2 * torch::bmm(cent, p.transpose(1, 2));
+  const auto d =
+      cent.pow(2).sum(-1).unsqueeze(2) + p.pow(2).sum(-1).unsqueeze(1) - 2 * torch::bmm(cent, p.transpose(1, 2));
   const auto knn = std::get<1>(d.topk(neighbours, -1, /*largest=*/false, /*sorted=*/true));  // (B, M, k)
-  const auto grouped = p.gather(1, knn.reshape({B, -1, 1}).expand({B, centroids * neighbours, 3}))
-                           .view({B, centroids, neighbours, 3});
+  const auto grouped =
+      p.gather(1, knn.reshape({B, -1, 1}).expand({B, centroids * neighbours, 3})).view({B, centroids, neighbours, 3});
   // groups are ~0.1 units across in the unit ball: scale relative offsets up to O(1)
   const auto rel = (grouped - cent.unsqueeze(2)) * 10.0;
   (void)N;
@@ -52,7 +53,8 @@ torch::Tensor PointEncoderImpl::forward(const torch::Tensor& p) {
 
 VectorQuantizerImpl::VectorQuantizerImpl(int k, int d, double dec, double eps, bool use_ema)
     : codes(k), dim(d), decay(dec), epsilon(eps), ema(use_ema) {
-  codebook = ema ? register_buffer("codebook", torch::randn({k, d})) : register_parameter("codebook", torch::randn({k, d}));
+  codebook =
+      ema ? register_buffer("codebook", torch::randn({k, d})) : register_parameter("codebook", torch::randn({k, d}));
   ema_count = register_buffer("ema_count", torch::ones({k}));
   ema_sum = register_buffer("ema_sum", codebook.detach().clone());
   initialised = register_buffer("initialised", torch::zeros({1}, torch::kLong));
@@ -169,7 +171,7 @@ ImageEncoderImpl::ImageEncoderImpl(const VisualConfig& c) {
 
 torch::Tensor ImageEncoderImpl::forward(const torch::Tensor& images) {
   const auto f = net->forward(images - 0.5);  // (B, C, S/8, S/8)
-  return f.flatten(2).transpose(1, 2);         // (B, T, C)
+  return f.flatten(2).transpose(1, 2);        // (B, T, C)
 }
 
 ImageDecoderImpl::ImageDecoderImpl(const VisualConfig& c) {
@@ -208,7 +210,8 @@ LamImpl::LamImpl(const ModelConfig& c, int n, int image_side, uint64_t seed)
       scripted->eval();
       torch::NoGradGuard no_grad;
       const auto probe = scripted->forward({torch::zeros({1, n, 3})}).toTensor();
-      if (probe.dim() != 3) throw std::runtime_error("torchscript encoder must return (B, T, C) tokens: " + c.torchscript);
+      if (probe.dim() != 3)
+        throw std::runtime_error("torchscript encoder must return (B, T, C) tokens: " + c.torchscript);
       width = int(probe.size(2));
     } else {
       encoder = register_module("encoder", PointEncoder(c, n));
@@ -225,8 +228,7 @@ LamImpl::LamImpl(const ModelConfig& c, int n, int image_side, uint64_t seed)
           c.layers)));
   if (c.point_clouds) {
     to_code = register_module("to_code", torch::nn::Linear(c.dim, c.code_dim));
-    quantizer = register_module("quantizer",
-                                VectorQuantizer(c.codebook_size, c.code_dim, c.ema_decay, c.ema_epsilon));
+    quantizer = register_module("quantizer", VectorQuantizer(c.codebook_size, c.code_dim, c.ema_decay, c.ema_epsilon));
     quantizer->init_key = rng_key(seed, "codebook", -1, -1, Purpose::kModelInit);
     decoder = register_module("decoder", Decoder(c));
   }
@@ -335,7 +337,7 @@ Latents LamImpl::encode(const LamInputs& in) {
   if (P > 0) z.geometric = to_code->forward(y.slice(0, 0, P).transpose(0, 1)).reshape({B, groups, P, config.code_dim});
   if (V > 0) {
     auto zv = to_visual_code->forward(y.slice(0, P, P + V).transpose(0, 1));  // (R, V, Dv)
-    if (R != B) zv = zv.view({B, 2, V, config.visual.code_dim}).mean(1);  // the two hands' sequences agree on one
+    if (R != B) zv = zv.view({B, 2, V, config.visual.code_dim}).mean(1);      // the two hands' sequences agree on one
     z.visual = zv;
   }
   return z;
@@ -393,7 +395,8 @@ LamOutput LamImpl::forward(const LamInputs& in, bool train) {
   if (visual()) {
     const VisualConfig& v = config.visual;
     const auto vq = visual_quantizer->forward(z.visual, train);
-    const auto pred = image_decoder->forward(x.start_image, vq.quantized.reshape({Rb, int64_t(v.latent_tokens) * v.code_dim}));
+    const auto pred =
+        image_decoder->forward(x.start_image, vq.quantized.reshape({Rb, int64_t(v.latent_tokens) * v.code_dim}));
     const auto rows = (pred - x.goal_image).pow(2).mean({1, 2, 3}) * x.image_valid;  // L_I-rec per pair
     out.image_rec_forward = rows.slice(0, 0, B).mean();
     if (bidir) out.image_rec_backward = rows.slice(0, B).mean();
@@ -424,19 +427,23 @@ void write_example_torchscript_encoder(const std::string& path, int tokens) {
   // a parameter-free stand-in for a frozen pretrained encoder: the first `tokens` points
   // and their squared norms as (B, T, 4) tokens
   torch::jit::Module m("ExampleEncoder");
-  m.define("def forward(self, x):\n"
-           "    t = x[:, :" + std::to_string(tokens) + ", :]\n"
-           "    return torch.cat([t, (t * t).sum(-1, keepdim=True)], -1)\n");
+  m.define(
+      "def forward(self, x):\n"
+      "    t = x[:, :" +
+      std::to_string(tokens) +
+      ", :]\n"
+      "    return torch.cat([t, (t * t).sum(-1, keepdim=True)], -1)\n");
   m.save(path);
 }
 
 void write_example_torchscript_image_encoder(const std::string& path) {
   torch::jit::Module m("ExampleImageEncoder");
-  m.define("def forward(self, x):\n"
-           "    b = x.size(0)\n"
-           "    s = x.size(2) // 8\n"
-           "    t = x.reshape([b, 3, s, 8, s, 8]).mean([3, 5])\n"
-           "    return t.flatten(2).transpose(1, 2)\n");
+  m.define(
+      "def forward(self, x):\n"
+      "    b = x.size(0)\n"
+      "    s = x.size(2) // 8\n"
+      "    t = x.reshape([b, 3, s, 8, s, 8]).mean([3, 5])\n"
+      "    return t.flatten(2).transpose(1, 2)\n");
   m.save(path);
 }
 

@@ -106,12 +106,12 @@ struct Latents {
 struct LamOutput {
   torch::Tensor total;
   torch::Tensor rec_forward, rec_backward, commitment;  // scalars (rec_backward 0 when off)
-  torch::Tensor codes;   ///< forward codes (B, G, N_p), G = 1 with UEMR, 2 without
-  torch::Tensor z_flat;  ///< detached encoder outputs of the batch (for restarts)
+  torch::Tensor codes;                                  ///< forward codes (B, G, N_p), G = 1 with UEMR, 2 without
+  torch::Tensor z_flat;                                 ///< detached encoder outputs of the batch (for restarts)
   // visual branch (Eq. 5's L_I terms)
   torch::Tensor image_rec_forward, image_rec_backward;  ///< mean squared pixel error, [0, 1] units
   torch::Tensor visual_commitment, visual_codebook_loss;
-  torch::Tensor visual_codes;   ///< forward codes (B, N_I)
+  torch::Tensor visual_codes;  ///< forward codes (B, N_I)
   torch::Tensor visual_z_flat;
 };
 
@@ -154,9 +154,9 @@ struct LamImpl : torch::nn::Module {
   ImageEncoder image_encoder{nullptr};
   std::optional<torch::jit::Module> image_scripted;
   torch::nn::Linear image_token_in{nullptr};
-  torch::Tensor image_position;    // (T, dim)
-  torch::Tensor image_type;        // (2, dim): start image, goal image
-  torch::Tensor visual_queries;    // (N_I, dim)
+  torch::Tensor image_position;  // (T, dim)
+  torch::Tensor image_type;      // (2, dim): start image, goal image
+  torch::Tensor visual_queries;  // (N_I, dim)
   torch::nn::Linear to_visual_code{nullptr};
   VectorQuantizer visual_quantizer{nullptr};
   ImageDecoder image_decoder{nullptr};

@@ -20,10 +20,10 @@ struct VqState {
 };
 
 struct VqStepResult {
-  std::vector<int64_t> codes;    ///< chosen code per input vector
-  std::vector<float> quantized;  ///< the chosen codes' vectors (pre-update codebook)
-  double commitment = 0;         ///< mean over vectors and dimensions of (z − q)²
-  double codebook_loss = 0;      ///< learned codebook: the same mean, gradient to the codes (0 with EMA)
+  std::vector<int64_t> codes;        ///< chosen code per input vector
+  std::vector<float> quantized;      ///< the chosen codes' vectors (pre-update codebook)
+  double commitment = 0;             ///< mean over vectors and dimensions of (z − q)²
+  double codebook_loss = 0;          ///< learned codebook: the same mean, gradient to the codes (0 with EMA)
   std::vector<float> codebook_grad;  ///< learned codebook: d codebook_loss / d codebook (codes × dim)
   VqState after;
 };

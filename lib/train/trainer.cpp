@@ -186,11 +186,10 @@ struct Trainer::Impl {
   void start_loader() {
     if (!sampler) return;
     loader.reset();
-    loader = std::make_unique<pairs::PairLoader>(
-        *sampler, pairs::LoaderOptions{.batch_size = config.train.batch_size,
-                                       .first_batch = step,
-                                       .threads = config.data.loader_threads,
-                                       .capacity = config.data.prefetch});
+    loader = std::make_unique<pairs::PairLoader>(*sampler, pairs::LoaderOptions{.batch_size = config.train.batch_size,
+                                                                                .first_batch = step,
+                                                                                .threads = config.data.loader_threads,
+                                                                                .capacity = config.data.prefetch});
   }
 
   // the batch of step `step`, and how long we waited for it
@@ -226,9 +225,13 @@ struct Trainer::Impl {
   int image_size() const { return config.model.visual.enabled ? config.data.sampler.image_size : 0; }
 
   json meta() const {
-    return {{"format", kCheckpointFormat}, {"version", 1},           {"step", step},
-            {"num_points", num_points},    {"image_size", image_size()},
-            {"config", config.source},     {"manifest_hash", manifest_hash},
+    return {{"format", kCheckpointFormat},
+            {"version", 1},
+            {"step", step},
+            {"num_points", num_points},
+            {"image_size", image_size()},
+            {"config", config.source},
+            {"manifest_hash", manifest_hash},
             {"total_restarts", total_restarts}};
   }
 };
@@ -250,14 +253,14 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
   GALA_ASSIGN_OR_RETURN(m.device, pick_device(config.device));
   if (!config.data.fixed_pairs.empty()) {
     GALA_ASSIGN_OR_RETURN(auto set, pairs::read_pair_file(config.data.fixed_pairs));
-    if (set.pairs.size == 0) return invalid_argument("pair file holds no pairs", ErrorContext{.path = config.data.fixed_pairs});
+    if (set.pairs.size == 0)
+      return invalid_argument("pair file holds no pairs", ErrorContext{.path = config.data.fixed_pairs});
     if (config.model.visual.enabled && set.pairs.image_size != config.data.sampler.image_size) {
-      return invalid_argument(
-          set.pairs.image_size == 0
-              ? "the visual branch needs a pair file with images (gala-pairs --camera)"
-              : "pair file images are " + std::to_string(set.pairs.image_size) + " pixels, data.image_size is " +
-                    std::to_string(config.data.sampler.image_size),
-          ErrorContext{.path = config.data.fixed_pairs, .field = "/data/image_size"});
+      return invalid_argument(set.pairs.image_size == 0
+                                  ? "the visual branch needs a pair file with images (gala-pairs --camera)"
+                                  : "pair file images are " + std::to_string(set.pairs.image_size) +
+                                        " pixels, data.image_size is " + std::to_string(config.data.sampler.image_size),
+                              ErrorContext{.path = config.data.fixed_pairs, .field = "/data/image_size"});
     }
     m.num_points = set.pairs.num_points;
     m.manifest_hash = set.description.value("dataset_manifest_hash", "");

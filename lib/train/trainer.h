@@ -34,7 +34,7 @@ struct StepStats {
   int64_t total_restarts = 0;  ///< since step 0
   // the visual branch (all 0 when it is off; JSONL carries them only when it is on)
   bool visual = false;
-  double image_rec_forward = 0;     ///< L_I-rec forward (mean squared pixel error, RGB in [0, 1])
+  double image_rec_forward = 0;  ///< L_I-rec forward (mean squared pixel error, RGB in [0, 1])
   double image_rec_backward = 0;
   double visual_commitment = 0;     ///< L_I-commit
   double visual_codebook_loss = 0;  ///< L_I-codebook
@@ -42,9 +42,9 @@ struct StepStats {
   double visual_usage = 0;
   int visual_codes_used = 0;
   int visual_dead_restarts = 0;
-  bool point_clouds = true;         ///< false: the geometric entries above are 0 and left out of JSONL
-  double step_s = 0;           ///< wall time of the step, data included
-  double data_wait_s = 0;      ///< of which waiting for the batch
+  bool point_clouds = true;  ///< false: the geometric entries above are 0 and left out of JSONL
+  double step_s = 0;         ///< wall time of the step, data included
+  double data_wait_s = 0;    ///< of which waiting for the batch
   int batch_size = 0;
   nlohmann::json to_json() const;
 };
@@ -131,8 +131,8 @@ class LatentEncoder {
 };
 
 struct EncodeOptions {
-  int horizon = 15;        ///< goal = start + horizon frames
-  std::string output;      ///< sidecar path; "" = <dataset folder>/latent-codes-h<H>.glc
+  int horizon = 15;    ///< goal = start + horizon frames
+  std::string output;  ///< sidecar path; "" = <dataset folder>/latent-codes-h<H>.glc
   int batch_size = 64;
   int threads = 2;
   /// Camera stream of the visual branch; "" = the one the model was trained with
@@ -147,7 +147,7 @@ struct EncodeOptions {
 /// with a visual branch the visual codes beside it (`.glc` → `.visual.glc`). Returns the
 /// paths written, geometric first (an image-only model writes only the visual file).
 Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
-                                   const EncodeOptions& options);
+                                                const EncodeOptions& options);
 
 /// The visual sidecar beside a geometric one: `x.glc` → `x.visual.glc` (else `+ ".visual.glc"`).
 std::string visual_codes_path(const std::string& geometric_path);

@@ -24,8 +24,8 @@ using shard::Episode;
 class CheckTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("gala_check_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("gala_check_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -51,7 +51,8 @@ class CheckTest : public ::testing::Test {
 };
 
 TEST_F(CheckTest, CleanDatasetHasNoFindings) {
-  const auto r = check_path(write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0", {.with_images = true})}));
+  const auto r = check_path(
+      write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0", {.with_images = true})}));
   EXPECT_TRUE(r.findings.empty()) << r.to_text();
   EXPECT_EQ(r.episodes, 2);
   EXPECT_EQ(r.shards, 1);
@@ -113,7 +114,7 @@ TEST_F(CheckTest, TimestampsMustIncrease) {
 
 TEST_F(CheckTest, NonRigidPoseAndBadPartIds) {
   Episode e = shard::synthetic_gripper_episode("g0");
-  e.pose_at(6, Side::kRight)[0] *= 1.5;  // a scaled rotation
+  e.pose_at(6, Side::kRight)[0] *= 1.5;   // a scaled rotation
   e.part_ids_at(8, Side::kRight)[0] = 9;  // only three parts
   const auto r = check_path(write({e}));
   const auto pose = with_check(r, "pose");
@@ -138,7 +139,8 @@ TEST_F(CheckTest, DuplicateContentAndIdsAcrossShards) {
   const std::string d2 = write({a}, "two");
   const auto r2 = check_shards({d1 + "/shard-00000.gshard", d2 + "/shard-00000.gshard"}, nullptr, "", {});
   bool id_dup = false;
-  for (const auto& f : with_check(r2, "duplicate")) id_dup |= f.message.find("episode id also used") != std::string::npos;
+  for (const auto& f : with_check(r2, "duplicate"))
+    id_dup |= f.message.find("episode id also used") != std::string::npos;
   EXPECT_TRUE(id_dup) << r2.to_text();
 }
 
@@ -154,7 +156,8 @@ TEST_F(CheckTest, ZeroVarianceDimensionIsAWarning) {
 }
 
 TEST_F(CheckTest, ManifestMustAgreeWithShards) {
-  const std::string d = write({shard::synthetic_gripper_episode("g0"), shard::synthetic_gripper_episode("g1", {.seed = 3})});
+  const std::string d =
+      write({shard::synthetic_gripper_episode("g0"), shard::synthetic_gripper_episode("g1", {.seed = 3})});
   auto m = shard::Manifest::load(d + "/manifest.json");
   ASSERT_TRUE(m.is_ok());
   m->episodes[1].frames = 29;
@@ -178,7 +181,8 @@ TEST_F(CheckTest, HalfPrecisionDatasetsPassTheirOwnCheck) {
     o.shard.points_dtype = shard::DType::kF16;
     o.shard.codec = codec;
     const std::string name = codec == shard::Codec::kNone ? "f16" : "f16zstd";
-    const auto r = check_path(write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0")}, name, o));
+    const auto r =
+        check_path(write({shard::synthetic_gripper_episode("g0"), shard::synthetic_hand_episode("h0")}, name, o));
     EXPECT_TRUE(r.findings.empty()) << name << "\n" << r.to_text();
     EXPECT_EQ(r.episodes, 2);
   }
@@ -197,7 +201,10 @@ TEST_F(CheckTest, EveryManifestTotalIsCheckedAgainstTheShards) {
       {"counts/episodes", [](nlohmann::json& j) { j["counts"]["episodes"] = 3; }},
       {"counts/shards", [](nlohmann::json& j) { j["counts"]["shards"] = 2; }},
       {"counts/by_embodiment", [&](nlohmann::json& j) { j["counts"]["by_embodiment"][emb]["frames"] = 1; }},
-      {"counts/by_dataset", [](nlohmann::json& j) { j["counts"]["by_dataset"]["elsewhere"] = {{"episodes", 1}, {"frames", 2}}; }},
+      {"counts/by_dataset",
+       [](nlohmann::json& j) {
+         j["counts"]["by_dataset"]["elsewhere"] = {{"episodes", 1}, {"frames", 2}};
+       }},
       {"shards/frames", [](nlohmann::json& j) { j["shards"][0]["frames"] = 59; }},
   };
   for (const auto& edit : edits) {
@@ -206,7 +213,8 @@ TEST_F(CheckTest, EveryManifestTotalIsCheckedAgainstTheShards) {
     ASSERT_TRUE(write_file_atomic(d + "/manifest.json", j.dump(1)).is_ok());
     const auto r = check_path(d);
     bool found = false;
-    for (const auto& f : with_check(r, "manifest")) found |= f.where.field == edit.field && f.severity == Severity::kError;
+    for (const auto& f : with_check(r, "manifest"))
+      found |= f.where.field == edit.field && f.severity == Severity::kError;
     EXPECT_TRUE(found) << edit.field << "\n" << r.to_text();
   }
   ASSERT_TRUE(write_file_atomic(d + "/manifest.json", original.dump(1)).is_ok());
@@ -292,8 +300,8 @@ void rewrite_shard(const std::string& path, const std::function<void(nlohmann::j
   auto decode = [&](uint64_t offset) {
     shard::BlockHeader bh;
     std::vector<shard::FormatIssue> issues;
-    EXPECT_TRUE(shard::decode_block_header(reinterpret_cast<const unsigned char*>(bytes.data()) + offset, 64, offset, &bh,
-                                           &issues));
+    EXPECT_TRUE(shard::decode_block_header(reinterpret_cast<const unsigned char*>(bytes.data()) + offset, 64, offset,
+                                           &bh, &issues));
     return bh;
   };
   Xxh64Stream fingerprint(0);
@@ -314,7 +322,8 @@ void rewrite_shard(const std::string& path, const std::function<void(nlohmann::j
     bh.stored_size = bh.raw_size = payload.size();
     bh.payload_xxh64 = xxh64(payload.data(), payload.size());
     bh.episode = episode;
-    return shard::encode_block_header(bh) + payload + std::string(shard::align_up(payload.size()) - payload.size(), '\0');
+    return shard::encode_block_header(bh) + payload +
+           std::string(shard::align_up(payload.size()) - payload.size(), '\0');
   };
   std::string out = bytes.substr(0, entry.header_offset) + block(shard::BlockKind::kEpisodeHeader, text, 0);
   entry.end_offset = out.size();
@@ -361,7 +370,8 @@ TEST_F(CheckTest, CameraPoseThatIsNotARotationNamesCameraAndFrame) {
   EXPECT_EQ(pose[0].where.frame, 2);
   EXPECT_FALSE(pose[0].where.side.has_value());
   EXPECT_EQ(pose[0].where.field, "camera_poses/synthetic_cam");
-  EXPECT_EQ(pose[0].message.rfind("camera 'synthetic_cam' pose is not a rigid transform (|RᵀR − I| = ", 0), 0u) << pose[0].message;
+  EXPECT_EQ(pose[0].message.rfind("camera 'synthetic_cam' pose is not a rigid transform (|RᵀR − I| = ", 0), 0u)
+      << pose[0].message;
   EXPECT_EQ(pose[1].where.frame, 4);
   EXPECT_EQ(pose[1].message, "camera 'synthetic_cam' pose's last row is not [0 0 0 1]");
   EXPECT_EQ(r.errors(), 2) << r.to_text();

@@ -19,8 +19,8 @@ namespace fs = std::filesystem;
 class DamageTest : public ::testing::TestWithParam<shard::Codec> {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("gala_damage_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(int(GetParam())));
+    dir_ = fs::temp_directory_path() /
+           ("gala_damage_" + std::to_string(::getpid()) + "_" + std::to_string(int(GetParam())));
     fs::remove_all(dir_);
     // three small shards (64-point clouds keep each trial fast) with images in one
     shard::DatasetWriteOptions o;
@@ -31,7 +31,8 @@ class DamageTest : public ::testing::TestWithParam<shard::Codec> {
     for (int i = 0; i < 3; ++i) {
       shard::SyntheticOptions s{.seed = uint64_t(i + 1), .num_frames = 12, .num_points = 64, .with_images = i == 1};
       ASSERT_TRUE(w->add(i == 2 ? shard::synthetic_hand_episode("e" + std::to_string(i), s)
-                                : shard::synthetic_gripper_episode("e" + std::to_string(i), s)).is_ok());
+                                : shard::synthetic_gripper_episode("e" + std::to_string(i), s))
+                      .is_ok());
     }
     auto m = w->finish();
     ASSERT_TRUE(m.is_ok());

@@ -14,9 +14,12 @@ TEST(ParallelTest, EveryIndexOnce) {
   for (int threads : {1, 2, 4}) {
     for (int64_t grain : {1, 7, 1000}) {
       std::vector<std::atomic<int>> hits(1234);
-      parallel_for(1234, [&](int64_t b, int64_t e) {
-        for (int64_t i = b; i < e; ++i) hits[size_t(i)].fetch_add(1);
-      }, threads, grain);
+      parallel_for(
+          1234,
+          [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) hits[size_t(i)].fetch_add(1);
+          },
+          threads, grain);
       for (auto& h : hits) ASSERT_EQ(h.load(), 1);
     }
   }
@@ -29,9 +32,13 @@ TEST(ParallelTest, EmptyRangeCallsNothing) {
 }
 
 TEST(ParallelTest, ExceptionsPropagate) {
-  EXPECT_THROW(parallel_for(100, [](int64_t b, int64_t) {
-    if (b == 0) throw std::runtime_error("boom");
-  }, 2, 10), std::runtime_error);
+  EXPECT_THROW(parallel_for(
+                   100,
+                   [](int64_t b, int64_t) {
+                     if (b == 0) throw std::runtime_error("boom");
+                   },
+                   2, 10),
+               std::runtime_error);
 }
 
 }  // namespace

@@ -65,20 +65,43 @@ TEST_P(HandAxesTest, PalmNormalAndFingerAxis) {
   EXPECT_TRUE(e.cloud(c.side).T_root_common().linear().determinant() > 0.999);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Shipped, HandAxesTest,
-    ::testing::Values(
-        HandCase{"xhand_right", Side::kRight, "right_hand_link", "right_hand_mid_tip", "right_hand_thumb_rota_tip",
-                 {"right_hand_mid_joint1", "right_hand_mid_joint2"}, 1.2},
-        HandCase{"xhand_left", Side::kLeft, "left_hand_link", "left_hand_mid_tip", "left_hand_thumb_rota_tip",
-                 {"left_hand_mid_joint1", "left_hand_mid_joint2"}, 1.2},
-        HandCase{"xhand_right_mjcf", Side::kRight, "right_hand_link", "right_hand_mid_tip", "right_hand_thumb_rota_tip",
-                 {"right_hand_mid_joint1", "right_hand_mid_joint2"}, 1.2},
-        HandCase{"fourier_hand_right", Side::kRight, "R_hand_base_link", "R_middle_intermediate", "R_thumb_distal",
-                 {"R_middle_proximal_joint"}, -1.2},
-        HandCase{"fourier_hand_left", Side::kLeft, "L_hand_base_link", "L_middle_intermediate", "L_thumb_distal",
-                 {"L_middle_proximal_joint"}, -1.2}),
-    [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Shipped, HandAxesTest,
+                         ::testing::Values(HandCase{"xhand_right",
+                                                    Side::kRight,
+                                                    "right_hand_link",
+                                                    "right_hand_mid_tip",
+                                                    "right_hand_thumb_rota_tip",
+                                                    {"right_hand_mid_joint1", "right_hand_mid_joint2"},
+                                                    1.2},
+                                           HandCase{"xhand_left",
+                                                    Side::kLeft,
+                                                    "left_hand_link",
+                                                    "left_hand_mid_tip",
+                                                    "left_hand_thumb_rota_tip",
+                                                    {"left_hand_mid_joint1", "left_hand_mid_joint2"},
+                                                    1.2},
+                                           HandCase{"xhand_right_mjcf",
+                                                    Side::kRight,
+                                                    "right_hand_link",
+                                                    "right_hand_mid_tip",
+                                                    "right_hand_thumb_rota_tip",
+                                                    {"right_hand_mid_joint1", "right_hand_mid_joint2"},
+                                                    1.2},
+                                           HandCase{"fourier_hand_right",
+                                                    Side::kRight,
+                                                    "R_hand_base_link",
+                                                    "R_middle_intermediate",
+                                                    "R_thumb_distal",
+                                                    {"R_middle_proximal_joint"},
+                                                    -1.2},
+                                           HandCase{"fourier_hand_left",
+                                                    Side::kLeft,
+                                                    "L_hand_base_link",
+                                                    "L_middle_intermediate",
+                                                    "L_thumb_distal",
+                                                    {"L_middle_proximal_joint"},
+                                                    -1.2}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 TEST(GripperAxesTest, ApproachIsXAndFingersCloseAlongY) {
   auto loaded = Embodiment::load(shipped("robotiq_2f85"));
@@ -99,7 +122,8 @@ TEST(GripperAxesTest, ApproachIsXAndFingersCloseAlongY) {
   EXPECT_NEAR(r.z(), 0, 5e-3);
   auto ws = e.make_workspace();
   e.forward(e.neutral(), *ws);
-  EXPECT_NEAR(e.T_common_link(Side::kRight, *ws, e.model().find_link("left_inner_finger_pad")).translation().z(), 0, 1e-12);
+  EXPECT_NEAR(e.T_common_link(Side::kRight, *ws, e.model().find_link("left_inner_finger_pad")).translation().z(), 0,
+              1e-12);
 }
 
 }  // namespace

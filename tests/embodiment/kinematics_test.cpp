@@ -161,13 +161,19 @@ TEST(KinematicsTest, NewEmbodimentFromFilesAlone) {
     const Eigen::Vector3d x = p.xyz.row(i).cast<double>().transpose();
     ++counts[p.parts[i]];
     switch (p.parts[i]) {
-      case 0: expect_on_box(x - palm_o, {0.04, 0.03, 0.01}); break;
-      case 1: expect_on_box(R1.transpose() * (x - j1_o) - Eigen::Vector3d(0.02, 0, 0), {0.02, 0.01, 0.01}); break;
+      case 0:
+        expect_on_box(x - palm_o, {0.04, 0.03, 0.01});
+        break;
+      case 1:
+        expect_on_box(R1.transpose() * (x - j1_o) - Eigen::Vector3d(0.02, 0, 0), {0.02, 0.01, 0.01});
+        break;
       case 2:
         expect_on_box(R2.transpose() * (x - Eigen::Vector3d(0.08, 0.025, -0.01)) - Eigen::Vector3d(0.015, 0, 0),
                       {0.015, 0.005, 0.005});
         break;
-      case 3: EXPECT_NEAR((x - Eigen::Vector3d(0.04, -0.03, -0.01 + d3)).norm(), 0.006, 2e-4); break;
+      case 3:
+        EXPECT_NEAR((x - Eigen::Vector3d(0.04, -0.03, -0.01 + d3)).norm(), 0.006, 2e-4);
+        break;
     }
   }
   // allocation by area, exact total
@@ -199,7 +205,8 @@ TEST(KinematicsTest, MimicFollowsMultiplierAndOffset) {
   for (int i = 0; i < m.num_positions(); ++i) mimic += m.position_joint(i).mimic_of >= 0;
   EXPECT_EQ(mimic, 5);
   auto fws = m.make_workspace();
-  auto fq = testing::set_joints(**f, (*f)->neutral(), {{"R_index_proximal_joint", -1.0}, {"R_thumb_proximal_pitch_joint", -0.5}});
+  auto fq = testing::set_joints(**f, (*f)->neutral(),
+                                {{"R_index_proximal_joint", -1.0}, {"R_thumb_proximal_pitch_joint", -0.5}});
   m.forward(fq, *fws);
   EXPECT_DOUBLE_EQ(fws->q[m.find_position("R_index_intermediate_joint")], -0.975);
   EXPECT_DOUBLE_EQ(fws->q[m.find_position("R_thumb_distal_joint")], -0.53);
@@ -326,13 +333,16 @@ TEST(KinematicsTest, DeterministicAndParallelIdentical) {
   std::vector<float> seq(frames * n * 3), par(frames * n * 3);
   auto ws = e.make_workspace();
   for (int f = 0; f < frames; ++f)
-    ASSERT_TRUE(e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *ws, {seq.data() + f * n * 3, size_t(n) * 3}, {}).is_ok());
+    ASSERT_TRUE(
+        e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *ws, {seq.data() + f * n * 3, size_t(n) * 3}, {})
+            .is_ok());
   parallel_for(
       frames,
       [&](int64_t begin, int64_t end) {
         auto w = e.make_workspace();
         for (int64_t f = begin; f < end; ++f)
-          (void)e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *w, {par.data() + f * n * 3, size_t(n) * 3}, {});
+          (void)e.compute_cloud({qs.data() + f * np, size_t(np)}, Side::kLeft, *w,
+                                {par.data() + f * n * 3, size_t(n) * 3}, {});
       },
       2, 4);
   EXPECT_EQ(std::memcmp(seq.data(), par.data(), sizeof(float) * seq.size()), 0);
@@ -494,8 +504,9 @@ TEST(KinematicsTest, MjcfJointEqualityBecomesMimic) {
 
 TEST(KinematicsTest, PlyMeshLoads) {
   TempDir dir("ply");
-  std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
-                    "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
   for (const auto& v : kCube) ply += fmt::format("{} {} {}\n", 0.5 * v[0], 0.5 * v[1], 0.5 * v[2]);
   for (const auto& f : kCubeFaces) ply += fmt::format("3 {} {} {}\n", f[0], f[1], f[2]);
   const auto path = dir.write("cube.ply", ply);
@@ -514,7 +525,7 @@ TEST(MeshRepairTest, DegenerateAndFlippedFacesRepaired) {
   m.faces.resize(13, 3);
   for (int f = 0; f < 12; ++f) m.faces.row(f) << kCubeFaces[f][0], kCubeFaces[f][1], kCubeFaces[f][2];
   m.faces.row(3) << kCubeFaces[3][0], kCubeFaces[3][2], kCubeFaces[3][1];  // flipped
-  m.faces.row(12) << 0, 1, 1;                                                  // degenerate
+  m.faces.row(12) << 0, 1, 1;                                              // degenerate
   MeshRepairReport r;
   auto fixed = repair_mesh(m, &r);
   ASSERT_TRUE(fixed.is_ok()) << fixed.status().to_string();

@@ -43,8 +43,8 @@ sides:
 )";
 
 TEST(SpecTest, ShippedSpecsParse) {
-  for (const char* name : {"robotiq_2f85", "xhand_left", "xhand_right", "xhand_right_mjcf", "fourier_hand_left",
-                           "fourier_hand_right"}) {
+  for (const char* name :
+       {"robotiq_2f85", "xhand_left", "xhand_right", "xhand_right_mjcf", "fourier_hand_left", "fourier_hand_right"}) {
     auto spec = load_spec(shipped(name));
     ASSERT_TRUE(spec.is_ok()) << name << ": " << spec.status().to_string();
     EXPECT_EQ(spec->name, name);
@@ -69,8 +69,9 @@ TEST(SpecTest, ShippedSpecsParse) {
 
 TEST(SpecTest, MissingKeyNamesFileKeyAndLine) {
   TempDir dir("spec_missing");
-  const auto path = dir.write("embodiment.yaml", "name: mini\nkind: gripper\nmodel: hand.urdf\nsides:\n  right:\n"
-                                                 "    links: [palm]\n    frame: {}\n");
+  const auto path = dir.write("embodiment.yaml",
+                              "name: mini\nkind: gripper\nmodel: hand.urdf\nsides:\n  right:\n"
+                              "    links: [palm]\n    frame: {}\n");
   auto spec = load_spec(dir.path());
   ASSERT_FALSE(spec.is_ok());
   const std::string msg = spec.status().to_string();
@@ -133,7 +134,8 @@ TEST(SpecTest, BothRpyAndAxesRejected) {
 TEST(SpecTest, UnknownJointAndLinkNamed) {
   TempDir dir("spec_joint");
   dir.write("hand.urdf", kUrdf);
-  dir.write("embodiment.yaml", std::string(kSpec) + "joint_map:\n  - {source: a, joint: j1}\n  - {source: b, joint: nope}\n");
+  dir.write("embodiment.yaml",
+            std::string(kSpec) + "joint_map:\n  - {source: a, joint: j1}\n  - {source: b, joint: nope}\n");
   auto e = Embodiment::load(dir.path());
   ASSERT_FALSE(e.is_ok());
   EXPECT_THAT(e.status().message(), HasSubstr("/joint_map/1/joint"));
@@ -153,7 +155,8 @@ TEST(SpecTest, UnknownJointAndLinkNamed) {
 TEST(SpecTest, MissingMeshListsPathsTried) {
   TempDir dir("spec_mesh");
   std::string urdf = kUrdf;
-  urdf.replace(urdf.find("<box size=\"0.04 0.01 0.01\"/>"), 28, "<mesh filename=\"package://mini/meshes/finger.stl\"/>");
+  urdf.replace(urdf.find("<box size=\"0.04 0.01 0.01\"/>"), 28,
+               "<mesh filename=\"package://mini/meshes/finger.stl\"/>");
   dir.write("hand.urdf", urdf);
   dir.write("embodiment.yaml", std::string(kSpec) + "mesh_search_path: [extra]\n");
   auto e = Embodiment::load(dir.path());
@@ -186,7 +189,8 @@ TEST(SpecTest, MalformedUrdfCarriesParserMessage) {
 
 TEST(SpecTest, MalformedMjcfCarriesMujocoMessage) {
   TempDir dir("spec_mjcf");
-  const auto p = dir.write("bad.xml", "<mujoco><worldbody><body name=\"a\"><geom type=\"box\"/></body></worldbody></mujoco>");
+  const auto p =
+      dir.write("bad.xml", "<mujoco><worldbody><body name=\"a\"><geom type=\"box\"/></body></worldbody></mujoco>");
   auto m = load_mjcf(p);
   ASSERT_FALSE(m.is_ok());
   EXPECT_THAT(m.status().message(), HasSubstr("malformed MJCF"));
@@ -196,7 +200,8 @@ TEST(SpecTest, MalformedMjcfCarriesMujocoMessage) {
 TEST(SpecTest, LimitsReported) {
   auto e = Embodiment::load(shipped("xhand_right"));
   ASSERT_TRUE(e.is_ok()) << e.status().to_string();
-  auto q = testing::set_joints(**e, (*e)->neutral(), {{"right_hand_index_joint1", 2.5}, {"right_hand_mid_joint2", -0.3}});
+  auto q =
+      testing::set_joints(**e, (*e)->neutral(), {{"right_hand_index_joint1", 2.5}, {"right_hand_mid_joint2", -0.3}});
   const auto v = (*e)->limit_violations(q);
   ASSERT_EQ(v.size(), 2u);
   EXPECT_EQ(v[0].joint, "right_hand_index_joint1");
@@ -247,7 +252,8 @@ TEST(SpecTest, BindReportsMissingSources) {
   ASSERT_FALSE(b.is_ok());
   EXPECT_THAT(b.status().message(), HasSubstr("right_hand.2, right_hand.3, right_hand.4, right_hand.5"));
   // a full binding applies scale -1 (logs are positive, the URDF ranges negative)
-  auto ok = (*e)->bind({"right_hand.5", "right_hand.4", "right_hand.3", "right_hand.2", "right_hand.1", "right_hand.0"});
+  auto ok =
+      (*e)->bind({"right_hand.5", "right_hand.4", "right_hand.3", "right_hand.2", "right_hand.1", "right_hand.0"});
   ASSERT_TRUE(ok.is_ok());
   std::vector<double> q((*e)->model().num_positions());
   ok->apply(std::vector<double>{0.1, 0.2, 0.3, 0.4, 0.5, 0.6}, q);

@@ -23,9 +23,8 @@ inline std::filesystem::path shipped(const std::string& name) {
 class TempDir {
  public:
   explicit TempDir(const std::string& tag) {
-    path_ = std::filesystem::temp_directory_path() /
-            ("gala_embodiment_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(reinterpret_cast<uintptr_t>(this)));
+    path_ = std::filesystem::temp_directory_path() / ("gala_embodiment_" + tag + "_" + std::to_string(::getpid()) +
+                                                      "_" + std::to_string(reinterpret_cast<uintptr_t>(this)));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

@@ -9,13 +9,12 @@
 namespace gala::eval {
 namespace {
 
-TEST(ProbeMetricsTest, PositionInCentimetres) {
-  EXPECT_DOUBLE_EQ(position_error_cm({0.03, 0.04, 0}, {0, 0, 0}), 5.0);
-}
+TEST(ProbeMetricsTest, PositionInCentimetres) { EXPECT_DOUBLE_EQ(position_error_cm({0.03, 0.04, 0}, {0, 0, 0}), 5.0); }
 
 TEST(ProbeMetricsTest, RotationGeodesicInDegrees) {
   const Eigen::Matrix3d a = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Matrix3d b = a * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d b =
+      a * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
   EXPECT_NEAR(rotation_error_deg(a, b), 90.0, 1e-9);
   EXPECT_NEAR(rotation_error_deg(a, a), 0.0, 1e-6);
 }

@@ -80,8 +80,8 @@ Eigen::Matrix3d rot(double angle_deg, const Eigen::Vector3d& axis) {
 TEST(ProbeTest, TargetsMatchHandComputedValues) {
   TempDir tmp("targets");
   // two hands over 4 frames, horizon 2: pairs (0, 2) and (1, 3)
-  Episode a = blank_episode("two-hands", 4, {"left_wrist_x", "left_flexion", "right_flexion", "right_index_joint1",
-                                             "right_thumb_tip_x"});
+  Episode a = blank_episode(
+      "two-hands", 4, {"left_wrist_x", "left_flexion", "right_flexion", "right_index_joint1", "right_thumb_tip_x"});
   const Eigen::Matrix3d R0 = rot(30, {0, 0, 1}) * rot(10, {0, 1, 0});
   const Eigen::Vector3d p0(0.1, 0.2, 0.3);
   const Eigen::Matrix3d R2 = R0 * rot(20, {1, 0, 0});
@@ -348,7 +348,8 @@ TEST(ProbeTest, IdenticalSeedsGiveIdenticalReports) {
   };
   const auto a = value_or_throw(run_probe(ex, m, {0, 1, 2}, {}, /*threads=*/1));
   int calls = 0;
-  const auto b = value_or_throw(run_probe(ex, m, {0, 1, 2}, [&](const ProbeSeedResult&) { ++calls; }, /*threads=*/3));
+  const auto b = value_or_throw(run_probe(
+      ex, m, {0, 1, 2}, [&](const ProbeSeedResult&) { ++calls; }, /*threads=*/3));
   EXPECT_EQ(strip(a.to_json()), strip(b.to_json()));  // seeds in parallel: the same report
   EXPECT_EQ(calls, 3);
   EXPECT_EQ(b.seeds[2].seed, 2u);
@@ -434,8 +435,9 @@ TEST(ProbeTest, BadInputsGiveClearErrors) {
   for (size_t i = 3; i < shorter.episode_row.size(); ++i) shorter.episode_row[i] -= 1;
   r = build_probe_examples(ds, {value_or_throw(make_latent_source(shorter, "short.glc"))}, o);
   ASSERT_FALSE(r.is_ok());
-  EXPECT_NE(r.status().message().find("episode 'walk-2' has 30 frames in the dataset but 29 in latent-code file short.glc"),
-            std::string::npos)
+  EXPECT_NE(
+      r.status().message().find("episode 'walk-2' has 30 frames in the dataset but 29 in latent-code file short.glc"),
+      std::string::npos)
       << r.status().to_string();
 
   // horizons that disagree: between sidecars, and with the option

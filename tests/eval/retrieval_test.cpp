@@ -27,8 +27,11 @@ namespace fs = std::filesystem;
 // B→A: b1 ranks a1,a2 (1, 1/2, 1); b2 ranks a2,a1 (1, 1/2, 1); b3 ranks a2,a1 (0, 1/2, 1/2)
 //      → grasp (0.5, 0.5, 0.75), release (1, 0.5, 1) → R@1 0.75, P 0.5, mAP 0.875.
 std::vector<RetrievalItem> worked_example() {
-  return {{"A", "grasp", {1, 0}},   {"A", "release", {0, 1}},  {"B", "grasp", {1, 0}},
-          {"B", "release", {0, 1}}, {"B", "grasp", {0.6f, 0.8f}}};
+  return {{"A", "grasp", {1, 0}},
+          {"A", "release", {0, 1}},
+          {"B", "grasp", {1, 0}},
+          {"B", "release", {0, 1}},
+          {"B", "grasp", {0.6f, 0.8f}}};
 }
 
 TEST(RetrievalTest, MatchesTheWorkedExample) {
@@ -69,8 +72,9 @@ TEST(RetrievalTest, NeverRetrievesWithinTheSameEmbodiment) {
   EXPECT_EQ(r->pairs.size(), 6u);
   for (const auto& p : r->pairs) EXPECT_NE(p.query_embodiment, p.gallery_embodiment);
   // A→C: only the release query has a positive in C, and it ranks first (the only item)
-  const auto it = std::find_if(r->pairs.begin(), r->pairs.end(),
-                               [](const PairMetrics& p) { return p.query_embodiment == "A" && p.gallery_embodiment == "C"; });
+  const auto it = std::find_if(r->pairs.begin(), r->pairs.end(), [](const PairMetrics& p) {
+    return p.query_embodiment == "A" && p.gallery_embodiment == "C";
+  });
   ASSERT_NE(it, r->pairs.end());
   EXPECT_EQ(it->queries, 1);
   EXPECT_EQ(it->skipped, 2);
@@ -158,7 +162,8 @@ void write_dataset(const std::string& dir) {
   o.num_points = 32;
   auto w = value_or_throw(shard::DatasetWriter::create(dir));
   for (const auto& id : kDatasetEpisodes)
-    throw_if_error(w.add(id[0] == 'g' ? shard::synthetic_gripper_episode(id, o) : shard::synthetic_hand_episode(id, o)));
+    throw_if_error(
+        w.add(id[0] == 'g' ? shard::synthetic_gripper_episode(id, o) : shard::synthetic_hand_episode(id, o)));
   throw_if_error(w.finish().status());
 }
 
@@ -213,8 +218,8 @@ std::string annotations_text() {
   std::string t;
   for (const auto& id : kSidecarEpisodes)
     for (int l = 0; l < 3; ++l)
-      t += fmt::format("{{\"episode\": \"{}\", \"start\": {}, \"label\": \"{}\"{}}}\n", id, 3 + 8 * l, kLabels[size_t(l)],
-                       id[0] == 'x' ? ", \"embodiment\": \"xhand\"" : "");
+      t += fmt::format("{{\"episode\": \"{}\", \"start\": {}, \"label\": \"{}\"{}}}\n", id, 3 + 8 * l,
+                       kLabels[size_t(l)], id[0] == 'x' ? ", \"embodiment\": \"xhand\"" : "");
   return t;
 }
 
@@ -249,8 +254,8 @@ TEST(RetrievalItemsTest, FeatureIsTheConcatenatedCodebookRows) {
   expected[2] = expected[6 + 3] = 1.f;
   EXPECT_EQ(hot[10].feature, expected);
   // an annotated goal equal to start + H is accepted
-  auto with_goal = annotations_in("{\"episode\": \"grip-0\", \"start\": 4, \"goal\": 9, \"label\": \"grasp\"}\n",
-                                  tmp / "g.jsonl");
+  auto with_goal =
+      annotations_in("{\"episode\": \"grip-0\", \"start\": 4, \"goal\": 9, \"label\": \"grasp\"}\n", tmp / "g.jsonl");
   ASSERT_TRUE(with_goal[0].goal.has_value());
   auto g = value_or_throw(build_retrieval_items(with_goal, both, &ds));
   EXPECT_EQ(g[0].feature, (std::vector<float>{1, 0, 0, 1, 1, 1, 1, -0.5f}));
@@ -264,7 +269,9 @@ TEST(RetrievalItemsTest, EmbodimentsComeFromTheDatasetUnlessAnnotated) {
   const std::vector<LatentSource> geo = {source(geometric_codes(), "geo.glc")};
   const auto items = value_or_throw(build_retrieval_items(ann, geo, &ds));
   for (const auto& it : items) {
-    const std::string want = it.episode[0] == 'g' ? "synthetic_gripper" : it.episode[0] == 'h' ? "synthetic_hand" : "xhand";
+    const std::string want = it.episode[0] == 'g'   ? "synthetic_gripper"
+                             : it.episode[0] == 'h' ? "synthetic_hand"
+                                                    : "xhand";
     EXPECT_EQ(it.embodiment, want) << it.episode;
   }
   // the annotation wins over the dataset
@@ -291,11 +298,13 @@ TEST(RetrievalItemsTest, CodesThatFollowLabelsRetrievePerfectlyAndShuffledOnesDo
       aligned.push_back(source(visual_codes(), "vis.glc"));
       shuffled.push_back(source(visual_codes(true), "vis.glc"));
     }
-    const auto good = value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, aligned, &ds))));
+    const auto good =
+        value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, aligned, &ds))));
     EXPECT_EQ(good.pairs.size(), 6u);  // 3 embodiments, directed pairs
     EXPECT_DOUBLE_EQ(good.recall_at_1, 1.0);
     EXPECT_DOUBLE_EQ(good.mean_ap, 1.0);
-    const auto bad = value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, shuffled, &ds))));
+    const auto bad =
+        value_or_throw(cross_embodiment_retrieval(value_or_throw(build_retrieval_items(ann, shuffled, &ds))));
     EXPECT_LT(bad.recall_at_1, 1.0);
     // gripper ↔ hand pairs are now all wrong at rank 1; hand ↔ xhand still agree
     for (const auto& p : bad.pairs) {
@@ -336,10 +345,10 @@ TEST(RetrievalItemsTest, ErrorsNameTheAnnotationLine) {
                "start + horizon 32 is past the episode's last frame 29)");
   pairs::LatentCodes holey = visual_codes();
   holey.at(3, 12)[0] = pairs::kNoCode;  // hand-1, frame 12
-  expect_error(error_of("{\"episode\": \"hand-1\", \"start\": 12, \"label\": \"hold\"}",
-                        {both[0], source(holey, "vis.glc")}),
-               "line 3: latent-code file vis.glc has no codes for episode 'hand-1' at start 12 (-1: no pair there, "
-               "nothing valid at both ends)");
+  expect_error(
+      error_of("{\"episode\": \"hand-1\", \"start\": 12, \"label\": \"hold\"}", {both[0], source(holey, "vis.glc")}),
+      "line 3: latent-code file vis.glc has no codes for episode 'hand-1' at start 12 (-1: no pair there, "
+      "nothing valid at both ends)");
   expect_error(error_of("{\"episode\": \"grip-1\", \"start\": 3, \"goal\": 18, \"label\": \"grasp\"}"),
                "line 3: goal 18 is not start + horizon = 3 + 5 = 8");
   pairs::LatentCodes mixed = geometric_codes();
@@ -462,12 +471,14 @@ TEST(RetrievalCliTest, BothInputFormsGiveTheSameReport) {
   r = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " --codes " + tmp / "geo.glc");
   EXPECT_EQ(r.code, 2) << r.out;
   // bad input: exit 1, the line named
-  throw_if_error(write_file_atomic(tmp / "bad.jsonl", "{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}\n"
-                                                      "{\"episode\": \"grip-0\", \"start\": 40, \"label\": \"grasp\"}\n"));
+  throw_if_error(write_file_atomic(tmp / "bad.jsonl",
+                                   "{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}\n"
+                                   "{\"episode\": \"grip-0\", \"start\": 40, \"label\": \"grasp\"}\n"));
   r = test_support::run_tool("gala-retrieval --annotations " + tmp / "bad.jsonl" + " --codes " + tmp / "geo.glc" +
                              " --dataset " + tmp / "data");
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("gala-retrieval: error: line 2: start 40 is outside episode 'grip-0'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gala-retrieval: error: line 2: start 40 is outside episode 'grip-0'"), std::string::npos)
+      << r.out;
 }
 
 }  // namespace

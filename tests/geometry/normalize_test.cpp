@@ -155,8 +155,8 @@ TEST(AugmentationTest, WithinRangesAndDeterministic) {
   Rng wide = test_rng(5);
   double max_angle = 0;
   for (int i = 0; i < 500; ++i) {
-    max_angle = std::max(max_angle, rotation_angle_between(Eigen::Matrix3d::Identity(),
-                                                           sample_augmentation({}, wide).rotation));
+    max_angle = std::max(max_angle,
+                         rotation_angle_between(Eigen::Matrix3d::Identity(), sample_augmentation({}, wide).rotation));
   }
   EXPECT_GT(max_angle, 2.5);
 }
@@ -166,8 +166,7 @@ TEST(AugmentationTest, ScalesChamferBySquareOfScaleOnly) {
   const Points3f start = random_cloud(rng, 600, {0, 0, 0}, 0.5f);
   const Points3f goal = random_cloud(rng, 500, {0.2f, 0, 0}, 0.5f);
   const ChamferResult before = value_or_throw(chamfer_distance(start, {}, goal, {}));
-  const ChamferResult before_m =
-      value_or_throw(chamfer_distance(start, {}, goal, {}, {.squared = false}));
+  const ChamferResult before_m = value_or_throw(chamfer_distance(start, {}, goal, {}, {.squared = false}));
   Rng aug_rng(9, "episode", 3, 1, Purpose::kAugment);
   for (int trial = 0; trial < 5; ++trial) {
     const Sim3 a = sample_augmentation({}, aug_rng);

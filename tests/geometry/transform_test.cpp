@@ -202,10 +202,10 @@ TEST(FrameFromAxesTest, DegenerateInputFlagsAndReturnsIdentity) {
     Eigen::Vector3d x, z;
   };
   const std::vector<Case> cases = {
-      {{0, 0, 0}, {0, 0, 1}},           // zero x
-      {{1, 0, 0}, {0, 0, 0}},           // zero hint
-      {{1, 0, 0}, {-3, 0, 0}},          // parallel
-      {{1, 2, 3}, {2, 4, 6}},           // parallel, oblique
+      {{0, 0, 0}, {0, 0, 1}},            // zero x
+      {{1, 0, 0}, {0, 0, 0}},            // zero hint
+      {{1, 0, 0}, {-3, 0, 0}},           // parallel
+      {{1, 2, 3}, {2, 4, 6}},            // parallel, oblique
       {{std::nan(""), 0, 0}, {0, 0, 1}}  // not finite
   };
   for (const Case& c : cases) {

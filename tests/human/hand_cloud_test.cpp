@@ -119,7 +119,8 @@ TEST(HandCloud, PointsLieOnTheSkinnedMeshAndAreDeterministic) {
   for (int i = 0; i < 1024; i += 37) {
     const int f = s.samples().face[size_t(i)];
     Eigen::Vector3d q = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) q += double(s.samples().barycentric(i, k)) * ref.row(m.arrays().faces(f, k)).transpose();
+    for (int k = 0; k < 3; ++k)
+      q += double(s.samples().barycentric(i, k)) * ref.row(m.arrays().faces(f, k)).transpose();
     EXPECT_LT((T_wc * q - a.f.points.row(i).transpose().cast<double>()).norm(), 1e-5);
   }
   // another episode draws other samples
@@ -231,7 +232,8 @@ TEST(HandSequence, SameBytesForAnyThreadCountAndMasksMissingFrames) {
   s.compute(ps[8], &ws, &f);
   EXPECT_EQ(0, std::memcmp(f.points.data(), &a.points[8 * 1024 * 3], 1024 * 3 * sizeof(float)));
   EXPECT_EQ(a.T_camera_wrist[8 * 16 + 3], f.T_camera_wrist.translation().x());
-  EXPECT_EQ(compute_hand_sequence(s, ps, std::vector<uint8_t>(3, 1)).status().message(), "present has 3 entries for 50 frames");
+  EXPECT_EQ(compute_hand_sequence(s, ps, std::vector<uint8_t>(3, 1)).status().message(),
+            "present has 3 entries for 50 frames");
 }
 
 }  // namespace
@@ -277,7 +279,8 @@ TEST(HandCloud, OptionalFarthestPointResamplingPerFrame) {
   EXPECT_EQ(q1.part_ids, q2.part_ids);
   EXPECT_EQ(0, std::memcmp(a.points.data(), &q1.points[5 * 256 * 3], 256 * 3 * sizeof(float)));
   o.fps_oversample = 1;
-  EXPECT_EQ(HandCloudSampler::create(m, 11, "fps", o).status().message(), "fps_oversample is 1, expected 0 (off) or ≥ 2");
+  EXPECT_EQ(HandCloudSampler::create(m, 11, "fps", o).status().message(),
+            "fps_oversample is 1, expected 0 (off) or ≥ 2");
 }
 
 }  // namespace

@@ -43,7 +43,11 @@ ManoModel dense_tip_model() {
   Rng rng(2, "dense", -1, 1, Purpose::kSynthetic);
   for (int v : kSmplxTipVertices) {
     a.weights.row(v).setZero();
-    const int j = [&] { for (int k = 0; k < kNumJoints; ++k) if (make_synthetic_mano_arrays(Side::kRight).weights(v, k) == 1.0) return k; return 0; }();
+    const int j = [&] {
+      for (int k = 0; k < kNumJoints; ++k)
+        if (make_synthetic_mano_arrays(Side::kRight).weights(v, k) == 1.0) return k;
+      return 0;
+    }();
     a.weights(v, j) = 0.6;
     a.weights(v, kManoParents[j]) = 0.3;
     a.weights(v, 0) += 0.1;
@@ -66,12 +70,15 @@ TEST(ManoKeypoints, AnalyticJacobianMatchesFiniteDifferences) {
     } else {
       const int joint = col < 3 ? 0 : 1 + (col - 6) / 3;
       const int k = col < 3 ? col : (col - 6) % 3;
-      a.pose.rotations[joint] = p.pose.rotations[joint] * geometry::rotation_from_axis_angle(Eigen::Vector3d::Unit(k) * h);
-      b.pose.rotations[joint] = p.pose.rotations[joint] * geometry::rotation_from_axis_angle(-Eigen::Vector3d::Unit(k) * h);
+      a.pose.rotations[joint] =
+          p.pose.rotations[joint] * geometry::rotation_from_axis_angle(Eigen::Vector3d::Unit(k) * h);
+      b.pose.rotations[joint] =
+          p.pose.rotations[joint] * geometry::rotation_from_axis_angle(-Eigen::Vector3d::Unit(k) * h);
     }
     const Keypoints21 d = (mano_keypoints(m, a) - mano_keypoints(m, b)) / (2 * h);
     for (int r = 0; r < kNumKeypoints; ++r)
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(J(3 * r + c, col), d(r, c), 1e-7) << "row " << 3 * r + c << " col " << col;
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(J(3 * r + c, col), d(r, c), 1e-7) << "row " << 3 * r + c << " col " << col;
   }
   // and the fit converges on that model too
   std::vector<HandObservation> obs;
@@ -173,7 +180,7 @@ TEST(ManoFit, MissingLowConfidenceNaNAndNoisyFrames) {
   std::vector<HandObservation> obs = sequence(m, 12);
   obs[3].present = false;
   obs[5].confidence.setConstant(0.2);
-  obs[7].keypoints.row(0).setConstant(std::nan(""));  // wrist lost: cannot fit
+  obs[7].keypoints.row(0).setConstant(std::nan(""));              // wrist lost: cannot fit
   obs[9].keypoints.row(8) += Eigen::RowVector3d(0.0, 0.0, 0.25);  // one keypoint 25 cm off
   ManoFitter fitter(m);
   const SequenceFit fit = value_or_throw(fitter.fit_sequence(obs));
@@ -209,7 +216,8 @@ TEST(ManoFit, FittedCloudsMatchTrueClouds) {
     for (int i = 0; i < 1024; ++i) {
       const size_t o = (size_t(t) * 1024 + size_t(i)) * 3;
       mean += std::sqrt(std::pow(a.points[o] - b.points[o], 2) + std::pow(a.points[o + 1] - b.points[o + 1], 2) +
-                        std::pow(a.points[o + 2] - b.points[o + 2], 2)) / 1024;
+                        std::pow(a.points[o + 2] - b.points[o + 2], 2)) /
+              1024;
     }
     worst_mean = std::max(worst_mean, mean);
     // the wrist pose agrees to a few millimetres
@@ -237,7 +245,8 @@ TEST(EgoDex, JointNamesAndObservation) {
   T_wc.topLeftCorner<3, 3>() = geometry::rotation_from_axis_angle(Eigen::Vector3d(0.2, 1.0, -0.3));
   T_wc.topRightCorner<3, 1>() = Eigen::Vector3d(1.0, 1.5, -0.4);
   std::vector<Eigen::Matrix4d> T_wj(21, Eigen::Matrix4d::Identity());
-  for (int i = 0; i < 21; ++i) T_wj[size_t(i)].topRightCorner<3, 1>() = (T_wc * k_cam.row(i).transpose().homogeneous()).head<3>();
+  for (int i = 0; i < 21; ++i)
+    T_wj[size_t(i)].topRightCorner<3, 1>() = (T_wc * k_cam.row(i).transpose().homogeneous()).head<3>();
   std::vector<float> conf(21, 0.9f);
   const HandObservation o = egodex_observation(T_wc, T_wj, conf);
   EXPECT_LT((o.keypoints - k_cam).cwiseAbs().maxCoeff(), 1e-12);

@@ -6,7 +6,6 @@
 
 #include "test_util.h"
 
-
 namespace gala::human {
 namespace {
 
@@ -35,10 +34,10 @@ TEST(ManoLbs, MatchesReferenceForRandomPoseAndShape) {
     EXPECT_LT((ws.joints - Jref).cwiseAbs().maxCoeff(), 1e-12);
     // keypoints: joints + tip vertices, OpenPose order
     EXPECT_LT((ws.keypoints.row(0) - Jref.row(0)).norm(), 1e-12);
-    EXPECT_LT((ws.keypoints.row(4) - ref.row(kSmplxTipVertices[0])).norm(), 2e-6);  // thumb tip
-    EXPECT_LT((ws.keypoints.row(8) - ref.row(kSmplxTipVertices[1])).norm(), 2e-6);  // index tip
+    EXPECT_LT((ws.keypoints.row(4) - ref.row(kSmplxTipVertices[0])).norm(), 2e-6);   // thumb tip
+    EXPECT_LT((ws.keypoints.row(8) - ref.row(kSmplxTipVertices[1])).norm(), 2e-6);   // index tip
     EXPECT_LT((ws.keypoints.row(20) - ref.row(kSmplxTipVertices[4])).norm(), 2e-6);  // pinky tip
-    EXPECT_LT((ws.keypoints.row(13) - Jref.row(10)).norm(), 1e-12);  // ring MCP
+    EXPECT_LT((ws.keypoints.row(13) - Jref.row(10)).norm(), 1e-12);                  // ring MCP
   }
 }
 
@@ -108,8 +107,8 @@ TEST(ManoPose, FormsAgree) {
   Eigen::Matrix<double, 45, 1> art;
   for (int i = 0; i < 45; ++i) art[i] = aa[3 + i];
   const Eigen::VectorXd coeffs = m.arrays().hands_components * art;
-  const ManoPose fromPca = value_or_throw(ManoPose::from_pca(Eigen::Vector3d(aa[0], aa[1], aa[2]),
-                                                             std::span<const double>(coeffs.data(), 45), m, HandMean::kFlat));
+  const ManoPose fromPca = value_or_throw(ManoPose::from_pca(
+      Eigen::Vector3d(aa[0], aa[1], aa[2]), std::span<const double>(coeffs.data(), 45), m, HandMean::kFlat));
   for (int j = 0; j < kNumJoints; ++j) EXPECT_LT((fromPca.rotations[j] - p.pose.rotations[j]).norm(), 1e-9);
   // kAddMean adds hands_mean: zero values give the mean pose
   std::array<double, 48> zeros{};
@@ -146,7 +145,7 @@ TEST(ManoPose, BadInputsNameTheProblem) {
 
 TEST(ManoPose, AxisAngleAndJacobianHelpers) {
   for (const Eigen::Vector3d& w : {Eigen::Vector3d(1e-8, 0, 0), Eigen::Vector3d(0.3, -0.2, 0.9),
-                                  Eigen::Vector3d(0, 3.1, 0), Eigen::Vector3d(3.14159, 0, 0)}) {
+                                   Eigen::Vector3d(0, 3.1, 0), Eigen::Vector3d(3.14159, 0, 0)}) {
     const Eigen::Matrix3d R = geometry::rotation_from_axis_angle(w);
     EXPECT_LT((geometry::rotation_from_axis_angle(axis_angle_from_rotation(R)) - R).norm(), 1e-6);
   }
@@ -158,7 +157,8 @@ TEST(ManoPose, AxisAngleAndJacobianHelpers) {
     const double h = 1e-6;
     const Eigen::Vector3d e = Eigen::Vector3d::Unit(k) * h;
     const Eigen::Vector3d d = (axis_angle_from_rotation(R * geometry::rotation_from_axis_angle(e)) -
-                               axis_angle_from_rotation(R * geometry::rotation_from_axis_angle(-e))) / (2 * h);
+                               axis_angle_from_rotation(R * geometry::rotation_from_axis_angle(-e))) /
+                              (2 * h);
     EXPECT_LT((d - Jinv.col(k)).norm(), 1e-6);
   }
 }

@@ -49,7 +49,8 @@ TEST(SyntheticMano, HasManoShapesAndSemantics) {
   EXPECT_TRUE(mesh.validate().is_ok());
   double vol = 0;
   for (int f = 0; f < mesh.num_faces(); ++f)
-    vol += mesh.vertices.row(a.faces(f, 0)).dot(mesh.vertices.row(a.faces(f, 1)).cross(mesh.vertices.row(a.faces(f, 2))));
+    vol +=
+        mesh.vertices.row(a.faces(f, 0)).dot(mesh.vertices.row(a.faces(f, 1)).cross(mesh.vertices.row(a.faces(f, 2))));
   EXPECT_GT(vol / 6, 5e-5);  // m³, a hand is ~4e-4
 }
 
@@ -83,14 +84,12 @@ TEST(ManoModelCreate, WrongShapesAndNaNHaveSpecificMessages) {
   {
     ManoArrays b = a;
     b.weights(7, 0) += 0.5;
-    EXPECT_EQ(ManoModel::create(b, Side::kRight).status().message(),
-              "weights row 7 sums to 1.5 (expected 1, all ≥ 0)");
+    EXPECT_EQ(ManoModel::create(b, Side::kRight).status().message(), "weights row 7 sums to 1.5 (expected 1, all ≥ 0)");
   }
   {
     ManoArrays b = a;
     b.faces(3, 1) = 9999;
-    EXPECT_EQ(ManoModel::create(b, Side::kRight).status().message(),
-              "f row 3 has vertex index 9999 outside [0, 778)");
+    EXPECT_EQ(ManoModel::create(b, Side::kRight).status().message(), "f row 3 has vertex index 9999 outside [0, 778)");
   }
 }
 
@@ -176,7 +175,8 @@ TEST(ManoFile, BadFilesHaveSpecificMessages) {
     f.unlink("hands_mean");
     const hsize_t d[1] = {40};
     std::vector<double> z(40, 0.0);
-    f.createDataSet("hands_mean", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d)).write(z.data(), H5::PredType::NATIVE_DOUBLE);
+    f.createDataSet("hands_mean", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d))
+        .write(z.data(), H5::PredType::NATIVE_DOUBLE);
     f.unlink("posedirs");
   }
   auto s = load_mano_model(shaped);
@@ -186,7 +186,8 @@ TEST(ManoFile, BadFilesHaveSpecificMessages) {
     H5::H5File f(shaped, H5F_ACC_RDWR);
     std::vector<double> z(778 * 3 * 135, 0.0);
     const hsize_t d[3] = {778, 3, 135};
-    f.createDataSet("posedirs", H5::PredType::IEEE_F64LE, H5::DataSpace(3, d)).write(z.data(), H5::PredType::NATIVE_DOUBLE);
+    f.createDataSet("posedirs", H5::PredType::IEEE_F64LE, H5::DataSpace(3, d))
+        .write(z.data(), H5::PredType::NATIVE_DOUBLE);
   }
   EXPECT_EQ(load_mano_model(shaped).status().message(), "dataset 'hands_mean' has shape 40, expected 45");
 }

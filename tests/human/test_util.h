@@ -69,7 +69,8 @@ inline geometry::Points3d reference_lbs(const ManoArrays& a, const ManoParams& p
 /// model's flexion axis (from hands_mean), spread, and a global rotation.
 inline ManoParams example_params(const ManoModel& m, double phase, double flex = 0.6) {
   std::array<double, 48> aa{};
-  const Eigen::Vector3d g = Eigen::Vector3d(0.4 * std::sin(phase), 0.3 * std::cos(0.7 * phase), 0.5 * std::sin(0.3 * phase + 1));
+  const Eigen::Vector3d g =
+      Eigen::Vector3d(0.4 * std::sin(phase), 0.3 * std::cos(0.7 * phase), 0.5 * std::sin(0.3 * phase + 1));
   for (int c = 0; c < 3; ++c) aa[c] = g[c];
   for (int j = 1; j < kNumJoints; ++j) {
     Eigen::Vector3d axis = m.arrays().hands_mean.segment<3>(3 * (j - 1));

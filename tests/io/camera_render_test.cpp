@@ -240,7 +240,8 @@ TEST(CameraRenderTest, SyntheticGripperStaysInViewAndItsPadsClose) {
     if (f == 0) first = fg;
     if (f == 29) last = fg;
     // the two pads (right side, parts 1 and 2): their joint horizontal extent
-    const Blob a = find(img, render_colour_rgb(Side::kRight, 1), 50), b = find(img, render_colour_rgb(Side::kRight, 2), 50);
+    const Blob a = find(img, render_colour_rgb(Side::kRight, 1), 50),
+               b = find(img, render_colour_rgb(Side::kRight, 2), 50);
     ASSERT_GT(a.count, 0) << f;
     ASSERT_GT(b.count, 0) << f;
     pad_width.push_back(std::max(a.max_x, b.max_x) - std::min(a.min_x, b.min_x) + 1);

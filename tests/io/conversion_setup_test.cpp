@@ -19,7 +19,11 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(ConversionSetup, ConfigHashIsTheXxh64OfTheCanonicalJson) {
-  const ConversionConfig c{.format = "droid", .seed = 7, .codec = "zstd", .points_dtype = "f16", .group_size = 16,
+  const ConversionConfig c{.format = "droid",
+                           .seed = 7,
+                           .codec = "zstd",
+                           .points_dtype = "f16",
+                           .group_size = 16,
                            .converter = {{"fps", 15}, {"images", false}}};
   const std::string canonical =
       R"({"codec":"zstd","converter":{"fps":15,"images":false},"format":"droid","group_size":16,"points_dtype":"f16","seed":7})";

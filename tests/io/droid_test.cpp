@@ -35,7 +35,8 @@ namespace emb = gala::embodiment;
 fs::path temp_dir(const std::string& name) { return gala::test_support::scratch_dir("droid_" + name); }
 
 std::shared_ptr<const emb::Embodiment> gripper() {
-  static const auto e = value_or_throw(emb::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / "robotiq_2f85"));
+  static const auto e =
+      value_or_throw(emb::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / "robotiq_2f85"));
   return e;
 }
 
@@ -52,7 +53,8 @@ constexpr int kCamW = 64, kCamH = 48;
 
 double gripper_at(int f, int T) { return double(f) / (T - 1); }
 std::array<double, 6> cartesian_at(int f) {
-  return {0.45 + 0.01 * f, -0.1 + 0.005 * f, 0.30 - 0.004 * f, M_PI - 0.02 * f, 0.1 * std::sin(0.3 * f), -0.5 + 0.03 * f};
+  return {0.45 + 0.01 * f, -0.1 + 0.005 * f,        0.30 - 0.004 * f,
+          M_PI - 0.02 * f, 0.1 * std::sin(0.3 * f), -0.5 + 0.03 * f};
 }
 
 constexpr const char* kWristSerial = "13062452";
@@ -63,7 +65,8 @@ constexpr const char* kExt1Serial = "24400334";
 /// 0.4) looking along the base's +x with image right = base −y and image down = base −z:
 /// R = Rz(−π/2) · Rx(−π/2) = [[0, 0, 1], [−1, 0, 0], [0, −1, 0]].
 std::array<double, 6> extrinsic_at(const std::string& serial, int f) {
-  if (serial == kWristSerial) return {0.5 + 0.01 * f, -0.08 + 0.005 * f, 0.35 - 0.004 * f, -2.9 + 0.02 * f, 0.1, -0.4 + 0.03 * f};
+  if (serial == kWristSerial)
+    return {0.5 + 0.01 * f, -0.08 + 0.005 * f, 0.35 - 0.004 * f, -2.9 + 0.02 * f, 0.1, -0.4 + 0.03 * f};
   return {0.3, -0.5, 0.4, -M_PI / 2, 0.0, -M_PI / 2};
 }
 
@@ -143,7 +146,8 @@ void write_h5(const fs::path& file, const Layout& L, const std::string& task) {
 
 /// An MP4 whose frame f is a flat grey of level 20 + 16·f (mp4v).
 void write_mp4(const fs::path& file, int frames) {
-  cv::VideoWriter w(file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 15.0, cv::Size(kCamW, kCamH));
+  cv::VideoWriter w(file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 15.0,
+                    cv::Size(kCamW, kCamH));
   ASSERT_TRUE(w.isOpened());
   for (int f = 0; f < frames; ++f) w.write(cv::Mat(kCamH, kCamW, CV_8UC3, cv::Scalar::all(20 + 16 * f)));
 }
@@ -260,10 +264,10 @@ TEST_F(DroidTest, WristPoseIsTheFlangePoseComposedWithTheSpecOffset) {
     const auto c = cartesian_at(f);
     // scipy "xyz" (extrinsic): R = Rz(yaw) · Ry(pitch) · Rx(roll)
     Eigen::Matrix4d T_base_flange = Eigen::Matrix4d::Identity();
-    T_base_flange.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(c[5], Eigen::Vector3d::UnitZ()) *
-                                           Eigen::AngleAxisd(c[4], Eigen::Vector3d::UnitY()) *
-                                           Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
-                                              .toRotationMatrix();
+    T_base_flange.topLeftCorner<3, 3>() =
+        (Eigen::AngleAxisd(c[5], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(c[4], Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
     T_base_flange.block<3, 1>(0, 3) = Eigen::Vector3d(c[0], c[1], c[2]);
     const Eigen::Matrix4d want = T_base_flange * T_flange_common;
     const Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> got(e->pose_at(f, Side::kRight).data());
@@ -276,19 +280,21 @@ TEST_F(DroidTest, WristPoseIsTheFlangePoseComposedWithTheSpecOffset) {
 TEST_F(DroidTest, StateAndActionNamesAndValuesMatchTheLog) {
   auto e = read_droid_episode(dir_ / "ep", options());
   ASSERT_TRUE(e.is_ok()) << e.status().to_string();
-  const std::vector<std::string> state = {"joint_position.0", "joint_position.1", "joint_position.2", "joint_position.3",
-                                          "joint_position.4", "joint_position.5", "joint_position.6", "gripper_position"};
+  const std::vector<std::string> state = {"joint_position.0", "joint_position.1", "joint_position.2",
+                                          "joint_position.3", "joint_position.4", "joint_position.5",
+                                          "joint_position.6", "gripper_position"};
   EXPECT_EQ(e->state_names, state);
   EXPECT_EQ(e->state_names, gripper()->spec().state_names);
-  std::vector<std::string> action = {"cartesian_position.x",     "cartesian_position.y",   "cartesian_position.z",
-                                     "cartesian_position.roll",  "cartesian_position.pitch", "cartesian_position.yaw",
+  std::vector<std::string> action = {"cartesian_position.x",    "cartesian_position.y",     "cartesian_position.z",
+                                     "cartesian_position.roll", "cartesian_position.pitch", "cartesian_position.yaw",
                                      "gripper_position"};
   for (int j = 0; j < 7; ++j) action.push_back("joint_velocity." + std::to_string(j));
   EXPECT_EQ(e->action_names, action);
   const Layout L = droid_layout(kT);
   for (int f = 0; f < kT; ++f) {
     const float* s = e->state.data() + size_t(f) * 8;
-    for (int j = 0; j < 7; ++j) EXPECT_EQ(s[j], float(L.at("observation/robot_state/joint_positions").v[size_t(f * 7 + j)]));
+    for (int j = 0; j < 7; ++j)
+      EXPECT_EQ(s[j], float(L.at("observation/robot_state/joint_positions").v[size_t(f * 7 + j)]));
     EXPECT_EQ(s[7], float(gripper_at(f, kT)));
     const float* a = e->action.data() + size_t(f) * 14;
     for (int k = 0; k < 6; ++k) EXPECT_EQ(a[k], float(L.at("action/cartesian_position").v[size_t(f * 6 + k)]));
@@ -384,8 +390,8 @@ TEST_F(DroidTest, CameraPosesAreTheLeftExtrinsicsInTheBaseFrame) {
   EXPECT_EQ(e->attributes["cameras"]["wrist"]["pose"], "observation/camera_extrinsics/13062452_left");
   // exterior_1, worked by hand from (0.3, −0.5, 0.4, −π/2, 0, −π/2)
   const Eigen::Matrix4d T_base_ext = (Eigen::Matrix4d() << 0, 0, 1, 0.3,  //
-                                      -1, 0, 0, -0.5,                      //
-                                      0, -1, 0, 0.4,                       //
+                                      -1, 0, 0, -0.5,                     //
+                                      0, -1, 0, 0.4,                      //
                                       0, 0, 0, 1)
                                          .finished();
   using RowMajor4d = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
@@ -402,10 +408,10 @@ TEST_F(DroidTest, CameraPosesAreTheLeftExtrinsicsInTheBaseFrame) {
   for (int f = 0; f < kT; ++f) {
     const auto c = extrinsic_at(kWristSerial, f);
     Eigen::Matrix4d want = Eigen::Matrix4d::Identity();
-    want.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(c[5], Eigen::Vector3d::UnitZ()) *
-                                  Eigen::AngleAxisd(c[4], Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
-                                     .toRotationMatrix();
+    want.topLeftCorner<3, 3>() =
+        (Eigen::AngleAxisd(c[5], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(c[4], Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(c[3], Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
     want.block<3, 1>(0, 3) = Eigen::Vector3d(c[0], c[1], c[2]);
     const Eigen::Map<const RowMajor4d> got(wrist.pose_at(f).data());
     EXPECT_LT((got - want).norm(), 1e-12) << "frame " << f;
@@ -444,8 +450,9 @@ TEST(DroidCameraPoseTest, NonFiniteOrMisshapenExtrinsicFailsTheEpisode) {
   auto e = read_droid_episode(d / "ep", o);
   ASSERT_FALSE(e.is_ok());
   const std::string h5 = (d / "ep" / "trajectory.h5").string();
-  EXPECT_EQ(e.status().to_string(), "camera extrinsic [3] is not finite (nan), " + h5 +
-                                        ", episode badextr, frame 2, field observation/camera_extrinsics/13062452_left");
+  EXPECT_EQ(e.status().to_string(),
+            "camera extrinsic [3] is not finite (nan), " + h5 +
+                ", episode badextr, frame 2, field observation/camera_extrinsics/13062452_left");
   L = droid_layout(5);
   auto& x = L["observation/camera_extrinsics/24400334_left"];
   x.shape = {5, 3};
@@ -453,8 +460,9 @@ TEST(DroidCameraPoseTest, NonFiniteOrMisshapenExtrinsicFailsTheEpisode) {
   write_episode(d / "ep", "badextr", 5, &L);
   e = read_droid_episode(d / "ep", o);
   ASSERT_FALSE(e.is_ok());
-  EXPECT_EQ(e.status().to_string(), "dataset 'observation/camera_extrinsics/24400334_left' has shape (5, 3), expected (T, 6), " +
-                                        h5 + ", episode badextr, field observation/camera_extrinsics/24400334_left");
+  EXPECT_EQ(e.status().to_string(),
+            "dataset 'observation/camera_extrinsics/24400334_left' has shape (5, 3), expected (T, 6), " + h5 +
+                ", episode badextr, field observation/camera_extrinsics/24400334_left");
   fs::remove_all(d);
 }
 
@@ -473,8 +481,9 @@ TEST(DroidVideoTest, ShortVideoLeavesTheLastStepsWithoutImages) {
   o.allow_short_video = false;
   auto strict = read_droid_episode(d / "ep", o);
   ASSERT_FALSE(strict.is_ok());
-  EXPECT_EQ(strict.status().to_string(),
-            "video has 4 frames for 6 steps, " + (d / "ep" / "recordings" / "MP4" / "13062452.mp4").string() + ", episode short");
+  EXPECT_EQ(strict.status().to_string(), "video has 4 frames for 6 steps, " +
+                                             (d / "ep" / "recordings" / "MP4" / "13062452.mp4").string() +
+                                             ", episode short");
   fs::remove_all(d);
 }
 
@@ -500,11 +509,11 @@ TEST(DroidBadInputTest, TruncatedTrajectoryFailsNamingTheFileAndDoesNotHang) {
   write_episode(d / "ep", "cut", 8, nullptr, 0);
   const fs::path h5 = d / "ep" / "trajectory.h5";
   const std::string whole = value_or_throw(read_file(h5.string()));
-  for (const size_t cut : {size_t(1), size_t(8), size_t(100), size_t(800), whole.size() / 3, whole.size() / 2, whole.size() - 1}) {
+  for (const size_t cut :
+       {size_t(1), size_t(8), size_t(100), size_t(800), whole.size() / 3, whole.size() / 2, whole.size() - 1}) {
     ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, cut)).is_ok());
-    const Status st = gala::testing::within_deadline(60, "read_droid_episode on a truncated file", [&] {
-      return read_droid_episode(d / "ep", options()).status();
-    });
+    const Status st = gala::testing::within_deadline(60, "read_droid_episode on a truncated file",
+                                                     [&] { return read_droid_episode(d / "ep", options()).status(); });
     ASSERT_FALSE(st.is_ok()) << "cut at " << cut;
     EXPECT_EQ(st.where().path, h5.string()) << st.to_string();
   }
@@ -528,9 +537,10 @@ TEST(DroidBadInputTest, DatasetClaimingMoreThanTheFileHoldsIsRefusedBeforeAlloca
   }
   const Status st = read_droid_episode(d / "ep", options()).status();
   ASSERT_FALSE(st.is_ok());
-  EXPECT_NE(st.message().find("dataset 'observation/robot_state/joint_positions' claims 120259084288 bytes but the file "
-                              "stores 0 bytes of it (damaged file?)"),
-            std::string::npos)
+  EXPECT_NE(
+      st.message().find("dataset 'observation/robot_state/joint_positions' claims 120259084288 bytes but the file "
+                        "stores 0 bytes of it (damaged file?)"),
+      std::string::npos)
       << st.to_string();
   EXPECT_EQ(st.where().path, (d / "ep" / "trajectory.h5").string());
   fs::remove_all(d);
@@ -538,40 +548,52 @@ TEST(DroidBadInputTest, DatasetClaimingMoreThanTheFileHoldsIsRefusedBeforeAlloca
 
 TEST(DroidBadInputTest, MissingDataset) {
   fs::path p;
-  const std::string m = error_for("missing", [](Layout& L) { L.erase("observation/robot_state/gripper_position"); }, options(), &p);
+  const std::string m = error_for(
+      "missing", [](Layout& L) { L.erase("observation/robot_state/gripper_position"); }, options(), &p);
   EXPECT_EQ(m, "missing dataset 'observation/robot_state/gripper_position', " + p.string() +
                    ", episode bad, field observation/robot_state/gripper_position");
 }
 
 TEST(DroidBadInputTest, WrongShapes) {
   fs::path p;
-  std::string m = error_for("shape", [](Layout& L) {
-    auto& d = L["observation/robot_state/cartesian_position"];
-    d.shape = {4, 12};
-  }, options(), &p);
-  EXPECT_EQ(m, "dataset 'observation/robot_state/cartesian_position' has shape (4, 12), expected (T, 6), " + p.string() +
-                   ", episode bad, field observation/robot_state/cartesian_position");
-  m = error_for("rows", [](Layout& L) {
-    auto& d = L["observation/robot_state/joint_positions"];
-    d.shape = {7, 7};
-    d.v.resize(49);
-  }, options(), &p);
-  EXPECT_EQ(m, "dataset 'observation/robot_state/joint_positions' has shape (7, 7), expected 8 rows like "
-               "'observation/robot_state/cartesian_position', " + p.string() +
-                   ", episode bad, field observation/robot_state/joint_positions");
+  std::string m = error_for(
+      "shape",
+      [](Layout& L) {
+        auto& d = L["observation/robot_state/cartesian_position"];
+        d.shape = {4, 12};
+      },
+      options(), &p);
+  EXPECT_EQ(m, "dataset 'observation/robot_state/cartesian_position' has shape (4, 12), expected (T, 6), " +
+                   p.string() + ", episode bad, field observation/robot_state/cartesian_position");
+  m = error_for(
+      "rows",
+      [](Layout& L) {
+        auto& d = L["observation/robot_state/joint_positions"];
+        d.shape = {7, 7};
+        d.v.resize(49);
+      },
+      options(), &p);
+  EXPECT_EQ(m,
+            "dataset 'observation/robot_state/joint_positions' has shape (7, 7), expected 8 rows like "
+            "'observation/robot_state/cartesian_position', " +
+                p.string() + ", episode bad, field observation/robot_state/joint_positions");
 }
 
 TEST(DroidBadInputTest, NaN) {
   fs::path p;
-  std::string m = error_for("nan", [](Layout& L) { L["observation/robot_state/gripper_position"].v[3] = NAN; }, options(), &p);
+  std::string m = error_for(
+      "nan", [](Layout& L) { L["observation/robot_state/gripper_position"].v[3] = NAN; }, options(), &p);
   EXPECT_EQ(m, "gripper_position is not finite (nan), " + p.string() +
                    ", episode bad, frame 3, field observation/robot_state/gripper_position");
-  m = error_for("nan_pose", [](Layout& L) { L["observation/robot_state/cartesian_position"].v[6 * 5 + 4] = INFINITY; },
-                options(), &p);
+  m = error_for(
+      "nan_pose", [](Layout& L) { L["observation/robot_state/cartesian_position"].v[6 * 5 + 4] = INFINITY; }, options(),
+      &p);
   EXPECT_EQ(m, "cartesian_position[4] is not finite (inf), " + p.string() +
                    ", episode bad, frame 5, field observation/robot_state/cartesian_position");
-  m = error_for("nan_action", [](Layout& L) { L["action/joint_velocity"].v[7 * 2 + 1] = NAN; }, options(), &p);
-  EXPECT_EQ(m, "action value [1] is not finite (nan), " + p.string() + ", episode bad, frame 2, field action/joint_velocity");
+  m = error_for(
+      "nan_action", [](Layout& L) { L["action/joint_velocity"].v[7 * 2 + 1] = NAN; }, options(), &p);
+  EXPECT_EQ(
+      m, "action value [1] is not finite (nan), " + p.string() + ", episode bad, frame 2, field action/joint_velocity");
 }
 
 TEST(DroidBadInputTest, GripperOutsideLimitsClampedOrRejected) {
@@ -580,9 +602,8 @@ TEST(DroidBadInputTest, GripperOutsideLimitsClampedOrRejected) {
   o.limits.policy = LimitPolicy::kReject;
   fs::path p;
   const std::string m = error_for("limit", edit, o, &p);
-  EXPECT_EQ(m,
-            "joint 'finger_joint' = 1.053 outside [0, 0.81], " + p.string() +
-                ", episode bad, frame 5, side right, field observation/robot_state/gripper_position");
+  EXPECT_EQ(m, "joint 'finger_joint' = 1.053 outside [0, 0.81], " + p.string() +
+                   ", episode bad, frame 5, side right, field observation/robot_state/gripper_position");
   // clamped: frame 5 is posed like a fully closed gripper
   const fs::path d = temp_dir("clamp");
   Layout L = droid_layout(8);
@@ -598,13 +619,17 @@ TEST(DroidBadInputTest, GripperOutsideLimitsClampedOrRejected) {
 
 TEST(DroidBadInputTest, TimestampsThatDoNotIncrease) {
   fs::path p;
-  const std::string m = error_for("time", [](Layout& L) {
-    auto& ns = L["observation/timestamp/robot_state/robot_timestamp_nanos"].v;
-    ns[4] = ns[3];
-    L["observation/timestamp/robot_state/robot_timestamp_seconds"].v[4] =
-        L["observation/timestamp/robot_state/robot_timestamp_seconds"].v[3];
-  }, options(), &p);
-  EXPECT_EQ(m, "robot timestamp does not increase (0.200000001 s after 0.200000001 s from the first step), " + p.string() +
+  const std::string m = error_for(
+      "time",
+      [](Layout& L) {
+        auto& ns = L["observation/timestamp/robot_state/robot_timestamp_nanos"].v;
+        ns[4] = ns[3];
+        L["observation/timestamp/robot_state/robot_timestamp_seconds"].v[4] =
+            L["observation/timestamp/robot_state/robot_timestamp_seconds"].v[3];
+      },
+      options(), &p);
+  EXPECT_EQ(m, "robot timestamp does not increase (0.200000001 s after 0.200000001 s from the first step), " +
+                   p.string() +
                    ", episode bad, frame 4, field observation/timestamp/robot_state/robot_timestamp_nanos");
 }
 
@@ -641,15 +666,15 @@ TEST(DroidBadInputTest, EmbodimentWithoutGripper) {
   DroidOptions o;
   o.embodiment = value_or_throw(emb::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / "xhand_right"));
   fs::path p;
-  const std::string m = error_for("nogripper", [](Layout&) {}, o, &p);
-  EXPECT_EQ(m,
-            "embodiment 'xhand_right' has no gripper mapping (DROID logs gripper_position), " + p.string());
+  const std::string m = error_for(
+      "nogripper", [](Layout&) {}, o, &p);
+  EXPECT_EQ(m, "embodiment 'xhand_right' has no gripper mapping (DROID logs gripper_position), " + p.string());
 }
 
 // ---- the tool ---------------------------------------------------------------------------
 
-using gala::test_support::ToolRun;
 using gala::test_support::run_tool;
+using gala::test_support::ToolRun;
 
 std::map<std::string, std::string> folder_bytes(const fs::path& d) {
   std::map<std::string, std::string> out;
@@ -659,7 +684,8 @@ std::map<std::string, std::string> folder_bytes(const fs::path& d) {
 
 TEST(DroidToolTest, TruncatedDownloadFailsAloneAndResumeConvertsItOnceRepaired) {
   const fs::path d = temp_dir("tool_truncated");
-  for (int i = 0; i < 3; ++i) write_episode(d / "raw" / ("ep" + std::to_string(i)), "uuid-" + std::to_string(i), 5 + i, nullptr, 0);
+  for (int i = 0; i < 3; ++i)
+    write_episode(d / "raw" / ("ep" + std::to_string(i)), "uuid-" + std::to_string(i), 5 + i, nullptr, 0);
   const fs::path h5 = d / "raw" / "ep1" / "trajectory.h5";
   const std::string whole = value_or_throw(read_file(h5.string()));
   ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, whole.size() / 2)).is_ok());
@@ -686,7 +712,8 @@ TEST(DroidToolTest, TruncatedDownloadFailsAloneAndResumeConvertsItOnceRepaired) 
   EXPECT_EQ(shard::Dataset::open((d / "out").string())->num_episodes(), 3);
   // every input fails: exit 1 and no manifest that could pass for a dataset
   ASSERT_TRUE(write_file_atomic(h5.string(), std::string_view(whole).substr(0, 100)).is_ok());
-  ToolRun none = run_tool("gala-convert droid -e " + emb + " -q -o " + (d / "none").string() + " " + (d / "raw" / "ep1").string());
+  ToolRun none =
+      run_tool("gala-convert droid -e " + emb + " -q -o " + (d / "none").string() + " " + (d / "raw" / "ep1").string());
   EXPECT_EQ(none.code, 1) << none.out;
   EXPECT_NE(none.out.find("no episode was converted"), std::string::npos) << none.out;
   EXPECT_FALSE(fs::exists(d / "none" / "manifest.json"));
@@ -699,11 +726,13 @@ TEST(DroidToolTest, PartsAreByteIdenticalToOneJobAndCheckClean) {
   const fs::path d = temp_dir("tool");
   for (int i = 0; i < 5; ++i) write_episode(d / "raw" / ("ep" + std::to_string(i)), "uuid-" + std::to_string(i), 6 + i);
   const std::string emb = (fs::path(GALA_SOURCE_DIR) / "embodiments" / "robotiq_2f85").string();
-  const std::string common = " -e " + emb + " --group-size 2 --images --image-width 32 -q '" + (d / "raw").string() + "/ep*'";
+  const std::string common =
+      " -e " + emb + " --group-size 2 --images --image-width 32 -q '" + (d / "raw").string() + "/ep*'";
   ToolRun one = run_tool("gala-convert droid -o " + (d / "one").string() + common);
   ASSERT_EQ(one.code, 0) << one.out;
   for (int i = 0; i < 3; ++i) {
-    ToolRun part = run_tool("gala-convert droid -o " + (d / "parts").string() + " --part " + std::to_string(i) + "/3" + common);
+    ToolRun part =
+        run_tool("gala-convert droid -o " + (d / "parts").string() + " --part " + std::to_string(i) + "/3" + common);
     ASSERT_EQ(part.code, 0) << part.out;
   }
   ToolRun merge = run_tool("gala-convert merge " + (d / "parts").string());
@@ -744,7 +773,8 @@ TEST(DroidToolTest, PartsAreByteIdenticalToOneJobAndCheckClean) {
   std::ofstream(d / "raw" / "ep2" / "trajectory.h5") << "broken";
   ToolRun bad = run_tool("gala-convert droid --no-resume -o " + (d / "bad").string() + common);
   EXPECT_EQ(bad.code, 1) << bad.out;
-  EXPECT_NE(bad.out.find("not an HDF5 file, " + (d / "raw" / "ep2" / "trajectory.h5").string()), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("not an HDF5 file, " + (d / "raw" / "ep2" / "trajectory.h5").string()), std::string::npos)
+      << bad.out;
   // the embodiment is required
   ToolRun usage = run_tool("gala-convert droid -o " + (d / "x").string() + " " + (d / "raw").string() + "/ep0");
   EXPECT_EQ(usage.code, 2) << usage.out;

@@ -77,13 +77,14 @@ struct EgoDexSpec {
   bool confidences = true;
   std::vector<int> low_confidence_frames;  // right hand
   bool arkit_axes = false;
-  std::string drop_dataset;                // a dataset left out
-  bool bad_shape = false;                  // rightHand stored as (N, 16)
+  std::string drop_dataset;  // a dataset left out
+  bool bad_shape = false;    // rightHand stored as (N, 16)
   int nan_camera_frame = -1;
-  bool nan_right_hand = false;             // every right-hand joint NaN on every frame
-  std::vector<std::pair<std::string, std::string>> attrs = {
-      {"llm_description", "pour water into the cup"}, {"llm_description2", "pour water back"},
-      {"which_llm_description", "2"}, {"llm_type", "reversible"}};
+  bool nan_right_hand = false;  // every right-hand joint NaN on every frame
+  std::vector<std::pair<std::string, std::string>> attrs = {{"llm_description", "pour water into the cup"},
+                                                            {"llm_description2", "pour water back"},
+                                                            {"which_llm_description", "2"},
+                                                            {"llm_type", "reversible"}};
 };
 
 std::string write_egodex(const fs::path& path, const EgoDexSpec& s) {
@@ -106,11 +107,13 @@ std::string write_egodex(const fs::path& path, const EgoDexSpec& s) {
       const human::Keypoints21 kp = true_keypoints(side, t);
       for (int k = 0; k < 21; ++k) {
         Eigen::Matrix4d Tcj = Eigen::Matrix4d::Identity();
-        Tcj.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+        Tcj.topLeftCorner<3, 3>() =
+            Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
         Tcj.topRightCorner<3, 1>() = kp.row(k).transpose();
         const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> Twj = world_camera(t, false) * Tcj;
         for (int i = 0; i < 16; ++i)
-          poses[size_t(k)][size_t(t) * 16 + size_t(i)] = side == Side::kRight && s.nan_right_hand ? NAN : float(Twj.data()[i]);
+          poses[size_t(k)][size_t(t) * 16 + size_t(i)] =
+              side == Side::kRight && s.nan_right_hand ? NAN : float(Twj.data()[i]);
       }
     }
     for (int k = 0; k < 21; ++k) {
@@ -171,19 +174,24 @@ TEST(EgoDexFile, JointsAreMovedIntoTheCameraFrame) {
 TEST(EgoDexFile, DescriptionSelection) {
   using J = nlohmann::json;
   auto pick = [](const J& a) { return select_egodex_description(a); };
-  EXPECT_EQ(pick(J{{"llm_description", "a"}, {"llm_description2", "b"}, {"which_llm_description", "1"},
+  EXPECT_EQ(pick(J{{"llm_description", "a"},
+                   {"llm_description2", "b"},
+                   {"which_llm_description", "1"},
                    {"llm_type", "reversible"}})
                 .text,
             "a");
-  EXPECT_EQ(pick(J{{"llm_description", "a"}, {"llm_description2", "b"}, {"which_llm_description", 2},
+  EXPECT_EQ(pick(J{{"llm_description", "a"},
+                   {"llm_description2", "b"},
+                   {"which_llm_description", 2},
                    {"llm_type", "reversible"}})
                 .attribute,
             "llm_description2");
   // not reversible: the first description whatever `which` says
-  EXPECT_EQ(pick(J{{"llm_description", "a"}, {"llm_description2", "b"}, {"which_llm_description", "2"},
-                   {"llm_type", "basic"}})
-                .text,
-            "a");
+  EXPECT_EQ(
+      pick(
+          J{{"llm_description", "a"}, {"llm_description2", "b"}, {"which_llm_description", "2"}, {"llm_type", "basic"}})
+          .text,
+      "a");
   // new names win over old ones; old names alone
   EXPECT_EQ(pick(J{{"llm_description", "new"}, {"description", "old"}}).text, "new");
   EXPECT_EQ(pick(J{{"description", "old"}, {"description2", "old2"}, {"type", "reversible"}}).text, "old");
@@ -221,8 +229,7 @@ TEST(EgoDexConvert, FitsWithinTwoMillimetresAndMasksLowConfidence) {
       within += r < 2.0;
       // the wrist pose follows the hand frame of the true keypoints
       bool ok = false;
-      const Eigen::Isometry3d T =
-          human::hand_frame_from_keypoints(true_keypoints(side, t), side, &ok);
+      const Eigen::Isometry3d T = human::hand_frame_from_keypoints(true_keypoints(side, t), side, &ok);
       const double* P = e.pose_at(t, side).data();
       EXPECT_LT((Eigen::Vector3d(P[3], P[7], P[11]) - T.translation()).norm(), 0.004);
       EXPECT_LT((Eigen::Vector3d(P[0], P[4], P[8]) - T.rotation().col(0)).norm(), 0.1);
@@ -248,7 +255,8 @@ TEST(EgoDexConvert, CameraFramesFromThePairedVideo) {
   s.frames = 4;
   const std::string path = write_egodex(d / "wipe" / "2.hdf5", s);
   {
-    cv::VideoWriter w((d / "wipe" / "2.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30, cv::Size(640, 360));
+    cv::VideoWriter w((d / "wipe" / "2.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30,
+                      cv::Size(640, 360));
     ASSERT_TRUE(w.isOpened());
     for (int f = 0; f < 4; ++f) w.write(cv::Mat(360, 640, CV_8UC3, cv::Scalar(10, 50 * f, 90)));
   }
@@ -281,7 +289,8 @@ TEST(EgoDexConvert, AHandThatIsNaNEverywhereIsMaskedAndReported) {
   const auto r = gala::test_support::run_tool("gala-convert egodex " + path + " -o " + (d / "out").string() +
                                               " --synthetic-mano -q");
   EXPECT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("warning: masked: " + path + ", episode part1_task_0: right hand masked on 8 of 8 frames (non-finite 8)"),
+  EXPECT_NE(r.out.find("warning: masked: " + path +
+                       ", episode part1_task_0: right hand masked on 8 of 8 frames (non-finite 8)"),
             std::string::npos)
       << r.out;
   fs::remove_all(d);
@@ -293,8 +302,8 @@ TEST(EgoDexConvert, TruncatedFileFailsNamingItAndDoesNotHang) {
   const std::string whole = value_or_throw(read_file(path));
   for (const size_t cut : {size_t(1), size_t(512), whole.size() / 4, whole.size() / 2, whole.size() - 1}) {
     ASSERT_TRUE(write_file_atomic(path, std::string_view(whole).substr(0, cut)).is_ok());
-    const Status st = gala::testing::within_deadline(
-        60, "convert_egodex on a truncated file", [&] { return convert_egodex(path, models(), {}, {}).status(); });
+    const Status st = gala::testing::within_deadline(60, "convert_egodex on a truncated file",
+                                                     [&] { return convert_egodex(path, models(), {}, {}).status(); });
     ASSERT_FALSE(st.is_ok()) << "cut at " << cut;
     EXPECT_EQ(st.where().path, path) << st.to_string();
   }
@@ -381,7 +390,10 @@ TEST(EgoDexConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
   out.clear();
   EXPECT_EQ(run_tool("gala-check " + (d / "one").string(), &out), 0) << out;
   out.clear();
-  EXPECT_EQ(run_tool("gala-convert egodex " + in + " -o " + (d / "u").string() + " -q --synthetic-mano --min-confidence 2", &out), 2)
+  EXPECT_EQ(
+      run_tool("gala-convert egodex " + in + " -o " + (d / "u").string() + " -q --synthetic-mano --min-confidence 2",
+               &out),
+      2)
       << out;
   fs::remove_all(d);
 }

@@ -44,7 +44,7 @@ const char* kXhandJoints[12] = {"thumb_bend_joint", "thumb_rota_joint1", "thumb_
 /// A joint angle inside every XHand range (radians), different per frame, joint and side.
 double xhand_q(int f, int j, int side) {
   if (j == 3) return 0.15 * std::sin(0.7 * f + side);  // index_bend ±0.175
-  return 0.1 + 0.12 * f + 0.03 * j + 0.05 * side;       // ≤ 1.4
+  return 0.1 + 0.12 * f + 0.03 * j + 0.05 * side;      // ≤ 1.4
 }
 
 std::string xhand_name(int side, int j) { return std::string(side ? "right" : "left") + "_hand_" + kXhandJoints[j]; }
@@ -95,10 +95,11 @@ std::string xhand_descriptor() {
   nlohmann::json names[2];
   for (int side = 0; side < 2; ++side)
     for (int j = 0; j < 12; ++j) names[side].push_back(xhand_name(side, j));
-  const nlohmann::json d = {{"time", {{"dataset", "timestamp"}, {"unit", "ms"}}},
-                            {"columns", {{{"dataset", "obs/left_joints"}, {"names", names[0]}},
-                                         {{"dataset", "obs/right_joints"}, {"names", names[1]}}}},
-                            {"language_attribute", "task"}};
+  const nlohmann::json d = {
+      {"time", {{"dataset", "timestamp"}, {"unit", "ms"}}},
+      {"columns",
+       {{{"dataset", "obs/left_joints"}, {"names", names[0]}}, {{"dataset", "obs/right_joints"}, {"names", names[1]}}}},
+      {"language_attribute", "task"}};
   return d.dump(2);
 }
 
@@ -329,8 +330,8 @@ TEST(ModalityTest, FlatFormOverlapsAndBounds) {
   ASSERT_EQ(flat->state.size(), 1u);
   auto names = slice_names(flat->state, 5, "", "observation.state");
   ASSERT_TRUE(names.is_ok());
-  EXPECT_EQ(*names, (std::vector<std::string>{"observation.state.0", "observation.state.1", "right_hand.0", "right_hand.1",
-                                              "observation.state.4"}));
+  EXPECT_EQ(*names, (std::vector<std::string>{"observation.state.0", "observation.state.1", "right_hand.0",
+                                              "right_hand.1", "observation.state.4"}));
   auto over = parse_modality(R"({"state": {"a": {"start": 0, "end": 3}, "b": {"start": 2, "end": 4}}})", "m.json");
   ASSERT_TRUE(over.is_ok());
   EXPECT_EQ(slice_names(over->state, 4, "", "observation.state").status().to_string(),
@@ -390,7 +391,8 @@ TEST_F(JointLogBadInputTest, MissingJointColumns) {
 TEST_F(JointLogBadInputTest, UnknownColumns) {
   JointEpisodeOptions o;
   o.state_columns = {"right_hand_index_joint1", "nope"};
-  EXPECT_EQ(error_for("b.csv", right_csv(), o), "unknown state column 'nope', " + at("b.csv") + ", episode b, field nope");
+  EXPECT_EQ(error_for("b.csv", right_csv(), o),
+            "unknown state column 'nope', " + at("b.csv") + ", episode b, field nope");
   o = {};
   o.action_columns = {"action.nope"};
   EXPECT_EQ(error_for("b.csv", right_csv(), o),
@@ -398,8 +400,9 @@ TEST_F(JointLogBadInputTest, UnknownColumns) {
   // a misspelt joint column: missing under its real name, unknown under the wrong one
   std::string text = right_csv();
   text.replace(text.find("right_hand_ring_joint2"), 22, "right_hand_ring_joint9");
-  EXPECT_EQ(error_for("c.csv", text), "log lacks 1 joint columns of embodiment 'xhand_right': right_hand_ring_joint2, " +
-                                          at("c.csv") + ", episode c, field right_hand_ring_joint2");
+  EXPECT_EQ(error_for("c.csv", text),
+            "log lacks 1 joint columns of embodiment 'xhand_right': right_hand_ring_joint2, " + at("c.csv") +
+                ", episode c, field right_hand_ring_joint2");
 }
 
 TEST_F(JointLogBadInputTest, NaNAndBadNumbers) {
@@ -440,8 +443,8 @@ TEST_F(JointLogBadInputTest, LimitsClampedOrRejected) {
 TEST_F(JointLogBadInputTest, TimeColumnProblems) {
   std::string text = right_csv();
   text.replace(0, 4, "t");
-  EXPECT_EQ(error_for("t.csv", text),
-            "missing time column 'time' (set the time column, or none and a frame rate), " + at("t.csv") + ", field time");
+  EXPECT_EQ(error_for("t.csv", text), "missing time column 'time' (set the time column, or none and a frame rate), " +
+                                          at("t.csv") + ", field time");
   // no time column at all: the frame rate gives the times
   JointLogReadOptions none;
   none.csv.time_column = "";
@@ -466,8 +469,8 @@ TEST_F(JointLogBadInputTest, Hdf5DatasetsAndShapes) {
                 at("cols.h5") + ", field obs/right_joints");
   write_xhand_h5(dir_ / "rows.h5", 12, kT - 1);
   e = read_joint_log_episode(dir_ / "rows.h5", read, o);
-  EXPECT_EQ(e.status().to_string(),
-            "dataset 'obs/right_joints' has 7 rows, 'obs/left_joints' has 8, " + at("rows.h5") + ", field obs/right_joints");
+  EXPECT_EQ(e.status().to_string(), "dataset 'obs/right_joints' has 7 rows, 'obs/left_joints' has 8, " + at("rows.h5") +
+                                        ", field obs/right_joints");
   std::string desc = xhand_descriptor();
   desc.replace(desc.find("obs/right_joints"), 16, "obs/right_jointz");
   std::ofstream(dir_ / "miss.json") << desc;
@@ -479,7 +482,8 @@ TEST_F(JointLogBadInputTest, Hdf5DatasetsAndShapes) {
   e = read_joint_log_episode(dir_ / "ok.h5", {}, o);
   EXPECT_EQ(e.status().to_string(), "an HDF5 joint log needs a descriptor (--descriptor), " + at("ok.h5"));
   e = read_joint_log_episode(dir_ / "log.parquet", {}, o);
-  EXPECT_EQ(e.status().to_string(), "joint log extension '.parquet' is not .csv, .txt, .h5 or .hdf5, " + at("log.parquet"));
+  EXPECT_EQ(e.status().to_string(),
+            "joint log extension '.parquet' is not .csv, .txt, .h5 or .hdf5, " + at("log.parquet"));
 }
 
 TEST_F(JointLogBadInputTest, MalformedDescriptors) {
@@ -488,19 +492,24 @@ TEST_F(JointLogBadInputTest, MalformedDescriptors) {
     return load_hdf5_descriptor(dir_ / "d.json").status().to_string();
   };
   const std::string p = at("d.json");
-  EXPECT_EQ(check(R"({"colums": []})"),
-            "joint log descriptor: /colums: unknown key (expected time, columns, state_vector, action_vector, modality, "
-            "language_attribute), " + p + ", field /colums");
+  EXPECT_EQ(
+      check(R"({"colums": []})"),
+      "joint log descriptor: /colums: unknown key (expected time, columns, state_vector, action_vector, modality, "
+      "language_attribute), " +
+          p + ", field /colums");
   EXPECT_EQ(check(R"({"columns": [{"names": ["a"]}]})"),
             "joint log descriptor: /columns/0: missing required key 'dataset', " + p + ", field /columns/0");
-  EXPECT_EQ(check(R"({"columns": [{"dataset": "x", "names": ["a", 3]}]})"),
-            "joint log descriptor: /columns/0/names/1: expected a non-empty string, " + p + ", field /columns/0/names/1");
+  EXPECT_EQ(
+      check(R"({"columns": [{"dataset": "x", "names": ["a", 3]}]})"),
+      "joint log descriptor: /columns/0/names/1: expected a non-empty string, " + p + ", field /columns/0/names/1");
   EXPECT_EQ(check(R"({"time": {"dataset": "t", "unit": "min"}, "columns": [{"dataset": "x"}]})"),
             "joint log descriptor: /time/unit: expected one of s, ms, us, ns, " + p + ", field /time/unit");
   EXPECT_EQ(check(R"({"state_vector": "observation.state"})"),
-            "joint log descriptor: /modality: state_vector and action_vector need a modality file, " + p + ", field /modality");
-  EXPECT_EQ(check(R"({"time": "t"})"),
-            "joint log descriptor: /columns: the descriptor names no columns and no state_vector, " + p + ", field /columns");
+            "joint log descriptor: /modality: state_vector and action_vector need a modality file, " + p +
+                ", field /modality");
+  EXPECT_EQ(
+      check(R"({"time": "t"})"),
+      "joint log descriptor: /columns: the descriptor names no columns and no state_vector, " + p + ", field /columns");
   EXPECT_EQ(check("{").rfind("joint log descriptor is not valid JSON: ", 0), 0u);
 }
 

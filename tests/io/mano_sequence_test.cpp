@@ -171,7 +171,9 @@ TEST(ManoSequence, WrittenFilesFollowTheSchema) {
   s.timestamps_s = {0, 0.1, 0.2};
   s.sides[1].keypoints.assign(3 * 63, 0.f);
   nlohmann::json doc = describe(write_seq(s, d / "a.h5"));
-  auto violations = [](const nlohmann::json& j) { return value_or_throw(validate_json(j, "mano_sequence.schema.json")); };
+  auto violations = [](const nlohmann::json& j) {
+    return value_or_throw(validate_json(j, "mano_sequence.schema.json"));
+  };
   const auto ok = violations(doc);
   EXPECT_TRUE(ok.empty()) << (ok.empty() ? "" : ok[0].json_path + ": " + ok[0].message) << "\n" << doc.dump(1);
   nlohmann::json bad = doc;
@@ -263,7 +265,8 @@ TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
       for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c) EXPECT_NEAR(pose[4 * r + c], T.matrix()(r, c), 1e-5);
       // the same fixed samples, interpolated on the reference mesh and moved to the wrist frame
-      const human::HandCloudSampler sampler = value_or_throw(human::HandCloudSampler::create(m, 11, "seq_007", o.cloud));
+      const human::HandCloudSampler sampler =
+          value_or_throw(human::HandCloudSampler::create(m, 11, "seq_007", o.cloud));
       const auto& smp = sampler.samples();
       const float* pts = e.points_at(f, side).data();
       double worst = 0;
@@ -286,7 +289,8 @@ TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
     }
   // part ids are finger segments, fixed per episode
   const uint8_t* ids = e.part_ids.data();
-  EXPECT_EQ(std::vector<uint8_t>(ids + 1 * 1024, ids + 2 * 1024), std::vector<uint8_t>(ids + 9 * 1024, ids + 10 * 1024));
+  EXPECT_EQ(std::vector<uint8_t>(ids + 1 * 1024, ids + 2 * 1024),
+            std::vector<uint8_t>(ids + 9 * 1024, ids + 10 * 1024));
   fs::remove_all(d);
 }
 
@@ -301,7 +305,8 @@ TEST(ManoConvert, MirrorLeftIsExplicit) {
   EXPECT_EQ(plain.attributes["mirrored_left"], false);
   for (int i = 0; i < 1024; ++i) {
     EXPECT_FLOAT_EQ(mir.points_at(1, Side::kLeft)[3 * i + 1], -plain.points_at(1, Side::kLeft)[3 * i + 1]);
-    EXPECT_FLOAT_EQ(mir.points_at(1, Side::kRight)[3 * i + 1], plain.points_at(1, Side::kRight)[3 * i + 1]);  // right untouched
+    EXPECT_FLOAT_EQ(mir.points_at(1, Side::kRight)[3 * i + 1],
+                    plain.points_at(1, Side::kRight)[3 * i + 1]);  // right untouched
   }
   fs::remove_all(d);
 }
@@ -356,47 +361,53 @@ TEST(ManoConvert, BadInputsHaveClearMessages) {
   auto has = [](const std::string& msg, const std::string& want) {
     EXPECT_NE(msg.find(want), std::string::npos) << msg << "\n  expected: " << want;
   };
-  has(error_of([](hid_t f) {
-        H5Ldelete(f, "right/pose", H5P_DEFAULT);
-        std::vector<double> z(135, 0.0);
-        put_doubles(f, "right/pose", {3, 45}, z.data());
-      }, "shape"),
+  has(error_of(
+          [](hid_t f) {
+            H5Ldelete(f, "right/pose", H5P_DEFAULT);
+            std::vector<double> z(135, 0.0);
+            put_doubles(f, "right/pose", {3, 45}, z.data());
+          },
+          "shape"),
       "dataset 'right/pose' has shape 3×45, expected 3×48");
-  has(error_of([](hid_t f) {
-        std::vector<double> t(9, 0.4);
-        t[4] = std::nan("");
-        hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
-        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
-        H5Dclose(ds);
-      }, "nan"),
+  has(error_of(
+          [](hid_t f) {
+            std::vector<double> t(9, 0.4);
+            t[4] = std::nan("");
+            hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
+            H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
+            H5Dclose(ds);
+          },
+          "nan"),
       "non-finite value at index 1 in a valid frame, ");
-  has(error_of([](hid_t f) {
-        std::vector<double> t(9, 0.4);
-        t[4] = std::nan("");
-        hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
-        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
-        H5Dclose(ds);
-      }, "nan2"),
+  has(error_of(
+          [](hid_t f) {
+            std::vector<double> t(9, 0.4);
+            t[4] = std::nan("");
+            hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
+            H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
+            H5Dclose(ds);
+          },
+          "nan2"),
       "frame 1, side left, field left/trans");
-  has(error_of([](hid_t f) {
-        H5Ldelete(f, "left", H5P_DEFAULT);
-        H5Ldelete(f, "right", H5P_DEFAULT);
-      }, "nohand"),
+  has(error_of(
+          [](hid_t f) {
+            H5Ldelete(f, "left", H5P_DEFAULT);
+            H5Ldelete(f, "right", H5P_DEFAULT);
+          },
+          "nohand"),
       "no hand in the sequence: neither group 'left' nor group 'right' exists");
-  has(error_of([](hid_t f) {
-        put_str_attr(f, "format", "something-else");
-      }, "format"),
+  has(error_of([](hid_t f) { put_str_attr(f, "format", "something-else"); }, "format"),
       "not a gala MANO sequence: format is 'something-else', expected 'gala-mano-sequence'");
-  has(error_of([](hid_t f) {
-        put_str_attr(f, "pose_format", "quaternion");
-      }, "pf"),
+  has(error_of([](hid_t f) { put_str_attr(f, "pose_format", "quaternion"); }, "pf"),
       "pose_format is 'quaternion', expected 'axis_angle', 'pca' or 'rotmat'");
   has(error_of([](hid_t f) { H5Adelete(f, "hand_mean"); }, "hm"), "hand_mean is '', expected 'flat' or 'add_mean'");
-  has(error_of([](hid_t f) {
-        H5Ldelete(f, "right/valid", H5P_DEFAULT);
-        const uint8_t v[4] = {1, 1, 1, 1};
-        put_u8(f, "right/valid", 4, v);
-      }, "frames"),
+  has(error_of(
+          [](hid_t f) {
+            H5Ldelete(f, "right/valid", H5P_DEFAULT);
+            const uint8_t v[4] = {1, 1, 1, 1};
+            put_u8(f, "right/valid", 4, v);
+          },
+          "frames"),
       "hands disagree on the frame count: 3 vs 4");
   // not HDF5 at all
   const fs::path d = temp_dir("nothdf5");
@@ -412,19 +423,21 @@ TEST(ManoConvert, BadInputsHaveClearMessages) {
   fs::remove_all(d);
 }
 
-using gala::test_support::ToolRun;
 using gala::test_support::run_tool;
+using gala::test_support::ToolRun;
 
 TEST(ManoConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
   const fs::path d = temp_dir("tool");
   fs::create_directories(d / "raw");
-  for (int i = 0; i < 3; ++i) write_seq(make_sequence(4, i, uint64_t(i)), d / "raw" / ("ep" + std::to_string(i) + ".h5"));
+  for (int i = 0; i < 3; ++i)
+    write_seq(make_sequence(4, i, uint64_t(i)), d / "raw" / ("ep" + std::to_string(i) + ".h5"));
   const std::string in = "'" + (d / "raw").string() + "/*.h5'";
   const std::string common = " --synthetic-mano --group-size 1 -q --seed 5";
   ToolRun r = run_tool("gala-convert mano " + in + " -o " + (d / "one").string() + common);
   ASSERT_EQ(r.code, 0) << r.out;
   for (int part = 0; part < 2; ++part) {
-    r = run_tool("gala-convert mano " + in + " -o " + (d / "two").string() + common + " --part " + std::to_string(part) + "/2");
+    r = run_tool("gala-convert mano " + in + " -o " + (d / "two").string() + common + " --part " +
+                 std::to_string(part) + "/2");
     ASSERT_EQ(r.code, 0) << r.out;
   }
   r = run_tool("gala-convert merge " + (d / "two").string());

@@ -20,8 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-using gala::test_support::ToolRun;
 using gala::test_support::run_tool;
+using gala::test_support::ToolRun;
 
 /// Box corners (±hx, ±hy, ±hz) moved by `o`, as 12 outward triangles.
 std::vector<std::array<Eigen::Vector3d, 3>> box_triangles(const Eigen::Vector3d& h, const Eigen::Vector3d& o) {
@@ -52,8 +52,10 @@ std::string ascii_stl(const Eigen::Vector3d& h, const Eigen::Vector3d& o) {
   std::string s = "solid palm\n";
   for (const auto& t : box_triangles(h, o)) {
     const Eigen::Vector3d n = (t[1] - t[0]).cross(t[2] - t[0]).normalized();
-    s += "facet normal " + std::to_string(n.x()) + " " + std::to_string(n.y()) + " " + std::to_string(n.z()) + "\n outer loop\n";
-    for (const auto& p : t) s += "  vertex " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+    s += "facet normal " + std::to_string(n.x()) + " " + std::to_string(n.y()) + " " + std::to_string(n.z()) +
+         "\n outer loop\n";
+    for (const auto& p : t)
+      s += "  vertex " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
     s += " endloop\nendfacet\n";
   }
   return s + "endsolid palm\n";
@@ -63,7 +65,8 @@ std::string obj(const Eigen::Vector3d& h, const Eigen::Vector3d& o) {
   std::string s, f;
   int k = 1;
   for (const auto& t : box_triangles(h, o)) {
-    for (const auto& p : t) s += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+    for (const auto& p : t)
+      s += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
     f += "f " + std::to_string(k) + " " + std::to_string(k + 1) + " " + std::to_string(k + 2) + "\n";
     k += 3;
   }
@@ -138,7 +141,8 @@ class NewEmbodimentTest : public ::testing::Test {
 };
 
 TEST_F(NewEmbodimentTest, ConvertsAJointLogAndTheShardChecksClean) {
-  const ToolRun conv = run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " " + at("logs/episode_0001.csv"));
+  const ToolRun conv =
+      run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " " + at("logs/episode_0001.csv"));
   ASSERT_EQ(conv.code, 0) << conv.out;
   const ToolRun check = run_tool("gala-check -q " + at("out"));
   EXPECT_EQ(check.code, 0) << check.out;
@@ -182,11 +186,13 @@ TEST_F(NewEmbodimentTest, ConvertsAJointLogAndTheShardChecksClean) {
 
 TEST_F(NewEmbodimentTest, MissingMeshAndMalformedModelAreNamed) {
   fs::remove(dir_ / "model/meshes/finger.obj");
-  ToolRun r = run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " " + at("logs/episode_0001.csv"));
+  ToolRun r =
+      run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " " + at("logs/episode_0001.csv"));
   EXPECT_EQ(r.code, 1) << r.out;
   // the URI, every path tried, the model file and the link
-  EXPECT_EQ(r.out, "gala-convert: error: mesh 'meshes/finger.obj' not found; tried: " + at("model/meshes/finger.obj") + ", " +
-                       at("model/packages/meshes/finger.obj") + ", " + at("model/hand.urdf") + ", field link finger1\n");
+  EXPECT_EQ(r.out, "gala-convert: error: mesh 'meshes/finger.obj' not found; tried: " + at("model/meshes/finger.obj") +
+                       ", " + at("model/packages/meshes/finger.obj") + ", " + at("model/hand.urdf") +
+                       ", field link finger1\n");
   EXPECT_FALSE(fs::exists(dir_ / "out" / "manifest.json"));
 
   write("model/meshes/finger.obj", obj({0.02, 0.0075, 0.0075}, {0.02, 0, 0}));
@@ -205,7 +211,8 @@ TEST_F(NewEmbodimentTest, MissingMeshAndMalformedModelAreNamed) {
 
 TEST_F(NewEmbodimentTest, BadLogThroughTheToolIsNamedAndSkipped) {
   write("logs/episode_0002.csv", "time,flex_deg\n0,10\n0.05,nan\n");
-  const ToolRun r = run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " '" + at("logs") + "/*.csv'");
+  const ToolRun r =
+      run_tool("gala-convert joints -q -e " + at("spec") + " -o " + at("out") + " '" + at("logs") + "/*.csv'");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("log lacks 1 joint columns of embodiment 'tiny_hand': thumb, " + at("logs/episode_0002.csv") +
                        ", episode episode_0002, field thumb"),

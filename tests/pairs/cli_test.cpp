@@ -60,9 +60,12 @@ TEST(PairsCliTest, ExitCodes) {
 // gradient per frame, so that every image of a pair names its frame
 const shard::Dataset& camera_dataset() {
   static const shard::Dataset ds = testing::camera_dataset(
-      {.name = "cli_camera", .camera = "wrist", .frames = 10, .width = 20, .height = 14, .pixel = [](int f, int x, int y) {
-         return cv::Vec3b(uchar(12 * x), uchar(17 * y), uchar(25 * f));
-       }});
+      {.name = "cli_camera",
+       .camera = "wrist",
+       .frames = 10,
+       .width = 20,
+       .height = 14,
+       .pixel = [](int f, int x, int y) { return cv::Vec3b(uchar(12 * x), uchar(17 * y), uchar(25 * f)); }});
   return ds;
 }
 
@@ -118,7 +121,8 @@ TEST(PairsCliTest, CameraOptionsAreChecked) {
   EXPECT_EQ(r.code, 2) << r.out;
   r = run("gala-pairs " + ds + " /tmp/none.gpairs --camera exterior");
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("gala-pairs: error: no episode has a camera stream named 'exterior'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gala-pairs: error: no episode has a camera stream named 'exterior'"), std::string::npos)
+      << r.out;
 }
 
 }  // namespace

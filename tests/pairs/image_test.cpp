@@ -90,7 +90,8 @@ TEST(DecodeSquareTest, ReducedJpegDecodeMatchesTheFullDecode) {
   // 360-pixel square side → 32: decoded at 1/8 scale (45 px), then area-resized; the
   // reference decodes everything and area-resizes the 360-px square
   const std::string bytes = jpeg(smooth_picture());
-  const cv::Mat full = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  const cv::Mat full =
+      cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
   cv::Mat ref;
   cv::resize(full(cv::Rect(140, 0, 360, 360)), ref, cv::Size(32, 32), 0, 0, cv::INTER_AREA);
   std::vector<uint8_t> out(32 * 32 * 3);
@@ -122,7 +123,11 @@ TEST(DecodeSquareTest, UndecodableBytesAreDataLoss) {
 // one gripper episode of 12 frames whose frame f is uniformly grey 10·f, frame 5 missing
 const shard::Dataset& camera_dataset() {
   static const shard::Dataset ds = testing::camera_dataset(
-      {.name = "image_camera", .camera = "grey", .frames = 12, .width = 16, .height = 12,
+      {.name = "image_camera",
+       .camera = "grey",
+       .frames = 12,
+       .width = 16,
+       .height = 12,
        .pixel = [](int f, int, int) { return cv::Vec3b(uchar(10 * f), uchar(10 * f), uchar(10 * f)); },
        .missing_frame = 5});
   return ds;
@@ -145,7 +150,8 @@ TEST(SamplerImagesTest, PairsCarryTheFramesOfTheirEnds) {
   s.prepare_batch(3, &b);
   ASSERT_EQ(b.start_image.size(), 3u * 8 * 8 * 3);
   ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 2, .goal_frame = 6}, false, 0, 0, &b, 0).is_ok());
-  ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 2, .goal_frame = 6, .reversed = true}, false, 0, 0, &b, 1).is_ok());
+  ASSERT_TRUE(
+      s.fill_spec({.episode = 0, .start_frame = 2, .goal_frame = 6, .reversed = true}, false, 0, 0, &b, 1).is_ok());
   ASSERT_TRUE(s.fill_spec({.episode = 0, .start_frame = 3, .goal_frame = 5}, false, 0, 0, &b, 2).is_ok());
   const size_t n = b.image_bytes();
   EXPECT_EQ(b.info[0].image_valid, 1);

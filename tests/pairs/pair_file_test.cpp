@@ -74,9 +74,15 @@ TEST(PairFileTest, DamageIsReportedWithTheField) {
 // pixels differ per frame, row, column and channel; frame 5 has no image), "g1" none
 const shard::Dataset& camera_dataset() {
   static const shard::Dataset ds = testing::camera_dataset(
-      {.name = "pairfile_camera", .camera = "rgb", .frames = 12, .width = 16, .height = 12,
-       .pixel = [](int f, int x, int y) { return cv::Vec3b(uchar(10 * f + x), uchar(7 * y + 3 * f), uchar(200 - 9 * f)); },
-       .missing_frame = 5, .second_without_camera = true});
+      {.name = "pairfile_camera",
+       .camera = "rgb",
+       .frames = 12,
+       .width = 16,
+       .height = 12,
+       .pixel = [](int f, int x,
+                   int y) { return cv::Vec3b(uchar(10 * f + x), uchar(7 * y + 3 * f), uchar(200 - 9 * f)); },
+       .missing_frame = 5,
+       .second_without_camera = true});
   return ds;
 }
 

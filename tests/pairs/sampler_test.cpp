@@ -53,7 +53,8 @@ TEST(SamplerTest, NormalisationMatchesGeometryModuleAndMapsStoredPoints) {
     EXPECT_LT((b.info[0].normalization[side].translation - n.translation).norm(), 1e-9);
     // every emitted point is N(stored point)
     for (int i = 0; i < 256; i += 17) {
-      const Eigen::Vector3d p(ep.points(5, side_at(side))[3 * i], ep.points(5, side_at(side))[3 * i + 1], ep.points(5, side_at(side))[3 * i + 2]);
+      const Eigen::Vector3d p(ep.points(5, side_at(side))[3 * i], ep.points(5, side_at(side))[3 * i + 1],
+                              ep.points(5, side_at(side))[3 * i + 2]);
       const Eigen::Vector3d q = n.apply(p);
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.goal_at(0, side_at(side))[3 * i + k], q[k], 1e-5);
     }
@@ -85,17 +86,18 @@ TEST(SamplerTest, AugmentationScalesTheStartGoalChamferByASquaredOnly) {
                                                          cloud(b.goal_at(0, side_at(side)), 256), {}))
             .total();
       };
-      const double raw = value_or_throw(geometry::chamfer_distance(cloud(ep.points(spec.start_frame, side_at(side)).data(), 256),
-                                                                   {}, cloud(ep.points(spec.goal_frame, side_at(side)).data(), 256), {}))
-                             .total();
+      const double raw =
+          value_or_throw(geometry::chamfer_distance(cloud(ep.points(spec.start_frame, side_at(side)).data(), 256), {},
+                                                    cloud(ep.points(spec.goal_frame, side_at(side)).data(), 256), {}))
+              .total();
       if (raw < 1e-12) continue;  // the gripper stays closed at the end: no motion
       ++checked;
       EXPECT_NEAR(cd(plain), r * r * raw, 1e-4 * r * r * raw);
       EXPECT_NEAR(cd(aug), a * a * cd(plain), 1e-4 * a * a * cd(plain));
       // and the applied transform is recorded: undoing A ∘ N gives the stored points back
       const geometry::Sim3 inv = aug.info[0].total(side_at(side)).inverse();
-      const Eigen::Vector3d back = inv.apply(Eigen::Vector3d(aug.start_at(0, side_at(side))[0], aug.start_at(0, side_at(side))[1],
-                                                             aug.start_at(0, side_at(side))[2]));
+      const Eigen::Vector3d back = inv.apply(Eigen::Vector3d(
+          aug.start_at(0, side_at(side))[0], aug.start_at(0, side_at(side))[1], aug.start_at(0, side_at(side))[2]));
       const float* stored = ep.points(spec.start_frame, side_at(side)).data();
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(back[k], stored[k], 1e-5);
     }
@@ -207,7 +209,8 @@ TEST(SamplerTest, SubsetKeepsPointCorrespondence) {
   // each emitted start point is the normalised image of some stored point
   const auto& ep = s.episode(e);
   const auto inv = b.info[0].total(Side::kRight).inverse();
-  const Eigen::Vector3d p = inv.apply(Eigen::Vector3d(b.start_at(0, Side::kRight)[0], b.start_at(0, Side::kRight)[1], b.start_at(0, Side::kRight)[2]));
+  const Eigen::Vector3d p = inv.apply(
+      Eigen::Vector3d(b.start_at(0, Side::kRight)[0], b.start_at(0, Side::kRight)[1], b.start_at(0, Side::kRight)[2]));
   double best = 1e9;
   int best_i = -1;
   for (int i = 0; i < 256; ++i) {
@@ -218,7 +221,8 @@ TEST(SamplerTest, SubsetKeepsPointCorrespondence) {
   EXPECT_LT(best, 1e-5);
   // the goal's first point is the same stored index at the goal frame
   const auto inv_g = b.info[0].total(Side::kRight).inverse();
-  const Eigen::Vector3d g = inv_g.apply(Eigen::Vector3d(b.goal_at(0, Side::kRight)[0], b.goal_at(0, Side::kRight)[1], b.goal_at(0, Side::kRight)[2]));
+  const Eigen::Vector3d g = inv_g.apply(
+      Eigen::Vector3d(b.goal_at(0, Side::kRight)[0], b.goal_at(0, Side::kRight)[1], b.goal_at(0, Side::kRight)[2]));
   const auto q = ep.points(1, Side::kRight).subspan(size_t(best_i) * 3, 3);
   EXPECT_LT((g - Eigen::Vector3d(q[0], q[1], q[2])).norm(), 1e-5);
 }

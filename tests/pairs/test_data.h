@@ -46,8 +46,8 @@ struct CameraDatasetSpec {
   std::string camera;  ///< stream name of episode "g0"
   int frames = 12, width = 16, height = 12;
   std::function<cv::Vec3b(int frame, int x, int y)> pixel;  ///< BGR value of each pixel
-  int missing_frame = -1;                                    ///< a frame of g0 without an image
-  bool second_without_camera = false;                         ///< add gripper "g1" with no camera
+  int missing_frame = -1;                                   ///< a frame of g0 without an image
+  bool second_without_camera = false;                       ///< add gripper "g1" with no camera
 };
 
 /// A gripper episode "g0" (64 points) with a PNG camera stream per `spec`, optionally

@@ -24,8 +24,8 @@ namespace fs = std::filesystem;
 class BatchTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("gala_batch_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("gala_batch_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "raw");
     for (int i = 0; i < 7; ++i) {  // seven raw "episodes": text files holding a seed
@@ -40,9 +40,11 @@ class BatchTest : public ::testing::Test {
     return [this](const std::string& input, int64_t) -> Result<std::vector<Episode>> {
       calls_.fetch_add(1);
       const std::string text = *read_file(input);
-      if (text == "bad") return invalid_argument("joint 'finger_joint' is NaN", {.frame = 3, .field = "gripper_position"});
+      if (text == "bad")
+        return invalid_argument("joint 'finger_joint' is NaN", {.frame = 3, .field = "gripper_position"});
       const uint64_t seed = std::stoull(text);
-      return std::vector<Episode>{synthetic_gripper_episode(fs::path(input).stem().string(), {.seed = seed, .num_frames = 6, .num_points = 64})};
+      return std::vector<Episode>{synthetic_gripper_episode(fs::path(input).stem().string(),
+                                                            {.seed = seed, .num_frames = 6, .num_points = 64})};
     };
   }
   BatchOptions options(int part = 0, int parts = 1) const {
@@ -197,8 +199,8 @@ ConvertFn named_converter() {
 
 TEST_F(BatchTest, DuplicateIdFailsTheLaterInputNamingTheFirstAndKeepsTheRest) {
   std::vector<std::string> in;
-  for (const auto& [name, id] : std::vector<std::pair<std::string, std::string>>{
-           {"a", "x"}, {"b", "y"}, {"c", "z"}, {"d", "x"}, {"e", "w"}}) {
+  for (const auto& [name, id] :
+       std::vector<std::pair<std::string, std::string>>{{"a", "x"}, {"b", "y"}, {"c", "z"}, {"d", "x"}, {"e", "w"}}) {
     const auto p = dir_ / "raw" / (name + ".txt");
     std::ofstream(p) << "id " << id << " " << int(name[0]);
     in.push_back(p.string());
@@ -208,8 +210,8 @@ TEST_F(BatchTest, DuplicateIdFailsTheLaterInputNamingTheFirstAndKeepsTheRest) {
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->failures.size(), 1u);
   EXPECT_EQ(r->failures[0].input, in[3]);
-  EXPECT_EQ(r->failures[0].status.to_string(),
-            "duplicate episode id 'x': input " + in[0] + " (group 0) already gave it, " + in[3] + ", episode x, field id");
+  EXPECT_EQ(r->failures[0].status.to_string(), "duplicate episode id 'x': input " + in[0] +
+                                                   " (group 0) already gave it, " + in[3] + ", episode x, field id");
   EXPECT_EQ(r->converted, 4);
   auto m = finalize_batch(out);
   ASSERT_TRUE(m.is_ok()) << m.status().to_string();
@@ -280,9 +282,12 @@ TEST_F(BatchTest, IsolatedInputsThatCrashOrHangFailAloneAndTheRestIsByteIdentica
   auto r = run_batch(inputs_, out, convert, o);
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->failures.size(), 3u);  // the crash, the bad input ep4, the hang
-  EXPECT_EQ(r->failures[0].status.to_string(), "the converter crashed on this input (signal 11: Segmentation fault), " + inputs_[1]);
-  EXPECT_EQ(r->failures[1].status.to_string(), "joint 'finger_joint' is NaN, " + inputs_[4] + ", frame 3, field gripper_position");
-  EXPECT_EQ(r->failures[2].status.to_string(), "the converter did not finish within 2 s on this input (killed), " + inputs_[5]);
+  EXPECT_EQ(r->failures[0].status.to_string(),
+            "the converter crashed on this input (signal 11: Segmentation fault), " + inputs_[1]);
+  EXPECT_EQ(r->failures[1].status.to_string(),
+            "joint 'finger_joint' is NaN, " + inputs_[4] + ", frame 3, field gripper_position");
+  EXPECT_EQ(r->failures[2].status.to_string(),
+            "the converter did not finish within 2 s on this input (killed), " + inputs_[5]);
   EXPECT_EQ(r->converted, 4);
   ASSERT_TRUE(finalize_batch(out).is_ok());
   // the same inputs converted in this process give the same files (the isolating run's
@@ -293,11 +298,13 @@ TEST_F(BatchTest, IsolatedInputsThatCrashOrHangFailAloneAndTheRestIsByteIdentica
   ASSERT_TRUE(run_batch(inputs_, direct, converter(), options()).is_ok());
   ASSERT_TRUE(finalize_batch(direct).is_ok());
   auto without_failures = [](std::map<std::string, std::string> m) {
-    for (auto it = m.begin(); it != m.end();) it = it->first.find(".failed.json") != std::string::npos ? m.erase(it) : std::next(it);
+    for (auto it = m.begin(); it != m.end();)
+      it = it->first.find(".failed.json") != std::string::npos ? m.erase(it) : std::next(it);
     return m;
   };
   EXPECT_EQ(without_failures(files(out)), without_failures(files(direct)));
-  for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename().string().rfind(".gala-isolate", 0), std::string::npos);
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().rfind(".gala-isolate", 0), std::string::npos);
 }
 
 TEST_F(BatchTest, FinalizeNamesMissingGroups) {
@@ -305,7 +312,8 @@ TEST_F(BatchTest, FinalizeNamesMissingGroups) {
   ASSERT_TRUE(run_batch(inputs_, out, converter(), options(0, 2)).is_ok());  // groups 0 and 2
   auto m = finalize_batch(out);
   ASSERT_FALSE(m.is_ok());
-  EXPECT_NE(m.status().message().find("2 groups not converted yet (groups 1, 3)"), std::string::npos) << m.status().to_string();
+  EXPECT_NE(m.status().message().find("2 groups not converted yet (groups 1, 3)"), std::string::npos)
+      << m.status().to_string();
   EXPECT_TRUE(finalize_batch(out, "shard", /*allow_missing=*/true).is_ok());
 }
 

@@ -157,7 +157,7 @@ TEST(FormatTest, HalfFloatKnownValuesAndRounding) {
   EXPECT_EQ(float_to_half(1.0f), 0x3c00);
   EXPECT_EQ(float_to_half(-2.0f), 0xc000);
   EXPECT_EQ(float_to_half(65504.0f), 0x7bff);
-  EXPECT_EQ(float_to_half(1e6f), 0x7c00);  // overflow to +inf
+  EXPECT_EQ(float_to_half(1e6f), 0x7c00);                   // overflow to +inf
   EXPECT_EQ(half_to_float(0x0001), std::ldexp(1.0f, -24));  // smallest subnormal
   // 1 + 2^-11 is halfway between 1 and the next half: ties to even → 1
   EXPECT_EQ(float_to_half(1.0f + std::ldexp(1.0f, -11)), 0x3c00);

@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 class RoundTripTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("gala_shard_rt_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("gala_shard_rt_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -137,7 +137,8 @@ TEST_F(RoundTripTest, Float16PointsWithinHalfPrecision) {
 
 TEST_F(RoundTripTest, RandomAccessByIdAndFrame) {
   std::vector<Episode> eps;
-  for (int i = 0; i < 5; ++i) eps.push_back(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1), .num_frames = 10 + i}));
+  for (int i = 0; i < 5; ++i)
+    eps.push_back(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1), .num_frames = 10 + i}));
   write_shard(path("r.gshard"), eps);
   auto r = ShardReader::open(path("r.gshard"));
   ASSERT_TRUE(r.is_ok());
@@ -158,7 +159,8 @@ TEST_F(RoundTripTest, DatasetWriterRollsShardsAtTheCapAndWritesManifest) {
   o.created_by = "roundtrip_test";
   auto w = DatasetWriter::create(path("ds"), o);
   ASSERT_TRUE(w.is_ok());
-  for (int i = 0; i < 5; ++i) ASSERT_TRUE(w->add(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1)})).is_ok());
+  for (int i = 0; i < 5; ++i)
+    ASSERT_TRUE(w->add(synthetic_gripper_episode("g" + std::to_string(i), {.seed = uint64_t(i + 1)})).is_ok());
   auto m = w->finish();
   ASSERT_TRUE(m.is_ok()) << m.status().to_string();
   EXPECT_GE(m->shards.size(), 2u);
@@ -179,7 +181,8 @@ TEST_F(RoundTripTest, DatasetWriterRollsShardsAtTheCapAndWritesManifest) {
   ASSERT_TRUE(v.is_ok());
   EXPECT_EQ(v->id(), "g4");
   // nothing but shards and the manifest in the folder: no temporaries left behind
-  for (const auto& f : fs::directory_iterator(dir_ / "ds")) EXPECT_EQ(f.path().string().find(".tmp-"), std::string::npos);
+  for (const auto& f : fs::directory_iterator(dir_ / "ds"))
+    EXPECT_EQ(f.path().string().find(".tmp-"), std::string::npos);
 }
 
 TEST_F(RoundTripTest, UnfinishedWriterLeavesNoShard) {
@@ -314,7 +317,13 @@ Episode tiny_camera_episode() {
     c.width = 8;
     c.height = 6;
     c.intrinsics = {4, 4, 3.5, 2.5};
-    c.jpeg = {std::string("\xff\xd8" "a\xff\xd9", 5), "", std::string("\xff\xd8" "bc\xff\xd9", 6)};
+    c.jpeg = {std::string("\xff\xd8"
+                          "a\xff\xd9",
+                          5),
+              "",
+              std::string("\xff\xd8"
+                          "bc\xff\xd9",
+                          6)};
     e.cameras.push_back(std::move(c));
   }
   return e;
@@ -348,9 +357,12 @@ TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
     // one camera_poses array, f64 [T, 4, 4], after the image arrays
     std::vector<std::string> names;
     for (const auto& a : v->arrays()) names.push_back(a.name);
-    const std::vector<std::string> want = {"timestamps_s", "valid", "points", "part_ids", "T_ref_wrist", "state", "action",
-                                           "image_offsets/wrist", "images/wrist", "image_offsets/ext", "images/ext",
-                                           "camera_poses/wrist"};
+    const std::vector<std::string> want = {"timestamps_s", "valid",
+                                           "points",       "part_ids",
+                                           "T_ref_wrist",  "state",
+                                           "action",       "image_offsets/wrist",
+                                           "images/wrist", "image_offsets/ext",
+                                           "images/ext",   "camera_poses/wrist"};
     EXPECT_EQ(names, want);
     EXPECT_EQ(v->arrays().back().dtype, DType::kF64);
     EXPECT_EQ(v->arrays().back().shape, (std::vector<int64_t>{3, 4, 4}));
@@ -370,7 +382,8 @@ TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
     expect_same(e, *back);
     ASSERT_EQ(back->cameras.size(), 2u);
     ASSERT_EQ(back->cameras[0].T_ref_camera.size(), 48u);
-    EXPECT_EQ(std::memcmp(back->cameras[0].T_ref_camera.data(), e.cameras[0].T_ref_camera.data(), 48 * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(back->cameras[0].T_ref_camera.data(), e.cameras[0].T_ref_camera.data(), 48 * sizeof(double)),
+              0);
     EXPECT_TRUE(back->cameras[1].T_ref_camera.empty());
     // and the copy writes the same bytes again
     write_shard(path("again.gshard"), {*back}, {.codec = codec});

@@ -103,7 +103,7 @@ TEST(StatsTest, DatasetStatsMergeEqualsOnePassAndRoundTripsJson) {
   EXPECT_EQ(g.episodes, 2u);
   EXPECT_EQ(g.frames, uint64_t(e1.num_frames() + e2.num_frames()));
   EXPECT_EQ(g.clouds.valid_clouds, g.frames);  // right side only
-  const auto& grip = g.state.dims.back();  // gripper position ramps 0 → 1
+  const auto& grip = g.state.dims.back();      // gripper position ramps 0 → 1
   EXPECT_EQ(grip.min, 0.0);
   EXPECT_EQ(grip.max, 1.0);
   const auto& h = one.by_embodiment().at("synthetic_hand");
@@ -119,7 +119,8 @@ TEST(StatsTest, NameMismatchIsAnError) {
   a.state_names[0] = "renamed";
   const Status st = s.add_episode(a);
   EXPECT_FALSE(st.is_ok());
-  EXPECT_NE(st.message().find("state_names of embodiment synthetic_gripper differ"), std::string::npos) << st.to_string();
+  EXPECT_NE(st.message().find("state_names of embodiment synthetic_gripper differ"), std::string::npos)
+      << st.to_string();
   EXPECT_EQ(st.where().field, "state_names");
 }
 

@@ -42,7 +42,8 @@ TEST(SyntheticTest, HandAxesFollowTheFrameConvention) {
   // flexed fingers move toward +z (out of the palm, into the grasp)
   const Episode flexed = synthetic_hand_episode("h", {.num_frames = 9});
   double max_flex_z = -1;
-  for (int f = 0; f < flexed.num_frames(); ++f) max_flex_z = std::max(max_flex_z, part_mean(flexed, f, Side::kRight, 3).z());
+  for (int f = 0; f < flexed.num_frames(); ++f)
+    max_flex_z = std::max(max_flex_z, part_mean(flexed, f, Side::kRight, 3).z());
   EXPECT_GT(max_flex_z, 0.01);
 }
 
@@ -63,8 +64,10 @@ TEST(SyntheticTest, GripperPadsCloseMonotonicallyWithTheLog) {
   for (int f = 0; f < e.num_frames(); ++f) {
     const double g = e.state[size_t(f) * 8 + 7];
     const double gap = (part_mean(e, f, Side::kRight, 1) - part_mean(e, f, Side::kRight, 2)).norm();
-    if (g > prev_g) EXPECT_LT(gap, prev_gap) << "frame " << f;
-    else EXPECT_NEAR(gap, prev_gap, 1e-6) << "frame " << f;
+    if (g > prev_g)
+      EXPECT_LT(gap, prev_gap) << "frame " << f;
+    else
+      EXPECT_NEAR(gap, prev_gap, 1e-6) << "frame " << f;
     // pad centres are 8 mm apart more than the pad surfaces
     EXPECT_NEAR(gap, synthetic_gripper_gap_m(g) + 0.008, 1e-3) << "frame " << f;
     prev_gap = gap;

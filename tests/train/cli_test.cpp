@@ -67,8 +67,8 @@ TEST(CliTest, TrainWritesLogAndCheckpointsThenEncodeWritesCodes) {
   EXPECT_EQ(lines, 4);
 
   // resume from step 2 to 6 steps appends to the log
-  r = run("gala-train -q " + cfg + " --dataset " + testing::dataset_dir() + " --output " + out + " --steps 6 --resume " +
-          out + "/checkpoints/step-00000002.pt");
+  r = run("gala-train -q " + cfg + " --dataset " + testing::dataset_dir() + " --output " + out +
+          " --steps 6 --resume " + out + "/checkpoints/step-00000002.pt");
   ASSERT_EQ(r.code, 0) << r.out;
   // ... and replaces the interrupted run's lines after step 2: steps 1..6 once each
   std::ifstream log2(out + "/log.jsonl");

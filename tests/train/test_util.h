@@ -75,7 +75,8 @@ inline nlohmann::json tiny_visual_config(const std::string& output) {
   j["data"]["dataset"] = visual_dataset_dir("ds-visual", 2, 2, 24);
   j["data"]["camera"] = "synthetic_cam";
   j["data"]["image_size"] = 32;
-  j["model"]["visual"] = {{"enabled", true}, {"width", 8}, {"latent_tokens", 2}, {"code_dim", 8}, {"codebook_size", 16}};
+  j["model"]["visual"] = {
+      {"enabled", true}, {"width", 8}, {"latent_tokens", 2}, {"code_dim", 8}, {"codebook_size", 16}};
   return j;
 }
 

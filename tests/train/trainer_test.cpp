@@ -41,7 +41,10 @@ TEST(TrainerTest, OverfitsAHandfulOfPairs) {
   int slot = 0;
   for (int64_t e = 0; e < sampler.num_episodes() && slot < 4; ++e) {
     if (sampler.episode(e).id().rfind("hand", 0) != 0) continue;
-    for (int s : {0, 2}) ASSERT_TRUE(sampler.fill_spec({.episode = e, .start_frame = s, .goal_frame = s + 6}, false, s, 0, &set.pairs, slot++).is_ok());
+    for (int s : {0, 2})
+      ASSERT_TRUE(
+          sampler.fill_spec({.episode = e, .start_frame = s, .goal_frame = s + 6}, false, s, 0, &set.pairs, slot++)
+              .is_ok());
   }
   ASSERT_EQ(slot, 4);
   const std::string pair_path = (testing::temp_dir() / "overfit.gpairs").string();
@@ -265,7 +268,8 @@ TEST(TrainerTest, VisualBranchTrainsOnAPairFileWithImages) {
   so.camera.clear();
   const std::string plain = (testing::temp_dir() / "visual-fixed-plain.gpairs").string();
   ASSERT_TRUE(pairs::write_pair_file(plain, value_or_throw(pairs::sample_pair_set(
-                                                value_or_throw(pairs::PairSampler::create(ds, so)), 0, 4))).is_ok());
+                                                value_or_throw(pairs::PairSampler::create(ds, so)), 0, 4)))
+                  .is_ok());
   doc["data"]["image_size"] = 32;
   doc["data"]["fixed_pairs"] = plain;
   auto none = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
