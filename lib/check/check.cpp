@@ -483,14 +483,13 @@ ShardResult check_one(const std::string& path, const CheckOptions& o, const shar
       EpisodeChecker c{*e, path, o, &r.findings, &r.suppressed};
       c.run();
     }
-    const auto& h = e->header();
+    const shard::EpisodeHeader& h = e->info();
     auto raw_valid = e->raw("valid");
     auto floats = [&](const char* name) {
       auto b = e->raw(name);
       return std::span<const float>(reinterpret_cast<const float*>(b.data()), b.size() / 4);
     };
-    const Status st = r.stats.add_arrays(e->embodiment(), h.at("state_names").get<std::vector<std::string>>(),
-                                         h.at("action_names").get<std::vector<std::string>>(), e->num_frames(),
+    const Status st = r.stats.add_arrays(e->embodiment(), h.state_names, h.action_names, e->num_frames(),
                                          e->num_points(), std::span<const uint8_t>(raw_valid.data(), raw_valid.size()),
                                          floats("points"), floats("state"), floats("action"));
     if (!st.is_ok()) {
