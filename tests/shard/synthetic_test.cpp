@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace gala::shard {
@@ -75,6 +77,30 @@ TEST(SyntheticTest, GripperPadsCloseMonotonicallyWithTheLog) {
   }
   EXPECT_EQ(e.state[size_t(e.num_frames() - 1) * 8 + 7], 1.0f);
   for (int f = 0; f < e.num_frames(); ++f) EXPECT_FALSE(e.is_valid(f, Side::kLeft));
+}
+
+TEST(EpisodeTest, TimestampsRuleFindsEachFrameThatDoesNotIncrease) {
+  const std::vector<double> ok = {0.0, 0.1, 0.2};
+  EXPECT_EQ(first_non_increasing(ok), -1);
+  const std::vector<double> t = {0.0, 0.1, 0.1, 0.3, 0.2, NAN, 0.6};
+  EXPECT_EQ(first_non_increasing(t), 2);     // equal is not an increase
+  EXPECT_EQ(first_non_increasing(t, 3), 4);  // a step back
+  EXPECT_EQ(first_non_increasing(t, 5), 5);  // NaN never increases
+  EXPECT_EQ(first_non_increasing(t, 6), 6);  // nor does anything after a NaN
+  EXPECT_EQ(first_non_increasing(t, 0), 2);  // frame 0 has no predecessor
+  EXPECT_EQ(first_non_increasing(std::vector<double>{}), -1);
+}
+
+TEST(EpisodeTest, SlotsAddressEachFrameAndSide) {
+  Episode e = synthetic_gripper_episode("g", {.num_frames = 3, .num_points = 16});
+  EXPECT_EQ(Episode::slot(2, Side::kRight), 5u);
+  EXPECT_EQ(e.points_at(1, Side::kLeft).size(), 48u);
+  EXPECT_EQ(e.points_at(1, Side::kLeft).data(), e.points.data() + 2 * 48);
+  EXPECT_EQ(e.part_ids_at(2, Side::kRight).data(), e.part_ids.data() + 5 * 16);
+  EXPECT_EQ(e.pose_at(2, Side::kRight).data(), e.T_ref_wrist.data() + 5 * 16);
+  EXPECT_FALSE(e.is_valid(1, Side::kLeft));  // the gripper is a right arm
+  e.set_valid(1, Side::kLeft);
+  EXPECT_EQ(e.valid[2], 1);
 }
 
 }  // namespace
