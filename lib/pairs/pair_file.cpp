@@ -104,8 +104,8 @@ Status write_pair_file(const std::string& path, const PairSet& set) {
     put_le<uint64_t>(&out, at + 24, p.language_hash);
     for (int s = 0; s < 2; ++s) put_sim(&out, at + 32 + 104 * s, p.normalization[s]);
     for (int s = 0; s < 2; ++s) put_sim(&out, at + 240 + 104 * s, p.augmentation[s]);
-    std::memcpy(out.data() + at + kPairRecordHead, b.start_at(i, Side::kLeft), 2 * cloud * 4);
-    std::memcpy(out.data() + at + kPairRecordHead + 2 * cloud * 4, b.goal_at(i, Side::kLeft), 2 * cloud * 4);
+    std::memcpy(out.data() + at + kPairRecordHead, b.start_pair(i).data(), 2 * cloud * 4);
+    std::memcpy(out.data() + at + kPairRecordHead + 2 * cloud * 4, b.goal_pair(i).data(), 2 * cloud * 4);
     if (image > 0) {
       std::memcpy(out.data() + at + images_at, b.start_image_at(i), image);
       std::memcpy(out.data() + at + images_at + image, b.goal_image_at(i), image);
@@ -193,8 +193,8 @@ Result<PairSet> read_pair_file(const std::string& path) {
                                         std::to_string(q.spec.episode) + " beyond the episode list");
     for (int s = 0; s < 2; ++s) q.normalization[s] = get_sim(p, at + 32 + 104 * s);
     for (int s = 0; s < 2; ++s) q.augmentation[s] = get_sim(p, at + 240 + 104 * s);
-    std::memcpy(b.start_at(int(i), Side::kLeft), p + at + kPairRecordHead, 2 * cloud * 4);
-    std::memcpy(b.goal_at(int(i), Side::kLeft), p + at + kPairRecordHead + 2 * cloud * 4, 2 * cloud * 4);
+    std::memcpy(b.start_pair(int(i)).data(), p + at + kPairRecordHead, 2 * cloud * 4);
+    std::memcpy(b.goal_pair(int(i)).data(), p + at + kPairRecordHead + 2 * cloud * 4, 2 * cloud * 4);
     if (image > 0) {
       std::memcpy(b.start_image_at(int(i)), p + at + images_at, image);
       std::memcpy(b.goal_image_at(int(i)), p + at + images_at + image, image);

@@ -117,6 +117,16 @@ struct PairBatch {
   float* goal_at(int pair, Side side) { return goal.data() + cloud_offset(pair, side); }
   const float* start_at(int pair, Side side) const { return start.data() + cloud_offset(pair, side); }
   const float* goal_at(int pair, Side side) const { return goal.data() + cloud_offset(pair, side); }
+  /// Both sides' clouds of a pair, left then right: 2 × num_points × 3 floats.
+  size_t pair_floats() const { return size_t(kNumSides) * size_t(num_points) * 3; }
+  std::span<float> start_pair(int pair) { return {start.data() + size_t(pair) * pair_floats(), pair_floats()}; }
+  std::span<float> goal_pair(int pair) { return {goal.data() + size_t(pair) * pair_floats(), pair_floats()}; }
+  std::span<const float> start_pair(int pair) const {
+    return {start.data() + size_t(pair) * pair_floats(), pair_floats()};
+  }
+  std::span<const float> goal_pair(int pair) const {
+    return {goal.data() + size_t(pair) * pair_floats(), pair_floats()};
+  }
 };
 
 /// Draws and assembles pairs. Immutable after create(); every method is thread-safe.

@@ -3,6 +3,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -207,11 +208,10 @@ struct Trainer::Impl {
     // images only for a visual model (a version-2 pair file; create() checked the size)
     const int image_size = config.model.visual.enabled ? all.image_size : 0;
     b.resize(B, all.num_points, image_size);
-    const size_t cloud = size_t(all.num_points) * 2 * 3;
     for (int i = 0; i < B; ++i) {
       const int src = int((step * B + i) % all.size);
-      std::memcpy(b.start_at(i, Side::kLeft), all.start_at(src, Side::kLeft), cloud * sizeof(float));
-      std::memcpy(b.goal_at(i, Side::kLeft), all.goal_at(src, Side::kLeft), cloud * sizeof(float));
+      std::ranges::copy(all.start_pair(src), b.start_pair(i).begin());
+      std::ranges::copy(all.goal_pair(src), b.goal_pair(i).begin());
       if (image_size > 0) {
         std::memcpy(b.start_image_at(i), all.start_image_at(src), b.image_bytes());
         std::memcpy(b.goal_image_at(i), all.goal_image_at(src), b.image_bytes());

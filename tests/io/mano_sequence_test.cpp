@@ -369,26 +369,17 @@ TEST(ManoConvert, BadInputsHaveClearMessages) {
           },
           "shape"),
       "dataset 'right/pose' has shape 3×45, expected 3×48");
-  has(error_of(
-          [](hid_t f) {
-            std::vector<double> t(9, 0.4);
-            t[4] = std::nan("");
-            hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
-            H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
-            H5Dclose(ds);
-          },
-          "nan"),
-      "non-finite value at index 1 in a valid frame, ");
-  has(error_of(
-          [](hid_t f) {
-            std::vector<double> t(9, 0.4);
-            t[4] = std::nan("");
-            hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
-            H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
-            H5Dclose(ds);
-          },
-          "nan2"),
-      "frame 1, side left, field left/trans");
+  const std::string nan_error = error_of(
+      [](hid_t f) {
+        std::vector<double> t(9, 0.4);
+        t[4] = std::nan("");
+        hid_t ds = H5Dopen2(f, "left/trans", H5P_DEFAULT);
+        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
+        H5Dclose(ds);
+      },
+      "nan");
+  has(nan_error, "non-finite value at index 1 in a valid frame, ");
+  has(nan_error, "frame 1, side left, field left/trans");
   has(error_of(
           [](hid_t f) {
             H5Ldelete(f, "left", H5P_DEFAULT);
