@@ -5,6 +5,7 @@ gala_add_tool(gala-inspect SOURCES gala_inspect.cpp DEPS gala::io gala::shard CL
 gala_add_tool(gala-make-example SOURCES gala_make_example.cpp DEPS gala::shard gala::io CLI11::CLI11)
 # gala-convert: one source file per input format, registered in gala_convert.cpp
 gala_add_tool(gala-convert SOURCES gala_convert.cpp convert_common.cpp convert_mano.cpp convert_egodex.cpp convert_droid.cpp convert_joints.cpp
+  convert_rewrite.cpp
   DEPS gala::shard gala::io CLI11::CLI11)
 gala_add_tool(gala-retrieval SOURCES gala_retrieval.cpp DEPS gala::eval CLI11::CLI11)
 gala_add_tool(gala-probe SOURCES gala_probe.cpp DEPS gala::eval CLI11::CLI11)

@@ -1,5 +1,6 @@
 // gala-convert: raw datasets → shards, one subcommand per input format; batch runs split
-// with --part i/N and merged with `gala-convert merge`.
+// with --part i/N and merged with `gala-convert merge`; `gala-convert rewrite` brings a
+// dataset to the current shard format.
 #include "convert_common.h"
 #include "tool_main.h"
 
@@ -10,6 +11,7 @@ int main(int argc, char** argv) {
       gala::tools::add_synthetic_command(app), gala::tools::add_mano_command(app),
       gala::tools::add_egodex_command(app),    gala::tools::add_droid_command(app),
       gala::tools::add_joints_command(app),    gala::tools::add_merge_command(app),
+      gala::tools::add_rewrite_command(app),
   };
   return gala::tools::run_tool(app, argc, argv, [&] {
     for (const auto& c : commands)

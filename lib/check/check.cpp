@@ -489,9 +489,10 @@ ShardResult check_one(const std::string& path, const CheckOptions& o, const shar
       auto b = e->raw(name);
       return std::span<const float>(reinterpret_cast<const float*>(b.data()), b.size() / 4);
     };
-    const Status st = r.stats.add_arrays(e->embodiment(), h.state_names, h.action_names, e->num_frames(),
-                                         e->num_points(), std::span<const uint8_t>(raw_valid.data(), raw_valid.size()),
-                                         floats("points"), floats("state"), floats("action"));
+    const Status st = r.stats.add_arrays(
+        e->embodiment(), h.state_names, h.action_names, e->num_frames(), e->num_points(),
+        std::span<const uint8_t>(raw_valid.data(), raw_valid.size()),
+        [&](int frame, Side side) { return e->points(frame, side); }, floats("state"), floats("action"));
     if (!st.is_ok()) {
       Finding f;
       f.check = "names";

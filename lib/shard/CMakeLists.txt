@@ -4,7 +4,7 @@ gala_module(shard REQUIRES core geometry
   PUBLIC_PACKAGES "nlohmann_json 3"
   PRIVATE_PACKAGES zstd)
 gala_add_module(shard
-  SOURCES format.cpp episode.cpp stats.cpp manifest.cpp writer.cpp reader.cpp synthetic.cpp summary.cpp batch.cpp
+  SOURCES format.cpp episode.cpp stats.cpp manifest.cpp writer.cpp reader.cpp synthetic.cpp summary.cpp batch.cpp rewrite.cpp
   PUBLIC_DEPS gala::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS gala::geometry zstd::libzstd_shared)
 target_compile_definitions(gala_shard PRIVATE GALA_VERSION="${PROJECT_VERSION}")

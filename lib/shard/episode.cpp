@@ -19,6 +19,12 @@ void Episode::resize(int frames) {
   action.assign(t * action_names.size(), 0.f);
 }
 
+bool Episode::has_side(Side side) const {
+  for (int f = 0; f < num_frames(); ++f)
+    if (is_valid(f, side)) return true;
+  return false;
+}
+
 Status Episode::check_shapes() const {
   auto bad = [&](const std::string& field, const std::string& what) {
     return invalid_argument(what, ErrorContext{.episode = id, .field = field});

@@ -72,6 +72,7 @@ struct EpisodeHeader {
   std::string pose_frame;  ///< "camera" or "world"
   int num_frames = 0;
   int num_points = 0;
+  std::vector<Side> sides;  ///< sides whose clouds the shard stores (v1: both)
   std::vector<std::string> part_names;
   std::vector<std::string> state_names;
   std::vector<std::string> action_names;
@@ -81,11 +82,14 @@ struct EpisodeHeader {
   bool has_camera(std::string_view name) const;
 };
 
-/// A whole episode. Array layouts (row-major, T frames, N points):
-///   timestamps_s T; valid T×2; points T×2×N×3 (metres, common frame of the side's end
-///   effector: wrist/root-centred, palm-aligned, docs/frames.md); part_ids T×2×N;
-///   T_ref_wrist T×2×4×4 (pose of the common frame in `pose_frame`, metres);
-///   state T×Ds; action T×Da.
+/// A whole episode in memory. Array layouts (row-major, T frames, N points):
+///   timestamps_s T; valid T×2 (frame-major: slot(frame, side));
+///   points 2×T×N×3 (side-major: all of the left side's frames, then the right side's;
+///   metres, common frame of the side's end effector: wrist/root-centred, palm-aligned,
+///   docs/frames.md); part_ids 2×T×N; T_ref_wrist 2×T×4×4 (pose of the common frame in
+///   `pose_frame`, metres); state T×Ds; action T×Da.
+/// Side-major clouds make each side one contiguous run, which is what a shard stores per
+/// side (docs/formats/shard.md, v2): a writer hands it to the file without a copy.
 /// Invalid (frame, side) entries are all zero in points, part_ids and T_ref_wrist.
 struct Episode {
   std::string id;                     ///< unique within a dataset
@@ -116,29 +120,47 @@ struct Episode {
   /// Allocates every array for `frames` frames (zeros; all sides invalid).
   void resize(int frames);
 
-  /// Per-(frame, side) views into the arrays above (the only place that knows the
-  /// `frame * kNumSides + side` layout); sized by num_points, so a write past a side's
-  /// cloud is a bounds error in checked builds, not a silent overwrite of the next side.
+  /// Index of (frame, side) in the frame-major T×2 `valid` layout (also used by the
+  /// pair batch and the probe for their own T×2 arrays).
   static size_t slot(int frame, Side side) { return size_t(frame) * kNumSides + size_t(index_of(side)); }
+  /// Index of (frame, side) among the side-major clouds: the one place that knows that
+  /// layout. The views below are sized by num_points, so a write past a side's cloud is a
+  /// bounds error in checked builds, not a silent overwrite of the next cloud.
+  size_t cloud_slot(int frame, Side side) const { return size_t(index_of(side)) * timestamps_s.size() + size_t(frame); }
   std::span<float> points_at(int frame, Side side) {
-    return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3};
+    return {points.data() + cloud_slot(frame, side) * num_points * 3, size_t(num_points) * 3};
   }
   std::span<const float> points_at(int frame, Side side) const {
-    return {points.data() + slot(frame, side) * num_points * 3, size_t(num_points) * 3};
+    return {points.data() + cloud_slot(frame, side) * num_points * 3, size_t(num_points) * 3};
   }
   std::span<uint8_t> part_ids_at(int frame, Side side) {
-    return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)};
+    return {part_ids.data() + cloud_slot(frame, side) * num_points, size_t(num_points)};
   }
   std::span<const uint8_t> part_ids_at(int frame, Side side) const {
-    return {part_ids.data() + slot(frame, side) * num_points, size_t(num_points)};
+    return {part_ids.data() + cloud_slot(frame, side) * num_points, size_t(num_points)};
   }
   /// T_ref_wrist of (frame, side), row-major 4×4 (geometry::load_pose / store_pose).
   std::span<double, 16> pose_at(int frame, Side side) {
-    return std::span<double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16);
+    return std::span<double, 16>(T_ref_wrist.data() + cloud_slot(frame, side) * 16, 16);
   }
   std::span<const double, 16> pose_at(int frame, Side side) const {
-    return std::span<const double, 16>(T_ref_wrist.data() + slot(frame, side) * 16, 16);
+    return std::span<const double, 16>(T_ref_wrist.data() + cloud_slot(frame, side) * 16, 16);
   }
+  /// Every frame of one side: T×N×3 points, T×N part ids, T×16 poses (contiguous).
+  std::span<const float> side_points(Side side) const {
+    const size_t n = timestamps_s.size() * size_t(num_points) * 3;
+    return {points.data() + size_t(index_of(side)) * n, n};
+  }
+  std::span<const uint8_t> side_part_ids(Side side) const {
+    const size_t n = timestamps_s.size() * size_t(num_points);
+    return {part_ids.data() + size_t(index_of(side)) * n, n};
+  }
+  std::span<const double> side_poses(Side side) const {
+    const size_t n = timestamps_s.size() * 16;
+    return {T_ref_wrist.data() + size_t(index_of(side)) * n, n};
+  }
+  /// Whether `side` is valid on some frame: the sides a v2 shard stores.
+  bool has_side(Side side) const;
   bool is_valid(int frame, Side side) const { return valid[slot(frame, side)] != 0; }
   void set_valid(int frame, Side side, bool is_valid = true) { valid[slot(frame, side)] = is_valid ? 1 : 0; }
 

@@ -1,9 +1,14 @@
-// Encoding and field-by-field decoding of the shard v1 structures.
+// Encoding and field-by-field decoding of the shard structures; binary16 conversion.
 #include "core/bytes.h"
 #include "shard/format.h"
 
 #include <bit>
 #include <cstring>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define GALA_HAVE_F16C_PATH 1
+#endif
 
 #include <fmt/format.h>
 
@@ -317,6 +322,64 @@ float half_to_float(uint16_t h) {
     x = sign | ((exp + 127 - 15) << 23) | (mant << 13);
   }
   return std::bit_cast<float>(x);
+}
+
+namespace {
+
+#ifdef GALA_HAVE_F16C_PATH
+bool cpu_has_f16c() {
+  static const bool has = __builtin_cpu_supports("avx") && __builtin_cpu_supports("f16c");
+  return has;
+}
+
+// 8 lanes at a time; a run holding a NaN goes through the scalar conversion
+__attribute__((target("avx,f16c"))) size_t floats_to_halves_f16c(const float* in, size_t n, uint16_t* out) {
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 x = _mm256_loadu_ps(in + i);
+    if (_mm256_movemask_ps(_mm256_cmp_ps(x, x, _CMP_UNORD_Q)) != 0) {
+      for (size_t k = i; k < i + 8; ++k) out[k] = float_to_half(in[k]);
+      continue;
+    }
+    const __m128i h = _mm256_cvtps_ph(x, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), h);
+  }
+  return i;
+}
+
+__attribute__((target("avx,f16c"))) size_t halves_to_floats_f16c(const uint16_t* in, size_t n, float* out) {
+  size_t i = 0;
+  const __m128i exp_mask = _mm_set1_epi16(0x7c00);
+  for (; i + 8 <= n; i += 8) {
+    const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i));
+    // exponent all ones: Inf or NaN; the scalar path keeps a NaN's payload as it is
+    const __m128i special = _mm_cmpeq_epi16(_mm_and_si128(h, exp_mask), exp_mask);
+    if (_mm_movemask_epi8(special) != 0) {
+      for (size_t k = i; k < i + 8; ++k) out[k] = half_to_float(in[k]);
+      continue;
+    }
+    _mm256_storeu_ps(out + i, _mm256_cvtph_ps(h));
+  }
+  return i;
+}
+#endif
+
+}  // namespace
+
+void floats_to_halves(const float* in, size_t n, uint16_t* out) {
+  size_t i = 0;
+#ifdef GALA_HAVE_F16C_PATH
+  if (cpu_has_f16c()) i = floats_to_halves_f16c(in, n, out);
+#endif
+  for (; i < n; ++i) out[i] = float_to_half(in[i]);
+}
+
+void halves_to_floats(const uint16_t* in, size_t n, float* out) {
+  size_t i = 0;
+#ifdef GALA_HAVE_F16C_PATH
+  if (cpu_has_f16c()) i = halves_to_floats_f16c(in, n, out);
+#endif
+  for (; i < n; ++i) out[i] = half_to_float(in[i]);
 }
 
 }  // namespace gala::shard

@@ -1,4 +1,4 @@
-// Shard format v1 on-disk structures (docs/formats/shard.md): the file header, block
+// Shard format on-disk structures (docs/formats/shard.md): the file header, block
 // headers, index and trailer, with encoders and decoders that check every field.
 #pragma once
 
@@ -15,8 +15,9 @@ namespace gala::shard {
 inline constexpr char kFileMagic[8] = {'G', 'A', 'L', 'A', 'S', 'H', 'R', 'D'};
 inline constexpr char kTrailerMagic[8] = {'G', 'A', 'L', 'A', 'E', 'N', 'D', '\0'};
 inline constexpr char kBlockMagic[4] = {'G', 'B', 'L', 'K'};
-/// Version this build writes.
-inline constexpr uint16_t kFormatVersion = 1;
+/// Version this build writes (2: clouds, part ids and poses stored per side, only for the
+/// sides an episode has).
+inline constexpr uint16_t kFormatVersion = 2;
 /// Lowest file version this build reads.
 inline constexpr uint16_t kLowestReadableVersion = 1;
 inline constexpr uint32_t kAlignment = 64;
@@ -36,7 +37,8 @@ enum class Codec : uint8_t { kNone = 0, kZstd = 1 };
 
 struct FileHeader {
   uint16_t format_version = kFormatVersion;
-  uint16_t min_reader_version = kLowestReadableVersion;
+  /// v2 files need a v2 reader (their required arrays changed), so a writer sets 2
+  uint16_t min_reader_version = kFormatVersion;
   uint32_t flags = 0;  ///< bit 0: some block is zstd-compressed
 };
 
@@ -102,5 +104,10 @@ size_t dtype_size(DType t);
 /// IEEE 754 binary16 ↔ binary32 (round to nearest even).
 uint16_t float_to_half(float f);
 float half_to_float(uint16_t h);
+/// The same over arrays: bit for bit what the scalar functions give, with the CPU's F16C
+/// conversions where it has them (runs holding a NaN take the scalar path, whose NaN
+/// encoding is canonical).
+void floats_to_halves(const float* in, size_t n, uint16_t* out);
+void halves_to_floats(const uint16_t* in, size_t n, float* out);
 
 }  // namespace gala::shard

@@ -23,15 +23,18 @@ uint64_t ArrayInfo::count() const {
 }
 
 std::span<const float> EpisodeView::points(int frame, Side side) const {
+  const SideArrays& a = sides_[size_t(index_of(side))];
   const size_t n = size_t(num_points()) * 3;
-  return typed<float>("points").subspan(Episode::slot(frame, side) * n, n);
+  return a.points.subspan(a.cloud(frame) * n, n);
 }
 std::span<const uint8_t> EpisodeView::part_ids(int frame, Side side) const {
+  const SideArrays& a = sides_[size_t(index_of(side))];
   const size_t n = size_t(num_points());
-  return typed<uint8_t>("part_ids").subspan(Episode::slot(frame, side) * n, n);
+  return a.part_ids.subspan(a.cloud(frame) * n, n);
 }
 std::span<const double, 16> EpisodeView::pose(int frame, Side side) const {
-  return typed<double>("T_ref_wrist").subspan(Episode::slot(frame, side) * 16).first<16>();
+  const SideArrays& a = sides_[size_t(index_of(side))];
+  return a.poses.subspan(a.cloud(frame) * 16).first<16>();
 }
 std::span<const double> EpisodeView::camera_pose(std::string_view camera, int frame) const {
   if (frame < 0 || frame >= num_frames()) return {};
@@ -83,13 +86,19 @@ Result<Episode> EpisodeView::to_episode() const {
     auto s = typed<T>(name);
     vec->assign(s.begin(), s.end());
   };
+  e.resize(h.num_frames);  // zero-filled clouds, side-major
   copy(&e.timestamps_s, "timestamps_s");
   copy(&e.valid, "valid");
-  copy(&e.points, "points");
-  copy(&e.part_ids, "part_ids");
-  copy(&e.T_ref_wrist, "T_ref_wrist");
   copy(&e.state, "state");
   copy(&e.action, "action");
+  for (const Side side : kSides) {
+    if (!stores_side(side)) continue;
+    for (int f = 0; f < h.num_frames; ++f) {
+      std::ranges::copy(points(f, side), e.points_at(f, side).begin());
+      std::ranges::copy(part_ids(f, side), e.part_ids_at(f, side).begin());
+      std::ranges::copy(pose(f, side), e.pose_at(f, side).begin());
+    }
+  }
   for (const CameraInfo& c : h.cameras) {
     CameraStream cam;
     cam.name = c.name;
@@ -193,7 +202,7 @@ Result<std::span<const unsigned char>> ShardReader::read_block(uint64_t offset, 
 
 namespace {
 
-Status expect_shape(const ArrayInfo& a, std::initializer_list<DType> dtypes, const std::vector<int64_t>& shape,
+Status expect_shape(const ArrayInfo& a, const std::vector<DType>& dtypes, const std::vector<int64_t>& shape,
                     const ErrorContext& where) {
   bool dtype_ok = false;
   for (DType t : dtypes) dtype_ok |= a.dtype == t;
@@ -222,6 +231,11 @@ EpisodeHeader parse_episode_header(const nlohmann::json& h) {
   out.pose_frame = h.at("pose_frame");
   out.num_frames = h.at("num_frames");
   out.num_points = h.at("num_points");
+  if (out.version == 1) {
+    out.sides.assign(kSides.begin(), kSides.end());
+  } else {
+    for (const auto& name : h.at("sides")) out.sides.push_back(*parse_side(name.get<std::string>()));
+  }
   out.part_names = h.at("part_names").get<std::vector<std::string>>();
   out.state_names = h.at("state_names").get<std::vector<std::string>>();
   out.action_names = h.at("action_names").get<std::vector<std::string>>();
@@ -240,33 +254,87 @@ const ArrayInfo* find_array(const std::vector<ArrayInfo>& arrays, std::string_vi
   return nullptr;
 }
 
-// Every array the format requires, with its dtype and shape.
-Status check_required_arrays(const std::vector<ArrayInfo>& arrays, const EpisodeHeader& h, const ErrorContext& where) {
-  struct Required {
-    const char* name;
-    std::initializer_list<DType> dtypes;
-    std::vector<int64_t> shape;
-  };
+struct RequiredArray {
+  std::string name;
+  std::vector<DType> dtypes;
+  std::vector<int64_t> shape;
+};
+
+// The per-side arrays of each layout: v1 one [T, 2, ...] array of each kind, v2
+// `<kind>/<side>` arrays [T, ...] for the stored sides only.
+std::vector<RequiredArray> required_side_arrays(const EpisodeHeader& h) {
   const int64_t t = h.num_frames, n = h.num_points;
-  const Required required[] = {
+  if (h.version == 1)
+    return {{"points", {DType::kF32, DType::kF16}, {t, kNumSides, n, 3}},
+            {"part_ids", {DType::kU8}, {t, kNumSides, n}},
+            {"T_ref_wrist", {DType::kF64}, {t, kNumSides, 4, 4}}};
+  std::vector<RequiredArray> out;
+  for (const Side side : h.sides)
+    out.push_back({std::string("points/") + to_string(side), {DType::kF32, DType::kF16}, {t, n, 3}});
+  for (const Side side : h.sides) out.push_back({std::string("part_ids/") + to_string(side), {DType::kU8}, {t, n}});
+  for (const Side side : h.sides)
+    out.push_back({std::string("T_ref_wrist/") + to_string(side), {DType::kF64}, {t, 4, 4}});
+  return out;
+}
+
+// Whether `name` is a per-side array of either layout.
+bool is_side_array(std::string_view name) {
+  for (std::string_view kind : {"points", "part_ids", "T_ref_wrist"})
+    if (name == kind || (name.starts_with(kind) && name.size() > kind.size() && name[kind.size()] == '/')) return true;
+  return false;
+}
+
+// Every array the format requires, with its dtype and shape, and no per-side array the
+// layout does not have (v1 names in a v2 episode, a side the header does not list).
+Status check_required_arrays(const std::vector<ArrayInfo>& arrays, const EpisodeHeader& h, const ErrorContext& where) {
+  const int64_t t = h.num_frames;
+  std::vector<RequiredArray> required = {
       {"timestamps_s", {DType::kF64}, {t}},
       {"valid", {DType::kU8}, {t, kNumSides}},
-      {"points", {DType::kF32, DType::kF16}, {t, kNumSides, n, 3}},
-      {"part_ids", {DType::kU8}, {t, kNumSides, n}},
-      {"T_ref_wrist", {DType::kF64}, {t, kNumSides, 4, 4}},
       {"state", {DType::kF32}, {t, int64_t(h.state_names.size())}},
       {"action", {DType::kF32}, {t, int64_t(h.action_names.size())}},
   };
+  const std::vector<RequiredArray> per_side = required_side_arrays(h);
+  required.insert(required.end(), per_side.begin(), per_side.end());
   for (const auto& req : required) {
     const ArrayInfo* a = find_array(arrays, req.name);
     ErrorContext w = where;
     w.field = req.name;
-    if (!a) return data_loss(std::string("missing array ") + req.name, w);
+    if (!a) return data_loss("missing array " + req.name, w);
     GALA_RETURN_IF_ERROR(expect_shape(*a, req.dtypes, req.shape, w));
+  }
+  for (const auto& a : arrays) {
+    if (!is_side_array(a.name)) continue;
+    const bool expected =
+        std::any_of(per_side.begin(), per_side.end(), [&](const RequiredArray& r) { return r.name == a.name; });
+    ErrorContext w = where;
+    w.field = a.name;
+    if (!expected)
+      return data_loss(fmt::format("array {} does not belong to a version {} episode storing {} side(s)", a.name,
+                                   h.version, h.sides.size()),
+                       w);
   }
   return Status::ok();
 }
 
+// The v2 header's `sides`: known names, left before right, no repeats (the reader
+// relies on it; the schema checks the names only).
+Status check_sides(const nlohmann::json& header, int version, const ErrorContext& where) {
+  ErrorContext w = where;
+  w.field = "sides";
+  const bool has = header.contains("sides");
+  if (version == 1 && has) return data_loss("a version 1 episode header has no 'sides'", w);
+  if (version == 1) return Status::ok();
+  if (!has) return data_loss("a version 2 episode header must list its stored 'sides'", w);
+  int last = -1;
+  for (const auto& name : header.at("sides")) {
+    const auto side = parse_side(name.get<std::string>());
+    if (!side.is_ok()) return data_loss("unknown side '" + name.get<std::string>() + "'", w);
+    if (index_of(*side) <= last) return data_loss("sides must be listed once each, left before right", w);
+    last = index_of(*side);
+  }
+  return Status::ok();
+}
 }  // namespace
 
 bool EpisodeHeader::has_camera(std::string_view name) const {
@@ -288,6 +356,11 @@ Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(
     return data_loss(std::string("episode header is not JSON: ") + e.what(), where);
   }
   GALA_RETURN_IF_ERROR(check_json_schema(*header, "shard_episode.schema.json", where));
+  const int version = header->at("version");
+  if (version != header_.format_version)
+    return data_loss(fmt::format("episode header version {} in a version {} shard", version, header_.format_version),
+                     ErrorContext{.path = where.path, .episode = where.episode, .field = "version"});
+  GALA_RETURN_IF_ERROR(check_sides(*header, version, where));
   if (header->at("episode_id") != entry.episode_id) return data_loss("episode header id differs from the index", where);
   if (header->at("num_frames") != entry.num_frames)
     return data_loss(
@@ -356,14 +429,56 @@ Status EpisodeView::check_cameras(const ErrorContext& where) const {
   return Status::ok();
 }
 
+// A side the shard does not store must be invalid on every frame.
+Status EpisodeView::check_unstored_sides(const ErrorContext& where) const {
+  const auto valid = typed<uint8_t>("valid");
+  for (const Side side : kSides) {
+    if (stores_side(side)) continue;
+    for (int f = 0; f < num_frames(); ++f)
+      if (valid[Episode::slot(f, side)] != 0) {
+        ErrorContext w = where;
+        w.frame = f;
+        w.side = side;
+        w.field = "valid";
+        return data_loss("frame is valid on a side whose clouds the shard does not store", w);
+      }
+  }
+  return Status::ok();
+}
+
 void EpisodeView::decode_half_points() {
-  if (find_array(arrays_, "points")->dtype != DType::kF16) return;
-  points_half_ = true;
-  auto half = typed<uint16_t>("points");
-  owned_->emplace_back(half.size() * sizeof(float));
-  float* out = reinterpret_cast<float*>(owned_->back().data());
-  for (size_t k = 0; k < half.size(); ++k) out[k] = half_to_float(half[k]);
-  data_["points"] = std::span<const unsigned char>(owned_->back().data(), owned_->back().size());
+  for (const auto& a : arrays_) {
+    if (a.dtype != DType::kF16 || !(a.name == "points" || a.name.starts_with("points/"))) continue;
+    points_half_ = true;
+    auto half = typed<uint16_t>(a.name);
+    owned_->emplace_back(half.size() * sizeof(float));
+    halves_to_floats(half.data(), half.size(), reinterpret_cast<float*>(owned_->back().data()));
+    data_[a.name] = std::span<const unsigned char>(owned_->back().data(), owned_->back().size());
+  }
+}
+
+// Points each side's views at its arrays (v1: interleaved in one array; v2: its own
+// arrays, or the zero cloud when not stored).
+void EpisodeView::bind_sides() {
+  const size_t n = size_t(num_points());
+  for (const Side side : kSides) {
+    SideArrays& a = sides_[size_t(index_of(side))];
+    if (info_->version == 1) {
+      a = {typed<float>("points"), typed<uint8_t>("part_ids"), typed<double>("T_ref_wrist"), size_t(index_of(side)),
+           kNumSides};
+      continue;
+    }
+    const std::string s = to_string(side);
+    if (find_array(arrays_, "points/" + s)) {
+      a = {typed<float>("points/" + s), typed<uint8_t>("part_ids/" + s), typed<double>("T_ref_wrist/" + s), 0, 1};
+      continue;
+    }
+    // one zero-filled cloud serves every frame of a side that is not stored
+    // (points, part ids and pose all view the start of one buffer of zero bytes)
+    owned_->emplace_back(std::max(n * 3 * sizeof(float), 16 * sizeof(double)), 0);
+    const unsigned char* z = owned_->back().data();
+    a = {{reinterpret_cast<const float*>(z), n * 3}, {z, n}, {reinterpret_cast<const double*>(z), 16}, 0, 0};
+  }
 }
 
 Result<EpisodeView> ShardReader::episode(int i) const {
@@ -381,6 +496,8 @@ Result<EpisodeView> ShardReader::episode(int i) const {
   GALA_RETURN_IF_ERROR(check_required_arrays(v.arrays_, *v.info_, where));
   GALA_RETURN_IF_ERROR(v.check_cameras(where));
   v.decode_half_points();
+  v.bind_sides();
+  GALA_RETURN_IF_ERROR(v.check_unstored_sides(where));
   return v;
 }
 

@@ -51,6 +51,10 @@ class EpisodeView {
   const std::vector<ArrayInfo>& arrays() const { return arrays_; }
   /// Whether points are stored as float16 (they are decoded to float32 on open).
   bool points_were_half() const { return points_half_; }
+  /// Whether the shard stores clouds, part ids and poses of `side` (v1: both sides
+  /// always; v2: the sides valid on some frame). A side not stored reads as zero-filled
+  /// and invalid on every frame.
+  bool stores_side(Side side) const { return sides_[size_t(index_of(side))].stride != 0; }
 
   std::span<const double> timestamps_s() const { return typed<double>("timestamps_s"); }
   bool valid(int frame, Side side) const { return typed<uint8_t>("valid")[Episode::slot(frame, side)] != 0; }
@@ -78,8 +82,20 @@ class EpisodeView {
 
  private:
   friend class ShardReader;
+  /// Where one side's clouds, part ids and poses are: cloud k of the arrays is (frame f,
+  /// this side) for k = first + f · stride. stride 0 = not stored (the zero cloud).
+  struct SideArrays {
+    std::span<const float> points;
+    std::span<const uint8_t> part_ids;
+    std::span<const double> poses;
+    size_t first = 0;
+    size_t stride = 0;
+    size_t cloud(int frame) const { return first + size_t(frame) * stride; }
+  };
   Status check_cameras(const ErrorContext& where) const;
+  Status check_unstored_sides(const ErrorContext& where) const;
   void decode_half_points();
+  void bind_sides();
   template <typename T>
   std::span<const T> typed(std::string_view name) const {
     auto r = raw(name);
@@ -90,6 +106,7 @@ class EpisodeView {
   std::shared_ptr<const nlohmann::json> header_;
   std::shared_ptr<const EpisodeHeader> info_;
   bool points_half_ = false;
+  SideArrays sides_[kNumSides];
   std::vector<ArrayInfo> arrays_;
   std::map<std::string, std::span<const unsigned char>, std::less<>> data_;
   std::shared_ptr<std::vector<std::vector<unsigned char>>> owned_;  // decoded buffers

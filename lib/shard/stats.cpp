@@ -220,14 +220,15 @@ Result<VectorStats> vector_from_json(const nlohmann::json& j, const std::string&
 }  // namespace
 
 Status DatasetStats::add_episode(const Episode& e) {
-  return add_arrays(e.embodiment, e.state_names, e.action_names, e.num_frames(), e.num_points, e.valid, e.points,
-                    e.state, e.action);
+  return add_arrays(
+      e.embodiment, e.state_names, e.action_names, e.num_frames(), e.num_points, e.valid,
+      [&](int frame, Side side) { return e.points_at(frame, side); }, e.state, e.action);
 }
 
 Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector<std::string>& state_names,
                                 const std::vector<std::string>& action_names, int frames, int num_points,
-                                std::span<const uint8_t> valid, std::span<const float> points,
-                                std::span<const float> state, std::span<const float> action) {
+                                std::span<const uint8_t> valid, const CloudAt& cloud_at, std::span<const float> state,
+                                std::span<const float> action) {
   EmbodimentStats& s = by_embodiment_[embodiment];
   GALA_RETURN_IF_ERROR(merge_names(embodiment, "state_names", &s.state, state_names));
   GALA_RETURN_IF_ERROR(merge_names(embodiment, "action_names", &s.action, action_names));
@@ -239,7 +240,7 @@ Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector
     if (!valid[c]) continue;
     CloudExtents x;
     x.valid_clouds = 1;
-    const float* p = points.data() + c * size_t(num_points) * 3;
+    const float* p = cloud_at(int(c / kNumSides), side_at(int(c % kNumSides))).data();
     // per-axis extents over 4-point chunks: lane k of the 12 accumulators sees axis k % 3
     float lo[12], hi[12];
     for (int k = 0; k < 12; ++k) lo[k] = hi[k] = p[k % 3];

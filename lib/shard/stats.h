@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <span>
 #include <string>
@@ -81,11 +82,13 @@ class DatasetStats {
   /// Adds every frame of `episode`. Errors when the state/action names differ from
   /// those already recorded for the embodiment.
   Status add_episode(const Episode& episode);
-  /// The same from arrays laid out as in Episode (valid T×2, points T×2×N×3, state T×Ds,
-  /// action T×Da), e.g. straight from a shard's episode view.
+  /// The cloud of (frame, side): N×3 float32, metres (asked for valid ones only).
+  using CloudAt = std::function<std::span<const float>(int frame, Side side)>;
+  /// The same from arrays (valid T×2 frame-major, state T×Ds, action T×Da) and the
+  /// clouds by (frame, side), e.g. straight from a shard's episode view.
   Status add_arrays(const std::string& embodiment, const std::vector<std::string>& state_names,
                     const std::vector<std::string>& action_names, int frames, int num_points,
-                    std::span<const uint8_t> valid, std::span<const float> points, std::span<const float> state,
+                    std::span<const uint8_t> valid, const CloudAt& cloud_at, std::span<const float> state,
                     std::span<const float> action);
   /// Ok when an episode of `embodiment` with these names can be added (its names match
   /// those recorded, or the embodiment is new); the error says which entry differs.

@@ -24,28 +24,49 @@ struct ArraySpec {
 
 // an episode's arrays in the order they are written, with the buffers (f16 points,
 // concatenated JPEGs and their offsets) the specs point into; filled in place and never
-// copied, so the pointers stay valid
+// moved, so the pointers stay valid. Everything else points straight into the Episode.
 struct EpisodeArrays {
-  std::vector<uint16_t> half;
+  std::vector<Side> sides;  // the sides stored: those valid on some frame
+  std::vector<std::vector<uint16_t>> half;
   std::vector<std::vector<uint64_t>> image_offsets;
   std::vector<std::string> image_blobs;
   std::vector<ArraySpec> specs;
 };
 
-void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
+// per stored side: points/<side>, then part_ids/<side>, then T_ref_wrist/<side>
+void collect_side_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
   const int64_t t = e.num_frames(), n = e.num_points;
+  for (const Side side : kSides)
+    if (e.has_side(side)) out.sides.push_back(side);
+  out.half.resize(out.sides.size());
+  for (size_t k = 0; k < out.sides.size(); ++k) {
+    const auto p = e.side_points(out.sides[k]);
+    const std::string name = std::string("points/") + to_string(out.sides[k]);
+    if (points_dtype == DType::kF16) {
+      out.half[k].resize(p.size());
+      floats_to_halves(p.data(), p.size(), out.half[k].data());
+      out.specs.push_back({name, DType::kF16, {t, n, 3}, out.half[k].data(), p.size() * 2});
+    } else {
+      out.specs.push_back({name, DType::kF32, {t, n, 3}, p.data(), p.size() * 4});
+    }
+  }
+  for (const Side side : out.sides) {
+    const auto ids = e.side_part_ids(side);
+    out.specs.push_back({std::string("part_ids/") + to_string(side), DType::kU8, {t, n}, ids.data(), ids.size()});
+  }
+  for (const Side side : out.sides) {
+    const auto poses = e.side_poses(side);
+    out.specs.push_back(
+        {std::string("T_ref_wrist/") + to_string(side), DType::kF64, {t, 4, 4}, poses.data(), poses.size() * 8});
+  }
+}
+
+void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
+  const int64_t t = e.num_frames();
   auto& arrays = out.specs;
   arrays.push_back({"timestamps_s", DType::kF64, {t}, e.timestamps_s.data(), e.timestamps_s.size() * 8});
   arrays.push_back({"valid", DType::kU8, {t, kNumSides}, e.valid.data(), e.valid.size()});
-  if (points_dtype == DType::kF16) {
-    out.half.resize(e.points.size());
-    for (size_t i = 0; i < out.half.size(); ++i) out.half[i] = float_to_half(e.points[i]);
-    arrays.push_back({"points", DType::kF16, {t, kNumSides, n, 3}, out.half.data(), out.half.size() * 2});
-  } else {
-    arrays.push_back({"points", DType::kF32, {t, kNumSides, n, 3}, e.points.data(), e.points.size() * 4});
-  }
-  arrays.push_back({"part_ids", DType::kU8, {t, kNumSides, n}, e.part_ids.data(), e.part_ids.size()});
-  arrays.push_back({"T_ref_wrist", DType::kF64, {t, kNumSides, 4, 4}, e.T_ref_wrist.data(), e.T_ref_wrist.size() * 8});
+  collect_side_arrays(e, points_dtype, out);
   arrays.push_back({"state", DType::kF32, {t, int64_t(e.state_names.size())}, e.state.data(), e.state.size() * 4});
   arrays.push_back({"action", DType::kF32, {t, int64_t(e.action_names.size())}, e.action.data(), e.action.size() * 4});
   out.image_offsets.resize(e.cameras.size());
@@ -62,7 +83,7 @@ void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
     arrays.push_back({"images/" + e.cameras[c].name, DType::kU8, {int64_t(blob.size())}, blob.data(), blob.size()});
   }
   // optional per-frame camera poses, after every image array; a stream without poses
-  // writes nothing here, so its bytes are those of a shard from before this array existed
+  // writes nothing here
   for (const auto& c : e.cameras)
     if (c.has_poses())
       arrays.push_back(
@@ -71,7 +92,8 @@ void collect_arrays(const Episode& e, DType points_dtype, EpisodeArrays& out) {
 
 // the episode header block's JSON: metadata, names, cameras, the array table and the
 // fingerprint of the raw array payloads
-nlohmann::json episode_header(const Episode& e, nlohmann::json array_table, uint64_t fingerprint) {
+nlohmann::json episode_header(const Episode& e, const std::vector<Side>& sides, nlohmann::json array_table,
+                              uint64_t fingerprint) {
   nlohmann::json h;
   h["format"] = "gala-episode";
   h["version"] = kFormatVersion;
@@ -85,6 +107,8 @@ nlohmann::json episode_header(const Episode& e, nlohmann::json array_table, uint
   h["pose_frame"] = e.pose_frame;
   h["num_frames"] = e.num_frames();
   h["num_points"] = e.num_points;
+  auto& stored = h["sides"] = nlohmann::json::array();
+  for (const Side side : sides) stored.push_back(to_string(side));
   h["part_names"] = e.part_names;
   h["state_names"] = e.state_names;
   h["action_names"] = e.action_names;
@@ -106,8 +130,10 @@ nlohmann::json episode_header(const Episode& e, nlohmann::json array_table, uint
 
 uint64_t estimated_episode_bytes(const Episode& e, const WriteOptions& o) {
   const uint64_t t = uint64_t(e.num_frames()), n = uint64_t(e.num_points);
-  uint64_t bytes = t * 8 + t * 2 + t * 2 * n * 3 * dtype_size(o.points_dtype) + t * 2 * n + t * 2 * 128 +
-                   t * 4 * (e.state_names.size() + e.action_names.size()) + 8 * (64 + 64) + 4096;
+  uint64_t sides = 0;
+  for (const Side side : kSides) sides += e.has_side(side) ? 1 : 0;
+  uint64_t bytes = t * 8 + t * 2 + sides * (t * n * 3 * dtype_size(o.points_dtype) + t * n + t * 128 + 3 * 128) +
+                   t * 4 * (e.state_names.size() + e.action_names.size()) + 4 * 128 + 4096;
   for (const auto& c : e.cameras) {
     bytes += (t + 1) * 8 + 128;
     for (const auto& j : c.jpeg) bytes += j.size();
@@ -192,7 +218,7 @@ Status ShardWriter::add(const Episode& e) {
     array_table.push_back({{"name", a.name}, {"dtype", dtype_name(a.dtype)}, {"shape", a.shape}, {"offset", off}});
   }
 
-  const std::string header_text = episode_header(e, std::move(array_table), fingerprint.digest()).dump();
+  const std::string header_text = episode_header(e, arrays.sides, std::move(array_table), fingerprint.digest()).dump();
   GALA_ASSIGN_OR_RETURN(uint64_t header_offset, write_block(BlockKind::kEpisodeHeader, header_text.data(),
                                                             header_text.size(), ordinal, nullptr, options_.codec));
 
@@ -268,10 +294,16 @@ Status DatasetWriter::add(const Episode& e) {
 Status DatasetWriter::add_stored_statistics(const Episode& e) {
   if (options_.shard.points_dtype != DType::kF16) return manifest_.statistics.add_episode(e);
   // the statistics describe what is stored: the points as a reader decodes them
-  std::vector<float> stored(e.points.size());
-  for (size_t i = 0; i < stored.size(); ++i) stored[i] = half_to_float(float_to_half(e.points[i]));
+  std::vector<uint16_t> half(size_t(e.num_points) * 3);
+  std::vector<float> stored(half.size());
+  auto rounded = [&](int frame, Side side) {
+    const auto p = e.points_at(frame, side);
+    floats_to_halves(p.data(), p.size(), half.data());
+    halves_to_floats(half.data(), half.size(), stored.data());
+    return std::span<const float>(stored);
+  };
   return manifest_.statistics.add_arrays(e.embodiment, e.state_names, e.action_names, e.num_frames(), e.num_points,
-                                         e.valid, stored, e.state, e.action);
+                                         e.valid, rounded, e.state, e.action);
 }
 
 Status DatasetWriter::close_shard() {

@@ -84,12 +84,12 @@ TEST_F(CheckTest, NonFiniteStateNamesTheDimension) {
 
 TEST_F(CheckTest, InvalidFrameMustBeZeroFilled) {
   Episode e = shard::synthetic_gripper_episode("g0");
-  e.points_at(2, Side::kLeft)[0] = 0.01f;  // the left side is invalid throughout
+  e.set_valid(2, Side::kRight, false);  // marked invalid, its cloud and pose left in place
   const auto r = check_path(write({e}));
   const auto z = with_check(r, "zero_fill");
   ASSERT_EQ(z.size(), 1u) << r.to_text();
   EXPECT_EQ(z[0].where.frame, 2);
-  EXPECT_EQ(z[0].where.side, Side::kLeft);
+  EXPECT_EQ(z[0].where.side, Side::kRight);
 }
 
 TEST_F(CheckTest, CloudOutsideTheWristFrameIsCaught) {

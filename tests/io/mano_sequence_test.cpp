@@ -288,9 +288,8 @@ TEST(ManoConvert, PointsPosesActionsMatchAnIndependentSkinning) {
       EXPECT_EQ(e.state[size_t(f) * 132 + size_t(side) * 66], act[0]);
     }
   // part ids are finger segments, fixed per episode
-  const uint8_t* ids = e.part_ids.data();
-  EXPECT_EQ(std::vector<uint8_t>(ids + 1 * 1024, ids + 2 * 1024),
-            std::vector<uint8_t>(ids + 9 * 1024, ids + 10 * 1024));
+  const auto first = e.part_ids_at(0, Side::kRight), later = e.part_ids_at(4, Side::kRight);
+  EXPECT_EQ(std::vector<uint8_t>(first.begin(), first.end()), std::vector<uint8_t>(later.begin(), later.end()));
   fs::remove_all(d);
 }
 

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "core/hash.h"
 
@@ -164,6 +166,28 @@ TEST(FormatTest, HalfFloatKnownValuesAndRounding) {
   EXPECT_EQ(float_to_half(1.0f + 3 * std::ldexp(1.0f, -11)), 0x3c02);
   // metre-scale points keep ~0.1 mm resolution below 0.25 m
   EXPECT_NEAR(half_to_float(float_to_half(0.1234f)), 0.1234f, 3e-5f);
+}
+
+// The array conversions (F16C where the CPU has it) give the scalar functions' bits:
+// every half, and floats around every rounding boundary of every half (the 13 dropped
+// mantissa bits at, just below and just above one half-ulp), NaNs and lengths that leave
+// a tail of fewer than 8.
+TEST(FormatTest, ArrayHalfConversionsMatchTheScalarOnesBitForBit) {
+  std::vector<uint16_t> halves(65536 + 5);
+  for (size_t i = 0; i < halves.size(); ++i) halves[i] = uint16_t(i);
+  std::vector<float> decoded(halves.size());
+  halves_to_floats(halves.data(), halves.size(), decoded.data());
+  for (size_t i = 0; i < halves.size(); ++i)
+    ASSERT_EQ(std::bit_cast<uint32_t>(decoded[i]), std::bit_cast<uint32_t>(half_to_float(halves[i]))) << i;
+  std::vector<float> floats;
+  for (uint32_t hi = 0; hi < 65536; ++hi)
+    for (uint32_t lo : {0x0u, 0x1u, 0xfffu, 0x1000u, 0x1001u, 0x1fffu, 0x2000u, 0x3000u, 0x7fffu, 0x8000u, 0xffffu})
+      floats.push_back(std::bit_cast<float>((hi << 16) | lo));
+  floats.push_back(1.0f);
+  std::vector<uint16_t> encoded(floats.size());
+  floats_to_halves(floats.data(), floats.size(), encoded.data());
+  for (size_t i = 0; i < floats.size(); ++i)
+    ASSERT_EQ(encoded[i], float_to_half(floats[i])) << std::hex << std::bit_cast<uint32_t>(floats[i]);
 }
 
 TEST(FormatTest, DtypeNames) {

@@ -150,12 +150,12 @@ TEST_F(RoundTripTest, RandomAccessByIdAndFrame) {
   ASSERT_TRUE(v.is_ok());
   EXPECT_EQ(v->num_frames(), 13);
   EXPECT_EQ(v->state(12)[7], eps[3].state[12 * 8 + 7]);
-  EXPECT_EQ(v->pose(4, Side::kRight)[3], eps[3].T_ref_wrist[(4 * 2 + 1) * 16 + 3]);
+  EXPECT_EQ(v->pose(4, Side::kRight)[3], eps[3].pose_at(4, Side::kRight)[3]);
 }
 
 TEST_F(RoundTripTest, DatasetWriterRollsShardsAtTheCapAndWritesManifest) {
   DatasetWriteOptions o;
-  o.shard.max_shard_bytes = 2 << 20;  // 30-frame gripper episodes are ~0.8 MB: two per shard
+  o.shard.max_shard_bytes = 1 << 20;  // 30-frame gripper episodes are ~0.4 MB (right side only): two per shard
   o.created_by = "roundtrip_test";
   auto w = DatasetWriter::create(path("ds"), o);
   ASSERT_TRUE(w.is_ok());
@@ -357,12 +357,18 @@ TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
     // one camera_poses array, f64 [T, 4, 4], after the image arrays
     std::vector<std::string> names;
     for (const auto& a : v->arrays()) names.push_back(a.name);
-    const std::vector<std::string> want = {"timestamps_s", "valid",
-                                           "points",       "part_ids",
-                                           "T_ref_wrist",  "state",
-                                           "action",       "image_offsets/wrist",
-                                           "images/wrist", "image_offsets/ext",
-                                           "images/ext",   "camera_poses/wrist"};
+    const std::vector<std::string> want = {"timestamps_s",
+                                           "valid",
+                                           "points/right",
+                                           "part_ids/right",
+                                           "T_ref_wrist/right",
+                                           "state",
+                                           "action",
+                                           "image_offsets/wrist",
+                                           "images/wrist",
+                                           "image_offsets/ext",
+                                           "images/ext",
+                                           "camera_poses/wrist"};
     EXPECT_EQ(names, want);
     EXPECT_EQ(v->arrays().back().dtype, DType::kF64);
     EXPECT_EQ(v->arrays().back().shape, (std::vector<int64_t>{3, 4, 4}));
@@ -392,13 +398,15 @@ TEST_F(CameraPoseTest, PosesRoundTripBitForBit) {
 }
 
 TEST_F(CameraPoseTest, StreamsWithoutPosesWriteTheBytesTheyAlwaysDid) {
-  // hashes of tiny_camera_episode() as written by the writer before camera poses existed
-  // (commit 5e3112a's lib/shard/writer.cpp): no camera_poses array, not one byte changed
+  // hashes of tiny_camera_episode() as the v2 writer wrote it when this test was last
+  // changed (format v1 gave 6af0617c1e2465dc and 8d98ebe2d24ce664, unchanged from before
+  // camera poses existed): a stream without poses gets no camera_poses array, and the
+  // bytes change only with the format version
   const Episode e = tiny_camera_episode();
   write_shard(path("n.gshard"), {e}, {.codec = Codec::kNone});
   write_shard(path("z.gshard"), {e}, {.codec = Codec::kZstd});
-  EXPECT_EQ(hex64(xxh64(*read_file(path("n.gshard")))), "6af0617c1e2465dc");
-  EXPECT_EQ(hex64(xxh64(*read_file(path("z.gshard")))), "8d98ebe2d24ce664");
+  EXPECT_EQ(hex64(xxh64(*read_file(path("n.gshard")))), "e5ef2a482f9c21fe");
+  EXPECT_EQ(hex64(xxh64(*read_file(path("z.gshard")))), "18a09a18e1526f45");
   auto r = ShardReader::open(path("n.gshard"));
   ASSERT_TRUE(r.is_ok());
   auto v = r->episode(0);

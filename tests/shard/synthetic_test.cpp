@@ -93,11 +93,19 @@ TEST(EpisodeTest, TimestampsRuleFindsEachFrameThatDoesNotIncrease) {
 
 TEST(EpisodeTest, SlotsAddressEachFrameAndSide) {
   Episode e = synthetic_gripper_episode("g", {.num_frames = 3, .num_points = 16});
+  // valid is frame-major (T×2); clouds, part ids and poses side-major (2×T×…)
   EXPECT_EQ(Episode::slot(2, Side::kRight), 5u);
+  EXPECT_EQ(e.cloud_slot(1, Side::kLeft), 1u);
+  EXPECT_EQ(e.cloud_slot(0, Side::kRight), 3u);
   EXPECT_EQ(e.points_at(1, Side::kLeft).size(), 48u);
-  EXPECT_EQ(e.points_at(1, Side::kLeft).data(), e.points.data() + 2 * 48);
+  EXPECT_EQ(e.points_at(1, Side::kLeft).data(), e.points.data() + 1 * 48);
+  EXPECT_EQ(e.points_at(1, Side::kRight).data(), e.points.data() + 4 * 48);
   EXPECT_EQ(e.part_ids_at(2, Side::kRight).data(), e.part_ids.data() + 5 * 16);
-  EXPECT_EQ(e.pose_at(2, Side::kRight).data(), e.T_ref_wrist.data() + 5 * 16);
+  EXPECT_EQ(e.pose_at(0, Side::kRight).data(), e.T_ref_wrist.data() + 3 * 16);
+  EXPECT_EQ(e.side_points(Side::kRight).data(), e.points.data() + 3 * 48);
+  EXPECT_EQ(e.side_points(Side::kRight).size(), 3u * 48);
+  EXPECT_TRUE(e.has_side(Side::kRight));
+  EXPECT_FALSE(e.has_side(Side::kLeft));
   EXPECT_FALSE(e.is_valid(1, Side::kLeft));  // the gripper is a right arm
   e.set_valid(1, Side::kLeft);
   EXPECT_EQ(e.valid[2], 1);
