@@ -1,8 +1,10 @@
 // MANO keypoint fitting: analytic Jacobians of the 21 keypoints with respect to local
-// rotation increments (R ← R·exp(δ)), Levenberg–Marquardt per frame, shape by Gauss–Newton.
+// rotation increments (R ← R·exp(δ)), evaluated on the 16 joints and the 5 tip vertices only
+// (no mesh skinning); Levenberg–Marquardt per frame on block-sparse normal equations (3×3
+// blocks, fingers first, so the Cholesky factor has no fill-in between fingers when the tips'
+// pose blend shapes do not couple them); shape by one linear least-squares step per round.
 #include "human/mano_fit.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -12,237 +14,461 @@
 namespace gala::human {
 namespace {
 
-constexpr int kParams = 6 + kNumArticulation;  // δ0 (3), t (3), δ1..δ15 (45)
-constexpr int kRes = 3 * kNumKeypoints;
-using JacK = Eigen::Matrix<double, kRes, kParams>;
-using Vec51 = Eigen::Matrix<double, kParams, 1>;
+// Unknowns in 3-column blocks: 0..14 joints 1..15 (rotation increments), 15 the global
+// rotation increment, 16 the translation (metres). Public Jacobian columns: see public_col.
+constexpr int kBlocks = 17;
+constexpr int kRootBlock = 15;
+constexpr int kTransBlock = 16;
+constexpr int kTips = 5;
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
 using Betas = Eigen::Matrix<double, kNumBetas, 1>;
+using Points21 = Eigen::Matrix<double, kNumKeypoints, 3, Eigen::RowMajor>;  // MANO order, metres
 
-int col_of(int joint) { return joint == 0 ? 0 : 6 + 3 * (joint - 1); }
+int block_of(int joint) { return joint == 0 ? kRootBlock : joint - 1; }
+int public_col(int block) { return block < kRootBlock ? 6 + 3 * block : block == kRootBlock ? 0 : 3; }
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
+Mat3 skew(const Vec3& v) {
+  Mat3 S;
   S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return S;
 }
 
-Eigen::Matrix3d so3_exp(const Eigen::Vector3d& w) {
+Mat3 so3_exp(const Vec3& w) {
   const double t = w.norm();
-  if (t < 1e-12) return Eigen::Matrix3d::Identity() + skew(w);
+  if (t < 1e-12) return Mat3::Identity() + skew(w);
   return Eigen::AngleAxisd(t, w / t).toRotationMatrix();
 }
 
-// per-shape data: rest joints and the tip vertices' rest positions, blend rows, weights
-struct ShapeData {
-  Joints16 J;
-  std::array<Eigen::Vector3d, 5> tip_rest;
-  std::array<Eigen::Matrix<double, 3, kNumPoseFeatures>, 5> tip_posedirs;
-  std::array<Eigen::Matrix<double, 1, kNumJoints>, 5> tip_weights;
+}  // namespace
+
+namespace detail {
+
+// one tip vertex: skinning weights and pose blend shapes rearranged per joint j as three
+// 3×3 matrices M[b] with M[b](:, a) = posedirs(:, 9(j−1) + 3a + b), so that
+// posedirs_j · flat(R_j − I) = Σ_b M[b] (R_j(:, b) − e_b), metres per unit entry
+struct TipData {
+  int vertex = 0;
+  std::array<double, kNumJoints> weight{};
+  std::array<std::array<Mat3, 3>, kNumPoseJoints> M;
+  std::array<Vec3, kNumPoseJoints> M_trace;        // Σ_b M[b](:, b)
+  std::array<int, kNumPoseJoints> blend_joints{};  // joints (1..15) with nonzero blend shapes
+  int num_blend_joints = 0;
 };
 
-ShapeData make_shape(const ManoModel& m, const Betas& betas) {
-  ShapeData s;
+struct FitModel {
+  const ManoModel* model = nullptr;
+  std::array<TipData, kTips> tips;
+  // Jacobian pattern per keypoint (MANO order): nonzero blocks, ascending; slot of a block
+  std::array<std::array<int, kBlocks>, kNumKeypoints> blocks{};
+  std::array<int, kNumKeypoints> num_blocks{};
+  std::array<std::array<int, kBlocks>, kNumKeypoints> slot{};  // −1 when the block is zero
+  // pattern of the Cholesky factor (upper blocks, with fill-in): row I's blocks K > I
+  std::array<std::array<int, kBlocks>, kBlocks> upper{};
+  std::array<int, kBlocks> num_upper{};
+};
+
+}  // namespace detail
+
+namespace {
+
+using detail::FitModel;
+using detail::TipData;
+
+void fill_tip(const ManoModel& m, int t, TipData* tip, std::array<bool, kBlocks>* used) {
+  const ManoArrays& a = m.arrays();
+  tip->vertex = m.tip_vertices()[t];
+  (*used)[kTransBlock] = true;
+  for (int j = 0; j < kNumJoints; ++j) {
+    tip->weight[j] = a.weights(tip->vertex, j);
+    if (tip->weight[j] != 0.0)
+      for (int p = j; p >= 0; p = kManoParents[p]) (*used)[block_of(p)] = true;
+  }
+  for (int j = 1; j < kNumJoints; ++j) {
+    const Eigen::Matrix<double, 3, 9> P = a.posedirs.block<3, 9>(3 * tip->vertex, 9 * (j - 1));
+    auto& M = tip->M[j - 1];
+    for (int b = 0; b < 3; ++b)
+      for (int r = 0; r < 3; ++r) M[b].col(r) = P.col(3 * r + b);
+    tip->M_trace[j - 1] = M[0].col(0) + M[1].col(1) + M[2].col(2);
+    if (P.isZero(0)) continue;
+    tip->blend_joints[tip->num_blend_joints++] = j;
+    (*used)[block_of(j)] = true;
+  }
+}
+
+// symbolic block Cholesky: the normal matrix's pattern, then the fill-in of elimination in
+// block order
+void fill_factor_pattern(FitModel* fm) {
+  std::array<std::array<bool, kBlocks>, kBlocks> nz{};
+  for (int b = 0; b < kBlocks; ++b) nz[b][b] = true;
+  for (int k = 0; k < kNumKeypoints; ++k)
+    for (int i = 0; i < fm->num_blocks[k]; ++i)
+      for (int j = i; j < fm->num_blocks[k]; ++j) nz[fm->blocks[k][i]][fm->blocks[k][j]] = true;
+  for (int J = 0; J < kBlocks; ++J) {
+    int n = 0;
+    for (int K = J + 1; K < kBlocks; ++K)
+      if (nz[J][K]) fm->upper[J][n++] = K;
+    fm->num_upper[J] = n;
+    for (int a = 0; a < n; ++a)
+      for (int b = a; b < n; ++b) nz[fm->upper[J][a]][fm->upper[J][b]] = true;
+  }
+}
+
+FitModel make_fit_model(const ManoModel& m) {
+  FitModel fm;
+  fm.model = &m;
+  std::array<std::array<bool, kBlocks>, kNumKeypoints> used{};
+  for (int i = 0; i < kNumJoints; ++i) {
+    used[i][kTransBlock] = true;
+    for (int p = kManoParents[i]; p >= 0; p = kManoParents[p]) used[i][block_of(p)] = true;
+  }
+  for (int t = 0; t < kTips; ++t) fill_tip(m, t, &fm.tips[t], &used[kNumJoints + t]);
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    int n = 0;
+    fm.slot[k].fill(-1);
+    for (int b = 0; b < kBlocks; ++b)
+      if (used[k][b]) {
+        fm.slot[k][b] = n;
+        fm.blocks[k][n++] = b;
+      }
+    fm.num_blocks[k] = n;
+  }
+  fill_factor_pattern(&fm);
+  return fm;
+}
+
+// per-shape data: rest joints and the tip vertices' rest positions, metres (model frame)
+struct Shape {
+  Joints16 J;
+  std::array<Vec3, kTips> tip_rest;
+};
+
+Shape make_shape(const FitModel& fm, const Betas& betas) {
+  const ManoModel& m = *fm.model;
+  Shape s;
   s.J = m.rest_joints(betas);
   const ManoArrays& a = m.arrays();
-  for (int t = 0; t < 5; ++t) {
-    const int v = m.tip_vertices()[t];
+  for (int t = 0; t < kTips; ++t) {
+    const int v = fm.tips[t].vertex;
     for (int c = 0; c < 3; ++c) s.tip_rest[t][c] = a.v_template(v, c) + a.shapedirs.row(3 * v + c).dot(betas);
-    s.tip_posedirs[t] = a.posedirs.middleRows<3>(3 * v);
-    s.tip_weights[t] = a.weights.row(v);
   }
   return s;
 }
 
 struct State {
-  std::array<Eigen::Matrix3d, kNumJoints> R;
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  std::array<Mat3, kNumJoints> R;
+  Vec3 t = Vec3::Zero();
 };
 
-// keypoints in MANO order (16 joints + 5 tips), optionally with their Jacobian
-void evaluate(const ShapeData& s, const State& x, Eigen::Matrix<double, kNumKeypoints, 3>* P, JacK* Jac) {
-  std::array<Eigen::Matrix3d, kNumJoints> A;
-  std::array<Eigen::Vector3d, kNumJoints> o;
+// forward kinematics of one state: what the keypoints and their Jacobian need
+struct Pose {
+  std::array<Mat3, kNumJoints> A;                     // joint frame → camera rotation
+  std::array<Vec3, kNumJoints> o;                     // joint positions before translation, metres
+  std::array<Mat3, kTips> B;                          // Σ_i w_i A_i per tip
+  std::array<std::array<Vec3, kNumJoints>, kTips> y;  // per tip, joint i's transform of it (w_i ≠ 0)
+  Points21 P;                                         // keypoints, MANO order, camera frame, metres
+};
+
+void forward(const FitModel& fm, const Shape& s, const State& x, Pose* q) {
   for (int j = 0; j < kNumJoints; ++j) {
     const int p = kManoParents[j];
     if (p < 0) {
-      A[j] = x.R[j];
-      o[j] = s.J.row(j).transpose();
+      q->A[j] = x.R[j];
+      q->o[j] = s.J.row(j).transpose();
     } else {
-      A[j] = A[p] * x.R[j];
-      o[j] = A[p] * (s.J.row(j) - s.J.row(p)).transpose() + o[p];
+      q->A[j].noalias() = q->A[p] * x.R[j];
+      q->o[j].noalias() = q->A[p] * (s.J.row(j) - s.J.row(p)).transpose();
+      q->o[j] += q->o[p];
     }
+    q->P.row(j) = (q->o[j] + x.t).transpose();
   }
-  if (Jac) Jac->setZero();
-  for (int i = 0; i < kNumJoints; ++i) {
-    P->row(i) = (o[i] + x.t).transpose();
-    if (!Jac) continue;
-    Jac->block<3, 3>(3 * i, 3).setIdentity();
-    for (int a = kManoParents[i]; a >= 0; a = kManoParents[a])
-      Jac->block<3, 3>(3 * i, col_of(a)) = -skew(o[i] - o[a]) * A[a];
-  }
-  // pose features f = flat(R_j − I), j = 1..15
-  Eigen::Matrix<double, kNumPoseFeatures, 1> f;
-  for (int j = 1; j < kNumJoints; ++j)
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) f[9 * (j - 1) + 3 * a + b] = x.R[j](a, b) - (a == b ? 1.0 : 0.0);
-  static const std::array<Eigen::Matrix3d, 3> E = {skew(Eigen::Vector3d::UnitX()), skew(Eigen::Vector3d::UnitY()),
-                                                   skew(Eigen::Vector3d::UnitZ())};
-  for (int t = 0; t < 5; ++t) {
-    const int row = kNumJoints + t;
-    const Eigen::Vector3d vp = s.tip_rest[t] + s.tip_posedirs[t] * f;
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
-    std::array<Eigen::Vector3d, kNumJoints> acc;
-    for (auto& v : acc) v.setZero();
+  for (int t = 0; t < kTips; ++t) {
+    const TipData& tip = fm.tips[t];
+    Vec3 vp = s.tip_rest[t];  // rest tip with pose blend shapes, Σ_b M_b (R(:, b) − e_b)
+    for (int n = 0; n < tip.num_blend_joints; ++n) {
+      const int j = tip.blend_joints[n];
+      const auto& M = tip.M[j - 1];
+      vp.noalias() += M[0] * x.R[j].col(0) + M[1] * x.R[j].col(1) + M[2] * x.R[j].col(2);
+      vp -= tip.M_trace[j - 1];
+    }
+    Vec3 p = Vec3::Zero();
+    Mat3 B = Mat3::Zero();
     for (int i = 0; i < kNumJoints; ++i) {
-      const double w = s.tip_weights[t][i];
+      const double w = tip.weight[i];
       if (w == 0.0) continue;
-      const Eigen::Vector3d y = A[i] * (vp - s.J.row(i).transpose()) + o[i];
+      Vec3& y = q->y[t][i];
+      y.noalias() = q->A[i] * (vp - s.J.row(i).transpose());
+      y += q->o[i];
       p += w * y;
-      B += w * A[i];
-      if (Jac)
-        for (int a = i; a >= 0; a = kManoParents[a]) acc[a] += w * (y - o[a]);
+      B += w * q->A[i];
     }
-    P->row(row) = (p + x.t).transpose();
-    if (!Jac) continue;
-    Jac->block<3, 3>(3 * row, 3).setIdentity();
-    for (int a = 0; a < kNumJoints; ++a)
-      if (!acc[a].isZero(0)) Jac->block<3, 3>(3 * row, col_of(a)) = -skew(acc[a]) * A[a];
-    for (int j = 1; j < kNumJoints; ++j) {
-      const auto Pj = s.tip_posedirs[t].middleCols<9>(9 * (j - 1));
-      if (Pj.isZero(0)) continue;
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Matrix3d D = x.R[j] * E[k];
-        Eigen::Matrix<double, 9, 1> df;
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) df[3 * a + b] = D(a, b);
-        Jac->block<3, 1>(3 * row, col_of(j) + k) += B * (Pj * df);
-      }
-    }
+    q->B[t] = B;
+    q->P.row(kNumJoints + t) = (p + x.t).transpose();
   }
+}
+
+// d keypoint / d block, per keypoint and slot of FitModel::blocks (unweighted, metres per
+// radian or per metre)
+struct Jacobian {
+  std::array<std::array<Mat3, kBlocks>, kNumKeypoints> J;
+};
+
+// −[u]× A, column by column: A(:, c) × u
+Mat3 cross_left(const Vec3& u, const Mat3& A) {
+  Mat3 out;
+  for (int c = 0; c < 3; ++c) out.col(c) = A.col(c).cross(u);
+  return out;
+}
+
+void tip_jacobian(const FitModel& fm, const State& x, const Pose& q, int t, std::array<Mat3, kBlocks>* J) {
+  const TipData& tip = fm.tips[t];
+  const auto& slot = fm.slot[kNumJoints + t];
+  std::array<Vec3, kNumJoints> acc;
+  for (auto& v : acc) v.setZero();
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double w = tip.weight[i];
+    if (w == 0.0) continue;
+    for (int a = i; a >= 0; a = kManoParents[a]) acc[a] += w * (q.y[t][i] - q.o[a]);
+  }
+  for (int n = 0; n < fm.num_blocks[kNumJoints + t]; ++n) (*J)[n].setZero();
+  (*J)[slot[kTransBlock]].setIdentity();
+  for (int a = 0; a < kNumJoints; ++a)
+    if (slot[block_of(a)] >= 0 && !acc[a].isZero(0)) (*J)[slot[block_of(a)]] = cross_left(acc[a], q.A[a]);
+  // pose blend shapes: d/dδ_k of Σ_b M_b R(:, b) with R ← R·exp(δ), R·[e_k]× = columns below
+  for (int n = 0; n < tip.num_blend_joints; ++n) {
+    const int j = tip.blend_joints[n];
+    const auto& M = tip.M[j - 1];
+    const Mat3& R = x.R[j];
+    Mat3 D;
+    D.col(0).noalias() = M[1] * R.col(2) - M[2] * R.col(1);
+    D.col(1).noalias() = M[2] * R.col(0) - M[0] * R.col(2);
+    D.col(2).noalias() = M[0] * R.col(1) - M[1] * R.col(0);
+    (*J)[slot[block_of(j)]].noalias() += q.B[t] * D;
+  }
+}
+
+void jacobian(const FitModel& fm, const State& x, const Pose& q, Jacobian* jac) {
+  for (int i = 0; i < kNumJoints; ++i) {
+    auto& J = jac->J[i];
+    const auto& slot = fm.slot[i];
+    J[slot[kTransBlock]].setIdentity();
+    for (int a = kManoParents[i]; a >= 0; a = kManoParents[a])
+      J[slot[block_of(a)]] = cross_left(q.o[i] - q.o[a], q.A[a]);
+  }
+  for (int t = 0; t < kTips; ++t) tip_jacobian(fm, x, q, t, &jac->J[kNumJoints + t]);
+}
+
+// w = log(R) (radians) and, when `Jinv` is set, the inverse right Jacobian at w, sharing
+// θ and its sine and cosine (one atan2 instead of acos, sin, cos, sin)
+Vec3 log_rotation(const Mat3& R, Mat3* Jinv) {
+  const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
+  const Vec3 v(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));  // 2 sin θ · axis
+  const double s = std::min(0.5 * v.norm(), 1.0);
+  const double angle = std::atan2(s, c);
+  if (angle >= M_PI - 1e-4) {  // near π: the general functions handle the axis
+    const Vec3 w = axis_angle_from_rotation(R);
+    if (Jinv) *Jinv = so3_right_jacobian_inverse(w);
+    return w;
+  }
+  const Vec3 w = angle < 1e-6 ? Vec3(0.5 * v) : Vec3(v * (angle / (2.0 * s)));
+  if (Jinv) {
+    const Mat3 W = skew(w);
+    const double t = w.norm();
+    const double coef = t < 1e-5 ? 1.0 / 12.0 : 1.0 / (t * t) - (1.0 + c) / (2.0 * t * s);
+    *Jinv = Mat3::Identity() + 0.5 * W + coef * W * W;
+  }
+  return w;
 }
 
 // target data of one frame in MANO order
 struct Target {
-  Eigen::Matrix<double, kNumKeypoints, 3> p;
+  Points21 p;
   Eigen::Matrix<double, kNumKeypoints, 1> w;  // sqrt of weights, 0 = unused
   int used = 0;
 };
 
+// one evaluated state: keypoints, pose prior residual and the total cost (m²)
+struct Eval {
+  State x;
+  Pose q;
+  std::array<Vec3, kNumPoseJoints> prior_r;  // metres
+  std::array<Mat3, kNumPoseJoints> prior_J;  // filled by linearise
+  double cost = 0;
+};
+
+// normal equations JᵀJ δ = −Jᵀr in 3×3 blocks; only the factor pattern's upper blocks are used
+struct Normal {
+  std::array<std::array<Mat3, kBlocks>, kBlocks> H;
+  std::array<Vec3, kBlocks> g;
+};
+
+void zero_pattern(const FitModel& fm, Normal* n) {
+  for (int I = 0; I < kBlocks; ++I) {
+    n->H[I][I].setZero();
+    for (int a = 0; a < fm.num_upper[I]; ++a) n->H[I][fm.upper[I][a]].setZero();
+    n->g[I].setZero();
+  }
+}
+
+void assemble(const FitModel& fm, const Target& tg, const Eval& e, const Jacobian& jac, Normal* n) {
+  zero_pattern(fm, n);
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    const double ww = tg.w[k] * tg.w[k];
+    if (ww == 0.0) continue;
+    const Vec3 r = ww * (e.q.P.row(k) - tg.p.row(k)).transpose();
+    const int nb = fm.num_blocks[k] - 1;  // the last block is the translation, J = I
+    const auto& blocks = fm.blocks[k];
+    const auto& J = jac.J[k];
+    for (int ia = 0; ia < nb; ++ia) {
+      const int a = blocks[ia];
+      const Mat3 Jw = ww * J[ia];
+      n->g[a].noalias() += J[ia].transpose() * r;
+      for (int ib = ia; ib < nb; ++ib) n->H[a][blocks[ib]].noalias() += Jw.transpose() * J[ib];
+      n->H[a][kTransBlock] += Jw.transpose();
+    }
+    n->g[kTransBlock] += r;
+    n->H[kTransBlock][kTransBlock].diagonal().array() += ww;
+  }
+  for (int j = 0; j < kNumPoseJoints; ++j) {
+    const Mat3& Jp = e.prior_J[j];
+    n->H[j][j].noalias() += Jp.transpose() * Jp;
+    n->g[j].noalias() += Jp.transpose() * e.prior_r[j];
+  }
+}
+
+// in place: the upper 3×3 Cholesky factor of a symmetric positive-definite block (upper part
+// read); false when a pivot is not positive
+bool cholesky3(Mat3* A) {
+  Mat3& a = *A;
+  if (!(a(0, 0) > 0)) return false;
+  const double u00 = std::sqrt(a(0, 0)), u01 = a(0, 1) / u00, u02 = a(0, 2) / u00;
+  const double d1 = a(1, 1) - u01 * u01;
+  if (!(d1 > 0)) return false;
+  const double u11 = std::sqrt(d1), u12 = (a(1, 2) - u01 * u02) / u11;
+  const double d2 = a(2, 2) - u02 * u02 - u12 * u12;
+  if (!(d2 > 0)) return false;
+  a << u00, u01, u02, 0, u11, u12, 0, 0, std::sqrt(d2);
+  return true;
+}
+
+// the step δ of (H + λ·diag(H) + 1e-12·I) δ = −g by a block Cholesky factor UᵀU in the
+// precomputed pattern; false when the damped matrix is not positive definite
+bool damped_step(const FitModel& fm, const Normal& n, double lambda, std::array<Vec3, kBlocks>* d) {
+  std::array<std::array<Mat3, kBlocks>, kBlocks> U;
+  for (int I = 0; I < kBlocks; ++I) {
+    U[I][I] = n.H[I][I];
+    U[I][I].diagonal() += lambda * n.H[I][I].diagonal() + Vec3::Constant(1e-12);
+    for (int a = 0; a < fm.num_upper[I]; ++a) U[I][fm.upper[I][a]] = n.H[I][fm.upper[I][a]];
+  }
+  std::array<Vec3, kBlocks> y = n.g;
+  for (int J = 0; J < kBlocks; ++J) {
+    if (!cholesky3(&U[J][J])) return false;
+    const auto L = U[J][J].transpose().triangularView<Eigen::Lower>();
+    const auto& up = fm.upper[J];
+    const int nu = fm.num_upper[J];
+    for (int a = 0; a < nu; ++a) L.solveInPlace(U[J][up[a]]);
+    for (int a = 0; a < nu; ++a)
+      for (int b = a; b < nu; ++b) U[up[a]][up[b]].noalias() -= U[J][up[a]].transpose() * U[J][up[b]];
+    L.solveInPlace(y[J]);  // forward substitution Uᵀ y = g, pushed to later blocks
+    for (int a = 0; a < nu; ++a) y[up[a]].noalias() -= U[J][up[a]].transpose() * y[J];
+  }
+  std::array<Vec3, kBlocks>& z = *d;  // back substitution U z = y, then δ = −z
+  for (int J = kBlocks - 1; J >= 0; --J) {
+    Vec3 r = y[J];
+    for (int a = 0; a < fm.num_upper[J]; ++a) r.noalias() -= U[J][fm.upper[J][a]] * z[fm.upper[J][a]];
+    z[J] = U[J][J].triangularView<Eigen::Upper>().solve(r);
+  }
+  bool finite = true;
+  for (Vec3& v : z) {
+    v = -v;
+    finite = finite && v.allFinite();
+  }
+  return finite;
+}
+
 struct Solver {
-  const ManoModel& m;
+  const FitModel& fm;
   const FitOptions& opt;
 
-  double cost(const ShapeData& s, const State& x, const Target& tg, Eigen::Matrix<double, kRes, 1>* r, JacK* J,
-              Eigen::Matrix<double, kNumArticulation, 1>* rp,
-              Eigen::Matrix<double, kNumArticulation, kNumArticulation>* Jp) const {
-    Eigen::Matrix<double, kNumKeypoints, 3> P;
-    evaluate(s, x, &P, J);
+  // keypoints, pose prior (residual and its Jacobian) and cost of e->x
+  void evaluate(const Shape& s, const Target& tg, Eval* e) const {
+    forward(fm, s, e->x, &e->q);
     double c = 0;
-    for (int k = 0; k < kNumKeypoints; ++k)
-      for (int d = 0; d < 3; ++d) {
-        const double e = tg.w[k] * (P(k, d) - tg.p(k, d));
-        (*r)[3 * k + d] = e;
-        c += e * e;
-      }
-    if (J)
-      for (int k = 0; k < kNumKeypoints; ++k) J->middleRows<3>(3 * k) *= tg.w[k];
+    for (int k = 0; k < kNumKeypoints; ++k) c += tg.w[k] * tg.w[k] * (e->q.P.row(k) - tg.p.row(k)).squaredNorm();
     const double sp = opt.pose_prior_weight;
-    if (Jp) Jp->setZero();
+    const Eigen::VectorXd& mean = fm.model->arrays().hands_mean;
     for (int j = 1; j < kNumJoints; ++j) {
-      const Eigen::Vector3d w = axis_angle_from_rotation(x.R[j]);
-      const Eigen::Vector3d d =
-          opt.prior_toward_hands_mean ? Eigen::Vector3d(w - m.arrays().hands_mean.segment<3>(3 * (j - 1))) : w;
-      rp->segment<3>(3 * (j - 1)) = sp * d;
-      c += sp * sp * d.squaredNorm();
-      if (Jp) Jp->block<3, 3>(3 * (j - 1), 3 * (j - 1)) = sp * so3_right_jacobian_inverse(w);
+      Mat3 Jinv;
+      const Vec3 w = log_rotation(e->x.R[j], &Jinv);
+      const Vec3 d = opt.prior_toward_hands_mean ? Vec3(w - mean.segment<3>(3 * (j - 1))) : w;
+      e->prior_r[j - 1] = sp * d;
+      e->prior_J[j - 1] = sp * Jinv;
+      c += e->prior_r[j - 1].squaredNorm();
     }
-    return c;
+    e->cost = c;
   }
 
-  State apply(const State& x, const Vec51& d) const {
-    State y = x;
-    y.R[0] = x.R[0] * so3_exp(d.segment<3>(0));
-    y.t = x.t + d.segment<3>(3);
-    for (int j = 1; j < kNumJoints; ++j) y.R[j] = x.R[j] * so3_exp(d.segment<3>(col_of(j)));
-    return y;
+  static void apply(const State& x, const std::array<Vec3, kBlocks>& d, State* y) {
+    for (int j = 0; j < kNumJoints; ++j) y->R[j].noalias() = x.R[j] * so3_exp(d[block_of(j)]);
+    y->t = x.t + d[kTransBlock];
   }
 
-  // Levenberg–Marquardt from x; returns iterations used
-  int solve(const ShapeData& s, const Target& tg, State* x, int max_iter) const {
-    Eigen::Matrix<double, kRes, 1> r, r2;
-    Eigen::Matrix<double, kNumArticulation, 1> rp, rp2;
-    JacK J;
-    Eigen::Matrix<double, kNumArticulation, kNumArticulation> Jp;
+  // one LM iteration's step search from `cur` into `trial`; false when no damping helps
+  bool step(const Shape& s, const Target& tg, const Normal& n, const Eval& cur, double* lambda, Eval* trial) const {
+    for (int tries = 0; tries < 8; ++tries) {
+      std::array<Vec3, kBlocks> d;
+      if (!damped_step(fm, n, *lambda, &d)) {
+        *lambda *= 10;
+        continue;
+      }
+      apply(cur.x, d, &trial->x);
+      evaluate(s, tg, trial);
+      if (trial->cost < cur.cost) {
+        *lambda = std::max(*lambda * 0.3, 1e-9);
+        return true;
+      }
+      *lambda *= 10;
+    }
+    return false;
+  }
+
+  // Levenberg–Marquardt from *x; returns the iterations used, the final keypoints in *P
+  int solve(const Shape& s, const Target& tg, State* x, int max_iter, Points21* P = nullptr) const {
+    std::array<Eval, 2> ev;
+    int cur = 0;
+    ev[0].x = *x;
+    evaluate(s, tg, &ev[0]);
+    Jacobian jac;
+    jacobian(fm, ev[0].x, ev[0].q, &jac);
+    Normal n;
     double lambda = 1e-3;
-    double c = cost(s, *x, tg, &r, &J, &rp, &Jp);
     int it = 0;
     for (; it < max_iter; ++it) {
-      // normal equations by 3×3 blocks: J is block-sparse (a joint keypoint depends on its
-      // ancestors only) and the prior's Jacobian is block-diagonal
-      Eigen::Matrix<double, kParams, kParams> H = Eigen::Matrix<double, kParams, kParams>::Zero();
-      Vec51 g = Vec51::Zero();
-      for (int k = 0; k < kNumKeypoints; ++k) {
-        std::array<int, kParams / 3> blocks;
-        int n = 0;
-        for (int b = 0; b < kParams / 3; ++b)
-          if (!J.block<3, 3>(3 * k, 3 * b).isZero(0)) blocks[size_t(n++)] = b;
-        for (int ia = 0; ia < n; ++ia) {
-          const int a = blocks[size_t(ia)];
-          const auto Ja = J.block<3, 3>(3 * k, 3 * a);
-          g.segment<3>(3 * a).noalias() += Ja.transpose() * r.segment<3>(3 * k);
-          for (int ib = ia; ib < n; ++ib) {
-            const int b = blocks[size_t(ib)];
-            H.block<3, 3>(3 * a, 3 * b).noalias() += Ja.transpose() * J.block<3, 3>(3 * k, 3 * b);
-          }
-        }
-      }
-      H.triangularView<Eigen::StrictlyLower>() = H.transpose();
-      for (int j = 0; j < kNumPoseJoints; ++j) {
-        const auto Jpj = Jp.block<3, 3>(3 * j, 3 * j);
-        H.block<3, 3>(6 + 3 * j, 6 + 3 * j).noalias() += Jpj.transpose() * Jpj;
-        g.segment<3>(6 + 3 * j).noalias() += Jpj.transpose() * rp.segment<3>(3 * j);
-      }
-      bool accepted = false;
-      double c_new = c;
-      State y;
-      for (int tries = 0; tries < 8 && !accepted; ++tries) {
-        Eigen::Matrix<double, kParams, kParams> Hd = H;
-        for (int i = 0; i < kParams; ++i) Hd(i, i) += lambda * H(i, i) + 1e-12;
-        const Vec51 d = -Hd.ldlt().solve(g);
-        if (!d.allFinite()) {
-          lambda *= 10;
-          continue;
-        }
-        y = apply(*x, d);
-        c_new = cost(s, y, tg, &r2, nullptr, &rp2, nullptr);
-        if (c_new < c) {
-          accepted = true;
-          lambda = std::max(lambda * 0.3, 1e-9);
-        } else {
-          lambda *= 10;
-        }
-      }
-      if (!accepted) break;
+      assemble(fm, tg, ev[cur], jac, &n);
+      if (!step(s, tg, n, ev[cur], &lambda, &ev[1 - cur])) break;
       // stop on a relative decrease below 1e-6 or an absolute one below 1e-12 m²
+      const double c = ev[cur].cost, c_new = ev[1 - cur].cost;
       const double decrease = c - c_new;
       const double rel = decrease / std::max(c, 1e-300);
-      *x = y;
-      c = cost(s, *x, tg, &r, &J, &rp, &Jp);
-      if (rel < 1e-6 || decrease < 1e-12 || c < 1e-14) {
+      cur = 1 - cur;
+      if (rel < 1e-6 || decrease < 1e-12 || c_new < 1e-14) {
         ++it;
         break;
       }
+      jacobian(fm, ev[cur].x, ev[cur].q, &jac);
     }
+    *x = ev[cur].x;
+    if (P) *P = ev[cur].q.P;
     return it;
   }
 
   // rigid start: Kabsch of the wrist and four MCPs (rigid with the root at zero articulation)
-  State rigid_start(const ShapeData& s, const Target& tg) const {
+  State rigid_start(const Shape& s, const Target& tg) const {
     State x;
     for (auto& R : x.R) R.setIdentity();
     const std::array<int, 5> ids = {0, 1, 4, 7, 10};
-    Eigen::Vector3d ms = Eigen::Vector3d::Zero(), mt = Eigen::Vector3d::Zero();
+    Vec3 ms = Vec3::Zero(), mt = Vec3::Zero();
     double wsum = 0;
     for (int i : ids) {
       const double w = tg.w[i] > 0 ? 1.0 : 0.0;
@@ -253,16 +479,16 @@ struct Solver {
     if (wsum < 3) return x;
     ms /= wsum;
     mt /= wsum;
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    Mat3 C = Mat3::Zero();
     for (int i : ids)
       if (tg.w[i] > 0) C += (tg.p.row(i).transpose() - mt) * (s.J.row(i).transpose() - ms).transpose();
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    Eigen::JacobiSVD<Mat3> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 D = Mat3::Identity();
     if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
-    const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
+    const Mat3 R = svd.matrixU() * D * svd.matrixV().transpose();
     x.R[0] = R;
     // p = R (q − J0) + J0 + t  must equal R q + (mt − R ms)
-    const Eigen::Vector3d J0 = s.J.row(0).transpose();
+    const Vec3 J0 = s.J.row(0).transpose();
     x.t = mt - R * ms + R * J0 - J0;
     return x;
   }
@@ -287,9 +513,7 @@ Target make_target(const HandObservation& obs, const FitOptions& opt, double sca
   return tg;
 }
 
-void errors_mm(const ShapeData& s, const State& x, const Target& tg, double* mean_mm, double* max_mm) {
-  Eigen::Matrix<double, kNumKeypoints, 3> P;
-  evaluate(s, x, &P, nullptr);
+void errors_mm(const Points21& P, const Target& tg, double* mean_mm, double* max_mm) {
   double sum = 0, mx = 0;
   int n = 0;
   for (int k = 0; k < kNumKeypoints; ++k) {
@@ -329,24 +553,31 @@ std::string_view fit_status_name(FitStatus s) {
 }
 
 Keypoints21 mano_keypoints(const ManoModel& model, const ManoParams& params) {
-  const ShapeData s = make_shape(model, params.betas);
-  Eigen::Matrix<double, kNumKeypoints, 3> P;
-  evaluate(s, state_of(params), &P, nullptr);
-  Keypoints21 k = P;
-  return mano_to_openpose(k);
+  const FitModel fm = make_fit_model(model);
+  Pose q;
+  forward(fm, make_shape(fm, params.betas), state_of(params), &q);
+  return mano_to_openpose(q.P);
 }
 
 Eigen::Matrix<double, 3 * kNumKeypoints, 51> mano_keypoints_jacobian(const ManoModel& model, const ManoParams& params) {
-  const ShapeData s = make_shape(model, params.betas);
-  Eigen::Matrix<double, kNumKeypoints, 3> P;
-  JacK J;
-  evaluate(s, state_of(params), &P, &J);
-  JacK out;
-  for (int i = 0; i < kNumKeypoints; ++i) out.middleRows<3>(3 * i) = J.middleRows<3>(3 * kManoToOpenPose[i]);
+  const FitModel fm = make_fit_model(model);
+  const State x = state_of(params);
+  Pose q;
+  forward(fm, make_shape(fm, params.betas), x, &q);
+  Jacobian jac;
+  jacobian(fm, x, q, &jac);
+  Eigen::Matrix<double, 3 * kNumKeypoints, 51> out = Eigen::Matrix<double, 3 * kNumKeypoints, 51>::Zero();
+  for (int i = 0; i < kNumKeypoints; ++i) {
+    const int k = kManoToOpenPose[i];
+    for (int n = 0; n < fm.num_blocks[k]; ++n) out.block<3, 3>(3 * i, public_col(fm.blocks[k][n])) = jac.J[k][n];
+  }
   return out;
 }
 
-ManoFitter::ManoFitter(const ManoModel& model, FitOptions options) : model_(&model), options_(std::move(options)) {}
+ManoFitter::ManoFitter(const ManoModel& model, FitOptions options)
+    : model_(&model),
+      options_(std::move(options)),
+      fit_model_(std::make_shared<const FitModel>(make_fit_model(model))) {}
 
 FrameFit ManoFitter::fit_frame(const HandObservation& obs, const Betas& betas, const ManoParams* warm) const {
   FrameFit out;
@@ -366,17 +597,18 @@ FrameFit ManoFitter::fit_frame(const HandObservation& obs, const Betas& betas, c
     out.status = obs.keypoints.allFinite() ? FitStatus::kLowConfidence : FitStatus::kNonFinite;
     return out;
   }
-  const Solver solver{*model_, options_};
-  const ShapeData s = make_shape(*model_, betas);
+  const Solver solver{*fit_model_, options_};
+  const Shape s = make_shape(*fit_model_, betas);
   State x = warm ? state_of(*warm) : solver.rigid_start(s, tg);
-  out.iterations = solver.solve(s, tg, &x, options_.max_iterations);
+  Points21 P;
+  out.iterations = solver.solve(s, tg, &x, options_.max_iterations, &P);
   double mean_mm = 0, max_mm = 0;
-  errors_mm(s, x, tg, &mean_mm, &max_mm);
+  errors_mm(P, tg, &mean_mm, &max_mm);
   if (warm && mean_mm > options_.retry_residual_mm) {
     State y = solver.rigid_start(s, tg);
-    out.iterations += solver.solve(s, tg, &y, options_.max_iterations);
+    out.iterations += solver.solve(s, tg, &y, options_.max_iterations, &P);
     double m2 = 0, x2 = 0;
-    errors_mm(s, y, tg, &m2, &x2);
+    errors_mm(P, tg, &m2, &x2);
     if (m2 < mean_mm) {
       x = y;
       mean_mm = m2;
@@ -399,7 +631,8 @@ FrameFit ManoFitter::fit_frame(const HandObservation& obs, const Betas& betas, c
 }
 
 Betas ManoFitter::fit_shape(std::span<const HandObservation> frames) const {
-  const Solver solver{*model_, options_};
+  const FitModel& fm = *fit_model_;
+  const Solver solver{fm, options_};
   Betas beta = Betas::Zero();
   std::vector<Target> targets;
   for (const HandObservation& o : frames) {
@@ -415,45 +648,42 @@ Betas ManoFitter::fit_shape(std::span<const HandObservation> frames) const {
   const int n = std::min<int>(options_.shape_frames, int(targets.size()));
   for (int i = 0; i < n; ++i) sel.push_back(targets[size_t((long(i) * long(targets.size())) / n)]);
   std::vector<State> poses(sel.size());
-  ShapeData s = make_shape(*model_, beta);
+  Shape s = make_shape(fm, beta);
   for (size_t f = 0; f < sel.size(); ++f) {
     poses[f] = solver.rigid_start(s, sel[f]);
     solver.solve(s, sel[f], &poses[f], options_.max_iterations);
   }
+  constexpr int kRes = 3 * kNumKeypoints;
   auto residuals = [&](const Betas& b, Eigen::VectorXd* r) {
-    const ShapeData sd = make_shape(*model_, b);
+    const Shape sd = make_shape(fm, b);
     r->resize(Eigen::Index(sel.size()) * kRes + kNumBetas);
+    Pose q;
     for (size_t f = 0; f < sel.size(); ++f) {
-      Eigen::Matrix<double, kNumKeypoints, 3> P;
-      evaluate(sd, poses[f], &P, nullptr);
+      forward(fm, sd, poses[f], &q);
       for (int k = 0; k < kNumKeypoints; ++k)
-        for (int d = 0; d < 3; ++d) (*r)[Eigen::Index(f) * kRes + 3 * k + d] = sel[f].w[k] * (P(k, d) - sel[f].p(k, d));
+        for (int d = 0; d < 3; ++d)
+          (*r)[Eigen::Index(f) * kRes + 3 * k + d] = sel[f].w[k] * (q.P(k, d) - sel[f].p(k, d));
     }
     r->tail<kNumBetas>() = options_.shape_prior_weight * b;
   };
   for (int round = 0; round < options_.shape_rounds; ++round) {
-    for (int gn = 0; gn < 3; ++gn) {
-      Eigen::VectorXd r0, rp, rm;
-      residuals(beta, &r0);
-      Eigen::MatrixXd J(r0.size(), kNumBetas);
-      const double h = 1e-3;
-      for (int b = 0; b < kNumBetas; ++b) {
-        Betas bp = beta, bm = beta;
-        bp[b] += h;
-        bm[b] -= h;
-        residuals(bp, &rp);
-        residuals(bm, &rm);
-        J.col(b) = (rp - rm) / (2 * h);
-      }
-      Eigen::Matrix<double, kNumBetas, kNumBetas> H = J.transpose() * J;
-      H.diagonal().array() += 1e-12;
-      const Betas step = -H.ldlt().solve(J.transpose() * r0);
-      Eigen::VectorXd r1;
-      residuals(beta + step, &r1);
-      if (!step.allFinite() || r1.squaredNorm() >= r0.squaredNorm()) break;
-      beta += step;
+    // with the poses fixed the keypoints are affine in the betas (rest joints, tip rest
+    // vertices and forward kinematics are linear in them), so unit differences give the
+    // exact Jacobian and one Gauss–Newton step is the least-squares solution
+    Eigen::VectorXd r0, rb;
+    residuals(beta, &r0);
+    Eigen::MatrixXd J(r0.size(), kNumBetas);
+    for (int b = 0; b < kNumBetas; ++b) {
+      residuals(beta + Betas::Unit(b), &rb);
+      J.col(b) = rb - r0;
     }
-    s = make_shape(*model_, beta);
+    Eigen::Matrix<double, kNumBetas, kNumBetas> H = J.transpose() * J;
+    H.diagonal().array() += 1e-12;
+    const Betas step = -H.ldlt().solve(J.transpose() * r0);
+    Eigen::VectorXd r1;
+    residuals(beta + step, &r1);
+    if (step.allFinite() && r1.squaredNorm() < r0.squaredNorm()) beta += step;
+    s = make_shape(fm, beta);
     for (size_t f = 0; f < sel.size(); ++f) solver.solve(s, sel[f], &poses[f], options_.max_iterations);
   }
   return beta;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -64,9 +65,14 @@ struct SequenceFit {
   int num_valid = 0;
 };
 
-/// Fits one model to keypoint sequences. Holds only options and a reference to the model
-/// (which must outlive it); every call is const and thread-safe (episodes can be fitted
-/// in parallel; frames within an episode are sequential because of the warm start).
+namespace detail {
+struct FitModel;  // the model's tip data and the Jacobian's block pattern (mano_fit.cpp)
+}
+
+/// Fits one model to keypoint sequences. Holds options, a reference to the model (which
+/// must outlive it) and immutable data derived from it once; every call is const and
+/// thread-safe (episodes can be fitted in parallel; frames within an episode are
+/// sequential because of the warm start).
 class ManoFitter {
  public:
   /// `model` must outlive the fitter.
@@ -90,6 +96,7 @@ class ManoFitter {
  private:
   const ManoModel* model_;
   FitOptions options_;
+  std::shared_ptr<const detail::FitModel> fit_model_;
 };
 
 /// MANO keypoints (OpenPose order, camera frame) of `params` without skinning the mesh:
