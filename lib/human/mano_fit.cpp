@@ -352,6 +352,25 @@ bool cholesky3(Mat3* A) {
   return true;
 }
 
+// Uᵀ x = b in place for each column of b, U upper triangular 3×3 (forward substitution)
+template <typename M>
+void solve_upper_transposed(const Mat3& U, M* b) {
+  for (int c = 0; c < b->cols(); ++c) {
+    auto x = b->col(c);
+    x[0] = x[0] / U(0, 0);
+    x[1] = (x[1] - U(0, 1) * x[0]) / U(1, 1);
+    x[2] = (x[2] - U(0, 2) * x[0] - U(1, 2) * x[1]) / U(2, 2);
+  }
+}
+
+// U x = b in place, U upper triangular 3×3 (back substitution)
+void solve_upper(const Mat3& U, Vec3* b) {
+  Vec3& x = *b;
+  x[2] = x[2] / U(2, 2);
+  x[1] = (x[1] - U(1, 2) * x[2]) / U(1, 1);
+  x[0] = (x[0] - U(0, 1) * x[1] - U(0, 2) * x[2]) / U(0, 0);
+}
+
 // the step δ of (H + λ·diag(H) + 1e-12·I) δ = −g by a block Cholesky factor UᵀU in the
 // precomputed pattern; false when the damped matrix is not positive definite
 bool damped_step(const FitModel& fm, const Normal& n, double lambda, std::array<Vec3, kBlocks>* d) {
@@ -364,20 +383,20 @@ bool damped_step(const FitModel& fm, const Normal& n, double lambda, std::array<
   std::array<Vec3, kBlocks> y = n.g;
   for (int J = 0; J < kBlocks; ++J) {
     if (!cholesky3(&U[J][J])) return false;
-    const auto L = U[J][J].transpose().triangularView<Eigen::Lower>();
     const auto& up = fm.upper[J];
     const int nu = fm.num_upper[J];
-    for (int a = 0; a < nu; ++a) L.solveInPlace(U[J][up[a]]);
+    for (int a = 0; a < nu; ++a) solve_upper_transposed(U[J][J], &U[J][up[a]]);
     for (int a = 0; a < nu; ++a)
       for (int b = a; b < nu; ++b) U[up[a]][up[b]].noalias() -= U[J][up[a]].transpose() * U[J][up[b]];
-    L.solveInPlace(y[J]);  // forward substitution Uᵀ y = g, pushed to later blocks
+    solve_upper_transposed(U[J][J], &y[J]);  // forward substitution Uᵀ y = g, pushed to later blocks
     for (int a = 0; a < nu; ++a) y[up[a]].noalias() -= U[J][up[a]].transpose() * y[J];
   }
   std::array<Vec3, kBlocks>& z = *d;  // back substitution U z = y, then δ = −z
   for (int J = kBlocks - 1; J >= 0; --J) {
     Vec3 r = y[J];
     for (int a = 0; a < fm.num_upper[J]; ++a) r.noalias() -= U[J][fm.upper[J][a]] * z[fm.upper[J][a]];
-    z[J] = U[J][J].triangularView<Eigen::Upper>().solve(r);
+    solve_upper(U[J][J], &r);
+    z[J] = r;
   }
   bool finite = true;
   for (Vec3& v : z) {
@@ -386,6 +405,9 @@ bool damped_step(const FitModel& fm, const Normal& n, double lambda, std::array<
   }
   return finite;
 }
+
+// the absolute cost decrease (m²) below which a nearly Gauss–Newton step ends a solve
+constexpr double kConvergedDecrease = 1e-10;
 
 struct Solver {
   const FitModel& fm;
@@ -414,8 +436,10 @@ struct Solver {
     y->t = x.t + d[kTransBlock];
   }
 
-  // one LM iteration's step search from `cur` into `trial`; false when no damping helps
-  bool step(const Shape& s, const Target& tg, const Normal& n, const Eval& cur, double* lambda, Eval* trial) const {
+  // one LM iteration's step search from `cur` into `trial`, raising the damping *lambda until
+  // the cost decreases (*used: the damping of the accepted step); false when none does
+  bool step(const Shape& s, const Target& tg, const Normal& n, const Eval& cur, double* lambda, double* used,
+            Eval* trial) const {
     for (int tries = 0; tries < 8; ++tries) {
       std::array<Vec3, kBlocks> d;
       if (!damped_step(fm, n, *lambda, &d)) {
@@ -425,6 +449,7 @@ struct Solver {
       apply(cur.x, d, &trial->x);
       evaluate(s, tg, trial);
       if (trial->cost < cur.cost) {
+        *used = *lambda;
         *lambda = std::max(*lambda * 0.3, 1e-9);
         return true;
       }
@@ -446,13 +471,18 @@ struct Solver {
     int it = 0;
     for (; it < max_iter; ++it) {
       assemble(fm, tg, ev[cur], jac, &n);
-      if (!step(s, tg, n, ev[cur], &lambda, &ev[1 - cur])) break;
-      // stop on a relative decrease below 1e-6 or an absolute one below 1e-12 m²
+      double lambda_used = 0;
+      if (!step(s, tg, n, ev[cur], &lambda, &lambda_used, &ev[1 - cur])) break;
+      // stop on a relative decrease below 1e-6, an absolute one below 1e-12 m², or, for a
+      // nearly Gauss–Newton step (λ ≤ 1e-2), one below (10 µm)²: LM converges at least
+      // linearly there, so what remains is of the order of the last decrease and moves
+      // keypoints by micrometres
       const double c = ev[cur].cost, c_new = ev[1 - cur].cost;
       const double decrease = c - c_new;
       const double rel = decrease / std::max(c, 1e-300);
+      const bool small = decrease < kConvergedDecrease && lambda_used <= 1e-2;
       cur = 1 - cur;
-      if (rel < 1e-6 || decrease < 1e-12 || c_new < 1e-14) {
+      if (small || rel < 1e-6 || decrease < 1e-12 || c_new < 1e-14) {
         ++it;
         break;
       }
@@ -683,6 +713,7 @@ Betas ManoFitter::fit_shape(std::span<const HandObservation> frames) const {
     Eigen::VectorXd r1;
     residuals(beta + step, &r1);
     if (step.allFinite() && r1.squaredNorm() < r0.squaredNorm()) beta += step;
+    if (round + 1 == options_.shape_rounds) break;  // the poses only feed the next round
     s = make_shape(fm, beta);
     for (size_t f = 0; f < sel.size(); ++f) solver.solve(s, sel[f], &poses[f], options_.max_iterations);
   }
