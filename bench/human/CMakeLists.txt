@@ -1,1 +1,7 @@
 gala_add_benchmark(human_bench SOURCES human_bench.cpp DEPS gala::human)
+# data for the numpy peer of BM_HandFrame (bench/human/mano_numpy_peer.py)
+if(TARGET human_bench)
+  add_executable(human_peer_export human_peer_export.cpp)
+  set_target_properties(human_peer_export PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+  target_link_libraries(human_peer_export PRIVATE gala::human)
+endif()

@@ -2,8 +2,7 @@
 // wrist frame (hand-frames/s), plain skinning, and keypoint fitting (frames/s).
 #include <benchmark/benchmark.h>
 
-#include <cmath>
-
+#include "bench_params.h"
 #include "human/hand_cloud.h"
 #include "human/mano_fit.h"
 #include "human/mano_synthetic.h"
@@ -16,15 +15,7 @@ const ManoModel& model() {
   return m;
 }
 
-ManoParams params(double phase) {
-  std::array<double, 48> aa{};
-  for (int i = 0; i < 48; ++i) aa[size_t(i)] = 0.3 * std::sin(phase + 0.7 * i);
-  ManoParams p;
-  p.pose = value_or_throw(ManoPose::from_axis_angle(aa, model(), HandMean::kFlat));
-  p.betas.setConstant(0.3);
-  p.trans = Eigen::Vector3d(0.05, -0.02, 0.5);
-  return p;
-}
+ManoParams params(double phase) { return bench_params(model(), phase); }
 
 // the converter's per-frame work: FK, hand frame, pose blend shapes, skinning in the
 // wrist frame, interpolation of 1024 samples, keypoints and native action

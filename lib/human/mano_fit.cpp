@@ -408,6 +408,8 @@ bool damped_step(const FitModel& fm, const Normal& n, double lambda, std::array<
 
 // the absolute cost decrease (m²) below which a nearly Gauss–Newton step ends a solve
 constexpr double kConvergedDecrease = 1e-10;
+// the relative cost decrease below which a nearly Gauss–Newton step ends a solve
+constexpr double kConvergedRelative = 3e-4;
 
 struct Solver {
   const FitModel& fm;
@@ -474,13 +476,13 @@ struct Solver {
       double lambda_used = 0;
       if (!step(s, tg, n, ev[cur], &lambda, &lambda_used, &ev[1 - cur])) break;
       // stop on a relative decrease below 1e-6, an absolute one below 1e-12 m², or, for a
-      // nearly Gauss–Newton step (λ ≤ 1e-2), one below (10 µm)²: LM converges at least
-      // linearly there, so what remains is of the order of the last decrease and moves
-      // keypoints by micrometres
+      // nearly Gauss–Newton step (λ ≤ 1e-2), one below (10 µm)² or below 3e-4 of the cost:
+      // LM converges at least linearly there, so what remains is of the order of the last
+      // decrease (keypoints move by micrometres, or the cost by a fraction of a percent)
       const double c = ev[cur].cost, c_new = ev[1 - cur].cost;
       const double decrease = c - c_new;
       const double rel = decrease / std::max(c, 1e-300);
-      const bool small = decrease < kConvergedDecrease && lambda_used <= 1e-2;
+      const bool small = lambda_used <= 1e-2 && (decrease < kConvergedDecrease || rel < kConvergedRelative);
       cur = 1 - cur;
       if (small || rel < 1e-6 || decrease < 1e-12 || c_new < 1e-14) {
         ++it;

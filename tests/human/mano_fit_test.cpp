@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/parallel.h"
 #include "human/egodex.h"
 #include "human/hand_cloud.h"
 #include "human/mano_lbs.h"
@@ -91,6 +92,27 @@ TEST(ManoKeypoints, AnalyticJacobianMatchesFiniteDifferences) {
   for (const FrameFit& f : fit.frames) EXPECT_LT(f.max_error_mm, 2.0);
 }
 
+// the fitter's shape step solves one linear least-squares problem per round because, at
+// fixed pose, the keypoints are affine in the betas: check that property on the model with
+// dense tip blend shapes
+TEST(ManoKeypoints, AffineInBetasAtFixedPose) {
+  const ManoModel m = dense_tip_model();
+  ManoParams p = testing::example_params(m, 0.7, 1.0);
+  Eigen::Matrix<double, kNumBetas, 1> a, b;
+  for (int i = 0; i < kNumBetas; ++i) {
+    a[i] = 0.8 * std::sin(1.0 + i);
+    b[i] = -0.6 * std::cos(2.0 * i);
+  }
+  auto at = [&](const Eigen::Matrix<double, kNumBetas, 1>& betas) {
+    p.betas = betas;
+    return mano_keypoints(m, p);
+  };
+  const Keypoints21 second_difference = at(a + b) - at(a) - at(b) + at(Eigen::Matrix<double, kNumBetas, 1>::Zero());
+  EXPECT_LT(second_difference.cwiseAbs().maxCoeff(), 1e-12);  // metres: rounding only
+  // and the betas move the keypoints by millimetres, so the check is not vacuous
+  EXPECT_GT((at(a) - at(Eigen::Matrix<double, kNumBetas, 1>::Zero())).cwiseAbs().maxCoeff(), 1e-3);
+}
+
 TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
   for (const ManoModel* m : {&right_model(), &left_model()}) {
     std::vector<ManoParams> truth;
@@ -115,6 +137,41 @@ TEST(ManoFit, RoundTripRecoversKeypointsWithin2mm) {
     // themselves are not identifiable from keypoints)
     const double joint_err = (m->rest_joints(fit.betas) - m->rest_joints(truth[0].betas)).rowwise().norm().maxCoeff();
     EXPECT_LT(joint_err, 2.5e-3);
+  }
+}
+
+// one fitter, several threads: every episode's fit has the same bits as a fit on one thread
+TEST(ManoFit, DeterministicAcrossThreads) {
+  const ManoModel& m = right_model();
+  std::vector<std::vector<HandObservation>> episodes;
+  for (int e = 0; e < 4; ++e) {
+    std::vector<HandObservation> obs;
+    for (int i = 0; i < 10; ++i) {
+      HandObservation o;
+      o.keypoints = mano_keypoints(m, testing::example_params(m, 0.3 * e + 0.08 * i, 0.8));
+      obs.push_back(o);
+    }
+    episodes.push_back(obs);
+  }
+  const ManoFitter fitter(m);
+  std::vector<SequenceFit> serial, threaded(episodes.size());
+  for (const auto& obs : episodes) serial.push_back(value_or_throw(fitter.fit_sequence(obs)));
+  parallel_for(
+      int64_t(episodes.size()),
+      [&](int64_t begin, int64_t end) {
+        for (int64_t e = begin; e < end; ++e)
+          threaded[size_t(e)] = value_or_throw(fitter.fit_sequence(episodes[size_t(e)]));
+      },
+      4, 1);
+  for (size_t e = 0; e < episodes.size(); ++e) {
+    EXPECT_EQ(serial[e].betas, threaded[e].betas);
+    for (size_t i = 0; i < serial[e].frames.size(); ++i) {
+      const FrameFit &a = serial[e].frames[i], &b = threaded[e].frames[i];
+      EXPECT_EQ(a.params.trans, b.params.trans);
+      for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(a.params.pose.rotations[j], b.params.pose.rotations[j]);
+      EXPECT_EQ(a.residual_mm, b.residual_mm);
+      EXPECT_EQ(a.iterations, b.iterations);
+    }
   }
 }
 
