@@ -5,6 +5,7 @@
 #include "bench_params.h"
 #include "human/hand_cloud.h"
 #include "human/mano_fit.h"
+#include "core/rng.h"
 #include "human/mano_synthetic.h"
 
 namespace gala::human {
@@ -77,13 +78,38 @@ void BM_FitFrameWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_FitFrameWarm);
 
+// the synthetic model with real MANO's tip structure: each tip vertex skinned by three
+// joints and moved by all 135 pose blend shape entries (the synthetic tips have one joint
+// and the blend shapes of that joint only), so the fit's normal equations couple the fingers
+const ManoModel& dense_tip_model() {
+  static const ManoModel m = [] {
+    ManoArrays a = make_synthetic_mano_arrays(Side::kRight);
+    const ManoArrays plain = a;
+    Rng rng(2, "dense", -1, 1, Purpose::kSynthetic);
+    for (int v : kSmplxTipVertices) {
+      int j = 0;
+      while (plain.weights(v, j) != 1.0) ++j;
+      a.weights.row(v).setZero();
+      a.weights(v, j) = 0.6;
+      a.weights(v, kManoParents[size_t(j)]) = 0.3;
+      a.weights(v, 0) += 0.1;
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < kNumPoseFeatures; ++k) a.posedirs(3 * v + c, k) = 0.003 * rng.uniform(-1, 1);
+    }
+    return value_or_throw(ManoModel::create(a, Side::kRight));
+  }();
+  return m;
+}
+
 // a whole 120-frame episode: unit detection, shape fit (12 frames), all frames
+// (Arg 1: dense_tip_model)
 void BM_FitSequence(benchmark::State& state) {
-  const ManoFitter fitter(model());
+  const ManoModel& m = state.range(0) ? dense_tip_model() : model();
+  const ManoFitter fitter(m);
   std::vector<HandObservation> obs;
   for (int i = 0; i < 120; ++i) {
     HandObservation o;
-    o.keypoints = mano_keypoints(model(), params(0.05 * i));
+    o.keypoints = mano_keypoints(m, bench_params(m, 0.05 * i));
     obs.push_back(o);
   }
   for (auto _ : state) {
@@ -92,7 +118,7 @@ void BM_FitSequence(benchmark::State& state) {
   }
   state.counters["frames/s"] = benchmark::Counter(120.0 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_FitSequence)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FitSequence)->Arg(0)->Arg(1)->ArgName("dense_tips")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace gala::human
