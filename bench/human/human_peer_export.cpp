@@ -20,8 +20,7 @@ namespace {
 // NPY format 1.0: magic, version, little-endian header length, a Python dict literal padded
 // with spaces to a multiple of 64 bytes and ending in '\n', then the C-order data
 template <typename T>
-void write_npy(const std::filesystem::path& path, const char* dtype, const std::vector<int64_t>& shape,
-               const T* data) {
+void write_npy(const std::filesystem::path& path, const char* dtype, const std::vector<int64_t>& shape, const T* data) {
   std::string dims;
   int64_t count = 1;
   for (int64_t d : shape) {
