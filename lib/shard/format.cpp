@@ -227,6 +227,17 @@ bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector
   return issues->size() == before;
 }
 
+Fingerprint::Fingerprint(int version) : version_(version) {}
+
+void Fingerprint::add(const void* raw, size_t n, uint64_t raw_xxh64, bool known) {
+  if (version_ == 1) {
+    stream_.update(raw, n);
+    return;
+  }
+  const uint64_t h = known ? raw_xxh64 : xxh64(raw, n);  // little-endian host (core/bytes.h)
+  stream_.update(&h, 8);
+}
+
 Status issues_to_status(const std::vector<FormatIssue>& issues, const std::string& path) {
   if (issues.empty()) return Status::ok();
   const auto& first = issues.front();

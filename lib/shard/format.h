@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/hash.h"
 #include "core/status.h"
 
 namespace gala::shard {
@@ -91,6 +92,24 @@ bool decode_trailer(const unsigned char* p, size_t n, uint64_t offset, Trailer* 
 /// Decodes an index payload (already checksum-verified by the caller).
 bool decode_index(const unsigned char* p, size_t n, uint64_t offset, std::vector<IndexEntry>* out,
                   std::vector<FormatIssue>* issues);
+
+/// The content fingerprint of an episode (docs/formats/shard.md), fed one array's raw
+/// (decompressed) payload at a time in header order. Version 1: the XXH64 of the payloads
+/// concatenated. Version 2: the XXH64 of the concatenated little-endian XXH64s of each
+/// payload; an uncompressed block's payload checksum is that hash already, so the
+/// fingerprint adds no pass over the bytes.
+class Fingerprint {
+ public:
+  explicit Fingerprint(int version);
+  /// Adds one array's `n` raw bytes; when `known`, `raw_xxh64` is their XXH64 (used by
+  /// v2 instead of hashing them again).
+  void add(const void* raw, size_t n, uint64_t raw_xxh64, bool known);
+  uint64_t digest() const { return stream_.digest(); }
+
+ private:
+  int version_;
+  Xxh64Stream stream_{0};
+};
 
 /// Folds issues into one data_loss Status naming the first issue and the shard path.
 Status issues_to_status(const std::vector<FormatIssue>& issues, const std::string& path);

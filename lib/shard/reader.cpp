@@ -371,7 +371,7 @@ Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(
 
 Status ShardReader::read_episode_arrays(int i, const ErrorContext& where, EpisodeView* v) const {
   const IndexEntry& entry = entries_[size_t(i)];
-  Xxh64Stream fingerprint(0);
+  Fingerprint fingerprint(v->info_->version);
   BlockHeader bh;
   for (const auto& aj : v->header_->at("arrays")) {
     ArrayInfo a;
@@ -391,7 +391,9 @@ Status ShardReader::read_episode_arrays(int i, const ErrorContext& where, Episod
       return data_loss(fmt::format("array {} holds {} bytes, its shape needs {}", a.name, bytes->size(),
                                    a.count() * dtype_size(a.dtype)),
                        ErrorContext{.path = path(), .episode = entry.episode_id, .field = a.name});
-    if (options_.verify_checksums) fingerprint.update(bytes->data(), bytes->size());
+    // read_block verified an uncompressed payload against payload_xxh64: its raw hash
+    if (options_.verify_checksums)
+      fingerprint.add(bytes->data(), bytes->size(), bh.payload_xxh64, bh.codec == Codec::kNone);
     v->data_[a.name] = *bytes;
     v->arrays_.push_back(std::move(a));
   }

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -10,37 +11,37 @@ namespace gala::shard {
 
 bool ExactSum::add(double v) {
   if (v == 0.0) return true;
-  if (!std::isfinite(v)) return false;
-  int exp;
-  const double frac = std::frexp(std::fabs(v), &exp);    // |v| = frac · 2^exp, frac in [0.5, 1)
-  const uint64_t mant = uint64_t(std::ldexp(frac, 53));  // exact: 53-bit integer
-  const int shift = exp - 53 - kLowExponent;             // bit position of mant's lowest bit
+  const uint64_t bits = std::bit_cast<uint64_t>(v);
+  const int biased = int((bits >> 52) & 0x7ff);
+  // NaN/Inf, and subnormal doubles (far below 2^-320: never a multiple of it) are refused
+  if (biased == 0x7ff || biased == 0) return false;
+  uint64_t mant = (bits & ((uint64_t(1) << 52) - 1)) | (uint64_t(1) << 52);  // |v| = mant · 2^(biased − 1075)
+  int shift = biased - 1075 - kLowExponent;                                 // bit position of mant's lowest bit
   if (shift < 0) {
-    if ((mant & ((uint64_t(1) << std::min(-shift, 63)) - 1)) != 0 || -shift > 63) return false;
+    if (-shift > 63 || (mant & ((uint64_t(1) << -shift) - 1)) != 0) return false;
+    mant >>= -shift;
+    shift = 0;
   }
   if (shift + 53 > 64 * kLimbs - 64) return false;  // keep 64 bits of headroom
-  // the value as a (up to) 117-bit integer spread over two or three limbs
-  std::array<uint64_t, kLimbs> add{};
-  if (shift < 0) {
-    add[0] = mant >> -shift;
-  } else {
-    const int limb = shift / 64, bit = shift % 64;
-    add[limb] = mant << bit;
-    if (bit > 0 && limb + 1 < kLimbs) add[limb + 1] = mant >> (64 - bit);
-  }
-  if (v < 0) {  // two's complement negate
-    uint64_t carry = 1;
-    for (auto& l : add) {
-      const uint64_t n = ~l + carry;
-      carry = (carry && n == 0) ? 1 : 0;
-      l = n;
-    }
-  }
+  // |v| spans limbs [limb, limb + 1]: add it, or subtract it (two's complement, mod
+  // 2^704), carrying or borrowing upward only as far as needed
+  const int limb = shift / 64, bit = shift % 64;
+  const uint64_t part[2] = {mant << bit, bit > 0 ? mant >> (64 - bit) : 0};
+  const bool negative = (bits >> 63) != 0;
   uint64_t carry = 0;
-  for (int i = 0; i < kLimbs; ++i) {
-    const __uint128_t s = __uint128_t(limbs_[i]) + add[i] + carry;
-    limbs_[i] = uint64_t(s);
-    carry = uint64_t(s >> 64);
+  for (int i = limb; i < kLimbs; ++i) {
+    const uint64_t p = i - limb < 2 ? part[i - limb] : 0;
+    if (i - limb >= 2 && carry == 0) break;
+    const uint64_t l = limbs_[i];
+    if (!negative) {
+      const __uint128_t sum = __uint128_t(l) + p + carry;
+      limbs_[i] = uint64_t(sum);
+      carry = uint64_t(sum >> 64);
+    } else {
+      const __uint128_t sub = __uint128_t(p) + carry;
+      limbs_[i] = l - uint64_t(sub);
+      carry = (__uint128_t(l) < sub) ? 1 : 0;  // borrow
+    }
   }
   return true;
 }
@@ -260,12 +261,23 @@ Status DatasetStats::add_arrays(const std::string& embodiment, const std::vector
       x.min[k] = std::min({lo[k], lo[k + 3], lo[k + 6], lo[k + 9]});
       x.max[k] = std::max({hi[k], hi[k + 3], hi[k + 6], hi[k + 9]});
     }
-    float r2 = 0;
-    for (int i = 0; i < num_points; ++i) {
+    // largest r² over 8 independent lanes (a max is exact, so the lanes give the bits
+    // one running maximum would)
+    float r2[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    const int octets = num_points / 8;
+    for (int i = 0; i < octets; ++i)
+      for (int k = 0; k < 8; ++k) {
+        const float* q = p + 3 * (8 * i + k);
+        const float d = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+        r2[k] = d > r2[k] ? d : r2[k];
+      }
+    for (int i = 8 * octets; i < num_points; ++i) {
       const float d = p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2];
-      r2 = d > r2 ? d : r2;
+      r2[0] = d > r2[0] ? d : r2[0];
     }
-    x.max_radius_m = std::sqrt(r2);
+    float r2max = 0;
+    for (float d : r2) r2max = d > r2max ? d : r2max;
+    x.max_radius_m = std::sqrt(r2max);
     s.clouds.merge(x);
   }
   return Status::ok();

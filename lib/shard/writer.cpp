@@ -163,8 +163,7 @@ Status ShardWriter::write_bytes(const void* data, size_t n) {
 }
 
 Result<uint64_t> ShardWriter::write_block(BlockKind kind, const void* data, size_t n, uint32_t episode,
-                                          Xxh64Stream* fingerprint, Codec codec) {
-  if (fingerprint) fingerprint->update(data, n);
+                                          Fingerprint* fingerprint, Codec codec) {
   std::string compressed;
   const void* stored = data;
   size_t stored_size = n;
@@ -190,6 +189,8 @@ Result<uint64_t> ShardWriter::write_block(BlockKind kind, const void* data, size
   h.raw_size = n;
   h.payload_xxh64 = xxh64(stored, stored_size);
   h.episode = episode;
+  // an uncompressed payload's checksum is the raw bytes' hash the fingerprint needs
+  if (fingerprint) fingerprint->add(data, n, h.payload_xxh64, codec == Codec::kNone);
   const uint64_t offset = file_.offset();
   const std::string header = encode_block_header(h);
   GALA_RETURN_IF_ERROR(write_bytes(header.data(), header.size()));
@@ -206,7 +207,7 @@ Status ShardWriter::add(const Episode& e) {
   EpisodeArrays arrays;
   collect_arrays(e, options_.points_dtype, arrays);
 
-  Xxh64Stream fingerprint(0);
+  Fingerprint fingerprint(kFormatVersion);
   nlohmann::json array_table = nlohmann::json::array();
   uint64_t first_offset = 0;
   for (size_t i = 0; i < arrays.specs.size(); ++i) {

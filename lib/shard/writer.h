@@ -48,7 +48,7 @@ class ShardWriter {
  private:
   Status write_bytes(const void* data, size_t n);
   /// Writes one block; returns its offset. Adds the raw payload to `fingerprint` if set.
-  Result<uint64_t> write_block(BlockKind kind, const void* data, size_t n, uint32_t episode, Xxh64Stream* fingerprint,
+  Result<uint64_t> write_block(BlockKind kind, const void* data, size_t n, uint32_t episode, Fingerprint* fingerprint,
                                Codec codec);
 
   AtomicFile file_;
