@@ -146,7 +146,8 @@ function(gala_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE
     GALA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GALA_TOOLS_DIR="${CMAKE_BINARY_DIR}/bin")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # the suite never touches the user's start-up cache; its own tests point it at scratch folders
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT GALA_CACHE_DIR=off)
 endfunction()
 
 # gala_embed_files(<out.cpp> <namespace> <symbol-prefix> FILES ...): compiles text files

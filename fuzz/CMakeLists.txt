@@ -22,7 +22,7 @@ function(gala_fuzz_harness name)
     list(APPEND targets fuzz_replay_${name})
     add_test(NAME fuzz_replay_${name}
       COMMAND fuzz_replay_${name} --mutations ${F_MUTATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
-    set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 120 LABELS fuzz)
+    set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 120 LABELS fuzz ENVIRONMENT GALA_CACHE_DIR=off)
   endif()
   if(GALA_BUILD_FUZZERS)
     add_executable(fuzz_${name} ${sources} libfuzzer_entry.cpp)

@@ -49,7 +49,8 @@ void run_one(const uint8_t* data, size_t size) {
   write_scratch(std::string(target->folder) + "/" + target->file, data + 1, size - 1);
   const fs::path spec = scratch() / (target->tag == 'M' ? "xhand_right_mjcf" : target->folder) / "embodiment.yaml";
   embodiment::LoadOptions lo;
-  lo.points = 64;  // keeps the per-link sampling cheap
+  lo.points = 64;    // keeps the per-link sampling cheap
+  lo.cache = false;  // every mutated spec would be a new start-up cache entry
   if (auto e = embodiment::Embodiment::load(spec, lo); e.is_ok()) {
     const embodiment::Embodiment& emb = **e;
     std::vector<float> xyz(size_t(emb.num_points()) * 3);

@@ -86,6 +86,7 @@ struct RobotCli {
   double limit_tolerance = 1e-6;
   int num_points = 0, fps_oversample = 0;
   bool cull_buried = false;
+  bool no_cache = false;  ///< neither read nor write the start-up cache
 };
 void add_robot_options(CLI::App* sub, RobotCli* r, bool several);
 /// Loads the embodiments and fills `limits`; `config` receives the options and spec/model content hashes.

@@ -28,6 +28,8 @@ void add_robot_options(CLI::App* sub, RobotCli* r, bool several) {
                   "k >= 2: per-frame farthest-point resampling of k x points instead of sample-once")
       ->capture_default_str();
   sub->add_flag("--cull-buried", r->cull_buried, "replace points buried inside other links (Embree; slower)");
+  sub->add_flag("--no-cache", r->no_cache,
+                "load the embodiments from their files, without the start-up cache (GALA_CACHE_DIR=off does the same)");
 }
 
 Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_setup(const RobotCli& r, uint64_t seed,
@@ -40,6 +42,7 @@ Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_se
   embodiment::LoadOptions lo;
   lo.points = r.num_points;
   lo.cloud.cull_buried = r.cull_buried;
+  lo.cache = !r.no_cache;  // not in the config: the clouds are the same either way
   if (r.fps_oversample >= 2) {
     lo.cloud.mode = embodiment::CloudMode::kFarthestPoint;
     lo.cloud.fps_oversample = r.fps_oversample;

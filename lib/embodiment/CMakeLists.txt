@@ -6,8 +6,10 @@ gala_module(embodiment REQUIRES geometry core
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
-          buried_cull.cpp embodiment.cpp
+          buried_cull.cpp embodiment.cpp startup_cache.cpp
   PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
   PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco
                CGAL::CGAL embree
-  INTERNAL_HEADERS model_builder.h)
+  INTERNAL_HEADERS model_builder.h startup_cache.h)
+# the library version is part of every start-up cache key
+target_compile_definitions(gala_embodiment PRIVATE GALA_VERSION="${PROJECT_VERSION}")

@@ -76,6 +76,7 @@ class EndEffectorCloud {
   void pose(const Workspace& ws, Scratch& scratch, float* xyz, uint8_t* parts) const;
 
  private:
+  friend struct CloudCodec;  // the start-up cache (load_cache.cpp) stores and restores the samples
   EndEffectorCloud() = default;
   void pose_sample_once(Scratch& s, float* xyz, uint8_t* parts) const;
   void pose_fps(Scratch& s, float* xyz, uint8_t* parts) const;

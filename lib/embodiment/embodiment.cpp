@@ -3,8 +3,12 @@
 #include "embodiment/embodiment.h"
 
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
+
+#include "embodiment/model_builder.h"
+#include "embodiment/startup_cache.h"
 
 namespace gala::embodiment {
 
@@ -29,18 +33,26 @@ Status spec_error(const EmbodimentSpec& spec, const std::string& field, const st
   return invalid_argument("invalid embodiment spec: " + field + ": " + what, w);
 }
 
-// the spec's model, with the spec's path on errors that name no file
-Result<std::shared_ptr<KinematicModel>> load_spec_model(const EmbodimentSpec& spec, const LoadOptions& options) {
+// the spec's model, with the spec's path on errors that name no file; from the cache
+// entry when it has one, else loaded and recorded for the entry
+Result<std::shared_ptr<KinematicModel>> load_spec_model(const EmbodimentSpec& spec, const LoadOptions& options,
+                                                        const std::optional<CachedEmbodiment>& cached,
+                                                        StartupCache& cache) {
+  if (cached) return cached->model;
   ModelOptions mo;
   mo.geometry = spec.geometry;
   mo.mesh_search_path = spec.mesh_search_path;
   mo.repair_meshes = options.repair_meshes;
+  LoadInputs inputs;
+  if (cache.enabled()) mo.inputs = &inputs;
+  LoadMessages messages;
   auto loaded = load_model(spec.model_path, spec.model_format, mo);
   if (!loaded.is_ok()) {
     Status s = loaded.status();
     if (s.where().path.empty()) s.with_path(spec.model_path.string());
     return s;
   }
+  cache.begin_store(**loaded, inputs, messages.messages());
   return std::move(loaded).value();
 }
 
@@ -144,7 +156,10 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem
 }
 
 Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec spec, const LoadOptions& options) {
-  GALA_ASSIGN_OR_RETURN(std::shared_ptr<KinematicModel> model, load_spec_model(spec, options));
+  const int num_points = options.points > 0 ? options.points : spec.points;
+  StartupCache cache(spec, options, num_points);
+  const std::optional<CachedEmbodiment> cached = cache.lookup();
+  GALA_ASSIGN_OR_RETURN(std::shared_ptr<KinematicModel> model, load_spec_model(spec, options, cached, cache));
   const KinematicModel& m = *model;
 
   GALA_RETURN_IF_ERROR(check_joint_map(spec, m));
@@ -154,16 +169,22 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
   for (size_t i = 0; i < spec.finger_joints.size(); ++i)
     GALA_RETURN_IF_ERROR(check_movable(spec, m, spec.finger_joints[i], fmt::format("/finger_joints/{}", i)));
 
-  e.num_points_ = options.points > 0 ? options.points : spec.points;
+  e.num_points_ = num_points;
   for (const Side s : kSides) {
     if (!spec.has_side(s)) continue;
     const SideSpec& side = spec.side(s);
     const std::string base = std::string("/sides/") + to_string(s);
     GALA_RETURN_IF_ERROR(check_side_links(spec, m, side, base));
+    auto& slot = e.clouds_[size_t(index_of(s))];
+    if (cached && cached->clouds[size_t(index_of(s))]) {
+      slot = cached->clouds[size_t(index_of(s))];
+      continue;
+    }
     auto cloud = EndEffectorCloud::build(m, side, s, spec.name, spec.seed, e.num_points_, options.cloud);
     if (!cloud.is_ok()) return spec_error(spec, base, cloud.status().message());
-    e.clouds_[size_t(index_of(s))] = std::move(cloud).value();
+    slot = std::move(cloud).value();
   }
+  if (!cached) cache.finish_store({e.clouds_[0], e.clouds_[1]});
   e.model_ = std::move(model);
   e.spec_ = std::move(spec);
   return std::make_shared<const Embodiment>(std::move(e));

@@ -19,6 +19,10 @@ struct LoadOptions {
   CloudOptions cloud;         ///< sampling mode, culling
   int points = 0;             ///< > 0 overrides the spec's `points`
   bool repair_meshes = true;  ///< CGAL check/repair of mesh files at load
+  /// Read and write the start-up cache (docs/embodiments.md, "Start-up cache"): a spec
+  /// loaded before with the same files and options comes from its cache entry, with the
+  /// same clouds bit for bit. GALA_CACHE_DIR=off turns it off for every load.
+  bool cache = true;
 };
 
 /// A joint position outside its limits.

@@ -124,21 +124,38 @@ CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, con
   MeshRepairReport report;
   auto fixed = repair_mesh(mesh, &report);
   if (!fixed.is_ok()) {
-    log::warn("link '{}': mesh {} could not be repaired ({}); using it as loaded", link, source,
-              fixed.status().message());
+    load_message(log::Level::kWarning, fmt::format("link '{}': mesh {} could not be repaired ({}); using it as loaded",
+                                                   link, source, fixed.status().message()));
     out.mesh = std::move(mesh);
     return out;
   }
   if (report.degenerate_faces_removed)
-    log::warn("link '{}': mesh {}: removed {} degenerate faces", link, source, report.degenerate_faces_removed);
+    load_message(log::Level::kWarning, fmt::format("link '{}': mesh {}: removed {} degenerate faces", link, source,
+                                                   report.degenerate_faces_removed));
   if (report.orientation_fixed)
-    log::warn("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link, source);
+    load_message(
+        log::Level::kWarning,
+        fmt::format("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link, source));
   if (!report.closed)
-    log::warn("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it", link, source);
+    load_message(log::Level::kWarning,
+                 fmt::format("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it",
+                             link, source));
   out.mesh = std::move(fixed).value();
   out.closed = report.closed;
   return out;
 }
+
+namespace {
+thread_local std::vector<LoadMessage>* t_load_messages = nullptr;
+}  // namespace
+
+void load_message(log::Level level, std::string text) {
+  if (log::level() <= level) log::write(level, text);
+  if (t_load_messages) t_load_messages->push_back({level, std::move(text)});
+}
+
+LoadMessages::LoadMessages() : previous_(t_load_messages) { t_load_messages = &messages_; }
+LoadMessages::~LoadMessages() { t_load_messages = previous_; }
 
 void add_link_surface(LinkInfo& link, const geometry::TriangleMesh& part, const std::string& source, bool closed) {
   if (part.empty()) return;

@@ -58,10 +58,14 @@ class Workspace {
   std::vector<Eigen::Isometry3d> T_model_link;  ///< maps link frame to model base frame
 };
 
+struct LoadInputs;  // model_builder.h
+
 struct ModelOptions {
   GeometrySource geometry = GeometrySource::kVisual;
   std::vector<std::filesystem::path> mesh_search_path;  ///< for package:// and relative URIs
   bool repair_meshes = true;                            ///< CGAL check/repair at load
+  /// When set, receives the mesh files read and the paths tried before them (start-up cache).
+  LoadInputs* inputs = nullptr;
 };
 
 /// Kinematic model, immutable once loaded (loaders return it non-const so that an

@@ -11,12 +11,14 @@ namespace gala::embodiment {
 namespace fs = std::filesystem;
 
 Result<fs::path> resolve_mesh_uri(const std::string& uri, const fs::path& model_dir,
-                                  const std::vector<fs::path>& search_path) {
+                                  const std::vector<fs::path>& search_path, std::vector<fs::path>* tried_first) {
   std::vector<fs::path> tried;
   std::error_code ec;
   auto try_path = [&](const fs::path& p) {
     tried.push_back(p.lexically_normal());
-    return fs::is_regular_file(p, ec);
+    if (!fs::is_regular_file(p, ec)) return false;
+    if (tried_first) tried_first->insert(tried_first->end(), tried.begin(), tried.end() - 1);
+    return true;
   };
   const std::string kPackage = "package://", kFile = "file://";
   if (uri.rfind(kPackage, 0) == 0) {

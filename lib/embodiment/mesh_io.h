@@ -16,8 +16,10 @@ namespace gala::embodiment {
 /// parents); "file:///abs" and absolute paths are used as is; a relative path is tried
 /// against `model_dir`, then each search dir. Errors: not_found listing the URI and
 /// every path tried.
+/// `tried_first`, when set, receives the paths tried before the one found.
 Result<std::filesystem::path> resolve_mesh_uri(const std::string& uri, const std::filesystem::path& model_dir,
-                                               const std::vector<std::filesystem::path>& search_path);
+                                               const std::vector<std::filesystem::path>& search_path,
+                                               std::vector<std::filesystem::path>* tried_first = nullptr);
 
 /// Loads every triangle of a mesh file (node transforms applied, Collada up-axis
 /// ignored as ROS does), in the file's units (URDF meshes are metres). Errors:

@@ -2,8 +2,14 @@
 // forward() runs mj_kinematics in a per-workspace mjData.
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <fstream>
 #include <map>
+#include <regex>
+#include <sstream>
 
 #include "core/log.h"
 #include "embodiment/kinematics.h"
@@ -167,8 +173,8 @@ Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& opt
   for (int g = 0; g < m->ngeom; ++g)
     any |= m->geom_bodyid[g] > 0 && is_visual(g) == (options.geometry == GeometrySource::kVisual);
   if (!any)
-    log::info("{}: no {} geoms, using all geoms", path.string(),
-              options.geometry == GeometrySource::kVisual ? "visual" : "collision");
+    load_message(log::Level::kInfo, fmt::format("{}: no {} geoms, using all geoms", path.string(),
+                                                options.geometry == GeometrySource::kVisual ? "visual" : "collision"));
   std::map<int, CheckedMesh> mesh_cache;  // by mesh asset: checked once
   for (int g = 0; g < m->ngeom; ++g) {
     const int body = m->geom_bodyid[g];
@@ -207,7 +213,8 @@ void add_equality_mimics(const mjModel* m, const fs::path& path, ModelBuilder& b
     const mjtNum* c = m->eq_data + mjNEQDATA * e;
     if (j2 < 0) continue;  // a joint held at a constant: not a coupling
     if (c[2] != 0 || c[3] != 0 || c[4] != 0)
-      log::warn("{}: joint equality on '{}' is not linear; using its linear part", path.string(), b.joints()[j1].name);
+      load_message(log::Level::kWarning, fmt::format("{}: joint equality on '{}' is not linear; using its linear part",
+                                                     path.string(), b.joints()[j1].name));
     const double q1_0 = m->qpos0[m->jnt_qposadr[j1]], q2_0 = m->qpos0[m->jnt_qposadr[j2]];
     JointInfo& follower = b.joints()[j1];
     follower.mimic_of = b.joints()[j2].position;
@@ -218,11 +225,89 @@ void add_equality_mimics(const mjModel* m, const fs::path& path, ModelBuilder& b
 
 }  // namespace
 
+namespace {
+
+std::string text_of(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+// `name="value"` or `name='value'` attributes of an XML text, in order
+std::vector<std::pair<std::string, std::string>> path_attributes(const std::string& xml) {
+  static const std::regex kAttribute(R"re((^|[\s<])(file|meshdir|assetdir)\s*=\s*("([^"]*)"|'([^']*)'))re");
+  std::vector<std::pair<std::string, std::string>> out;
+  for (std::sregex_iterator it(xml.begin(), xml.end(), kAttribute), end; it != end; ++it)
+    out.emplace_back((*it)[2].str(), (*it)[4].matched ? (*it)[4].str() : (*it)[5].str());
+  return out;
+}
+
+}  // namespace
+
+Status mjcf_inputs(const fs::path& model_path, LoadInputs* inputs) {
+  const fs::path model_dir = fs::absolute(model_path).parent_path();
+  std::vector<fs::path> dirs{model_dir};  // meshdir/assetdir values seen so far, then the model's folder
+  std::vector<fs::path> queue{fs::absolute(model_path)};
+  std::error_code ec;
+  for (size_t next = 0; next < queue.size() && next < 256; ++next) {
+    const fs::path file = queue[next];
+    for (const auto& [name, value] : path_attributes(text_of(file))) {
+      if (name != "file") {
+        dirs.push_back(fs::path(value).is_absolute() ? fs::path(value) : model_dir / value);
+        continue;
+      }
+      std::vector<fs::path> candidates{file.parent_path() / value};
+      for (const auto& d : dirs) candidates.push_back(d / value);
+      bool found = false;
+      for (const auto& c : candidates) {
+        const fs::path p = c.lexically_normal();
+        const bool exists = fs::is_regular_file(p, ec);
+        found |= exists;
+        auto& list = exists ? inputs->read : inputs->absent;
+        if (std::find(list.begin(), list.end(), p) == list.end()) list.push_back(p);
+        // an included model is scanned too (meshes, further includes)
+        if (exists && p.extension() == ".xml" && std::find(queue.begin(), queue.end(), p) == queue.end())
+          queue.push_back(p);
+      }
+      if (!found) return not_found("MJCF file '" + value + "' not found", {.path = file.string()});
+    }
+  }
+  return Status::ok();
+}
+
+std::string mjcf_binary(const KinematicModel& model) {
+  const auto* m = dynamic_cast<const MjcfModel*>(&model);
+  if (!m) return {};
+  std::string out(size_t(mj_sizeModel(m->m_)), '\0');
+  mj_saveModel(m->m_, nullptr, out.data(), int(out.size()));
+  return out;
+}
+
+Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* kName = "gala_cached.mjb";
+  if (bytes.size() > size_t(std::numeric_limits<int>::max()) ||
+      mj_makeEmptyFileVFS(vfs.get(), kName, int(bytes.size())) != 0)
+    return invalid_argument("cached MuJoCo model too large");
+  const int i = mj_findFileVFS(vfs.get(), kName);
+  std::memcpy(vfs->filedata[i], bytes.data(), bytes.size());
+  mjModel* raw = mj_loadModel(kName, vfs.get());
+  mj_deleteVFS(vfs.get());
+  if (!raw) return invalid_argument("MuJoCo rejected the cached model");
+  auto model = std::make_shared<MjcfModel>(raw);
+  ModelBuilder{*model}.format() = ModelFormat::kMjcf;
+  for (int j = 0; j < raw->njnt; ++j) model->qpos_adr_.push_back(raw->jnt_qposadr[j]);
+  return std::shared_ptr<KinematicModel>(model);
+}
+
 Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const ModelOptions& options) {
   ErrorContext where;
   where.path = path.string();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return not_found("MJCF model not found", where);
+  if (options.inputs && !mjcf_inputs(path, options.inputs).is_ok()) options.inputs->complete = false;
   char error[1024] = {0};
   mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
   if (!raw) return invalid_argument(std::string("malformed MJCF: ") + error, where);

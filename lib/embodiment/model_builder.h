@@ -1,6 +1,11 @@
 // Internal to lib/embodiment: write access to a KinematicModel for the loaders.
 #pragma once
 
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/log.h"
 #include "embodiment/kinematics.h"
 
 namespace gala::embodiment {
@@ -27,5 +32,46 @@ CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, con
 
 /// Appends `part` (already in the link frame) to a link's surface.
 void add_link_surface(LinkInfo& link, const geometry::TriangleMesh& part, const std::string& source, bool closed);
+
+/// A message of a model load (mesh repairs, MJCF notes): logged now and, while a
+/// LoadMessages of this thread is alive, kept so that the start-up cache can repeat it
+/// when the model comes from the cache.
+struct LoadMessage {
+  log::Level level = log::Level::kWarning;
+  std::string text;
+};
+void load_message(log::Level level, std::string text);
+class LoadMessages {
+ public:
+  LoadMessages();
+  ~LoadMessages();
+  LoadMessages(const LoadMessages&) = delete;
+  LoadMessages& operator=(const LoadMessages&) = delete;
+  const std::vector<LoadMessage>& messages() const { return messages_; }
+
+ private:
+  std::vector<LoadMessage> messages_;
+  std::vector<LoadMessage>* previous_;
+};
+
+/// Files a load read (beyond the model file) and paths it tried that did not exist, for
+/// the start-up cache's check that an entry is still current.
+struct LoadInputs {
+  std::vector<std::filesystem::path> read;
+  std::vector<std::filesystem::path> absent;
+  bool complete = true;  ///< false: the loader could not tell every file (the load is not cached)
+};
+
+/// The files an MJCF model may read: every `file` attribute of the model and of the
+/// files it includes, resolved against the model's folder, its meshdir/assetdir and the
+/// including file's folder (all candidates: the existing ones in `read`, the others in
+/// `absent`). Errors: a `file` attribute for which no candidate exists.
+Status mjcf_inputs(const std::filesystem::path& model_path, LoadInputs* inputs);
+
+/// An MJCF model's compiled MuJoCo model as MJB bytes; empty for other models.
+std::string mjcf_binary(const KinematicModel& model);
+/// A model of MJCF kind running on the MJB `bytes` (links and joints still empty: the
+/// caller fills them through ModelBuilder and finalizes). Errors: MuJoCo rejects the bytes.
+Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes);
 
 }  // namespace gala::embodiment

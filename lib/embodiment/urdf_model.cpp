@@ -77,7 +77,9 @@ Result<CheckedMesh> geometry_mesh(const urdf::Geometry& g, const fs::path& base_
     }
     case urdf::Geometry::MESH: {
       const auto& m = static_cast<const urdf::Mesh&>(g);
-      GALA_ASSIGN_OR_RETURN(const fs::path file, resolve_mesh_uri(m.filename, base_dir, options.mesh_search_path));
+      GALA_ASSIGN_OR_RETURN(const fs::path file, resolve_mesh_uri(m.filename, base_dir, options.mesh_search_path,
+                                                                  options.inputs ? &options.inputs->absent : nullptr));
+      if (options.inputs) options.inputs->read.push_back(file);
       *source = file.string();
       const std::string key = fmt::format("{}|{}|{}|{}", file.string(), m.scale.x, m.scale.y, m.scale.z);
       if (auto it = cache->find(key); it != cache->end()) return it->second;

@@ -1,3 +1,3 @@
 gala_add_test(embodiment_test
-  SOURCES spec_test.cpp kinematics_test.cpp axes_test.cpp
+  SOURCES spec_test.cpp kinematics_test.cpp axes_test.cpp startup_cache_test.cpp
   DEPS gala::embodiment gala::core)
