@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <type_traits>
 
 #include "core/bytes.h"
@@ -328,14 +329,35 @@ std::vector<fs::path> unique(std::vector<fs::path> v) {
   return v;
 }
 
+// size and XXH64 of a file's bytes, read in pieces; nullopt when it cannot be read
+struct FileHash {
+  uint64_t size = 0, hash = 0;
+};
+std::optional<FileHash> hash_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  Xxh64Stream h;
+  FileHash out;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), std::streamsize(buffer.size()));
+    const size_t n = size_t(in.gcount());
+    h.update(buffer.data(), n);
+    out.size += n;
+  }
+  if (in.bad()) return std::nullopt;
+  out.hash = h.digest();
+  return out;
+}
+
 void encode_inputs(Writer& w, const LoadInputs& inputs) {
   const std::vector<fs::path> read = unique(inputs.read), absent = unique(inputs.absent);
   w.put<uint32_t>(uint32_t(read.size()));
   for (const auto& p : read) {
     w.str(p.string());
-    const Result<std::string> bytes = read_file(p.string());
-    w.put<uint64_t>(bytes.is_ok() ? bytes->size() : ~uint64_t(0));
-    w.put<uint64_t>(bytes.is_ok() ? xxh64(*bytes) : 0);
+    const std::optional<FileHash> h = hash_file(p.string());
+    w.put<uint64_t>(h ? h->size : ~uint64_t(0));
+    w.put<uint64_t>(h ? h->hash : 0);
   }
   w.put<uint32_t>(uint32_t(absent.size()));
   for (const auto& p : absent) w.str(p.string());
@@ -350,8 +372,13 @@ bool inputs_current(Reader& r) {
     const std::string path = r.str();
     const uint64_t size = r.get<uint64_t>(), hash = r.get<uint64_t>();
     if (!current) continue;
-    const Result<std::string> bytes = read_file(path);
-    current = bytes.is_ok() && bytes->size() == size && xxh64(*bytes) == hash;
+    const uintmax_t on_disk = fs::file_size(path, ec);
+    if (ec || on_disk != size) {
+      current = false;
+      continue;
+    }
+    const std::optional<FileHash> h = hash_file(path);
+    current = h && h->size == size && h->hash == hash;
   }
   const uint32_t absent = r.get<uint32_t>();
   for (uint32_t i = 0; i < absent && !r.failed(); ++i) {
@@ -381,23 +408,23 @@ std::vector<LoadMessage> decode_messages(Reader& r) {
   return out;
 }
 
-// the payload of an intact entry file for `key`, or why it is not one (nullopt: no file)
-Result<std::optional<std::string>> read_entry(const fs::path& path, const uint64_t key[2]) {
-  Result<std::string> file = read_file(path.string());
+// an intact entry file for `key`, mapped (nullopt: no file); only gala writes entries and
+// always by rename, so a mapping never sees the file change under it
+Result<std::optional<MappedFile>> read_entry(const fs::path& path, const uint64_t key[2]) {
+  Result<MappedFile> file = MappedFile::open(path.string());
   if (!file.is_ok()) {
-    if (file.status().code() == StatusCode::kNotFound) return std::optional<std::string>();
+    if (file.status().code() == StatusCode::kNotFound) return std::optional<MappedFile>();
     return file.status();
   }
-  const std::string& f = *file;
-  if (f.size() < kHeaderBytes + 8) return data_loss("truncated");
-  const auto* p = reinterpret_cast<const unsigned char*>(f.data());
+  const unsigned char* p = file->data();
+  const size_t size = file->size();
+  if (size < kHeaderBytes + 8) return data_loss("truncated");
   if (std::memcmp(p, kMagic, 8) != 0) return data_loss("not a gala start-up cache file");
   if (get_le<uint32_t>(p, 8) != kStartupCacheFormat) return data_loss("another cache format version");
   if (get_le<uint64_t>(p, 16) != key[0] || get_le<uint64_t>(p, 24) != key[1]) return data_loss("key mismatch");
-  const uint64_t payload = get_le<uint64_t>(p, 32);
-  if (payload != f.size() - kHeaderBytes - 8) return data_loss("truncated");
-  if (xxh64(f.data(), f.size() - 8) != get_le<uint64_t>(p, f.size() - 8)) return data_loss("checksum mismatch");
-  return std::optional<std::string>(f.substr(kHeaderBytes, payload));
+  if (get_le<uint64_t>(p, 32) != size - kHeaderBytes - 8) return data_loss("truncated");
+  if (xxh64(p, size - 8) != get_le<uint64_t>(p, size - 8)) return data_loss("checksum mismatch");
+  return std::optional<MappedFile>(std::move(file).value());
 }
 
 }  // namespace
@@ -472,14 +499,14 @@ std::optional<CachedEmbodiment> StartupCache::lookup() const {
     ++g_rejected;
     return std::nullopt;
   };
-  Result<std::optional<std::string>> payload = read_entry(entry_, key_);
-  if (!payload.is_ok()) return damaged(payload.status().message());
-  if (!payload->has_value()) {
+  Result<std::optional<MappedFile>> file = read_entry(entry_, key_);
+  if (!file.is_ok()) return damaged(file.status().message());
+  if (!file->has_value()) {
     ++g_misses;
     return std::nullopt;
   }
-  const std::string& bytes = **payload;
-  Reader r(bytes.data(), bytes.size());
+  const MappedFile& f = **file;
+  Reader r(reinterpret_cast<const char*>(f.data()) + kHeaderBytes, f.size() - kHeaderBytes - 8);
   const std::vector<LoadMessage> messages = decode_messages(r);
   if (r.failed()) return damaged("truncated messages");
   if (!inputs_current(r)) {  // a mesh changed: rebuilt and rewritten
