@@ -2,6 +2,10 @@
 // the payload codec of models and clouds, and the folder rules.
 #include "embodiment/startup_cache.h"
 
+#include <elf.h>
+#include <link.h>
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cctype>
@@ -21,6 +25,43 @@ namespace gala::embodiment {
 namespace fs = std::filesystem;
 
 namespace {
+
+// The running program's GNU build id (changes with every rebuild, so an entry written by
+// other loading or sampling code is never used), or its size and mtime without one.
+int find_build_id(dl_phdr_info* info, size_t, void* out) {
+  auto* id = static_cast<std::string*>(out);
+  for (int i = 0; i < info->dlpi_phnum; ++i) {
+    const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+    if (ph.p_type != PT_NOTE) continue;
+    const char* p = reinterpret_cast<const char*>(info->dlpi_addr + ph.p_vaddr);
+    const char* end = p + ph.p_memsz;
+    while (p + sizeof(ElfW(Nhdr)) <= end) {
+      const auto* n = reinterpret_cast<const ElfW(Nhdr)*>(p);
+      const char* name = p + sizeof(ElfW(Nhdr));
+      const char* desc = name + ((n->n_namesz + 3) & ~3u);
+      if (n->n_type == NT_GNU_BUILD_ID && n->n_namesz == 4 && std::memcmp(name, "GNU", 4) == 0) {
+        id->assign(desc, n->n_descsz);
+        return 1;
+      }
+      p = desc + ((n->n_descsz + 3) & ~3u);
+    }
+  }
+  return 1;  // only the first object (the program itself) is looked at
+}
+
+const std::string& build_identity() {
+  static const std::string id = [] {
+    std::string out;
+    dl_iterate_phdr(find_build_id, &out);
+    struct stat st {};
+    if (out.empty() && ::stat("/proc/self/exe", &st) == 0)
+      out = std::to_string(st.st_size) + ":" + std::to_string(st.st_mtim.tv_sec) + "." +
+            std::to_string(st.st_mtim.tv_nsec);
+    return out;
+  }();
+  return id;
+}
+
 
 constexpr char kMagic[8] = {'G', 'A', 'L', 'A', 'E', 'M', 'B', 'C'};
 constexpr size_t kHeaderBytes = 8 + 4 + 4 + 16 + 8;  // magic, format, reserved, key, payload size
@@ -460,6 +501,7 @@ StartupCache::StartupCache(const EmbodimentSpec& spec, const LoadOptions& option
   k.add("gala embodiment start-up cache");
   k.add_value(kStartupCacheFormat);
   k.add(GALA_VERSION);
+  k.add(build_identity());  // entries of another build (other loading code) never match
   k.add(spec_file.is_ok() ? *spec_file : std::string());
   k.add(*model);
   k.add(spec.name);

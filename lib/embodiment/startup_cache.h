@@ -20,8 +20,9 @@
 
 namespace gala::embodiment {
 
-/// Bump when anything a load computes changes (loaders, repair, sampling, the payload
-/// layout): entries of another format version are never read.
+/// Bump when the entry's layout changes: entries of another format version are never
+/// read. (Changes to what a load computes are covered by the program's build id, which
+/// is part of every key.)
 inline constexpr uint32_t kStartupCacheFormat = 1;
 
 /// The cache folder: $GALA_CACHE_DIR, else $XDG_CACHE_HOME/gala, else $HOME/.cache/gala;
