@@ -1,5 +1,6 @@
 // Fuzzes a shard file: the reader (open, every episode, a full copy) and gala-check's
-// validators over the same bytes. Seeds: small shards in every storage option.
+// validators over the same bytes. Seeds: small v2 shards in every storage option, and the
+// v1 fixtures (the reader keeps both layouts).
 #include "check/check.h"
 #include "fuzz_util.h"
 #include "shard/reader.h"
@@ -28,6 +29,9 @@ void write_seeds(const std::filesystem::path& dir) {
                  value_or_throw(read_file((out / "shard-00000.gshard").string())));
       ++k;
     }
+  for (const char* v1 : {"raw-f32-images.gshard", "zstd-f16.gshard"})
+    write_seed(dir, std::string("v1-") + v1,
+               value_or_throw(read_file(std::string(GALA_SOURCE_DIR) + "/tests/fixtures/shard-v1/" + v1)));
 }
 
 void run_one(const uint8_t* data, size_t size) {
