@@ -23,6 +23,9 @@ void add_common_options(CLI::App* sub, ConvertCommon* c) {
   sub->add_option("--codec", c->codec, "block compression")
       ->check(CLI::IsMember({"none", "zstd"}))
       ->capture_default_str();
+  sub->add_option("--zstd-level", c->zstd_level, "zstd level with --codec zstd (1 fastest … 19 smallest)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 19));
   sub->add_option("--points-dtype", c->points_dtype, "point storage type")
       ->check(CLI::IsMember({"f32", "f16"}))
       ->capture_default_str();
@@ -59,12 +62,14 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
   o.progress.quiet = c.quiet;
   o.writer.shard.codec = c.codec == "zstd" ? shard::Codec::kZstd : shard::Codec::kNone;
   o.writer.shard.points_dtype = c.points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;
+  o.writer.shard.zstd_level = c.zstd_level;
   o.writer.shard.max_shard_bytes = uint64_t(c.max_shard_mib * 1024 * 1024);
   o.writer.created_by = "gala-convert " + format;
   o.writer.config_hash = io::conversion_config_hash({.format = format,
                                                      .seed = c.seed,
                                                      .codec = c.codec,
                                                      .points_dtype = c.points_dtype,
+                                                     .zstd_level = c.zstd_level,
                                                      .group_size = c.group_size,
                                                      .converter = config});
   auto r = shard::run_batch(*inputs, c.output, convert, o);

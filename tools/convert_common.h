@@ -35,6 +35,7 @@ struct ConvertCommon {
   bool quiet = false;
   std::string codec = "none";
   std::string points_dtype = "f32";
+  int zstd_level = 3;  ///< with --codec zstd: 1 (fastest) … 19
   double max_shard_mib = 256;
   int threads = 0;
   bool isolate = false;        ///< each input in a child process (a crashing reader fails that input only)

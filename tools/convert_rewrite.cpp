@@ -12,6 +12,7 @@ namespace gala::tools {
 ConvertCommand add_rewrite_command(CLI::App& app) {
   static std::string input, output, codec, points_dtype;
   static double max_shard_mib = 256;
+  static int zstd_level = 3;
   static bool quiet = false;
   ConvertCommand cmd;
   cmd.app = app.add_subcommand("rewrite", "rewrite a dataset (e.g. shard format v1) in the current shard format");
@@ -19,6 +20,9 @@ ConvertCommand add_rewrite_command(CLI::App& app) {
   cmd.app->add_option("-o,--output", output, "new dataset folder")->required();
   cmd.app->add_option("--codec", codec, "block compression (default: the input's)")
       ->check(CLI::IsMember({"none", "zstd"}));
+  cmd.app->add_option("--zstd-level", zstd_level, "zstd level (1 fastest … 19 smallest)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 19));
   cmd.app->add_option("--points-dtype", points_dtype, "point storage type (default: the input's)")
       ->check(CLI::IsMember({"f32", "f16"}));
   cmd.app->add_option("--max-shard-mib", max_shard_mib, "shard size cap (MiB)")
@@ -30,6 +34,7 @@ ConvertCommand add_rewrite_command(CLI::App& app) {
     if (!codec.empty()) o.codec = codec == "zstd" ? shard::Codec::kZstd : shard::Codec::kNone;
     if (!points_dtype.empty()) o.points_dtype = points_dtype == "f16" ? shard::DType::kF16 : shard::DType::kF32;
     o.max_shard_bytes = uint64_t(max_shard_mib * 1024 * 1024);
+    o.zstd_level = zstd_level;
     o.progress.quiet = quiet;
     auto m = shard::rewrite_dataset(input, output, o);
     if (!m.is_ok()) return report(m.status());

@@ -62,7 +62,6 @@ const std::string& build_identity() {
   return id;
 }
 
-
 constexpr char kMagic[8] = {'G', 'A', 'L', 'A', 'E', 'M', 'B', 'C'};
 constexpr size_t kHeaderBytes = 8 + 4 + 4 + 16 + 8;  // magic, format, reserved, key, payload size
 constexpr uint64_t kSeeds[2] = {0x67616c612d656d62ull, 0x73746172742d7570ull};

@@ -10,9 +10,10 @@ namespace gala::io {
 
 std::string conversion_config_hash(const ConversionConfig& c) {
   // key order is nlohmann's (sorted): the hash does not depend on how the JSON was built
-  const nlohmann::json full = {{"format", c.format},         {"seed", c.seed},
-                               {"codec", c.codec},           {"points_dtype", c.points_dtype},
-                               {"group_size", c.group_size}, {"converter", c.converter}};
+  nlohmann::json full = {{"format", c.format},         {"seed", c.seed},
+                         {"codec", c.codec},           {"points_dtype", c.points_dtype},
+                         {"group_size", c.group_size}, {"converter", c.converter}};
+  if (c.codec == "zstd" && c.zstd_level != 3) full["zstd_level"] = c.zstd_level;
   return hex64(xxh64(full.dump()));
 }
 

@@ -22,6 +22,7 @@ struct ConversionConfig {
   uint64_t seed = 0;   ///< global seed (--seed)
   std::string codec = "none";
   std::string points_dtype = "f32";
+  int zstd_level = 3;  ///< with codec "zstd"; recorded in the hash only when not 3 (older hashes stay valid)
   int group_size = 64;
   nlohmann::json converter = nlohmann::json::object();  ///< the format's own options and content hashes
 };

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include <fmt/format.h>
 
@@ -193,7 +194,9 @@ Result<std::span<const unsigned char>> ShardReader::read_block(uint64_t offset, 
                      {.path = path(), .field = "block.payload"});
   if (h->codec == Codec::kNone) return std::span<const unsigned char>(payload, h->stored_size);
   storage->resize(h->raw_size);
-  const size_t n = ZSTD_decompress(storage->data(), storage->size(), payload, h->stored_size);
+  // one decompression context per thread, reused (a fresh one per block costs its set-up)
+  thread_local const std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> dctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  const size_t n = ZSTD_decompressDCtx(dctx.get(), storage->data(), storage->size(), payload, h->stored_size);
   if (ZSTD_isError(n) || n != h->raw_size)
     return data_loss(fmt::format("zstd block at byte {} does not decompress to {} bytes", offset, h->raw_size),
                      {.path = path(), .field = "block.payload"});

@@ -24,6 +24,7 @@ Status check_output(const Dataset& in, const std::string& output) {
 Result<WriteOptions> storage_of(const Dataset& in, const RewriteOptions& o) {
   WriteOptions w;
   w.max_shard_bytes = o.max_shard_bytes;
+  w.zstd_level = o.zstd_level;
   w.codec =
       o.codec.value_or(in.num_shards() > 0 && (in.shard(0).file_header().flags & 1u) ? Codec::kZstd : Codec::kNone);
   if (o.points_dtype) {

@@ -16,6 +16,7 @@ struct RewriteOptions {
   std::optional<Codec> codec;         ///< unset: the input's (zstd when its first shard may hold zstd blocks)
   std::optional<DType> points_dtype;  ///< unset: the input's (f16 when its first episode stores f16 points)
   uint64_t max_shard_bytes = uint64_t(256) << 20;
+  int zstd_level = 3;
   ProgressOptions progress;
 };
 

@@ -16,7 +16,7 @@ bool ExactSum::add(double v) {
   // NaN/Inf, and subnormal doubles (far below 2^-320: never a multiple of it) are refused
   if (biased == 0x7ff || biased == 0) return false;
   uint64_t mant = (bits & ((uint64_t(1) << 52) - 1)) | (uint64_t(1) << 52);  // |v| = mant · 2^(biased − 1075)
-  int shift = biased - 1075 - kLowExponent;                                 // bit position of mant's lowest bit
+  int shift = biased - 1075 - kLowExponent;                                  // bit position of mant's lowest bit
   if (shift < 0) {
     if (-shift > 63 || (mant & ((uint64_t(1) << -shift) - 1)) != 0) return false;
     mant >>= -shift;

@@ -164,16 +164,17 @@ Status ShardWriter::write_bytes(const void* data, size_t n) {
 
 Result<uint64_t> ShardWriter::write_block(BlockKind kind, const void* data, size_t n, uint32_t episode,
                                           Fingerprint* fingerprint, Codec codec) {
-  std::string compressed;
   const void* stored = data;
   size_t stored_size = n;
   if (codec == Codec::kZstd && n > 0) {
-    compressed.resize(ZSTD_compressBound(n));
-    const size_t c = ZSTD_compress(compressed.data(), compressed.size(), data, n, options_.zstd_level);
+    if (!zstd_)
+      zstd_ = std::shared_ptr<void>(ZSTD_createCCtx(), [](void* c) { ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(c)); });
+    if (compressed_.size() < ZSTD_compressBound(n)) compressed_.resize(ZSTD_compressBound(n));
+    const size_t c = ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(zstd_.get()), compressed_.data(), compressed_.size(),
+                                       data, n, options_.zstd_level);
     if (ZSTD_isError(c)) return internal_error(std::string("zstd: ") + ZSTD_getErrorName(c), {.path = file_.path()});
     if (c < n) {
-      compressed.resize(c);
-      stored = compressed.data();
+      stored = compressed_.data();
       stored_size = c;
       any_compressed_ = true;
     } else {

@@ -54,6 +54,10 @@ class ShardWriter {
   AtomicFile file_;
   WriteOptions options_;
   std::unique_ptr<Xxh64Stream> file_hash_;
+  /// One zstd compression context for every block (a fresh one per block allocates and
+  /// clears its tables each time); same output bytes as one-shot ZSTD_compress.
+  std::shared_ptr<void> zstd_;
+  std::string compressed_;  ///< reused output buffer of the compressor
   std::vector<IndexEntry> entries_;
   uint64_t frames_ = 0;
   bool any_compressed_ = false;
