@@ -39,6 +39,44 @@ void BM_HandFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_HandFrame)->Args({1, 0})->Args({0, 0})->Args({1, 4})->ArgNames({"pose_blend", "fps_oversample"});
 
+// BM_HandFrame's work for `batch` frames per compute_batch call (batch 1 is compute()),
+// cycling through the same 64 frames; hand-frames/s
+void BM_HandFrameBatch(benchmark::State& state) {
+  const size_t B = size_t(state.range(0));
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(model(), 1, "bench"));
+  std::vector<ManoWorkspace> ws;
+  std::vector<HandFrame> f;
+  for (size_t b = 0; b < B; ++b) ws.emplace_back(model()), f.push_back(s.make_frame());
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 64; ++i) ps.push_back(params(0.1 * i));
+  std::vector<const ManoParams*> batch(B);
+  std::vector<int64_t> frames(B);
+  int64_t i = 0;
+  for (auto _ : state) {
+    for (size_t b = 0; b < B; ++b, ++i) batch[b] = &ps[size_t(i & 63)], frames[b] = i;
+    s.compute_batch(batch, frames, ws, f);
+    benchmark::DoNotOptimize(f[0].points.data());
+  }
+  state.counters["hand_frames/s"] =
+      benchmark::Counter(double(state.iterations()) * double(B), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HandFrameBatch)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->ArgName("batch");
+
+// a whole 64-frame sequence per call, as the converters run it (compute_hand_sequence on
+// one thread: batches of kHandSequenceBatch frames, output arrays for the episode); the
+// peer of the numpy script's whole-sequence form
+void BM_HandSequence(benchmark::State& state) {
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(model(), 1, "bench"));
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 64; ++i) ps.push_back(params(0.1 * i));
+  for (auto _ : state) {
+    const HandSequence q = value_or_throw(compute_hand_sequence(s, ps, {}, 1));
+    benchmark::DoNotOptimize(q.points.data());
+  }
+  state.counters["hand_frames/s"] = benchmark::Counter(double(state.iterations()) * 64.0, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HandSequence)->Unit(benchmark::kMicrosecond);
+
 void BM_Skinning(benchmark::State& state) {
   ManoWorkspace ws(model());
   std::vector<ManoParams> ps;

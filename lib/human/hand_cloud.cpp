@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 
 #include "core/parallel.h"
 #include "geometry/transform.h"
@@ -62,19 +63,19 @@ HandFrame HandCloudSampler::make_frame() const {
   return f;
 }
 
-void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, int64_t frame) const {
+bool HandCloudSampler::pose_frame(const ManoParams& params, ManoWorkspace* ws, HandFrame* out,
+                                  Eigen::Isometry3d* T_out_camera) const {
   const ManoModel& m = *model_;
-  const bool fps = options_.fps_oversample >= 2;
   if (out->points.rows() != options_.num_points) out->points.resize(options_.num_points, 3);
   out->action.resize(size_t(native_action_size(options_.action_rotation)));
-  if (!fps && out->part_ids != part_ids_) out->part_ids = part_ids_;
+  if (options_.fps_oversample < 2 && out->part_ids != part_ids_) out->part_ids = part_ids_;
   out->mirrored = false;
   bool finite = params.betas.allFinite() && params.trans.allFinite();
   for (const auto& R : params.pose.rotations) finite = finite && R.allFinite();
   if (!finite) {
     out->valid = false;
     out->points.setZero();
-    return;
+    return false;
   }
   mano_pose_joints(m, params, options_.lbs, ws);
   // the hand frame needs only joints: wrist, index, middle and pinky MCP
@@ -85,13 +86,18 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
   k.row(9) = ws->joints.row(4);
   k.row(17) = ws->joints.row(7);
   bool ok = false;
-  const Eigen::Isometry3d T_camera_wrist = hand_frame_from_keypoints(k, m.side(), &ok);
-  Eigen::Isometry3d T_out_camera = T_camera_wrist.inverse();
-  const bool mirror = options_.mirror_left_to_right && m.side() == Side::kLeft;
-  if (mirror) T_out_camera.prerotate(chirality_mirror());  // M · T_wrist_camera
-  mano_skin(m, options_.lbs, T_out_camera, ws);
-  if (fps) {
-    geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->dense);
+  out->T_camera_wrist = hand_frame_from_keypoints(k, m.side(), &ok);
+  out->valid = ok;
+  *T_out_camera = out->T_camera_wrist.inverse();
+  out->mirrored = options_.mirror_left_to_right && m.side() == Side::kLeft;
+  if (out->mirrored) T_out_camera->prerotate(chirality_mirror());  // M · T_wrist_camera
+  return true;
+}
+
+void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame) const {
+  const ManoModel& m = *model_;
+  if (options_.fps_oversample >= 2) {
+    geometry::interpolate_samples(ws.vertices, m.arrays().faces, samples_, &out->dense);
     Rng rng(seed_, episode_, frame, m.side(), Purpose::kFarthestPoint);
     const int start = int(rng.below(uint64_t(samples_.size())));
     const std::vector<int32_t> keep = geometry::farthest_point_sampling(out->dense, options_.num_points, start);
@@ -101,17 +107,55 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
       out->part_ids[i] = part_ids_[size_t(keep[i])];
     }
   } else {
-    geometry::interpolate_samples(ws->vertices, m.arrays().faces, samples_, &out->points);
+    geometry::interpolate_samples(ws.vertices, m.arrays().faces, samples_, &out->points);
   }
-  out->T_camera_wrist = T_camera_wrist;
-  out->keypoints_camera = ws->keypoints;
-  const Eigen::Isometry3d T_wrist_camera = T_camera_wrist.inverse();
+  out->keypoints_camera = ws.keypoints;
+  const Eigen::Isometry3d T_wrist_camera = out->T_camera_wrist.inverse();
   for (int i = 0; i < kNumKeypoints; ++i)
-    out->keypoints_wrist.row(i) = (T_wrist_camera * ws->keypoints.row(i).transpose()).transpose();
-  native_action(T_camera_wrist, ws->keypoints, options_.action_rotation, out->action.data());
-  out->mirrored = mirror;
-  out->valid = ok;
+    out->keypoints_wrist.row(i) = (T_wrist_camera * ws.keypoints.row(i).transpose()).transpose();
+  native_action(out->T_camera_wrist, ws.keypoints, options_.action_rotation, out->action.data());
 }
+
+void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, int64_t frame) const {
+  const ManoParams* p = &params;
+  compute_batch(std::span(&p, 1), std::span(&frame, 1), std::span(ws, 1), std::span(out, 1));
+}
+
+void HandCloudSampler::compute_batch(std::span<const ManoParams* const> params, std::span<const int64_t> frames,
+                                     std::span<ManoWorkspace> ws, std::span<HandFrame> out) const {
+  constexpr size_t kChunk = 16;  // frames skinned together (stack arrays, no allocation)
+  for (size_t b0 = 0; b0 < params.size(); b0 += kChunk) {
+    const size_t b1 = std::min(params.size(), b0 + kChunk);
+    std::array<Eigen::Isometry3d, kChunk> T_out_camera;
+    std::array<ManoWorkspace*, kChunk> live;
+    std::array<size_t, kChunk> slot;
+    size_t n = 0;
+    for (size_t i = b0; i < b1; ++i) {
+      if (!pose_frame(*params[i], &ws[i], &out[i], &T_out_camera[n])) continue;
+      live[n] = &ws[i];
+      slot[n++] = i;
+    }
+    mano_skin_batch(*model_, options_.lbs, std::span(T_out_camera.data(), n), std::span(live.data(), n));
+    for (size_t q = 0; q < n; ++q) finish_frame(*live[q], &out[slot[q]], frames[slot[q]]);
+  }
+}
+
+namespace {
+
+// frame t of `out` from a computed (valid) HandFrame
+void store_frame(const HandFrame& f, int64_t t, HandSequence* out) {
+  const size_t N = size_t(out->num_points), A = size_t(out->action_size);
+  std::copy_n(f.part_ids.data(), N, &out->part_ids[size_t(t) * N]);
+  out->valid[size_t(t)] = 1;
+  std::copy_n(f.points.data(), N * 3, &out->points[size_t(t) * N * 3]);
+  geometry::store_pose(f.T_camera_wrist, std::span<double, 16>(&out->T_camera_wrist[size_t(t) * 16], 16));
+  for (int k = 0; k < kNumKeypoints; ++k)
+    for (int c = 0; c < 3; ++c)
+      out->keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] = float(f.keypoints_camera(k, c));
+  std::copy_n(f.action.data(), A, &out->action[size_t(t) * A]);
+}
+
+}  // namespace
 
 Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std::span<const ManoParams> params,
                                            std::span<const uint8_t> present, int threads) {
@@ -135,23 +179,25 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
   parallel_for(
       T,
       [&](int64_t begin, int64_t end) {
-        ManoWorkspace ws(sampler.model());
-        HandFrame f = sampler.make_frame();
-        for (int64_t t = begin; t < end; ++t) {
-          const std::span<double, 16> T_cw(&out.T_camera_wrist[size_t(t) * 16], 16);
-          geometry::store_pose(Eigen::Isometry3d::Identity(), T_cw);
-          if (!present.empty() && !present[size_t(t)]) continue;
-          sampler.compute(params[size_t(t)], &ws, &f, t);
-          if (!f.valid) continue;
-          std::copy_n(f.part_ids.data(), size_t(N), &out.part_ids[size_t(t) * size_t(N)]);
-          out.valid[size_t(t)] = 1;
-          std::copy_n(f.points.data(), size_t(N) * 3, &out.points[size_t(t) * size_t(N) * 3]);
-          geometry::store_pose(f.T_camera_wrist, T_cw);
-          for (int k = 0; k < kNumKeypoints; ++k)
-            for (int c = 0; c < 3; ++c)
-              out.keypoints_camera[(size_t(t) * kNumKeypoints + size_t(k)) * 3 + size_t(c)] =
-                  float(f.keypoints_camera(k, c));
-          std::copy_n(f.action.data(), size_t(A), &out.action[size_t(t) * size_t(A)]);
+        constexpr size_t B = kHandSequenceBatch;
+        std::vector<ManoWorkspace> ws;
+        std::vector<HandFrame> f;
+        for (size_t i = 0; i < B; ++i) ws.emplace_back(sampler.model()), f.push_back(sampler.make_frame());
+        std::array<const ManoParams*, B> batch_params;
+        std::array<int64_t, B> frames;
+        for (int64_t t = begin; t < end;) {
+          size_t n = 0;
+          for (; t < end && n < B; ++t) {
+            geometry::store_pose(Eigen::Isometry3d::Identity(),
+                                 std::span<double, 16>(&out.T_camera_wrist[size_t(t) * 16], 16));
+            if (!present.empty() && !present[size_t(t)]) continue;
+            batch_params[n] = &params[size_t(t)];
+            frames[n++] = t;
+          }
+          sampler.compute_batch(std::span(batch_params.data(), n), std::span(frames.data(), n), std::span(ws.data(), n),
+                                std::span(f.data(), n));
+          for (size_t i = 0; i < n; ++i)
+            if (f[i].valid) store_frame(f[i], frames[i], &out);
         }
       },
       threads, 16);

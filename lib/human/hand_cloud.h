@@ -79,9 +79,20 @@ class HandCloudSampler {
   /// out->valid = false, not an error. `frame` (the frame index) keys the farthest-point
   /// start when fps_oversample ≥ 2.
   void compute(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, int64_t frame = -1) const;
+  /// compute() for several frames at once: out[i] is bit for bit what compute(*params[i],
+  /// &ws[i], &out[i], frames[i]) gives, with the skinning done by mano_skin_batch (MANO's
+  /// pose blend data read once per four frames instead of once per frame). All four spans
+  /// have one entry per frame; allocation-free like compute().
+  void compute_batch(std::span<const ManoParams* const> params, std::span<const int64_t> frames,
+                     std::span<ManoWorkspace> ws, std::span<HandFrame> out) const;
 
  private:
   HandCloudSampler() = default;
+  // compute() before the skinning: FK and the hand frame, out->T_camera_wrist, valid and
+  // mirrored; false (out->valid false, points zero) for non-finite parameters
+  bool pose_frame(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, Eigen::Isometry3d* T_out_camera) const;
+  // compute() after the skinning: samples, keypoints and the native action
+  void finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame) const;
   const ManoModel* model_ = nullptr;
   HandCloudOptions options_;
   uint64_t seed_ = 0;
@@ -89,6 +100,9 @@ class HandCloudSampler {
   geometry::SurfaceSamples samples_;
   std::vector<uint8_t> part_ids_;
 };
+
+/// Frames per compute_batch call in compute_hand_sequence.
+inline constexpr int kHandSequenceBatch = 8;
 
 /// The clouds of one hand over an episode, frame-major, ready for a shard writer.
 struct HandSequence {
@@ -105,9 +119,9 @@ struct HandSequence {
   std::vector<float> action;            ///< num_frames × action_size (native_action_names; zeros when invalid)
 };
 
-/// Runs sampler.compute over every frame on up to `threads` threads (<= 0: default),
-/// one workspace per chunk. `present` (one byte per frame, or empty = all present) marks
-/// frames where the hand exists. The result does not depend on `threads`. Errors:
+/// Runs sampler.compute over every frame on up to `threads` threads (<= 0: default), in
+/// batches of kHandSequenceBatch present frames through compute_batch (same bits). `present` (one byte per frame, or
+/// empty = all present) marks frames where the hand exists. The result does not depend on `threads`. Errors:
 /// invalid_argument when `present` has the wrong length.
 Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std::span<const ManoParams> params,
                                            std::span<const uint8_t> present = {}, int threads = 0);

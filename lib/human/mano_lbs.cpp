@@ -10,6 +10,9 @@ namespace {
 #define GALA_HUMAN_CLONES
 #endif
 
+constexpr int kGroup = 15;  // pose features per pass
+static_assert(kNumPoseFeatures % kGroup == 0);
+
 // y[0..n) += Σ_k P[:, k] · f[k] for a column-major n×135 P, summed in k order for every
 // element: each pass keeps one element in a register over 15 columns (C++ evaluates the
 // sum left to right, and the float stored between passes is exact, so the rounding is that
@@ -17,8 +20,6 @@ namespace {
 // AVX2 clone gives the same bytes as the baseline one. Fifteen columns per pass read the
 // 1.26 MB of MANO's posedirs at about the cache's streaming rate; five were 25% slower.
 GALA_HUMAN_CLONES void blend_add(const float* __restrict P, int64_t n, const float* __restrict f, float* __restrict y) {
-  constexpr int kGroup = 15;
-  static_assert(kNumPoseFeatures % kGroup == 0);
   for (int k = 0; k < kNumPoseFeatures; k += kGroup) {
     const float* c = P + k * n;
     const float* g = f + k;
@@ -30,6 +31,56 @@ GALA_HUMAN_CLONES void blend_add(const float* __restrict P, int64_t n, const flo
   }
 }
 
+// blend_add for four frames in one pass: every element of every frame is summed in the
+// same order as blend_add sums it (same bits); each loaded P element serves four
+// independent sums, which keeps the adders busy where one frame waits on its own sum.
+GALA_HUMAN_CLONES void blend_add4(const float* __restrict P, int64_t n, const float* const* f, float* const* y) {
+  float* __restrict y0 = y[0];
+  float* __restrict y1 = y[1];
+  float* __restrict y2 = y[2];
+  float* __restrict y3 = y[3];
+  for (int k = 0; k < kNumPoseFeatures; k += kGroup) {
+    const float* c = P + k * n;
+    float g0[kGroup], g1[kGroup], g2[kGroup], g3[kGroup];
+    for (int j = 0; j < kGroup; ++j) g0[j] = f[0][k + j], g1[j] = f[1][k + j], g2[j] = f[2][k + j], g3[j] = f[3][k + j];
+    for (int64_t i = 0; i < n; ++i) {
+      float s0 = y0[i], s1 = y1[i], s2 = y2[i], s3 = y3[i];
+      for (int j = 0; j < kGroup; ++j) {
+        const float cj = c[j * n + i];
+        s0 = s0 + cj * g0[j];
+        s1 = s1 + cj * g1[j];
+        s2 = s2 + cj * g2[j];
+        s3 = s3 + cj * g3[j];
+      }
+      y0[i] = s0, y1[i] = s1, y2[i] = s2, y3[i] = s3;
+    }
+  }
+}
+
+// v_posed = v_shaped (+ posedirs · (R − I) when pose blend shapes are on) for every
+// workspace, four frames per pass over posedirs and the rest one by one.
+void pose_blend(const ManoModel& model, const LbsOptions& options, std::span<ManoWorkspace* const> ws) {
+  for (ManoWorkspace* w : ws) {
+    w->v_posed = w->v_shaped;
+    if (!options.pose_blend_shapes) continue;
+    for (int j = 1; j < kNumJoints; ++j) {
+      const Eigen::Matrix3d& Rl = w->local_rotations[j];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) w->pose_features[9 * (j - 1) + 3 * a + b] = float(Rl(a, b) - (a == b ? 1.0 : 0.0));
+    }
+  }
+  if (!options.pose_blend_shapes) return;
+  const float* P = model.posedirs_f().data();
+  const int64_t n = 3 * int64_t(model.num_vertices());
+  size_t i = 0;
+  for (; i + 4 <= ws.size(); i += 4) {
+    const float* f[4];
+    float* y[4];
+    for (size_t q = 0; q < 4; ++q) f[q] = ws[i + q]->pose_features.data(), y[q] = ws[i + q]->v_posed.data();
+    blend_add4(P, n, f, y);
+  }
+  for (; i < ws.size(); ++i) blend_add(P, n, ws[i]->pose_features.data(), ws[i]->v_posed.data());
+}
 }  // namespace
 
 ManoWorkspace::ManoWorkspace(const ManoModel& model) {
@@ -74,51 +125,75 @@ void mano_pose_joints(const ManoModel& model, const ManoParams& params, const Lb
   }
 }
 
-void mano_skin(const ManoModel& model, const LbsOptions& options, const Eigen::Isometry3d& T_out_camera,
-               ManoWorkspace* ws) {
-  const int V = model.num_vertices();
-  const Joints16& J = ws->rest_joints;
-  if (options.pose_blend_shapes) {
-    for (int j = 1; j < kNumJoints; ++j) {
-      const Eigen::Matrix3d& Rl = ws->local_rotations[j];
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) ws->pose_features[9 * (j - 1) + 3 * a + b] = float(Rl(a, b) - (a == b ? 1.0 : 0.0));
-    }
-    ws->v_posed = ws->v_shaped;
-    blend_add(model.posedirs_f().data(), ws->v_posed.size(), ws->pose_features.data(), ws->v_posed.data());
-  } else {
-    ws->v_posed = ws->v_shaped;
-  }
+namespace {
 
-  // skinning transforms A_j = T_out_camera · G_j · [I | −J_j], as 3×4 float, row-major
-  alignas(32) float A[kNumJoints][12];
+// one float per frame of a skinning tile: eight frames side by side in a GNU vector (its
+// arithmetic is IEEE per lane, so each lane rounds as the scalar code does), one frame plain
+template <int BT>
+struct Lanes;
+template <>
+struct Lanes<1> {
+  using type = float;
+};
+template <>
+struct Lanes<8> {
+  typedef float type __attribute__((vector_size(32)));
+};
+template <int BT>
+using LanesT = typename Lanes<BT>::type;
+
+float& lane(float& x, int) { return x; }
+template <typename V>
+auto lane(V& x, int b) -> decltype(x[b]) {
+  return x[b];
+}
+
+// skinning transforms A_j = T_out_camera · G_j · [I | −J_j] of frame b of a tile, as 3×4
+// float row-major: A[j][e] holds entry e of every frame of the tile
+template <typename V>
+void skin_transforms(const Eigen::Isometry3d& T_out_camera, const ManoWorkspace& ws, int b, V (*A)[12]) {
   for (int j = 0; j < kNumJoints; ++j) {
-    Eigen::Isometry3d Aj = T_out_camera * ws->joint_transforms[j];
-    Aj.translation() -= Aj.linear() * J.row(j).transpose();
+    Eigen::Isometry3d Aj = T_out_camera * ws.joint_transforms[j];
+    Aj.translation() -= Aj.linear() * ws.rest_joints.row(j).transpose();
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) A[j][4 * r + c] = float(Aj.linear()(r, c));
-      A[j][4 * r + 3] = float(Aj.translation()[r]);
+      for (int c = 0; c < 3; ++c) lane(A[j][4 * r + c], b) = float(Aj.linear()(r, c));
+      lane(A[j][4 * r + 3], b) = float(Aj.translation()[r]);
     }
   }
+}
+
+// vertices of BT frames: v = (Σ_k w_k A_{j_k}) · [v_posed; 1], every lane in the order and
+// rounding of a single frame
+template <int BT>
+GALA_HUMAN_CLONES void skin_vertices(const ManoModel& model, const LanesT<BT> (*A)[12], const float* const* vp,
+                                     double* const* out) {
+  using V = LanesT<BT>;
+  const int32_t* begin = model.weight_begin().data();
+  const uint8_t* joint = model.weight_joint().data();
+  const float* value = model.weight_value().data();
+  for (int v = 0; v < model.num_vertices(); ++v) {
+    V M[12] = {};
+    for (int32_t k = begin[v]; k < begin[v + 1]; ++k) {
+      const float w = value[k];
+      const V* Aj = A[joint[k]];
+      for (int e = 0; e < 12; ++e) M[e] += w * Aj[e];
+    }
+    V x, y, z;
+    for (int b = 0; b < BT; ++b)
+      lane(x, b) = vp[b][3 * v], lane(y, b) = vp[b][3 * v + 1], lane(z, b) = vp[b][3 * v + 2];
+    for (int r = 0; r < 3; ++r) {
+      V o = M[4 * r] * x + M[4 * r + 1] * y + M[4 * r + 2] * z + M[4 * r + 3];
+      for (int b = 0; b < BT; ++b) out[b][3 * v + r] = lane(o, b);
+    }
+  }
+}
+
+// the 21 keypoints in the camera frame: joints, then the tip vertices skinned in double
+void skin_keypoints(const ManoModel& model, ManoWorkspace* ws) {
   const int32_t* begin = model.weight_begin().data();
   const uint8_t* joint = model.weight_joint().data();
   const float* value = model.weight_value().data();
   const float* vp = ws->v_posed.data();
-  double* out = ws->vertices.data();
-  for (int v = 0; v < V; ++v) {
-    float M[12] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (int32_t k = begin[v]; k < begin[v + 1]; ++k) {
-      const float w = value[k];
-      const float* Aj = A[joint[k]];
-      for (int e = 0; e < 12; ++e) M[e] += w * Aj[e];
-    }
-    const float x = vp[3 * v], y = vp[3 * v + 1], z = vp[3 * v + 2];
-    out[3 * v + 0] = M[0] * x + M[1] * y + M[2] * z + M[3];
-    out[3 * v + 1] = M[4] * x + M[5] * y + M[6] * z + M[7];
-    out[3 * v + 2] = M[8] * x + M[9] * y + M[10] * z + M[11];
-  }
-
-  // keypoints in the camera frame: joints, then the tip vertices skinned in double
   Keypoints21 mano_order;
   mano_order.topRows<kNumJoints>() = ws->joints;
   for (int t = 0; t < 5; ++t) {
@@ -127,11 +202,43 @@ void mano_skin(const ManoModel& model, const LbsOptions& options, const Eigen::I
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     for (int32_t k = begin[v]; k < begin[v + 1]; ++k) {
       const int j = joint[k];
-      p += double(value[k]) * (ws->joint_transforms[j] * (x - J.row(j).transpose()));
+      p += double(value[k]) * (ws->joint_transforms[j] * (x - ws->rest_joints.row(j).transpose()));
     }
     mano_order.row(kNumJoints + t) = p.transpose();
   }
   ws->keypoints = mano_to_openpose(mano_order);
+}
+
+// skinning of v_posed and the keypoints for a tile of BT frames
+template <int BT>
+void skin_tile(const ManoModel& model, const Eigen::Isometry3d* T_out_camera, ManoWorkspace* const* ws) {
+  LanesT<BT> A[kNumJoints][12];
+  const float* vp[BT];
+  double* out[BT];
+  for (int b = 0; b < BT; ++b) {
+    skin_transforms(T_out_camera[b], *ws[b], b, A);
+    vp[b] = ws[b]->v_posed.data();
+    out[b] = ws[b]->vertices.data();
+  }
+  skin_vertices<BT>(model, A, vp, out);
+  for (int b = 0; b < BT; ++b) skin_keypoints(model, ws[b]);
+}
+
+constexpr int kSkinTile = 8;  // frames per skinning tile
+
+}  // namespace
+
+void mano_skin_batch(const ManoModel& model, const LbsOptions& options, std::span<const Eigen::Isometry3d> T_out_camera,
+                     std::span<ManoWorkspace* const> ws) {
+  pose_blend(model, options, ws);
+  size_t i = 0;
+  for (; i + kSkinTile <= ws.size(); i += kSkinTile) skin_tile<kSkinTile>(model, &T_out_camera[i], &ws[i]);
+  for (; i < ws.size(); ++i) skin_tile<1>(model, &T_out_camera[i], &ws[i]);
+}
+
+void mano_skin(const ManoModel& model, const LbsOptions& options, const Eigen::Isometry3d& T_out_camera,
+               ManoWorkspace* ws) {
+  mano_skin_batch(model, options, std::span(&T_out_camera, 1), std::span(&ws, 1));
 }
 
 void mano_forward(const ManoModel& model, const ManoParams& params, const LbsOptions& options, ManoWorkspace* ws) {

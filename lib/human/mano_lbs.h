@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 
 #include "human/mano_model.h"
 #include "human/mano_pose.h"
@@ -47,6 +48,13 @@ void mano_pose_joints(const ManoModel& model, const ManoParams& params, const Lb
 /// keypoints (tips from the skinned vertices) in the camera frame.
 void mano_skin(const ManoModel& model, const LbsOptions& options, const Eigen::Isometry3d& T_out_camera,
                ManoWorkspace* ws);
+
+/// Stage 2 for several frames, each workspace after its own mano_pose_joints: the same bits
+/// as mano_skin(model, options, T_out_camera[i], ws[i]) for every i, with the pose blend
+/// shapes of four frames evaluated in one pass over MANO's posedirs. The workspaces must be
+/// distinct; T_out_camera has one transform per workspace.
+void mano_skin_batch(const ManoModel& model, const LbsOptions& options, std::span<const Eigen::Isometry3d> T_out_camera,
+                     std::span<ManoWorkspace* const> ws);
 
 /// Both stages, vertices and keypoints in the camera frame.
 void mano_forward(const ManoModel& model, const ManoParams& params, const LbsOptions& options, ManoWorkspace* ws);

@@ -285,3 +285,85 @@ TEST(HandCloud, OptionalFarthestPointResamplingPerFrame) {
 
 }  // namespace
 }  // namespace gala::human
+
+namespace gala::human {
+namespace {
+
+void expect_same_frame(const HandFrame& a, const HandFrame& b) {
+  ASSERT_EQ(a.valid, b.valid);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  EXPECT_EQ(0, std::memcmp(a.points.data(), b.points.data(), sizeof(float) * size_t(a.points.size())));
+  EXPECT_EQ(a.mirrored, b.mirrored);
+  if (!a.valid) return;  // part ids of an invalid frame are whatever the HandFrame held
+  EXPECT_EQ(a.part_ids, b.part_ids);
+  EXPECT_EQ(0, std::memcmp(a.T_camera_wrist.data(), b.T_camera_wrist.data(), sizeof(double) * 16));
+  EXPECT_EQ(a.keypoints_camera, b.keypoints_camera);
+  EXPECT_EQ(a.keypoints_wrist, b.keypoints_wrist);
+  EXPECT_EQ(a.action, b.action);
+}
+
+// compute_batch against compute frame by frame, for batch sizes that fill the skinning
+// tiles and leave ragged tails, with an invalid frame inside the batch; on both hands, with
+// mirroring and joint labels, and with farthest-point resampling
+TEST(HandCloud, BatchGivesTheBitsOfOneFrameAtATime) {
+  HandCloudOptions mirrored{.part_labels = PartLabels::kJoints, .mirror_left_to_right = true};
+  HandCloudOptions fps{.num_points = 128, .fps_oversample = 3};
+  for (const ManoModel* m : {&right_model(), &left_model()})
+    for (const HandCloudOptions& o : {HandCloudOptions{}, mirrored, fps}) {
+      const HandCloudSampler s = value_or_throw(HandCloudSampler::create(*m, 5, "batch", o));
+      std::vector<ManoParams> ps;
+      for (int i = 0; i < 21; ++i) ps.push_back(testing::example_params(*m, 0.17 * i, 0.3 + 0.02 * i));
+      ps[6].pose.rotations[3](0, 0) = std::nan("");
+      for (const size_t B : {1, 3, 4, 8, 9, 21}) {
+        std::vector<ManoWorkspace> ws;
+        std::vector<HandFrame> f;
+        std::vector<const ManoParams*> batch;
+        std::vector<int64_t> frames;
+        for (size_t i = 0; i < B; ++i) {
+          ws.emplace_back(*m), f.push_back(s.make_frame());
+          batch.push_back(&ps[i]), frames.push_back(int64_t(i) + 100);
+        }
+        s.compute_batch(batch, frames, ws, f);
+        ManoWorkspace one_ws(*m);
+        HandFrame one = s.make_frame();
+        for (size_t i = 0; i < B; ++i) {
+          SCOPED_TRACE(::testing::Message() << "batch " << B << " frame " << i);
+          s.compute(ps[i], &one_ws, &one, int64_t(i) + 100);
+          EXPECT_EQ(one.valid, i != 6);
+          expect_same_frame(one, f[i]);
+        }
+      }
+    }
+}
+
+// a whole sequence (batches of kHandSequenceBatch over present frames) equals frame-by-frame
+// computation for every frame, whatever the thread count
+TEST(HandSequence, BatchedSequenceEqualsFrameByFrame) {
+  const ManoModel& m = right_model();
+  const HandCloudSampler s = value_or_throw(HandCloudSampler::create(m, 9, "seqb"));
+  std::vector<ManoParams> ps;
+  for (int i = 0; i < 37; ++i) ps.push_back(testing::example_params(m, 0.09 * i));
+  std::vector<uint8_t> present(37, 1);
+  present[3] = present[4] = present[30] = 0;
+  for (const int threads : {1, 2}) {
+    const HandSequence q = value_or_throw(compute_hand_sequence(s, ps, present, threads));
+    ManoWorkspace ws(m);
+    HandFrame f = s.make_frame();
+    for (int t = 0; t < 37; ++t) {
+      SCOPED_TRACE(::testing::Message() << "threads " << threads << " frame " << t);
+      ASSERT_EQ(q.valid[size_t(t)], present[size_t(t)]);
+      if (!present[size_t(t)]) continue;
+      s.compute(ps[size_t(t)], &ws, &f, t);
+      EXPECT_EQ(0, std::memcmp(f.points.data(), &q.points[size_t(t) * 1024 * 3], 1024 * 3 * sizeof(float)));
+      EXPECT_EQ(0, std::memcmp(f.part_ids.data(), &q.part_ids[size_t(t) * 1024], 1024));
+      EXPECT_EQ(0, std::memcmp(f.action.data(), &q.action[size_t(t) * 66], 66 * sizeof(float)));
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+          EXPECT_EQ(q.T_camera_wrist[size_t(t) * 16 + size_t(4 * r + c)], f.T_camera_wrist.matrix()(r, c));
+      EXPECT_EQ(q.keypoints_camera[size_t(t) * 63 + 5], float(f.keypoints_camera(1, 2)));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gala::human

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "test_util.h"
 
 namespace gala::human {
@@ -177,6 +179,45 @@ TEST(ManoLbs, HotPathDoesNotAllocate) {
   }
   g_count = false;
   EXPECT_EQ(g_allocs.load(), 0);
+}
+
+}  // namespace
+}  // namespace gala::human
+
+namespace gala::human {
+namespace {
+
+// mano_skin_batch against mano_skin frame by frame: the same bits for batches that fill the
+// four-frame blend and eight-frame skinning tiles, and for ragged tails
+TEST(ManoLbs, BatchedSkinningGivesTheBitsOfOneFrameAtATime) {
+  const ManoModel& m = right_model();
+  for (const bool pose_blend : {true, false}) {
+    const LbsOptions o{.pose_blend_shapes = pose_blend};
+    for (const int B : {1, 3, 4, 8, 13}) {
+      std::vector<ManoWorkspace> ws;
+      std::vector<ManoWorkspace*> ptr;
+      std::vector<Eigen::Isometry3d> T;
+      for (int b = 0; b < B; ++b) ws.emplace_back(m);
+      for (int b = 0; b < B; ++b) {
+        ptr.push_back(&ws[size_t(b)]);
+        mano_pose_joints(m, testing::example_params(m, 0.3 * b, 0.2 + 0.05 * b), o, &ws[size_t(b)]);
+        T.push_back(Eigen::Translation3d(0.01 * b, 0, 0) * Eigen::AngleAxisd(0.1 * b, Eigen::Vector3d::UnitZ()));
+      }
+      mano_skin_batch(m, o, T, ptr);
+      for (int b = 0; b < B; ++b) {
+        ManoWorkspace one(m);
+        mano_pose_joints(m, testing::example_params(m, 0.3 * b, 0.2 + 0.05 * b), o, &one);
+        mano_skin(m, o, T[size_t(b)], &one);
+        const ManoWorkspace& w = ws[size_t(b)];
+        EXPECT_EQ(0, std::memcmp(one.vertices.data(), w.vertices.data(), sizeof(double) * one.vertices.size()))
+            << "batch " << B << " frame " << b << " pose_blend " << pose_blend;
+        EXPECT_EQ(one.v_posed, w.v_posed);
+        EXPECT_EQ(one.keypoints, w.keypoints);
+      }
+      // a posed frame moves away from the template (the batch did skin)
+      EXPECT_GT((ws.back().vertices - m.arrays().v_template).cwiseAbs().maxCoeff(), 1e-3);
+    }
+  }
 }
 
 }  // namespace
