@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <malloc.h>
 
 #include <cstdio>
 #include <exception>
@@ -16,8 +17,19 @@ namespace gala::tools {
 
 /// Parses with CLI11 and runs `body`; maps parse errors to exit 2, StatusError and other
 /// exceptions to "<tool>: error: ..." and exit 1 (2 for usage errors).
+/// Keeps the tools' large, short-lived buffers (an episode's clouds are megabytes,
+/// allocated and freed once per episode) in the heap instead of a fresh mmap each time:
+/// glibc would otherwise map, fault in and unmap them again for every episode (measured:
+/// 5.5× the page faults and a quarter of a DROID conversion's time). Freed memory up to
+/// 256 MiB stays with the process.
+inline void keep_large_buffers_in_the_heap() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
+
 inline int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   log::set_program(app.get_name());
+  keep_large_buffers_in_the_heap();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
