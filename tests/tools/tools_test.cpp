@@ -179,4 +179,53 @@ TEST_F(ToolsTest, MakeExampleIsDeterministic) {
   EXPECT_EQ(r.code, 2) << r.out;
 }
 
+// A v1 dataset rewritten by the tool is a v2 dataset that gala-check passes, with the
+// input's storage unless told otherwise; bad uses exit 1 or 2 with the reason.
+TEST_F(ToolsTest, ConvertRewriteTurnsAV1DatasetIntoAV2OneThatPassesGalaCheck) {
+  const std::string v1 = std::string(GALA_SOURCE_DIR) + "/tests/fixtures/shard-v1/zstd-f16.gshard";
+  const std::string out = (dir_ / "rewritten").string();
+  ToolRun r = run("gala-convert rewrite -q " + v1 + " -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("2 episodes, 8 frames, 1 shards"), std::string::npos) << r.out;
+  r = run("gala-check -q --points 64 " + out);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("no findings"), std::string::npos) << r.out;
+  const std::string shard = *gala::read_file(out + "/shard-00000.gshard");
+  EXPECT_EQ(uint8_t(shard[8]), 2u) << "format_version";
+  EXPECT_EQ(uint8_t(shard[24]) & 1u, 1u) << "zstd kept";
+  // f32 and a stronger zstd level: other bytes, the same content
+  const std::string f32 = (dir_ / "rewritten-f32").string();
+  r = run("gala-convert rewrite -q " + out + " -o " + f32 + " --points-dtype f32 --zstd-level 19");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(run("gala-check -q --points 64 " + f32).code, 0);
+  r = run("gala-convert rewrite -q " + out + " -o " + f32);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("output folder already holds a dataset"), std::string::npos) << r.out;
+  r = run("gala-convert rewrite -q " + out + " -o " + (dir_ / "x").string() + " --zstd-level 30");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("gala-convert rewrite -q " + (dir_ / "missing").string() + " -o " + (dir_ / "y").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+}
+
+// --zstd-level changes the bytes, not the content, and is part of the config hash
+// unless it is the default
+TEST_F(ToolsTest, ConvertZstdLevelChangesBytesNotContent) {
+  std::ofstream(dir_ / "g.txt") << "gripper 20\n";
+  const std::string in = (dir_ / "g.txt").string();
+  auto convert = [&](const std::string& name, const std::string& opts) {
+    const std::string out = (dir_ / name).string();
+    const ToolRun r = run("gala-convert synthetic -q " + in + " -o " + out + " --codec zstd " + opts);
+    EXPECT_EQ(r.code, 0) << r.out;
+    return nlohmann::json::parse(*gala::read_file(out + "/manifest.json"));
+  };
+  const auto dflt = convert("lvl-default", ""), three = convert("lvl-3", "--zstd-level 3"),
+             one = convert("lvl-1", "--zstd-level 1");
+  EXPECT_EQ(dflt["config_hash"], three["config_hash"]);
+  EXPECT_EQ(dflt["shards"][0]["xxh64"], three["shards"][0]["xxh64"]);
+  EXPECT_NE(dflt["config_hash"], one["config_hash"]);
+  EXPECT_NE(dflt["shards"][0]["xxh64"], one["shards"][0]["xxh64"]);
+  EXPECT_EQ(dflt["episodes"][0]["fingerprint"], one["episodes"][0]["fingerprint"]) << "same content";
+  EXPECT_EQ(dflt["statistics"], one["statistics"]);
+}
+
 }  // namespace
