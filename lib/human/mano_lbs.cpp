@@ -142,10 +142,17 @@ struct Lanes<8> {
 template <int BT>
 using LanesT = typename Lanes<BT>::type;
 
-float& lane(float& x, int) { return x; }
+// lane b of a tile value (written through set_lane: clang binds no reference to a
+// vector element)
+inline float get_lane(float x, int) { return x; }
+inline void set_lane(float& x, int, float v) { x = v; }
 template <typename V>
-auto lane(V& x, int b) -> decltype(x[b]) {
+float get_lane(const V& x, int b) {
   return x[b];
+}
+template <typename V>
+void set_lane(V& x, int b, float v) {
+  x[b] = v;
 }
 
 // skinning transforms A_j = T_out_camera · G_j · [I | −J_j] of frame b of a tile, as 3×4
@@ -156,17 +163,18 @@ void skin_transforms(const Eigen::Isometry3d& T_out_camera, const ManoWorkspace&
     Eigen::Isometry3d Aj = T_out_camera * ws.joint_transforms[j];
     Aj.translation() -= Aj.linear() * ws.rest_joints.row(j).transpose();
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) lane(A[j][4 * r + c], b) = float(Aj.linear()(r, c));
-      lane(A[j][4 * r + 3], b) = float(Aj.translation()[r]);
+      for (int c = 0; c < 3; ++c) set_lane(A[j][4 * r + c], b, float(Aj.linear()(r, c)));
+      set_lane(A[j][4 * r + 3], b, float(Aj.translation()[r]));
     }
   }
 }
 
 // vertices of BT frames: v = (Σ_k w_k A_{j_k}) · [v_posed; 1], every lane in the order and
-// rounding of a single frame
+// rounding of a single frame (inlined into the cloned wrappers below: clang clones no
+// templates)
 template <int BT>
-GALA_HUMAN_CLONES void skin_vertices(const ManoModel& model, const LanesT<BT> (*A)[12], const float* const* vp,
-                                     double* const* out) {
+__attribute__((always_inline)) inline void skin_vertices(const ManoModel& model, const LanesT<BT> (*A)[12],
+                                                         const float* const* vp, double* const* out) {
   using V = LanesT<BT>;
   const int32_t* begin = model.weight_begin().data();
   const uint8_t* joint = model.weight_joint().data();
@@ -179,13 +187,24 @@ GALA_HUMAN_CLONES void skin_vertices(const ManoModel& model, const LanesT<BT> (*
       for (int e = 0; e < 12; ++e) M[e] += w * Aj[e];
     }
     V x, y, z;
-    for (int b = 0; b < BT; ++b)
-      lane(x, b) = vp[b][3 * v], lane(y, b) = vp[b][3 * v + 1], lane(z, b) = vp[b][3 * v + 2];
+    for (int b = 0; b < BT; ++b) {
+      set_lane(x, b, vp[b][3 * v]);
+      set_lane(y, b, vp[b][3 * v + 1]);
+      set_lane(z, b, vp[b][3 * v + 2]);
+    }
     for (int r = 0; r < 3; ++r) {
       V o = M[4 * r] * x + M[4 * r + 1] * y + M[4 * r + 2] * z + M[4 * r + 3];
-      for (int b = 0; b < BT; ++b) out[b][3 * v + r] = lane(o, b);
+      for (int b = 0; b < BT; ++b) out[b][3 * v + r] = get_lane(o, b);
     }
   }
+}
+GALA_HUMAN_CLONES void skin_vertices_8(const ManoModel& model, const LanesT<8> (*A)[12], const float* const* vp,
+                                       double* const* out) {
+  skin_vertices<8>(model, A, vp, out);
+}
+GALA_HUMAN_CLONES void skin_vertices_1(const ManoModel& model, const LanesT<1> (*A)[12], const float* const* vp,
+                                       double* const* out) {
+  skin_vertices<1>(model, A, vp, out);
 }
 
 // the 21 keypoints in the camera frame: joints, then the tip vertices skinned in double
@@ -220,7 +239,10 @@ void skin_tile(const ManoModel& model, const Eigen::Isometry3d* T_out_camera, Ma
     vp[b] = ws[b]->v_posed.data();
     out[b] = ws[b]->vertices.data();
   }
-  skin_vertices<BT>(model, A, vp, out);
+  if constexpr (BT == 8)
+    skin_vertices_8(model, A, vp, out);
+  else
+    skin_vertices_1(model, A, vp, out);
   for (int b = 0; b < BT; ++b) skin_keypoints(model, ws[b]);
 }
 
