@@ -330,9 +330,11 @@ Status descriptor_error(const std::string& path, const std::string& key, const s
 
 Result<std::string> get_string(const nlohmann::json& j, const std::string& key, const std::string& pointer,
                                const std::string& path) {
-  if (!j[key].is_string() || j[key].get<std::string>().empty())
+  // find, not operator[]: on a const object a missing key would be read out of bounds
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_string() || it->get_ref<const std::string&>().empty())
     return descriptor_error(path, pointer, "expected a non-empty string");
-  return j[key].get<std::string>();
+  return it->get<std::string>();
 }
 
 /// The descriptor file as a JSON object with only known keys.

@@ -511,6 +511,9 @@ TEST_F(JointLogBadInputTest, MalformedDescriptors) {
       check(R"({"time": "t"})"),
       "joint log descriptor: /columns: the descriptor names no columns and no state_vector, " + p + ", field /columns");
   EXPECT_EQ(check("{").rfind("joint log descriptor is not valid JSON: ", 0), 0u);
+  // a time object without its dataset (found by the fuzz replay: it read out of bounds)
+  EXPECT_EQ(check(R"({"time": {"unit": "s"}, "columns": [{"dataset": "x"}]})"),
+            "joint log descriptor: /time/dataset: expected a non-empty string, " + p + ", field /time/dataset");
 }
 
 TEST_F(JointLogBadInputTest, EmbodimentSetProblems) {
