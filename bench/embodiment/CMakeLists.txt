@@ -4,6 +4,6 @@ target_compile_definitions(embodiment_bench PRIVATE GALA_SOURCE_DIR="${PROJECT_S
 # Start-up: embodiment load stages in-process and whole gala-convert processes (bare,
 # cache off, cold, warm).
 find_package(HDF5 REQUIRED COMPONENTS CXX)
-gala_add_benchmark(startup_bench SOURCES startup_bench.cpp DEPS gala::embodiment gala::core HDF5::HDF5)
+gala_add_benchmark(startup_bench SOURCES startup_bench.cpp ../io/droid_raw.cpp DEPS gala::embodiment gala::io gala::core HDF5::HDF5)
 target_compile_definitions(startup_bench PRIVATE GALA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  GALA_TOOLS_DIR="${CMAKE_BINARY_DIR}/bin")

@@ -11,8 +11,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <H5Cpp.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -22,6 +20,7 @@
 
 #include <fmt/format.h>
 
+#include "../io/droid_raw.h"
 #include "embodiment/embodiment.h"
 
 extern char** environ;
@@ -121,46 +120,9 @@ void BM_Load(benchmark::State& state, const std::string& name) {
   ::unsetenv("GALA_CACHE_DIR");
 }
 
-void put(H5::Group g, const std::string& name, std::vector<hsize_t> shape, const std::vector<double>& v) {
-  H5::DataSpace sp(int(shape.size()), shape.data());
-  g.createDataSet(name, H5::PredType::IEEE_F64LE, sp).write(v.data(), H5::PredType::NATIVE_DOUBLE);
-}
-
-/// Writes a DROID raw episode folder `d` (trajectory.h5 + metadata), kSteps frames.
-void write_droid_episode(const fs::path& d) {
-  fs::create_directories(d);
-  {
-    H5::H5File f((d / "trajectory.h5").string(), H5F_ACC_TRUNC);
-    H5::Group obs = f.createGroup("observation");
-    H5::Group rs = obs.createGroup("robot_state");
-    H5::Group ts = obs.createGroup("timestamp").createGroup("robot_state");
-    H5::Group act = f.createGroup("action");
-    const hsize_t T = kSteps;
-    std::vector<double> cp, gp, jp, sec, ns;
-    for (int t = 0; t < kSteps; ++t) {
-      const double s = double(t) / kSteps;
-      for (double x : {0.5 + 0.1 * s, 0.1 * std::sin(6 * s), 0.3 - 0.1 * s, M_PI - 0.1 * s, 0.05 * s, 0.3 * s})
-        cp.push_back(x);
-      gp.push_back(0.5 - 0.5 * std::cos(4 * s));
-      for (int j = 0; j < 7; ++j) jp.push_back(0.2 * std::sin(s + j));
-      const int64_t t_ns = int64_t(t) * 66666667;
-      sec.push_back(double(1700000000 + t_ns / 1000000000));
-      ns.push_back(double(t_ns % 1000000000));
-    }
-    put(rs, "cartesian_position", {T, 6}, cp);
-    put(rs, "gripper_position", {T}, gp);
-    put(rs, "joint_positions", {T, 7}, jp);
-    put(ts, "robot_timestamp_seconds", {T}, sec);
-    put(ts, "robot_timestamp_nanos", {T}, ns);
-    put(act, "cartesian_position", {T, 6}, cp);
-    put(act, "gripper_position", {T}, gp);
-  }
-  std::ofstream(d / "metadata_bench.json") << R"({"uuid": "bench", "current_task": "bench"})";
-}
-
 const fs::path& droid_episode() {
   static const fs::path dir = [] {
-    write_droid_episode(bench_dir() / "droid" / "ep");
+    io::bench::write_droid_raw_episode(bench_dir() / "droid" / "ep", kSteps, 0, "bench");
     return bench_dir() / "droid" / "ep";
   }();
   return dir;
@@ -259,7 +221,7 @@ void register_all() {
 // otherwise the benchmarks run.
 int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--write-droid") {
-    gala::embodiment::write_droid_episode(argv[2]);
+    gala::io::bench::write_droid_raw_episode(argv[2], 10, 0, "bench");
     return 0;
   }
   if (argc == 3 && std::string(argv[1]) == "--write-heavy") {
