@@ -21,9 +21,50 @@ inline void eval_sample(const Points3d& vertices, const Faces& faces, int32_t fa
   for (int c = 0; c < 3; ++c) out_xyz[c] = float(double(w0) * v0[c] + double(w1) * v1[c] + double(w2) * v2[c]);
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GALA_GEOMETRY_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GALA_GEOMETRY_CLONES
+#endif
+
+// one sample's (x, y, z, pad) in four double lanes (GNU vector: AVX on the avx2 clone, two
+// SSE2 halves on the default one), lane-wise IEEE arithmetic as in eval_sample
+typedef double D4 __attribute__((vector_size(32)));
+typedef float F4 __attribute__((vector_size(16)));
+
+// row r of a V×3 row-major array as (x, y, z, next row's x); the last row pads with 0
+// (written through a pointer: no vector return value in the default clone's ABI)
+inline void load_row(const double* v, int64_t last, int32_t r, D4* x) {
+  const double* p = v + 3 * int64_t(r);
+  if (r < last) {
+    std::memcpy(x, p, sizeof *x);
+  } else {
+    *x = D4{p[0], p[1], p[2], 0.0};
+  }
+}
+
+// out[3i + c] = float(w0 · v0[c] + w1 · v1[c] + w2 · v2[c]), summed left to right as
+// eval_sample does; lane 3 is discarded (the 16-byte store of sample i is overwritten by
+// sample i + 1, the last sample stores 12 bytes)
+GALA_GEOMETRY_CLONES void interpolate_stencil(const double* v, int64_t num_vertices, const int32_t* idx,
+                                              const double* w, int64_t n, float* out) {
+  const int64_t last = num_vertices - 1;
+  for (int64_t i = 0; i < n; ++i) {
+    const int32_t* r = idx + 3 * i;
+    const double* wi = w + 3 * i;
+    D4 a, b, c;
+    load_row(v, last, r[0], &a);
+    load_row(v, last, r[1], &b);
+    load_row(v, last, r[2], &c);
+    const D4 w0 = {wi[0], wi[0], wi[0], wi[0]}, w1 = {wi[1], wi[1], wi[1], wi[1]}, w2 = {wi[2], wi[2], wi[2], wi[2]};
+    const D4 s = w0 * a + w1 * b + w2 * c;
+    const F4 f = __builtin_convertvector(s, F4);
+    std::memcpy(out + 3 * i, &f, i + 1 < n ? sizeof f : 3 * sizeof(float));
+  }
+}
+
 // four float lanes (GCC/Clang vector extension: SSE on x86-64, NEON on arm64, scalar
 // code elsewhere); lane-wise IEEE arithmetic, so results equal the scalar loop's
-typedef float F4 __attribute__((vector_size(16)));
 
 inline F4 splat(float v) { return F4{v, v, v, v}; }
 inline F4 load4(const float* p) {
@@ -89,6 +130,27 @@ void interpolate_samples(const Points3d& vertices, const Faces& faces, const Sur
     eval_sample(vertices, faces, samples.face[size_t(i)], samples.barycentric(i, 0), samples.barycentric(i, 1),
                 samples.barycentric(i, 2), out->row(i).data());
   }
+}
+
+SampleStencil make_sample_stencil(const Faces& faces, const SurfaceSamples& samples) {
+  const size_t n = size_t(samples.size());
+  SampleStencil s;
+  s.vertex.resize(3 * n);
+  s.weight.resize(3 * n);
+  for (size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      s.vertex[3 * i + size_t(k)] = faces(samples.face[i], k);
+      s.weight[3 * i + size_t(k)] = double(samples.barycentric(Eigen::Index(i), k));
+    }
+  }
+  return s;
+}
+
+void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, Points3f* out) {
+  const int n = stencil.size();
+  out->resize(n, 3);
+  if (n == 0) return;
+  interpolate_stencil(vertices.data(), vertices.rows(), stencil.vertex.data(), stencil.weight.data(), n, out->data());
 }
 
 Result<std::vector<int>> allocate_by_weight(const std::vector<double>& weights, int total) {

@@ -33,6 +33,24 @@ Result<SurfaceSamples> sample_surface(const TriangleMesh& mesh, int n, Rng& rng)
 /// writes them. Face indices are not checked: `faces` must be those that were sampled.
 void interpolate_samples(const Points3d& vertices, const Faces& faces, const SurfaceSamples& samples, Points3f* out);
 
+/// Samples resolved against their faces once, for repeated interpolation on deformed
+/// meshes: sample i is Σ_k weight[3i + k] · row vertex[3i + k], k = 0, 1, 2, with the
+/// weights the float barycentrics widened to double.
+struct SampleStencil {
+  std::vector<int32_t> vertex;  ///< 3 vertex rows per sample (the face's corners)
+  std::vector<double> weight;   ///< 3 weights per sample, double(barycentric)
+
+  int size() const { return int(vertex.size() / 3); }
+};
+
+/// The stencil of `samples` on `faces` (the faces that were sampled; not checked).
+SampleStencil make_sample_stencil(const Faces& faces, const SurfaceSamples& samples);
+
+/// interpolate_samples through a stencil: the same bytes as interpolate_samples(vertices,
+/// faces, samples, out) for the faces and samples the stencil was made from, faster
+/// (no face lookup, AVX2 where the CPU has it). Vertex rows are not checked.
+void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, Points3f* out);
+
 /// Splits `total` points across parts in proportion to `weights` (e.g. link areas):
 /// largest-remainder rounding, ties to the lower index, sums exactly to `total`. Parts
 /// with weight > 0 get at least one point while total allows. Errors: negative or

@@ -32,6 +32,7 @@ Result<HandCloudSampler> HandCloudSampler::create(const ManoModel& model, uint64
     return st.with(ErrorContext{.episode = std::string(episode), .side = model.side()});
   }
   s.samples_ = std::move(samples).value();
+  s.stencil_ = geometry::make_sample_stencil(model.arrays().faces, s.samples_);
   // part id: argmax over joints of the skinning weights interpolated at the sample
   const Eigen::MatrixXd& W = model.arrays().weights;
   const geometry::Faces& F = model.arrays().faces;
@@ -97,7 +98,7 @@ bool HandCloudSampler::pose_frame(const ManoParams& params, ManoWorkspace* ws, H
 void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame) const {
   const ManoModel& m = *model_;
   if (options_.fps_oversample >= 2) {
-    geometry::interpolate_samples(ws.vertices, m.arrays().faces, samples_, &out->dense);
+    geometry::interpolate_samples(ws.vertices, stencil_, &out->dense);
     Rng rng(seed_, episode_, frame, m.side(), Purpose::kFarthestPoint);
     const int start = int(rng.below(uint64_t(samples_.size())));
     const std::vector<int32_t> keep = geometry::farthest_point_sampling(out->dense, options_.num_points, start);
@@ -107,7 +108,7 @@ void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int
       out->part_ids[i] = part_ids_[size_t(keep[i])];
     }
   } else {
-    geometry::interpolate_samples(ws.vertices, m.arrays().faces, samples_, &out->points);
+    geometry::interpolate_samples(ws.vertices, stencil_, &out->points);
   }
   out->keypoints_camera = ws.keypoints;
   const Eigen::Isometry3d T_wrist_camera = out->T_camera_wrist.inverse();
@@ -180,9 +181,20 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
       T,
       [&](int64_t begin, int64_t end) {
         constexpr size_t B = kHandSequenceBatch;
-        std::vector<ManoWorkspace> ws;
+        // one shape evaluation per range, not one per workspace: the workspaces start as
+        // copies of one whose shape cache holds the first present frame's betas (the cache
+        // is keyed by the betas, so outputs do not change)
+        ManoWorkspace proto(sampler.model());
+        for (int64_t t = begin; t < end; ++t) {
+          if (!present.empty() && !present[size_t(t)]) continue;
+          ManoParams rest;
+          rest.betas = params[size_t(t)].betas;
+          if (rest.betas.allFinite()) mano_pose_joints(sampler.model(), rest, sampler.options().lbs, &proto);
+          break;
+        }
+        std::vector<ManoWorkspace> ws(B, proto);
         std::vector<HandFrame> f;
-        for (size_t i = 0; i < B; ++i) ws.emplace_back(sampler.model()), f.push_back(sampler.make_frame());
+        for (size_t i = 0; i < B; ++i) f.push_back(sampler.make_frame());
         std::array<const ManoParams*, B> batch_params;
         std::array<int64_t, B> frames;
         for (int64_t t = begin; t < end;) {

@@ -98,6 +98,7 @@ class HandCloudSampler {
   uint64_t seed_ = 0;
   std::string episode_;
   geometry::SurfaceSamples samples_;
+  geometry::SampleStencil stencil_;  // samples_ on the model's faces, for interpolate_samples
   std::vector<uint8_t> part_ids_;
 };
 

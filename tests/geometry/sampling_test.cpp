@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <random>
 #include <set>
 
 namespace gala::geometry {
@@ -327,6 +329,56 @@ TEST(FarthestPointSamplingTest, EdgeCases) {
   EXPECT_TRUE(farthest_point_sampling(Points3f(0, 3), 5).empty());
   // a row-major block of a bigger array works through Eigen::Ref
   EXPECT_EQ(farthest_point_sampling(p.topRows(10), 4, 0), fps_reference(Points3f(p.topRows(10)), 4, 0));
+}
+
+// the stencil path against a plain scalar loop of the documented formula, bit for bit, on
+// random meshes and random barycentrics (faces on the last vertex row included, odd counts)
+TEST(InterpolateSamplesTest, StencilMatchesScalarReferenceBitForBit) {
+  std::mt19937_64 gen(12345);
+  std::uniform_real_distribution<double> coord(-2.0, 2.0), scale_exp(-12.0, 6.0), unit(0.0, 1.0);
+  for (const int num_vertices : {3, 4, 7, 778}) {
+    Points3d vertices(num_vertices, 3);
+    for (int v = 0; v < num_vertices; ++v)
+      for (int c = 0; c < 3; ++c) vertices(v, c) = coord(gen) * std::exp2(scale_exp(gen));
+    const int num_faces = 2 * num_vertices;
+    Faces faces(num_faces, 3);
+    std::uniform_int_distribution<int32_t> vertex(0, num_vertices - 1);
+    for (int f = 0; f < num_faces; ++f)
+      for (int k = 0; k < 3; ++k) faces(f, k) = vertex(gen);
+    faces(0, 2) = num_vertices - 1;  // the last row, read without padding
+    for (const int n : {0, 1, 2, 5, 1023}) {
+      SurfaceSamples s;
+      s.face.resize(size_t(n));
+      s.barycentric.resize(n, 3);
+      std::uniform_int_distribution<int32_t> face(0, num_faces - 1);
+      for (int i = 0; i < n; ++i) {
+        s.face[size_t(i)] = i == n - 1 ? 0 : face(gen);
+        const float w1 = float(unit(gen)), w2 = float(unit(gen) * (1.0 - double(w1)));
+        s.barycentric.row(i) << std::max(0.0f, 1.0f - w1 - w2), w1, w2;
+      }
+      Points3f reference(n, 3);
+      for (int i = 0; i < n; ++i) {
+        for (int c = 0; c < 3; ++c) {
+          double sum = double(s.barycentric(i, 0)) * vertices(faces(s.face[size_t(i)], 0), c);
+          sum = sum + double(s.barycentric(i, 1)) * vertices(faces(s.face[size_t(i)], 1), c);
+          sum = sum + double(s.barycentric(i, 2)) * vertices(faces(s.face[size_t(i)], 2), c);
+          reference(i, c) = float(sum);
+        }
+      }
+      const SampleStencil stencil = make_sample_stencil(faces, s);
+      ASSERT_EQ(stencil.size(), n);
+      Points3f by_stencil, by_faces;
+      interpolate_samples(vertices, stencil, &by_stencil);
+      interpolate_samples(vertices, faces, s, &by_faces);
+      ASSERT_EQ(by_stencil.rows(), n);
+      ASSERT_EQ(by_faces.rows(), n);
+      if (n == 0) continue;
+      EXPECT_EQ(std::memcmp(by_stencil.data(), reference.data(), sizeof(float) * size_t(n) * 3), 0)
+          << num_vertices << " vertices, " << n << " samples";
+      EXPECT_EQ(std::memcmp(by_faces.data(), reference.data(), sizeof(float) * size_t(n) * 3), 0)
+          << num_vertices << " vertices, " << n << " samples";
+    }
+  }
 }
 
 }  // namespace
