@@ -20,6 +20,7 @@
 
 #include <fmt/format.h>
 
+#include "../../tests/support/temp_dir.h"
 #include "../io/droid_raw.h"
 #include "embodiment/embodiment.h"
 
@@ -31,23 +32,11 @@ namespace {
 namespace fs = std::filesystem;
 constexpr int kSteps = 10;
 
+// a scratch folder of this process, removed when the benchmark exits
 const fs::path& bench_dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("gala_startup_bench_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = test_support::scratch_dir("startup_bench");
   return d;
 }
-
-// the temporary files go when the benchmark exits
-const struct Cleanup {
-  fs::path dir;
-  ~Cleanup() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-} cleanup{bench_dir()};
 
 /// robotiq_2f85 with its base mesh replaced by a dense one (an icosphere of
 /// kHeavySubdivisions levels: 20·4^k triangles), a stand-in for vendor meshes.

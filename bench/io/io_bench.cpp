@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "../../tests/support/temp_dir.h"
 #include "droid_raw.h"
 #include "io/droid.h"
 #include "io/joint_log.h"
@@ -21,23 +22,11 @@ namespace {
 namespace fs = std::filesystem;
 constexpr int kSteps = 300;  // 20 s at DROID's 15 Hz
 
-fs::path bench_dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("gala_io_bench_" + std::to_string(::getpid()));
-    fs::create_directories(p / "droid");
-    return p;
-  }();
+// a scratch folder of this process, removed when the benchmark exits
+const fs::path& bench_dir() {
+  static const fs::path d = test_support::scratch_dir("io_bench");
   return d;
 }
-
-// the temporary files go when the benchmark exits
-const struct Cleanup {
-  fs::path dir;
-  ~Cleanup() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-} cleanup{bench_dir()};
 
 /// A DROID raw episode folder (trajectory.h5 + metadata) in the dataset's layout.
 fs::path droid_episode() {
