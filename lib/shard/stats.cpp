@@ -1,6 +1,8 @@
 // Exact fixed-point sums and the statistics built on them.
 #include "shard/stats.h"
 
+#include "core/hash.h"
+
 #include <fmt/format.h>
 
 #include <bit>
@@ -79,20 +81,8 @@ std::string ExactSum::to_hex() const {
 
 bool ExactSum::from_hex(const std::string& hex, ExactSum* out) {
   if (hex.size() != size_t(16 * kLimbs)) return false;
-  for (int i = 0; i < kLimbs; ++i) {
-    uint64_t v = 0;
-    for (char c : hex.substr(size_t(16 * (kLimbs - 1 - i)), 16)) {
-      int d;
-      if (c >= '0' && c <= '9')
-        d = c - '0';
-      else if (c >= 'a' && c <= 'f')
-        d = c - 'a' + 10;
-      else
-        return false;
-      v = (v << 4) | uint64_t(d);
-    }
-    out->limbs_[i] = v;
-  }
+  for (int i = 0; i < kLimbs; ++i)  // most significant limb first
+    if (!parse_hex64(std::string_view(hex).substr(size_t(16 * (kLimbs - 1 - i)), 16), &out->limbs_[i])) return false;
   return true;
 }
 

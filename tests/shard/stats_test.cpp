@@ -34,6 +34,37 @@ TEST(StatsTest, ExactSumRejectsNonFinite) {
   EXPECT_TRUE(s.add(std::ldexp(1.0, -298)));  // its square
 }
 
+// Adding and subtracting carry and borrow across limb boundaries: values over the whole
+// float32 range (and their squares), added in one order and taken away in another, leave
+// exactly zero; a sum that goes negative and back is exact too.
+TEST(StatsTest, ExactSumCarriesAndBorrowsAcrossLimbs) {
+  Rng rng(9, "exact", -1, -1, Purpose::kUser);
+  std::vector<double> values;
+  for (int i = 0; i < 4000; ++i) {
+    const float v =
+        float((rng.uniform(0, 1) < 0.5 ? -1 : 1) * std::ldexp(rng.uniform(1, 2), int(rng.uniform(-149, 127))));
+    values.push_back(v);
+    values.push_back(double(v) * double(v));
+  }
+  ExactSum s;
+  for (double v : values) ASSERT_TRUE(s.add(v)) << v;
+  ExactSum forward = s;
+  EXPECT_NE(s.to_hex(), ExactSum().to_hex());
+  for (size_t i = values.size(); i-- > 0;) ASSERT_TRUE(s.add(-values[i]));
+  EXPECT_EQ(s.to_hex(), ExactSum().to_hex()) << "a residue means a lost carry or borrow";
+  // below zero and back: −2^-149 three times, then +2^-149 five times = 2 · 2^-149
+  ExactSum t;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(t.add(-std::ldexp(1.0, -149)));
+  EXPECT_LT(double(t.value()), 0.0);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(t.add(std::ldexp(1.0, -149)));
+  EXPECT_EQ(double(t.value()), std::ldexp(2.0, -149));
+  // the same values in another order give the same bits
+  ExactSum shuffled;
+  for (size_t i = 0; i < values.size(); i += 2) ASSERT_TRUE(shuffled.add(values[i]));
+  for (size_t i = 1; i < values.size(); i += 2) ASSERT_TRUE(shuffled.add(values[i]));
+  EXPECT_TRUE(shuffled == forward);
+}
+
 TEST(StatsTest, HexRoundTrip) {
   ExactSum s, t;
   ASSERT_TRUE(s.add(-3.25f));
