@@ -190,28 +190,45 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
   return std::make_shared<const Embodiment>(std::move(e));
 }
 
+std::vector<JointSource> Embodiment::joint_sources() const {
+  if (!spec_.joint_map.empty()) return spec_.joint_map;
+  std::vector<JointSource> out;
+  const bool gripper = spec_.gripper && !spec_.gripper->source.empty();
+  auto by_gripper = [&](const std::string& joint) {
+    return gripper && std::any_of(spec_.gripper->joints.begin(), spec_.gripper->joints.end(),
+                                  [&](const GripperJoint& g) { return g.joint == joint; });
+  };
+  if (gripper)
+    for (const GripperJoint& g : spec_.gripper->joints)
+      out.push_back({spec_.gripper->source, g.joint, g.closed - g.open, g.open});
+  for (int p = 0; p < model_->num_positions(); ++p) {
+    const JointInfo& j = model_->position_joint(p);
+    if (j.mimic_of < 0 && !by_gripper(j.name)) out.push_back({j.name, j.name, 1.0, 0.0});
+  }
+  return out;
+}
+
+bool Embodiment::reads_gripper_scalar(const JointSource& entry) const {
+  return spec_.joint_map.empty() && spec_.gripper && !spec_.gripper->source.empty() &&
+         entry.source == spec_.gripper->source;
+}
+
 std::vector<std::string> Embodiment::required_sources() const {
   std::vector<std::string> out;
-  if (!spec_.joint_map.empty()) {
-    for (const auto& j : spec_.joint_map) out.push_back(j.source);
-  } else {
-    for (int p = 0; p < model_->num_positions(); ++p)
-      if (model_->position_joint(p).mimic_of < 0) out.push_back(model_->position_joint(p).name);
-  }
+  for (const JointSource& e : joint_sources())
+    if (std::find(out.begin(), out.end(), e.source) == out.end()) out.push_back(e.source);
   return out;
 }
 
 Result<JointBinding> Embodiment::bind(const std::vector<std::string>& names) const {
   JointBinding b;
   b.neutral_ = neutral();
-  std::vector<JointSource> entries = spec_.joint_map;
-  if (entries.empty())
-    for (const auto& n : required_sources()) entries.push_back({n, n, 1.0, 0.0});
-  std::string missing;
+  const std::vector<JointSource> entries = joint_sources();
+  std::vector<std::string> missing;
   for (const auto& e : entries) {
     const auto it = std::find(names.begin(), names.end(), e.source);
     if (it == names.end()) {
-      missing += (missing.empty() ? "" : ", ") + e.source;
+      if (std::find(missing.begin(), missing.end(), e.source) == missing.end()) missing.push_back(e.source);
       continue;
     }
     b.column_.push_back(int(it - names.begin()));
@@ -222,7 +239,9 @@ Result<JointBinding> Embodiment::bind(const std::vector<std::string>& names) con
   if (!missing.empty()) {
     ErrorContext w;
     w.path = spec_.spec_path.string();
-    return not_found("joint sources missing from the log for embodiment '" + spec_.name + "': " + missing, w);
+    return not_found(
+        fmt::format("joint sources missing from the log for embodiment '{}': {}", spec_.name, fmt::join(missing, ", ")),
+        w);
   }
   return b;
 }

@@ -74,11 +74,17 @@ class Embodiment {
   const EndEffectorCloud& cloud(Side s) const { return *clouds_[size_t(index_of(s))]; }
   int num_points() const { return num_points_; }
 
-  /// Binds log column names to joints through the spec's joint_map (without one: every
-  /// independent movable joint by its own name). Errors: not_found listing the sources
-  /// the log lacks. Columns not in the map are ignored.
+  /// Binds log column names to joints through joint_sources(). Errors: not_found listing
+  /// the sources the log lacks. Columns not in the map are ignored.
   Result<JointBinding> bind(const std::vector<std::string>& source_names) const;
-  /// Names of the sources bind() needs.
+  /// The log columns and the joints they set, in binding order: the spec's joint_map when
+  /// it has one; else the `gripper` block's joints from its scalar (q = open + s·(closed −
+  /// open): scale closed − open, offset open, the bits apply_gripper gives) and every
+  /// other independent movable joint from a column with its own name.
+  std::vector<JointSource> joint_sources() const;
+  /// Whether `entry` (of joint_sources()) reads the gripper scalar rather than a joint.
+  bool reads_gripper_scalar(const JointSource& entry) const;
+  /// The distinct sources of joint_sources(), in order: the columns bind() needs.
   std::vector<std::string> required_sources() const;
   /// Sets the gripper joints from s (0 open … 1 closed; not clamped): q = open + s·(closed − open).
   /// Errors: invalid_argument when the spec has no `gripper`.

@@ -644,11 +644,7 @@ Result<Bound> bind_embodiment(const JointLog& log, const emb::Embodiment& e, Bin
         {.field = missing.front()});
   GALA_ASSIGN_OR_RETURN(b.binding, e.bind(log.names));
   b.columns = b.binding.columns();
-  if (e.spec().joint_map.empty()) {
-    for (const auto& r : required) b.source_of_joint[r] = r;
-  } else {
-    for (const auto& m : e.spec().joint_map) b.source_of_joint.emplace(m.joint, m.source);
-  }
+  for (const auto& m : e.joint_sources()) b.source_of_joint.emplace(m.joint, m.source);
   return b;
 }
 
@@ -674,13 +670,10 @@ std::vector<char> angle_columns(const JointLog& log, const std::vector<Bound>& b
   std::vector<char> angular(log.names.size(), 0);
   for (const auto& b : bound) {
     const auto& m = b.e->model();
-    std::vector<std::string> entries;
-    if (b.e->spec().joint_map.empty()) {
-      for (const auto& r : b.e->required_sources()) entries.push_back(r);
-    }
+    const std::vector<emb::JointSource> entries = b.e->joint_sources();  // one per bound column
     for (size_t i = 0; i < b.columns.size(); ++i) {
-      const std::string joint = b.e->spec().joint_map.empty() ? entries[i] : b.e->spec().joint_map[i].joint;
-      const int pos = m.find_position(joint);
+      if (b.e->reads_gripper_scalar(entries[i])) continue;  // a 0 … 1 scalar, not an angle
+      const int pos = m.find_position(entries[i].joint);
       if (pos < 0) continue;
       const auto type = m.position_joint(pos).type;
       if (type == emb::JointType::kRevolute || type == emb::JointType::kContinuous) angular[size_t(b.columns[i])] = 1;

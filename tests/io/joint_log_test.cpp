@@ -2,6 +2,8 @@
 // radians and degrees give the same clouds, GR00T-style modality slicing (Fourier hands),
 // and every bad input with its exact message.
 #include <gtest/gtest.h>
+
+#include <cstring>
 #include "temp_dir.h"
 #include "deadline.h"
 #include <unistd.h>
@@ -344,6 +346,45 @@ TEST(ModalityTest, FlatFormOverlapsAndBounds) {
 }
 
 // ---- bad input --------------------------------------------------------------------------
+
+// The spec's `gripper:` block works in joint logs as in DROID: a one-arm Robotiq log that
+// holds only the gripper scalar (0 open … 1 closed) drives the finger joint through it,
+// the clouds are those DROID's mapping gives bit for bit, and the jaws close as the log says.
+TEST_F(JointLogTest, GripperBlockReadsTheGripperScalar) {
+  const auto robotiq = shipped("robotiq_2f85");
+  EXPECT_EQ(robotiq->required_sources(), std::vector<std::string>{"gripper_position"});
+  std::ofstream(dir_ / "gripper.csv") << "time,gripper_position\n0,0\n0.1,0.5\n0.2,1\n";
+  JointEpisodeOptions o;
+  o.embodiments = {robotiq};
+  auto e = read_joint_log_episode(dir_ / "gripper.csv", {}, o);
+  ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+  ASSERT_EQ(e->num_frames(), 3);
+  auto ws = robotiq->make_workspace();
+  std::vector<double> q(size_t(robotiq->model().num_positions()));
+  std::vector<float> want(size_t(robotiq->num_points()) * 3);
+  std::vector<uint8_t> parts(size_t(robotiq->num_points()));
+  double last_width = INFINITY;
+  for (int f = 0; f < 3; ++f) {
+    ASSERT_TRUE(e->is_valid(f, Side::kRight));
+    EXPECT_FALSE(e->is_valid(f, Side::kLeft));
+    q = robotiq->neutral();
+    ASSERT_TRUE(robotiq->apply_gripper(0.5 * f, q).is_ok());
+    robotiq->forward(q, *ws);
+    ASSERT_TRUE(robotiq->cloud_points(Side::kRight, *ws, want, parts).is_ok());
+    const auto got = e->points_at(f, Side::kRight);
+    EXPECT_EQ(std::memcmp(got.data(), want.data(), want.size() * 4), 0) << "frame " << f;
+    // the jaws close along the common y axis: the cloud's y extent shrinks frame by frame
+    float lo = INFINITY, hi = -INFINITY;
+    for (size_t k = 1; k < got.size(); k += 3) lo = std::min(lo, got[k]), hi = std::max(hi, got[k]);
+    EXPECT_LT(hi - lo, last_width) << "frame " << f;
+    last_width = hi - lo;
+  }
+  // a log without the scalar names it
+  std::ofstream(dir_ / "nogripper.csv") << "time,finger_joint\n0,0\n0.1,0.5\n";
+  auto bad = read_joint_log_episode(dir_ / "nogripper.csv", {}, o);
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.status().message().find("gripper_position"), std::string::npos) << bad.status().to_string();
+}
 
 class JointLogBadInputTest : public ::testing::Test {
  protected:
