@@ -379,6 +379,12 @@ TEST_F(JointLogTest, GripperBlockReadsTheGripperScalar) {
     EXPECT_LT(hi - lo, last_width) << "frame " << f;
     last_width = hi - lo;
   }
+  // --units deg converts joint angles, never the 0 … 1 scalar
+  JointEpisodeOptions deg = o;
+  deg.degrees = true;
+  auto in_degrees = read_joint_log_episode(dir_ / "gripper.csv", {}, deg);
+  ASSERT_TRUE(in_degrees.is_ok()) << in_degrees.status().to_string();
+  EXPECT_EQ(in_degrees->points, e->points);
   // a log without the scalar names it
   std::ofstream(dir_ / "nogripper.csv") << "time,finger_joint\n0,0\n0.1,0.5\n";
   auto bad = read_joint_log_episode(dir_ / "nogripper.csv", {}, o);
