@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -94,6 +95,15 @@ Result<MappedFile> MappedFile::open(const std::string& path, bool populate) {
   }
   ::close(fd);
   return m;
+}
+
+void MappedFile::release_pages(size_t offset, size_t size) const {
+  if (!data_ || offset >= size_) return;
+  size = std::min(size, size_ - offset);
+  const size_t page = size_t(::sysconf(_SC_PAGESIZE));
+  const size_t first = (offset + page - 1) / page * page, last = (offset + size) / page * page;
+  // a read-only private file mapping: dropped pages are read back from the file
+  if (last > first) ::madvise(const_cast<unsigned char*>(data_) + first, last - first, MADV_DONTNEED);
 }
 
 AtomicFile::~AtomicFile() { abandon(); }

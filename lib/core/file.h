@@ -33,6 +33,11 @@ class MappedFile {
   const unsigned char* data() const { return data_; }
   size_t size() const { return size_; }
   const std::string& path() const { return path_; }
+  /// Drops this process's resident pages of bytes [offset, offset + size) (whole pages
+  /// inside the range; madvise MADV_DONTNEED). The mapping stays valid: a later read
+  /// faults the bytes in again from the page cache. For bounding the RSS of readers that
+  /// sweep large files.
+  void release_pages(size_t offset, size_t size) const;
 
  private:
   const unsigned char* data_ = nullptr;

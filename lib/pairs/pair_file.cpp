@@ -56,7 +56,7 @@ nlohmann::json options_to_json(const SamplerOptions& o) {
 
 Result<PairSet> sample_pair_set(const PairSampler& sampler, int64_t first, int64_t count) {
   PairSet set;
-  for (int64_t e = 0; e < sampler.num_episodes(); ++e) set.episode_ids.push_back(sampler.episode(e).id());
+  for (int64_t e = 0; e < sampler.num_episodes(); ++e) set.episode_ids.push_back(sampler.episode_id(e));
   set.description["sampler"] = options_to_json(sampler.options());
   set.description["first_pair"] = first;
   sampler.prepare_batch(int(count), &set.pairs);

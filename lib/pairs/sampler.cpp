@@ -273,25 +273,31 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
 
   auto st = std::make_shared<State>();
   st->options = o;
+  const bool seconds = o.interval.unit == IntervalUnit::kSeconds;
+  // headers, validity and timestamps only: the clouds are read when a pair needs them
   for (int64_t e = 0; e < dataset.num_episodes(); ++e) {
-    GALA_ASSIGN_OR_RETURN(auto view, dataset.episode(e));
-    if (st->stored_points == 0) st->stored_points = view.num_points();
-    if (view.num_points() != st->stored_points) {
-      return invalid_argument("episode has " + std::to_string(view.num_points()) + " points per cloud, others " +
+    GALA_ASSIGN_OR_RETURN(shard::EpisodeSummary summary, dataset.episode_summary(e));
+    const shard::EpisodeHeader& h = *summary.info;
+    if (st->stored_points == 0) st->stored_points = h.num_points;
+    if (h.num_points != st->stored_points) {
+      return invalid_argument("episode has " + std::to_string(h.num_points) + " points per cloud, others " +
                                   std::to_string(st->stored_points),
-                              ErrorContext{.episode = view.id(), .field = "num_points"});
+                              ErrorContext{.episode = h.id, .field = "num_points"});
     }
     EpisodeInfo info;
+    info.id = h.id;
+    info.num_frames = h.num_frames;
+    info.first_slot = st->valid.size();
     bool ever[2] = {false, false};
-    for (int f = 0; f < view.num_frames(); ++f)
-      for (const Side s : kSides) ever[index_of(s)] |= view.valid(f, s);
+    for (int f = 0; f < h.num_frames; ++f)
+      for (const Side side : kSides) ever[index_of(side)] |= summary.is_valid(f, side);
     if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? Side::kLeft : Side::kRight;
-    const std::string& lang = view.info().language;
-    st->language_hash.push_back(lang.empty() ? 0 : xxh64(lang));
-    const bool camera = !o.camera.empty() && view.info().has_camera(o.camera);
+    st->valid.insert(st->valid.end(), summary.valid.begin(), summary.valid.end());
+    if (seconds) st->timestamps_s.insert(st->timestamps_s.end(), summary.timestamps_s.begin(), summary.timestamps_s.end());
+    st->language_hash.push_back(h.language.empty() ? 0 : xxh64(h.language));
+    const bool camera = !o.camera.empty() && h.has_camera(o.camera);
     st->has_camera.push_back(camera ? 1 : 0);
-    st->episodes.push_back(std::move(view));
-    st->info.push_back(info);
+    st->info.push_back(std::move(info));
   }
   if (o.num_points > st->stored_points)
     return bad("num_points", "num_points " + std::to_string(o.num_points) + " exceeds the stored " +
@@ -300,12 +306,13 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
   if (!o.camera.empty() && std::find(st->has_camera.begin(), st->has_camera.end(), 1) == st->has_camera.end())
     return invalid_argument("no episode has a camera stream named '" + o.camera + "'",
                             ErrorContext{.path = dataset.root(), .field = "camera"});
+  st->cache = std::make_unique<EpisodeCache>(dataset, o.episode_cache_bytes);
 
   PairSampler sampler;
   sampler.s_ = st;
   std::vector<int> goals;
-  for (size_t e = 0; e < st->episodes.size(); ++e) {
-    for (int f = 0; f < st->episodes[e].num_frames(); ++f) {
+  for (size_t e = 0; e < st->info.size(); ++e) {
+    for (int f = 0; f < st->info[e].num_frames; ++f) {
       sampler.goals_of(int64_t(e), f, &goals);
       if (!goals.empty()) st->candidates.push_back((uint64_t(e) << 32) | uint32_t(f));
     }
@@ -319,22 +326,25 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
 
 void PairSampler::goals_of(int64_t episode, int start, std::vector<int>* out) const {
   out->clear();
-  const auto& ep = s_->episodes[size_t(episode)];
+  const EpisodeInfo& ep = s_->info[size_t(episode)];
   const auto& o = s_->options;
-  const std::optional<Side> single = s_->info[size_t(episode)].single_arm_side;
+  const std::optional<Side> single = ep.single_arm_side;
+  const uint8_t* valid = s_->valid.data() + ep.first_slot;
+  const auto is_valid = [&](int f, Side side) { return valid[shard::Episode::slot(f, side)] != 0; };
   const auto usable = [&](int g) {
-    if (single) return ep.valid(start, *single) && ep.valid(g, *single);
-    return (ep.valid(start, Side::kLeft) && ep.valid(g, Side::kLeft)) ||
-           (ep.valid(start, Side::kRight) && ep.valid(g, Side::kRight));
+    if (single) return is_valid(start, *single) && is_valid(g, *single);
+    return (is_valid(start, Side::kLeft) && is_valid(g, Side::kLeft)) ||
+           (is_valid(start, Side::kRight) && is_valid(g, Side::kRight));
   };
-  const int T = ep.num_frames();
+  const int T = ep.num_frames;
   if (o.interval.unit == IntervalUnit::kFrames) {
     const int lo = std::max(start + 1, start + int(std::ceil(o.interval.min)));
     const int hi = std::min(T - 1, start + int(std::floor(o.interval.max)));
     for (int g = lo; g <= hi; ++g)
       if (usable(g)) out->push_back(g);
   } else {
-    const auto t = ep.timestamps_s();
+    // timestamps are kept in seconds mode only: T per episode, in the order of `valid`
+    const double* t = s_->timestamps_s.data() + ep.first_slot / kNumSides;
     for (int g = start + 1; g < T; ++g) {
       const double dt = t[size_t(g)] - t[size_t(start)];
       if (dt > o.interval.max) break;
@@ -373,7 +383,8 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
   info = PairInfo{};
   info.spec = spec;
   info.language_hash = s_->language_hash[size_t(spec.episode)];
-  const PairSlot p{.ep = s_->episodes[size_t(spec.episode)],
+  GALA_ASSIGN_OR_RETURN(const std::shared_ptr<const shard::EpisodeView> ep, s_->cache->get(spec.episode));
+  const PairSlot p{.ep = *ep,
                    .batch = batch,
                    .slot = slot,
                    .n = s_->out_points,
@@ -390,13 +401,13 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
                                                                          : normalize_each_hand(p, o.normalize, where));
   augment_branches(p, o, augment, key, key_index);
   copy_duplicated(p, source);
-  return fill_images(spec, batch, slot);
+  return fill_images(*ep, spec, batch, slot);
 }
 
-Status PairSampler::fill_images(const PairSpec& spec, PairBatch* batch, int slot) const {
+Status PairSampler::fill_images(const shard::EpisodeView& ep, const PairSpec& spec, PairBatch* batch,
+                                int slot) const {
   if (batch->image_size == 0) return Status::ok();
   const auto& o = s_->options;
-  const auto& ep = s_->episodes[size_t(spec.episode)];
   PairInfo& info = batch->info[size_t(slot)];
   uint8_t* out[2] = {batch->start_image_at(slot), batch->goal_image_at(slot)};
   const int frames[2] = {spec.reversed ? spec.goal_frame : spec.start_frame,

@@ -13,6 +13,7 @@
 #include "core/status.h"
 #include "geometry/normalize.h"
 #include "geometry/transform.h"
+#include "pairs/episode_cache.h"
 #include "shard/reader.h"
 
 namespace gala::pairs {
@@ -62,6 +63,9 @@ struct SamplerOptions {
   /// augmentation never touches images.
   std::string camera;
   int image_size = 64;
+  /// Most bytes of opened episodes kept in memory (EpisodeCache; the least recently used
+  /// go first). Which pairs are drawn does not depend on it; 0 = keep every episode.
+  size_t episode_cache_bytes = size_t(1) << 30;
 };
 
 /// Which frames of which episode make a pair (before normalisation).
@@ -133,9 +137,12 @@ struct PairBatch {
 /// Global pair index k belongs to epoch k / pairs_per_epoch(), index k % pairs_per_epoch().
 class PairSampler {
  public:
-  /// Opens every episode of `dataset` and lists candidate start frames (a start with at
-  /// least one goal in range where some branch is valid at both ends). Errors:
-  /// invalid_argument for a bad option (naming it) or a dataset without any candidate.
+  /// Reads every episode's header, validity and timestamps (not its clouds: those are read
+  /// when a pair needs them, through a bounded EpisodeCache) and lists candidate start
+  /// frames (a start with at least one goal in range where some branch is valid at both
+  /// ends). Errors: invalid_argument for a bad option (naming it) or a dataset without any
+  /// candidate; the reader's data_loss for a damaged header, validity or timestamps
+  /// (damage elsewhere surfaces from fill() when a pair reads it).
   static Result<PairSampler> create(const shard::Dataset& dataset, const SamplerOptions& options);
 
   const SamplerOptions& options() const { return s_->options; }
@@ -147,8 +154,12 @@ class PairSampler {
   int image_size() const { return s_->options.camera.empty() ? 0 : s_->options.image_size; }
   /// Sizes `batch` for `pairs` pairs of this sampler (points and images).
   void prepare_batch(int pairs, PairBatch* batch) const { batch->resize(pairs, num_points(), image_size()); }
-  int64_t num_episodes() const { return int64_t(s_->episodes.size()); }
-  const shard::EpisodeView& episode(int64_t i) const { return s_->episodes[size_t(i)]; }
+  int64_t num_episodes() const { return int64_t(s_->info.size()); }
+  const std::string& episode_id(int64_t i) const { return s_->info[size_t(i)].id; }
+  int num_frames(int64_t i) const { return s_->info[size_t(i)].num_frames; }
+  /// Episode `i`, opened through the sampler's cache.
+  Result<std::shared_ptr<const shard::EpisodeView>> episode(int64_t i) const { return s_->cache->get(i); }
+  EpisodeCache::Stats cache_stats() const { return s_->cache->stats(); }
 
   /// The frames of pair (epoch, index): a candidate from a keyed permutation of the
   /// epoch, a goal from Rng(epoch key, "", index, −1, kPairInterval), then the reversal.
@@ -166,14 +177,19 @@ class PairSampler {
   void goals_of(int64_t episode, int start, std::vector<int>* out) const;
 
  private:
-  Status fill_images(const PairSpec& spec, PairBatch* batch, int slot) const;
+  Status fill_images(const shard::EpisodeView& ep, const PairSpec& spec, PairBatch* batch, int slot) const;
   struct EpisodeInfo {
+    std::string id;
+    int num_frames = 0;
+    size_t first_slot = 0;                ///< where its T×2 validity starts in State::valid
     std::optional<Side> single_arm_side;  ///< the only side ever valid, if one is
   };
   struct State {
     SamplerOptions options;
-    std::vector<shard::EpisodeView> episodes;
+    std::unique_ptr<EpisodeCache> cache;
     std::vector<EpisodeInfo> info;
+    std::vector<uint8_t> valid;         ///< every episode's valid [T, 2], concatenated
+    std::vector<double> timestamps_s;   ///< every episode's timestamps (seconds intervals only)
     std::vector<uint64_t> language_hash;
     std::vector<uint8_t> has_camera;   ///< per episode: holds options.camera
     std::vector<uint64_t> candidates;  ///< (episode << 32) | start frame

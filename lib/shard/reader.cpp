@@ -4,6 +4,7 @@
 #include <zstd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -372,37 +373,105 @@ Result<std::shared_ptr<const nlohmann::json>> ShardReader::read_episode_header(
   return std::shared_ptr<const nlohmann::json>(std::move(header));
 }
 
+namespace {
+
+// One entry of the header's array table, its block read and checked against it.
+struct ReadArray {
+  ArrayInfo info;
+  std::span<const unsigned char> bytes;
+  BlockHeader block;
+};
+
+Result<ReadArray> read_array(const ShardReader& r, int i, const nlohmann::json& aj, const ErrorContext& where,
+                             std::vector<unsigned char>* storage) {
+  const IndexEntry& entry = r.entry(i);
+  ReadArray out;
+  ArrayInfo& a = out.info;
+  a.name = aj.at("name");
+  if (!parse_dtype(aj.at("dtype").get<std::string>(), &a.dtype))
+    return data_loss("array " + a.name + " has an unknown dtype", where);
+  a.shape = aj.at("shape").get<std::vector<int64_t>>();
+  a.offset = aj.at("offset");
+  if (a.offset < entry.first_offset || a.offset >= entry.header_offset)
+    return data_loss("array " + a.name + " lies outside its episode", where);
+  auto bytes = r.read_block(a.offset, &out.block, storage);
+  if (!bytes.is_ok()) return Status(bytes.status()).with(where).with_field(a.name);
+  if (out.block.kind != BlockKind::kArray || out.block.episode != uint32_t(i))
+    return data_loss("array " + a.name + " points at a block of another kind or episode", where);
+  if (bytes->size() != a.count() * dtype_size(a.dtype))
+    return data_loss(fmt::format("array {} holds {} bytes, its shape needs {}", a.name, bytes->size(),
+                                 a.count() * dtype_size(a.dtype)),
+                     ErrorContext{.path = r.path(), .episode = entry.episode_id, .field = a.name});
+  out.bytes = *bytes;
+  return out;
+}
+
+}  // namespace
+
 Status ShardReader::read_episode_arrays(int i, const ErrorContext& where, EpisodeView* v) const {
   const IndexEntry& entry = entries_[size_t(i)];
   Fingerprint fingerprint(v->info_->version);
-  BlockHeader bh;
   for (const auto& aj : v->header_->at("arrays")) {
-    ArrayInfo a;
-    a.name = aj.at("name");
-    if (!parse_dtype(aj.at("dtype").get<std::string>(), &a.dtype))
-      return data_loss("array " + a.name + " has an unknown dtype", where);
-    a.shape = aj.at("shape").get<std::vector<int64_t>>();
-    a.offset = aj.at("offset");
-    if (a.offset < entry.first_offset || a.offset >= entry.header_offset)
-      return data_loss("array " + a.name + " lies outside its episode", where);
     v->owned_->emplace_back();
-    auto bytes = read_block(a.offset, &bh, &v->owned_->back());
-    if (!bytes.is_ok()) return Status(bytes.status()).with(where).with_field(a.name);
-    if (bh.kind != BlockKind::kArray || bh.episode != uint32_t(i))
-      return data_loss("array " + a.name + " points at a block of another kind or episode", where);
-    if (bytes->size() != a.count() * dtype_size(a.dtype))
-      return data_loss(fmt::format("array {} holds {} bytes, its shape needs {}", a.name, bytes->size(),
-                                   a.count() * dtype_size(a.dtype)),
-                       ErrorContext{.path = path(), .episode = entry.episode_id, .field = a.name});
+    GALA_ASSIGN_OR_RETURN(ReadArray a, read_array(*this, i, aj, where, &v->owned_->back()));
     // read_block verified an uncompressed payload against payload_xxh64: its raw hash
     if (options_.verify_checksums)
-      fingerprint.add(bytes->data(), bytes->size(), bh.payload_xxh64, bh.codec == Codec::kNone);
-    v->data_[a.name] = *bytes;
-    v->arrays_.push_back(std::move(a));
+      fingerprint.add(a.bytes.data(), a.bytes.size(), a.block.payload_xxh64, a.block.codec == Codec::kNone);
+    v->data_[a.info.name] = a.bytes;
+    v->arrays_.push_back(std::move(a.info));
   }
   if (options_.verify_checksums && fingerprint.digest() != entry.fingerprint)
     return data_loss("content fingerprint differs from the index", where);
   return Status::ok();
+}
+
+Result<EpisodeSummary> ShardReader::episode_summary(int i) const {
+  if (i < 0 || i >= num_episodes())
+    return invalid_argument(fmt::format("episode ordinal {} out of range", i), {.path = path()});
+  const ErrorContext where{.path = path(), .episode = entries_[size_t(i)].episode_id};
+  std::vector<unsigned char> storage;
+  GALA_ASSIGN_OR_RETURN(auto header, read_episode_header(i, where, &storage));
+  EpisodeSummary out;
+  auto info = std::make_shared<EpisodeHeader>(parse_episode_header(*header));
+  const int64_t t = info->num_frames;
+  const RequiredArray wanted[] = {{"valid", {DType::kU8}, {t, kNumSides}}, {"timestamps_s", {DType::kF64}, {t}}};
+  for (const RequiredArray& req : wanted) {
+    ErrorContext w = where;
+    w.field = req.name;
+    const nlohmann::json* entry = nullptr;
+    for (const auto& aj : header->at("arrays"))
+      if (aj.at("name") == req.name) entry = &aj;
+    if (!entry) return data_loss("missing array " + req.name, w);
+    GALA_ASSIGN_OR_RETURN(ReadArray a, read_array(*this, i, *entry, where, &storage));
+    GALA_RETURN_IF_ERROR(expect_shape(a.info, req.dtypes, req.shape, w));
+    if (req.name == "valid") {
+      out.valid.assign(a.bytes.begin(), a.bytes.end());
+    } else {
+      out.timestamps_s.resize(size_t(t));
+      std::memcpy(out.timestamps_s.data(), a.bytes.data(), a.bytes.size());
+    }
+  }
+  // as in episode(): a side the shard does not store is invalid on every frame
+  for (const Side side : kSides) {
+    if (std::find(info->sides.begin(), info->sides.end(), side) != info->sides.end()) continue;
+    for (int f = 0; f < info->num_frames; ++f)
+      if (out.is_valid(f, side))
+        return data_loss("frame is valid on a side whose clouds the shard does not store",
+                         ErrorContext{.path = where.path, .episode = where.episode, .frame = f, .side = side,
+                                      .field = "valid"});
+  }
+  out.info = std::move(info);
+  return out;
+}
+
+size_t EpisodeView::memory_bytes() const {
+  size_t n = 0;
+  for (const auto& [name, bytes] : data_) n += bytes.size();
+  return n;
+}
+
+void EpisodeView::release_pages() const {
+  if (file_ && end_offset_ > first_offset_) file_->release_pages(first_offset_, end_offset_ - first_offset_);
 }
 
 // Each listed camera's images; camera poses only for listed cameras, f64 [T, 4, 4].
@@ -492,6 +561,8 @@ Result<EpisodeView> ShardReader::episode(int i) const {
   const ErrorContext where{.path = path(), .episode = entries_[size_t(i)].episode_id};
   EpisodeView v;
   v.file_ = file_;
+  v.first_offset_ = entries_[size_t(i)].first_offset;
+  v.end_offset_ = entries_[size_t(i)].end_offset;
   v.owned_ = std::make_shared<std::vector<std::vector<unsigned char>>>();
   v.owned_->reserve(64);
   v.owned_->emplace_back();
@@ -546,6 +617,12 @@ Result<EpisodeView> Dataset::episode(int64_t i) const {
   if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode {} out of range", i));
   const auto [s, e] = locations_[size_t(i)];
   return shards_[size_t(s)].episode(e);
+}
+
+Result<EpisodeSummary> Dataset::episode_summary(int64_t i) const {
+  if (i < 0 || i >= num_episodes()) return invalid_argument(fmt::format("episode {} out of range", i));
+  const auto [s, e] = locations_[size_t(i)];
+  return shards_[size_t(s)].episode_summary(e);
 }
 
 int64_t Dataset::find(std::string_view id) const {

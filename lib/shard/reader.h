@@ -80,6 +80,12 @@ class EpisodeView {
   /// A full in-memory copy (for round trips and rewriting).
   Result<Episode> to_episode() const;
 
+  /// Bytes this view keeps in memory: its arrays as read (mapped or decoded).
+  size_t memory_bytes() const;
+  /// Drops the process's resident pages of this episode's bytes in the mapped shard
+  /// (MappedFile::release_pages); the view stays usable. For bounding a reader's RSS.
+  void release_pages() const;
+
  private:
   friend class ShardReader;
   /// Where one side's clouds, part ids and poses are: cloud k of the arrays is (frame f,
@@ -103,6 +109,7 @@ class EpisodeView {
   }
 
   std::shared_ptr<const MappedFile> file_;
+  uint64_t first_offset_ = 0, end_offset_ = 0;  ///< the episode's bytes in the shard
   std::shared_ptr<const nlohmann::json> header_;
   std::shared_ptr<const EpisodeHeader> info_;
   bool points_half_ = false;
@@ -110,6 +117,17 @@ class EpisodeView {
   std::vector<ArrayInfo> arrays_;
   std::map<std::string, std::span<const unsigned char>, std::less<>> data_;
   std::shared_ptr<std::vector<std::vector<unsigned char>>> owned_;  // decoded buffers
+};
+
+/// What choosing frames of an episode needs, without its clouds: the checked header and
+/// the `valid` [T, 2] and `timestamps_s` [T] arrays (their blocks verified under
+/// verify_checksums; the fingerprint, which covers every array, is checked only by
+/// ShardReader::episode). Reading it touches the header and those two blocks only.
+struct EpisodeSummary {
+  std::shared_ptr<const EpisodeHeader> info;
+  std::vector<uint8_t> valid;        ///< frame-major, Episode::slot(frame, side)
+  std::vector<double> timestamps_s;  ///< seconds
+  bool is_valid(int frame, Side side) const { return valid[Episode::slot(frame, side)] != 0; }
 };
 
 /// A memory-mapped shard with its index. Cheap to copy (shares the map); thread-safe.
@@ -132,6 +150,9 @@ class ShardReader {
   /// array's dtype and shape; with verify_checksums also the block checksums and the
   /// content fingerprint).
   Result<EpisodeView> episode(int i) const;
+  /// The header, validity and timestamps of episode `i`, checked as episode() checks
+  /// them (schema, shapes, unstored sides invalid), without reading the other arrays.
+  Result<EpisodeSummary> episode_summary(int i) const;
 
   /// Reads and checks one block at `offset`: its payload, decompressed. Used by
   /// episode() and by gala-check.
@@ -166,6 +187,7 @@ class Dataset {
   int64_t num_episodes() const { return int64_t(locations_.size()); }
   /// Episode by dataset-wide ordinal (shard order, then index order).
   Result<EpisodeView> episode(int64_t i) const;
+  Result<EpisodeSummary> episode_summary(int64_t i) const;
   /// (shard, index) of the dataset-wide ordinal.
   std::pair<int, int> location(int64_t i) const { return locations_[size_t(i)]; }
   /// Ordinal of the episode `id`, or -1.

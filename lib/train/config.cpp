@@ -81,6 +81,7 @@ DataConfig read_data(const json& d, uint64_t seed) {
   s.pairs_per_epoch = get<int64_t>(d, "pairs_per_epoch", s.pairs_per_epoch);
   s.camera = get<std::string>(d, "camera", s.camera);
   s.image_size = get<int>(d, "image_size", s.image_size);
+  s.episode_cache_bytes = size_t(get<int64_t>(d, "episode_cache_mib", int64_t(s.episode_cache_bytes >> 20))) << 20;
   return dc;
 }
 

@@ -133,14 +133,14 @@ Status encode_pairs(const LatentEncoder& encoder, const pairs::PairSampler& samp
     return Status::ok();
   };
   int64_t total = 0;
-  for (int64_t e = 0; e < sampler.num_episodes(); ++e) total += sampler.episode(e).num_frames();
+  for (int64_t e = 0; e < sampler.num_episodes(); ++e) total += sampler.num_frames(e);
   Progress progress("encode", total, "frames", {.quiet = o.quiet});
   std::vector<int> goals;
   for (int64_t e = 0; e < sampler.num_episodes(); ++e) {
-    const auto& ep = sampler.episode(e);
+    const int frames = sampler.num_frames(e);
     size_t ord = 0;
-    for (auto& b : branches) ord = b.codes.add_episode(ep.id(), ep.num_frames());
-    for (int s = 0; s < ep.num_frames(); ++s) {
+    for (auto& b : branches) ord = b.codes.add_episode(sampler.episode_id(e), frames);
+    for (int s = 0; s < frames; ++s) {
       sampler.goals_of(e, s, &goals);
       if (goals.empty()) continue;  // no pair: the row stays kNoCode
       const pairs::PairSpec spec{.episode = e, .start_frame = s, .goal_frame = s + o.horizon};
@@ -149,7 +149,7 @@ Status encode_pairs(const LatentEncoder& encoder, const pairs::PairSampler& samp
       pending.push_back({ord, s});
       if (int(pending.size()) == o.batch_size) GALA_RETURN_IF_ERROR(flush());
     }
-    progress.add(ep.num_frames());
+    progress.add(frames);
   }
   GALA_RETURN_IF_ERROR(flush());
   progress.finish();

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <set>
 
 #include "geometry/chamfer.h"
@@ -22,7 +24,7 @@ geometry::Points3f cloud(const float* p, int n) { return geometry::PointsMap(p, 
 
 int64_t find_episode(const PairSampler& s, const std::string& prefix) {
   for (int64_t e = 0; e < s.num_episodes(); ++e)
-    if (s.episode(e).id().rfind(prefix, 0) == 0) return e;
+    if (s.episode_id(e).rfind(prefix, 0) == 0) return e;
   return -1;
 }
 
@@ -43,7 +45,8 @@ TEST(SamplerTest, NormalisationMatchesGeometryModuleAndMapsStoredPoints) {
   b.resize(1, s.num_points());
   const int64_t e = find_episode(s, "hand");
   ASSERT_GE(e, 0);
-  const auto& ep = s.episode(e);
+  const auto ep_ptr = value_or_throw(s.episode(e));
+  const auto& ep = *ep_ptr;
   ASSERT_TRUE(s.fill_spec({.episode = e, .start_frame = 0, .goal_frame = 5}, false, 0, 0, &b, 0).is_ok());
   for (int side = 0; side < 2; ++side) {
     ASSERT_TRUE(b.info[0].valid[side]);
@@ -75,7 +78,8 @@ TEST(SamplerTest, AugmentationScalesTheStartGoalChamferByASquaredOnly) {
     const PairSpec spec = s.draw(0, i);
     ASSERT_TRUE(s.fill_spec(spec, false, i, 0, &plain, 0).is_ok());
     ASSERT_TRUE(s.fill_spec(spec, true, i, 0, &aug, 0).is_ok());
-    const auto& ep = s.episode(spec.episode);
+    const auto ep_ptr = value_or_throw(s.episode(spec.episode));
+    const auto& ep = *ep_ptr;
     for (int side = 0; side < 2; ++side) {
       if (!aug.info[0].valid[side] || aug.info[0].duplicated[side]) continue;
       const double a = aug.info[0].augmentation[side].scale;
@@ -155,7 +159,8 @@ TEST(SamplerTest, SingleArmGripperIsDuplicatedIntoBothBranches) {
 TEST(SamplerTest, MissingHandIsMaskedAndZero) {
   const PairSampler s = make({});
   const int64_t e = find_episode(s, "hand");
-  const auto& ep = s.episode(e);
+  const auto ep_ptr = value_or_throw(s.episode(e));
+  const auto& ep = *ep_ptr;
   int f = 0;
   while (ep.valid(f, Side::kLeft)) ++f;  // the left hand goes missing for the middle third
   PairBatch b;
@@ -179,7 +184,8 @@ TEST(SamplerTest, GoalsStayInTheIntervalInFramesAndSeconds) {
   const PairSampler t = make(o);
   for (int64_t i = 0; i < t.pairs_per_epoch(); ++i) {
     const PairSpec p = t.draw(1, i);
-    const auto ts = t.episode(p.episode).timestamps_s();
+    const auto ep = value_or_throw(t.episode(p.episode));
+    const auto ts = ep->timestamps_s();
     const double dt = ts[size_t(p.goal_frame)] - ts[size_t(p.start_frame)];
     EXPECT_GE(dt, 0.1 - 1e-9);
     EXPECT_LE(dt, 0.3 + 1e-9);
@@ -207,7 +213,8 @@ TEST(SamplerTest, SubsetKeepsPointCorrespondence) {
   const int64_t e = find_episode(s, "hand");
   ASSERT_TRUE(s.fill_spec({.episode = e, .start_frame = 0, .goal_frame = 0 + 1}, false, 0, 0, &b, 0).is_ok());
   // each emitted start point is the normalised image of some stored point
-  const auto& ep = s.episode(e);
+  const auto ep_ptr = value_or_throw(s.episode(e));
+  const auto& ep = *ep_ptr;
   const auto inv = b.info[0].total(Side::kRight).inverse();
   const Eigen::Vector3d p = inv.apply(
       Eigen::Vector3d(b.start_at(0, Side::kRight)[0], b.start_at(0, Side::kRight)[1], b.start_at(0, Side::kRight)[2]));
@@ -265,6 +272,89 @@ TEST(SamplerTest, BadOptionsNameTheKey) {
   ASSERT_FALSE(r.is_ok());
   EXPECT_EQ(r.status().where().field, "interval");
   EXPECT_NE(r.status().message().find("no start frame"), std::string::npos);
+}
+
+
+// The episode cache bounds memory, not results: a cache that holds one episode at a time
+// gives the same batches as one that holds every episode, and never holds more than its
+// budget plus the episode in use.
+TEST(SamplerTest, EpisodeCacheBoundsMemoryWithoutChangingPairs) {
+  SamplerOptions all;
+  all.num_points = 64;
+  all.episode_cache_bytes = 0;  // unbounded
+  SamplerOptions one = all;
+  one.episode_cache_bytes = 1;  // below one episode: only the episode in use stays
+  const PairSampler a = make(all), b = make(one);
+  ASSERT_GT(a.num_episodes(), 2);
+  const int64_t pairs = 3 * a.pairs_per_epoch() / 2;
+  PairBatch x, y;
+  for (int64_t first = 0; first < pairs; first += 16) {
+    ASSERT_TRUE(a.make_batch(first, 16, &x).is_ok());
+    ASSERT_TRUE(b.make_batch(first, 16, &y).is_ok());
+    ASSERT_EQ(x.start, y.start) << "pairs from " << first;
+    ASSERT_EQ(x.goal, y.goal) << "pairs from " << first;
+  }
+  const auto sa = a.cache_stats(), sb = b.cache_stats();
+  EXPECT_EQ(sa.misses, a.num_episodes());  // each episode opened once
+  EXPECT_EQ(sa.evictions, 0);
+  EXPECT_GT(sb.misses, b.num_episodes());  // reopened after eviction
+  EXPECT_EQ(sb.evictions, sb.misses - 1);  // one episode held at a time
+  size_t largest = 0;
+  for (int64_t e = 0; e < a.num_episodes(); ++e)
+    largest = std::max(largest, value_or_throw(a.episode(e))->memory_bytes());
+  EXPECT_LE(sb.peak_bytes, largest);
+}
+
+// Setting up reads headers, validity and timestamps only: they agree with the full
+// episode, and a damaged point block is found when a pair reads it, with the reader's
+// context (shard, episode), not before.
+TEST(SamplerTest, SetUpReadsSummariesAndDamagedCloudsSurfaceWhenRead) {
+  const shard::EpisodeSummary summary = value_or_throw(example_dataset().episode_summary(0));
+  const shard::EpisodeView full = value_or_throw(example_dataset().episode(0));
+  EXPECT_EQ(summary.info->id, full.id());
+  ASSERT_EQ(int(summary.timestamps_s.size()), full.num_frames());
+  for (int f = 0; f < full.num_frames(); ++f) {
+    EXPECT_EQ(summary.timestamps_s[size_t(f)], full.timestamps_s()[size_t(f)]);
+    for (const Side side : kSides) EXPECT_EQ(summary.is_valid(f, side), full.valid(f, side)) << f;
+  }
+
+  // a copy of the dataset with one flipped byte in episode 0's right-hand points
+  namespace fs = std::filesystem;
+  const fs::path dir = gala::test_support::scratch_dir("pairs_damaged");
+  fs::copy(example_dataset().root(), dir, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  const int shard_index = example_dataset().location(0).first;
+  const std::string shard_path =
+      (dir / fs::path(example_dataset().shard(shard_index).path()).filename()).string();
+  uint64_t offset = 0;
+  for (const auto& a : full.arrays())
+    if (a.name == "points/right") offset = a.offset + shard::kBlockHeaderSize + 100;
+  ASSERT_GT(offset, 0u);
+  {
+    std::fstream f(shard_path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(std::streamoff(offset));
+    const char c = char(f.get() ^ 0x40);
+    f.seekp(std::streamoff(offset));
+    f.put(c);
+  }
+  const shard::Dataset damaged = value_or_throw(shard::Dataset::open(dir.string()));
+  SamplerOptions o;
+  o.num_points = 64;
+  const PairSampler s = value_or_throw(PairSampler::create(damaged, o));  // set-up does not read clouds
+  PairBatch batch;
+  s.prepare_batch(1, &batch);
+  int start = -1;
+  std::vector<int> goals;
+  for (int f = 0; f < s.num_frames(0) && start < 0; ++f) {
+    s.goals_of(0, f, &goals);
+    if (!goals.empty()) start = f;
+  }
+  ASSERT_GE(start, 0);
+  const Status st = s.fill_spec({.episode = 0, .start_frame = start, .goal_frame = goals[0]}, false, 0, 0, &batch, 0);
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.code(), StatusCode::kDataLoss);
+  EXPECT_EQ(st.where().path, shard_path) << st.to_string();
+  EXPECT_EQ(st.where().episode, full.id());
+  EXPECT_NE(st.to_string().find("checksum"), std::string::npos) << st.to_string();
 }
 
 }  // namespace

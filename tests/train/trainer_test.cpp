@@ -36,11 +36,11 @@ TEST(TrainerTest, OverfitsAHandfulOfPairs) {
   so.augment = false;
   const auto sampler = value_or_throw(pairs::PairSampler::create(ds, so));
   pairs::PairSet set;
-  for (int64_t e = 0; e < sampler.num_episodes(); ++e) set.episode_ids.push_back(sampler.episode(e).id());
+  for (int64_t e = 0; e < sampler.num_episodes(); ++e) set.episode_ids.push_back(sampler.episode_id(e));
   set.pairs.resize(4, 64);
   int slot = 0;
   for (int64_t e = 0; e < sampler.num_episodes() && slot < 4; ++e) {
-    if (sampler.episode(e).id().rfind("hand", 0) != 0) continue;
+    if (sampler.episode_id(e).rfind("hand", 0) != 0) continue;
     for (int s : {0, 2})
       ASSERT_TRUE(
           sampler.fill_spec({.episode = e, .start_frame = s, .goal_frame = s + 6}, false, s, 0, &set.pairs, slot++)
