@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Builds gala with AddressSanitizer and UndefinedBehaviorSanitizer (clang, with the
-# libFuzzer targets) in build-asan/ and runs the test suite there (docs/building.md).
-# The Debian packages of scripts/setup.sh must be installed (it installs clang if missing).
+# libFuzzer targets) in build-asan/ and runs the test suite there, then the trainer's
+# tests in a GCC build with the same sanitizers in build-asan-gcc/ (libtorch's headers
+# do not compile with clang 14; GALA_SANITIZE_TRAINER=0 skips that stage). See
+# docs/building.md. Installs clang if missing.
 #
-#   scripts/sanitize.sh [extra ctest args]
+#   scripts/sanitize.sh [extra ctest args for the clang stage]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${GALA_ASAN_BUILD_DIR:-$root/build-asan}"
@@ -18,9 +20,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DGALA_SANITIZE=address,undefined -DGALA_BUILD_FUZZERS=ON -DGALA_BUILD_BENCHMARKS=OFF
+    -DGALA_SANITIZE=address,undefined -DGALA_BUILD_FUZZERS=ON -DGALA_BUILD_BENCHMARKS=OFF "${launcher[@]}"
 fi
 cmake --build "$build_dir" -j "${GALA_JOBS:-$(nproc)}"
 # HDF5 1.10 asks for absurd allocations on some damaged files and handles the failure;
@@ -29,3 +33,14 @@ cmake --build "$build_dir" -j "${GALA_JOBS:-$(nproc)}"
 # trials are about timing.
 ASAN_OPTIONS="allocator_may_return_null=1:${ASAN_OPTIONS:-}" LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" \
   ctest --test-dir "$build_dir" --output-on-failure -j "${GALA_JOBS:-$(nproc)}" -LE crash -E 'install_(export|shard_only)' "$@"
+
+# the trainer (gala-train, gala-encode and their library) under the same sanitizers, GCC
+[ "${GALA_SANITIZE_TRAINER:-1}" != 0 ] || exit 0
+gcc_dir="${GALA_ASAN_GCC_BUILD_DIR:-$root/build-asan-gcc}"
+if [ ! -f "$gcc_dir/CMakeCache.txt" ]; then
+  CC=gcc CXX=g++ cmake -S "$root" -B "$gcc_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DGALA_SANITIZE=address,undefined -DGALA_BUILD_FUZZERS=OFF -DGALA_BUILD_BENCHMARKS=OFF "${launcher[@]}"
+fi
+cmake --build "$gcc_dir" -j "${GALA_JOBS:-$(nproc)}" --target train_test
+GALA_CACHE_DIR=off ASAN_OPTIONS="allocator_may_return_null=1:${ASAN_OPTIONS:-}" \
+  LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" "$gcc_dir/tests/train_test"
