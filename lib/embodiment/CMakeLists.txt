@@ -6,7 +6,7 @@ gala_module(embodiment REQUIRES geometry core
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
-          buried_cull.cpp embodiment.cpp startup_cache.cpp
+          buried_cull.cpp embodiment.cpp startup_cache.cpp describe.cpp render.cpp
   PUBLIC_DEPS gala::geometry gala::core Eigen3::Eigen
   PRIVATE_DEPS urdfdom::urdfdom_model console_bridge::console_bridge assimp::assimp mujoco::mujoco
                CGAL::CGAL embree
