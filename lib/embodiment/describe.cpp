@@ -429,6 +429,21 @@ std::vector<double> reference_pose(const Embodiment& e, ReferencePose pose) {
   return q;
 }
 
+std::vector<double> closing_pose(const Embodiment& e) {
+  std::vector<double> q = e.neutral();
+  const KinematicModel& model = e.model();
+  for (int i = 0; i < model.num_positions(); ++i) {
+    const JointInfo& j = model.position_joint(i);
+    if (j.mimic_of >= 0 || !j.limited) continue;
+    const double far = std::abs(j.lower) > std::abs(j.upper) ? j.lower : j.upper;
+    const double near = far == j.lower ? j.upper : j.lower;
+    // a range on one side of 0 (both limits of one sign) or mostly so: a flexion joint
+    if (j.lower * j.upper >= 0 || std::abs(far) >= 2 * std::abs(near)) q[i] = far;
+  }
+  if (e.spec().gripper) (void)e.apply_gripper(1.0, q);
+  return q;
+}
+
 Result<PosedCloud> posed_cloud(const Embodiment& e, Side side, const std::vector<double>& q) {
   if (!e.has_side(side))
     return invalid_argument(fmt::format("embodiment '{}' has no {} side", e.name(), to_string(side)),
@@ -539,8 +554,8 @@ Result<AxesReport> check_axes(const Embodiment& e, Side side, const AxesCheckOpt
   }
 
   std::vector<double> q_open = reference_pose(e, ReferencePose::kZero);
-  std::vector<double> q_closed = reference_pose(e, ReferencePose::kLimit);
-  std::string closing = "zero -> limit pose";
+  std::vector<double> q_closed = closing_pose(e);
+  std::string closing = "zero -> closing pose";
   if (e.spec().gripper) {
     (void)e.apply_gripper(0.0, q_open);
     closing = "gripper open -> closed";
@@ -589,19 +604,17 @@ Result<AxesReport> check_axes(const Embodiment& e, Side side, const AxesCheckOpt
     // agree on (within the limit) is the palm normal.
     AxisFinding f;
     f.axis = "+z";
-    // across the current +x for the check, across the measured one for the suggestion
-    std::vector<Eigen::Vector3d> moves, moves_measured;
+    // each tip's motion across the fingers' measured direction (curling also pulls the
+    // tips back along it); the current +x when it could not be measured
+    std::vector<Eigen::Vector3d> moves;
     const Eigen::Vector3d x_hat = x_measured.value_or(Eigen::Vector3d::UnitX());
     for (int p : fingers) {
       const auto a = centroid(open, {p});
       const auto b = centroid(closed, {p});
       if (!a || !b) continue;
       const Eigen::Vector3d m = *b - *a;
-      Eigen::Vector3d across = m;
-      across.x() = 0;  // curling also pulls the tips back along -x
-      const Eigen::Vector3d across_measured = m - m.dot(x_hat) * x_hat;
+      const Eigen::Vector3d across = m - m.dot(x_hat) * x_hat;
       if (across.norm() > 1e-3) moves.push_back(across.normalized());
-      if (across_measured.norm() > 1e-3) moves_measured.push_back(across_measured.normalized());
     }
     if (moves.empty()) {
       f.checked = false;
@@ -609,12 +622,12 @@ Result<AxesReport> check_axes(const Embodiment& e, Side side, const AxesCheckOpt
     } else {
       int best_count = 0;
       const Eigen::Vector3d consensus = consensus_direction(moves, options.max_z_angle_deg, &best_count);
-      if (!moves_measured.empty()) z_measured = consensus_direction(moves_measured, options.max_z_angle_deg, nullptr);
+      z_measured = consensus;
       f.direction = consensus;
       f.angle_deg = angle_deg(consensus, Eigen::Vector3d::UnitZ());
       f.ok = f.angle_deg <= options.max_z_angle_deg;
       f.message = fmt::format("+z points out of the palm: closing the hand ({}) moves {} of {} tips toward {} "
-                              "(across +x): angle to +z {:.1f}° {} (limit {:g}°)",
+                              "(across the fingers): angle to +z {:.1f}° {} (limit {:g}°)",
                               closing, best_count, moves.size(), vec(consensus), f.angle_deg, f.ok ? "ok" : "FAIL",
                               options.max_z_angle_deg);
     }

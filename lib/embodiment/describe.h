@@ -90,6 +90,12 @@ const char* to_string(ReferencePose pose);
 /// are set from the scalar instead: mid s = 0.5, limit s = 1 (closed); zero stays neutral.
 std::vector<double> reference_pose(const Embodiment& embodiment, ReferencePose pose);
 
+/// The pose the axes check closes a hand with: every limited independent joint whose range
+/// lies on one side of 0, or whose far limit is at least twice as far from 0 as the near
+/// one (a flexion joint), at its far limit; the others (abduction, e.g. ±0.47 rad) at
+/// neutral; with a `gripper` block its joints at s = 1 (closed).
+std::vector<double> closing_pose(const Embodiment& embodiment);
+
 /// The cloud of `side` at positions q: N×3 (metres, common frame) and part ids.
 struct PosedCloud {
   std::vector<Eigen::Vector3f> points;
@@ -132,18 +138,22 @@ struct AxesReport {
 };
 
 /// The axes rule of docs/frames.md measured on the clouds of `side`:
-/// - +x: the direction from the common origin to the centroid of the tip links' points
-///   (without tip_links: of every part but the root link's) at the zero pose must lie
-///   within max_x_angle_deg of +x;
-/// - +z, hands: closing the hand (zero → limit pose) moves the tip centroid; that motion,
-///   without its x component, must lie within max_z_angle_deg of +z (curled fingers move
-///   out of the palm);
+/// - the thumb (hands): the one tip link whose name contains "thumb", else, with 4 tip
+///   links or more, the tip farthest from the others' centroid when it is at least 1.5×
+///   as far as the next; the other tips are the finger tips;
+/// - +x: the direction from the common origin to the centroid of the finger tips' points
+///   (grippers: every tip link; without tip_links: every part but the root link's) at the
+///   zero pose must lie within max_x_angle_deg of +x;
+/// - +z, hands: closing the hand (zero → closing_pose) moves the finger tips; each tip's
+///   motion across the measured +x direction (root → finger tips) votes, and the direction most agree on (within
+///   max_z_angle_deg of each other) must lie within max_z_angle_deg of +z (curled fingers
+///   move out of the palm);
 /// - +z, grippers (kind gripper): every tip link's motion from open to closed (gripper
-///   s = 0 → 1; without a gripper block zero → limit pose) must lie within
+///   s = 0 → 1; without a gripper block zero → closing_pose) must lie within
 ///   max_plane_angle_deg of the x–y plane (the fingers close along ±y, +z is normal to
 ///   the finger plane);
-/// - +y, hands with exactly one tip link whose name contains "thumb": a right thumb tip
-///   lies on −y of the other tips' centroid, a left one on +y.
+/// - +y, hands with a thumb: a right thumb tip lies on −y of the finger tips' centroid,
+///   a left one on +y.
 /// Errors: invalid_argument when the side is missing; a side whose poses do not move
 /// its tips gets a finding that is not checked.
 Result<AxesReport> check_axes(const Embodiment& embodiment, Side side, const AxesCheckOptions& options = {});

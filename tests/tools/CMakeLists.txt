@@ -5,3 +5,11 @@ endif()
 gala_add_test(tools_test SOURCES tools_test.cpp DEPS gala::shard gala::io gala::core)
 add_dependencies(tools_test gala-check gala-inspect gala-make-example gala-convert)
 target_compile_definitions(tools_test PRIVATE GALA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# gala-embodiment as a program; OpenCV only to read its PNGs back
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
+gala_add_test(embodiment_tool_test SOURCES embodiment_tool_test.cpp
+  DEPS gala::embodiment gala::core opencv_core opencv_imgcodecs)
+add_dependencies(embodiment_tool_test gala-embodiment)
+target_include_directories(embodiment_tool_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(embodiment_tool_test PRIVATE
+  GALA_TEST_MODELS_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/models")
