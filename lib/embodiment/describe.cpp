@@ -406,8 +406,9 @@ std::string format_description(const EmbodimentDescription& d) {
       line(fmt::format("    part {:>3}  {:<{}}  {:>5} points{}", p.part, p.link, w, p.points, p.tip ? "  (tip)" : ""));
     line("  extent at the zero pose (common frame, m):");
     const char* axes[3] = {"x", "y", "z"};
+    auto mm = [](double v) { return std::abs(v) < 5e-5 ? 0.0 : v; };  // no "-0.0000"
     for (int a = 0; a < 3; ++a)
-      line(fmt::format("    {}  [{:+.4f}, {:+.4f}]  size {:.4f}", axes[a], sd.extent_min[a], sd.extent_max[a],
+      line(fmt::format("    {}  [{:+.4f}, {:+.4f}]  size {:.4f}", axes[a], mm(sd.extent_min[a]), mm(sd.extent_max[a]),
                        sd.extent_max[a] - sd.extent_min[a]));
   }
   return out;
