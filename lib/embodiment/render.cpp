@@ -4,6 +4,9 @@
 #include "embodiment/render.h"
 
 #include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -151,131 +154,6 @@ std::string length_label(double m) {
   if (m < 0.01 - 1e-12) return fmt::format("{:g} mm", m * 1000);
   if (m < 1 - 1e-12) return fmt::format("{:g} cm", m * 100);
   return fmt::format("{:g} m", m);
-}
-
-// ---- PNG ----
-
-uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0) {
-  static const auto table = [] {
-    std::array<uint32_t, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  crc = ~crc;
-  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ data[i]) & 0xFF] ^ (crc >> 8);
-  return ~crc;
-}
-
-uint32_t adler32(const std::vector<uint8_t>& d) {
-  uint32_t a = 1, b = 0;
-  for (uint8_t v : d) {
-    a = (a + v) % 65521;
-    b = (b + a) % 65521;
-  }
-  return (b << 16) | a;
-}
-
-// deflate bits go out least significant first; Huffman codes most significant first
-class BitWriter {
- public:
-  void bits(uint32_t value, int n) {
-    for (int i = 0; i < n; ++i) put((value >> i) & 1);
-  }
-  void code(uint32_t code, int n) {
-    for (int i = n - 1; i >= 0; --i) put((code >> i) & 1);
-  }
-  std::vector<uint8_t> finish() {
-    if (nbits_ > 0) out_.push_back(cur_);
-    return std::move(out_);
-  }
-
- private:
-  void put(uint32_t bit) {
-    cur_ |= uint8_t(bit << nbits_);
-    if (++nbits_ == 8) {
-      out_.push_back(cur_);
-      cur_ = 0;
-      nbits_ = 0;
-    }
-  }
-  std::vector<uint8_t> out_;
-  uint8_t cur_ = 0;
-  int nbits_ = 0;
-};
-
-void literal(BitWriter& w, int v) {  // fixed literal/length alphabet (RFC 1951, 3.2.6)
-  if (v < 144)
-    w.code(0x30 + v, 8);
-  else if (v < 256)
-    w.code(0x190 + (v - 144), 9);
-  else if (v < 280)
-    w.code(v - 256, 7);
-  else
-    w.code(0xC0 + (v - 280), 8);
-}
-
-constexpr int kLenBase[29] = {3,  4,  5,  6,  7,  8,  9,  10, 11,  13,  15,  17,  19,  23, 27,
-                              31, 35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195, 227, 258};
-constexpr int kLenExtra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
-constexpr int kDistBase[30] = {1,   2,   3,   4,   5,   7,    9,    13,   17,   25,   33,   49,   65,    97,    129,
-                               193, 257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577};
-constexpr int kDistExtra[30] = {0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
-
-void match(BitWriter& w, int length, int distance) {
-  int l = 28;
-  while (kLenBase[l] > length) --l;
-  literal(w, 257 + l);
-  w.bits(uint32_t(length - kLenBase[l]), kLenExtra[l]);
-  int d = 29;
-  while (kDistBase[d] > distance) --d;
-  w.code(uint32_t(d), 5);
-  w.bits(uint32_t(distance - kDistBase[d]), kDistExtra[d]);
-}
-
-// one fixed-Huffman block; matches are tried one pixel back and one row up
-std::vector<uint8_t> deflate_fixed(const std::vector<uint8_t>& raw, int stride) {
-  BitWriter w;
-  w.bits(1, 1);  // BFINAL
-  w.bits(1, 2);  // BTYPE = fixed Huffman
-  const size_t n = raw.size();
-  size_t i = 0;
-  while (i < n) {
-    int best = 0, best_d = 0;
-    for (int d : {3, stride}) {
-      if (d <= 0 || size_t(d) > i || d > 32768) continue;
-      int len = 0;
-      while (len < 258 && i + size_t(len) < n && raw[i + size_t(len)] == raw[i + size_t(len) - size_t(d)]) ++len;
-      if (len > best) {
-        best = len;
-        best_d = d;
-      }
-    }
-    if (best >= 3) {
-      match(w, best, best_d);
-      i += size_t(best);
-    } else {
-      literal(w, raw[i]);
-      ++i;
-    }
-  }
-  literal(w, 256);  // end of block
-  return w.finish();
-}
-
-void put_u32(std::string& s, uint32_t v) {
-  for (int k = 3; k >= 0; --k) s.push_back(char((v >> (8 * k)) & 0xFF));
-}
-
-void chunk(std::string& png, const char* type, const std::vector<uint8_t>& data) {
-  put_u32(png, uint32_t(data.size()));
-  std::vector<uint8_t> body(type, type + 4);
-  body.insert(body.end(), data.begin(), data.end());
-  png.append(reinterpret_cast<const char*>(body.data()), body.size());
-  put_u32(png, crc32(body.data(), body.size()));
 }
 
 }  // namespace
@@ -450,29 +328,14 @@ Image render_cloud(const PosedCloud& cloud, const std::vector<std::string>& part
   return img;
 }
 
-std::string encode_png(const Image& image) {
-  const int stride = 1 + 3 * image.width;
-  std::vector<uint8_t> raw(size_t(stride) * size_t(image.height));
-  for (int y = 0; y < image.height; ++y) {
-    raw[size_t(y) * size_t(stride)] = 0;  // filter: none
-    std::copy_n(image.rgb.begin() + ptrdiff_t(size_t(y) * size_t(image.width) * 3), size_t(image.width) * 3,
-                raw.begin() + ptrdiff_t(size_t(y) * size_t(stride) + 1));
-  }
-  std::vector<uint8_t> z = {0x78, 0x01};  // zlib header: deflate, 32 KiB window, no dictionary
-  const std::vector<uint8_t> body = deflate_fixed(raw, stride);
-  z.insert(z.end(), body.begin(), body.end());
-  const uint32_t a = adler32(raw);
-  for (int k = 3; k >= 0; --k) z.push_back(uint8_t((a >> (8 * k)) & 0xFF));
-
-  std::string png("\x89PNG\r\n\x1a\n", 8);
-  std::vector<uint8_t> ihdr;
-  for (uint32_t v : {uint32_t(image.width), uint32_t(image.height)})
-    for (int k = 3; k >= 0; --k) ihdr.push_back(uint8_t((v >> (8 * k)) & 0xFF));
-  ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8-bit, truecolour, deflate, adaptive filters, no interlace
-  chunk(png, "IHDR", ihdr);
-  chunk(png, "IDAT", z);
-  chunk(png, "IEND", {});
-  return png;
+Result<std::string> encode_png(const Image& image) {
+  // OpenCV keeps pixels in BGR order
+  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", bgr, png)) return internal_error("OpenCV could not encode a PNG");
+  return std::string(png.begin(), png.end());
 }
 
 Result<std::vector<RenderedFile>> render_embodiment(const Embodiment& e, const std::filesystem::path& dir,
@@ -495,7 +358,8 @@ Result<std::vector<RenderedFile>> render_embodiment(const Embodiment& e, const s
           fmt::format("{} {} side, {} pose (common frame, orthographic)", e.name(), to_string(s), to_string(poses[k]));
       const Image img = render_cloud(clouds[k], e.cloud(s).part_names(), layout, title);
       const auto path = dir / fmt::format("{}-{}-{}.png", e.name(), to_string(s), to_string(poses[k]));
-      GALA_RETURN_IF_ERROR(write_file_atomic(path.string(), encode_png(img)));
+      GALA_ASSIGN_OR_RETURN(const std::string png, encode_png(img));
+      GALA_RETURN_IF_ERROR(write_file_atomic(path.string(), png));
       out.push_back({path, s, poses[k], layout});
     }
   }

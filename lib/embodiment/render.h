@@ -1,6 +1,6 @@
 // Orthographic pictures of an embodiment's clouds (gala-embodiment --render): three views
 // of the common frame side by side, points coloured by part id, the common frame's axes
-// and a metric scale bar, written as PNG by a small built-in encoder (no image library).
+// and a metric scale bar, written as PNG (OpenCV's encoder).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -75,8 +75,9 @@ std::array<uint8_t, 3> part_colour(int part);
 Image render_cloud(const PosedCloud& cloud, const std::vector<std::string>& part_names, const RenderLayout& layout,
                    const std::string& title);
 
-/// PNG bytes of `image` (8-bit RGB, one IDAT, deflate with fixed Huffman codes).
-std::string encode_png(const Image& image);
+/// PNG bytes of `image` (8-bit RGB, lossless; OpenCV's encoder). Errors: internal_error
+/// when OpenCV refuses it.
+Result<std::string> encode_png(const Image& image);
 
 /// One picture that --render wrote.
 struct RenderedFile {

@@ -358,10 +358,10 @@ TEST(RenderTest, PngDecodesToTheSamePixels) {
     std::mt19937 rng(7 + kind);
     if (kind == 0)  // noise: literals
       for (auto& v : img.rgb) v = uint8_t(rng());
-    if (kind == 1)  // flat with a few stripes: long matches one pixel back and one row up
+    if (kind == 1)  // flat with a few stripes
       for (int y = 10; y < 20; ++y)
         for (int x = 0; x < img.width; ++x) img.rgb[(size_t(y) * img.width + x) * 3 + 1] = uint8_t(x % 7 * 30);
-    const std::string png = encode_png(img);
+    const std::string png = value_or_throw(encode_png(img));
     const cv::Mat raw(1, int(png.size()), CV_8UC1, const_cast<char*>(png.data()));
     const cv::Mat dec = cv::imdecode(raw, cv::IMREAD_COLOR);
     ASSERT_FALSE(dec.empty()) << kind;
