@@ -35,6 +35,9 @@ if(GALA_BUILD_FUZZERS)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# installed tools keep the rpath of libraries outside the system folders (MuJoCo's wheel
+# in .venv, cmake/FindGalaMuJoCo.cmake), as the built ones do
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
@@ -65,3 +68,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
 install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gala/schemas)
+# gala::embodiment's MuJoCo: its find module, used by galaConfig.cmake with the folder found here
+install(FILES cmake/FindGalaMuJoCo.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)

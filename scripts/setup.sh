@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs the Debian packages gala needs (idempotent, quick when all are present),
-# then configures and builds the project (Release, ccache when available).
+# Installs the Debian packages gala needs and the project's Python virtual environment
+# .venv with the pinned packages of python/requirements.txt (MuJoCo 3, whose wheel the
+# C++ build links), idempotent and quick when all are present, then configures and
+# builds the project (Release, ccache when available).
 #
 #   scripts/setup.sh [--no-build] [--build-dir DIR] [-- extra cmake args]
 set -euo pipefail
@@ -23,11 +25,11 @@ done
 packages=(
   build-essential cmake ninja-build ccache pkg-config git
   liburdfdom-dev libassimp-dev libeigen3-dev libpcl-dev libopencv-dev libcgal-dev
-  libembree-dev libtorch-dev libhdf5-dev libmujoco-dev libqhull-dev libgl-dev
+  libembree-dev libtorch-dev libhdf5-dev
   nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libxxhash-dev libnanoflann-dev libopenblas0-pthread
-  python3-numpy python3-h5py
+  python3-numpy python3-h5py python3-venv
 )
 
 missing=()
@@ -44,6 +46,32 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 else
   echo "setup: all ${#packages[@]} Debian packages present"
+fi
+
+# the project's virtual environment: Debian's python3 with its numpy/h5py visible, plus
+# the pinned packages of python/requirements.txt (one `name==version` a line); pip runs
+# only when one of them is not installed at that version
+venv="$root/.venv"
+requirements="$root/python/requirements.txt"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "setup: creating the Python virtual environment $venv"
+  /usr/bin/python3 -m venv --system-site-packages "$venv"
+fi
+pinned=() absent=()
+while read -r line; do
+  line="${line%%#*}"; line="${line//[[:space:]]/}"
+  [ -n "$line" ] || continue
+  [[ "$line" =~ ^([A-Za-z0-9_.-]+)==([A-Za-z0-9_.+-]+)$ ]] ||
+    { echo "setup.sh: error: python/requirements.txt: '$line' is not pinned as name==version" >&2; exit 2; }
+  pinned+=("$line")
+  dist="$(tr '.-' '__' <<< "${BASH_REMATCH[1]}")-${BASH_REMATCH[2]}.dist-info"
+  find "$venv"/lib/python3*/site-packages -maxdepth 1 -iname "$dist" 2>/dev/null | grep -q . || absent+=("$line")
+done < "$requirements"
+if [ ${#absent[@]} -gt 0 ]; then
+  echo "setup: installing ${#absent[@]} Python packages into .venv: ${absent[*]}"
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q "${pinned[@]}"
+else
+  echo "setup: all ${#pinned[@]} pinned Python packages present in .venv"
 fi
 
 [ "$do_build" -eq 1 ] || exit 0

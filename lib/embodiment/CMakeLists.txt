@@ -1,8 +1,9 @@
 # gala::embodiment: embodiment specs, URDF/MJCF kinematics, link-surface clouds.
-# CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp.
+# CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp; MuJoCo 3 comes from
+# cmake/FindGalaMuJoCo.cmake (the pinned wheel in .venv, or -DGALA_MUJOCO_DIR).
 gala_module(embodiment REQUIRES geometry core
   PUBLIC_PACKAGES "Eigen3 3.4 NO_MODULE"
-  PRIVATE_PACKAGES urdfdom console_bridge assimp mujoco "CGAL 5.5" "embree 3")
+  PRIVATE_PACKAGES urdfdom console_bridge assimp "GalaMuJoCo 3" "CGAL 5.5" "embree 3")
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp

@@ -1,10 +1,10 @@
-// MJCF → KinematicModel through MuJoCo: bodies are links, geoms their surfaces, and
-// forward() runs mj_kinematics in a per-workspace mjData.
+// MJCF → KinematicModel through MuJoCo 3 (the pinned wheel, cmake/FindGalaMuJoCo.cmake):
+// bodies are links, geoms their surfaces, linear joint and tendon equalities mimic
+// rules, and forward() runs mj_kinematics in a per-workspace mjData.
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <fstream>
 #include <map>
@@ -205,21 +205,81 @@ Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& opt
   return Status::ok();
 }
 
+// the linear part of an equality's polynomial (eq_data holds its 5 coefficients first);
+// a warning when the higher terms are not zero
+double linear_part(const mjtNum* c, const fs::path& path, const std::string& what) {
+  if (c[2] != 0 || c[3] != 0 || c[4] != 0)
+    load_message(log::Level::kWarning,
+                 fmt::format("{}: {} is not linear; using its linear part", path.string(), what));
+  return c[1];
+}
+
+// follower = multiplier * leader + offset, in model positions
+void set_mimic(ModelBuilder& b, int follower_joint, int leader_joint, double multiplier, double offset) {
+  JointInfo& follower = b.joints()[follower_joint];
+  follower.mimic_of = b.joints()[leader_joint].position;
+  follower.multiplier = multiplier;
+  follower.offset = offset;
+}
+
+// the joints and coefficients of a fixed tendon (length = sum coef_i q_i); false for a
+// spatial tendon (sites, geoms, pulleys)
+bool fixed_tendon(const mjModel* m, int t, std::vector<std::pair<int, double>>* joints) {
+  joints->clear();
+  for (int w = m->tendon_adr[t]; w < m->tendon_adr[t] + m->tendon_num[t]; ++w) {
+    if (m->wrap_type[w] != mjWRAP_JOINT) return false;
+    joints->emplace_back(m->wrap_objid[w], m->wrap_prm[w]);
+  }
+  return true;
+}
+
 // linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
+void add_joint_equality(const mjModel* m, int e, const fs::path& path, ModelBuilder& b) {
+  const int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
+  if (j2 < 0) return;  // a joint held at a constant: not a coupling
+  const mjtNum* c = m->eq_data + mjNEQDATA * e;
+  const double c1 = linear_part(c, path, "joint equality on '" + b.joints()[j1].name + "'");
+  const double q1_0 = m->qpos0[m->jnt_qposadr[j1]], q2_0 = m->qpos0[m->jnt_qposadr[j2]];
+  set_mimic(b, j1, j2, c1, c[0] + q1_0 - c1 * q2_0);
+}
+
+// tendon equalities over fixed tendons, (L1 - L1_0) = c0 + c1 (L2 - L2_0), become mimic
+// rules where they couple two joints: two one-joint tendons (tendon1's joint follows
+// tendon2's), or tendon1 alone over two joints (held at its length: the second joint
+// follows the first). Other tendon equalities are not read: state them as couplings.
+void add_tendon_equality(const mjModel* m, int e, const fs::path& path, ModelBuilder& b) {
+  const int t1 = m->eq_obj1id[e], t2 = m->eq_obj2id[e];
+  const std::string name = name_of(m, m->name_tendonadr[t1]);
+  const mjtNum* c = m->eq_data + mjNEQDATA * e;
+  auto q0 = [&](int j) { return m->qpos0[m->jnt_qposadr[j]]; };
+  std::vector<std::pair<int, double>> a, l;
+  const bool fixed = fixed_tendon(m, t1, &a) && (t2 < 0 || fixed_tendon(m, t2, &l));
+  if (fixed && t2 >= 0 && a.size() == 1 && l.size() == 1 && a[0].second != 0) {
+    // a (q1 - q1_0) = c0 + c1 b (q2 - q2_0)
+    const auto [j1, ca] = a[0];
+    const auto [j2, cb] = l[0];
+    const double mult = linear_part(c, path, "tendon equality on '" + name + "'") * cb / ca;
+    set_mimic(b, j1, j2, mult, q0(j1) + c[0] / ca - mult * q0(j2));
+  } else if (fixed && t2 < 0 && a.size() == 2 && a[1].second != 0) {
+    // ca (qa - qa_0) + cb (qb - qb_0) = c0
+    const auto [ja, ca] = a[0];
+    const auto [jb, cb] = a[1];
+    set_mimic(b, jb, ja, -ca / cb, q0(jb) + c[0] / cb + ca / cb * q0(ja));
+  } else {
+    load_message(log::Level::kWarning,
+                 fmt::format("{}: tendon equality on '{}' does not couple two joints through fixed tendons; "
+                             "not read (state the coupling in the spec's couplings)",
+                             path.string(), name));
+  }
+}
+
+// active joint and tendon equalities; connect and weld constraints close loops that
+// forward kinematics does not solve: the spec's couplings state them
 void add_equality_mimics(const mjModel* m, const fs::path& path, ModelBuilder& b) {
   for (int e = 0; e < m->neq; ++e) {
-    if (m->eq_type[e] != mjEQ_JOINT || !m->eq_active[e]) continue;
-    const int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
-    const mjtNum* c = m->eq_data + mjNEQDATA * e;
-    if (j2 < 0) continue;  // a joint held at a constant: not a coupling
-    if (c[2] != 0 || c[3] != 0 || c[4] != 0)
-      load_message(log::Level::kWarning, fmt::format("{}: joint equality on '{}' is not linear; using its linear part",
-                                                     path.string(), b.joints()[j1].name));
-    const double q1_0 = m->qpos0[m->jnt_qposadr[j1]], q2_0 = m->qpos0[m->jnt_qposadr[j2]];
-    JointInfo& follower = b.joints()[j1];
-    follower.mimic_of = b.joints()[j2].position;
-    follower.multiplier = c[1];
-    follower.offset = c[0] + q1_0 - c[1] * q2_0;
+    if (!m->eq_active0[e]) continue;
+    if (m->eq_type[e] == mjEQ_JOINT) add_joint_equality(m, e, path, b);
+    if (m->eq_type[e] == mjEQ_TENDON) add_tendon_equality(m, e, path, b);
   }
 }
 
@@ -280,22 +340,14 @@ std::string mjcf_binary(const KinematicModel& model) {
   const auto* m = dynamic_cast<const MjcfModel*>(&model);
   if (!m) return {};
   std::string out(size_t(mj_sizeModel(m->m_)), '\0');
-  mj_saveModel(m->m_, nullptr, out.data(), int(out.size()));
+  mj_saveModel(m->m_, nullptr, out.data(), mjtSize(out.size()));
   return out;
 }
 
 Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes) {
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* kName = "gala_cached.mjb";
-  if (bytes.size() > size_t(std::numeric_limits<int>::max()) ||
-      mj_makeEmptyFileVFS(vfs.get(), kName, int(bytes.size())) != 0)
-    return invalid_argument("cached MuJoCo model too large");
-  const int i = mj_findFileVFS(vfs.get(), kName);
-  std::memcpy(vfs->filedata[i], bytes.data(), bytes.size());
-  mjModel* raw = mj_loadModel(kName, vfs.get());
-  mj_deleteVFS(vfs.get());
-  if (!raw) return invalid_argument("MuJoCo rejected the cached model");
+  if (bytes.size() > size_t(std::numeric_limits<mjtSize>::max())) return invalid_argument("cached MuJoCo model too large");
+  mjModel* raw = mj_loadModelBuffer(bytes.data(), mjtSize(bytes.size()));
+  if (!raw) return invalid_argument(std::string("MuJoCo ") + mj_versionString() + " rejected the cached model");
   auto model = std::make_shared<MjcfModel>(raw);
   ModelBuilder{*model}.format() = ModelFormat::kMjcf;
   for (int j = 0; j < raw->njnt; ++j) model->qpos_adr_.push_back(raw->jnt_qposadr[j]);
@@ -310,7 +362,9 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
   if (options.inputs && !mjcf_inputs(path, options.inputs).is_ok()) options.inputs->complete = false;
   char error[1024] = {0};
   mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
-  if (!raw) return invalid_argument(std::string("malformed MJCF: ") + error, where);
+  // MuJoCo's own words, with the version that refused the model (a model written for a
+  // newer MuJoCo fails on an unknown attribute)
+  if (!raw) return invalid_argument(fmt::format("malformed MJCF (MuJoCo {}): {}", mj_versionString(), error), where);
   auto model = std::make_shared<MjcfModel>(raw);
   const mjModel* m = raw;
   ModelBuilder b{*model};

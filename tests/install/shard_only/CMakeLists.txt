@@ -9,7 +9,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(GALA_COMPONENT shard CACHE STRING "the one component asked for")
 set(GALA_INCLUDE_DIR "" CACHE PATH "the installed include folder (<prefix>/include)")
 
-set(heavy PCL VTK OpenCV HDF5 CGAL embree mujoco assimp urdfdom console_bridge Torch Boost)
+set(heavy PCL VTK OpenCV HDF5 CGAL embree mujoco GalaMuJoCo assimp urdfdom console_bridge Torch Boost)
 foreach(p IN LISTS heavy)
   set(CMAKE_DISABLE_FIND_PACKAGE_${p} ON)
 endforeach()
