@@ -1,0 +1,475 @@
+// MJCF in MuJoCo 3 syntax: default classes, position actuators with kp/kv, joint and
+// tendon equalities, OBJ and STL mesh assets, through an embodiment spec; the message of
+// a refused model; MuJoCo Menagerie's Robotiq 2F-85 with the couplings that close its
+// four-bar linkage, checked against MuJoCo's own simulation.
+#include <mujoco/mujoco.h>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "embodiment/kinematics.h"
+#include "embodiment/spec.h"
+#include "test_util.h"
+
+namespace gala::embodiment {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+// a box [x0, x0 + lx] × [-ly/2, ly/2] × [-lz/2, lz/2] as OBJ text (outward faces)
+std::string box_obj(double x0, double lx, double ly, double lz) {
+  std::string s = "# finger link\n";
+  for (int k = 0; k < 8; ++k)
+    s += fmt::format("v {} {} {}\n", x0 + ((k & 1) ? lx : 0.0), ((k & 2) ? 0.5 : -0.5) * ly,
+                     ((k & 4) ? 0.5 : -0.5) * lz);
+  // corners: bit 0 = +x, bit 1 = +y, bit 2 = +z; two triangles per side, counter-clockwise from outside
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& t : f) s += fmt::format("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+  return s;
+}
+
+// a binary STL of the box [-hx, hx] × [-hy, hy] × [-hz, hz]
+std::string box_stl(double hx, double hy, double hz) {
+  const float c[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                         {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
+  const int f[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                        {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  std::string s(80, ' ');
+  const uint32_t n = 12;
+  s.append(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& t : f) {
+    float rec[12] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      rec[3 + 3 * k] = float(hx) * c[t[k]][0];
+      rec[4 + 3 * k] = float(hy) * c[t[k]][1];
+      rec[5 + 3 * k] = float(hz) * c[t[k]][2];
+    }
+    s.append(reinterpret_cast<const char*>(rec), sizeof(rec));
+    s.append(2, '\0');
+  }
+  return s;
+}
+
+// A two-finger hand in current MuJoCo 3 syntax. The palm is an STL box 80 × 60 × 20 mm;
+// each finger is two OBJ links 20 × 10 × 10 mm (x from 0 to 20 mm in the link frame) on
+// hinges about y. index_tip follows index by a joint equality (0.5 ×); thumb follows
+// index by a tendon equality between two one-joint fixed tendons (2 thumb = 0.8 index,
+// so thumb = 0.4 × index); thumb_tip follows thumb through one two-joint tendon held at
+// its length (thumb − thumb_tip = 0). The actuators use MuJoCo 3 attributes (position
+// kv, which MuJoCo 2.2 refuses) and a default class.
+constexpr const char* kHandXml = R"(<mujoco model="mj3hand">
+  <compiler angle="radian" meshdir="meshes" autolimits="true"/>
+  <option timestep="0.002" integrator="implicitfast"/>
+  <asset>
+    <mesh name="palm" file="palm.stl"/>
+    <mesh name="link" file="link.obj"/>
+  </asset>
+  <default>
+    <default class="hand">
+      <geom contype="0" conaffinity="0" group="2"/>
+      <joint axis="0 1 0" range="0 1.5" damping="0.1" armature="0.001"/>
+      <position kp="5" kv="0.2" ctrlrange="0 1.5"/>
+      <default class="link">
+        <geom type="mesh" mesh="link"/>
+      </default>
+    </default>
+  </default>
+  <worldbody>
+    <body name="palm" childclass="hand">
+      <geom type="mesh" mesh="palm"/>
+      <geom type="box" size="0.04 0.03 0.01" contype="1" conaffinity="1" group="3"/>
+      <body name="index" pos="0.04 0.02 0">
+        <joint name="index_joint"/>
+        <geom class="link"/>
+        <body name="index_tip" pos="0.02 0 0">
+          <joint name="index_tip_joint"/>
+          <geom class="link"/>
+        </body>
+      </body>
+      <body name="thumb" pos="0.04 -0.02 0">
+        <joint name="thumb_joint"/>
+        <geom class="link"/>
+        <body name="thumb_tip" pos="0.02 0 0">
+          <joint name="thumb_tip_joint"/>
+          <geom class="link"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="thumb_len"><joint joint="thumb_joint" coef="2"/></fixed>
+    <fixed name="index_len"><joint joint="index_joint" coef="1"/></fixed>
+    <fixed name="thumb_curl"><joint joint="thumb_joint" coef="1"/><joint joint="thumb_tip_joint" coef="-1"/></fixed>
+  </tendon>
+  <equality>
+    <joint joint1="index_tip_joint" joint2="index_joint" polycoef="0 0.5 0 0 0"/>
+    <tendon tendon1="thumb_len" tendon2="index_len" polycoef="0 0.8 0 0 0"/>
+    <tendon tendon1="thumb_curl"/>
+  </equality>
+  <actuator>
+    <position name="index_act" class="hand" joint="index_joint"/>
+    <position name="thumb_act" joint="thumb_joint" kp="3" kv="0.1" ctrlrange="0 1.5"/>
+  </actuator>
+</mujoco>
+)";
+
+constexpr const char* kHandSpec = R"(name: mj3hand
+kind: dexterous_hand
+model: hand.xml
+geometry: visual
+points: 2000
+sides:
+  right:
+    root_link: palm
+    frame: {xyz: [0, 0, 0]}
+    links: [palm, index, index_tip, thumb, thumb_tip]
+    tip_links: [index_tip, thumb_tip]
+)";
+
+TempDir write_hand() {
+  TempDir dir("mjcf3");
+  dir.write("meshes/palm.stl", box_stl(0.04, 0.03, 0.01));
+  dir.write("meshes/link.obj", box_obj(0.0, 0.02, 0.01, 0.01));
+  dir.write("hand.xml", kHandXml);
+  dir.write("embodiment.yaml", kHandSpec);
+  return dir;
+}
+
+// rotation about y by `a` (MuJoCo's hinge: positive is right-handed about the axis)
+Eigen::Matrix3d rot_y(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
+
+TEST(Mjcf3Test, CurrentSyntaxLoadsWithCouplingsFromEqualities) {
+  TempDir dir = write_hand();
+  auto loaded = Embodiment::load(dir.path());
+  ASSERT_TRUE(loaded.is_ok()) << loaded.status().to_string();
+  const Embodiment& e = **loaded;
+  const KinematicModel& m = e.model();
+  ASSERT_EQ(m.num_positions(), 4);
+  // the three equalities made three mimic rules: only index_joint is independent
+  EXPECT_EQ(m.position_joint(m.find_position("index_tip_joint")).mimic_of, m.find_position("index_joint"));
+  EXPECT_EQ(m.position_joint(m.find_position("thumb_joint")).mimic_of, m.find_position("index_joint"));
+  EXPECT_EQ(m.position_joint(m.find_position("thumb_tip_joint")).mimic_of, m.find_position("thumb_joint"));
+  EXPECT_FALSE(m.link(m.find_link("palm")).surface.faces.rows() == 0);
+
+  const double a = 0.6;  // index, rad
+  auto q = testing::set_joints(e, m.neutral(), {{"index_joint", a}});
+  auto ws = e.make_workspace();
+  testing::Posed posed;
+  posed.xyz.resize(e.num_points(), 3);
+  posed.parts.resize(e.num_points());
+  ASSERT_TRUE(e.compute_cloud(q, Side::kRight, *ws, {posed.xyz.data(), size_t(posed.xyz.size())}, posed.parts).is_ok());
+  const std::vector<double>& qc = ws->kinematics->q;
+  EXPECT_DOUBLE_EQ(qc[m.find_position("index_tip_joint")], 0.5 * a);
+  EXPECT_DOUBLE_EQ(qc[m.find_position("thumb_joint")], 0.4 * a);
+  EXPECT_DOUBLE_EQ(qc[m.find_position("thumb_tip_joint")], 0.4 * a);
+
+  // every point lies on its link's box, placed by the geometry of the model written above
+  struct Placed {
+    Eigen::Vector3d origin;  // link origin in the palm (common) frame, m
+    double angle;            // total rotation about y, rad
+    Eigen::Vector3d lo, hi;  // the box in the link frame, m
+  };
+  const Eigen::Vector3d link_lo(0, -0.005, -0.005), link_hi(0.02, 0.005, 0.005);
+  const Eigen::Vector3d index0(0.04, 0.02, 0), thumb0(0.04, -0.02, 0);
+  const double ai = a, ait = 1.5 * a, at = 0.4 * a, att = 0.8 * a;
+  const std::vector<Placed> placed = {
+      {Eigen::Vector3d::Zero(), 0.0, Eigen::Vector3d(-0.04, -0.03, -0.01), Eigen::Vector3d(0.04, 0.03, 0.01)},
+      {index0, ai, link_lo, link_hi},
+      {index0 + rot_y(ai) * Eigen::Vector3d(0.02, 0, 0), ait, link_lo, link_hi},
+      {thumb0, at, link_lo, link_hi},
+      {thumb0 + rot_y(at) * Eigen::Vector3d(0.02, 0, 0), att, link_lo, link_hi},
+  };
+  std::vector<Eigen::Vector3d> lo(placed.size(), Eigen::Vector3d::Constant(1e9)),
+      hi(placed.size(), Eigen::Vector3d::Constant(-1e9));
+  for (int i = 0; i < posed.xyz.rows(); ++i) {
+    const int part = posed.parts[i];
+    ASSERT_LT(part, int(placed.size()));
+    const Placed& p = placed[part];
+    const Eigen::Vector3d local = rot_y(p.angle).transpose() * (posed.xyz.row(i).cast<double>().transpose() - p.origin);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(local[k], p.lo[k] - 1e-5) << "point " << i << " of part " << part;
+      ASSERT_LE(local[k], p.hi[k] + 1e-5) << "point " << i << " of part " << part;
+    }
+    lo[part] = lo[part].cwiseMin(local);
+    hi[part] = hi[part].cwiseMax(local);
+  }
+  // and the samples span each box (within 3 mm: 2000 points over the five surfaces)
+  for (size_t part = 0; part < placed.size(); ++part) {
+    EXPECT_LT((lo[part] - placed[part].lo).cwiseAbs().maxCoeff(), 3e-3) << part;
+    EXPECT_LT((hi[part] - placed[part].hi).cwiseAbs().maxCoeff(), 3e-3) << part;
+  }
+  // the index fingertip's far end, straight from the chain: 40 + 20 cos(a) + 20 cos(1.5 a) mm along x
+  const Eigen::Vector3d tip_end = placed[2].origin + rot_y(ait) * Eigen::Vector3d(0.02, 0, 0);
+  EXPECT_NEAR(tip_end.x(), 0.04 + 0.02 * std::cos(a) + 0.02 * std::cos(1.5 * a), 1e-12);
+}
+
+TEST(Mjcf3Test, RefusedModelNamesMuJoCoVersionAndFile) {
+  TempDir dir("mjcf3_refused");
+  // an attribute no MuJoCo knows: the message is MuJoCo's, with its version and the file
+  const auto path = dir.write("bad.xml", R"(<mujoco model="bad">
+  <worldbody><body name="b"><joint name="j" axis="0 0 1"/><geom type="sphere" size="0.01" shininess_of_moon="1"/></body></worldbody>
+</mujoco>
+)");
+  auto refused = load_mjcf(path);
+  ASSERT_FALSE(refused.is_ok());
+  const std::string text = refused.status().to_string();
+  EXPECT_THAT(text, HasSubstr(fmt::format("malformed MJCF (MuJoCo {}): ", mj_versionString())));
+  EXPECT_THAT(text, HasSubstr("shininess_of_moon"));
+  EXPECT_THAT(text, HasSubstr(path.string()));
+  EXPECT_EQ(std::string(mj_versionString()).substr(0, 2), "3.");  // the build links MuJoCo 3
+
+  // through a spec, the model file is named as well
+  dir.write("embodiment.yaml", R"(name: bad
+kind: dexterous_hand
+model: bad.xml
+sides:
+  right:
+    root_link: b
+    frame: {xyz: [0, 0, 0]}
+    links: [b]
+)");
+  auto spec_refused = Embodiment::load(dir.path());
+  ASSERT_FALSE(spec_refused.is_ok());
+  EXPECT_THAT(spec_refused.status().to_string(), HasSubstr(fmt::format("MuJoCo {}", mj_versionString())));
+  EXPECT_THAT(spec_refused.status().to_string(), HasSubstr("bad.xml"));
+}
+
+// ---- MuJoCo Menagerie's Robotiq 2F-85 ----------------------------------------------
+
+// the shared test models: $GALA_TEST_MODELS, else <source>/../shared/models
+fs::path test_models() {
+  const char* env = std::getenv("GALA_TEST_MODELS");
+  return env && *env ? fs::path(env) : fs::path(GALA_TEST_MODELS_DEFAULT);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const fs::path kFixture = fs::path(GALA_SOURCE_DIR) / "tests/fixtures/menagerie_robotiq_2f85/embodiment.yaml";
+
+class Menagerie2f85Test : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = test_models() / "menagerie" / "robotiq_2f85";
+    if (!fs::is_regular_file(dir_ / "2f85.xml")) return;
+    // the fixture spec, resolved as if it lay beside Menagerie's 2f85.xml
+    auto spec = parse_spec(read_text(kFixture), dir_, kFixture.string());
+    ASSERT_TRUE(spec.is_ok()) << spec.status().to_string();
+    auto e = Embodiment::from_spec(std::move(*spec));
+    ASSERT_TRUE(e.is_ok()) << e.status().to_string();
+    embodiment_ = *e;
+  }
+  static void TearDownTestSuite() { embodiment_.reset(); }
+
+  void SetUp() override {
+    if (!fs::is_regular_file(dir_ / "2f85.xml"))
+      GTEST_SKIP() << "MuJoCo Menagerie's Robotiq 2F-85 not found: no " << (dir_ / "2f85.xml").string()
+                   << " (set GALA_TEST_MODELS to the folder holding menagerie/robotiq_2f85)";
+    ASSERT_TRUE(embodiment_);
+  }
+
+  const Embodiment& e() const { return *embodiment_; }
+  int position(const std::string& joint) const { return e().model().find_position(joint); }
+
+  // the cloud and link poses at gripper scalar s, or at a driver angle
+  testing::Posed at_driver(double driver, Embodiment::FrameWorkspace& ws) const {
+    auto q = testing::set_joints(e(), e().model().neutral(), {{"left_driver_joint", driver}});
+    testing::Posed p;
+    p.xyz.resize(e().num_points(), 3);
+    p.parts.resize(e().num_points());
+    EXPECT_TRUE(e().compute_cloud(q, Side::kRight, ws, {p.xyz.data(), size_t(p.xyz.size())}, p.parts).is_ok());
+    return p;
+  }
+  double closed_driver() const { return e().spec().gripper->joints[0].closed; }
+
+  static fs::path dir_;
+  static std::shared_ptr<const Embodiment> embodiment_;
+};
+fs::path Menagerie2f85Test::dir_;
+std::shared_ptr<const Embodiment> Menagerie2f85Test::embodiment_;
+
+// the part id of a link of the cloud
+int part_of(const Embodiment& e, const std::string& link) {
+  const auto& names = e.cloud(Side::kRight).part_names();
+  return int(std::find(names.begin(), names.end(), link) - names.begin());
+}
+
+// common-frame y range of one part's points
+std::pair<double, double> y_range(const testing::Posed& p, int part) {
+  double lo = 1e9, hi = -1e9;
+  for (int i = 0; i < p.xyz.rows(); ++i)
+    if (p.parts[i] == part) {
+      lo = std::min(lo, double(p.xyz(i, 1)));
+      hi = std::max(hi, double(p.xyz(i, 1)));
+    }
+  return {lo, hi};
+}
+
+TEST_F(Menagerie2f85Test, PadsOpenAt85mmAndMeetWhenClosed) {
+  auto ws = e().make_workspace();
+  const int right_pad = part_of(e(), "right_silicone_pad"), left_pad = part_of(e(), "left_silicone_pad");
+  const int base = part_of(e(), "base");
+  std::vector<double> q(e().model().num_positions(), 0.0);
+  ASSERT_TRUE(e().apply_gripper(0.0, q).is_ok());
+  EXPECT_EQ(q[position("left_driver_joint")], 0.0);
+  const testing::Posed open = at_driver(q[position("left_driver_joint")], *ws);
+  ASSERT_TRUE(e().apply_gripper(1.0, q).is_ok());
+  const testing::Posed closed = at_driver(q[position("left_driver_joint")], *ws);
+
+  // right fingers on common -y (base +y), left on +y; the gap between the silicone pads'
+  // inner faces (Robotiq's stroke: 85 mm), from the sampled points (within 1 mm)
+  auto gap = [&](const testing::Posed& p) { return y_range(p, left_pad).first - y_range(p, right_pad).second; };
+  EXPECT_NEAR(gap(open), 0.0854, 1e-3);
+  EXPECT_NEAR(gap(closed), 0.0, 1e-3);
+  std::cout << "[ 2F-85 ] pad gap open " << gap(open) * 1e3 << " mm, closed " << gap(closed) * 1e3 << " mm\n";
+
+  // the fingers move symmetrically: the left finger is the right one turned half a turn
+  // about the approach axis (Menagerie's quat="0 0 0 1"), so each left link origin is the
+  // right one's with common y and z negated (exactly, up to rounding), and the sampled
+  // pads span mirrored y ranges (within 1 mm: the two pads' samples differ)
+  auto ws_sym = e().make_workspace();
+  for (double s : {0.0, 0.5, 1.0}) {
+    ASSERT_TRUE(e().apply_gripper(s, q).is_ok());
+    e().forward(q, *ws_sym);
+    for (const char* link : {"driver", "coupler", "spring_link", "follower", "pad", "silicone_pad"}) {
+      const Eigen::Vector3d r =
+          e().T_common_link(Side::kRight, *ws_sym, e().model().find_link(std::string("right_") + link)).translation();
+      const Eigen::Vector3d l =
+          e().T_common_link(Side::kRight, *ws_sym, e().model().find_link(std::string("left_") + link)).translation();
+      EXPECT_LT((l - Eigen::Vector3d(r.x(), -r.y(), -r.z())).norm(), 1e-9) << link << " at s = " << s;
+    }
+  }
+  for (const testing::Posed* p : {&open, &closed}) {
+    EXPECT_NEAR(y_range(*p, right_pad).first, -y_range(*p, left_pad).second, 1e-3);
+    EXPECT_NEAR(y_range(*p, right_pad).second, -y_range(*p, left_pad).first, 1e-3);
+  }
+  // the pads move toward each other and a little forward (the four-bar's arc), not sideways
+  const Eigen::Vector3d r_open = testing::part_centroid(e(), Side::kRight, open, "right_silicone_pad");
+  const Eigen::Vector3d r_closed = testing::part_centroid(e(), Side::kRight, closed, "right_silicone_pad");
+  EXPECT_NEAR(r_closed.y() - r_open.y(), 0.0427, 1e-3);
+  EXPECT_GT(r_closed.x() - r_open.x(), 0.005);
+  EXPECT_LT(r_closed.x() - r_open.x(), 0.02);
+  EXPECT_NEAR(r_closed.z(), r_open.z(), 1e-6);
+  // and the pads stay parallel to within 2.5 degrees (rotation about the hinge axis)
+  const int pad_link = e().model().find_link("right_silicone_pad");
+  ASSERT_TRUE(e().apply_gripper(1.0, q).is_ok());
+  e().forward(q, *ws);
+  const Eigen::Matrix3d R = e().T_common_link(Side::kRight, *ws, pad_link).linear();
+  (void)at_driver(0.0, *ws);
+  const Eigen::Matrix3d R0 = e().T_common_link(Side::kRight, *ws, pad_link).linear();
+  EXPECT_LT(Eigen::AngleAxisd(R0.transpose() * R).angle(), 2.5 * M_PI / 180);
+  std::cout << "[ 2F-85 ] pad tilt closed " << Eigen::AngleAxisd(R0.transpose() * R).angle() * 180 / M_PI << " deg\n";
+
+  // the palm does not move: its points are the same bits open and closed
+  for (int i = 0; i < open.xyz.rows(); ++i)
+    if (open.parts[i] == base) {
+      ASSERT_EQ(open.xyz.row(i), closed.xyz.row(i)) << "base point " << i;
+    }
+}
+
+// MuJoCo's own model of the linkage, for the checks below
+struct MuJoCo2f85 {
+  explicit MuJoCo2f85(const fs::path& xml) {
+    char error[1024] = {0};
+    m = mj_loadXML(xml.string().c_str(), nullptr, error, sizeof(error));
+    if (m) d = mj_makeData(m);
+    message = error;
+  }
+  ~MuJoCo2f85() {
+    if (d) mj_deleteData(d);
+    if (m) mj_deleteModel(m);
+  }
+  double qpos(const std::string& joint) const { return d->qpos[m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, joint.c_str())]]; }
+  int body(const std::string& name) const { return mj_name2id(m, mjOBJ_BODY, name.c_str()); }
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  std::string message;
+};
+
+TEST_F(Menagerie2f85Test, CouplingsCloseTheFourBarLoop) {
+  // each finger's <connect>: the follower's origin (anchor 0 in right_follower) meets a
+  // point fixed in the coupler (where it lies at qpos0); the couplings must keep them
+  // together at every driver angle: within 0.1 mm over the joint range [0, 0.8] rad
+  MuJoCo2f85 mj(dir_ / "2f85.xml");
+  ASSERT_TRUE(mj.m) << mj.message;
+  auto ws = e().make_workspace();
+  const KinematicModel& km = e().model();
+  double worst = 0;
+  for (int e_id = 0; e_id < mj.m->neq; ++e_id) {
+    if (mj.m->eq_type[e_id] != mjEQ_CONNECT) continue;
+    const std::string b1 = mj_id2name(mj.m, mjOBJ_BODY, mj.m->eq_obj1id[e_id]);
+    const std::string b2 = mj_id2name(mj.m, mjOBJ_BODY, mj.m->eq_obj2id[e_id]);
+    const mjtNum* data = mj.m->eq_data + mjNEQDATA * e_id;
+    const Eigen::Vector3d anchor1(data[0], data[1], data[2]), anchor2(data[3], data[4], data[5]);
+    for (double driver = 0; driver <= 0.8 + 1e-9; driver += 0.05) {
+      (void)at_driver(driver, *ws);
+      const Eigen::Vector3d p1 = ws->kinematics->T_model_link[km.find_link(b1)] * anchor1;
+      const Eigen::Vector3d p2 = ws->kinematics->T_model_link[km.find_link(b2)] * anchor2;
+      worst = std::max(worst, (p1 - p2).norm());
+      EXPECT_LT((p1 - p2).norm(), 1e-4) << b1 << " to " << b2 << " at driver " << driver;
+    }
+  }
+  EXPECT_GT(worst, 0.0);  // two connects were checked
+  std::cout << "[ four-bar ] worst connect gap with the couplings: " << worst * 1e3 << " mm\n";
+}
+
+TEST_F(Menagerie2f85Test, CouplingsAgreeWithMuJoCoSimulation) {
+  // MuJoCo simulates the equality-constrained linkage (soft constraints, contacts, the
+  // spring link's spring): the tendon actuator is commanded, gravity is off, and the
+  // state after 6 s is compared with gala's coupled joints for the driver angle MuJoCo
+  // reached: joints within 0.01 rad, pad positions within 0.5 mm
+  MuJoCo2f85 mj(dir_ / "2f85.xml");
+  ASSERT_TRUE(mj.m) << mj.message;
+  mj.m->opt.gravity[0] = mj.m->opt.gravity[1] = mj.m->opt.gravity[2] = 0;
+  auto ws = e().make_workspace();
+  const KinematicModel& km = e().model();
+  const int base = mj.body("base");
+  const std::vector<std::string> joints = {"right_driver_joint", "right_coupler_joint", "right_spring_link_joint",
+                                           "right_follower_joint", "left_coupler_joint",  "left_spring_link_joint",
+                                           "left_follower_joint"};
+  double worst_joint = 0, worst_pad = 0, driver_full = 0;
+  for (double ctrl : {0.0, 50.0, 100.0, 150.0, 200.0, 255.0}) {
+    mj.d->ctrl[0] = ctrl;
+    for (int step = 0; step < 3000; ++step) mj_step(mj.m, mj.d);
+    const double driver = mj.qpos("left_driver_joint");
+    driver_full = driver;
+    (void)at_driver(driver, *ws);
+    const std::vector<double>& q = ws->kinematics->q;
+    for (const std::string& j : joints) {
+      worst_joint = std::max(worst_joint, std::abs(q[position(j)] - mj.qpos(j)));
+      EXPECT_NEAR(q[position(j)], mj.qpos(j), 0.01) << j << " at ctrl " << ctrl << ", driver " << driver;
+    }
+    // pads in the base frame: MuJoCo's bodies vs gala's links
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_world_base(mj.d->xmat + 9 * base);
+    const Eigen::Vector3d p_world_base(mj.d->xpos + 3 * base);
+    const Eigen::Isometry3d T_model_base = ws->kinematics->T_model_link[km.find_link("base")];
+    for (const char* pad : {"right_pad", "left_pad"}) {
+      const int b = mj.body(pad);
+      const Eigen::Vector3d mj_p = R_world_base.transpose() * (Eigen::Vector3d(mj.d->xpos + 3 * b) - p_world_base);
+      const Eigen::Vector3d gala_p = T_model_base.inverse() * ws->kinematics->T_model_link[km.find_link(pad)].translation();
+      worst_pad = std::max(worst_pad, (mj_p - gala_p).norm());
+      EXPECT_LT((mj_p - gala_p).norm(), 5e-4) << pad << " at ctrl " << ctrl;
+    }
+  }
+  // MuJoCo's actuator at full command stops where the pads meet: the spec's closed value
+  EXPECT_NEAR(driver_full, closed_driver(), 0.01);
+  std::cout << "[ MuJoCo ] worst joint difference " << worst_joint << " rad, worst pad difference " << worst_pad * 1e3
+            << " mm, driver at full command " << driver_full << " rad (MuJoCo " << mj_versionString() << ")\n";
+}
+
+}  // namespace
+}  // namespace gala::embodiment
