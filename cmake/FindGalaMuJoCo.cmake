@@ -94,13 +94,13 @@ endif()
 set(_gala_mujoco_reason "")
 if(NOT _gala_mujoco_lib OR NOT _gala_mujoco_inc)
   list(JOIN _gala_mujoco_tried ", " _gala_mujoco_tried_text)
-  set(_gala_mujoco_reason
+  string(CONCAT _gala_mujoco_reason
       "no MuJoCo 3 in ${_gala_mujoco_from} (looked for include/mujoco/mujoco.h and libmujoco.so* in ${_gala_mujoco_tried_text}). "
       "Run scripts/setup.sh, which installs the pinned mujoco wheel of python/requirements.txt into .venv, "
       "or point -DGALA_MUJOCO_DIR=<prefix> at a MuJoCo 3 installation.")
   set(_gala_mujoco_lib "")
 elseif(NOT GalaMuJoCo_VERSION OR GalaMuJoCo_VERSION VERSION_LESS 3)
-  set(_gala_mujoco_reason
+  string(CONCAT _gala_mujoco_reason
       "MuJoCo ${GalaMuJoCo_VERSION} in ${_gala_mujoco_root}: gala needs MuJoCo 3 (Debian 12's libmujoco-dev is 2.2.2 and "
       "refuses MuJoCo 3 models). Run scripts/setup.sh, or point -DGALA_MUJOCO_DIR=<prefix> at a MuJoCo 3 installation.")
   set(_gala_mujoco_lib "")
