@@ -35,14 +35,17 @@ if(GALA_BUILD_FUZZERS)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-# installed tools keep the rpath of libraries outside the system folders (MuJoCo's wheel
-# in .venv, cmake/FindGalaMuJoCo.cmake), as the built ones do
-set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
 
 add_subdirectory(lib)
+# installed tools find MuJoCo's library where the build found it (the wheel in .venv,
+# cmake/FindGalaMuJoCo.cmake), as the built ones do through their build rpath
+if(TARGET gala_embodiment AND GALA_MUJOCO_LIBRARY)
+  get_filename_component(GALA_MUJOCO_LIBRARY_DIR ${GALA_MUJOCO_LIBRARY} DIRECTORY)
+  list(APPEND CMAKE_INSTALL_RPATH ${GALA_MUJOCO_LIBRARY_DIR})
+endif()
 add_subdirectory(tools)
 if(GALA_BUILD_TESTS)
   enable_testing()

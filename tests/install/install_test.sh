@@ -42,7 +42,13 @@ tree)
     esac
   done < <(grep -rHE '^#include ' "$inc")
   [ "$bad" -eq 0 ] || fail "installed headers include more than the public dependencies"
-  echo "install_tree: $(find "$inc" -name '*.h' | wc -l) headers installed and checked"
+  # the installed tools start as they are, without LD_LIBRARY_PATH (MuJoCo's library lies
+  # outside the system folders: the install rpath names it)
+  for tool in "$prefix"/bin/gala-*; do
+    env -u LD_LIBRARY_PATH "$tool" --help > /dev/null 2> "$work/tool.log" ||
+      { cat "$work/tool.log" >&2; fail "installed ${tool#$prefix/} does not start"; }
+  done
+  echo "install_tree: $(find "$inc" -name '*.h' | wc -l) headers installed and checked, $(ls "$prefix"/bin/gala-* | wc -l) tools start"
   ;;
 export)
   work="$1"; src="$2"; launcher="$3"; shift 3; prefix="$work/prefix"
@@ -57,10 +63,11 @@ shard-only)
   work="$1"; src="$2"; launcher="$3"; prefix="$work/prefix"
   dir="$work/shard_only"; rm -rf "$dir" "$dir".*.log "$work/nosuch"*
   build_downstream "$src/shard_only" "$dir" "$launcher"
-  # the program links no heavy library, directly or through gala's link interface
+  # the program links no heavy library, directly or through gala's link interface (a file
+  # name or -l flag: folders on the way, e.g. a checkout named after one, do not count)
   heavy='(pcl_|vtk|opencv|hdf5|embree|mujoco|assimp|urdfdom|console_bridge|torch|c10|cgal|gmp|mpfr|boost)'
   link="$(ninja -C "$dir" -t commands shard_only | tail -n 1)"
-  if grep -oiE "[^ /]*$heavy[^ ]*" <<< "$link"; then fail "shard_only links a heavy library (above)"; fi
+  if grep -oiE "[^ /]*$heavy[^ /]*( |$)" <<< "$link"; then fail "shard_only links a heavy library (above)"; fi
   if readelf -d "$dir/shard_only" | grep NEEDED | grep -iE "$heavy"; then fail "shard_only needs a heavy library (above)"; fi
   "$dir/shard_only" "$work/data" || fail "shard_only failed"
   # an unknown component is an error naming it
