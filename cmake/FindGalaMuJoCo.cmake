@@ -71,8 +71,8 @@ foreach(_gala_mujoco_folder IN LISTS _gala_mujoco_folders)
   endif()
 endforeach()
 
-# the version from the header: 3.2 and later write major*1000000 + minor*1000 + patch,
-# earlier releases major*100 + minor*10 + patch
+# the version from the header: newer releases write major*1000000 + minor*1000 + patch
+# (3.17.0: 3017000), older ones major*100 + minor*10 + patch (2.2.2: 222)
 set(GalaMuJoCo_VERSION "")
 if(_gala_mujoco_inc)
   file(STRINGS "${_gala_mujoco_inc}/mujoco/mujoco.h" _gala_mujoco_line REGEX "^#define mjVERSION_HEADER [0-9]+")

@@ -3,6 +3,12 @@
 // rules, and forward() runs mj_kinematics in a per-workspace mjData.
 #include <mujoco/mujoco.h>
 
+// older releases write major * 100 + minor * 10 + patch (2.2.2: 222), newer ones
+// major * 1000000 + minor * 1000 + patch (3.17.0: 3017000)
+#if !defined(mjVERSION_HEADER) || mjVERSION_HEADER < 300
+#error "gala needs the MuJoCo 3 headers (Debian's libmujoco-dev is 2.2.2): run scripts/setup.sh, see docs/building.md"
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
