@@ -40,6 +40,12 @@ include(GNUInstallDirs)
 include(GalaHelpers)
 
 add_subdirectory(lib)
+# installed tools find MuJoCo's library where the build found it (the wheel in .venv,
+# cmake/FindGalaMuJoCo.cmake), as the built ones do through their build rpath
+if(TARGET gala_embodiment AND GALA_MUJOCO_LIBRARY)
+  get_filename_component(GALA_MUJOCO_LIBRARY_DIR ${GALA_MUJOCO_LIBRARY} DIRECTORY)
+  list(APPEND CMAKE_INSTALL_RPATH ${GALA_MUJOCO_LIBRARY_DIR})
+endif()
 add_subdirectory(tools)
 if(GALA_BUILD_TESTS)
   enable_testing()
@@ -65,3 +71,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/galaConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
 install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gala/schemas)
+# gala::embodiment's MuJoCo: its find module, used by galaConfig.cmake with the folder found here
+install(FILES cmake/FindGalaMuJoCo.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
