@@ -2,9 +2,12 @@
 // per-frame clouds.
 #include "embodiment/embodiment.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 
+#include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include "embodiment/model_builder.h"
@@ -43,6 +46,13 @@ Result<std::shared_ptr<KinematicModel>> load_spec_model(const EmbodimentSpec& sp
   mo.geometry = spec.geometry;
   mo.mesh_search_path = spec.mesh_search_path;
   mo.repair_meshes = options.repair_meshes;
+  if (!options.all_link_geometry) {
+    // only the cloud links get surfaces; the rest of a whole-robot model is kinematics
+    std::vector<std::string> links;
+    for (const Side s : kSides)
+      if (spec.has_side(s)) links.insert(links.end(), spec.side(s).links.begin(), spec.side(s).links.end());
+    mo.surface_links = std::move(links);
+  }
   LoadInputs inputs;
   if (cache.enabled()) mo.inputs = &inputs;
   LoadMessages messages;
@@ -147,6 +157,64 @@ Status check_side_links(const EmbodimentSpec& spec, const KinematicModel& m, con
   return Status::ok();
 }
 
+// joints on the path from `link` up to the model's root link (URDF: one parent joint per link)
+std::vector<int> joints_to_root(const KinematicModel& m, int link) {
+  std::vector<int> out;
+  for (int guard = 0; link > 0 && m.link(link).parent_joint >= 0 && guard <= m.num_links(); ++guard) {
+    const int j = m.link(link).parent_joint;
+    out.push_back(j);
+    link = m.joints()[j].parent_link;
+  }
+  return out;
+}
+
+// marks the joints between links a and b (the symmetric difference of their root paths)
+void mark_joints_between(const KinematicModel& m, int a, int b, std::vector<char>& joint_needed) {
+  const std::vector<int> pa = joints_to_root(m, a), pb = joints_to_root(m, b);
+  for (int j : pa)
+    if (std::find(pb.begin(), pb.end(), j) == pb.end()) joint_needed[size_t(j)] = 1;
+  for (int j : pb)
+    if (std::find(pa.begin(), pa.end(), j) == pa.end()) joint_needed[size_t(j)] = 1;
+}
+
+// per position whether it moves a cloud link relative to its root link or the root link
+// relative to a kinematic wrist pose's base, closed over mimic sources; empty (all
+// needed) for MJCF, whose bodies may carry several joints or none
+std::vector<char> needed_positions(const EmbodimentSpec& spec, const KinematicModel& m, const int base_link[2]) {
+  if (m.format() != ModelFormat::kUrdf) return {};
+  std::vector<char> joint_needed(m.joints().size(), 0);
+  for (const Side s : kSides) {
+    if (!spec.has_side(s)) continue;
+    const SideSpec& side = spec.side(s);
+    const int root = m.find_link(side.root_link);
+    for (const auto& l : side.links) mark_joints_between(m, m.find_link(l), root, joint_needed);
+    if (side.wrist_pose && side.wrist_pose->from == WristPoseSpec::From::kKinematics)
+      mark_joints_between(m, base_link[size_t(index_of(s))], root, joint_needed);
+  }
+  std::vector<char> out(size_t(m.num_positions()), 0);
+  for (int p = 0; p < m.num_positions(); ++p)
+    out[size_t(p)] = joint_needed[size_t(&m.position_joint(p) - m.joints().data())];
+  for (bool changed = true; changed;) {  // a needed joint needs the joint it follows
+    changed = false;
+    for (int p = 0; p < m.num_positions(); ++p) {
+      const int src = m.position_joint(p).mimic_of;
+      if (out[size_t(p)] && src >= 0 && !out[size_t(src)]) changed = out[size_t(src)] = 1;
+    }
+  }
+  return out;
+}
+
+// a side's wrist pose base link (model root without one), checked against the model
+Result<int> wrist_base(const EmbodimentSpec& spec, const KinematicModel& m, const SideSpec& side,
+                       const std::string& base) {
+  if (!side.wrist_pose || side.wrist_pose->base_link.empty()) return 0;
+  const int l = m.find_link(side.wrist_pose->base_link);
+  if (l < 0)
+    return spec_error(spec, base + "/wrist_pose/base_link",
+                      "unknown link '" + side.wrist_pose->base_link + "' (model links: " + link_list(m) + ")");
+  return l;
+}
+
 }  // namespace
 
 Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path,
@@ -175,6 +243,7 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     const SideSpec& side = spec.side(s);
     const std::string base = std::string("/sides/") + to_string(s);
     GALA_RETURN_IF_ERROR(check_side_links(spec, m, side, base));
+    GALA_ASSIGN_OR_RETURN(e.base_link_[size_t(index_of(s))], wrist_base(spec, m, side, base));
     auto& slot = e.clouds_[size_t(index_of(s))];
     if (cached && cached->clouds[size_t(index_of(s))]) {
       slot = cached->clouds[size_t(index_of(s))];
@@ -185,6 +254,7 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     slot = std::move(cloud).value();
   }
   if (!cached) cache.finish_store({e.clouds_[0], e.clouds_[1]});
+  e.needed_position_ = needed_positions(spec, m, e.base_link_);
   e.model_ = std::move(model);
   e.spec_ = std::move(spec);
   return std::make_shared<const Embodiment>(std::move(e));
@@ -203,7 +273,7 @@ std::vector<JointSource> Embodiment::joint_sources() const {
       out.push_back({spec_.gripper->source, g.joint, g.closed - g.open, g.open});
   for (int p = 0; p < model_->num_positions(); ++p) {
     const JointInfo& j = model_->position_joint(p);
-    if (j.mimic_of < 0 && !by_gripper(j.name)) out.push_back({j.name, j.name, 1.0, 0.0});
+    if (j.mimic_of < 0 && !by_gripper(j.name) && position_needed(p)) out.push_back({j.name, j.name, 1.0, 0.0});
   }
   return out;
 }
@@ -334,6 +404,153 @@ Eigen::Isometry3d Embodiment::T_common_link(Side side, const FrameWorkspace& ws,
 
 Eigen::Isometry3d Embodiment::T_flange_common(Side side) const {
   return spec_.side(side).T_flange_root * spec_.side(side).T_root_common;
+}
+
+}  // namespace gala::embodiment
+
+namespace gala::embodiment {
+
+const WristPoseSpec* Embodiment::wrist_pose(Side side) const {
+  if (!spec_.has_side(side) || !spec_.side(side).wrist_pose) return nullptr;
+  return &*spec_.side(side).wrist_pose;
+}
+
+Eigen::Isometry3d Embodiment::T_base_common(Side side, const FrameWorkspace& ws) const {
+  const EndEffectorCloud& c = cloud(side);
+  const auto& T = ws.kinematics->T_model_link;
+  return T[size_t(wrist_base_link(side))].inverse() * T[size_t(c.root_link())] * c.T_root_common();
+}
+
+Result<WristPoseBinding> Embodiment::bind_wrist_pose(Side side, const std::vector<std::string>& names) const {
+  const WristPoseSpec* w = wrist_pose(side);
+  const std::string base = std::string("/sides/") + to_string(side) + "/wrist_pose";
+  if (!w || w->from != WristPoseSpec::From::kColumns)
+    return invalid_argument(fmt::format("embodiment '{}' has no {} with from: columns", spec_.name, base));
+  WristPoseBinding b;
+  b.spec_ = *w;
+  auto bind = [&](const std::vector<std::string>& cols, const std::string& key) -> Status {
+    for (size_t i = 0; i < cols.size(); ++i) {
+      const auto it = std::find(names.begin(), names.end(), cols[i]);
+      if (it == names.end())
+        return not_found(fmt::format("log lacks wrist pose column '{}' of embodiment '{}' ({}{}/{})", cols[i],
+                                     spec_.name, base, key, i),
+                         {.field = cols[i]});
+      b.columns_.push_back(int(it - names.begin()));
+      b.names_.push_back(cols[i]);
+    }
+    return Status::ok();
+  };
+  if (!w->matrix.empty()) {
+    GALA_RETURN_IF_ERROR(bind(w->matrix, "/matrix/columns"));
+    const bool wide = w->matrix.size() == 16;
+    const std::array<int, 3> at = !w->column_major ? std::array<int, 3>{3, 7, 11}
+                                  : wide           ? std::array<int, 3>{12, 13, 14}
+                                                   : std::array<int, 3>{9, 10, 11};
+    for (int k : at) b.length_columns_.push_back(b.columns_[size_t(k)]);
+  } else {
+    GALA_RETURN_IF_ERROR(bind(w->position, "/position/columns"));
+    GALA_RETURN_IF_ERROR(bind(w->rotation_columns, "/rotation/columns"));
+    b.length_columns_.assign(b.columns_.begin(), b.columns_.begin() + 3);
+  }
+  const SideSpec& s = spec_.side(side);
+  b.T_x_common_ = w->of == WristPoseSpec::Of::kFlange     ? s.T_flange_root * s.T_root_common
+                  : w->of == WristPoseSpec::Of::kRootLink ? s.T_root_common
+                                                          : Eigen::Isometry3d::Identity();
+  return b;
+}
+
+namespace {
+
+// the closest rotation to `M` when it is one within `tol` (max |MᵀM − I|, det > 0)
+Result<Eigen::Matrix3d> checked_rotation(const Eigen::Matrix3d& M, double tol, const std::string& what,
+                                         const std::string& field) {
+  const double err = (M.transpose() * M - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double det = M.determinant();
+  if (!(err <= tol) || !(det > 0))
+    return invalid_argument(
+        fmt::format("wrist pose {} is not a rotation (max |RᵀR − I| = {:.3g}, det {:.6g}; tolerance {:.3g})", what,
+                    err, det, tol),
+        {.field = field});
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return Eigen::Matrix3d(svd.matrixU() * svd.matrixV().transpose());
+}
+
+}  // namespace
+
+Result<Eigen::Isometry3d> WristPoseBinding::T_ref_wrist(std::span<const double> values) const {
+  const size_t n = columns_.size();
+  double v[16] = {};
+  for (size_t i = 0; i < n; ++i) {
+    v[i] = values[size_t(columns_[i])];
+    if (!std::isfinite(v[i]))
+      return invalid_argument(fmt::format("wrist pose value is not finite ({})", v[i]), {.field = names_[i]});
+  }
+  const double tol = spec_.tolerance, scale = spec_.position_scale;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (!spec_.matrix.empty()) {
+    const int rows_of_storage = n == 16 ? 4 : 3;
+    auto at = [&](int r, int c) { return spec_.column_major ? v[rows_of_storage * c + r] : v[4 * r + c]; };
+    auto index = [&](int r, int c) { return spec_.column_major ? rows_of_storage * c + r : 4 * r + c; };
+    if (n == 16)
+      for (int c = 0; c < 4; ++c)
+        if (!(std::abs(at(3, c) - (c == 3 ? 1.0 : 0.0)) <= tol))
+          return invalid_argument(
+              fmt::format("wrist pose matrix: last row is not 0 0 0 1 (entry {} = {:.6g}; tolerance {:.3g})", c,
+                          at(3, c), tol),
+              {.field = names_[size_t(index(3, c))]});
+    Eigen::Matrix3d M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = at(r, c);
+    GALA_ASSIGN_OR_RETURN(T.linear(), checked_rotation(M, tol, "matrix", names_[0]));
+    T.translation() = scale * Eigen::Vector3d(at(0, 3), at(1, 3), at(2, 3));
+    return T * T_x_common_;
+  }
+  T.translation() = scale * Eigen::Vector3d(v[0], v[1], v[2]);
+  const double* r = v + 3;
+  const std::string& field = names_[3];
+  switch (spec_.rotation) {
+    case RotationType::kQuaternion: {
+      const Eigen::Quaterniond q = spec_.quaternion_wxyz ? Eigen::Quaterniond(r[0], r[1], r[2], r[3])
+                                                         : Eigen::Quaterniond(r[3], r[0], r[1], r[2]);
+      const double norm = q.norm();
+      if (!(std::abs(norm - 1.0) <= tol))
+        return invalid_argument(
+            fmt::format("wrist pose quaternion ({}, {}, {}, {}) has norm {:.6g}, not 1 (tolerance {:.3g})", names_[3],
+                        names_[4], names_[5], names_[6], norm, tol),
+            {.field = field});
+      T.linear() = q.normalized().toRotationMatrix();
+      break;
+    }
+    case RotationType::kRotvec: {
+      const Eigen::Vector3d w(r[0], r[1], r[2]);
+      const double angle = w.norm();
+      if (angle > 0) T.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+      break;
+    }
+    case RotationType::kRot6d: {
+      const Eigen::Vector3d a(r[0], r[1], r[2]), b(r[3], r[4], r[5]);
+      if (!(a.norm() > 1e-9) || !(b.norm() > 1e-9))
+        return invalid_argument("wrist pose 6D rotation has a zero vector", {.field = field});
+      const Eigen::Vector3d c1 = a.normalized();
+      const Eigen::Vector3d b_ortho = b - c1.dot(b) * c1;
+      if (!(b_ortho.norm() > 1e-9 * b.norm()))
+        return invalid_argument("wrist pose 6D rotation: its two vectors are parallel", {.field = field});
+      Eigen::Matrix3d M;
+      M.col(0) = c1;
+      M.col(1) = b_ortho.normalized();
+      M.col(2) = M.col(0).cross(M.col(1));
+      T.linear() = spec_.rot6d_rows ? Eigen::Matrix3d(M.transpose()) : M;
+      break;
+    }
+    case RotationType::kMatrix: {
+      Eigen::Matrix3d M;
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) M(i, k) = spec_.column_major ? r[3 * k + i] : r[3 * i + k];
+      GALA_ASSIGN_OR_RETURN(T.linear(), checked_rotation(M, tol, "rotation matrix", field));
+      break;
+    }
+  }
+  return T * T_x_common_;
 }
 
 }  // namespace gala::embodiment

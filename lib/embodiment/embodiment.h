@@ -23,6 +23,10 @@ struct LoadOptions {
   /// loaded before with the same files and options comes from its cache entry, with the
   /// same clouds bit for bit. GALA_CACHE_DIR=off turns it off for every load.
   bool cache = true;
+  /// Load the surfaces of every model link (e.g. to show a whole model). Off by default:
+  /// only the links of the sides' `links` get surfaces; the other links are loaded only as
+  /// far as kinematics needs (no mesh read or repaired, a missing mesh is harmless).
+  bool all_link_geometry = false;
 };
 
 /// A joint position outside its limits.
@@ -48,6 +52,36 @@ class JointBinding {
   std::vector<int> column_;    // per entry
   std::vector<int> position_;  // per entry
   std::vector<double> scale_, offset_;
+};
+
+/// Log columns bound to one side's wrist pose (spec `wrist_pose` with `from: columns`);
+/// made by Embodiment::bind_wrist_pose.
+class WristPoseBinding {
+ public:
+  /// T_ref_wrist, the pose of the side's common frame in the reference frame (metres), from
+  /// one row of values in the order of the names given to bind_wrist_pose(): the logged
+  /// pose T_ref_X (position scaled to metres, rotation decoded as declared) composed with
+  /// T_X_common (X = flange: T_flange_root · T_root_common; root_link: T_root_common;
+  /// common: identity). Errors: invalid_argument with field = the column for a value that
+  /// is not finite, a quaternion whose norm differs from 1 by more than the tolerance, a
+  /// 3×3 (or 3×4/4×4) matrix that is not a rotation within it (max |RᵀR − I|, det > 0; a
+  /// 4×4's last row must be 0 0 0 1), a 6D rotation whose two vectors are zero or parallel.
+  Result<Eigen::Isometry3d> T_ref_wrist(std::span<const double> values) const;
+  /// Every bound column, as indices into the names given to bind_wrist_pose().
+  const std::vector<int>& columns() const { return columns_; }
+  /// The bound columns that hold lengths (position or translation), in the log's unit.
+  const std::vector<int>& length_columns() const { return length_columns_; }
+  /// Metres per logged length unit.
+  double length_scale() const { return spec_.position_scale; }
+  const WristPoseSpec& spec() const { return spec_; }
+
+ private:
+  friend class Embodiment;
+  WristPoseSpec spec_;
+  std::vector<std::string> names_;  // per bound column, for messages
+  std::vector<int> columns_;        // position (3) + rotation (3–9), or matrix (12/16)
+  std::vector<int> length_columns_;
+  Eigen::Isometry3d T_x_common_ = Eigen::Isometry3d::Identity();
 };
 
 class Embodiment {
@@ -119,12 +153,35 @@ class Embodiment {
   /// (DROID cartesian_position) the wrist pose is T_base_flange · T_flange_common.
   Eigen::Isometry3d T_flange_common(Side side) const;
 
+  /// The wrist-pose rule of `side` (spec `sides/<side>/wrist_pose`); nullptr when it has
+  /// none (joint logs then store the identity).
+  const WristPoseSpec* wrist_pose(Side side) const;
+  /// The wrist pose by forward kinematics, T_base_wrist: the common frame of `side` in the
+  /// frame of its wrist pose's `base_link` (the model's root link without one), for the
+  /// pose last computed by forward(); metres. T_base_common = T_model_base⁻¹ ·
+  /// T_model_root · T_root_common.
+  Eigen::Isometry3d T_base_common(Side side, const FrameWorkspace& ws) const;
+  /// Model link index of the wrist pose's base frame of `side` (0 without a rule).
+  int wrist_base_link(Side side) const { return base_link_[size_t(index_of(side))]; }
+  /// Binds the log columns of a side's column wrist pose. Errors: invalid_argument when
+  /// the side has no `wrist_pose` with `from: columns`; not_found naming the first column
+  /// the log lacks and its spec key (field = the column).
+  Result<WristPoseBinding> bind_wrist_pose(Side side, const std::vector<std::string>& names) const;
+  /// Whether joint position `p` moves a cloud link relative to its side's root link, or
+  /// the root link relative to a `from: kinematics` wrist pose's base (or is the source
+  /// of a mimic rule or coupling of such a joint). Without a `joint_map`, joint_sources()
+  /// lists only these joints, so a whole-robot model does not need its legs in the log.
+  /// MJCF models: every position (their link tree is MuJoCo's).
+  bool position_needed(int p) const { return needed_position_.empty() || needed_position_[size_t(p)]; }
+
  private:
   EmbodimentSpec spec_;
   std::shared_ptr<const KinematicModel> model_;
   std::shared_ptr<const EndEffectorCloud> clouds_[2];
   int num_points_ = 1024;
   std::vector<int> gripper_position_;
+  std::vector<char> needed_position_;  // per position; empty = all needed
+  int base_link_[2] = {0, 0};           // per side: the wrist pose's base link
 };
 
 }  // namespace gala::embodiment

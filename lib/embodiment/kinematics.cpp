@@ -112,7 +112,43 @@ void KinematicModel::forward(std::span<const double> q, Workspace& ws) const {
 
 Result<std::shared_ptr<KinematicModel>> load_model(const std::filesystem::path& path, ModelFormat format,
                                                    const ModelOptions& options) {
+  MeshWarnings warnings(path.string());  // MJCF mesh warnings too (the URDF loader opens its own)
   return format == ModelFormat::kMjcf ? load_mjcf(path, options) : load_urdf(path, options);
+}
+
+namespace {
+thread_local std::vector<LoadMessage>* t_load_messages = nullptr;
+thread_local MeshWarnings* t_mesh_warnings = nullptr;
+
+// a mesh warning: to the open MeshWarnings, else logged at once
+void mesh_warning(const std::string& link, std::string text) {
+  if (!MeshWarnings::add(link, text)) load_message(log::Level::kWarning, std::move(text));
+}
+}  // namespace
+
+MeshWarnings::MeshWarnings(std::string model) : model_(std::move(model)) {
+  if (!t_mesh_warnings) {
+    t_mesh_warnings = this;
+    outermost_ = true;
+  }
+}
+
+MeshWarnings::~MeshWarnings() {
+  if (!outermost_) return;
+  t_mesh_warnings = nullptr;
+  if (count_ == 0) return;
+  const size_t m = links_.size();
+  load_message(log::Level::kWarning, fmt::format("{}: {} mesh warning{} in {} link{}, first: {}", model_, count_,
+                                                 count_ == 1 ? "" : "s", m, m == 1 ? "" : "s", first_));
+}
+
+bool MeshWarnings::add(const std::string& link, std::string text) {
+  MeshWarnings* w = t_mesh_warnings;
+  if (!w) return false;
+  if (std::find(w->links_.begin(), w->links_.end(), link) == w->links_.end()) w->links_.push_back(link);
+  if (w->count_++ == 0) w->first_ = text;
+  load_message(log::Level::kDebug, std::move(text));
+  return true;
 }
 
 CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, const std::string& source, bool repair) {
@@ -124,30 +160,25 @@ CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, con
   MeshRepairReport report;
   auto fixed = repair_mesh(mesh, &report);
   if (!fixed.is_ok()) {
-    load_message(log::Level::kWarning, fmt::format("link '{}': mesh {} could not be repaired ({}); using it as loaded",
-                                                   link, source, fixed.status().message()));
+    mesh_warning(link, fmt::format("link '{}': mesh {} could not be repaired ({}); using it as loaded", link, source,
+                                   fixed.status().message()));
     out.mesh = std::move(mesh);
     return out;
   }
   if (report.degenerate_faces_removed)
-    load_message(log::Level::kWarning, fmt::format("link '{}': mesh {}: removed {} degenerate faces", link, source,
-                                                   report.degenerate_faces_removed));
+    mesh_warning(link, fmt::format("link '{}': mesh {}: removed {} degenerate faces", link, source,
+                                   report.degenerate_faces_removed));
   if (report.orientation_fixed)
-    load_message(
-        log::Level::kWarning,
-        fmt::format("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented", link, source));
+    mesh_warning(link, fmt::format("link '{}': mesh {}: faces were not consistently oriented outward; re-oriented",
+                                   link, source));
   if (!report.closed)
-    load_message(log::Level::kWarning,
+    mesh_warning(link,
                  fmt::format("link '{}': mesh {}: surface is not closed (border edges); buried-point culling skips it",
                              link, source));
   out.mesh = std::move(fixed).value();
   out.closed = report.closed;
   return out;
 }
-
-namespace {
-thread_local std::vector<LoadMessage>* t_load_messages = nullptr;
-}  // namespace
 
 void load_message(log::Level level, std::string text) {
   if (log::level() <= level) log::write(level, text);

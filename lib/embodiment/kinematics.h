@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -66,6 +67,11 @@ struct ModelOptions {
   bool repair_meshes = true;                            ///< CGAL check/repair at load
   /// When set, receives the mesh files read and the paths tried before them (start-up cache).
   LoadInputs* inputs = nullptr;
+  /// When set, only these links get surfaces: the geometry of every other link is not
+  /// resolved, read or repaired (a missing mesh there is harmless) and its surface stays
+  /// empty; its joints and frames are loaded as usual. URDF only: MJCF models are
+  /// compiled whole by MuJoCo and give every body its geoms.
+  std::optional<std::vector<std::string>> surface_links;
 };
 
 /// Kinematic model, immutable once loaded (loaders return it non-const so that an

@@ -27,7 +27,8 @@ struct CheckedMesh {
 };
 
 /// Checks and repairs a mesh once (CGAL); warnings name the link that first uses it and
-/// the file. Without `repair` the mesh is kept as is and counted as not closed.
+/// the file (collected by the MeshWarnings of the load when one is open, else logged one
+/// by one). Without `repair` the mesh is kept as is and counted as not closed.
 CheckedMesh check_mesh(geometry::TriangleMesh mesh, const std::string& link, const std::string& source, bool repair);
 
 /// Appends `part` (already in the link frame) to a link's surface.
@@ -52,6 +53,28 @@ class LoadMessages {
  private:
   std::vector<LoadMessage> messages_;
   std::vector<LoadMessage>* previous_;
+};
+
+/// The mesh warnings of one model load, summarised: while the outermost MeshWarnings of
+/// a thread is open, check_mesh() hands its warnings to it (each is a debug message); when
+/// it closes it logs one warning (a load message) for the model:
+/// "<model>: N mesh warnings in M links, first: <the first warning>". Nested ones (a
+/// load_model around a parse_urdf) leave the summary to the outermost.
+class MeshWarnings {
+ public:
+  explicit MeshWarnings(std::string model);
+  ~MeshWarnings();
+  MeshWarnings(const MeshWarnings&) = delete;
+  MeshWarnings& operator=(const MeshWarnings&) = delete;
+  /// Adds a warning about `link` (used by check_mesh); returns false when no MeshWarnings is open.
+  static bool add(const std::string& link, std::string text);
+
+ private:
+  std::string model_;
+  bool outermost_ = false;
+  std::vector<std::string> links_;  // distinct links with warnings, in order
+  std::string first_;
+  int count_ = 0;
 };
 
 /// Files a load read (beyond the model file) and paths it tried that did not exist, for

@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "core/json_schema.h"
@@ -193,6 +194,103 @@ Status parse_model(const json& doc, const std::filesystem::path& base_dir, const
   return Status::ok();
 }
 
+Status spec_field_error(const ErrorContext& where, const std::string& field, const std::string& what) {
+  ErrorContext w = where;
+  w.field = field;
+  return invalid_argument("invalid embodiment spec: " + field + ": " + what, w);
+}
+
+double metres_per(const std::string& unit) { return unit == "mm" ? 1e-3 : unit == "cm" ? 1e-2 : 1.0; }
+
+// `columns` of a pose part holds exactly one of `counts` names (at `ptr`)
+Result<std::vector<std::string>> pose_columns(const json& j, const std::string& ptr, std::initializer_list<int> counts,
+                                              const std::string& what, const ErrorContext& where) {
+  std::vector<std::string> out = strings(j, "columns");
+  if (std::find(counts.begin(), counts.end(), int(out.size())) == counts.end()) {
+    std::string expected;
+    for (int c : counts) expected += (expected.empty() ? "" : " or ") + std::to_string(c);
+    return spec_field_error(where, ptr + "/columns",
+                            fmt::format("{} takes {} columns, found {}", what, expected, out.size()));
+  }
+  return out;
+}
+
+// the `rotation` block of a column pose: type, its columns and the order they are in
+Status parse_rotation(const json& r, const std::string& ptr, const ErrorContext& where, WristPoseSpec& w) {
+  const std::string type = r["type"].get<std::string>();
+  const std::string order = r.value("order", "");
+  auto bad_order = [&](const std::string& allowed) {
+    const std::string found = order.empty() ? "" : ", found " + order;
+    return spec_field_error(where, ptr + "/order", "a " + type + " rotation takes order " + allowed + found);
+  };
+  if (type == "quaternion") {
+    w.rotation = RotationType::kQuaternion;
+    if (order != "wxyz" && order != "xyzw") return bad_order("wxyz or xyzw (required: say which)");
+    w.quaternion_wxyz = order == "wxyz";
+    GALA_ASSIGN_OR_RETURN(w.rotation_columns, pose_columns(r, ptr, {4}, "a quaternion", where));
+  } else if (type == "rotvec") {
+    w.rotation = RotationType::kRotvec;
+    if (!order.empty()) return spec_field_error(where, ptr + "/order", "a rotvec rotation takes no order");
+    GALA_ASSIGN_OR_RETURN(w.rotation_columns, pose_columns(r, ptr, {3}, "a rotation vector", where));
+  } else if (type == "rot6d") {
+    w.rotation = RotationType::kRot6d;
+    if (!order.empty() && order != "columns" && order != "rows") return bad_order("columns (default) or rows");
+    w.rot6d_rows = order == "rows";
+    GALA_ASSIGN_OR_RETURN(w.rotation_columns, pose_columns(r, ptr, {6}, "a 6D rotation", where));
+  } else {
+    w.rotation = RotationType::kMatrix;
+    if (!order.empty() && order != "row_major" && order != "column_major")
+      return bad_order("row_major (default) or column_major");
+    w.column_major = order == "column_major";
+    GALA_ASSIGN_OR_RETURN(w.rotation_columns, pose_columns(r, ptr, {9}, "a rotation matrix", where));
+  }
+  return Status::ok();
+}
+
+// `sides/<side>/wrist_pose` (already schema-checked); `ptr` is its JSON pointer
+Result<WristPoseSpec> parse_wrist_pose(const json& j, const std::string& ptr, const ErrorContext& where) {
+  WristPoseSpec w;
+  w.from = j["from"] == "columns" ? WristPoseSpec::From::kColumns : WristPoseSpec::From::kKinematics;
+  if (w.from == WristPoseSpec::From::kKinematics) {
+    for (const char* key : {"frame", "of", "position", "rotation", "matrix", "tolerance"})
+      if (j.contains(key))
+        return spec_field_error(where, ptr + "/" + key, "only a wrist pose from: columns takes this key");
+    w.base_link = j.value("base_link", "");
+    return w;
+  }
+  if (j.contains("base_link"))
+    return spec_field_error(where, ptr + "/base_link", "only a wrist pose from: kinematics takes this key");
+  w.frame = j.value("frame", "world");
+  const std::string of = j.value("of", "flange");
+  w.of = of == "common" ? WristPoseSpec::Of::kCommon
+         : of == "root_link" ? WristPoseSpec::Of::kRootLink
+                             : WristPoseSpec::Of::kFlange;
+  w.tolerance = j.value("tolerance", 1e-3);
+  const bool split = j.contains("position") || j.contains("rotation");
+  if (split && j.contains("matrix"))
+    return spec_field_error(where, ptr + "/matrix", "give either position and rotation or matrix, not both");
+  if (j.contains("matrix")) {
+    const json& m = j["matrix"];
+    GALA_ASSIGN_OR_RETURN(w.matrix, pose_columns(m, ptr + "/matrix", {12, 16}, "a pose matrix (3×4 or 4×4)", where));
+    w.column_major = m.value("order", "row_major") == "column_major";
+    w.position_scale = metres_per(m.value("unit", "m"));
+  } else {
+    if (!j.contains("position") || !j.contains("rotation"))
+      return spec_field_error(where, ptr + "/" + (j.contains("position") ? "rotation" : "position"),
+                              "a wrist pose from: columns needs position and rotation (or matrix)");
+    GALA_ASSIGN_OR_RETURN(w.position, pose_columns(j["position"], ptr + "/position", {3}, "a position", where));
+    w.position_scale = metres_per(j["position"].value("unit", "m"));
+    GALA_RETURN_IF_ERROR(parse_rotation(j["rotation"], ptr + "/rotation", where, w));
+  }
+  std::vector<std::string> all = w.position;
+  all.insert(all.end(), w.rotation_columns.begin(), w.rotation_columns.end());
+  all.insert(all.end(), w.matrix.begin(), w.matrix.end());
+  for (size_t i = 0; i < all.size(); ++i)
+    for (size_t k = 0; k < i; ++k)
+      if (all[i] == all[k]) return spec_field_error(where, ptr, "column '" + all[i] + "' is named twice");
+  return w;
+}
+
 // one side's links and frames; `ptr` is the side's JSON pointer
 Result<SideSpec> parse_side_spec(const json& js, const std::string& ptr, const ErrorContext& where) {
   SideSpec side;
@@ -202,6 +300,9 @@ Result<SideSpec> parse_side_spec(const json& js, const std::string& ptr, const E
   GALA_ASSIGN_OR_RETURN(side.T_root_common, parse_pose(js["frame"], ptr + "/frame", where));
   if (js.contains("flange_to_root")) {
     GALA_ASSIGN_OR_RETURN(side.T_flange_root, parse_pose(js["flange_to_root"], ptr + "/flange_to_root", where));
+  }
+  if (js.contains("wrist_pose")) {
+    GALA_ASSIGN_OR_RETURN(side.wrist_pose, parse_wrist_pose(js["wrist_pose"], ptr + "/wrist_pose", where));
   }
   for (size_t i = 0; i < side.links.size(); ++i)
     for (size_t k = 0; k < i; ++k)

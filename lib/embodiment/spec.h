@@ -23,6 +23,51 @@ enum class ModelFormat { kUrdf, kMjcf };
 
 const char* to_string(Kind kind);
 
+/// How a logged rotation is written (spec `wrist_pose/rotation/type`).
+enum class RotationType {
+  kQuaternion,  ///< 4 values, unit quaternion, order declared (wxyz or xyzw)
+  kRotvec,      ///< 3 values, axis · angle (radians)
+  kRot6d,       ///< 6 values, two columns (or rows) of R, Gram–Schmidt orthonormalised
+  kMatrix,      ///< 9 values, a 3×3 rotation matrix (row- or column-major)
+};
+
+/// Where a side's wrist pose (T_ref_wrist: the common frame in the reference frame)
+/// comes from in a joint log (spec `sides/<side>/wrist_pose`).
+struct WristPoseSpec {
+  enum class From {
+    kKinematics,  ///< forward kinematics of the model (the arm joints in the log): T_base_common
+    kColumns,     ///< pose columns of the log
+  };
+  /// Which frame of the end effector a logged pose places.
+  enum class Of {
+    kFlange,    ///< the arm's flange: T_ref_wrist = T_ref_flange · T_flange_root · T_root_common (as DROID)
+    kRootLink,  ///< the side's root link: T_ref_wrist = T_ref_root · T_root_common
+    kCommon,    ///< the common frame itself: T_ref_wrist = the logged pose
+  };
+  From from = From::kKinematics;
+  /// kKinematics: model link whose frame the pose is expressed in (T_base_common); empty =
+  /// the model's root link.
+  std::string base_link;
+  /// kColumns: the reference frame of the logged pose, the episode's pose_frame
+  /// ("world": the robot base; "camera": an OpenCV camera).
+  std::string frame = "world";
+  Of of = Of::kFlange;
+  /// kColumns, position + rotation form: three columns x, y, z in `position_scale` units.
+  std::vector<std::string> position;
+  double position_scale = 1.0;  ///< metres per logged unit (m 1, cm 0.01, mm 0.001)
+  RotationType rotation = RotationType::kQuaternion;
+  std::vector<std::string> rotation_columns;
+  bool quaternion_wxyz = true;  ///< kQuaternion: order w, x, y, z (false: x, y, z, w)
+  bool rot6d_rows = false;      ///< kRot6d: the two values triples are rows of R (false: columns, Zhou et al.)
+  bool column_major = false;    ///< kMatrix and `matrix`: values in column-major order (false: row-major)
+  /// kColumns, matrix form (instead of position + rotation): 12 (3×4) or 16 (4×4) columns
+  /// of T_ref_X, translation in `position_scale` units.
+  std::vector<std::string> matrix;
+  /// Largest accepted deviation from a unit quaternion (| |q| − 1 |) or from an
+  /// orthonormal matrix (max |RᵀR − I|, det ≈ 1); within it the value is normalised.
+  double tolerance = 1e-3;
+};
+
 /// One side (hand or arm) of an embodiment.
 struct SideSpec {
   std::string root_link;           ///< model link (MJCF: body) the common frame is attached to
@@ -34,6 +79,8 @@ struct SideSpec {
   /// T_base_root = T_base_flange * T_flange_root. Metres.
   Eigen::Isometry3d T_flange_root = Eigen::Isometry3d::Identity();
   std::vector<std::string> tip_links;  ///< fingertip / pad links (subset of links), optional
+  /// Where joint logs take the wrist pose from; unset: the identity (a hand on its own).
+  std::optional<WristPoseSpec> wrist_pose;
 };
 
 /// q[joint] = scale * value[source] + offset (radians or metres after scaling).

@@ -518,6 +518,8 @@ StartupCache::StartupCache(const EmbodimentSpec& spec, const LoadOptions& option
     k.add(std::string_view(reinterpret_cast<const char*>(spec.side(s).T_root_common.data()), 16 * sizeof(double)));
   }
   k.add_value(options.repair_meshes);
+  // which links get surfaces: the sides' links (above) or, with all_link_geometry, every link
+  k.add(options.all_link_geometry ? "surfaces: every link" : "surfaces: the sides' links");
   k.add_value(options.cloud.mode);
   k.add_value(options.cloud.fps_oversample);
   k.add_value(options.cloud.cull_buried);

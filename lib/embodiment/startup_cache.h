@@ -47,9 +47,10 @@ struct CachedEmbodiment {
 
 /// The entry of one load. The key is XXH64 (under two seeds) of the cache format and
 /// library version, the spec file's bytes, the model file's bytes and every spec field
-/// and option the derived state depends on; the entry also records the mesh (and MJCF
-/// include) files the load read, with their sizes and hashes, and the paths tried before
-/// them, and is current only while those are unchanged.
+/// and option the derived state depends on (which links get surfaces among them); the
+/// entry also records the mesh (and MJCF include) files the load read, with their sizes
+/// and hashes, and the paths tried before them, and is current only while those are
+/// unchanged.
 class StartupCache {
  public:
   /// Disabled (lookup misses, store does nothing) when the cache is off, the folder is

@@ -3,6 +3,7 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -207,6 +208,7 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
                                                    const std::string& display_path, const ModelOptions& options) {
   ErrorContext where;
   where.path = display_path;
+  MeshWarnings warnings(display_path);
   GALA_ASSIGN_OR_RETURN(const urdf::ModelInterfaceSharedPtr urdf_model, parse_urdf_xml(xml, where));
   auto model = std::make_shared<KinematicModel>();
   ModelBuilder b{*model};
@@ -224,7 +226,11 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
     LinkInfo info;
     info.name = link->name;
     if (link->parent_joint) GALA_RETURN_IF_ERROR(add_parent_joint(*link->parent_joint, link_index, where, b, info));
-    GALA_RETURN_IF_ERROR(add_link_geometry(*link, base_dir, options, where, cache, info));
+    // links outside the cloud are kinematics only: their meshes are never looked at
+    const bool surface = !options.surface_links || std::find(options.surface_links->begin(),
+                                                             options.surface_links->end(),
+                                                             info.name) != options.surface_links->end();
+    if (surface) GALA_RETURN_IF_ERROR(add_link_geometry(*link, base_dir, options, where, cache, info));
     link_index[info.name] = int(b.links().size());
     b.links().push_back(std::move(info));
     for (const auto& child : link->child_links) queue.push_back(child);

@@ -468,9 +468,9 @@ struct BlockReader {
 
   Result<H5Array> take(const std::string& dataset) {
     GALA_ASSIGN_OR_RETURN(H5Array a, h5.read(dataset));
-    if (a.shape.empty() || a.shape.size() > 2)
+    if (a.shape.empty() || a.shape.size() > 3)
       return invalid_argument(
-          fmt::format("dataset '{}' has shape {}, expected (T,) or (T, k)", dataset, shape_string(a.shape)),
+          fmt::format("dataset '{}' has shape {}, expected (T,), (T, k) or (T, r, c)", dataset, shape_string(a.shape)),
           {.path = path, .field = dataset});
     if (rows >= 0 && a.rows() != rows)
       return invalid_argument(fmt::format("dataset '{}' has {} rows, '{}' has {}", dataset, a.rows(), rows_from, rows),
@@ -579,13 +579,16 @@ Result<JointLog> read_joint_hdf5(const std::filesystem::path& file, const Hdf5Lo
 
 namespace {
 
-/// One embodiment's share of the log: binding, sides, and the source of each joint.
+/// One embodiment's share of the log: binding, sides, the source of each joint and the
+/// wrist-pose columns of each side that reads them.
 struct Bound {
   const emb::Embodiment* e = nullptr;
   emb::JointBinding binding;
   std::vector<Side> sides;
   std::unordered_map<std::string, std::string> source_of_joint;
   std::vector<int> columns;  // bound log columns
+  std::array<std::optional<emb::WristPoseBinding>, 2> wrist;  // by side index
+  std::vector<int> pose_columns;                               // every wrist-pose column, in order
 };
 
 /// "hand_link" for "left_hand_link" / "right_hand_link" (first side token removed).
@@ -645,6 +648,14 @@ Result<Bound> bind_embodiment(const JointLog& log, const emb::Embodiment& e, Bin
   GALA_ASSIGN_OR_RETURN(b.binding, e.bind(log.names));
   b.columns = b.binding.columns();
   for (const auto& m : e.joint_sources()) b.source_of_joint.emplace(m.joint, m.source);
+  for (const Side side : b.sides) {
+    const emb::WristPoseSpec* w = e.wrist_pose(side);
+    if (!w || w->from != emb::WristPoseSpec::From::kColumns) continue;
+    auto wb = e.bind_wrist_pose(side, log.names);
+    if (!wb.is_ok()) return Status(wb.status()).with(ErrorContext{.side = side});
+    b.pose_columns.insert(b.pose_columns.end(), wb->columns().begin(), wb->columns().end());
+    b.wrist[size_t(index_of(side))] = std::move(wb).value();
+  }
   return b;
 }
 
@@ -715,9 +726,12 @@ Result<std::vector<int>> state_columns(const JointLog& log, const JointEpisodeOp
     }
   if (all && !spec_names.empty()) return resolve_columns(log, spec_names, "state");
   std::vector<int> cols;
-  for (const auto& b : bound)
+  for (const auto& b : bound) {
     for (int c : b.columns)
       if (std::find(cols.begin(), cols.end(), c) == cols.end()) cols.push_back(c);
+    for (int c : b.pose_columns)
+      if (std::find(cols.begin(), cols.end(), c) == cols.end()) cols.push_back(c);
+  }
   return cols;
 }
 
@@ -739,8 +753,10 @@ Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOp
                                        const std::vector<int>& action_cols, const std::string& id) {
   const size_t C = log.names.size();
   std::vector<char> used(C, 0);
-  for (const auto& b : bound)
+  for (const auto& b : bound) {
     for (int c : b.columns) used[size_t(c)] = 1;
+    for (int c : b.pose_columns) used[size_t(c)] = 1;
+  }
   for (int c : state_cols) used[size_t(c)] = 1;
   for (int c : action_cols) used[size_t(c)] = 1;
   std::vector<std::string> unused;
@@ -754,9 +770,28 @@ Result<std::vector<char>> used_columns(const JointLog& log, const JointEpisodeOp
   return used;
 }
 
-/// The log's values with every used column checked finite and angles in radians.
-Result<std::vector<double>> checked_values(const JointLog& log, const JointEpisodeOptions& o,
-                                           const std::vector<char>& used, const std::vector<char>& angular) {
+/// Per column the factor that brings it to radians or metres: π/180 for angle columns
+/// with `degrees`, metres per unit for wrist-pose lengths (and their "action." twins), else 1.
+std::vector<double> unit_factors(const JointLog& log, const JointEpisodeOptions& o, const std::vector<Bound>& bound,
+                                 const std::vector<char>& angular) {
+  std::vector<double> factor(log.names.size(), 1.0);
+  for (size_t c = 0; c < factor.size(); ++c)
+    if (o.degrees && angular[c]) factor[c] = std::numbers::pi / 180.0;
+  for (const auto& b : bound)
+    for (const auto& w : b.wrist) {
+      if (!w) continue;
+      for (int c : w->length_columns()) {
+        factor[size_t(c)] = w->length_scale();
+        const int twin = log.find("action." + log.names[size_t(c)]);
+        if (twin >= 0) factor[size_t(twin)] = w->length_scale();
+      }
+    }
+  return factor;
+}
+
+/// The log's values with every used column checked finite and in radians and metres.
+Result<std::vector<double>> checked_values(const JointLog& log, const std::vector<char>& used,
+                                           const std::vector<double>& factor) {
   const size_t C = log.names.size();
   std::vector<double> vals = log.values;
   for (int64_t f = 0; f < log.rows(); ++f) {
@@ -765,7 +800,7 @@ Result<std::vector<double>> checked_values(const JointLog& log, const JointEpiso
       if (!used[c]) continue;
       if (!std::isfinite(row[c]))
         return invalid_argument(fmt::format("value is not finite ({})", row[c]), {.frame = f, .field = log.names[c]});
-      if (o.degrees && angular[c]) row[c] *= std::numbers::pi / 180.0;
+      row[c] *= factor[c];
     }
   }
   return vals;
@@ -864,10 +899,21 @@ Result<int> merge_part_names(const std::array<const emb::Embodiment*, 2>& side_o
   return int(names[0]->size());
 }
 
+/// T_ref_wrist of one side for the row `raw` (as logged) and the pose last computed in
+/// `ws`: from the wrist-pose columns, by forward kinematics, or the identity.
+Result<Eigen::Isometry3d> wrist_pose(const Bound& b, Side side, std::span<const double> raw,
+                                     const emb::Embodiment::FrameWorkspace& ws) {
+  if (const auto& w = b.wrist[size_t(index_of(side))]) return w->T_ref_wrist(raw);
+  const emb::WristPoseSpec* spec = b.e->wrist_pose(side);
+  if (spec && spec->from == emb::WristPoseSpec::From::kKinematics) return b.e->T_base_common(side, ws);
+  return Eigen::Isometry3d::Identity();
+}
+
 /// Every frame of one embodiment's sides: limits, forward kinematics, clouds (part ids
-/// offset per side), identity wrist poses.
-Status fill_clouds(const Bound& b, const std::vector<double>& vals, size_t C, const LimitOptions& limits,
-                   const std::array<int, 2>& part_offset, shard::Episode& ep, LimitTally* tally) {
+/// offset per side), wrist poses (from `raw`, the values as logged, for pose columns).
+Status fill_clouds(const Bound& b, const std::vector<double>& vals, const std::vector<double>& raw, size_t C,
+                   const LimitOptions& limits, const std::array<int, 2>& part_offset, shard::Episode& ep,
+                   LimitTally* tally) {
   const emb::Embodiment& e = *b.e;
   auto ws = e.make_workspace();
   std::vector<double> q(size_t(e.model().num_positions()));
@@ -887,7 +933,9 @@ Status fill_clouds(const Bound& b, const std::vector<double>& vals, size_t C, co
       if (const int offset = part_offset[size_t(index_of(side))])
         for (uint8_t& id : parts) id = uint8_t(id + offset);
       ep.set_valid(int(f), side);
-      geometry::store_pose(Eigen::Isometry3d::Identity(), ep.pose_at(int(f), side));
+      auto T = wrist_pose(b, side, std::span<const double>(raw.data() + size_t(f) * C, C), *ws);
+      if (!T.is_ok()) return Status(T.status()).with(ErrorContext{.frame = f, .side = side});
+      geometry::store_pose(*T, ep.pose_at(int(f), side));
     }
   }
   return Status::ok();
@@ -904,6 +952,51 @@ void fill_state_action(const std::vector<double>& vals, size_t C, const std::vec
   }
 }
 
+/// The episode's pose_frame: the frame every side's wrist pose is in ("world" for forward
+/// kinematics and without a wrist pose). Errors: two sides in different frames.
+Result<std::string> episode_pose_frame(const std::vector<Bound>& bound) {
+  std::string frame, first;
+  for (const auto& b : bound)
+    for (const Side side : b.sides) {
+      const emb::WristPoseSpec* w = b.e->wrist_pose(side);
+      if (!w) continue;
+      const std::string f = w->from == emb::WristPoseSpec::From::kColumns ? w->frame : "world";
+      if (frame.empty()) {
+        frame = f;
+        first = to_string(side);
+      } else if (f != frame) {
+        return invalid_argument(fmt::format("the wrist poses of side {} ({}) and side {} ({}) are in different frames",
+                                            first, frame, to_string(side), f));
+      }
+    }
+  return frame.empty() ? std::string("world") : frame;
+}
+
+/// attributes.wrist_pose: where each side's T_ref_wrist came from.
+nlohmann::json wrist_pose_attribute(const std::vector<Bound>& bound, const JointLog& log) {
+  nlohmann::json out = nlohmann::json::object();
+  bool any = false;
+  for (const auto& b : bound)
+    for (const Side side : b.sides) {
+      const emb::WristPoseSpec* w = b.e->wrist_pose(side);
+      nlohmann::json j = "identity: no wrist_pose in the spec";
+      if (w && w->from == emb::WristPoseSpec::From::kKinematics) {
+        const int base = b.e->wrist_base_link(side);
+        j = {{"from", "kinematics"}, {"base_link", b.e->model().link(base).name}};
+      } else if (w) {
+        const auto& wb = *b.wrist[size_t(index_of(side))];
+        nlohmann::json cols = nlohmann::json::array();
+        for (int c : wb.columns()) cols.push_back(log.names[size_t(c)]);
+        static const char* kOf[] = {"flange", "root_link", "common"};
+        j = {{"from", "columns"}, {"of", kOf[int(w->of)]}, {"frame", w->frame}, {"columns", cols}};
+      }
+      any |= w != nullptr;
+      out[to_string(side)] = j;
+    }
+  if (!any) return "identity: joint logs carry no arm pose";
+  return out;
+}
+
 /// The episode; errors carry no path or episode (joint_log_episode adds them).
 Result<shard::Episode> build_episode(const JointLog& log, const JointEpisodeOptions& o, const std::string& id) {
   if (o.embodiments.empty() || o.embodiments.size() > 2)
@@ -915,13 +1008,16 @@ Result<shard::Episode> build_episode(const JointLog& log, const JointEpisodeOpti
   GALA_ASSIGN_OR_RETURN(const std::vector<int> state_cols, state_columns(log, o, bs.bound));
   GALA_ASSIGN_OR_RETURN(const std::vector<int> action_cols, action_columns(log, o));
   GALA_ASSIGN_OR_RETURN(const std::vector<char> used, used_columns(log, o, bs.bound, state_cols, action_cols, id));
-  GALA_ASSIGN_OR_RETURN(const std::vector<double> vals, checked_values(log, o, used, angular));
+  GALA_ASSIGN_OR_RETURN(const std::vector<double> vals,
+                        checked_values(log, used, unit_factors(log, o, bs.bound, angular)));
   GALA_ASSIGN_OR_RETURN(shard::Episode ep, episode_header(log, o, bs.bound, id, state_cols, action_cols));
+  GALA_ASSIGN_OR_RETURN(ep.pose_frame, episode_pose_frame(bs.bound));
   double time_origin = 0;
   GALA_RETURN_IF_ERROR(fill_times(log, o, ep, &time_origin));
   GALA_ASSIGN_OR_RETURN(const int right_offset, merge_part_names(bs.side_owner, ep));
   LimitTally tally;
-  for (const auto& b : bs.bound) GALA_RETURN_IF_ERROR(fill_clouds(b, vals, C, o.limits, {0, right_offset}, ep, &tally));
+  for (const auto& b : bs.bound)
+    GALA_RETURN_IF_ERROR(fill_clouds(b, vals, log.values, C, o.limits, {0, right_offset}, ep, &tally));
   warn_clamped(tally, log.path, id);
   fill_state_action(vals, C, state_cols, action_cols, ep);
 
@@ -931,7 +1027,7 @@ Result<shard::Episode> build_episode(const JointLog& log, const JointEpisodeOpti
                    {"embodiments", embodiments},
                    {"angle_units_in_log", o.degrees ? "deg" : "rad"},
                    {"time_origin_s", time_origin},
-                   {"wrist_pose", "identity: joint logs carry no arm pose"}};
+                   {"wrist_pose", wrist_pose_attribute(bs.bound, log)}};
   if (right_offset) ep.attributes["right_part_id_offset"] = right_offset;
   if (!log.attributes.empty()) ep.attributes["log_attributes"] = log.attributes;
   GALA_RETURN_IF_ERROR(ep.check_shapes());

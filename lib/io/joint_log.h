@@ -176,8 +176,12 @@ struct JointEpisodeOptions {
 
 /// Builds the episode: per frame and side, q from the bound columns (radians after
 /// `degrees`), limits per `limits`, the cloud in the side's common frame; the wrist pose
-/// is the identity (joint logs carry no arm pose; pose_frame "world"); sides without an
-/// embodiment are invalid and zero. Timestamps are relative to the first frame (the first
+/// T_ref_wrist per the side's spec `wrist_pose`: by forward kinematics (T_base_wrist of the
+/// arm joints in the log, pose_frame "world"), from pose columns (Embodiment::
+/// bind_wrist_pose; pose_frame the declared frame), or the identity without one; sides
+/// without an embodiment are invalid and zero. Pose columns are used columns (finite in
+/// every row) and, with the default state, follow the joint columns in the state; their
+/// lengths (and their "action." twins) are stored in metres. Timestamps are relative to the first frame (the first
 /// logged time is kept in attributes "time_origin_s"). Errors name the path, episode,
 /// frame, side and column: missing joint columns, NaN or Inf in a used column, limits
 /// (kReject), times that do not increase, no times and no fps.
