@@ -195,7 +195,8 @@ TEST(ArmHandTest, WristPoseSpecErrorsNameTheKey) {
   };
   const std::vector<Case> cases = {
       {"{from: columns, position: {columns: [x, y, z]}, rotation: {type: quaternion, columns: [qw, qx, qy, qz]}}",
-       "/sides/right/wrist_pose/rotation/order", "a quaternion rotation takes order wxyz or xyzw (required: say which)"},
+       "/sides/right/wrist_pose/rotation/order",
+       "a quaternion rotation takes order wxyz or xyzw (required: say which)"},
       {"{from: columns, position: {columns: [x, y, z]}, rotation: {type: quaternion, order: wxyz, columns: [a, b, "
        "c]}}",
        "/sides/right/wrist_pose/rotation/columns", "a quaternion takes 4 columns, found 3"},

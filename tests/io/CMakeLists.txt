@@ -11,6 +11,9 @@ list(SORT GALA_IO_TESTS)
 gala_add_test(io_test SOURCES ${GALA_IO_TESTS}
   DEPS gala::io gala::shard gala::embodiment gala::human HDF5::HDF5 opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
 target_include_directories(io_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+# third-party robot models used as test data (never copied into the repository): the
+# GALA_TEST_MODELS environment variable, else this default; tests skip where it is absent
+target_compile_definitions(io_test PRIVATE GALA_TEST_MODELS_DEFAULT="${CMAKE_SOURCE_DIR}/../shared/models")
 target_link_libraries(io_test PRIVATE ${PCL_LIBRARIES})
 # the MANO sequence exporters, run by Debian's python (numpy, h5py); their output is then
 # converted by gala-convert mano
