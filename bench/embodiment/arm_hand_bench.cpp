@@ -92,11 +92,30 @@ void run(benchmark::State& state, bool wrist) {
   state.counters["points"] = e->num_points();
 }
 
+// forward kinematics of the whole model alone (the part of a frame the arm adds to)
+void BM_ForwardOnly_XArm7Ability(benchmark::State& state) {
+  std::string why;
+  const auto e = xarm7_ability(&why);
+  if (!e) {
+    state.SkipWithError(why.c_str());
+    return;
+  }
+  const auto qs = random_frames(*e);
+  auto ws = e->make_workspace();
+  size_t k = 0;
+  for (auto _ : state) {
+    e->forward(qs[k++ & 255], *ws);
+    benchmark::DoNotOptimize(ws->kinematics->T_model_link.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 void BM_SampleOnce_XArm7Ability(benchmark::State& s) { run(s, false); }
 void BM_SampleOnceWithWristPose_XArm7Ability(benchmark::State& s) { run(s, true); }
 
 BENCHMARK(BM_SampleOnce_XArm7Ability);
 BENCHMARK(BM_SampleOnceWithWristPose_XArm7Ability);
+BENCHMARK(BM_ForwardOnly_XArm7Ability);
 
 }  // namespace
 }  // namespace gala::embodiment

@@ -252,7 +252,7 @@ Result<WristPoseSpec> parse_wrist_pose(const json& j, const std::string& ptr, co
   WristPoseSpec w;
   w.from = j["from"] == "columns" ? WristPoseSpec::From::kColumns : WristPoseSpec::From::kKinematics;
   if (w.from == WristPoseSpec::From::kKinematics) {
-    for (const char* key : {"frame", "of", "position", "rotation", "matrix", "tolerance"})
+    for (const char* key : {"pose_frame", "of", "position", "rotation", "matrix", "tolerance"})
       if (j.contains(key))
         return spec_field_error(where, ptr + "/" + key, "only a wrist pose from: columns takes this key");
     w.base_link = j.value("base_link", "");
@@ -260,7 +260,7 @@ Result<WristPoseSpec> parse_wrist_pose(const json& j, const std::string& ptr, co
   }
   if (j.contains("base_link"))
     return spec_field_error(where, ptr + "/base_link", "only a wrist pose from: kinematics takes this key");
-  w.frame = j.value("frame", "world");
+  w.frame = j.value("pose_frame", "world");
   const std::string of = j.value("of", "flange");
   w.of = of == "common" ? WristPoseSpec::Of::kCommon
          : of == "root_link" ? WristPoseSpec::Of::kRootLink

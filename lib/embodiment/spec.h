@@ -48,7 +48,7 @@ struct WristPoseSpec {
   /// kKinematics: model link whose frame the pose is expressed in (T_base_common); empty =
   /// the model's root link.
   std::string base_link;
-  /// kColumns: the reference frame of the logged pose, the episode's pose_frame
+  /// kColumns (`pose_frame`): the reference frame of the logged pose, the episode's pose_frame
   /// ("world": the robot base; "camera": an OpenCV camera).
   std::string frame = "world";
   Of of = Of::kFlange;

@@ -988,7 +988,7 @@ nlohmann::json wrist_pose_attribute(const std::vector<Bound>& bound, const Joint
         nlohmann::json cols = nlohmann::json::array();
         for (int c : wb.columns()) cols.push_back(log.names[size_t(c)]);
         static const char* kOf[] = {"flange", "root_link", "common"};
-        j = {{"from", "columns"}, {"of", kOf[int(w->of)]}, {"frame", w->frame}, {"columns", cols}};
+        j = {{"from", "columns"}, {"of", kOf[int(w->of)]}, {"pose_frame", w->frame}, {"columns", cols}};
       }
       any |= w != nullptr;
       out[to_string(side)] = j;

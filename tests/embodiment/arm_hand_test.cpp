@@ -246,7 +246,7 @@ TEST(ArmHandTest, ParsedWristPoseKeys) {
   auto spec = load_spec(ts::write_arm_hand(dir.path(), R"(    wrist_pose:
       from: columns
       of: root_link
-      frame: camera
+      pose_frame: camera
       position: {columns: [x, y, z], unit: mm}
       rotation: {type: rot6d, order: rows, columns: [a, b, c, d, e, f]}
       tolerance: 0.01

@@ -174,9 +174,11 @@ TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
   const fs::path dir = scratch("tool");
   ts::write_arm_hand(dir / "spec", "    wrist_pose: {from: kinematics}\n");
   std::string csv = "time,a1,a2,a3,f1,f2\n";
-  for (int f = 0; f < kT; ++f) csv += fmt::format("{},{},{},{},0.5,0.7\n", 0.1 * f, 0.3 * f, -0.2 * f, 0.4 * f);
+  for (int f = 0; f < kT; ++f)
+    csv += fmt::format("{},{},{},{},{},{}\n", 0.1 * f, 0.3 * f, -0.2 * f, 0.4 * f, 0.1 * f, 0.7 - 0.1 * f);
   std::ofstream(dir / "log.csv") << csv;
-  const auto conv = ts::run_tool("gala-convert joints -q -e " + (dir / "spec").string() + " -o " +
+  // gala-check holds datasets to 1024-point clouds
+  const auto conv = ts::run_tool("gala-convert joints -q --num-points 1024 -e " + (dir / "spec").string() + " -o " +
                                  (dir / "out").string() + " " + (dir / "log.csv").string());
   ASSERT_EQ(conv.code, 0) << conv.out;
   const auto check = ts::run_tool("gala-check -q " + (dir / "out").string());
@@ -248,7 +250,7 @@ TEST_F(ArmHandPoseColumnsTest, PoseOfTheRootLinkOrTheCommonFrameAndTheCameraFram
       "position: {columns: [px, py, pz]}, rotation: {type: quaternion, order: wxyz, columns: [qw, qx, qy, qz]}}\n";
   const auto root = load_arm_hand(scratch("of_root"), "    wrist_pose: {from: columns, of: root_link, " + rest);
   const auto common =
-      load_arm_hand(scratch("of_common"), "    wrist_pose: {from: columns, of: common, frame: camera, " + rest);
+      load_arm_hand(scratch("of_common"), "    wrist_pose: {from: columns, of: common, pose_frame: camera, " + rest);
   const shard::Episode a = value_or_throw(joint_log_episode(log, options_for(root)));
   const shard::Episode b = value_or_throw(joint_log_episode(log, options_for(common)));
   EXPECT_EQ(a.pose_frame, "world");
