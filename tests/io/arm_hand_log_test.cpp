@@ -361,6 +361,35 @@ TEST_F(ArmHandPoseColumnsTest, MatricesThatAreNotPosesAreNamed) {
   }
 }
 
+TEST_F(ArmHandPoseColumnsTest, SidesInDifferentFramesFail) {
+  const fs::path dir = scratch("two_frames");
+  ts::write_arm_hand(dir, "    wrist_pose: {from: columns, of: common, pose_frame: camera, "
+                          "matrix: {columns: [Tc.0, Tc.1, Tc.2, Tc.3, Tc.4, Tc.5, Tc.6, Tc.7, Tc.8, Tc.9, Tc.10, "
+                          "Tc.11], order: column_major}}\n");
+  // the same hand as a left side too, its wrist pose by forward kinematics (world)
+  std::ofstream(dir / "embodiment.yaml", std::ios::app) << R"(  left:
+    root_link: palm
+    links: [palm, finger1, finger2]
+    frame: {}
+    wrist_pose: {from: kinematics}
+)";
+  JointLog log = pose_log();
+  for (const char* arm : {"a1", "a2", "a3"}) {  // the left side's arm joints, all zero
+    log.names.push_back(arm);
+    std::vector<double> widened;
+    const size_t C = log.names.size() - 1;
+    for (int f = 0; f < kT; ++f) {
+      widened.insert(widened.end(), log.values.begin() + f * C, log.values.begin() + (f + 1) * C);
+      widened.push_back(0.0);
+    }
+    log.values = std::move(widened);
+  }
+  auto ep = joint_log_episode(log, options_for(value_or_throw(emb::Embodiment::load(dir))));
+  ASSERT_FALSE(ep.is_ok());
+  EXPECT_THAT(ep.status().message(),
+              HasSubstr("the wrist poses of side left (world) and side right (camera) are in different frames"));
+}
+
 // an HDF5 log whose pose is a (T, 4, 4) dataset: its values are named pose.0 … pose.15, row-major
 TEST_F(ArmHandPoseColumnsTest, Hdf5PoseMatrixDataset) {
   const fs::path dir = scratch("h5");
