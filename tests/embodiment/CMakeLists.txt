@@ -12,3 +12,6 @@ gala_add_test(embodiment_describe_test
 target_include_directories(embodiment_describe_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(embodiment_describe_test PRIVATE
   GALA_TEST_MODELS_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/models")
+gala_add_test(embodiment_arm_hand_test
+  SOURCES arm_hand_test.cpp
+  DEPS gala::embodiment gala::core)
