@@ -1,18 +1,11 @@
 # gala::embodiment: embodiment specs, URDF/MJCF kinematics, link-surface clouds.
-<<<<<<< HEAD
 # CGAL lives only in mesh_repair.cpp, Embree only in buried_cull.cpp and OpenCV (PNG
-# pictures of gala-embodiment) only in render.cpp.
-gala_module(embodiment REQUIRES geometry core
-  PUBLIC_PACKAGES "Eigen3 3.4 NO_MODULE"
-  PRIVATE_PACKAGES urdfdom console_bridge assimp mujoco "CGAL 5.5" "embree 3"
-                   "OpenCV 4 COMPONENTS core imgproc imgcodecs")
-=======
-# CGAL lives only in mesh_repair.cpp and Embree only in buried_cull.cpp; MuJoCo 3 comes from
+# pictures of gala-embodiment) only in render.cpp; MuJoCo 3 comes from
 # cmake/FindGalaMuJoCo.cmake (the pinned wheel in .venv, or -DGALA_MUJOCO_DIR).
 gala_module(embodiment REQUIRES geometry core
   PUBLIC_PACKAGES "Eigen3 3.4 NO_MODULE"
-  PRIVATE_PACKAGES urdfdom console_bridge assimp "GalaMuJoCo 3" "CGAL 5.5" "embree 3")
->>>>>>> mujoco3
+  PRIVATE_PACKAGES urdfdom console_bridge assimp "GalaMuJoCo 3" "CGAL 5.5" "embree 3"
+                   "OpenCV 4 COMPONENTS core imgproc imgcodecs")
 
 gala_add_module(embodiment
   SOURCES spec.cpp kinematics.cpp urdf_model.cpp mjcf_model.cpp mesh_io.cpp mesh_repair.cpp cloud.cpp
