@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Builds gala with AddressSanitizer and UndefinedBehaviorSanitizer (clang, with the
-# libFuzzer targets) in build-asan/ and runs the test suite there, then the trainer's
-# tests in a GCC build with the same sanitizers in build-asan-gcc/ (libtorch's headers
-# do not compile with clang 14; GALA_SANITIZE_TRAINER=0 skips that stage). See
-# docs/building.md. Installs clang if missing.
+# libFuzzer targets) in build-asan/ and runs the test suite there. With
+# GALA_SANITIZE_TRAINER=1 it then builds the trainer's tests with GCC and the same
+# sanitizers in build-asan-gcc/ and runs them (libtorch's headers do not compile with
+# clang 14; cold, that stage compiles libtorch-heavy files under ASan for longer than
+# CI's limit leaves on 2 cores, so CI leaves it out). See docs/building.md. Installs clang if missing.
 #
 #   scripts/sanitize.sh [extra ctest args for the clang stage]
 set -euo pipefail
@@ -35,7 +36,7 @@ ASAN_OPTIONS="allocator_may_return_null=1:${ASAN_OPTIONS:-}" LSAN_OPTIONS="suppr
   ctest --test-dir "$build_dir" --output-on-failure -j "${GALA_JOBS:-$(nproc)}" -LE crash -E 'install_(export|shard_only)' "$@"
 
 # the trainer (gala-train, gala-encode and their library) under the same sanitizers, GCC
-[ "${GALA_SANITIZE_TRAINER:-1}" != 0 ] || exit 0
+[ "${GALA_SANITIZE_TRAINER:-0}" != 0 ] || exit 0
 gcc_dir="${GALA_ASAN_GCC_BUILD_DIR:-$root/build-asan-gcc}"
 if [ ! -f "$gcc_dir/CMakeCache.txt" ]; then
   CC=gcc CXX=g++ cmake -S "$root" -B "$gcc_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

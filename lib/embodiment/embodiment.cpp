@@ -198,7 +198,10 @@ std::vector<char> needed_positions(const EmbodimentSpec& spec, const KinematicMo
     changed = false;
     for (int p = 0; p < m.num_positions(); ++p) {
       const int src = m.position_joint(p).mimic_of;
-      if (out[size_t(p)] && src >= 0 && !out[size_t(src)]) changed = out[size_t(src)] = 1;
+      if (out[size_t(p)] && src >= 0 && !out[size_t(src)]) {
+        out[size_t(src)] = 1;
+        changed = true;
+      }
     }
   }
   return out;
