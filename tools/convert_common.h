@@ -84,6 +84,7 @@ Result<io::HumanModels> load_hand_setup(const HandCli& h, uint64_t seed, io::Hum
 // robot embodiment options shared by `droid` and `joints` (defined in convert_droid.cpp)
 struct RobotCli {
   std::vector<std::string> embodiments;  ///< folders or embodiment.yaml files
+  std::string model_dir;                 ///< where the specs' relative model paths resolve (empty: beside each spec)
   std::string on_limit = "clamp";
   double limit_tolerance = 1e-6;
   int num_points = 0, fps_oversample = 0;

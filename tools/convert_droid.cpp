@@ -17,6 +17,8 @@ void add_robot_options(CLI::App* sub, RobotCli* r, bool several) {
                           : "embodiment folder or embodiment.yaml (e.g. <gala>/embodiments/robotiq_2f85)")
       ->required()
       ->allow_extra_args(false);  // one value per -e, so that inputs may follow
+  sub->add_option("--model-dir", r->model_dir,
+                  "folder against which the specs' relative `model` and `mesh_search_path` resolve (default: each spec's folder)");
   sub->add_option("--on-limit", r->on_limit, "joint values outside their limits: clamp (with a warning) or reject")
       ->check(CLI::IsMember({"clamp", "reject"}))
       ->capture_default_str();
@@ -50,7 +52,7 @@ Result<std::vector<std::shared_ptr<const embodiment::Embodiment>>> load_robot_se
   std::vector<std::shared_ptr<const embodiment::Embodiment>> out;
   nlohmann::json hashes = nlohmann::json::array();
   for (const auto& path : r.embodiments) {
-    GALA_ASSIGN_OR_RETURN(embodiment::EmbodimentSpec spec, embodiment::load_spec(path));
+    GALA_ASSIGN_OR_RETURN(embodiment::EmbodimentSpec spec, embodiment::load_spec(path, r.model_dir));
     // --seed moves the surface samples too (0 keeps the spec's own samples)
     spec.seed = io::spec_seed_under(spec.seed, seed);
     // content hashes, not paths: jobs on other machines see other paths

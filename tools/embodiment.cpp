@@ -11,7 +11,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Describe, render and check an embodiment spec (embodiment.yaml or its folder)", "gala-embodiment"};
-  std::string spec, render_dir;
+  std::string spec, render_dir, model_dir;
   bool json = false, check = false, describe = false, no_cache = false;
   gala::embodiment::RenderOptions render_options;
   app.add_option("spec", spec, "embodiment.yaml or the folder holding it")->required();
@@ -24,10 +24,13 @@ int main(int argc, char** argv) {
   app.add_flag("--check", check, "check the axes rule of docs/frames.md on every side; exit 1 when it fails");
   app.add_flag("--describe", describe, "print the description also with --check or --render");
   app.add_flag("--no-cache", no_cache, "neither read nor write the start-up cache");
+  app.add_option("--model-dir", model_dir,
+                 "folder against which the spec's relative `model` and `mesh_search_path` resolve (default: the spec's folder)");
   return gala::tools::run_tool(app, argc, argv, [&] {
     namespace ge = gala::embodiment;
     ge::LoadOptions load;
     load.cache = !no_cache;
+    load.model_dir = model_dir;
     const auto e = gala::value_or_throw(ge::Embodiment::load(spec, load));
     const bool print_description = describe || (!check && render_dir.empty());
     nlohmann::json out = nlohmann::json::object();

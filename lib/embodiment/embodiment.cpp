@@ -222,7 +222,7 @@ Result<int> wrist_base(const EmbodimentSpec& spec, const KinematicModel& m, cons
 
 Result<std::shared_ptr<const Embodiment>> Embodiment::load(const std::filesystem::path& path,
                                                            const LoadOptions& options) {
-  GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path));
+  GALA_ASSIGN_OR_RETURN(EmbodimentSpec spec, load_spec(path, options.model_dir));
   return from_spec(std::move(spec), options);
 }
 

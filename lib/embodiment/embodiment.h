@@ -27,6 +27,9 @@ struct LoadOptions {
   /// only the links of the sides' `links` get surfaces; the other links are loaded only as
   /// far as kinematics needs (no mesh read or repaired, a missing mesh is harmless).
   bool all_link_geometry = false;
+  /// Folder against which the spec's relative `model` and `mesh_search_path` resolve
+  /// (load() only; empty: the spec's own folder). See load_spec.
+  std::filesystem::path model_dir;
 };
 
 /// A joint position outside its limits.

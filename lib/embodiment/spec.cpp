@@ -371,7 +371,7 @@ Result<EmbodimentSpec> parse_spec(const std::string& yaml_text, const std::files
   return spec;
 }
 
-Result<EmbodimentSpec> load_spec(const std::filesystem::path& path) {
+Result<EmbodimentSpec> load_spec(const std::filesystem::path& path, const std::filesystem::path& model_dir) {
   std::filesystem::path file = path;
   std::error_code ec;
   const std::string ext = file.extension().string();
@@ -383,7 +383,10 @@ Result<EmbodimentSpec> load_spec(const std::filesystem::path& path) {
   if (!in) return io_error("cannot open embodiment spec", where);
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const auto base = std::filesystem::absolute(file, ec).parent_path();
+  if (!model_dir.empty() && !std::filesystem::is_directory(model_dir, ec))
+    return not_found("model folder not found: " + model_dir.string() + " (--model-dir)", where);
+  const auto base = model_dir.empty() ? std::filesystem::absolute(file, ec).parent_path()
+                                      : std::filesystem::absolute(model_dir, ec);
   return parse_spec(buffer.str(), base, file.string());
 }
 

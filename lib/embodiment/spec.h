@@ -141,7 +141,11 @@ struct EmbodimentSpec {
 /// invalid_argument for YAML syntax errors (with line and column) and for schema
 /// violations ("embodiment spec: /sides/right/links: <what was expected>"), each with
 /// ErrorContext path = the spec file and field = the offending key.
-Result<EmbodimentSpec> load_spec(const std::filesystem::path& path);
+///
+/// Relative paths in the spec (`model`, `mesh_search_path`) resolve against the spec's
+/// folder, or against `model_dir` when it is given: one spec, kept apart from a
+/// third-party model collection, serves wherever that collection lies (`--model-dir`).
+Result<EmbodimentSpec> load_spec(const std::filesystem::path& path, const std::filesystem::path& model_dir = {});
 
 /// As load_spec, from YAML text; relative paths resolve against `base_dir`, and
 /// `display_path` names the source in messages.

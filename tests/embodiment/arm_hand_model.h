@@ -78,6 +78,22 @@ inline Eigen::Isometry3d arm_hand_T_base_palm(double a1, double a2, double a3) {
          urdf_origin({0.05, 0, 0}, {0.1, -0.2, 0.3});
 }
 
+/// T_link_base_link7 of the dex-urdf UFactory xArm7 for joint1 … joint7 (radians), from
+/// the joint origins of its xarm7.urdf (every axis z), computed independently of gala.
+inline Eigen::Isometry3d xarm7_T_base_link7(const double (&q)[7]) {
+  struct Origin {
+    Eigen::Vector3d xyz, rpy;
+  };
+  static const Origin joints[7] = {{{0, 0, 0.267}, {0, 0, 0}},          {{0, 0, 0}, {-1.5708, 0, 0}},
+                                   {{0, -0.293, 0}, {1.5708, 0, 0}},    {{0.0525, 0, 0}, {1.5708, 0, 0}},
+                                   {{0.0775, -0.3425, 0}, {1.5708, 0, 0}}, {{0, 0, 0}, {1.5708, 0, 0}},
+                                   {{0.076, 0.097, 0}, {-1.5708, 0, 0}}};
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int j = 0; j < 7; ++j)
+    T = T * urdf_origin(joints[j].xyz, joints[j].rpy) * Eigen::Isometry3d(Eigen::AngleAxisd(q[j], Eigen::Vector3d::UnitZ()));
+  return T;
+}
+
 /// Writes robot.urdf and embodiment.yaml into `dir`; `wrist_pose` is the YAML of the
 /// side's wrist_pose block (indented by 4, empty: none). Returns the spec's path.
 inline std::filesystem::path write_arm_hand(const std::filesystem::path& dir, const std::string& wrist_pose,

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 namespace gala::embodiment::testing {
@@ -102,25 +103,20 @@ inline std::filesystem::path test_models_dir() {
 #endif
 }
 
-/// A right Allegro spec over the dex-urdf model in `allegro_dir` (common frame: +x = the
-/// wrist's +z toward the fingers, +z = the wrist's +x out of the palm).
-inline std::string allegro_right_spec(const std::filesystem::path& allegro_dir,
-                                      const std::string& frame = "{x_axis: [0, 0, 1], z_axis: [1, 0, 0]}") {
-  return fmt::format(R"(name: allegro_hand_right
-kind: dexterous_hand
-model: {0}
-sides:
-  right:
-    root_link: wrist
-    frame: {1}
-    links: [base_link,
-            link_0.0, link_1.0, link_2.0, link_3.0, link_3.0_tip,
-            link_4.0, link_5.0, link_6.0, link_7.0, link_7.0_tip,
-            link_8.0, link_9.0, link_10.0, link_11.0, link_11.0_tip,
-            link_12.0, link_13.0, link_14.0, link_15.0, link_15.0_tip]
-    tip_links: [link_3.0_tip, link_7.0_tip, link_11.0_tip, link_15.0_tip]
-)",
-                     (allegro_dir / "allegro_hand_right.urdf").string(), frame);
+/// The right Allegro spec of tests/fixtures/dex_urdf/allegro_hand_right (common frame:
+/// +x = the wrist's +z toward the fingers, +z = the wrist's +x out of the palm) with its
+/// model path made absolute in `allegro_dir`, and its frame replaced by `frame` if given.
+inline std::string allegro_right_spec(const std::filesystem::path& allegro_dir, const std::string& frame = "") {
+  std::ifstream in(std::filesystem::path(GALA_SOURCE_DIR) / "tests/fixtures/dex_urdf/allegro_hand_right/embodiment.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto replace_line = [&](const std::string& key, const std::string& value) {
+    const size_t at = text.find(key);
+    if (at == std::string::npos) return;
+    text.replace(at, text.find('\n', at) - at, key + value);
+  };
+  replace_line("model: ", (allegro_dir / "allegro_hand_right.urdf").string());
+  if (!frame.empty()) replace_line("frame: ", frame);
+  return text;
 }
 
 }  // namespace gala::embodiment::testing

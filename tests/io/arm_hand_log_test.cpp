@@ -481,23 +481,14 @@ sides:
   o.limits.policy = LimitPolicy::kReject;
   const shard::Episode ep = value_or_throw(read_joint_log_episode(dir / "log.csv", {}, o));
 
-  // the arm's forward kinematics from the URDF's joint origins (all axes z)
-  struct Origin {
-    Eigen::Vector3d xyz, rpy;
-  };
-  const Origin joints[7] = {{{0, 0, 0.267}, {0, 0, 0}},       {{0, 0, 0}, {-1.5708, 0, 0}},
-                            {{0, -0.293, 0}, {1.5708, 0, 0}}, {{0.0525, 0, 0}, {1.5708, 0, 0}},
-                            {{0.0775, -0.3425, 0}, {1.5708, 0, 0}}, {{0, 0, 0}, {1.5708, 0, 0}},
-                            {{0.076, 0.097, 0}, {-1.5708, 0, 0}}};
   Eigen::Isometry3d T_root_common = Eigen::Isometry3d::Identity();
   T_root_common.linear().col(0) = Eigen::Vector3d::UnitZ();
   T_root_common.linear().col(1) = Eigen::Vector3d::UnitX();
   T_root_common.linear().col(2) = Eigen::Vector3d::UnitY();
   for (int f = 0; f < kFrames; ++f) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    for (int j = 0; j < 7; ++j)
-      T = T * ts::urdf_origin(joints[j].xyz, joints[j].rpy) *
-          Eigen::Isometry3d(Eigen::AngleAxisd(arm(f, j), Eigen::Vector3d::UnitZ()));
+    double q[7];
+    for (int j = 0; j < 7; ++j) q[j] = arm(f, j);
+    Eigen::Isometry3d T = ts::xarm7_T_base_link7(q);
     T = T * ts::urdf_origin({0, 0, 0.018}, {0, 0, -1.57079}) * T_root_common;  // joint_eef, then the spec's frame
     expect_pose_near(stored_pose(ep, f), T, fmt::format("frame {}", f));
   }

@@ -13,3 +13,9 @@ add_dependencies(embodiment_tool_test gala-embodiment)
 target_include_directories(embodiment_tool_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(embodiment_tool_test PRIVATE
   GALA_TEST_MODELS_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/models")
+# the real dex-urdf models (tests/fixtures/dex_urdf specs) through gala-embodiment,
+# gala-convert joints and gala-check; skips without ../shared/models or GALA_TEST_MODELS
+gala_add_test(real_models_test SOURCES real_models_test.cpp DEPS gala::shard gala::geometry gala::core)
+add_dependencies(real_models_test gala-embodiment gala-convert gala-check)
+target_compile_definitions(real_models_test PRIVATE
+  GALA_TEST_MODELS_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/models")
