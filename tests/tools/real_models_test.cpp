@@ -3,7 +3,7 @@
 // collection, given with --model-dir) pass gala-embodiment --check; a closing motion
 // written as a joint log converts with gala-convert joints and passes gala-check --strict;
 // in the shard the palm stays put while the fingers close toward +z, and the cloud has
-// the model's size in metres. The xArm7 alone: its flange cloud and a wrist pose equal to
+// the model's size in metres. Right and left hands. The xArm7 alone: its flange cloud and a wrist pose equal to
 // the arm's forward kinematics to 1e-9 m. Skips, naming the folder, without the models.
 #include <gtest/gtest.h>
 
@@ -59,6 +59,7 @@ struct RealModel {
   double reach_m = 0;
   std::vector<std::string> finger_tips;  ///< parts that close toward +z (hands; not the thumb)
   std::vector<Motion> motion;
+  Side side = Side::kRight;
 };
 
 void PrintTo(const RealModel& m, std::ostream* os) { *os << m.fixture; }
@@ -105,6 +106,13 @@ std::vector<RealModel> real_models() {
                                         {"THJ3", 0, 0.1}, {"THJ2", 0, 0.2},   {"THJ1", 0, 0.6}};
   out.push_back({"shadow_hand_right", "robots/hands/shadow_hand/shadow_hand_right.urdf", "palm", 0.195,
                  {"ffdistal", "mfdistal", "rfdistal", "lfdistal"}, shadow});
+  // the left hands: the same joints, frames and reach (the mirrored models keep their axes)
+  for (size_t i = 0, n = out.size(); i < n; ++i) {
+    RealModel left = out[i];
+    for (std::string* name : {&left.fixture, &left.model}) name->replace(name->find("_right"), 6, "_left");
+    left.side = Side::kLeft;
+    out.push_back(left);
+  }
   out.push_back({"panda_gripper", "robots/hands/panda_gripper/panda_gripper_glb.urdf", "panda_hand", 0.1034, {},
                  {{"gripper_position", 0, 1}}});
   return out;
@@ -134,10 +142,10 @@ int part_index(const shard::EpisodeView& e, const std::string& name) {
 
 Eigen::Vector3d point(std::span<const float> p, size_t i) { return {p[3 * i], p[3 * i + 1], p[3 * i + 2]}; }
 
-/// The centroid of the points of `parts` at `frame` (right side), metres, common frame.
-Eigen::Vector3d centroid(const shard::EpisodeView& e, int frame, const std::vector<int>& parts) {
-  const auto p = e.points(frame, Side::kRight);
-  const auto ids = e.part_ids(frame, Side::kRight);
+/// The centroid of the points of `parts` at `frame` of `side`, metres, common frame.
+Eigen::Vector3d centroid(const shard::EpisodeView& e, int frame, const std::vector<int>& parts, Side side = Side::kRight) {
+  const auto p = e.points(frame, side);
+  const auto ids = e.part_ids(frame, side);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int n = 0;
   for (size_t i = 0; i < ids.size(); ++i)
@@ -173,11 +181,12 @@ class RealModelTest : public ::testing::TestWithParam<RealModel> {
 TEST_P(RealModelTest, SpecPassesTheAxesCheck) {
   const ToolRun r = run_tool(fmt::format("gala-embodiment --check --model-dir {} {}", dex_urdf().string(), spec_.string()));
   EXPECT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("axes check, side right: pass"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(fmt::format("axes check, side {}: pass", to_string(GetParam().side))), std::string::npos) << r.out;
 }
 
 TEST_P(RealModelTest, ClosingMotionConvertsWithAStillPalmClosingFingersAndMetricSize) {
   const RealModel& m = GetParam();
+  const Side side = m.side;
   ASSERT_NO_FATAL_FAILURE(convert("out"));
   auto ds = shard::Dataset::open((dir_ / "out").string());
   ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
@@ -188,15 +197,17 @@ TEST_P(RealModelTest, ClosingMotionConvertsWithAStillPalmClosingFingersAndMetric
   ASSERT_EQ(e.num_frames(), kFrames);
   ASSERT_EQ(e.num_points(), 1024);
   EXPECT_EQ(e.embodiment(), m.fixture);
+  EXPECT_TRUE(e.valid(0, side));
+  EXPECT_FALSE(e.valid(0, opposite(side)));
 
   // the palm's points do not move while the fingers do (sample-once, root frame)
   const int palm = part_index(e, m.palm);
-  const auto p0 = e.points(0, Side::kRight);
-  const auto ids = e.part_ids(0, Side::kRight);
+  const auto p0 = e.points(0, side);
+  const auto ids = e.part_ids(0, side);
   double palm_moved = 0;
   int palm_points = 0;
   for (int f = 1; f < kFrames; ++f) {
-    const auto pf = e.points(f, Side::kRight);
+    const auto pf = e.points(f, side);
     for (size_t i = 0; i < ids.size(); ++i)
       if (ids[i] == palm) {
         palm_moved = std::max(palm_moved, (point(pf, i) - point(p0, i)).norm());
@@ -214,7 +225,7 @@ TEST_P(RealModelTest, ClosingMotionConvertsWithAStillPalmClosingFingersAndMetric
   if (!m.finger_tips.empty()) {  // the fingertips close toward +z (out of the palm) and back from +x
     std::vector<int> tips;
     for (const auto& t : m.finger_tips) tips.push_back(part_index(e, t));
-    const Eigen::Vector3d moved = centroid(e, kFrames - 1, tips) - centroid(e, 0, tips);
+    const Eigen::Vector3d moved = centroid(e, kFrames - 1, tips, side) - centroid(e, 0, tips, side);
     EXPECT_GT(moved.z(), 0.02) << moved.transpose();
     EXPECT_LT(moved.x(), -0.02) << moved.transpose();
   } else {  // the gripper: each finger travels 40 mm toward the other along y, nothing else
