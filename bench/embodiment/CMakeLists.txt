@@ -8,7 +8,8 @@ gala_add_benchmark(startup_bench SOURCES startup_bench.cpp ../io/droid_raw.cpp D
 target_compile_definitions(startup_bench PRIVATE GALA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  GALA_TOOLS_DIR="${CMAKE_BINARY_DIR}/bin")
 # Arm-mounted hand: the xArm7 + Ability assembly (third-party test data, skipped when absent).
-gala_add_benchmark(arm_hand_bench SOURCES arm_hand_bench.cpp DEPS gala::embodiment gala::core)
-if(TARGET arm_hand_bench)
-  target_compile_definitions(arm_hand_bench PRIVATE GALA_TEST_MODELS_DEFAULT="${CMAKE_SOURCE_DIR}/../shared/models")
+gala_add_benchmark(real_models_bench SOURCES real_models_bench.cpp DEPS gala::embodiment gala::core)
+if(TARGET real_models_bench)
+  target_compile_definitions(real_models_bench PRIVATE GALA_TEST_MODELS_DEFAULT="${CMAKE_SOURCE_DIR}/../shared/models"
+    GALA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -440,17 +440,10 @@ TEST(ArmHandLogTest, XArm7AbilityClosingWhileTheArmMoves) {
     GTEST_SKIP() << "the xArm7 + Ability assembly is not at " << folder
                  << " (set GALA_TEST_MODELS to the folder holding dex-urdf/)";
   const fs::path dir = scratch("xarm7_ability");
-  std::ofstream(dir / "embodiment.yaml") << "name: xarm7_ability_right\nkind: dexterous_hand\nmodel: " << urdf.string()
-                                         << R"(
-sides:
-  right:
-    root_link: base
-    links: [base, thumb_base, thumb_L1, thumb_L2, index_L1, index_L2, middle_L1, middle_L2,
-            ring_L1, ring_L2, pinky_L1, pinky_L2]
-    frame: {x_axis: [0, 0, 1], z_axis: [0, 1, 0]}
-    wrist_pose: {from: kinematics, base_link: link_base}
-)";
-  const auto e = value_or_throw(emb::Embodiment::load(dir));
+  emb::LoadOptions load;
+  load.model_dir = models_folder() / "dex-urdf";
+  const auto e = value_or_throw(
+      emb::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "tests/fixtures/dex_urdf/xarm7_ability_right", load));
   // the arm is kinematics only: no arm mesh was read
   for (const char* l : {"link_base", "link3", "link7"})
     EXPECT_TRUE(e->model().link(e->model().find_link(l)).surface.empty()) << l;
