@@ -69,8 +69,8 @@ struct ModelOptions {
   LoadInputs* inputs = nullptr;
   /// When set, only these links get surfaces: the geometry of every other link is not
   /// resolved, read or repaired (a missing mesh there is harmless) and its surface stays
-  /// empty; its joints and frames are loaded as usual. URDF only: MJCF models are
-  /// compiled whole by MuJoCo and give every body its geoms.
+  /// empty; its joints and frames are loaded as usual. MJCF: the other bodies' geoms
+  /// are made placeholder spheres and unused mesh assets dropped before MuJoCo compiles.
   std::optional<std::vector<std::string>> surface_links;
 };
 

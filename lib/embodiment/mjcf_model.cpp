@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <fstream>
 #include <map>
@@ -187,6 +188,9 @@ Status add_geoms(const mjModel* m, const fs::path& path, const ModelOptions& opt
     if (body == 0) continue;
     if (any && is_visual(g) != (options.geometry == GeometrySource::kVisual)) continue;
     LinkInfo& link = b.links()[body - 1];
+    if (options.surface_links && std::find(options.surface_links->begin(), options.surface_links->end(), link.name) ==
+                                     options.surface_links->end())
+      continue;  // kinematics only (compile_cloud_links made its geoms placeholders)
     std::string source;
     CheckedMesh checked;
     if (m->geom_type[g] == mjGEOM_MESH) {
@@ -360,6 +364,57 @@ Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes)
   return std::shared_ptr<KinematicModel>(model);
 }
 
+namespace {
+
+std::string mj_string(const mjString* s) {
+  const char* c = s ? mjs_getString(s) : nullptr;
+  return c ? c : "";
+}
+
+// the asset name a geom's meshname refers to: the mesh's name, else its file's stem
+std::string mesh_asset_name(mjsElement* mesh_element) {
+  const std::string name = mj_string(mjs_getName(mesh_element));
+  return name.empty() ? fs::path(mj_string(mjs_asMesh(mesh_element)->file)).stem().string() : name;
+}
+
+// MuJoCo's model for kinematics and the cloud links only: the geoms of every other body
+// become 5 mm spheres (keeping mass for MuJoCo's checks; body frames do not depend on
+// geoms) and mesh assets that no remaining geom or site uses are dropped before compiling,
+// so their files are never read: a missing leg or arm mesh is harmless.
+mjModel* compile_cloud_links(const fs::path& path, const std::vector<std::string>& surface_links, char* error,
+                             int error_size) {
+  mjSpec* spec = mj_parseXML(path.string().c_str(), nullptr, error, error_size);
+  if (!spec) return nullptr;
+  mjsBody* world = mjs_findBody(spec, "world");
+  std::vector<std::string> used;  // mesh names still referenced
+  for (mjsElement* el = mjs_firstChild(world, mjOBJ_GEOM, 1); el; el = mjs_nextChild(world, el, 1)) {
+    mjsGeom* g = mjs_asGeom(el);
+    const mjsBody* body = mjs_getParent(el);
+    const std::string body_name = body ? mj_string(mjs_getName(body->element)) : "";
+    if (body != world && std::find(surface_links.begin(), surface_links.end(), body_name) != surface_links.end()) {
+      used.push_back(mj_string(g->meshname));
+      continue;
+    }
+    g->type = mjGEOM_SPHERE;
+    g->size[0] = 0.005;
+    g->fromto[0] = std::numeric_limits<double>::quiet_NaN();  // unset: spheres take no fromto
+    mjs_setString(g->meshname, "");
+    mjs_setString(g->hfieldname, "");
+  }
+  for (mjsElement* el = mjs_firstChild(world, mjOBJ_SITE, 1); el; el = mjs_nextChild(world, el, 1))
+    used.push_back(mj_string(mjs_asSite(el)->meshname));
+  std::vector<mjsElement*> unused;
+  for (mjsElement* el = mjs_firstElement(spec, mjOBJ_MESH); el; el = mjs_nextElement(spec, el))
+    if (std::find(used.begin(), used.end(), mesh_asset_name(el)) == used.end()) unused.push_back(el);
+  for (mjsElement* el : unused) mjs_delete(spec, el);
+  mjModel* m = mj_compile(spec, nullptr);
+  if (!m) std::snprintf(error, size_t(error_size), "%s", mjs_getError(spec));
+  mj_deleteSpec(spec);
+  return m;
+}
+
+}  // namespace
+
 Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const ModelOptions& options) {
   ErrorContext where;
   where.path = path.string();
@@ -367,7 +422,8 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
   if (!fs::is_regular_file(path, ec)) return not_found("MJCF model not found", where);
   if (options.inputs && !mjcf_inputs(path, options.inputs).is_ok()) options.inputs->complete = false;
   char error[1024] = {0};
-  mjModel* raw = mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
+  mjModel* raw = options.surface_links ? compile_cloud_links(path, *options.surface_links, error, sizeof(error))
+                                       : mj_loadXML(path.string().c_str(), nullptr, error, sizeof(error));
   // MuJoCo's own words, with the version that refused the model (a model written for a
   // newer MuJoCo fails on an unknown attribute)
   if (!raw) return invalid_argument(fmt::format("malformed MJCF (MuJoCo {}): {}", mj_versionString(), error), where);

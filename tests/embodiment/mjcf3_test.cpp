@@ -1,6 +1,6 @@
 // MJCF in MuJoCo 3 syntax: default classes, position actuators with kp/kv, joint and
 // tendon equalities, OBJ and STL mesh assets, through an embodiment spec; the message of
-// a refused model; MuJoCo Menagerie's Robotiq 2F-85 with the couplings that close its
+// a refused model; a whole robot whose non-cloud meshes are missing; MuJoCo Menagerie's Robotiq 2F-85 with the couplings that close its
 // four-bar linkage, checked against MuJoCo's own simulation.
 #include <mujoco/mujoco.h>
 
@@ -242,6 +242,104 @@ sides:
   ASSERT_FALSE(spec_refused.is_ok());
   EXPECT_THAT(spec_refused.status().to_string(), HasSubstr(fmt::format("MuJoCo {}", mj_versionString())));
   EXPECT_THAT(spec_refused.status().to_string(), HasSubstr("bad.xml"));
+}
+
+// ---- a whole robot in MJCF: only the cloud bodies' meshes are read -------------------
+
+// An arm (base, a hinge about z, a 0.3 m link whose mesh is an unnamed asset) carrying the
+// palm and one finger, plus a leg body off the base; the arm's and the leg's mesh files
+// exist only when `with_arm_meshes`. The spec's cloud is the palm and the finger; the
+// wrist pose is the arm's forward kinematics from the base.
+TempDir write_arm_robot(bool with_arm_meshes) {
+  TempDir dir(with_arm_meshes ? "mjcf3_robot_full" : "mjcf3_robot");
+  dir.write("meshes/palm.stl", box_stl(0.04, 0.03, 0.01));
+  dir.write("meshes/link.obj", box_obj(0.0, 0.02, 0.01, 0.01));
+  if (with_arm_meshes) {
+    dir.write("meshes/arm_cover.stl", box_stl(0.03, 0.03, 0.15));
+    dir.write("meshes/leg.stl", box_stl(0.05, 0.05, 0.2));
+  }
+  dir.write("robot.xml", R"(<mujoco model="arm_robot">
+  <compiler angle="radian" meshdir="meshes" autolimits="true"/>
+  <asset>
+    <mesh name="palm" file="palm.stl"/>
+    <mesh name="link" file="link.obj"/>
+    <mesh file="arm_cover.stl"/>
+    <mesh name="leg_mesh" file="leg.stl"/>
+  </asset>
+  <worldbody>
+    <body name="base">
+      <geom type="box" size="0.1 0.1 0.05"/>
+      <body name="leg" pos="0 0 -0.3"><joint name="leg_joint" axis="1 0 0" range="-1 1"/><geom type="mesh" mesh="leg_mesh"/></body>
+      <body name="arm" pos="0 0 0.1">
+        <joint name="arm_joint" axis="0 0 1" range="-3 3"/>
+        <geom type="mesh" mesh="arm_cover" pos="0 0 0.15"/>
+        <body name="palm" pos="0 0 0.3" euler="0 1.5707963267948966 0">
+          <geom type="mesh" mesh="palm"/>
+          <body name="finger" pos="0.04 0 0">
+            <joint name="finger_joint" axis="0 1 0" range="0 1.5"/>
+            <geom type="mesh" mesh="link"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+)");
+  dir.write("embodiment.yaml", R"(name: mj3_arm_robot
+kind: dexterous_hand
+model: robot.xml
+points: 512
+sides:
+  right:
+    root_link: palm
+    frame: {xyz: [0, 0, 0]}
+    links: [palm, finger]
+    wrist_pose: {from: kinematics, base_link: base}
+)");
+  return dir;
+}
+
+TEST(Mjcf3Test, WholeRobotReadsOnlyTheCloudBodiesMeshes) {
+  const TempDir robot = write_arm_robot(false);  // arm_cover.stl and leg.stl do not exist
+  LoadOptions no_cache;
+  no_cache.cache = false;
+  auto loaded = Embodiment::load(robot.path(), no_cache);
+  ASSERT_TRUE(loaded.is_ok()) << loaded.status().to_string();
+  const Embodiment& e = **loaded;
+  const KinematicModel& m = e.model();
+  for (const char* body : {"base", "arm", "leg"})
+    EXPECT_TRUE(m.link(m.find_link(body)).surface.empty()) << body;
+  for (const char* body : {"palm", "finger"}) EXPECT_FALSE(m.link(m.find_link(body)).surface.empty()) << body;
+
+  // the same clouds and wrist pose as the model with every mesh present, loaded whole
+  const TempDir full = write_arm_robot(true);
+  LoadOptions whole = no_cache;
+  whole.all_link_geometry = true;
+  auto reference = Embodiment::load(full.path(), whole);
+  ASSERT_TRUE(reference.is_ok()) << reference.status().to_string();
+  EXPECT_FALSE((*reference)->model().link((*reference)->model().find_link("arm")).surface.empty());
+  auto ws = e.make_workspace(), ws_ref = (*reference)->make_workspace();
+  std::vector<float> xyz(3 * 512), xyz_ref(3 * 512);
+  std::vector<uint8_t> parts(512), parts_ref(512);
+  for (const double a : {0.0, 0.7, -2.0}) {
+    auto q = testing::set_joints(e, e.model().neutral(), {{"arm_joint", a}, {"finger_joint", 0.5}});
+    auto q_ref = testing::set_joints(**reference, (*reference)->model().neutral(), {{"arm_joint", a}, {"finger_joint", 0.5}});
+    ASSERT_TRUE(e.compute_cloud(q, Side::kRight, *ws, xyz, parts).is_ok());
+    ASSERT_TRUE((*reference)->compute_cloud(q_ref, Side::kRight, *ws_ref, xyz_ref, parts_ref).is_ok());
+    EXPECT_EQ(xyz, xyz_ref) << "arm at " << a;
+    // T_base_palm: up 0.4 m, turned by the arm joint about z, then the palm's 90° about y
+    const Eigen::Isometry3d T = e.T_base_common(Side::kRight, *ws);
+    EXPECT_LT((T.translation() - Eigen::Vector3d(0, 0, 0.4)).norm(), 1e-9);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                              Eigen::AngleAxisd(1.5707963267948966, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    EXPECT_LT((T.linear() - R).norm(), 1e-9) << "arm at " << a;
+  }
+
+  // a missing mesh on a cloud body is still an error naming it
+  fs::remove(robot.path() / "meshes/link.obj");
+  auto broken = Embodiment::load(robot.path(), no_cache);
+  ASSERT_FALSE(broken.is_ok());
+  EXPECT_THAT(broken.status().to_string(), HasSubstr("link.obj"));
 }
 
 // ---- MuJoCo Menagerie's Robotiq 2F-85 ----------------------------------------------
