@@ -14,6 +14,7 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "core/file.h"
 #include "core/hash.h"
@@ -216,8 +217,53 @@ uint64_t walk_blocks(const std::string& path, const unsigned char* p, uint64_t l
 }
 
 // the index agrees with the blocks
+// the array name of each array block of episode header block `header_offset`, by block
+// offset (empty when that header is damaged or not JSON)
+std::map<uint64_t, std::string> array_names(const unsigned char* p, uint64_t header_offset, const BlockHeader& h) {
+  std::map<uint64_t, std::string> out;
+  const unsigned char* payload = p + header_offset + shard::kBlockHeaderSize;
+  if (xxh64(payload, h.stored_size) != h.payload_xxh64) return out;
+  std::string text(reinterpret_cast<const char*>(payload), h.stored_size);
+  if (h.codec == Codec::kZstd) {
+    if (h.raw_size > (uint64_t(64) << 20)) return out;  // not a header's size
+    text.assign(h.raw_size, '\0');
+    const size_t n = ZSTD_decompress(text.data(), text.size(), payload, h.stored_size);
+    if (ZSTD_isError(n) || n != h.raw_size) return {};
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object() || !j.contains("arrays") || !j["arrays"].is_array()) return out;
+  for (const auto& a : j["arrays"])
+    if (a.is_object() && a.contains("name") && a["name"].is_string() && a.contains("offset") &&
+        a["offset"].is_number_unsigned())
+      out[a["offset"].get<uint64_t>()] = a["name"].get<std::string>();
+  return out;
+}
+
+// names the episode (and, where its header is intact, the array) of each block payload
+// finding of this shard, `first` onwards
+void name_damaged_blocks(const unsigned char* p, const std::map<uint64_t, BlockHeader>& blocks,
+                         const std::vector<shard::IndexEntry>& entries, size_t first, std::vector<Finding>* out) {
+  std::map<uint32_t, std::map<uint64_t, std::string>> names;  // by episode ordinal
+  for (size_t k = first; k < out->size(); ++k) {
+    Finding& f = (*out)[k];
+    if (f.where.field != "block.payload" || !f.offset) continue;
+    const auto b = blocks.find(*f.offset);
+    if (b == blocks.end() || b->second.episode >= entries.size()) continue;
+    const shard::IndexEntry& entry = entries[b->second.episode];
+    f.where.episode = entry.episode_id;
+    if (b->second.kind == BlockKind::kEpisodeHeader) {
+      f.where.field = "episode_header";
+      continue;
+    }
+    auto [it, fresh] = names.try_emplace(b->second.episode);
+    if (const auto h = blocks.find(entry.header_offset); fresh && h != blocks.end())
+      it->second = array_names(p, entry.header_offset, h->second);
+    if (const auto name = it->second.find(*f.offset); name != it->second.end()) f.where.field = "arrays/" + name->second;
+  }
+}
+
 void check_index(const std::string& path, const unsigned char* p, const shard::Trailer& trailer,
-                 const std::map<uint64_t, BlockHeader>& blocks, std::vector<Finding>* out) {
+                 const std::map<uint64_t, BlockHeader>& blocks, size_t first_finding, std::vector<Finding>* out) {
   auto it = blocks.find(trailer.index_offset);
   if (it == blocks.end() || it->second.kind != BlockKind::kIndex) {
     out->push_back(
@@ -244,6 +290,7 @@ void check_index(const std::string& path, const unsigned char* p, const shard::T
       out->push_back(std::move(f));
     }
   }
+  name_damaged_blocks(p, blocks, entries, first_finding, out);
 }
 
 }  // namespace
@@ -263,7 +310,7 @@ bool check_shard_structure(const MappedFile& file, bool verify_payloads, std::ve
   const uint64_t end = walk_blocks(path, p, t.limit, verify_payloads, &blocks, out);
   if (end > t.limit && t.ok)
     out->push_back(structural(path, t.limit, "trailer", "the last block runs into the trailer", "structure"));
-  if (t.ok) check_index(path, p, t.trailer, blocks, out);
+  if (t.ok) check_index(path, p, t.trailer, blocks, before, out);
   return out->size() == before;
 }
 

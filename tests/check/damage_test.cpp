@@ -1,5 +1,6 @@
 // Randomised damage: single flipped bytes anywhere in a shard and truncations at random
-// offsets are all reported, naming the damaged shard; undamaged shards stay clean.
+// offsets are all reported, naming the damaged shard (and a damaged payload its episode
+// and array); undamaged shards stay clean.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -8,6 +9,8 @@
 #include "check/check.h"
 #include "core/file.h"
 #include "core/rng.h"
+#include "shard/format.h"
+#include "shard/reader.h"
 #include "shard/synthetic.h"
 #include "shard/writer.h"
 
@@ -86,6 +89,45 @@ TEST_P(DamageTest, EveryFlippedByteIsReported) {
     put(paths_[s], originals_[s]);
   }
   EXPECT_TRUE(check_path(dir_.string(), options_).findings.empty());
+}
+
+// a damaged payload names its episode and, through the episode header, its array
+TEST_P(DamageTest, DamagedPayloadNamesEpisodeAndArray) {
+  shard::IndexEntry entry;
+  nlohmann::json header;
+  {  // unmapped before the file is rewritten
+    auto reader = shard::ShardReader::open(paths_[1]);
+    ASSERT_TRUE(reader.is_ok()) << reader.status().to_string();
+    entry = reader->entry(0);
+    shard::BlockHeader bh;
+    std::vector<unsigned char> storage;
+    auto header_payload = reader->read_block(entry.header_offset, &bh, &storage);
+    ASSERT_TRUE(header_payload.is_ok());
+    header = nlohmann::json::parse(header_payload->begin(), header_payload->end());
+  }
+  for (const std::string array : {"points/right", "valid", "images/synthetic_cam"}) {
+    uint64_t offset = 0;
+    for (const auto& a : header.at("arrays"))
+      if (a.at("name") == array) offset = a.at("offset");
+    ASSERT_GT(offset, 0u) << array << " not in " << header.at("arrays").dump();
+    std::string bytes = originals_[1];
+    bytes[offset + shard::kBlockHeaderSize + 1] ^= 0x20;
+    put(paths_[1], bytes);
+    const CheckReport r = check_path(dir_.string(), options_);
+    bool named = false;
+    for (const auto& f : r.findings)
+      named |= f.check == "checksum" && f.offset == offset && f.where.episode == "e1" && f.where.field == "arrays/" + array;
+    EXPECT_TRUE(named) << array << ":\n" << r.to_text();
+  }
+  std::string bytes = originals_[1];
+  bytes[entry.header_offset + shard::kBlockHeaderSize + 3] ^= 0x01;
+  put(paths_[1], bytes);
+  const CheckReport r = check_path(dir_.string(), options_);
+  bool named = false;
+  for (const auto& f : r.findings)
+    named |= f.check == "checksum" && f.where.episode == "e1" && f.where.field == "episode_header";
+  EXPECT_TRUE(named) << r.to_text();
+  put(paths_[1], originals_[1]);
 }
 
 TEST_P(DamageTest, EveryTruncationIsReported) {
