@@ -3,8 +3,11 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <numbers>
+
+#include <fmt/format.h>
 
 #include "core/file.h"
 #include "core/hash.h"
@@ -157,6 +160,9 @@ OptimConfig read_optim(const json& t) {
   oc.batch_size = get<int>(t, "batch_size", oc.batch_size);
   oc.learning_rate = get<double>(t, "learning_rate", oc.learning_rate);
   oc.weight_decay = get<double>(t, "weight_decay", oc.weight_decay);
+  oc.lr_schedule = get<std::string>(t, "lr_schedule", oc.lr_schedule);
+  oc.warmup_steps = get<int64_t>(t, "warmup_steps", oc.warmup_steps);
+  oc.min_learning_rate = get<double>(t, "min_learning_rate", oc.min_learning_rate);
   oc.grad_clip = get<double>(t, "grad_clip", oc.grad_clip);
   oc.log_every = get<int>(t, "log_every", oc.log_every);
   oc.checkpoint_every = get<int>(t, "checkpoint_every", oc.checkpoint_every);
@@ -164,6 +170,13 @@ OptimConfig read_optim(const json& t) {
 }
 
 }  // namespace
+
+double learning_rate_at(const OptimConfig& c, int64_t step) {
+  if (step < c.warmup_steps) return c.learning_rate * double(step + 1) / double(c.warmup_steps);
+  if (c.lr_schedule != "cosine" || c.steps <= c.warmup_steps) return c.learning_rate;
+  const double progress = std::min(1.0, double(step - c.warmup_steps) / double(c.steps - c.warmup_steps));
+  return c.min_learning_rate + 0.5 * (c.learning_rate - c.min_learning_rate) * (1 + std::cos(std::numbers::pi * progress));
+}
 
 Result<json> yaml_to_json(const std::string& text, const std::string& display_path) {
   GALA_ASSIGN_OR_RETURN(YamlJson yaml, parse_yaml(text, "configuration", ErrorContext{.path = display_path}));
@@ -184,6 +197,10 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   c.model = read_model(doc.value("model", json::object()));
   GALA_RETURN_IF_ERROR(reconcile_model_and_data(c.model, c.data, display_path));
   c.train = read_optim(doc.value("train", json::object()));
+  if (c.train.min_learning_rate > c.train.learning_rate)
+    return invalid_argument(fmt::format("train.min_learning_rate {} is above train.learning_rate {}",
+                                        c.train.min_learning_rate, c.train.learning_rate),
+                            ErrorContext{.path = display_path, .field = "/train/min_learning_rate"});
   if (c.data.dataset.empty() && c.data.fixed_pairs.empty())
     return invalid_argument("configuration needs data.dataset or data.fixed_pairs",
                             ErrorContext{.path = display_path, .field = "/data/dataset"});

@@ -65,10 +65,19 @@ struct OptimConfig {
   int batch_size = 32;
   double learning_rate = 1e-3;
   double weight_decay = 0;
+  /// "constant", or "cosine": from learning_rate down to min_learning_rate at `steps`
+  /// (half a cosine period, after the warm-up)
+  std::string lr_schedule = "constant";
+  int64_t warmup_steps = 0;        ///< linear warm-up: step s < warmup_steps uses (s + 1) / warmup_steps of the rate
+  double min_learning_rate = 0;    ///< the cosine schedule's final rate
   double grad_clip = 1.0;    ///< max gradient norm; 0 = off
   int log_every = 10;        ///< console line every this many steps (JSONL gets every step)
   int checkpoint_every = 0;  ///< steps; 0 = only at the end
 };
+
+/// The learning rate of step `step` (0-based: the step about to be taken) under the
+/// warm-up and schedule of `c`. A resumed run recomputes it from the checkpoint's step.
+double learning_rate_at(const OptimConfig& c, int64_t step);
 
 struct TrainConfig {
   uint64_t seed = 1;

@@ -144,7 +144,7 @@ Result<torch::serialize::InputArchive> open_archive(const std::string& path) {
 }  // namespace
 
 json StepStats::to_json() const {
-  json j = {{"step", step}, {"loss", loss}};
+  json j = {{"step", step}, {"loss", loss}, {"lr", learning_rate}};
   if (point_clouds) {
     j.update({{"rec_forward", rec_forward},
               {"rec_backward", rec_backward},
@@ -347,6 +347,9 @@ Result<StepStats> Trainer::step() {
   const detail::LamOutput out = m.model->forward(t, true);
   out.total.backward();
   if (m.config.train.grad_clip > 0) torch::nn::utils::clip_grad_norm_(m.model->parameters(), m.config.train.grad_clip);
+  st.learning_rate = learning_rate_at(m.config.train, m.step);
+  for (auto& group : m.optimizer->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(st.learning_rate);
   m.optimizer->step();
   const bool restart_now = mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0;
   st.point_clouds = mc.point_clouds;

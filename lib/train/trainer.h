@@ -32,6 +32,7 @@ struct StepStats {
   int codes_used = 0;          ///< distinct codes in this batch
   int dead_restarts = 0;       ///< codes restarted at this step
   int64_t total_restarts = 0;  ///< since step 0
+  double learning_rate = 0;    ///< the rate this step used (train.lr_schedule, warm-up)
   // the visual branch (all 0 when it is off; JSONL carries them only when it is on)
   bool visual = false;
   double image_rec_forward = 0;  ///< L_I-rec forward (mean squared pixel error, RGB in [0, 1])

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "core/file.h"
 #include "core/json_schema.h"
 #include "test_util.h"
@@ -66,6 +69,39 @@ TEST(ConfigTest, BadValueIsNamed) {
   r = config_from_json(j, "c.yaml");
   ASSERT_FALSE(r.is_ok());
   EXPECT_EQ(r.status().where().field, "/model/heads");
+}
+
+TEST(ConfigTest, LearningRateWarmUpAndCosineSchedule) {
+  json j = testing::tiny_config("/tmp/o");
+  j["train"].update({{"steps", 110}, {"learning_rate", 1e-3}, {"warmup_steps", 10}});
+  OptimConfig c = value_or_throw(config_from_json(j, "c.yaml")).train;
+  EXPECT_EQ(c.lr_schedule, "constant");
+  // linear warm-up over steps 0 … 9, then constant
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 0), 1e-4);
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 4), 5e-4);
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 9), 1e-3);
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 109), 1e-3);
+  // cosine from 1e-3 at step 10 to 1e-5 at step 110: the mean of both halfway (step 60)
+  j["train"].update({{"lr_schedule", "cosine"}, {"min_learning_rate", 1e-5}});
+  c = value_or_throw(config_from_json(j, "c.yaml")).train;
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 9), 1e-3);
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 10), 1e-3);
+  EXPECT_NEAR(learning_rate_at(c, 60), 0.5 * (1e-3 + 1e-5), 1e-15);
+  EXPECT_NEAR(learning_rate_at(c, 35), 1e-5 + 0.5 * (1e-3 - 1e-5) * (1 + std::cos(std::numbers::pi / 4)), 1e-15);
+  EXPECT_NEAR(learning_rate_at(c, 109), 1e-5 + 0.5 * (1e-3 - 1e-5) * (1 + std::cos(0.99 * std::numbers::pi)), 1e-15);
+  EXPECT_DOUBLE_EQ(learning_rate_at(c, 500), 1e-5);  // past the end: the final rate
+  for (int64_t s = 11; s < 110; ++s) EXPECT_LT(learning_rate_at(c, s), learning_rate_at(c, s - 1)) << s;
+
+  // a final rate above the peak and an unknown schedule are named
+  j["train"]["min_learning_rate"] = 2e-3;
+  auto r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/train/min_learning_rate");
+  j["train"]["min_learning_rate"] = 0;
+  j["train"]["lr_schedule"] = "linear";
+  r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/train/lr_schedule");
 }
 
 TEST(ConfigTest, NoUemrSwitchesOffAllThreeDesigns) {

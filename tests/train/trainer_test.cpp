@@ -106,6 +106,40 @@ TEST(TrainerTest, ResumeReproducesTheUninterruptedLosses) {
   EXPECT_EQ(s.where().field, "/model");
 }
 
+// every step uses the scheduled rate, also after a resume; the rate changes the training
+TEST(TrainerTest, StepsFollowTheLearningRateScheduleAcrossAResume) {
+  json doc = testing::tiny_config((testing::temp_dir() / "schedule").string());
+  doc["train"].update({{"steps", 8}, {"learning_rate", 2e-3}, {"warmup_steps", 3}, {"lr_schedule", "cosine"},
+                       {"min_learning_rate", 1e-4}});
+  const OptimConfig oc = value_or_throw(config_from_json(doc, "test.yaml")).train;
+  auto first = make(doc);
+  std::vector<double> losses;
+  for (int64_t s = 0; s < 4; ++s) {
+    const StepStats st = value_or_throw(first->step());
+    EXPECT_DOUBLE_EQ(st.learning_rate, learning_rate_at(oc, s)) << "step " << s;
+    EXPECT_DOUBLE_EQ(st.to_json().at("lr").get<double>(), st.learning_rate);
+    losses.push_back(st.loss);
+  }
+  const std::string ckpt = (testing::temp_dir() / "schedule-4.pt").string();
+  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
+  first.reset();
+  auto second = make(doc);
+  ASSERT_TRUE(second->resume(ckpt).is_ok());
+  for (int64_t s = 4; s < 8; ++s) {
+    const StepStats st = value_or_throw(second->step());
+    EXPECT_DOUBLE_EQ(st.learning_rate, learning_rate_at(oc, s)) << "step " << s;
+    losses.push_back(st.loss);
+  }
+  // the same run with a constant rate takes other steps (from the second on)
+  json constant = doc;
+  constant["train"].erase("lr_schedule");
+  constant["train"]["warmup_steps"] = 0;
+  auto flat = make(constant);
+  const std::vector<double> flat_losses = run_steps(*flat, 8);
+  EXPECT_DOUBLE_EQ(flat_losses[0], losses[0]);  // the first loss precedes any update
+  EXPECT_NE(flat_losses[1], losses[1]);
+}
+
 TEST(TrainerTest, SameSeedSameLossesOtherSeedOthers) {
   const json doc = testing::tiny_config((testing::temp_dir() / "seed").string());
   auto a = make(doc), b = make(doc);
