@@ -1,6 +1,6 @@
 // Orthographic pictures of an embodiment's clouds (gala-embodiment --render): three views
 // of the common frame side by side, points coloured by part id, the common frame's axes
-// and a metric scale bar, written as PNG (OpenCV's encoder).
+// and a metric scale bar, written as PNG. The drawing is gala::render's (lib/render/).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -14,18 +14,14 @@
 #include "core/status.h"
 #include "embodiment/describe.h"
 #include "embodiment/embodiment.h"
+#include "render/image.h"
+#include "render/palette.h"
+#include "render/view.h"
 
 namespace gala::embodiment {
 
-/// An 8-bit RGB image, rows top to bottom, 3 bytes per pixel.
-struct Image {
-  int width = 0, height = 0;
-  std::vector<uint8_t> rgb;
-  std::array<uint8_t, 3> pixel(int x, int y) const {
-    const size_t i = (size_t(y) * size_t(width) + size_t(x)) * 3;
-    return {rgb[i], rgb[i + 1], rgb[i + 2]};
-  }
-};
+/// An 8-bit RGB image, rows top to bottom, 3 bytes per pixel (gala::render's).
+using render::Image;
 
 /// The three panels, left to right. Each maps the common frame onto the image with
 /// image-right and image-up axes; the viewer sits on the side of `right × up`.
@@ -55,7 +51,9 @@ struct RenderLayout {
   int height() const { return options.title_px + options.panel_px; }
   /// Pixel (column, row from the top-left, pixel centres at integers) where the common-frame
   /// point `p` (metres) lands in panel `view`.
-  Eigen::Vector2d project(View view, const Eigen::Vector3d& p) const;
+  Eigen::Vector2d project(View view, const Eigen::Vector3d& p) const { return viewport(view).project(p); }
+  /// Panel `view` as a gala::render viewport.
+  render::Viewport viewport(View view) const;
 };
 
 /// A layout in which every point of `clouds` and the common origin fit every panel with a
@@ -64,7 +62,7 @@ struct RenderLayout {
 Result<RenderLayout> fit_layout(const std::vector<const PosedCloud*>& clouds, const RenderOptions& options = {});
 
 /// Colour of part id `part` (a 20-colour palette, repeating), RGB.
-std::array<uint8_t, 3> part_colour(int part);
+using render::part_colour;
 
 /// Draws `cloud` into a layout.width() × layout.height() image: a title bar (`title`),
 /// the three panels (a point's colour is part_colour(part) shaded by depth, nearer points
@@ -77,7 +75,7 @@ Image render_cloud(const PosedCloud& cloud, const std::vector<std::string>& part
 
 /// PNG bytes of `image` (8-bit RGB, lossless; OpenCV's encoder). Errors: internal_error
 /// when OpenCV refuses it.
-Result<std::string> encode_png(const Image& image);
+using render::encode_png;
 
 /// One picture that --render wrote.
 struct RenderedFile {
