@@ -94,7 +94,7 @@ void draw_points(Image* image, const Viewport& view, std::span<const float> xyz,
     dmin = std::min(dmin, depth[i]);
     dmax = std::max(dmax, depth[i]);
   }
-  const double drange = std::max(dmax - dmin, 1e-9);
+  const double drange = dmax - dmin;
   // painter's order: farthest first, so the nearest point of a pixel is drawn last
   std::vector<size_t> order(n);
   std::iota(order.begin(), order.end(), size_t(0));
@@ -104,7 +104,7 @@ void draw_points(Image* image, const Viewport& view, std::span<const float> xyz,
     const Eigen::Vector2d px = view.project(Eigen::Vector3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
     Rgb c = colours[i];
     if (style.shade_by_depth) {
-      const double shade = 0.6 + 0.4 * (depth[i] - dmin) / drange;
+      const double shade = drange > 1e-12 ? 0.6 + 0.4 * (depth[i] - dmin) / drange : 1.0;
       c = {uint8_t(c[0] * shade), uint8_t(c[1] * shade), uint8_t(c[2] * shade)};
     }
     canvas.circle(px, std::max(0, style.radius_px), c, -1);
@@ -144,14 +144,16 @@ void draw_axes(Image* image, const Viewport& view, const Eigen::Vector3d& origin
   }
 }
 
-void draw_scale_bar(Image* image, const Viewport& view, double length_m, Rgb ink, double label_height_px) {
+void draw_scale_bar(Image* image, const Viewport& view, double length_m, Rgb ink, double label_height_px,
+                    const std::string& label) {
   Canvas canvas(image, view.panel);
   const int bar_px = int(std::lround(length_m * view.px_per_m));
   const double x0 = view.panel.x + 10, by = view.panel.y + view.panel.height - 12;
   canvas.line({x0, by}, {x0 + bar_px, by}, ink, 2);
   canvas.line({x0, by - 4}, {x0, by + 4}, ink, 2);
   canvas.line({x0 + bar_px, by - 4}, {x0 + bar_px, by + 4}, ink, 2);
-  canvas.text(int(x0) + bar_px + 6, int(by - label_height_px / 2), length_label(length_m), ink, label_height_px);
+  canvas.text(int(x0) + bar_px + 6, int(by - label_height_px / 2), label.empty() ? length_label(length_m) : label, ink,
+              label_height_px);
 }
 
 }  // namespace gala::render

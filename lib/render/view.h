@@ -70,7 +70,7 @@ struct PointStyle {
 /// Splats `xyz` (N × 3 floats, metres) coloured `colours[i]`, nearest points drawn last
 /// (over the farther ones; equal depths keep their order), clipped to the viewport's panel.
 /// With shade_by_depth a point's colour is colour × (0.6 + 0.4 (d − d_min) / (d_max − d_min)),
-/// truncated, over the depths d of this call's points.
+/// truncated, over the depths d of this call's points (1 when they all share one depth).
 void draw_points(Image* image, const Viewport& view, std::span<const float> xyz, std::span<const Rgb> colours,
                  const PointStyle& style = {});
 
@@ -85,8 +85,9 @@ Rgb axis_colour(int axis);
 void draw_axes(Image* image, const Viewport& view, const Eigen::Vector3d& origin, const Eigen::Matrix3d& axes,
                double label_height_px = 9);
 
-/// A scale bar of `length_m` at the bottom-left of the viewport's panel, labelled
-/// length_label(length_m), in `ink`.
-void draw_scale_bar(Image* image, const Viewport& view, double length_m, Rgb ink, double label_height_px = 9);
+/// A scale bar of `length_m` (in the points' unit) at the bottom-left of the viewport's
+/// panel, labelled `label` (empty: length_label(length_m)), in `ink`.
+void draw_scale_bar(Image* image, const Viewport& view, double length_m, Rgb ink, double label_height_px = 9,
+                    const std::string& label = "");
 
 }  // namespace gala::render
