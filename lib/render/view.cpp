@@ -48,7 +48,7 @@ Viewport fit_viewport(const Rect& panel, const ViewAxes& axes, std::span<const E
   v.panel = panel;
   v.axes = axes;
   if (points.empty()) {
-    v.px_per_m = (0.5 * std::min(panel.width, panel.height) - margin_px) / min_half_extent_m;
+    v.px_per_m = (0.5 * (std::min(panel.width, panel.height) - 1) - margin_px) / min_half_extent_m;
     return v;
   }
   double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
@@ -65,7 +65,7 @@ Viewport fit_viewport(const Rect& panel, const ViewAxes& axes, std::span<const E
   v.center = 0.5 * (lo[0] + hi[0]) * axes.right + 0.5 * (lo[1] + hi[1]) * axes.up + mean.dot(axes.toward) * axes.toward;
   const double half_w = std::max(0.5 * (hi[0] - lo[0]), min_half_extent_m);
   const double half_h = std::max(0.5 * (hi[1] - lo[1]), min_half_extent_m);
-  v.px_per_m = std::min((0.5 * panel.width - margin_px) / half_w, (0.5 * panel.height - margin_px) / half_h);
+  v.px_per_m = std::min((0.5 * (panel.width - 1) - margin_px) / half_w, (0.5 * (panel.height - 1) - margin_px) / half_h);
   v.px_per_m = std::max(v.px_per_m, 1e-6);
   return v;
 }
