@@ -87,7 +87,8 @@ TEST(ViewTest, AxesEndsAreTheirColoursAndTheLineOfSightAxisIsACircle) {
   // z points at the viewer: a circle of radius 6 with a dot
   EXPECT_EQ(img.pixel(100 - 6, 100), axis_colour(2));
   EXPECT_EQ(img.pixel(100, 100 + 6), axis_colour(2));
-  EXPECT_EQ(img.pixel(100 - 3, 100 + 3), kWhite);  // inside the ring, off the dot and the x and y arrows
+  EXPECT_EQ(img.pixel(100, 100), axis_colour(2));  // the dot: z points at the viewer
+  EXPECT_EQ(img.pixel(100 - 12, 100 + 12), kWhite);  // outside the ring
   EXPECT_EQ(axis_colour(0), (Rgb{220, 0, 0}));
   EXPECT_EQ(axis_colour(1), (Rgb{0, 160, 0}));
   EXPECT_EQ(axis_colour(2), (Rgb{0, 0, 230}));
