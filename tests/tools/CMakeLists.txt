@@ -13,3 +13,10 @@ add_dependencies(embodiment_tool_test gala-embodiment)
 target_include_directories(embodiment_tool_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(embodiment_tool_test PRIVATE
   GALA_TEST_MODELS_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/models")
+# gala-render as a program; OpenCV only to read its PNGs and MP4s back
+if(TARGET gala-render)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs videoio)
+  gala_add_test(render_tool_test SOURCES render_tool_test.cpp DEPS gala::core opencv_core opencv_imgcodecs opencv_videoio)
+  add_dependencies(render_tool_test gala-render gala-make-example)
+  target_include_directories(render_tool_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()
