@@ -241,7 +241,7 @@ Result<render::Image> EpisodeRenderer::frame(int f) const {
       const int w = std::max(1, int(std::lround(cam.width * s))), h = std::max(1, int(std::lround(cam.height * s)));
       render::paste(&img, render::resized(cam, w, h), r.x + (r.width - w) / 2, r.y + (r.height - h) / 2);
     }
-    render::Canvas(&img, r).text(r.x + 6, r.y + 6, "camera " + camera_, kWhite);
+    render::Canvas(&img, r).text(r.x + 6, r.y + 6, camera_, kWhite);
     frame_border(&img, r);
   }
   return img;
