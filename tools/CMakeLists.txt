@@ -4,8 +4,13 @@ gala_add_tool(gala-check SOURCES gala_check.cpp DEPS gala::check CLI11::CLI11)
 gala_add_tool(gala-inspect SOURCES gala_inspect.cpp DEPS gala::io gala::shard CLI11::CLI11)
 gala_add_tool(gala-make-example SOURCES gala_make_example.cpp DEPS gala::shard gala::io CLI11::CLI11)
 # gala-convert: one source file per input format, registered in gala_convert.cpp
+# (lerobot only where gala::io has the LeRobot reader: Arrow found, lib/io/CMakeLists.txt)
+set(GALA_CONVERT_LEROBOT "")
+if(GALA_HAVE_LEROBOT)
+  set(GALA_CONVERT_LEROBOT convert_lerobot.cpp)
+endif()
 gala_add_tool(gala-convert SOURCES gala_convert.cpp convert_common.cpp convert_mano.cpp convert_egodex.cpp convert_droid.cpp convert_joints.cpp
-  convert_rewrite.cpp
+  convert_rewrite.cpp ${GALA_CONVERT_LEROBOT}
   DEPS gala::shard gala::io CLI11::CLI11)
 gala_add_tool(gala-retrieval SOURCES gala_retrieval.cpp DEPS gala::eval CLI11::CLI11)
 gala_add_tool(gala-probe SOURCES gala_probe.cpp DEPS gala::eval CLI11::CLI11)

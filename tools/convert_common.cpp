@@ -46,10 +46,15 @@ void add_common_options(CLI::App* sub, ConvertCommon* c) {
 
 int run_conversion(const ConvertCommon& c, const std::string& format, const nlohmann::json& config,
                    const shard::ConvertFn& convert) {
-  auto part = shard::parse_part(c.part);
-  if (!part.is_ok()) return report(part.status());
   auto inputs = shard::expand_inputs(c.inputs);
   if (!inputs.is_ok()) return report(inputs.status());
+  return run_conversion_on(c, *inputs, format, config, convert);
+}
+
+int run_conversion_on(const ConvertCommon& c, const std::vector<std::string>& inputs, const std::string& format,
+                      const nlohmann::json& config, const shard::ConvertFn& convert) {
+  auto part = shard::parse_part(c.part);
+  if (!part.is_ok()) return report(part.status());
   shard::BatchOptions o;
   o.part_index = part->first;
   o.part_count = part->second;
@@ -72,7 +77,7 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
                                                      .zstd_level = c.zstd_level,
                                                      .group_size = c.group_size,
                                                      .converter = config});
-  auto r = shard::run_batch(*inputs, c.output, convert, o);
+  auto r = shard::run_batch(inputs, c.output, convert, o);
   if (!r.is_ok()) return report(r.status());
   log::info(
       "part {}/{}: {} inputs, {} converted, {} already done, {} failed; {} episodes, {} frames in {:.1f} s{}",

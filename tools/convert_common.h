@@ -52,6 +52,10 @@ void add_common_options(CLI::App* sub, ConvertCommon* c);
 /// differ between jobs). Returns the exit code: 0 ok, 1 some input failed, 2 usage.
 int run_conversion(const ConvertCommon& c, const std::string& format, const nlohmann::json& config,
                    const shard::ConvertFn& convert);
+/// As run_conversion, on inputs the format has expanded itself (c.inputs is not read):
+/// `lerobot` turns each dataset folder into one input per episode.
+int run_conversion_on(const ConvertCommon& c, const std::vector<std::string>& inputs, const std::string& format,
+                      const nlohmann::json& config, const shard::ConvertFn& convert);
 
 /// Registration of one format's subcommand; `run` is set to the function main calls
 /// when the subcommand was chosen.
@@ -68,6 +72,9 @@ ConvertCommand add_mano_command(CLI::App& app);
 ConvertCommand add_egodex_command(CLI::App& app);
 ConvertCommand add_droid_command(CLI::App& app);
 ConvertCommand add_joints_command(CLI::App& app);
+#ifdef GALA_HAVE_LEROBOT
+ConvertCommand add_lerobot_command(CLI::App& app);  ///< tools/convert_lerobot.cpp (built with Arrow)
+#endif
 
 // hand-model and cloud options shared by `mano` and `egodex` (defined in convert_mano.cpp)
 struct HandCli {

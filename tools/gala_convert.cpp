@@ -13,6 +13,9 @@ int main(int argc, char** argv) {
       gala::tools::add_joints_command(app),    gala::tools::add_merge_command(app),
       gala::tools::add_rewrite_command(app),
   };
+#ifdef GALA_HAVE_LEROBOT
+  commands.push_back(gala::tools::add_lerobot_command(app));  // built with Arrow (docs/building.md)
+#endif
   return gala::tools::run_tool(app, argc, argv, [&] {
     for (const auto& c : commands)
       if (c.app->parsed()) return c.run();

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct VideoJpeg {
   int width = 0, height = 0;                ///< stored (resized) size, pixels
   double fps = 0;                           ///< container frame rate, Hz (0 when unknown)
   std::vector<std::string> jpeg;            ///< one JPEG per decoded frame, in order
+  /// read_video_jpeg_at: per requested time, the presentation time (s) of the frame
+  /// stored for it (empty from read_video_jpeg)
+  std::vector<double> frame_time_s;
 };
 
 /// Decodes `path` frame by frame, resizes each frame to options.width (area
@@ -32,6 +36,19 @@ struct VideoJpeg {
 /// Errors: not_found (no file), invalid_argument (OpenCV cannot open or decode it, or a
 /// bad option), with the path.
 Result<VideoJpeg> read_video_jpeg(const std::filesystem::path& path, const VideoJpegOptions& options = {});
+
+/// The frames shown at `times_s` (seconds of the video's own clock, from the first
+/// frame's presentation time 0; non-decreasing): for each time the decoded frame whose
+/// presentation time is nearest, resized and encoded as read_video_jpeg does (a frame
+/// picked twice is encoded once). Decodes from a little before the first time (a seek,
+/// checked against the frame times and redone from the start when the container seeks
+/// late), so one episode of a long concatenated video costs its own frames only.
+/// options.max_frames is ignored. Errors: those of read_video_jpeg; invalid_argument
+/// naming the path and the index of the time (as frame) when no frame lies within
+/// `tolerance_s` of it ("no video frame within 0.0001 s of 2.35 s (nearest at 2.4 s)"),
+/// or when the times decrease.
+Result<VideoJpeg> read_video_jpeg_at(const std::filesystem::path& path, std::span<const double> times_s,
+                                     double tolerance_s, const VideoJpegOptions& options = {});
 
 /// Stored size for a source size and a requested width (0 = keep): height =
 /// round(width · source_height / source_width), at least 1.
