@@ -165,9 +165,7 @@ ConvertCommand add_lerobot_command(CLI::App& app) {
     return run_conversion_on(
         c, *inputs, "lerobot", config,
         [o = *o](const std::string& input, int64_t) -> Result<std::vector<shard::Episode>> {
-          GALA_ASSIGN_OR_RETURN(const io::LeRobotEpisodeRef ref, io::parse_lerobot_episode_input(input));
-          GALA_ASSIGN_OR_RETURN(const auto ds, io::lerobot_dataset_cached(ref.root));
-          GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_lerobot_episode(*ds, ref.episode, o));
+          GALA_ASSIGN_OR_RETURN(shard::Episode e, io::read_lerobot_input(input, o));
           std::vector<shard::Episode> out;  // not an initializer list: that would copy the episode
           out.push_back(std::move(e));
           return out;

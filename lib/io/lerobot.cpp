@@ -666,19 +666,26 @@ Result<shard::Episode> read_lerobot_episode(const LeRobotDataset& ds, int64_t in
   return ep;
 }
 
+Result<shard::Episode> read_lerobot_input(const std::string& input, const LeRobotOptions& o) {
+  GALA_ASSIGN_OR_RETURN(const LeRobotEpisodeRef ref, parse_lerobot_episode_input(input));
+  GALA_ASSIGN_OR_RETURN(const auto ds, lerobot_dataset_cached(ref.root));
+  if (ref.episode < 0)
+    return invalid_argument("the dataset's metadata could not be read when the batch was listed; run it again",
+                            {.path = input});
+  return read_lerobot_episode(*ds, ref.episode, o);
+}
+
 std::string lerobot_episode_input(const fs::path& root, int64_t episode) {
   return fmt::format("{}#episode_{:06d}", root.string(), episode);
 }
 
 Result<LeRobotEpisodeRef> parse_lerobot_episode_input(std::string_view input) {
   const size_t at = input.rfind("#episode_");
+  if (at == std::string_view::npos) return LeRobotEpisodeRef{fs::path(std::string(input)), -1};
   int64_t index = -1;
-  if (at != std::string_view::npos) {
-    const std::string_view digits = input.substr(at + 9);
-    const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), index);
-    if (r.ec != std::errc() || r.ptr != digits.data() + digits.size() || digits.empty()) index = -1;
-  }
-  if (index < 0)
+  const std::string_view digits = input.substr(at + 9);
+  const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), index);
+  if (r.ec != std::errc() || r.ptr != digits.data() + digits.size() || digits.empty() || index < 0)
     return invalid_argument("not a LeRobot episode input (expected <dataset folder>#episode_<index>)",
                             {.path = std::string(input)});
   return LeRobotEpisodeRef{fs::path(std::string(input.substr(0, at))), index};
@@ -692,11 +699,18 @@ Result<std::vector<std::string>> lerobot_episode_inputs(const std::vector<std::s
     fs::path root = fs::path(r).lexically_normal();
     if (root.filename().empty()) root = root.parent_path();
     if (root.filename() == "info.json" && root.parent_path().filename() == "meta") root = root.parent_path().parent_path();
-    GALA_ASSIGN_OR_RETURN(const auto ds, lerobot_dataset_cached(root));
-    for (const auto& e : ds->episodes) {
+    auto ds = lerobot_dataset_cached(root);
+    if (!ds.is_ok()) {
+      // the folder itself becomes the input: converting it reports the error as a
+      // failed input, and the other datasets go on
+      log::warn("{}", ds.status().to_string());
+      out.push_back(root.string());
+      continue;
+    }
+    for (const auto& e : (*ds)->episodes) {
       if (!only.empty() && std::find(only.begin(), only.end(), e.index) == only.end()) continue;
       found.insert(e.index);
-      out.push_back(lerobot_episode_input(ds->root, e.index));
+      out.push_back(lerobot_episode_input((*ds)->root, e.index));
     }
   }
   for (int64_t i : only)

@@ -108,7 +108,11 @@ struct LeRobotOptions {
   LeRobotColumns columns;
   /// Embodiments, limits, state/action columns, degrees (episode_id and language are
   /// set per episode; fps 0 = the dataset's; dataset empty = the dataset's folder name).
-  JointEpisodeOptions episode;
+  JointEpisodeOptions episode = [] {
+    JointEpisodeOptions o;
+    o.dataset.clear();
+    return o;
+  }();
   bool images = false;  ///< decode the camera MP4s into JPEG streams
   /// Cameras to keep, by video key ("observation.images.ego_view") or stream name
   /// ("ego_view"); empty = all. A named camera whose video is missing fails the episode;
@@ -118,6 +122,10 @@ struct LeRobotOptions {
   double video_tolerance_s = 1e-4;  ///< largest |frame time − timestamp| accepted (LeRobot's own default)
   std::string id_prefix;            ///< episode id "<prefix>_episode_<index:06>"; empty = dataset name
 };
+
+/// Converts one batch input (lerobot_episode_input's form) through the cached metadata;
+/// a plain folder fails with the reason its metadata cannot be read.
+Result<shard::Episode> read_lerobot_input(const std::string& input, const LeRobotOptions& options);
 
 /// Reads one episode: the joint log above through joint_log_episode (clouds, wrist
 /// poses, state, action, limits), the episode id, language per episode, source_path the
@@ -135,14 +143,16 @@ std::string lerobot_episode_input(const std::filesystem::path& root, int64_t epi
 
 struct LeRobotEpisodeRef {
   std::filesystem::path root;
-  int64_t episode = 0;
+  int64_t episode = 0;  ///< -1: the whole folder (a dataset whose metadata could not be read)
 };
-/// Parses lerobot_episode_input's form. Errors: invalid_argument naming the input.
+/// Parses lerobot_episode_input's form, or a plain folder (episode -1). Errors:
+/// invalid_argument naming the input for a bad "#episode_" suffix.
 Result<LeRobotEpisodeRef> parse_lerobot_episode_input(std::string_view input);
 
-/// Every episode of each dataset root (a folder with meta/info.json), as inputs, sorted;
-/// `only` keeps those episode indices (an index no dataset has is an error). Errors:
-/// those of load_lerobot_dataset, with the root.
+/// Every episode of each dataset root (a folder with meta/info.json, or that file), as
+/// inputs, sorted; `only` keeps those episode indices (an index no dataset has is an
+/// error). A root whose metadata cannot be read is logged and listed as itself, so that
+/// converting it fails that input with the reason while the other datasets go on.
 Result<std::vector<std::string>> lerobot_episode_inputs(const std::vector<std::string>& roots,
                                                         const std::vector<int64_t>& only = {});
 

@@ -7,6 +7,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 find_package(HDF5 REQUIRED COMPONENTS CXX)
 file(GLOB GALA_IO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(FILTER GALA_IO_TESTS EXCLUDE REGEX "/lerobot[^/]*_test\\.cpp$")  # lerobot_test below, with Arrow
 list(SORT GALA_IO_TESTS)
 gala_add_test(io_test SOURCES ${GALA_IO_TESTS}
   DEPS gala::io gala::shard gala::embodiment gala::human HDF5::HDF5 opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
@@ -25,3 +26,11 @@ foreach(exporter hoi4d hamer)
 endforeach()
 # the converter tests run the tools as programs
 add_dependencies(io_test gala-convert gala-check)
+# LeRobot datasets: the tests write Parquet through Arrow C++ (the pyarrow wheel's) and MP4
+# through OpenCV; built only where gala::io has the LeRobot reader
+if(GALA_HAVE_LEROBOT)
+  gala_add_test(lerobot_test SOURCES lerobot_test.cpp lerobot_tool_test.cpp
+    DEPS gala::io gala::shard gala::embodiment GalaArrow::parquet opencv_core opencv_imgcodecs opencv_videoio)
+  target_include_directories(lerobot_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  add_dependencies(lerobot_test gala-convert gala-check)
+endif()
