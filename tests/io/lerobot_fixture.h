@@ -45,9 +45,10 @@ struct LrSpec {
   std::string modality;  ///< meta/modality.json text (empty: none)
 };
 
-/// The flat BGR colour of episode e's frame f in the videos.
+/// The flat BGR colour of episode e's frame f in the videos: steps of 12 levels, so that
+/// a frame decodes nearer its own colour than any other frame's (codec error ≤ 5).
 inline cv::Scalar frame_colour(int64_t e, int f) {
-  return cv::Scalar(30 + 10 * f, 220 - 8 * f, 20 + 60 * (e % 4));
+  return cv::Scalar(20 + 12 * (f % 18), 20 + 12 * ((f / 18) % 18), 20 + 60 * (e % 4));
 }
 
 namespace lr_detail {
