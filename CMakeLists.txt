@@ -46,6 +46,11 @@ if(TARGET gala_embodiment AND GALA_MUJOCO_LIBRARY)
   get_filename_component(GALA_MUJOCO_LIBRARY_DIR ${GALA_MUJOCO_LIBRARY} DIRECTORY)
   list(APPEND CMAKE_INSTALL_RPATH ${GALA_MUJOCO_LIBRARY_DIR})
 endif()
+# and Arrow's (the pyarrow wheel, cmake/FindGalaArrow.cmake) where the LeRobot reader is built
+if(TARGET gala_io AND GALA_HAVE_LEROBOT)
+  get_filename_component(GALA_ARROW_LIBRARY_DIR ${GALA_ARROW_LIBRARY} DIRECTORY)
+  list(APPEND CMAKE_INSTALL_RPATH ${GALA_ARROW_LIBRARY_DIR})
+endif()
 add_subdirectory(tools)
 if(GALA_BUILD_TESTS)
   enable_testing()
@@ -73,3 +78,5 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galaConfig.cmake ${CMAKE_CURRENT_BINAR
 install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gala/schemas)
 # gala::embodiment's MuJoCo: its find module, used by galaConfig.cmake with the folder found here
 install(FILES cmake/FindGalaMuJoCo.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
+# gala::io's Arrow (the LeRobot reader), likewise
+install(FILES cmake/FindGalaArrow.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gala)
