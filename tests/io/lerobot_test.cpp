@@ -402,6 +402,84 @@ TEST(LeRobotTest, DamagedDatasetsAreNamedWithFileAndColumn) {
   EXPECT_THAT(unbound.status().to_string(), HasSubstr("episode other_episode_000000"));
 }
 
+/// Rewrites meta/info.json through `edit`.
+void edit_info(const fs::path& root, const std::function<void(nlohmann::json&)>& edit) {
+  auto info = nlohmann::json::parse(std::ifstream(root / "meta" / "info.json"));
+  edit(info);
+  std::ofstream(root / "meta" / "info.json") << info.dump();
+}
+
+TEST(LeRobotTest, MetadataAndRowMessages) {
+  const fs::path dir = scratch("messages");
+  const auto e = load(ts::write_arm_hand(dir / "spec", ""));
+  LeRobotOptions o;
+  o.episode.embodiments = {e};
+  const std::string info = "/meta/info.json";
+
+  const fs::path nofps = ts::write_lerobot(dir / "nofps", arm_spec("v2.1"));
+  edit_info(nofps, [](nlohmann::json& j) { j.erase("fps"); });
+  EXPECT_EQ(load_lerobot_dataset(nofps).status().to_string(),
+            "missing or non-positive 'fps', " + nofps.string() + info + ", field /fps");
+
+  const fs::path badline = ts::write_lerobot(dir / "badline", arm_spec("v2.1"));
+  std::ofstream(badline / "meta" / "episodes.jsonl", std::ios::app) << "{\"episode_index\": 2,\n";
+  EXPECT_THAT(load_lerobot_dataset(badline).status().to_string(), HasSubstr("line 3 is not valid JSON: "));
+
+  const fs::path noeps = ts::write_lerobot(dir / "noeps", arm_spec("v3.0"));
+  fs::remove_all(noeps / "meta" / "episodes");
+  EXPECT_EQ(load_lerobot_dataset(noeps).status().to_string(),
+            "no episode metadata (meta/episodes/chunk-*/file-*.parquet), " + (noeps / "meta" / "episodes").string());
+
+  // rows: no timestamp, a list of the wrong length, fewer rows than the metadata says
+  const fs::path rows = ts::write_lerobot(dir / "rows", arm_spec("v2.1"));
+  {
+    ts::LrSpec s = arm_spec("v2.1");
+    auto cols = ts::lr_detail::data_columns(s, {s.episodes[0]}, 0);
+    cols.erase(cols.begin() + 2);  // timestamp
+    ts::lr_detail::write_parquet(ts::lr_v21_data_file(rows, 0), cols, 4);
+  }
+  const fs::path d0 = ts::lr_v21_data_file(rows, 0), d1 = ts::lr_v21_data_file(rows, 1);
+  {
+    const LeRobotDataset ds = value_or_throw(load_lerobot_dataset(rows));
+    EXPECT_EQ(read_lerobot_episode(ds, 0, o).status().to_string(),
+              "missing column 'timestamp', " + d0.string() + ", episode rows_episode_000000, field timestamp");
+  }
+  edit_info(rows, [](nlohmann::json& j) { j["features"]["action"]["shape"] = {6}; });
+  {
+    const LeRobotDataset ds = value_or_throw(load_lerobot_dataset(rows));
+    EXPECT_EQ(read_lerobot_episode(ds, 1, o).status().to_string(),
+              "column 'action' has 5 values per row, meta/info.json's shape says 6, " + d1.string() +
+                  ", episode rows_episode_000001, field action");
+  }
+  edit_info(rows, [](nlohmann::json& j) { j["features"]["action"]["shape"] = {5}; });
+  std::ofstream(rows / "meta" / "episodes.jsonl")
+      << R"({"episode_index": 0, "tasks": ["a"], "length": 6})" << "\n"
+      << R"({"episode_index": 1, "tasks": ["b"], "length": 9})" << "\n";
+  {
+    const LeRobotDataset ds = value_or_throw(load_lerobot_dataset(rows));
+    EXPECT_EQ(read_lerobot_episode(ds, 1, o).status().to_string(),
+              "episode 1 has 8 rows in the data file, its metadata says 9 frames, " + d1.string() +
+                  ", episode rows_episode_000001");
+  }
+
+  // v3.0: an episode's rows split by another's; a camera that is not a video feature
+  ts::LrSpec s3 = arm_spec("v3.0");
+  const fs::path split = ts::write_lerobot(dir / "split", s3);
+  const fs::path file = split / "data" / "chunk-000" / "file-000.parquet";
+  ts::lr_detail::write_parquet(file, ts::lr_detail::data_columns(s3, {s3.episodes[0], s3.episodes[1], s3.episodes[0]}, 0),
+                               4);
+  const LeRobotDataset ds3 = value_or_throw(load_lerobot_dataset(split));
+  EXPECT_EQ(read_lerobot_episode(ds3, 0, o).status().to_string(),
+            "the rows of episode 0 are not contiguous (rows 0 … 5, then 14), " + file.string() +
+                ", episode split_episode_000000, field episode_index");
+  LeRobotOptions cam = o;
+  cam.images = true;
+  cam.cameras = {"wrist"};
+  const fs::path good = ts::write_lerobot(dir / "good", arm_spec("v2.1"));
+  EXPECT_EQ(read_lerobot_episode(value_or_throw(load_lerobot_dataset(good)), 0, cam).status().to_string(),
+            "camera 'wrist' is not a video feature of the dataset, " + good.string() + ", episode good_episode_000000");
+}
+
 TEST(LeRobotTest, ParquetRowRangesAndListLengths) {
   const fs::path dir = scratch("parquet");
   ts::LrSpec s = arm_spec("v2.1");
