@@ -7,6 +7,7 @@
 
 #include "core/rng.h"
 #include "embodiment/embodiment.h"
+#include "random_frames.h"
 
 namespace gala::embodiment {
 namespace {
@@ -17,17 +18,7 @@ std::shared_ptr<const Embodiment> load(const char* name, LoadOptions options = {
   return *e;
 }
 
-// 256 random joint vectors within limits, cycled through so FK sees changing input
-std::vector<std::vector<double>> random_frames(const Embodiment& e) {
-  Rng rng(1, "bench", -1, 1, Purpose::kSynthetic);
-  std::vector<std::vector<double>> qs(256, e.neutral());
-  for (auto& q : qs)
-    for (int i = 0; i < e.model().num_positions(); ++i) {
-      const JointInfo& j = e.model().position_joint(i);
-      if (j.limited) q[i] = rng.uniform(j.lower, j.upper);
-    }
-  return qs;
-}
+std::vector<std::vector<double>> random_frames(const Embodiment& e) { return bench::random_frames(e, "bench"); }
 
 Side side_of(const Embodiment& e) { return e.has_side(Side::kRight) ? Side::kRight : Side::kLeft; }
 

@@ -13,6 +13,7 @@
 
 #include "core/rng.h"
 #include "embodiment/embodiment.h"
+#include "random_frames.h"
 
 namespace gala::embodiment {
 namespace {
@@ -48,17 +49,7 @@ const Loaded& fixture(const std::string& name) {
   return it->second;
 }
 
-// 256 random joint vectors within limits, cycled through
-std::vector<std::vector<double>> random_frames(const Embodiment& e) {
-  Rng rng(1, "real_models_bench", -1, 1, Purpose::kSynthetic);
-  std::vector<std::vector<double>> qs(256, e.neutral());
-  for (auto& q : qs)
-    for (int i = 0; i < e.model().num_positions(); ++i) {
-      const JointInfo& j = e.model().position_joint(i);
-      if (j.limited) q[i] = rng.uniform(j.lower, j.upper);
-    }
-  return qs;
-}
+std::vector<std::vector<double>> random_frames(const Embodiment& e) { return bench::random_frames(e, "real_models_bench"); }
 
 enum class Work { kCloud, kCloudAndWristPose, kForwardOnly };
 

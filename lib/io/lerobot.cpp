@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <unordered_map>
@@ -155,15 +156,12 @@ Status parse_features(const json& info, const std::string& path, LeRobotDataset&
   return Status::ok();
 }
 
-/// meta/tasks.jsonl (v2) into ds.tasks.
-Status read_tasks_jsonl(const fs::path& file, LeRobotDataset& ds) {
-  const std::string p = file.string();
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) return Status::ok();  // v2.0 keeps the tasks in episodes.jsonl only
-  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(p));
+/// Calls `fn(object, line number)` for each non-blank line of JSON-lines `text` read from
+/// `path`; a line that is not JSON is an error naming its number.
+Status for_each_json_line(const std::string& text, const std::string& path,
+                          const std::function<Status(const json&, int64_t)>& fn) {
   int64_t line_no = 0;
-  size_t at = 0;
-  while (at < text.size()) {
+  for (size_t at = 0; at < text.size();) {
     size_t end = text.find('\n', at);
     if (end == std::string::npos) end = text.size();
     const std::string line = text.substr(at, end - at);
@@ -174,15 +172,27 @@ Status read_tasks_jsonl(const fs::path& file, LeRobotDataset& ds) {
     try {
       j = json::parse(line);
     } catch (const json::exception& e) {
-      return invalid_argument(fmt::format("line {} is not valid JSON: {}", line_no, e.what()), {.path = p});
+      return invalid_argument(fmt::format("line {} is not valid JSON: {}", line_no, e.what()), {.path = path});
     }
+    GALA_RETURN_IF_ERROR(fn(j, line_no));
+  }
+  return Status::ok();
+}
+
+/// meta/tasks.jsonl (v2) into ds.tasks.
+Status read_tasks_jsonl(const fs::path& file, LeRobotDataset& ds) {
+  const std::string p = file.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) return Status::ok();  // v2.0 keeps the tasks in episodes.jsonl only
+  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(p));
+  return for_each_json_line(text, p, [&](const json& j, int64_t line_no) -> Status {
     if (!j.is_object() || !j.contains("task_index") || !j["task_index"].is_number_integer() || !j.contains("task") ||
         !j["task"].is_string())
       return invalid_argument(fmt::format("line {}: expected {{\"task_index\": <int>, \"task\": <string>}}", line_no),
                               {.path = p});
     ds.tasks[j["task_index"].get<int64_t>()] = j["task"].get<std::string>();
-  }
-  return Status::ok();
+    return Status::ok();
+  });
 }
 
 /// meta/episodes.jsonl (v2): one line per episode.
@@ -197,21 +207,7 @@ Status read_episodes_jsonl(const fs::path& file, const json& info, const std::st
   const int64_t chunks_size = info.value("chunks_size", int64_t(1000));
   if (chunks_size <= 0) return meta_error("expected a positive integer", info_path, "/chunks_size");
   GALA_ASSIGN_OR_RETURN(const std::string text, read_file(p));
-  int64_t line_no = 0;
-  size_t at = 0;
-  while (at < text.size()) {
-    size_t end = text.find('\n', at);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(at, end - at);
-    at = end + 1;
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::exception& e) {
-      return invalid_argument(fmt::format("line {} is not valid JSON: {}", line_no, e.what()), {.path = p});
-    }
+  return for_each_json_line(text, p, [&](const json& j, int64_t line_no) -> Status {
     if (!j.is_object() || !j.contains("episode_index") || !j["episode_index"].is_number_integer() ||
         !j.contains("length") || !j["length"].is_number_integer())
       return invalid_argument(
@@ -240,8 +236,8 @@ Status read_episodes_jsonl(const fs::path& file, const json& info, const std::st
       e.videos.push_back({key, ds.root / video, 0.0, -1.0});
     }
     ds.episodes.push_back(std::move(e));
-  }
-  return Status::ok();
+    return Status::ok();
+  });
 }
 
 /// The integer in `column` at `row`, or an error naming the file and column.
