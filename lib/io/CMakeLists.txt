@@ -26,7 +26,7 @@ endif()
 # read by tools/ and tests/ (sibling folders do not see this folder's variables)
 set(GALA_HAVE_LEROBOT ${GALA_HAVE_LEROBOT} CACHE INTERNAL "gala::io has the LeRobot reader (Arrow found)")
 
-gala_module(io REQUIRES shard embodiment human core
+gala_module(io REQUIRES shard embodiment human render core
   PRIVATE_PACKAGES "PCL 1.13 COMPONENTS common filters io"
                    "OpenCV 4 COMPONENTS core imgproc imgcodecs videoio"
                    "HDF5 COMPONENTS CXX"
@@ -40,7 +40,7 @@ endif()
 list(SORT GALA_IO_SOURCES)
 gala_add_module(io
   SOURCES ${GALA_IO_SOURCES}
-  PUBLIC_DEPS gala::shard gala::embodiment gala::human gala::core
+  PUBLIC_DEPS gala::shard gala::embodiment gala::human gala::render gala::core
   PRIVATE_DEPS ${PCL_LIBRARIES} HDF5::HDF5 opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
                ${GALA_IO_ARROW_TARGET}
   INTERNAL_HEADERS ${GALA_IO_INTERNAL_HEADERS})

@@ -14,6 +14,8 @@
 
 #include <fmt/format.h>
 
+#include "render/palette.h"
+
 #include "geometry/transform.h"
 
 namespace gala::io {
@@ -108,14 +110,7 @@ shard::CameraIntrinsics pinhole_intrinsics(int width, int height, double fov_deg
   return {f, f, 0.5 * (width - 1), 0.5 * (height - 1)};
 }
 
-std::array<uint8_t, 3> render_colour_rgb(Side side, int part) {
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kRightColours = {
-      {{220, 50, 40}, {245, 210, 40}, {60, 200, 80}, {215, 70, 205}, {250, 140, 30}, {250, 175, 190}}};
-  static constexpr std::array<std::array<uint8_t, 3>, 6> kLeftColours = {
-      {{40, 80, 225}, {60, 215, 235}, {145, 90, 235}, {30, 150, 130}, {150, 190, 250}, {190, 245, 110}}};
-  const int k = ((part % 6) + 6) % 6;
-  return side == Side::kLeft ? kLeftColours[size_t(k)] : kRightColours[size_t(k)];
-}
+std::array<uint8_t, 3> render_colour_rgb(Side side, int part) { return render::side_part_colour(side, part); }
 
 Result<RenderCamera> choose_render_camera(const shard::Episode& e, const RenderOptions& o) {
   GALA_RETURN_IF_ERROR(check_render_options(o));

@@ -67,9 +67,9 @@ Result<RenderCamera> choose_render_camera(const shard::Episode& episode, const R
 Result<std::string> render_frame_jpeg(const shard::Episode& episode, const RenderCamera& camera, int frame,
                                       const RenderOptions& options);
 
-/// Colour (RGB) of a point of `side` (0 left, 1 right) with part id `part`: right parts
-/// 0–5 red, yellow, green, magenta, orange, pink; left parts 0–5 blue, cyan, violet,
-/// teal, light blue, lime; parts from 6 on repeat the list (part mod 6).
+/// Colour (RGB) of a point of `side` with part id `part`: render::side_part_colour, the
+/// palette every gala picture shares (right parts 0–5 red, yellow, green, magenta,
+/// orange, pink; left parts 0–5 blue, cyan, violet, teal, light blue, lime; part mod 6).
 std::array<uint8_t, 3> render_colour_rgb(Side side, int part);
 
 /// Renders every frame of `episode` with choose_render_camera's camera and stores the
