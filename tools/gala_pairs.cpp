@@ -1,44 +1,28 @@
 // gala-pairs: writes a fixed set of start–goal pairs (for evaluation), optionally with
 // their camera frames, to a checked pair file (docs/formats/pairs.md); the work is gala::pairs.
-#include <numbers>
 
 #include "core/hash.h"
 #include "pairs/pair_file.h"
+#include "sampler_cli.h"
 #include "shard/reader.h"
 #include "tool_main.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Write a fixed set of normalised, augmented start-goal pairs to a pair file", "gala-pairs"};
-  std::string dataset, output, unit = "frames", normalization = "per_hand";
+  std::string dataset, output;
   gala::pairs::SamplerOptions o;
+  gala::tools::SamplerCli sampler_cli;
   int64_t count = 256, first = 0;
-  double rotation_deg = 180, translation = 0.1;
-  bool no_augment = false, no_duplicate = false;
   app.add_option("dataset", dataset, "dataset folder, manifest or shard")->required();
   app.add_option("output", output, "pair file to write")->required();
   app.add_option("--count", count, "pairs")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--first", first, "first global pair index (epoch · pairs_per_epoch + index)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", o.seed, "seed")->capture_default_str();
   app.add_option("--points", o.num_points, "points per cloud (0 = all stored)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--unit", unit, "interval unit")->check(CLI::IsMember({"frames", "seconds"}))->capture_default_str();
-  app.add_option("--min", o.interval.min, "shortest interval")->capture_default_str();
-  app.add_option("--max", o.interval.max, "longest interval")->capture_default_str();
-  app.add_option("--normalization", normalization, "clouds sharing a centre and scale")
-      ->check(CLI::IsMember({"per_hand", "both_hands"}))
-      ->capture_default_str();
-  app.add_flag("--no-augment", no_augment, "no pair-consistent augmentation");
-  app.add_option("--scale-min", o.augment_ranges.scale_min, "augmentation scale range")->capture_default_str();
-  app.add_option("--scale-max", o.augment_ranges.scale_max, "augmentation scale range")->capture_default_str();
-  app.add_option("--max-rotation-deg", rotation_deg, "augmentation rotation bound (180 = uniform)")
-      ->capture_default_str();
-  app.add_option("--translation", translation, "augmentation translation bound per axis (normalised units)")
-      ->capture_default_str();
-  app.add_option("--reverse-probability", o.reverse_probability, "share of reversed pairs")->capture_default_str();
-  app.add_flag("--no-duplicate", no_duplicate, "leave the missing arm of single-arm episodes empty");
+  gala::tools::add_sampler_options(&app, &o, &sampler_cli);
   auto* camera = app.add_option("--camera", o.camera,
                                 "camera stream whose start and goal frames each pair carries (version-2 file)");
   app.add_option("--image-size", o.image_size, "side of the stored images, pixels (with --camera)")
@@ -46,13 +30,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, gala::pairs::kPairFileMaxImageSize))
       ->needs(camera);
   return gala::tools::run_tool(app, argc, argv, [&] {
-    o.interval.unit = unit == "seconds" ? gala::pairs::IntervalUnit::kSeconds : gala::pairs::IntervalUnit::kFrames;
-    o.normalization = normalization == "both_hands" ? gala::pairs::NormalizationScope::kBothHands
-                                                    : gala::pairs::NormalizationScope::kPerHand;
-    o.augment = !no_augment;
-    o.duplicate_single_arm = !no_duplicate;
-    o.augment_ranges.max_rotation_rad = rotation_deg * std::numbers::pi / 180;
-    o.augment_ranges.translation_max = Eigen::Vector3d::Constant(translation);
+    gala::tools::apply_sampler_cli(sampler_cli, &o);
     const auto ds = gala::value_or_throw(gala::shard::Dataset::open(dataset));
     const auto sampler = gala::value_or_throw(gala::pairs::PairSampler::create(ds, o));
     auto set = gala::value_or_throw(gala::pairs::sample_pair_set(sampler, first, count));

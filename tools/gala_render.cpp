@@ -1,12 +1,12 @@
 // gala-render: pictures of what gala made: contact sheets (PNG) and videos (MP4) of an
 // episode's clouds, a start-goal pair before and after normalisation and augmentation,
 // a grid of one frame per embodiment. The work is gala::preview.
-#include <numbers>
 #include <optional>
 
 #include "preview/episode_pictures.h"
 #include "preview/pair_picture.h"
 #include "render/image.h"
+#include "sampler_cli.h"
 #include "shard/reader.h"
 #include "tool_main.h"
 
@@ -110,28 +110,11 @@ int main(int argc, char** argv) {
   add_common(pair_cmd, &pair_c, "PNG file to write");
   gala::pairs::SamplerOptions so;
   int64_t pair_index = 0;
-  std::string unit = "frames", normalization = "per_hand";
-  double rotation_deg = 180, translation = 0.1;
-  bool no_augment = false, no_duplicate = false;
+  gala::tools::SamplerCli sampler_cli;
   pair_cmd->add_option("--index", pair_index, "global pair index (epoch * pairs_per_epoch + index)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  pair_cmd->add_option("--seed", so.seed, "seed")->capture_default_str();
-  pair_cmd->add_option("--unit", unit, "interval unit")->check(CLI::IsMember({"frames", "seconds"}))->capture_default_str();
-  pair_cmd->add_option("--min", so.interval.min, "shortest interval")->capture_default_str();
-  pair_cmd->add_option("--max", so.interval.max, "longest interval")->capture_default_str();
-  pair_cmd->add_option("--normalization", normalization, "clouds sharing a centre and scale")
-      ->check(CLI::IsMember({"per_hand", "both_hands"}))
-      ->capture_default_str();
-  pair_cmd->add_flag("--no-augment", no_augment, "no pair-consistent augmentation");
-  pair_cmd->add_option("--scale-min", so.augment_ranges.scale_min, "augmentation scale range")->capture_default_str();
-  pair_cmd->add_option("--scale-max", so.augment_ranges.scale_max, "augmentation scale range")->capture_default_str();
-  pair_cmd->add_option("--max-rotation-deg", rotation_deg, "augmentation rotation bound (180 = uniform)")
-      ->capture_default_str();
-  pair_cmd->add_option("--translation", translation, "augmentation translation bound per axis (normalised units)")
-      ->capture_default_str();
-  pair_cmd->add_option("--reverse-probability", so.reverse_probability, "share of reversed pairs")->capture_default_str();
-  pair_cmd->add_flag("--no-duplicate", no_duplicate, "leave the missing arm of single-arm episodes empty");
+  gala::tools::add_sampler_options(pair_cmd, &so, &sampler_cli);
 
   gala::preview::GridOptions grid;
   auto* grid_cmd = app.add_subcommand("grid", "a PNG grid of one frame per embodiment of a dataset");
@@ -163,13 +146,7 @@ int main(int argc, char** argv) {
       gala::log::info("wrote {} frames of episode {} to {}", n, e.id(), video_c.output);
     } else if (*pair_cmd) {
       finish_common(&pair_c);
-      so.interval.unit = unit == "seconds" ? gala::pairs::IntervalUnit::kSeconds : gala::pairs::IntervalUnit::kFrames;
-      so.normalization = normalization == "both_hands" ? gala::pairs::NormalizationScope::kBothHands
-                                                       : gala::pairs::NormalizationScope::kPerHand;
-      so.augment = !no_augment;
-      so.duplicate_single_arm = !no_duplicate;
-      so.augment_ranges.max_rotation_rad = rotation_deg * std::numbers::pi / 180;
-      so.augment_ranges.translation_max = Eigen::Vector3d::Constant(translation);
+      gala::tools::apply_sampler_cli(sampler_cli, &so);
       const auto ds = gala::value_or_throw(gala::shard::Dataset::open(pair_c.dataset));
       const auto sampler = gala::value_or_throw(gala::pairs::PairSampler::create(ds, so));
       const auto pic = gala::value_or_throw(gala::preview::pair_picture(sampler, pair_index, pair_c.picture));
