@@ -2,7 +2,8 @@
 # Installs the Debian packages gala needs and the project's Python virtual environment
 # .venv with the pinned packages of python/requirements.txt (MuJoCo 3, whose wheel the
 # C++ build links), idempotent and quick when all are present, then configures and
-# builds the project (Release, ccache when available).
+# builds the project (Release, ccache when available) and installs the Python package
+# `gala` (python/, bindings over the library) into .venv.
 #
 #   scripts/setup.sh [--no-build] [--build-dir DIR] [-- extra cmake args]
 set -euo pipefail
@@ -29,7 +30,7 @@ packages=(
   nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libxxhash-dev libnanoflann-dev libopenblas0-pthread
-  python3-numpy python3-h5py python3-venv
+  python3-numpy python3-h5py python3-venv python3-pytest python3-torch
 )
 
 missing=()
@@ -87,3 +88,9 @@ elif [ ${#extra[@]} -gt 0 ]; then
 fi
 jobs="${GALA_JOBS:-$(nproc)}"
 cmake --build "$build_dir" -j "$jobs"
+
+# the Python package, built against this checkout in build-python/ (incremental); CC/CXX
+# are those CMake picks for the C++ build, so ccache serves both builds the same objects
+echo "setup: installing the Python package gala (python/) into .venv"
+CC="${CC:-cc}" CXX="${CXX:-c++}" CMAKE_BUILD_PARALLEL_LEVEL="$jobs" \
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q --no-build-isolation --no-deps "$root/python"

@@ -29,6 +29,11 @@ std::span<const float> EpisodeView::points(int frame, Side side) const {
   const size_t n = size_t(num_points()) * 3;
   return a.points.subspan(a.cloud(frame) * n, n);
 }
+std::span<const uint16_t> EpisodeView::points_half(int frame, Side side) const {
+  const SideArrays& a = sides_[size_t(index_of(side))];
+  const size_t n = size_t(num_points()) * 3;
+  return a.points_half.empty() ? a.points_half : a.points_half.subspan(a.cloud(frame) * n, n);
+}
 std::span<const uint8_t> EpisodeView::part_ids(int frame, Side side) const {
   const SideArrays& a = sides_[size_t(index_of(side))];
   const size_t n = size_t(num_points());
@@ -96,7 +101,12 @@ Result<Episode> EpisodeView::to_episode() const {
   for (const Side side : kSides) {
     if (!stores_side(side)) continue;
     for (int f = 0; f < h.num_frames; ++f) {
-      std::ranges::copy(points(f, side), e.points_at(f, side).begin());
+      if (has_float_points()) {
+        std::ranges::copy(points(f, side), e.points_at(f, side).begin());
+      } else {
+        const auto half = points_half(f, side);
+        halves_to_floats(half.data(), half.size(), e.points_at(f, side).data());
+      }
       std::ranges::copy(part_ids(f, side), e.part_ids_at(f, side).begin());
       std::ranges::copy(pose(f, side), e.pose_at(f, side).begin());
     }
@@ -520,11 +530,14 @@ Status EpisodeView::check_unstored_sides(const ErrorContext& where) const {
   return Status::ok();
 }
 
-void EpisodeView::decode_half_points() {
+void EpisodeView::decode_half_points(bool decode) {
   for (const auto& a : arrays_) {
     if (a.dtype != DType::kF16 || !(a.name == "points" || a.name.starts_with("points/"))) continue;
     points_half_ = true;
+    points_decoded_ = decode;
     auto half = typed<uint16_t>(a.name);
+    half_points_[a.name] = half;
+    if (!decode) continue;
     owned_->emplace_back(half.size() * sizeof(float));
     halves_to_floats(half.data(), half.size(), reinterpret_cast<float*>(owned_->back().data()));
     data_[a.name] = std::span<const unsigned char>(owned_->back().data(), owned_->back().size());
@@ -537,21 +550,35 @@ void EpisodeView::bind_sides() {
   const size_t n = size_t(num_points());
   for (const Side side : kSides) {
     SideArrays& a = sides_[size_t(index_of(side))];
+    const auto half = [&](const std::string& name) {
+      const auto it = half_points_.find(name);
+      return it == half_points_.end() ? std::span<const uint16_t>() : it->second;
+    };
+    const auto floats = [&](const std::string& name) {
+      return has_float_points() ? typed<float>(name) : std::span<const float>();
+    };
     if (info_->version == 1) {
-      a = {typed<float>("points"), typed<uint8_t>("part_ids"), typed<double>("T_ref_wrist"), size_t(index_of(side)),
-           kNumSides};
+      a = {floats("points"), half("points"), typed<uint8_t>("part_ids"), typed<double>("T_ref_wrist"),
+           size_t(index_of(side)), kNumSides};
       continue;
     }
     const std::string s = to_string(side);
     if (find_array(arrays_, "points/" + s)) {
-      a = {typed<float>("points/" + s), typed<uint8_t>("part_ids/" + s), typed<double>("T_ref_wrist/" + s), 0, 1};
+      a = {floats("points/" + s), half("points/" + s), typed<uint8_t>("part_ids/" + s),
+           typed<double>("T_ref_wrist/" + s), 0, 1};
       continue;
     }
     // one zero-filled cloud serves every frame of a side that is not stored
     // (points, part ids and pose all view the start of one buffer of zero bytes)
     owned_->emplace_back(std::max(n * 3 * sizeof(float), 16 * sizeof(double)), 0);
     const unsigned char* z = owned_->back().data();
-    a = {{reinterpret_cast<const float*>(z), n * 3}, {z, n}, {reinterpret_cast<const double*>(z), 16}, 0, 0};
+    a = {has_float_points() ? std::span<const float>(reinterpret_cast<const float*>(z), n * 3) : std::span<const float>(),
+         points_half_ ? std::span<const uint16_t>(reinterpret_cast<const uint16_t*>(z), n * 3)
+                      : std::span<const uint16_t>(),
+         {z, n},
+         {reinterpret_cast<const double*>(z), 16},
+         0,
+         0};
   }
 }
 
@@ -571,7 +598,7 @@ Result<EpisodeView> ShardReader::episode(int i) const {
   GALA_RETURN_IF_ERROR(read_episode_arrays(i, where, &v));
   GALA_RETURN_IF_ERROR(check_required_arrays(v.arrays_, *v.info_, where));
   GALA_RETURN_IF_ERROR(v.check_cameras(where));
-  v.decode_half_points();
+  v.decode_half_points(options_.decode_half_points);
   v.bind_sides();
   GALA_RETURN_IF_ERROR(v.check_unstored_sides(where));
   return v;

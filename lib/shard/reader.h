@@ -23,6 +23,10 @@ namespace gala::shard {
 
 struct ReadOptions {
   bool verify_checksums = true;  ///< check each block's header and payload XXH64 when read
+  /// float16 points (written with --points-dtype f16) are decoded to float32 when an
+  /// episode is opened. false keeps them as stored: EpisodeView::points_half() views
+  /// them (in the mapped file when uncompressed) and points() is empty.
+  bool decode_half_points = true;
 };
 
 /// One array of an episode as the header declares it.
@@ -49,17 +53,30 @@ class EpisodeView {
   int state_dims() const { return int(info_->state_names.size()); }
   int action_dims() const { return int(info_->action_names.size()); }
   const std::vector<ArrayInfo>& arrays() const { return arrays_; }
-  /// Whether points are stored as float16 (they are decoded to float32 on open).
+  /// Whether points are stored as float16 (decoded to float32 on open unless
+  /// ReadOptions::decode_half_points is false).
   bool points_were_half() const { return points_half_; }
+  /// Whether points() holds the points: false only for float16 points opened with
+  /// ReadOptions::decode_half_points false.
+  bool has_float_points() const { return !points_half_ || points_decoded_; }
   /// Whether the shard stores clouds, part ids and poses of `side` (v1: both sides
   /// always; v2: the sides valid on some frame). A side not stored reads as zero-filled
   /// and invalid on every frame.
   bool stores_side(Side side) const { return sides_[size_t(index_of(side))].stride != 0; }
+  /// Clouds between frame f's and frame f + 1's cloud of `side` in the arrays that
+  /// points(), points_half(), part_ids() and pose() view: 2 in v1 (sides interleaved),
+  /// 1 in v2, 0 for a side not stored (one zero cloud serves every frame). With it a
+  /// reader views all of a side's frames at once from points(0, side) on.
+  size_t cloud_stride(Side side) const { return sides_[size_t(index_of(side))].stride; }
 
   std::span<const double> timestamps_s() const { return typed<double>("timestamps_s"); }
   bool valid(int frame, Side side) const { return typed<uint8_t>("valid")[Episode::slot(frame, side)] != 0; }
-  /// N×3 float32 points (x, y, z per point), metres, common frame.
+  /// N×3 float32 points (x, y, z per point), metres, common frame (empty when
+  /// has_float_points() is false).
   std::span<const float> points(int frame, Side side) const;
+  /// N×3 IEEE binary16 points as stored, metres, common frame: only where
+  /// points_were_half() (else empty). Uncompressed shards: a view of the mapped file.
+  std::span<const uint16_t> points_half(int frame, Side side) const;
   std::span<const uint8_t> part_ids(int frame, Side side) const;
   /// Row-major 4×4 T_ref_wrist (all zero when the side is invalid; geometry::load_pose).
   std::span<const double, 16> pose(int frame, Side side) const;
@@ -92,6 +109,7 @@ class EpisodeView {
   /// this side) for k = first + f · stride. stride 0 = not stored (the zero cloud).
   struct SideArrays {
     std::span<const float> points;
+    std::span<const uint16_t> points_half;  ///< the stored binary16 points (float16 episodes)
     std::span<const uint8_t> part_ids;
     std::span<const double> poses;
     size_t first = 0;
@@ -100,7 +118,7 @@ class EpisodeView {
   };
   Status check_cameras(const ErrorContext& where) const;
   Status check_unstored_sides(const ErrorContext& where) const;
-  void decode_half_points();
+  void decode_half_points(bool decode);
   void bind_sides();
   template <typename T>
   std::span<const T> typed(std::string_view name) const {
@@ -113,6 +131,8 @@ class EpisodeView {
   std::shared_ptr<const nlohmann::json> header_;
   std::shared_ptr<const EpisodeHeader> info_;
   bool points_half_ = false;
+  bool points_decoded_ = false;
+  std::map<std::string, std::span<const uint16_t>, std::less<>> half_points_;  ///< as stored, by array name
   SideArrays sides_[kNumSides];
   std::vector<ArrayInfo> arrays_;
   std::map<std::string, std::span<const unsigned char>, std::less<>> data_;

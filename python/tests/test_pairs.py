@@ -1,0 +1,99 @@
+"""gala.torch.PairDataset draws gala-train's pairs: the same as gala-pairs for the same
+sampler options, the same batches whatever the worker count, split across ranks."""
+
+import json
+
+import numpy as np
+import pytest
+
+import gala
+from conftest import run_tool
+
+torch = pytest.importorskip("torch")
+from gala.torch import PairDataset  # noqa: E402
+
+CONFIG = {"seed": 7, "data": {"num_points": 64, "interval": {"min": 1, "max": 6}, "reverse_probability": 0.3},
+          "train": {"batch_size": 8, "steps": 6}}
+PAIR_KEYS = ["start", "goal", "valid", "duplicated", "episode", "start_frame", "goal_frame", "reversed"]
+
+
+def test_batches_are_the_pairs_gala_pairs_writes_for_the_same_options(example, tmp_path):
+    pairs = PairDataset(example, CONFIG)
+    out = tmp_path / "pairs.gpairs"
+    # batch 2 = global pairs [16, 24)
+    run_tool("gala-pairs", example, out, "--first", 16, "--count", 8, "--points", 64, "--seed", 7, "--min", 1,
+             "--max", 6, "--reverse-probability", 0.3)
+    ref = gala.read_pairs(out)
+    batch = pairs.batch(2)
+    assert batch["start"].shape == (8, 2, 64, 3) and batch["start"].dtype == torch.float32
+    for key in PAIR_KEYS:
+        np.testing.assert_array_equal(batch[key].numpy(), ref[key], err_msg=key)
+    np.testing.assert_array_equal(batch["normalization"].numpy(), ref["normalization"])
+    np.testing.assert_array_equal(batch["augmentation"].numpy(), ref["augmentation"])
+    assert ref["description"]["sampler"]["seed"] == 7
+    # the pairs are real draws: goals after starts within the interval, some reversed
+    assert ((batch["goal_frame"] - batch["start_frame"]).abs() <= 6).all()
+    assert (batch["goal_frame"] != batch["start_frame"]).all()
+
+
+def test_a_gala_train_yaml_file_gives_the_same_batches_as_the_dict(example, tmp_path):
+    config = tmp_path / "train.yaml"
+    config.write_text("seed: 7\n"
+                      "data:\n  dataset: somewhere/else\n  num_points: 64\n  interval: {min: 1, max: 6}\n"
+                      "  reverse_probability: 0.3\n"
+                      "train: {batch_size: 8, steps: 6}\n")
+    from_file = PairDataset(gala.Dataset(example), config)
+    from_dict = PairDataset(example, CONFIG)
+    for key in PAIR_KEYS:
+        np.testing.assert_array_equal(from_file.batch(1)[key], from_dict.batch(1)[key])
+    assert len(from_file) == 6 and from_file.batch_size == 8
+
+
+def collect(loader):
+    return [{k: v.clone() if hasattr(v, "clone") else v for k, v in b.items()} for b in loader]
+
+
+def test_dataloader_batches_do_not_depend_on_the_number_of_workers(example):
+    pairs = PairDataset(example, CONFIG)
+    serial = collect(torch.utils.data.DataLoader(pairs, batch_size=None, num_workers=0))
+    parallel = collect(torch.utils.data.DataLoader(pairs, batch_size=None, num_workers=2))
+    assert [b["batch_index"] for b in serial] == [b["batch_index"] for b in parallel] == list(range(6))
+    for a, b in zip(serial, parallel):
+        for key in PAIR_KEYS:
+            assert torch.equal(a[key], b[key]), key
+    # and the batches differ from each other (distinct draws)
+    assert not torch.equal(serial[0]["start"], serial[1]["start"])
+
+
+def test_ranks_take_interleaved_batches(example):
+    whole = PairDataset(example, CONFIG)
+    ranks = [PairDataset(example, CONFIG, rank=r, world_size=2) for r in range(2)]
+    assert [list(r.batch_indices()) for r in ranks] == [[0, 2, 4], [1, 3, 5]]
+    for r in ranks:
+        for b in torch.utils.data.DataLoader(r, batch_size=None, num_workers=2):
+            assert torch.equal(b["start"], whole.batch(b["batch_index"])["start"])
+    assert len(ranks[0]) == 3
+    resumed = PairDataset(example, CONFIG, first_batch=4)
+    assert [b["batch_index"] for b in resumed] == [4, 5]
+
+
+def test_images_travel_with_the_pairs_of_a_visual_configuration(example):
+    config = json.loads(json.dumps(CONFIG))
+    config["data"].update({"camera": "synthetic_cam", "image_size": 16})
+    config["model"] = {"visual": {"enabled": True}}
+    batch = PairDataset(example, config).batch(0)
+    assert batch["start_image"].shape == (8, 16, 16, 3) and batch["start_image"].dtype == torch.uint8
+    assert batch["image_valid"].all()
+    assert batch["start_image"].float().std() > 0
+    # without the visual branch gala-train decodes no images, and neither does the dataset
+    assert "start_image" not in PairDataset(example, CONFIG).batch(0)
+
+
+def test_a_bad_configuration_names_the_key(example):
+    bad = json.loads(json.dumps(CONFIG))
+    bad["data"]["num_points"] = -3
+    with pytest.raises(gala.InvalidArgumentError) as e:
+        PairDataset(example, bad)
+    assert e.value.field == "/data/num_points"
+    with pytest.raises(ValueError):
+        PairDataset(example, CONFIG, rank=2, world_size=2)
