@@ -27,7 +27,7 @@ uint64_t ArrayInfo::count() const {
 std::span<const float> EpisodeView::points(int frame, Side side) const {
   const SideArrays& a = sides_[size_t(index_of(side))];
   const size_t n = size_t(num_points()) * 3;
-  return a.points.subspan(a.cloud(frame) * n, n);
+  return a.points.empty() ? a.points : a.points.subspan(a.cloud(frame) * n, n);
 }
 std::span<const uint16_t> EpisodeView::points_half(int frame, Side side) const {
   const SideArrays& a = sides_[size_t(index_of(side))];
@@ -405,7 +405,13 @@ Result<ReadArray> read_array(const ShardReader& r, int i, const nlohmann::json& 
   if (a.offset < entry.first_offset || a.offset >= entry.header_offset)
     return data_loss("array " + a.name + " lies outside its episode", where);
   auto bytes = r.read_block(a.offset, &out.block, storage);
-  if (!bytes.is_ok()) return Status(bytes.status()).with(where).with_field(a.name);
+  if (!bytes.is_ok()) {
+    // the block's own finding (e.g. a payload checksum at byte N) names the array, as
+    // gala-check does: field arrays/<name>
+    ErrorContext at = bytes.status().where();
+    at.field = "arrays/" + a.name;
+    return Status(bytes.status().code(), bytes.status().message(), at).with(where);
+  }
   if (out.block.kind != BlockKind::kArray || out.block.episode != uint32_t(i))
     return data_loss("array " + a.name + " points at a block of another kind or episode", where);
   if (bytes->size() != a.count() * dtype_size(a.dtype))

@@ -135,6 +135,71 @@ TEST_F(RoundTripTest, Float16PointsWithinHalfPrecision) {
   EXPECT_LT(fs::file_size(path("h.gshard")), e.points.size() * 4);
 }
 
+TEST_F(RoundTripTest, Float16PointsKeptAsStoredViewTheFileAndDecodeToTheSameFloats) {
+  const Episode e = synthetic_hand_episode("h0");
+  for (const Codec codec : {Codec::kNone, Codec::kZstd}) {
+    write_shard(path("k.gshard"), {e}, {.codec = codec, .points_dtype = DType::kF16});
+    auto decoded = ShardReader::open(path("k.gshard"));
+    auto kept = ShardReader::open(path("k.gshard"), {.decode_half_points = false});
+    ASSERT_TRUE(decoded.is_ok() && kept.is_ok());
+    auto d = decoded->episode(0);
+    auto k = kept->episode(0);
+    ASSERT_TRUE(d.is_ok() && k.is_ok()) << k.status().to_string();
+    EXPECT_TRUE(d->has_float_points());
+    EXPECT_FALSE(k->has_float_points());
+    EXPECT_TRUE(k->points_were_half());
+    EXPECT_TRUE(k->points(2, Side::kRight).empty());
+    for (const Side side : kSides) {
+      for (int f = 0; f < e.num_frames(); ++f) {
+        const auto half = k->points_half(f, side);
+        const auto full = d->points(f, side);
+        ASSERT_EQ(half.size(), full.size());
+        for (size_t i = 0; i < half.size(); ++i) ASSERT_EQ(half_to_float(half[i]), full[i]);
+        // both readers see the same binary16 values
+        ASSERT_EQ(std::memcmp(half.data(), d->points_half(f, side).data(), half.size() * 2), 0);
+      }
+    }
+    // uncompressed: the kept values are the stored array itself, inside the mapped shard
+    // (as close to the episode's other mapped arrays as the file is long), not a copy
+    if (codec == Codec::kNone) {
+      const auto* first = reinterpret_cast<const unsigned char*>(k->points_half(0, Side::kRight).data());
+      EXPECT_EQ(first, k->raw("points/right").data());
+      const std::ptrdiff_t apart = first - k->raw("timestamps_s").data();
+      EXPECT_LT(std::abs(apart), std::ptrdiff_t(fs::file_size(path("k.gshard"))));
+    }
+    // a full copy decodes the kept halves exactly as the decoding reader does
+    auto ek = k->to_episode();
+    auto ed = d->to_episode();
+    ASSERT_TRUE(ek.is_ok() && ed.is_ok());
+    EXPECT_EQ(ek->points, ed->points);
+  }
+}
+
+TEST_F(RoundTripTest, ADamagedPayloadNamesTheEpisodeAndTheArray) {
+  const Episode e = synthetic_hand_episode("h0");
+  write_shard(path("d.gshard"), {e});
+  uint64_t offset = 0;
+  {
+    auto r = ShardReader::open(path("d.gshard"));
+    ASSERT_TRUE(r.is_ok());
+    auto v = r->episode(0);
+    ASSERT_TRUE(v.is_ok());
+    for (const auto& a : v->arrays())
+      if (a.name == "points/right") offset = a.offset;
+  }
+  ASSERT_GT(offset, 0u);
+  std::string bytes = *read_file(path("d.gshard"));
+  bytes[offset + kBlockHeaderSize + 100] ^= 0x10;
+  ASSERT_TRUE(write_file_atomic(path("d.gshard"), bytes).is_ok());
+  auto r = ShardReader::open(path("d.gshard"));
+  ASSERT_TRUE(r.is_ok());
+  const Status s = r->episode(0).status();
+  EXPECT_EQ(s.code(), StatusCode::kDataLoss);
+  EXPECT_EQ(s.where().episode, "h0");
+  EXPECT_EQ(s.where().field, "arrays/points/right");
+  EXPECT_NE(s.message().find("checksum"), std::string::npos) << s.to_string();
+}
+
 TEST_F(RoundTripTest, RandomAccessByIdAndFrame) {
   std::vector<Episode> eps;
   for (int i = 0; i < 5; ++i)
