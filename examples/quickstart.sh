@@ -44,4 +44,9 @@ if [ -x "$bin/gala-train" ]; then
   "$bin/gala-probe" "$out/dataset" --codes "$out/dataset/latent-codes-h10.glc" \
     --codes "$out/dataset/latent-codes-h10.visual.glc" --seeds 3 --epochs 50 --quiet
 fi
+py="$src/.venv/bin/python"
+if [ -x "$py" ] && "$py" -c "import gala" 2>/dev/null; then
+  echo "== 9. the same dataset from Python (the gala package, docs/python.md)"
+  "$py" "$src/examples/python_quickstart.py" "$out/dataset" "$src/examples/train_tiny.yaml"
+fi
 echo "done: dataset in $out/dataset, cloud in $out/hand-000-frame0.ply"

@@ -42,6 +42,34 @@ def _merge(doc, patch):
     return doc
 
 
+class PairBatch(dict):
+    """One batch: a dict of tensors (the keys of PairDataset). Pickled, e.g. through a
+    DataLoader worker's queue, it travels as one buffer: torch moves every tensor through
+    its own shared-memory segment, and a dozen small tensors cost more than the batch."""
+
+    def __reduce__(self):
+        layout, others, offset = [], {}, 0
+        for key, value in self.items():
+            if isinstance(value, _torch.Tensor):
+                offset = (offset + 7) // 8 * 8  # every dtype's alignment
+                nbytes = value.numel() * value.element_size()
+                layout.append((key, value.dtype, tuple(value.shape), offset, nbytes))
+                offset += nbytes
+            else:
+                others[key] = value
+        buffer = _torch.empty(offset, dtype=_torch.uint8)
+        for key, _, _, start, nbytes in layout:
+            buffer[start:start + nbytes] = self[key].contiguous().reshape(-1).view(_torch.uint8)
+        return _unpack_batch, (buffer, layout, others)
+
+
+def _unpack_batch(buffer, layout, others):
+    batch = PairBatch(others)
+    for key, dtype, shape, start, nbytes in layout:
+        batch[key] = buffer[start:start + nbytes].view(dtype).reshape(shape)  # views of the one buffer
+    return batch
+
+
 def _tensor(array):
     if array.dtype == _np.uint64:  # torch has no uint64: the same bits as int64
         array = array.view(_np.int64)
@@ -124,7 +152,7 @@ class PairDataset(_torch.utils.data.IterableDataset):
     def batch(self, index):
         """Global batch ``index`` as a dict of tensors (what gala-train's step ``index`` trains on)."""
         d = self.sampler.batch(index * self.batch_size, self.batch_size)
-        out = {k: _tensor(v) for k, v in d.items()}
+        out = PairBatch((k, _tensor(v)) for k, v in d.items())
         out["batch_index"] = int(index)
         return out
 

@@ -97,3 +97,16 @@ def test_a_bad_configuration_names_the_key(example):
     assert e.value.field == "/data/num_points"
     with pytest.raises(ValueError):
         PairDataset(example, CONFIG, rank=2, world_size=2)
+
+
+def test_a_batch_pickles_as_one_buffer_and_back_to_the_same_tensors(example):
+    import pickle
+
+    batch = PairDataset(example, CONFIG).batch(3)
+    back = pickle.loads(pickle.dumps(batch))
+    assert set(back) == set(batch) and back["batch_index"] == 3
+    for key, value in batch.items():
+        if isinstance(value, torch.Tensor):
+            assert back[key].dtype == value.dtype and torch.equal(back[key], value), key
+    # all of them views of one storage (what makes a DataLoader worker's queue cheap)
+    assert back["start"].storage().data_ptr() == back["episode"].storage().data_ptr()
