@@ -158,6 +158,7 @@ OptimConfig read_optim(const json& t) {
   OptimConfig oc;
   oc.steps = get<int64_t>(t, "steps", oc.steps);
   oc.batch_size = get<int>(t, "batch_size", oc.batch_size);
+  oc.grad_accumulation = get<int>(t, "grad_accumulation", oc.grad_accumulation);
   oc.learning_rate = get<double>(t, "learning_rate", oc.learning_rate);
   oc.weight_decay = get<double>(t, "weight_decay", oc.weight_decay);
   oc.lr_schedule = get<std::string>(t, "lr_schedule", oc.lr_schedule);
@@ -201,6 +202,11 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
     return invalid_argument(fmt::format("train.min_learning_rate {} is above train.learning_rate {}",
                                         c.train.min_learning_rate, c.train.learning_rate),
                             ErrorContext{.path = display_path, .field = "/train/min_learning_rate"});
+  if (c.train.batch_size % c.train.grad_accumulation != 0)
+    return invalid_argument(fmt::format("train.batch_size {} is not divisible by train.grad_accumulation {} (the "
+                                        "micro-batches of a step have equal size)",
+                                        c.train.batch_size, c.train.grad_accumulation),
+                            ErrorContext{.path = display_path, .field = "/train/grad_accumulation"});
   if (c.data.dataset.empty() && c.data.fixed_pairs.empty())
     return invalid_argument("configuration needs data.dataset or data.fixed_pairs",
                             ErrorContext{.path = display_path, .field = "/data/dataset"});

@@ -62,7 +62,11 @@ struct ModelConfig {
 
 struct OptimConfig {
   int64_t steps = 1000;
-  int batch_size = 32;
+  int batch_size = 32;  ///< pairs per optimiser step
+  /// micro-batches per optimiser step: each takes batch_size / grad_accumulation of the
+  /// step's pairs; their gradients and codebook EMA statistics are summed and applied
+  /// once, so the step equals one batch of batch_size up to float rounding
+  int grad_accumulation = 1;
   double learning_rate = 1e-3;
   double weight_decay = 0;
   /// "constant", or "cosine": from learning_rate down to min_learning_rate at `steps`

@@ -3,6 +3,7 @@
 #include <malloc.h>
 
 #include <cstring>
+#include <stdexcept>
 
 #include "core/rng.h"
 #include "train/model_impl.h"
@@ -62,11 +63,7 @@ VectorQuantizerImpl::VectorQuantizerImpl(int k, int d, double dec, double eps, b
 
 VectorQuantizerImpl::Output VectorQuantizerImpl::forward(const torch::Tensor& z, bool update) {
   const auto flat = z.reshape({-1, dim});
-  if (update && initialised.item<int64_t>() == 0) {
-    // data-dependent start: every code becomes an encoder output of the first batch
-    restart_dead(flat.detach(), std::numeric_limits<double>::infinity(), init_key);
-    initialised.fill_(1);
-  }
+  if (update && initialised.item<int64_t>() == 0) initialise(flat.detach());
   torch::Tensor idx;
   {
     torch::NoGradGuard no_grad;  // the choice of code carries no gradient
@@ -78,14 +75,14 @@ VectorQuantizerImpl::Output VectorQuantizerImpl::forward(const torch::Tensor& z,
   // with a learned codebook q keeps its gradient (the codebook loss below)
   const auto q = codebook.index_select(0, idx);
   if (update) {
+    // deferred: the codebook of this forward pass stays the one before the step
     torch::NoGradGuard no_grad;
     const auto onehot = torch::one_hot(idx, codes).to(flat.scalar_type());
-    ema_count.mul_(decay).add_(onehot.sum(0), 1 - decay);
+    const auto count = onehot.sum(0);
+    pending_count = pending_count.defined() ? pending_count + count : count;
     if (ema) {
-      ema_sum.mul_(decay).add_(onehot.t().matmul(flat.detach()), 1 - decay);
-      const auto n = ema_count.sum();
-      const auto smoothed = (ema_count + epsilon) / (n + codes * epsilon) * n;
-      codebook.copy_(ema_sum / smoothed.unsqueeze(1));
+      const auto sum = onehot.t().matmul(flat.detach());
+      pending_sum = pending_sum.defined() ? pending_sum + sum : sum;
     }
   }
   Output out;
@@ -96,6 +93,24 @@ VectorQuantizerImpl::Output VectorQuantizerImpl::forward(const torch::Tensor& z,
   shape.pop_back();
   out.codes = idx.view(shape);
   return out;
+}
+
+void VectorQuantizerImpl::apply_update() {
+  if (!pending_count.defined()) return;
+  torch::NoGradGuard no_grad;
+  ema_count.mul_(decay).add_(pending_count, 1 - decay);
+  if (ema) {
+    ema_sum.mul_(decay).add_(pending_sum, 1 - decay);
+    const auto n = ema_count.sum();
+    const auto smoothed = (ema_count + epsilon) / (n + codes * epsilon) * n;
+    codebook.copy_(ema_sum / smoothed.unsqueeze(1));
+  }
+  pending_count = pending_sum = torch::Tensor();
+}
+
+void VectorQuantizerImpl::initialise(const torch::Tensor& z_flat) {
+  restart_dead(z_flat, std::numeric_limits<double>::infinity(), init_key);
+  initialised.fill_(1);
 }
 
 int VectorQuantizerImpl::restart_dead(const torch::Tensor& z_flat, double threshold, uint64_t key) {
@@ -343,8 +358,7 @@ Latents LamImpl::encode(const LamInputs& in) {
   return z;
 }
 
-LamOutput LamImpl::forward(const LamInputs& in, bool train) {
-  const int64_t B = in.valid.size(0);
+LamInputs LamImpl::with_directions(const LamInputs& in) const {
   const bool bidir = config.bidirectional;
   const auto both = [&](const torch::Tensor& a, const torch::Tensor& b) {
     return !a.defined() ? a : bidir ? torch::cat({a, b}, 0) : a;
@@ -355,11 +369,47 @@ LamOutput LamImpl::forward(const LamInputs& in, bool train) {
   x.goal = both(in.goal, in.start);
   x.valid = both(in.valid, in.valid);
   x.language = both(in.language, in.language);
-  if (visual()) {
+  if (config.visual.enabled) {
     x.start_image = both(in.start_image, in.goal_image);
     x.goal_image = both(in.goal_image, in.start_image);
     x.image_valid = both(in.image_valid, in.image_valid);
   }
+  return x;
+}
+
+torch::Tensor merge_rows(const std::vector<torch::Tensor>& parts, int64_t directions) {
+  if (parts.size() == 1) return parts[0];
+  std::vector<torch::Tensor> views;
+  for (const auto& p : parts) views.push_back(p.view({directions, -1, p.size(-1)}));
+  const auto merged = torch::cat(views, 1);
+  return merged.reshape({-1, merged.size(-1)});
+}
+
+void LamImpl::apply_codebook_updates() {
+  if (quantizer) quantizer->apply_update();
+  if (visual_quantizer) visual_quantizer->apply_update();
+}
+
+void LamImpl::initialise_codebooks(const std::vector<LamInputs>& parts) {
+  const bool geometric = quantizer && quantizer->initialised.item<int64_t>() == 0;
+  const bool image = visual_quantizer && visual_quantizer->initialised.item<int64_t>() == 0;
+  if (!geometric && !image) return;
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> zg, zv;
+  for (const LamInputs& p : parts) {
+    const auto z = encode(with_directions(p));
+    if (geometric) zg.push_back(z.geometric.reshape({-1, config.code_dim}));
+    if (image) zv.push_back(z.visual.reshape({-1, config.visual.code_dim}));
+  }
+  const int64_t directions = config.bidirectional ? 2 : 1;
+  if (geometric) quantizer->initialise(merge_rows(zg, directions));
+  if (image) visual_quantizer->initialise(merge_rows(zv, directions));
+}
+
+LamOutput LamImpl::forward(const LamInputs& in, bool train) {
+  const int64_t B = in.valid.size(0);
+  const bool bidir = config.bidirectional;
+  const LamInputs x = with_directions(in);
   const int64_t Rb = x.valid.size(0);
   const double directions = bidir ? 2.0 : 1.0;
   const auto z = encode(x);
@@ -467,7 +517,7 @@ std::vector<double> torch_masked_chamfer(const float* a, const uint8_t* am, cons
 }
 
 VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update,
-                     bool ema) {
+                     bool ema, int micro_batches) {
   detail::VectorQuantizer vq(before.codes, before.dim, decay, epsilon, ema);
   const auto copy = [](const std::vector<float>& v, std::initializer_list<int64_t> shape) {
     return torch::from_blob(const_cast<float*>(v.data()), shape).clone();
@@ -480,16 +530,33 @@ VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double 
     vq->initialised.fill_(1);
   }
   const int64_t n = int64_t(z.size()) / before.dim;
-  const auto out = vq->forward(copy(z, {n, before.dim}), update);
+  if (micro_batches < 1 || n % micro_batches != 0)
+    throw std::invalid_argument("vq_step: " + std::to_string(n) + " vectors do not split into " +
+                                std::to_string(micro_batches) + " micro-batches");
+  const auto all = copy(z, {n, before.dim});
+  // the trainer's accumulation: every part sees the codebook from before, the EMA step
+  // comes once from all parts' statistics; losses are means of the parts' means
+  std::vector<torch::Tensor> codes, quantized;
+  torch::Tensor commitment, codebook_loss;
+  for (int64_t j = 0; j < micro_batches; ++j) {
+    const auto out = vq->forward(all.chunk(micro_batches, 0)[size_t(j)], update);
+    codes.push_back(out.codes);
+    quantized.push_back(out.quantized.detach());
+    const auto scaled_commit = out.commitment / double(micro_batches);
+    const auto scaled_book = out.codebook_loss / double(micro_batches);
+    commitment = commitment.defined() ? commitment + scaled_commit : scaled_commit;
+    codebook_loss = codebook_loss.defined() ? codebook_loss + scaled_book : scaled_book;
+  }
+  vq->apply_update();
   VqStepResult r;
-  const auto codes = out.codes.contiguous();
-  r.codes.assign(codes.data_ptr<int64_t>(), codes.data_ptr<int64_t>() + n);
-  const auto q = out.quantized.detach().contiguous();
+  const auto c = torch::cat(codes).contiguous();
+  r.codes.assign(c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + n);
+  const auto q = torch::cat(quantized).contiguous();
   r.quantized.assign(q.data_ptr<float>(), q.data_ptr<float>() + q.numel());
-  r.commitment = out.commitment.item<double>();
-  r.codebook_loss = out.codebook_loss.item<double>();
+  r.commitment = commitment.item<double>();
+  r.codebook_loss = codebook_loss.item<double>();
   if (!ema) {
-    out.codebook_loss.backward();
+    codebook_loss.backward();
     const auto g = vq->codebook.grad().contiguous();
     r.codebook_grad.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
   }

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "train/config.h"
 
@@ -36,6 +37,12 @@ TORCH_MODULE(PointEncoder);
 /// assigned counts and sums with Laplace smoothing; without it (the visual branch, "the
 /// conventional VQ manner") the codebook is a parameter trained by the codebook loss
 /// ||sg(z) − e||². Either way ema_count tracks code usage for dead-code restarts.
+///
+/// The EMA update is two-phase so that gradient accumulation can feed it several
+/// micro-batches: forward(z, true) adds the batch's assignment counts and sums to
+/// pending statistics (the codebook stays as it was), apply_update() then takes one EMA
+/// step with their totals. K micro-batches followed by one apply_update() give the
+/// update of the one batch they form (up to float rounding of the sums).
 struct VectorQuantizerImpl : torch::nn::Module {
   VectorQuantizerImpl(int codes, int dim, double decay, double epsilon, bool ema = true);
   struct Output {
@@ -44,8 +51,16 @@ struct VectorQuantizerImpl : torch::nn::Module {
     torch::Tensor commitment;     ///< mean ||z − sg(q)||²
     torch::Tensor codebook_loss;  ///< mean ||sg(z) − q||² (0 with EMA updates)
   };
-  /// `update`: apply the EMA update from this batch (training).
+  /// `update` (training): add this batch's counts and sums to the pending statistics;
+  /// an uninitialised codebook is first initialised from this batch (initialise()).
   Output forward(const torch::Tensor& z, bool update);
+  /// One EMA step from the pending statistics, which it clears: count ← γ count +
+  /// (1 − γ) Σ n_k, sum ← γ sum + (1 − γ) Σ z (learned codebook: count only). No-op
+  /// without pending statistics.
+  void apply_update();
+  /// The data-dependent start: every code becomes a row of `z_flat` (N, D) drawn with
+  /// gala::Rng(init_key); marks the codebook initialised.
+  void initialise(const torch::Tensor& z_flat);
   /// Replaces codes whose EMA count is below `threshold` by rows of `z_flat` (N, D)
   /// chosen with gala::Rng(key); returns how many were restarted.
   int restart_dead(const torch::Tensor& z_flat, double threshold, uint64_t key);
@@ -54,6 +69,10 @@ struct VectorQuantizerImpl : torch::nn::Module {
   bool ema;
   uint64_t init_key = 0;  ///< key of the first-batch initialisation draw
   torch::Tensor codebook, ema_count, ema_sum, initialised;
+  /// Σ assignments (codes) and Σ assigned z (codes × dim) since the last apply_update();
+  /// not module buffers (never in a checkpoint, which is written between steps);
+  /// undefined when nothing is pending.
+  torch::Tensor pending_count, pending_sum;
 };
 TORCH_MODULE(VectorQuantizer);
 
@@ -115,6 +134,11 @@ struct LamOutput {
   torch::Tensor visual_z_flat;
 };
 
+/// Rows of per-micro-batch encoder outputs (each (directions · b · T, D): the forward
+/// rows of its b pairs, then the backward ones) in the order one batch of all the pairs
+/// would have them: every part's forward rows, then every part's backward rows.
+torch::Tensor merge_rows(const std::vector<torch::Tensor>& parts, int64_t directions);
+
 /// The latent-action model: shared point encoder, spatiotemporal transformer over start
 /// and goal tokens of both hands (+ optional image and language tokens) → N_p geometric
 /// latent tokens (+ N_I visual ones), shared EMA-VQ codebook, shared decoder,
@@ -123,8 +147,19 @@ struct LamImpl : torch::nn::Module {
   /// `image_size`: side of the input images (0 without the visual branch).
   LamImpl(const ModelConfig& c, int num_points, int image_size, uint64_t seed);
   Latents encode(const LamInputs& in);
-  /// Full objective; `train` updates the codebook EMA.
+  /// Full objective; `train` adds the batch's codebook statistics to the quantisers'
+  /// pending ones (apply_codebook_updates() commits them) and initialises uninitialised
+  /// codebooks from this batch.
   LamOutput forward(const LamInputs& in, bool train);
+  /// One EMA step of each codebook from the statistics of the forward passes since the last call.
+  void apply_codebook_updates();
+  /// Initialises the codebooks (if not yet) from the encoder outputs of `parts`, the
+  /// micro-batches of one step in order, merged into the row order of the one batch
+  /// they form (merge_rows()); no gradient.
+  void initialise_codebooks(const std::vector<LamInputs>& parts);
+  /// `in` with the reversed pairs appended (rows [0, B) forward, [B, 2B) backward) when
+  /// bidirectional, else `in`.
+  LamInputs with_directions(const LamInputs& in) const;
   /// Codes only, forward direction, no update: geometric (B, G, N_p), visual (B, N_I).
   struct Codes {
     torch::Tensor geometric, visual;

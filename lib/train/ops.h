@@ -28,12 +28,16 @@ struct VqStepResult {
   VqState after;
 };
 
-/// One pass of the trainer's VectorQuantizer over `z` (n × dim) (the data-dependent
-/// first-batch initialisation is skipped). `ema` true: the geometric branch's EMA
-/// codebook, updated when `update`; false: the visual branch's learned codebook, whose
-/// codebook-loss gradient is returned (ema_count still tracks usage when `update`).
+/// One training step of the trainer's VectorQuantizer over `z` (n × dim) (the
+/// data-dependent first-batch initialisation is skipped). `ema` true: the geometric
+/// branch's EMA codebook, updated when `update`; false: the visual branch's learned
+/// codebook, whose codebook-loss gradient is returned (ema_count still tracks usage when
+/// `update`). `micro_batches` > 1 splits z into that many consecutive equal parts fed
+/// one after the other as under train.grad_accumulation (one EMA step from all parts'
+/// statistics, losses the mean of the parts'); n must be a multiple of it, else
+/// std::invalid_argument.
 VqStepResult vq_step(const VqState& before, const std::vector<float>& z, double decay, double epsilon, bool update,
-                     bool ema = true);
+                     bool ema = true, int micro_batches = 1);
 
 /// Writes a parameter-free TorchScript encoder, (B, N, 3) → (B, tokens, 4): the first
 /// `tokens` points with their squared norms. It shows (and tests) the module contract

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 
 #include <fmt/format.h>
@@ -144,7 +145,7 @@ Result<torch::serialize::InputArchive> open_archive(const std::string& path) {
 }  // namespace
 
 json StepStats::to_json() const {
-  json j = {{"step", step}, {"loss", loss}, {"lr", learning_rate}};
+  json j = {{"step", step}, {"loss", loss}, {"lr", learning_rate}, {"grad_norm", grad_norm}};
   if (point_clouds) {
     j.update({{"rec_forward", rec_forward},
               {"rec_backward", rec_backward},
@@ -246,6 +247,17 @@ int64_t Trainer::num_parameters() const {
   return n;
 }
 
+std::vector<std::pair<std::string, std::vector<float>>> Trainer::model_state() const {
+  std::vector<std::pair<std::string, std::vector<float>>> out;
+  const auto add = [&](const std::string& name, const torch::Tensor& t) {
+    const auto c = t.detach().to(torch::kCPU).to(torch::kFloat).contiguous();
+    out.emplace_back(name, std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel()));
+  };
+  for (const auto& p : impl_->model->named_parameters()) add(p.key(), p.value());
+  for (const auto& b : impl_->model->named_buffers()) add(b.key(), b.value());
+  return out;
+}
+
 Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
   std::unique_ptr<Trainer> t(new Trainer());
   Impl& m = *t->impl_;
@@ -342,48 +354,96 @@ Result<StepStats> Trainer::step() {
   GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
   const auto& mc = m.config.model;
   const detail::LamInputs t = to_tensors(batch, m.device, mc.visual.enabled);
+  // train.grad_accumulation: the step's pairs in K consecutive micro-batches of B / K
+  const int K = m.config.train.grad_accumulation;
+  const int64_t micro = batch.size / K;
+  std::vector<detail::LamInputs> parts;
+  if (K == 1) {
+    parts.push_back(t);
+  } else {
+    const auto part = [&](const torch::Tensor& x, int j) { return x.defined() ? x.narrow(0, j * micro, micro) : x; };
+    for (int j = 0; j < K; ++j)
+      parts.push_back({part(t.start, j), part(t.goal, j), part(t.valid, j), part(t.language, j), part(t.start_image, j),
+                       part(t.goal_image, j), part(t.image_valid, j)});
+  }
+  const bool restart_now = mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0;
   m.model->train();
+  // the first step's codebooks start from the encoder outputs of all its pairs
+  m.model->initialise_codebooks(parts);
   m.optimizer->zero_grad();
-  const detail::LamOutput out = m.model->forward(t, true);
-  out.total.backward();
-  if (m.config.train.grad_clip > 0) torch::nn::utils::clip_grad_norm_(m.model->parameters(), m.config.train.grad_clip);
+  // every micro-batch sees the codebooks from before the step; each loss is a mean over
+  // its B / K pairs, so the sum of loss / K has the full batch's mean gradient
+  torch::Tensor total, rec_forward, rec_backward, commitment;
+  torch::Tensor image_rec_forward, image_rec_backward, visual_commitment, visual_codebook_loss;
+  std::vector<torch::Tensor> codes, z_flat, visual_codes, visual_z_flat;
+  const auto add = [&](torch::Tensor& sum, const torch::Tensor& x) {
+    const auto v = K == 1 ? x.detach() : x.detach() / double(K);
+    sum = sum.defined() ? sum + v : v;
+  };
+  for (const detail::LamInputs& p : parts) {
+    const detail::LamOutput out = m.model->forward(p, true);
+    (K == 1 ? out.total : out.total / double(K)).backward();
+    add(total, out.total);
+    add(rec_forward, out.rec_forward);
+    add(rec_backward, out.rec_backward);
+    add(commitment, out.commitment);
+    add(image_rec_forward, out.image_rec_forward);
+    add(image_rec_backward, out.image_rec_backward);
+    add(visual_commitment, out.visual_commitment);
+    add(visual_codebook_loss, out.visual_codebook_loss);
+    if (mc.point_clouds) {
+      codes.push_back(out.codes);
+      if (restart_now) z_flat.push_back(out.z_flat);
+    }
+    if (mc.visual.enabled) {
+      visual_codes.push_back(out.visual_codes);
+      if (restart_now) visual_z_flat.push_back(out.visual_z_flat);
+    }
+  }
+  // once per step: the EMA step from all micro-batches' statistics, the clip of the
+  // accumulated gradient, the optimiser step and the dead-code restarts
+  m.model->apply_codebook_updates();
+  // grad_clip 0: no clip (the factor min(1, ∞) is 1), only the norm
+  const double clip = m.config.train.grad_clip > 0 ? m.config.train.grad_clip : std::numeric_limits<double>::infinity();
+  st.grad_norm = torch::nn::utils::clip_grad_norm_(m.model->parameters(), clip);
   st.learning_rate = learning_rate_at(m.config.train, m.step);
   for (auto& group : m.optimizer->param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(st.learning_rate);
   m.optimizer->step();
-  const bool restart_now = mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0;
+  const int64_t directions = mc.bidirectional ? 2 : 1;
   st.point_clouds = mc.point_clouds;
   st.visual = mc.visual.enabled;
   if (mc.point_clouds) {
     if (restart_now) {
-      st.dead_restarts = m.model->quantizer->restart_dead(
-          out.z_flat, mc.dead_code_threshold, rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
+      st.dead_restarts =
+          m.model->quantizer->restart_dead(detail::merge_rows(z_flat, directions), mc.dead_code_threshold,
+                                           rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(out.codes, mc.codebook_size);
+    const CodeUsage u = code_usage(torch::cat(codes), mc.codebook_size);
     st.perplexity = u.perplexity;
     st.codes_used = u.used;
     st.usage = double(u.used) / mc.codebook_size;
-    st.rec_forward = out.rec_forward.item<double>();
-    st.rec_backward = out.rec_backward.item<double>();
-    st.commitment = out.commitment.item<double>();
+    st.rec_forward = rec_forward.item<double>();
+    st.rec_backward = rec_backward.item<double>();
+    st.commitment = commitment.item<double>();
   }
   if (mc.visual.enabled) {
     if (restart_now) {
       st.visual_dead_restarts = m.model->visual_quantizer->restart_dead(
-          out.visual_z_flat, mc.dead_code_threshold,
+          detail::merge_rows(visual_z_flat, directions), mc.dead_code_threshold,
           rng_key(m.config.seed, "restart_visual", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(out.visual_codes, mc.visual.codebook_size);
+    const CodeUsage u = code_usage(torch::cat(visual_codes), mc.visual.codebook_size);
     st.visual_perplexity = u.perplexity;
     st.visual_codes_used = u.used;
     st.visual_usage = double(u.used) / mc.visual.codebook_size;
-    st.image_rec_forward = out.image_rec_forward.item<double>();
-    st.image_rec_backward = out.image_rec_backward.item<double>();
-    st.visual_commitment = out.visual_commitment.item<double>();
-    st.visual_codebook_loss = out.visual_codebook_loss.item<double>();
+    st.image_rec_forward = image_rec_forward.item<double>();
+    st.image_rec_backward = image_rec_backward.item<double>();
+    st.visual_commitment = visual_commitment.item<double>();
+    st.visual_codebook_loss = visual_codebook_loss.item<double>();
   }
   m.total_restarts += st.dead_restarts + st.visual_dead_restarts;
-  st.loss = out.total.item<double>();
+  st.loss = total.item<double>();
   st.batch_size = batch.size;
   st.total_restarts = m.total_restarts;
   ++m.step;
@@ -417,8 +477,12 @@ Status Trainer::run(bool quiet) {
   std::ofstream jsonl(log_path, m.step > 0 ? std::ios::app : std::ios::trunc);
   if (!jsonl) return io_error("cannot open the log for writing", ErrorContext{.path = log_path});
   if (!quiet)
-    log::info("training {} parameters on {} for {} steps (batch {}, {} points per cloud), from step {}",
-              num_parameters(), m.device.str(), c.train.steps, c.train.batch_size, m.num_points, m.step);
+    log::info("training {} parameters on {} for {} steps (batch {}{}, {} points per cloud), from step {}",
+              num_parameters(), m.device.str(), c.train.steps, c.train.batch_size,
+              c.train.grad_accumulation > 1 ? fmt::format(" in {} micro-batches of {}", c.train.grad_accumulation,
+                                                          c.train.batch_size / c.train.grad_accumulation)
+                                            : std::string(),
+              m.num_points, m.step);
   double window_s = 0, window_wait = 0;
   while (m.step < c.train.steps) {
     GALA_ASSIGN_OR_RETURN(const StepStats st, step());

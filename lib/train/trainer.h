@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/status.h"
@@ -33,6 +34,7 @@ struct StepStats {
   int dead_restarts = 0;       ///< codes restarted at this step
   int64_t total_restarts = 0;  ///< since step 0
   double learning_rate = 0;    ///< the rate this step used (train.lr_schedule, warm-up)
+  double grad_norm = 0;        ///< L2 norm of the step's (accumulated) gradient before train.grad_clip
   // the visual branch (all 0 when it is off; JSONL carries them only when it is on)
   bool visual = false;
   double image_rec_forward = 0;  ///< L_I-rec forward (mean squared pixel error, RGB in [0, 1])
@@ -63,7 +65,9 @@ class Trainer {
   /// save_checkpoint; the data stream continues at the checkpoint's step. Errors:
   /// invalid_argument when the model section or the dataset manifest hash differs.
   Status resume(const std::string& checkpoint_path);
-  /// One optimisation step on the next batch.
+  /// One optimisation step on the next batch (train.batch_size pairs, in
+  /// train.grad_accumulation micro-batches whose gradients and codebook statistics are
+  /// summed before the one update; the statistics describe the whole step).
   Result<StepStats> step();
   /// Weights + codebook + optimiser + step + config + dataset manifest hash, atomically.
   Status save_checkpoint(const std::string& path) const;
@@ -71,6 +75,9 @@ class Trainer {
   const TrainConfig& config() const;
   /// Trainable parameter count.
   int64_t num_parameters() const;
+  /// Every parameter and buffer of the model (weights, codebooks, their EMA counts and
+  /// sums) by its libtorch name, as floats, in the module's order: for tests and inspection.
+  std::vector<std::pair<std::string, std::vector<float>>> model_state() const;
 
   /// Runs until config.train.steps: console line every log_every steps, one JSONL line
   /// per step to `<output>/log.jsonl` (on resume: lines after the resumed step dropped, then appended), checkpoints to

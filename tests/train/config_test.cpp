@@ -104,6 +104,33 @@ TEST(ConfigTest, LearningRateWarmUpAndCosineSchedule) {
   EXPECT_EQ(r.status().where().field, "/train/lr_schedule");
 }
 
+TEST(ConfigTest, GradAccumulationMustDivideTheBatch) {
+  json j = testing::tiny_config("/tmp/o");
+  EXPECT_EQ(value_or_throw(config_from_json(j, "c.yaml")).train.grad_accumulation, 1);  // the default
+  j["train"]["grad_accumulation"] = 4;
+  const TrainConfig c = value_or_throw(config_from_json(j, "c.yaml"));
+  EXPECT_EQ(c.train.grad_accumulation, 4);
+  EXPECT_EQ(c.train.batch_size, 8);  // still the pairs of one optimiser step
+  // 8 pairs do not split into 3 equal micro-batches
+  j["train"]["grad_accumulation"] = 3;
+  auto r = config_from_json(j, "c.yaml");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(r.status().where().field, "/train/grad_accumulation");
+  EXPECT_NE(r.status().message().find("train.batch_size 8 is not divisible by train.grad_accumulation 3"),
+            std::string::npos)
+      << r.status().message();
+  EXPECT_NE(r.status().to_string().find("c.yaml"), std::string::npos);
+  // below 1 and non-integers are schema errors naming the key
+  for (const json& bad : {json(0), json(-2), json(1.5)}) {
+    j["train"]["grad_accumulation"] = bad;
+    r = config_from_json(j, "c.yaml");
+    ASSERT_FALSE(r.is_ok()) << bad;
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(r.status().where().field, "/train/grad_accumulation") << bad;
+  }
+}
+
 TEST(ConfigTest, NoUemrSwitchesOffAllThreeDesigns) {
   json j = testing::tiny_config("/tmp/o");
   j["model"]["uemr"] = false;

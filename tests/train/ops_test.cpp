@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "core/rng.h"
 #include "geometry/chamfer.h"
@@ -81,6 +82,62 @@ TEST(EmaVqTest, NoUpdateLeavesTheCodebook) {
   EXPECT_EQ(r.codes, (std::vector<int64_t>{1, 2, 0}));
   EXPECT_EQ(r.after.codebook, s.codebook);
   EXPECT_EQ(r.after.ema_count, s.ema_count);
+}
+
+// train.grad_accumulation: K micro-batches with the EMA step deferred to the end give
+// the update of the one batch they form; an EMA step per micro-batch would not
+TEST(EmaVqTest, AccumulatedMicroBatchesGiveTheOneBatchUpdate) {
+  Rng rng(11, "vq-accumulation", -1, -1, Purpose::kSynthetic);
+  VqState s;
+  s.codes = 8;
+  s.dim = 4;
+  for (int i = 0; i < s.codes * s.dim; ++i) s.codebook.push_back(float(rng.uniform(-1, 1)));
+  for (int k = 0; k < s.codes; ++k) s.ema_count.push_back(float(rng.uniform(0.5, 2)));
+  for (int i = 0; i < s.codes * s.dim; ++i) s.ema_sum.push_back(s.codebook[size_t(i)] * s.ema_count[size_t(i / s.dim)]);
+  const int n = 64;
+  std::vector<float> z;
+  for (int i = 0; i < n * s.dim; ++i) z.push_back(float(rng.uniform(-1.2, 1.2)));
+  const double decay = 0.8, eps = 1e-5;
+  const VqStepResult one = vq_step(s, z, decay, eps, true);
+  const VqStepResult four = vq_step(s, z, decay, eps, true, /*ema=*/true, /*micro_batches=*/4);
+  // every micro-batch chose its codes from the codebook before the step
+  EXPECT_EQ(four.codes, one.codes);
+  EXPECT_EQ(four.quantized, one.quantized);
+  EXPECT_NEAR(four.commitment, one.commitment, 1e-7);
+  // the statistics are sums over 16-vector parts instead of one 64-vector sum: equal up
+  // to float rounding of those sums
+  const auto near = [](const std::vector<float>& a, const std::vector<float>& b, double tol) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (std::abs(a[i] - b[i]) > tol) return false;
+    return true;
+  };
+  EXPECT_TRUE(near(four.after.ema_count, one.after.ema_count, 1e-6));
+  EXPECT_TRUE(near(four.after.ema_sum, one.after.ema_sum, 1e-6));
+  EXPECT_TRUE(near(four.after.codebook, one.after.codebook, 1e-6));
+  // the one-batch update by hand for one used code: count ← γ c + (1 − γ) n_k
+  std::vector<int> assigned(size_t(s.codes), 0);
+  for (const int64_t c : one.codes) ++assigned[size_t(c)];
+  for (int k = 0; k < s.codes; ++k)
+    EXPECT_NEAR(four.after.ema_count[size_t(k)], decay * s.ema_count[size_t(k)] + (1 - decay) * assigned[size_t(k)],
+                1e-5)
+        << "code " << k;
+  // four EMA steps, one per micro-batch, decay the old statistics four times: far off
+  VqState per_part = s;
+  for (int j = 0; j < 4; ++j) {
+    const std::vector<float> part(z.begin() + j * (n / 4) * s.dim, z.begin() + (j + 1) * (n / 4) * s.dim);
+    per_part = vq_step(per_part, part, decay, eps, true).after;
+  }
+  EXPECT_FALSE(near(per_part.ema_count, one.after.ema_count, 1e-2));
+  EXPECT_FALSE(near(per_part.codebook, one.after.codebook, 1e-2));
+  // the learned codebook (visual branch): its usage counts are deferred the same way, and
+  // the codebook-loss gradient is that of the batch mean
+  const VqStepResult l1 = vq_step(s, z, decay, eps, true, /*ema=*/false);
+  const VqStepResult l4 = vq_step(s, z, decay, eps, true, /*ema=*/false, 4);
+  EXPECT_TRUE(near(l4.after.ema_count, l1.after.ema_count, 1e-6));
+  EXPECT_TRUE(near(l4.codebook_grad, l1.codebook_grad, 1e-7));
+  EXPECT_EQ(l4.after.codebook, s.codebook);
+  EXPECT_THROW(vq_step(s, z, decay, eps, true, true, 3), std::invalid_argument);  // 64 vectors in 3 parts
 }
 
 TEST(LearnedVqTest, CodebookLossAndGradientMatchHandComputation) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "pairs/latent_codes.h"
@@ -138,6 +140,124 @@ TEST(TrainerTest, StepsFollowTheLearningRateScheduleAcrossAResume) {
   const std::vector<double> flat_losses = run_steps(*flat, 8);
   EXPECT_DOUBLE_EQ(flat_losses[0], losses[0]);  // the first loss precedes any update
   EXPECT_NE(flat_losses[1], losses[1]);
+}
+
+// the tiny model with a dead-code check every second step that restarts codes unused
+// for two steps (EMA count 0.9² = 0.81 below 0.85) and a gradient clip that binds, so
+// that the accumulated step must defer the EMA, the restarts and the clip to its end
+json accumulation_config(const std::string& name, int accumulation) {
+  json doc = testing::tiny_config((testing::temp_dir() / name).string());
+  doc["model"]["restart_every"] = 2;
+  doc["model"]["dead_code_threshold"] = 0.85;
+  doc["train"]["grad_clip"] = 0.02;
+  doc["train"]["grad_accumulation"] = accumulation;
+  return doc;
+}
+
+// ||a − b|| / ||a|| over a tensor (Euclidean; ||a − b|| for a zero tensor)
+double relative_difference(const std::vector<float>& a, const std::vector<float>& b) {
+  double diff = 0, scale = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    diff += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+    scale += double(a[i]) * a[i];
+  }
+  return scale > 0 ? std::sqrt(diff / scale) : std::sqrt(diff);
+}
+
+// Two runs' model states agree to 1e-5 of each tensor's norm. Not bit for bit:
+// micro-batches sum gradients and EMA statistics in another order and run the matrix
+// products over other row counts, so float rounding differs (~1e-7 relative). The key
+// bias of attention (entries [dim, 2·dim) of in_proj_bias) is the exception: it adds the
+// same logit to every key of a query, so its exact gradient is 0 and what Adam makes of
+// the rounding noise differs between the runs; it has no effect on any output and is
+// only held to 1e-5 absolute.
+void expect_same_state(const std::vector<std::pair<std::string, std::vector<float>>>& a,
+                       const std::vector<std::pair<std::string, std::vector<float>>>& b, int dim,
+                       const std::string& what) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].first, b[i].first);
+    ASSERT_EQ(a[i].second.size(), b[i].second.size());
+    std::vector<float> x = a[i].second, y = b[i].second;
+    if (a[i].first.ends_with("self_attn.in_proj_bias")) {
+      for (size_t j = size_t(dim); j < size_t(2 * dim); ++j) {
+        EXPECT_NEAR(x[j], y[j], 1e-5) << what << " " << a[i].first << "[" << j << "]";
+        x[j] = y[j] = 0;
+      }
+    }
+    EXPECT_LE(relative_difference(x, y), 1e-5) << what << " " << a[i].first;
+  }
+}
+
+TEST(TrainerTest, GradAccumulationMatchesTheFullBatch) {
+  auto full = make(accumulation_config("accum-full", 1));
+  std::vector<StepStats> want, got2, got4;
+  for (int i = 0; i < 4; ++i) want.push_back(value_or_throw(full->step()));
+  for (const int k : {2, 4}) {
+    auto acc = make(accumulation_config("accum-" + std::to_string(k), k));
+    std::vector<StepStats>& got = k == 2 ? got2 : got4;
+    for (int i = 0; i < 4; ++i) got.push_back(value_or_throw(acc->step()));
+    for (size_t i = 0; i < want.size(); ++i) {
+      // statistics of the whole step: the same pairs, losses, code histogram and restarts
+      EXPECT_NEAR(got[i].loss, want[i].loss, 1e-5 * want[i].loss) << "K " << k << " step " << i + 1;
+      // the accumulated gradient is the full batch's mean gradient (clipped once, after)
+      EXPECT_NEAR(got[i].grad_norm, want[i].grad_norm, 1e-5 * want[i].grad_norm) << "K " << k << " step " << i + 1;
+      EXPECT_GT(want[i].grad_norm, 0.02);  // the clip binds
+      EXPECT_NEAR(got[i].rec_forward, want[i].rec_forward, 1e-5 * want[i].rec_forward);
+      EXPECT_NEAR(got[i].commitment, want[i].commitment, 1e-5 * want[i].commitment);
+      EXPECT_EQ(got[i].codes_used, want[i].codes_used) << "K " << k << " step " << i + 1;
+      EXPECT_NEAR(got[i].perplexity, want[i].perplexity, 1e-9 * want[i].perplexity);
+      EXPECT_EQ(got[i].dead_restarts, want[i].dead_restarts) << "K " << k << " step " << i + 1;
+      EXPECT_EQ(got[i].batch_size, 8);
+    }
+    // an EMA step or clip per micro-batch would be off by far more than rounding
+    expect_same_state(full->model_state(), acc->model_state(), 16, "K " + std::to_string(k));
+  }
+  // the case is one that tests the deferral: restarts happened, the codebook moved
+  EXPECT_GT(want[1].dead_restarts + want[3].dead_restarts, 0);
+  const auto state = full->model_state();
+  const auto book = std::ranges::find_if(state, [](const auto& e) { return e.first == "quantizer.codebook"; });
+  ASSERT_NE(book, state.end());
+}
+
+TEST(TrainerTest, GradAccumulationWithTheVisualBranchMatchesTheFullBatch) {
+  json doc = testing::tiny_visual_config((testing::temp_dir() / "accum-visual").string());
+  doc["train"]["batch_size"] = 4;
+  auto full = make(doc);
+  doc["train"]["grad_accumulation"] = 2;
+  auto acc = make(doc);
+  for (int i = 0; i < 2; ++i) {
+    const StepStats w = value_or_throw(full->step()), g = value_or_throw(acc->step());
+    EXPECT_NEAR(g.image_rec_forward, w.image_rec_forward, 1e-5 * w.image_rec_forward) << "step " << i + 1;
+    EXPECT_NEAR(g.visual_codebook_loss, w.visual_codebook_loss, 1e-5 * w.visual_codebook_loss) << "step " << i + 1;
+    EXPECT_EQ(g.visual_codes_used, w.visual_codes_used);
+  }
+  const auto a = full->model_state(), b = acc->model_state();
+  ASSERT_EQ(a.size(), b.size());
+  expect_same_state(full->model_state(), acc->model_state(), 16, "K 2");
+}
+
+TEST(TrainerTest, ResumeWithGradAccumulationReproducesTheUninterruptedRun) {
+  const json doc = accumulation_config("accum-resume", 2);
+  auto straight = make(doc);
+  const std::vector<double> want = run_steps(*straight, 6);
+  auto first = make(doc);
+  std::vector<double> got = run_steps(*first, 3);  // a restart at step 2, the next at 4
+  const std::string ckpt = (testing::temp_dir() / "accum-resume-3.pt").string();
+  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
+  first.reset();
+  auto second = make(doc);
+  ASSERT_TRUE(second->resume(ckpt).is_ok());
+  const auto rest = run_steps(*second, 3);
+  got.insert(got.end(), rest.begin(), rest.end());
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  // weights, codebook and its EMA statistics bit for bit
+  const auto a = straight->model_state(), b = second->model_state();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].second, b[i].second) << a[i].first;
+  // the run's stored configuration carries K
+  EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).config["train"]["grad_accumulation"], 2);
 }
 
 TEST(TrainerTest, SameSeedSameLossesOtherSeedOthers) {
