@@ -1,5 +1,6 @@
 // The trainer's torch ops against independent calculations: masked Chamfer vs the
-// geometry module's brute force, one EMA-VQ step vs a hand computation.
+// geometry module's brute force, one EMA-VQ step vs a hand computation, accumulated
+// micro-batches vs one batch.
 #include "train/ops.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,6 @@
 // The trainer end to end on tiny models: overfitting a handful of fixed pairs, resume
-// reproducing the uninterrupted losses, seed determinism, the no-UEMR ablation, encoding.
+// reproducing the uninterrupted losses, seed determinism, the no-UEMR ablation, encoding,
+// gradient accumulation against the full batch.
 #include "train/trainer.h"
 
 #include <gtest/gtest.h>
@@ -213,11 +214,12 @@ TEST(TrainerTest, GradAccumulationMatchesTheFullBatch) {
     // an EMA step or clip per micro-batch would be off by far more than rounding
     expect_same_state(full->model_state(), acc->model_state(), 16, "K " + std::to_string(k));
   }
-  // the case is one that tests the deferral: restarts happened, the codebook moved
+  // the case tests the deferred restarts (some happened) and compared the EMA codebook
+  // and its statistics among the model's tensors
   EXPECT_GT(want[1].dead_restarts + want[3].dead_restarts, 0);
   const auto state = full->model_state();
-  const auto book = std::ranges::find_if(state, [](const auto& e) { return e.first == "quantizer.codebook"; });
-  ASSERT_NE(book, state.end());
+  for (const char* name : {"quantizer.codebook", "quantizer.ema_count", "quantizer.ema_sum"})
+    EXPECT_NE(std::ranges::find_if(state, [&](const auto& e) { return e.first == name; }), state.end()) << name;
 }
 
 TEST(TrainerTest, GradAccumulationWithTheVisualBranchMatchesTheFullBatch) {
