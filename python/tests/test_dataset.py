@@ -58,7 +58,8 @@ def test_points_and_parts_equal_gala_inspect_export(example, tmp_path, side):
         np.testing.assert_array_equal(xyz[:, 0], exported["x"])
         np.testing.assert_array_equal(xyz[:, 2], exported["z"])
         # label = part id + 256 × side (docs/tools/gala-inspect.md)
-        np.testing.assert_array_equal(ep.parts(frame, side) + 256 * gala.SIDES.index(side), exported["label"])
+        np.testing.assert_array_equal(ep.parts(frame, side).astype(np.uint32) + 256 * gala.SIDES.index(side),
+                                      exported["label"])
 
 
 def test_arrays_are_read_only_views_of_the_mapped_shard(example):
