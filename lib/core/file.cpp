@@ -81,6 +81,10 @@ Result<MappedFile> MappedFile::open(const std::string& path, bool populate) {
     ::close(fd);
     return io_error("cannot stat: " + errno_text(), {.path = path});
   }
+  if (!S_ISREG(st.st_mode)) {  // mmap of a folder fails with a puzzling "No such device"
+    ::close(fd);
+    return io_error(S_ISDIR(st.st_mode) ? "is a folder, not a file" : "is not a regular file", {.path = path});
+  }
   MappedFile m;
   m.path_ = path;
   m.size_ = size_t(st.st_size);

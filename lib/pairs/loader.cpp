@@ -11,7 +11,7 @@ PairLoader::PairLoader(PairSampler sampler, const LoaderOptions& options)
     : sampler_(std::move(sampler)), options_(options) {
   options_.threads = std::max(1, options_.threads);
   options_.capacity = std::max(1, options_.capacity);
-  claimed_ = consumed_ = options_.first_batch;
+  options_.batch_stride = std::max<int64_t>(1, options_.batch_stride);
   for (int i = 0; i < options_.threads; ++i) workers_.emplace_back([this] { work(); });
 }
 
@@ -34,7 +34,8 @@ void PairLoader::work() {
       if (stop_) return;
       b = claimed_++;
     }
-    Status s = sampler_.make_batch(b * options_.batch_size, options_.batch_size, &batch);
+    const int64_t global = options_.first_batch + b * options_.batch_stride;
+    Status s = sampler_.make_batch(global * options_.batch_size, options_.batch_size, &batch);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (s.is_ok()) {

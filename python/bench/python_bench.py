@@ -6,8 +6,8 @@ gala-make-example in a temporary folder:
    views, and a plain numpy.memmap reader written from docs/formats/shard.md (array
    offsets from the episode headers), each touching every point (a sum per cloud);
 2. pairs/s: the C++ sampler called from Python on 1 and 2 threads (the GIL is released,
-   as the C++ loader's threads run), and gala.torch.PairDataset through a DataLoader with
-   2 workers.
+   as the C++ loader's threads run); gala.torch.PairDataset iterated in the process with
+   the C++ loader's 2 threads; and PairDataset through a DataLoader with 2 workers.
 
     .venv/bin/python python/bench/python_bench.py [--episodes 40] [--frames 100] [--repeats 3]
 """
@@ -147,6 +147,15 @@ def main():
             t = best_of(args.repeats, pairs_threads(pairs.sampler, args.batch_size, args.batches, threads))
             rates[threads] = pairs_n / t
             print(f"pairs, C++ sampler on {threads} thread(s): {rates[threads]:,.0f} pairs/s")
+
+        threaded = PairDataset(path, config, threads=2)
+
+        def in_process():
+            for _ in threaded:
+                pass
+        t = best_of(args.repeats, in_process)
+        print(f"pairs, PairDataset(threads=2) iterated in the process (DataLoader num_workers=0): "
+              f"{pairs_n / t:,.0f} pairs/s ({100 * pairs_n / t / rates[2]:.0f}% of the C++ sampler on 2 threads)")
 
         # steady state: persistent workers, timed from the second pass on (the first starts
         # the workers, each of which opens the dataset and its own sampler)

@@ -86,7 +86,10 @@ class PairDataset(_torch.utils.data.IterableDataset):
     configuration's data.dataset is replaced by ``dataset``. ``batch_size`` defaults to
     train.batch_size and ``num_batches`` to train.steps − first_batch (the batches of one
     gala-train run); ``rank`` and ``world_size`` default to torch.distributed's when it is
-    initialised, else 0 and 1.
+    initialised, else 0 and 1. ``threads``: C++ threads that assemble batches ahead of
+    the iteration in each iterating process (gala's PairLoader, GIL released); with
+    ``num_workers=0`` they are the fast path (docs/python.md, "Speed"). ``prefetch``:
+    batches they keep ready or in flight.
 
     A batch is a dict of tensors: ``start``, ``goal`` (B, 2, N, 3) float32 (normalised
     and augmented; side 0 left, 1 right; zero where invalid), ``valid`` and
@@ -98,7 +101,7 @@ class PairDataset(_torch.utils.data.IterableDataset):
     """
 
     def __init__(self, dataset, config=None, *, overrides=None, batch_size=None, num_batches=None, first_batch=0,
-                 rank=None, world_size=None):
+                 rank=None, world_size=None, threads=1, prefetch=4):
         super().__init__()
         self.dataset_path = dataset.path if isinstance(dataset, Dataset) else _os.fspath(dataset)
         path, doc = _config_document(config)
@@ -120,6 +123,9 @@ class PairDataset(_torch.utils.data.IterableDataset):
             raise ValueError(f"rank {rank} is not in [0, world_size {world_size})")
         self.rank, self.world_size = int(rank), int(world_size)
         self.first_batch = int(first_batch)
+        if threads < 1 or prefetch < 1:
+            raise ValueError(f"threads ({threads}) and prefetch ({prefetch}) must be at least 1")
+        self.threads, self.prefetch = int(threads), int(prefetch)
         self._pid = None
         self._sampler = None
         s = self.sampler  # checks the configuration and the dataset now, in the caller's process
@@ -162,8 +168,15 @@ class PairDataset(_torch.utils.data.IterableDataset):
     def __iter__(self):
         info = _torch.utils.data.get_worker_info()
         worker, workers = (0, 1) if info is None else (info.id, info.num_workers)
-        for b in self.batch_indices(worker, workers):
-            yield self.batch(b)
+        indices = self.batch_indices(worker, workers)
+        if not indices:
+            return
+        loader = _gala.PairLoader(self.sampler, self.batch_size, indices.start, indices.step, self.threads,
+                                  self.prefetch)
+        for b in indices:
+            out = PairBatch((k, _tensor(v)) for k, v in loader.next().items())
+            out["batch_index"] = b
+            yield out
 
     def __getstate__(self):  # for spawned workers: the C++ sampler is reopened there
         state = dict(self.__dict__)

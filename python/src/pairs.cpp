@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "pairs/latent_codes.h"
+#include "pairs/loader.h"
 #include "pairs/pair_file.h"
 #include "pairs/sampler.h"
 #include "shard/reader.h"
@@ -83,6 +84,21 @@ struct Sampler {
   }
 };
 
+// The C++ prefetching loader: `threads` threads assemble batches first_batch,
+// first_batch + stride, ... ahead of next(), which hands them out in order.
+struct Loader {
+  std::unique_ptr<pairs::PairLoader> loader;
+
+  nb::dict next() {
+    Result<pairs::PairBatch> r = internal_error("no batch");
+    {
+      nb::gil_scoped_release release;
+      r = loader->next();
+    }
+    return batch_dict(value(std::move(r)));
+  }
+};
+
 }  // namespace
 
 void bind_pairs(nb::module_& m) {
@@ -115,6 +131,29 @@ void bind_pairs(nb::module_& m) {
           throw StatusError(invalid_argument(fmt::format("episode ordinal {} out of range", i)));
         return s.s->episode_id(i);
       });
+
+  nb::class_<Loader>(m, "PairLoader")
+      .def(
+          "__init__",
+          [](Loader* self, const Sampler& s, int batch_size, int64_t first_batch, int64_t stride, int threads,
+             int capacity) {
+            if (batch_size < 1 || first_batch < 0 || stride < 1 || threads < 1 || capacity < 1)
+              throw StatusError(invalid_argument(
+                  fmt::format("loader needs batch_size, stride, threads, capacity >= 1 and first_batch >= 0 "
+                              "(got {}, {}, {}, {}, {})",
+                              batch_size, stride, threads, capacity, first_batch)));
+            new (self) Loader{std::make_unique<pairs::PairLoader>(
+                *s.s, pairs::LoaderOptions{.batch_size = batch_size,
+                                           .first_batch = first_batch,
+                                           .batch_stride = stride,
+                                           .threads = threads,
+                                           .capacity = capacity})};
+          },
+          nb::arg("sampler"), nb::arg("batch_size"), nb::arg("first_batch"), nb::arg("stride"), nb::arg("threads"),
+          nb::arg("capacity"))
+      .def("next", &Loader::next)
+      .def_prop_ro("next_index", [](const Loader& l) { return l.loader->next_index(); })
+      .def_prop_ro("wait_seconds", [](const Loader& l) { return l.loader->wait_seconds(); });
 
   m.def("read_pair_file", [](const std::string& path) {
     pairs::PairSet set = value(pairs::read_pair_file(path));

@@ -101,3 +101,10 @@ def test_latent_codes_read_with_no_code_past_the_horizon_and_damage_is_caught(ex
     with pytest.raises(gala.DataLossError) as e:
         gala.LatentCodes(codes_path)
     assert e.value.path == str(codes_path)
+
+
+def test_a_folder_named_like_a_shard_is_an_io_error(tmp_path):
+    (tmp_path / "ds" / "part.gshard").mkdir(parents=True)
+    with pytest.raises(gala.IoError, match="is a folder") as e:
+        gala.Dataset(tmp_path / "ds")
+    assert isinstance(e.value, OSError) and e.value.path == str(tmp_path / "ds" / "part.gshard")

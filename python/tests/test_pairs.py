@@ -57,7 +57,13 @@ def test_dataloader_batches_do_not_depend_on_the_number_of_workers(example):
     pairs = PairDataset(example, CONFIG)
     serial = collect(torch.utils.data.DataLoader(pairs, batch_size=None, num_workers=0))
     parallel = collect(torch.utils.data.DataLoader(pairs, batch_size=None, num_workers=2))
+    threaded = collect(torch.utils.data.DataLoader(PairDataset(example, CONFIG, threads=2, prefetch=3),
+                                                   batch_size=None, num_workers=0))
     assert [b["batch_index"] for b in serial] == [b["batch_index"] for b in parallel] == list(range(6))
+    assert [b["batch_index"] for b in threaded] == list(range(6))
+    for a, b in zip(serial, threaded):
+        for key in PAIR_KEYS:
+            assert torch.equal(a[key], b[key]), key
     for a, b in zip(serial, parallel):
         for key in PAIR_KEYS:
             assert torch.equal(a[key], b[key]), key
@@ -70,8 +76,11 @@ def test_ranks_take_interleaved_batches(example):
     ranks = [PairDataset(example, CONFIG, rank=r, world_size=2) for r in range(2)]
     assert [list(r.batch_indices()) for r in ranks] == [[0, 2, 4], [1, 3, 5]]
     for r in ranks:
+        seen = []
         for b in torch.utils.data.DataLoader(r, batch_size=None, num_workers=2):
             assert torch.equal(b["start"], whole.batch(b["batch_index"])["start"])
+            seen.append(b["batch_index"])
+        assert seen == list(r.batch_indices())
     assert len(ranks[0]) == 3
     resumed = PairDataset(example, CONFIG, first_batch=4)
     assert [b["batch_index"] for b in resumed] == [4, 5]

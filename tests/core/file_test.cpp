@@ -50,6 +50,17 @@ TEST_F(FileTest, MissingFileIsNotFoundWithPath) {
   EXPECT_NE(r.status().to_string().find("nope"), std::string::npos);
 }
 
+TEST_F(FileTest, MappingAFolderSaysItIsAFolder) {
+  // e.g. a folder named like a shard: mmap alone would fail with "No such device"
+  const std::string path = (dir_ / "x.gshard").string();
+  fs::create_directories(path);
+  const auto m = MappedFile::open(path);
+  ASSERT_FALSE(m.is_ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kIoError);
+  EXPECT_EQ(m.status().where().path, path);
+  EXPECT_NE(m.status().message().find("is a folder"), std::string::npos) << m.status().to_string();
+}
+
 TEST_F(FileTest, StaleTemporariesAreRemoved) {
   ASSERT_TRUE(write_file_atomic((dir_ / "keep.bin").string(), "x").is_ok());
   ASSERT_TRUE(write_file_atomic((dir_ / "c.bin.tmp-123-0").string(), "junk").is_ok());

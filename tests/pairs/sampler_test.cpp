@@ -252,6 +252,19 @@ TEST(SamplerTest, DeterministicAndLoaderThreadIndependent) {
       EXPECT_EQ(r->goal, want.goal);
     }
   }
+  // one rank of three: batches 1, 4, 7, ... in order, whatever the thread count
+  for (int threads : {1, 2}) {
+    PairLoader loader(s, {.batch_size = 8, .first_batch = 1, .batch_stride = 3, .threads = threads, .capacity = 2});
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(loader.next_index(), 1 + 3 * k);
+      auto r = loader.next();
+      ASSERT_TRUE(r.is_ok());
+      PairBatch want;
+      ASSERT_TRUE(s.make_batch((1 + 3 * k) * 8, 8, &want).is_ok());
+      EXPECT_EQ(r->start, want.start) << threads << " threads, batch " << k;
+      EXPECT_EQ(r->info[0].spec.start_frame, want.info[0].spec.start_frame);
+    }
+  }
   // another seed gives other pairs
   SamplerOptions o;
   o.seed = 2;
