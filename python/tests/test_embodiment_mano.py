@@ -122,3 +122,15 @@ def test_mano_mesh_and_cloud_agree():
         hand.forward(np.zeros(47))
     with pytest.raises(gala.InvalidArgumentError):
         hand.forward(pose, hand_mean="mean")
+
+
+def test_a_missing_mano_model_names_the_file(tmp_path):
+    with pytest.raises(gala.Error) as e:
+        gala.Mano(tmp_path / "MANO_RIGHT.h5")
+    assert isinstance(e.value, (gala.IoError, gala.NotFoundError))
+    assert e.value.path == str(tmp_path / "MANO_RIGHT.h5")
+    not_hdf5 = tmp_path / "model.h5"
+    not_hdf5.write_bytes(b"not an HDF5 file")
+    with pytest.raises(gala.Error) as e:
+        gala.Mano(not_hdf5)
+    assert e.value.path == str(not_hdf5)
