@@ -29,7 +29,7 @@ def _config_document(config):
     if isinstance(config, (str, _os.PathLike)):
         return _os.fspath(config), {}
     if isinstance(config, dict):
-        return "", dict(config)
+        return "", _json.loads(_json.dumps(config))  # a deep copy: the caller's dict is not changed
     raise TypeError(f"config must be a path to a gala-train configuration or a dict, not {type(config).__name__}")
 
 

@@ -18,7 +18,9 @@ PAIR_KEYS = ["start", "goal", "valid", "duplicated", "episode", "start_frame", "
 
 
 def test_batches_are_the_pairs_gala_pairs_writes_for_the_same_options(example, tmp_path):
+    before = json.dumps(CONFIG)
     pairs = PairDataset(example, CONFIG)
+    assert json.dumps(CONFIG) == before  # the caller's configuration is left as it was
     out = tmp_path / "pairs.gpairs"
     # batch 2 = global pairs [16, 24)
     run_tool("gala-pairs", example, out, "--first", 16, "--count", 8, "--points", 64, "--seed", 7, "--min", 1,
