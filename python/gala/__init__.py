@@ -270,8 +270,8 @@ class Mano:
 
     @staticmethod
     def _vec(x, n=None):
-        v = _np.ascontiguousarray(_np.zeros(n) if x is None else x, dtype=_np.float64).reshape(-1)
-        return v
+        """A float64 vector of `x`, or `n` zeros when `x` is None."""
+        return _np.ascontiguousarray(_np.zeros(n) if x is None else x, dtype=_np.float64).reshape(-1)
 
     def forward(self, pose, betas=None, trans=None, *, hand_mean="flat"):
         """(vertices (V, 3), keypoints (21, 3) OpenPose order), metres, camera frame, from 48

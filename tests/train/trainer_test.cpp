@@ -30,6 +30,29 @@ std::vector<double> run_steps(Trainer& t, int n) {
   return losses;
 }
 
+// `total` steps in one run, and again as `at` steps, a checkpoint at `ckpt`, a fresh
+// trainer resumed from it and the remaining steps: the losses must be the same, step for
+// step. Returns both trainers for further checks.
+struct ResumeRuns {
+  std::unique_ptr<Trainer> straight, resumed;
+};
+ResumeRuns expect_resume_reproduces(const json& doc, int at, int total, const std::string& ckpt) {
+  ResumeRuns r{make(doc), nullptr};
+  const std::vector<double> want = run_steps(*r.straight, total);
+  auto first = make(doc);
+  std::vector<double> got = run_steps(*first, at);
+  throw_if_error(first->save_checkpoint(ckpt));
+  first.reset();
+  r.resumed = make(doc);
+  throw_if_error(r.resumed->resume(ckpt));
+  EXPECT_EQ(r.resumed->steps_done(), at);
+  const auto rest = run_steps(*r.resumed, total - at);
+  got.insert(got.end(), rest.begin(), rest.end());
+  EXPECT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < std::min(want.size(), got.size()); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  return r;
+}
+
 TEST(TrainerTest, OverfitsAHandfulOfPairs) {
   // four fixed hand pairs with real motion
   const auto ds = value_or_throw(shard::Dataset::open(testing::dataset_dir()));
@@ -78,21 +101,8 @@ TEST(TrainerTest, OverfitsAHandfulOfPairs) {
 
 TEST(TrainerTest, ResumeReproducesTheUninterruptedLosses) {
   const json doc = testing::tiny_config((testing::temp_dir() / "resume").string());
-  auto straight = make(doc);
-  const std::vector<double> want = run_steps(*straight, 12);
-
-  auto first = make(doc);
-  std::vector<double> got = run_steps(*first, 6);
   const std::string ckpt = (testing::temp_dir() / "resume-6.pt").string();
-  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
-  first.reset();
-  auto second = make(doc);
-  ASSERT_TRUE(second->resume(ckpt).is_ok());
-  EXPECT_EQ(second->steps_done(), 6);
-  const auto rest = run_steps(*second, 6);
-  got.insert(got.end(), rest.begin(), rest.end());
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < want.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  expect_resume_reproduces(doc, 6, 12, ckpt);
 
   const auto info = value_or_throw(read_checkpoint_info(ckpt));
   EXPECT_EQ(info.step, 6);
@@ -241,21 +251,11 @@ TEST(TrainerTest, GradAccumulationWithTheVisualBranchMatchesTheFullBatch) {
 
 TEST(TrainerTest, ResumeWithGradAccumulationReproducesTheUninterruptedRun) {
   const json doc = accumulation_config("accum-resume", 2);
-  auto straight = make(doc);
-  const std::vector<double> want = run_steps(*straight, 6);
-  auto first = make(doc);
-  std::vector<double> got = run_steps(*first, 3);  // a restart at step 2, the next at 4
   const std::string ckpt = (testing::temp_dir() / "accum-resume-3.pt").string();
-  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
-  first.reset();
-  auto second = make(doc);
-  ASSERT_TRUE(second->resume(ckpt).is_ok());
-  const auto rest = run_steps(*second, 3);
-  got.insert(got.end(), rest.begin(), rest.end());
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < want.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  // checkpoint at step 3: a restart at step 2, the next at 4
+  const ResumeRuns runs = expect_resume_reproduces(doc, 3, 6, ckpt);
   // weights, codebook and its EMA statistics bit for bit
-  const auto a = straight->model_state(), b = second->model_state();
+  const auto a = runs.straight->model_state(), b = runs.resumed->model_state();
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].second, b[i].second) << a[i].first;
   // the run's stored configuration carries K
@@ -553,19 +553,8 @@ TEST(TrainerTest, ResumeWithImagesAndTwoThreadsReproducesTheLosses) {
   doc["threads"] = 2;
   doc["data"]["loader_threads"] = 2;
   doc["data"]["reverse_probability"] = 0.5;
-  auto straight = make(doc);
-  const std::vector<double> want = run_steps(*straight, 6);
-  auto first = make(doc);
-  std::vector<double> got = run_steps(*first, 3);
   const std::string ckpt = (testing::temp_dir() / "resume-visual-3.pt").string();
-  ASSERT_TRUE(first->save_checkpoint(ckpt).is_ok());
-  first.reset();
-  auto second = make(doc);
-  ASSERT_TRUE(second->resume(ckpt).is_ok());
-  const auto rest = run_steps(*second, 3);
-  got.insert(got.end(), rest.begin(), rest.end());
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < want.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]) << "step " << i + 1;
+  expect_resume_reproduces(doc, 3, 6, ckpt);
   EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).image_size, 32);
 }
 
