@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   std::string config, dataset, output, resume, device;
   int64_t steps = -1;
   int threads = 0;
+  std::vector<std::string> settings;
   bool quiet = false;
   app.add_option("config", config, "YAML configuration")->required();
   app.add_option("--dataset", dataset, "dataset (overrides data.dataset)");
@@ -17,10 +18,13 @@ int main(int argc, char** argv) {
   app.add_option("--device", device, "cpu, cuda or auto (overrides device)")
       ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
   app.add_option("--threads", threads, "torch threads (overrides threads)")->check(CLI::PositiveNumber);
+  app.add_option("--set", settings, "KEY=VALUE: override one configuration key (dotted path, YAML value); repeatable")
+      ->allow_extra_args(false);
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   return gala::tools::run_tool(app, argc, argv, [&] {
     gala::train::tune_allocator_for_training();
     nlohmann::json patch = nlohmann::json::object();
+    for (const auto& s : settings) gala::throw_if_error(gala::train::merge_setting(s, &patch));
     if (!dataset.empty()) patch["data"]["dataset"] = dataset;
     if (!output.empty()) patch["output"] = output;
     if (steps >= 0) patch["train"]["steps"] = steps;

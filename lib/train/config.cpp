@@ -213,6 +213,32 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
   return c;
 }
 
+Status merge_setting(const std::string& assignment, json* patch) {
+  const size_t eq = assignment.find('=');
+  const ErrorContext where{.field = assignment};
+  if (eq == std::string::npos || eq == 0)
+    return invalid_argument("a setting is KEY=VALUE, e.g. model.uemr=false", where);
+  const std::string key = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+  if (value.empty()) return invalid_argument("a setting needs a value after '='", where);
+  if (value.find('\n') != std::string::npos) return invalid_argument("a setting's value is one line", where);
+  GALA_ASSIGN_OR_RETURN(const json parsed, yaml_to_json("value: " + value, "--set " + assignment));
+  json* node = patch;
+  size_t begin = 0;
+  while (true) {
+    const size_t dot = key.find('.', begin);
+    const std::string part = key.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
+    if (part.empty()) return invalid_argument("a setting's key has an empty part", where);
+    if (!node->is_object()) *node = json::object();
+    if (dot == std::string::npos) {
+      (*node)[part] = parsed.at("value");
+      return Status::ok();
+    }
+    node = &(*node)[part];
+    begin = dot + 1;
+  }
+}
+
 Result<TrainConfig> load_config(const std::string& path, const json& overrides) {
   GALA_ASSIGN_OR_RETURN(const std::string text, read_file(path));
   GALA_ASSIGN_OR_RETURN(json doc, yaml_to_json(text, path));

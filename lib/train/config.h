@@ -98,6 +98,13 @@ struct TrainConfig {
 /// floats recognised). Errors: invalid_argument with the YAML line.
 Result<nlohmann::json> yaml_to_json(const std::string& yaml_text, const std::string& display_path);
 
+/// One `KEY=VALUE` command-line setting (gala-train --set) merged into `patch`: KEY is a
+/// dotted path of the configuration (`model.uemr`, `data.augment.scale`), VALUE a YAML
+/// value typed as in the file (`false`, `0.5`, `[0.8, 1.2]`, `'text'`). Errors:
+/// invalid_argument naming the setting (no `=`, an empty key or path segment, a bad
+/// value). Unknown keys are left to validation, which names them.
+Status merge_setting(const std::string& assignment, nlohmann::json* patch);
+
 /// Validates against train_config.schema.json and fills a TrainConfig (defaults for
 /// missing keys). Errors: invalid_argument naming the JSON path of the bad key
 /// (ErrorContext::field) and what was expected.

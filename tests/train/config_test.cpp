@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "core/file.h"
@@ -145,6 +146,58 @@ TEST(ConfigTest, ShippedExampleIsValid) {
   EXPECT_EQ(c.train.steps, 200);
   // relative paths resolve against the file's folder
   EXPECT_EQ(c.data.dataset, std::string(GALA_SOURCE_DIR) + "/examples/gala-example");
+}
+
+TEST(ConfigTest, SettingsOverrideKeysWithTypedValues) {
+  json patch = json::object();
+  ASSERT_TRUE(merge_setting("model.uemr=false", &patch).is_ok());
+  ASSERT_TRUE(merge_setting("data.augment.scale=[0.9, 1.1]", &patch).is_ok());
+  ASSERT_TRUE(merge_setting("seed=7", &patch).is_ok());
+  ASSERT_TRUE(merge_setting("data.camera='3'", &patch).is_ok());
+  ASSERT_TRUE(merge_setting("model.uemr=true", &patch).is_ok());  // the later one wins
+  EXPECT_EQ(patch["model"]["uemr"], true);
+  EXPECT_EQ(patch["data"]["augment"]["scale"], json::array({0.9, 1.1}));
+  EXPECT_TRUE(patch["seed"].is_number_integer());
+  EXPECT_EQ(patch["data"]["camera"], "3");
+  json j = testing::tiny_config("/tmp/o");
+  j.merge_patch(patch);
+  const TrainConfig c = value_or_throw(config_from_json(j, "c.yaml"));
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_DOUBLE_EQ(c.data.sampler.augment_ranges.scale_min, 0.9);
+  for (const char* bad : {"model.uemr", "=1", "model..uemr=1", "model.uemr=", "a=[1, 2"}) {
+    json p2 = json::object();
+    const Status st = merge_setting(bad, &p2);
+    EXPECT_FALSE(st.is_ok()) << bad;
+    EXPECT_NE(st.to_string().find(bad), std::string::npos) << st.to_string();
+  }
+}
+
+TEST(ConfigTest, PaperPresetHoldsThePapersValues) {
+  const TrainConfig c = value_or_throw(load_config(std::string(GALA_SOURCE_DIR) + "/configs/paper.yaml",
+                                                   {{"data", {{"dataset", "/tmp/d"}}}}));
+  EXPECT_EQ(c.data.sampler.num_points, 1024);  // N = 1024 (Sec. III-A-1)
+  EXPECT_TRUE(c.model.uemr);
+  EXPECT_TRUE(c.model.bidirectional);          // Eq. 6
+  EXPECT_TRUE(c.data.sampler.augment);         // Eq. 4
+  EXPECT_TRUE(c.data.sampler.duplicate_single_arm);
+  EXPECT_TRUE(c.model.visual.enabled);         // visual and geometric latents (Sec. III-A)
+  EXPECT_GT(c.model.language_buckets, 0);      // E_G(X_s, X_g, ℓ)
+  EXPECT_EQ(c.data.sampler.normalization, pairs::NormalizationScope::kPerHand);
+  // docs/method.md's table names every key the preset sets
+  const json doc = value_or_throw(yaml_to_json(
+      value_or_throw(read_file(std::string(GALA_SOURCE_DIR) + "/configs/paper.yaml")), "paper.yaml"));
+  const std::string method = value_or_throw(read_file(std::string(GALA_SOURCE_DIR) + "/docs/method.md"));
+  std::vector<std::string> keys;
+  const std::function<void(const json&, const std::string&)> walk = [&](const json& n, const std::string& prefix) {
+    for (const auto& [k, v] : n.items()) {
+      const std::string path = prefix.empty() ? k : prefix + "." + k;
+      if (v.is_object()) walk(v, path);
+      else keys.push_back(path);
+    }
+  };
+  walk(doc, "");
+  EXPECT_GT(keys.size(), 40u);
+  for (const auto& k : keys) EXPECT_NE(method.find("| `" + k + "` |"), std::string::npos) << k << " is not in docs/method.md";
 }
 
 // every key of the schema appears, dotted and in backticks, in docs/tools/gala-train.md
