@@ -123,6 +123,24 @@ ConvertCommand add_merge_command(CLI::App& app) {
   return cmd;
 }
 
+ConvertCommand add_combine_command(CLI::App& app) {
+  static std::string output;
+  static std::vector<std::string> inputs;
+  ConvertCommand cmd;
+  cmd.app = app.add_subcommand(
+      "combine", "one dataset over several converted ones: a manifest that points at their shards (nothing copied)");
+  cmd.app->add_option("output", output, "folder of the combined manifest")->required();
+  cmd.app->add_option("datasets", inputs, "dataset folders or manifest files, in order")->required();
+  cmd.run = [] {
+    auto m = shard::combine_datasets(inputs, output);
+    if (!m.is_ok()) return report(m.status());
+    log::info("wrote {}/manifest.json: {} datasets, {} episodes, {} frames, {} shards", output, inputs.size(),
+              m->episodes.size(), m->total_frames(), m->shards.size());
+    return 0;
+  };
+  return cmd;
+}
+
 ConvertCommand add_synthetic_command(CLI::App& app) {
   // Inputs are text files naming an episode kind ("gripper" or "hand") and optionally a
   // frame count: the smallest real batch, used by the examples and CLI tests.

@@ -66,6 +66,8 @@ struct ConvertCommand {
 
 // one per format, each in its own tools/convert_<format>.cpp
 ConvertCommand add_merge_command(CLI::App& app);
+/// `combine OUT DATASET...`: one dataset over several converted ones (shard::combine_datasets).
+ConvertCommand add_combine_command(CLI::App& app);
 ConvertCommand add_rewrite_command(CLI::App& app);  ///< tools/convert_rewrite.cpp
 ConvertCommand add_synthetic_command(CLI::App& app);
 ConvertCommand add_mano_command(CLI::App& app);

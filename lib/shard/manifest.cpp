@@ -4,11 +4,13 @@
 #include <fmt/format.h>
 
 #include <map>
+#include <filesystem>
 #include <set>
 
 #include "core/file.h"
 #include "core/hash.h"
 #include "core/json_schema.h"
+#include "shard/writer.h"
 
 namespace gala::shard {
 
@@ -139,6 +141,64 @@ Result<Manifest> merge_manifests(const std::vector<Manifest>& parts) {
     GALA_RETURN_IF_ERROR(out.statistics.merge(p.statistics));
   }
   return out;
+}
+
+namespace {
+
+// a dataset argument → its manifest file
+std::filesystem::path manifest_file_of(const std::string& input) {
+  namespace fs = std::filesystem;
+  const fs::path p(input);
+  return fs::is_directory(p) ? p / kManifestFileName : p;
+}
+
+}  // namespace
+
+Result<Manifest> combine_datasets(const std::vector<std::string>& inputs, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  if (inputs.empty()) return invalid_argument("no datasets to combine");
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return io_error("cannot create the output folder: " + ec.message(), {.path = out_dir});
+  const fs::path out = fs::weakly_canonical(fs::path(out_dir));
+  for (const auto& entry : fs::directory_iterator(out, ec))
+    if (entry.path().extension() == ".gshard")
+      return invalid_argument("the output folder holds shards of its own; combine into an empty folder",
+                              {.path = entry.path().string()});
+  Manifest combined;
+  combined.tool_version = version_string();
+  combined.created_by = "gala-convert combine";
+  std::string hashes;
+  std::map<std::string, std::string> owner;  // episode id → input that has it
+  std::set<std::string> shard_paths;
+  for (const auto& input : inputs) {
+    const fs::path file = manifest_file_of(input);
+    const fs::path base = fs::weakly_canonical(file.parent_path().empty() ? fs::path(".") : file.parent_path());
+    if (base == out) return invalid_argument("the output folder is one of the inputs", {.path = input});
+    auto m = Manifest::load(file.string());
+    if (!m.is_ok()) return Status(m.status()).with_path(file.string());
+    hashes += m->config_hash + ",";
+    const uint32_t first_shard = uint32_t(combined.shards.size());
+    for (auto s : m->shards) {
+      const fs::path absolute = fs::weakly_canonical(base / s.path);
+      if (!shard_paths.insert(absolute.string()).second)
+        return invalid_argument("shard appears in two inputs", {.path = absolute.string()});
+      s.path = absolute.lexically_relative(out).generic_string();
+      combined.shards.push_back(std::move(s));
+    }
+    for (auto e : m->episodes) {
+      const auto [it, fresh] = owner.emplace(e.id, input);
+      if (!fresh)
+        return invalid_argument("episode is in two inputs, " + it->second + " and " + input,
+                                {.path = input, .episode = e.id});
+      e.shard += first_shard;
+      combined.episodes.push_back(std::move(e));
+    }
+    GALA_RETURN_IF_ERROR(combined.statistics.merge(m->statistics));
+  }
+  combined.config_hash = hex64(xxh64(hashes));
+  GALA_RETURN_IF_ERROR(combined.save((out / kManifestFileName).string()));
+  return combined;
 }
 
 }  // namespace gala::shard

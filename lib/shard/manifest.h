@@ -62,4 +62,13 @@ struct Manifest {
 /// duplicate episode id or shard path, or a differing config hash.
 Result<Manifest> merge_manifests(const std::vector<Manifest>& parts);
 
+/// One dataset made of others without copying a byte: the manifests of `inputs` (dataset
+/// folders or manifest files) concatenated in the order given into `out_dir`/manifest.json,
+/// whose shard paths point at the inputs' shards relative to `out_dir` (`../droid/shard-00000.gshard`).
+/// Statistics merge exactly; config_hash is the XXH64 of the inputs' hashes in order.
+/// Errors: an input without a manifest, an episode id in two inputs (naming both), the
+/// same shard twice, `out_dir` being one of the inputs or holding shards of its own.
+/// Moving the inputs relative to `out_dir` breaks the combined manifest (gala-check says so).
+Result<Manifest> combine_datasets(const std::vector<std::string>& inputs, const std::string& out_dir);
+
 }  // namespace gala::shard

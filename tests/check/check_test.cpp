@@ -12,6 +12,8 @@
 #include "core/file.h"
 #include "core/hash.h"
 #include "shard/format.h"
+#include "shard/manifest.h"
+#include "shard/reader.h"
 #include "shard/synthetic.h"
 #include "shard/writer.h"
 
@@ -58,6 +60,49 @@ TEST_F(CheckTest, CleanDatasetHasNoFindings) {
   EXPECT_EQ(r.shards, 1);
   EXPECT_EQ(r.frames, 60u);
   EXPECT_NE(r.to_text().find("no findings"), std::string::npos);
+}
+
+// gala-convert combine: one manifest over two converted datasets, shards referenced in place
+TEST_F(CheckTest, CombinedDatasetReadsBothInputsAndPassesTheCheck) {
+  const std::string grippers = write({shard::synthetic_gripper_episode("g0"), shard::synthetic_gripper_episode("g1")},
+                                     "grippers");
+  const std::string hands = write({shard::synthetic_hand_episode("h0")}, "hands");
+  const std::string out = (dir_ / "all").string();
+  const auto m = shard::combine_datasets({grippers, hands + "/manifest.json"}, out);
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  ASSERT_EQ(m->shards.size(), 2u);
+  EXPECT_EQ(m->shards[0].path, "../grippers/shard-00000.gshard");
+  EXPECT_EQ(m->shards[1].path, "../hands/shard-00000.gshard");
+  ASSERT_EQ(m->episodes.size(), 3u);
+  EXPECT_EQ(m->episodes[2].id, "h0");
+  EXPECT_EQ(m->episodes[2].shard, 1u);  // rebased onto the combined shard list
+  EXPECT_EQ(m->statistics.by_embodiment().size(), 2u);
+  const auto r = check_path(out);
+  EXPECT_TRUE(r.findings.empty()) << r.to_text();
+  EXPECT_EQ(r.episodes, 3);
+  auto ds = shard::Dataset::open(out);
+  ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
+  auto ep = ds->episode(2);
+  ASSERT_TRUE(ep.is_ok()) << ep.status().to_string();
+  EXPECT_EQ(ep->id(), "h0");
+  // moving an input away is caught, naming the missing shard
+  fs::rename(dir_ / "hands", dir_ / "moved");
+  const auto moved = check_path(out);
+  ASSERT_GT(moved.errors(), 0) << moved.to_text();
+  EXPECT_NE(moved.to_text().find("hands/shard-00000.gshard"), std::string::npos) << moved.to_text();
+}
+
+TEST_F(CheckTest, CombineRefusesDuplicateEpisodesAndItsOwnInputs) {
+  const std::string a = write({shard::synthetic_gripper_episode("g0")}, "a");
+  const std::string b = write({shard::synthetic_gripper_episode("g0")}, "b");
+  const auto dup = shard::combine_datasets({a, b}, (dir_ / "ab").string());
+  ASSERT_FALSE(dup.is_ok());
+  EXPECT_EQ(dup.status().where().episode, "g0");
+  EXPECT_NE(dup.status().message().find(a), std::string::npos) << dup.status().to_string();
+  EXPECT_NE(dup.status().message().find(b), std::string::npos) << dup.status().to_string();
+  EXPECT_FALSE(shard::combine_datasets({a}, a).is_ok());  // would overwrite a's manifest
+  EXPECT_FALSE(shard::combine_datasets({a, a}, (dir_ / "aa").string()).is_ok());
+  EXPECT_FALSE(shard::combine_datasets({(dir_ / "none").string()}, (dir_ / "x").string()).is_ok());
 }
 
 TEST_F(CheckTest, NaNIsReportedAtItsFrameAndSide) {
