@@ -30,7 +30,7 @@ packages=(
   nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libxxhash-dev libnanoflann-dev libopenblas0-pthread
-  python3-numpy python3-h5py python3-venv python3-pytest python3-torch
+  python3-numpy python3-h5py python3-venv python3-pytest python3-torch python3-matplotlib
 )
 
 missing=()
