@@ -20,6 +20,8 @@ gala_add_tool(gala-embodiment SOURCES embodiment.cpp DEPS gala::embodiment CLI11
 gala_add_tool(gala-pairs SOURCES gala_pairs.cpp DEPS gala::pairs CLI11::CLI11)
 # pictures of datasets, episodes and pairs (PNG, MP4)
 gala_add_tool(gala-render SOURCES gala_render.cpp DEPS gala::preview CLI11::CLI11)
+# the synthetic multi-embodiment benchmark in the raw layouts (gala-convert reads it)
+gala_add_tool(gala-synth SOURCES gala_synth.cpp DEPS gala::synth CLI11::CLI11)
 if(TARGET gala_train)
   gala_add_tool(gala-train SOURCES gala_train.cpp DEPS gala::train CLI11::CLI11)
   gala_add_tool(gala-encode SOURCES gala_encode.cpp DEPS gala::train CLI11::CLI11)

@@ -324,6 +324,24 @@ Status check_sequence_sizes(const ManoSequence& s, const std::string& path) {
   return Status::ok();
 }
 
+// creation properties without object timestamps (HDF5 records them by default), so
+// that the same sequence always gives the same bytes
+H5::DSetCreatPropList untimed_dataset() {
+  H5::DSetCreatPropList p;
+  H5Pset_obj_track_times(p.getId(), 0);
+  return p;
+}
+H5::Group untimed_group(H5::H5File& file, const char* name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, 0);
+  const hid_t id = H5Gcreate2(file.getId(), name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("createGroup", std::string("cannot create group ") + name);
+  H5::Group g(id);
+  if (H5Iget_ref(id) > 1) H5Idec_ref(id);  // the wrapper took its own reference
+  return g;
+}
+
 // attribute and dataset writers of one file; HDF5 errors are thrown as H5::Exception
 struct SeqWriter {
   const H5::StrType str{H5::PredType::C_S1, H5T_VARIABLE};
@@ -337,11 +355,11 @@ struct SeqWriter {
   }
   static void put_f64(H5::Group& g, const std::string& name, const double* d, std::vector<hsize_t> dims) {
     H5::DataSpace sp(int(dims.size()), dims.data());
-    g.createDataSet(name, H5::PredType::IEEE_F64LE, sp).write(d, H5::PredType::NATIVE_DOUBLE);
+    g.createDataSet(name, H5::PredType::IEEE_F64LE, sp, untimed_dataset()).write(d, H5::PredType::NATIVE_DOUBLE);
   }
   static void put_f32(H5::Group& g, const std::string& name, const float* d, std::vector<hsize_t> dims) {
     H5::DataSpace sp(int(dims.size()), dims.data());
-    g.createDataSet(name, H5::PredType::IEEE_F32LE, sp).write(d, H5::PredType::NATIVE_FLOAT);
+    g.createDataSet(name, H5::PredType::IEEE_F32LE, sp, untimed_dataset()).write(d, H5::PredType::NATIVE_FLOAT);
   }
 
   // the root attributes (lengths are always stored in metres)
@@ -367,7 +385,7 @@ struct SeqWriter {
 
   // the camera group: intrinsics as a 3×3 matrix (pixels) and the image size
   void camera(H5::H5File& file, const shard::CameraIntrinsics& k, int width, int height) const {
-    H5::Group cam = file.createGroup("camera");
+    H5::Group cam = untimed_group(file, "camera");
     const double K[9] = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
     put_f64(cam, "intrinsics", K, {3, 3});
     if (width > 0) {
@@ -380,11 +398,11 @@ struct SeqWriter {
   static void side(H5::H5File& file, const ManoSequence& s, Side hand) {
     const hsize_t T = hsize_t(s.num_frames), P = hsize_t(s.pose_size());
     const ManoSequenceSide& h = s.sides[size_t(index_of(hand))];
-    H5::Group g = file.createGroup(to_string(hand));
+    H5::Group g = untimed_group(file, to_string(hand));
     {
       const hsize_t tn = T;
       H5::DataSpace sp(1, &tn);
-      g.createDataSet("valid", H5::PredType::STD_U8LE, sp).write(h.valid.data(), H5::PredType::NATIVE_UINT8);
+      g.createDataSet("valid", H5::PredType::STD_U8LE, sp, untimed_dataset()).write(h.valid.data(), H5::PredType::NATIVE_UINT8);
     }
     if (s.pose_format == ManoPoseFormat::kRotmat)
       put_f64(g, "pose", h.pose.data(), {T, 16, 3, 3});

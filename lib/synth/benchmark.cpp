@@ -1,0 +1,228 @@
+// The whole benchmark: the embodiment groups, their episodes (ids as the converters give
+// them), the raw files, annotations.jsonl and synth.json.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <memory>
+
+#include "core/file.h"
+#include "core/rng.h"
+#include "embodiment/embodiment.h"
+#include "synth/synth.h"
+#include "synth/writers.h"
+
+namespace gala::synth {
+
+namespace fs = std::filesystem;
+namespace emb = gala::embodiment;
+
+namespace {
+
+// one embodiment group: which writer, which spec, where its raw files go
+struct GroupDef {
+  const char* name;
+  const char* format;
+  const char* spec;  // embodiment folder under embodiments_dir ("" for the MANO hand)
+  Side side;         // the side a robot has; humans draw theirs per episode
+  JointLogLayout layout;
+};
+constexpr std::array<GroupDef, 7> kGroups = {{
+    {"droid_robotiq_2f85", "droid", "robotiq_2f85", Side::kRight, JointLogLayout::kNamedColumns},
+    {"joints_xhand_left", "joints", "xhand_left", Side::kLeft, JointLogLayout::kNamedColumns},
+    {"joints_xhand_right", "joints", "xhand_right", Side::kRight, JointLogLayout::kNamedColumns},
+    {"joints_fourier_hand_left", "joints", "fourier_hand_left", Side::kLeft, JointLogLayout::kGr00tVector},
+    {"joints_fourier_hand_right", "joints", "fourier_hand_right", Side::kRight, JointLogLayout::kGr00tVector},
+    {"mano", "mano", "", Side::kRight, JointLogLayout::kNamedColumns},
+    {"egodex", "egodex", "", Side::kRight, JointLogLayout::kNamedColumns},
+}};
+
+constexpr Purpose kHumanPurpose = Purpose(uint32_t(Purpose::kUser) + 2);  // side and dropouts of a human episode
+
+const char* task_name(Task t) { return t == Task::kPickRotate ? "pick_rotate" : "pick_place"; }
+
+// the group's gala-convert arguments (without -o), paths relative to OUT
+std::vector<std::string> convert_args(const GroupDef& g, bool images) {
+  const std::string fmt = g.format, spec = std::string("{embodiments}/") + g.spec;
+  std::vector<std::string> a;
+  if (fmt == "droid") a = {"droid", "raw/droid/*/trajectory.h5", "-e", spec};
+  if (fmt == "joints")
+    a = {"joints", fmt::format("raw/{}/*.h5", g.spec), "--descriptor", fmt::format("raw/{}/descriptor.json", g.spec),
+         "-e", spec};
+  if (fmt == "mano") a = {"mano", "raw/mano/*.h5", "--synthetic-mano"};
+  if (fmt == "egodex") a = {"egodex", "raw/egodex/*/*/*.hdf5", "--synthetic-mano"};
+  if (images && fmt != "joints") a.push_back("--images");
+  return a;
+}
+
+// id, raw path, side, script and dropouts of episode k of group g
+EpisodeRecord make_episode(const GroupDef& g, int k, const SynthOptions& o, int frames) {
+  EpisodeRecord e;
+  const std::string fmt = g.format;
+  e.group = g.name;
+  e.embodiment = *g.spec ? g.spec : "mano";
+  if (fmt == "droid") e.id = fmt::format("droid-{:03d}", k);
+  if (fmt == "joints") e.id = fmt::format("{}-{:03d}", g.spec, k);
+  if (fmt == "mano") e.id = fmt::format("mano-{:03d}", k);
+  // EgoDex ids are <split>_<task>_<k>: the task folder comes from the script, so the
+  // script is keyed by a stand-in id first
+  const std::string key = fmt == "egodex" ? fmt::format("egodex-{:03d}", k) : e.id;
+  e.script = make_script(o.seed, key, frames);
+  if (fmt == "egodex") e.id = fmt::format("synth_{}_{}", task_name(e.script.task), k);
+  if (fmt == "droid") e.raw = "raw/droid/" + e.id;
+  if (fmt == "joints") e.raw = fmt::format("raw/{}/{}.h5", g.spec, e.id);
+  if (fmt == "mano") e.raw = "raw/mano/" + e.id + ".h5";
+  if (fmt == "egodex") e.raw = fmt::format("raw/egodex/synth/{}/{}.hdf5", task_name(e.script.task), k);
+  e.side = g.side;
+  if (fmt == "mano" || fmt == "egodex") {
+    Rng rng(o.seed, key, -1, -1, kHumanPurpose);
+    e.side = rng.below(2) == 0 ? Side::kRight : Side::kLeft;
+    // about a third of the human episodes lose the hand for a few frames while it
+    // reaches (out of view), EgoDex ones sometimes only with low confidence instead
+    const int reach_goal = e.script.spans.front().goal;
+    if (rng.uniform() < 0.35 && reach_goal >= 5) {
+      Dropout d;
+      d.side = e.side;
+      d.start = 1 + int(rng.below(uint64_t(std::max(1, reach_goal - 4))));
+      d.end = std::min(reach_goal - 1, d.start + 2 + int(rng.below(3)));
+      d.kind = fmt == "egodex" && rng.below(2) == 0 ? "low_confidence" : "missing";
+      e.dropouts.push_back(d);
+    }
+  }
+  e.language = instruction(e.script, e.side == Side::kLeft);
+  return e;
+}
+
+Status write_episode(const fs::path& out, const GroupDef& g, const EpisodeRecord& e, const emb::Embodiment* spec,
+                     const io::HumanModels* models, uint64_t seed) {
+  const std::string fmt = g.format;
+  const fs::path raw = out / e.raw;
+  if (fmt == "droid") return write_droid_episode(raw, e, seed);
+  if (fmt == "joints") return write_joint_log(raw, *spec, g.layout, e, seed);
+  std::error_code ec;
+  fs::create_directories(raw.parent_path(), ec);
+  if (ec) return io_error("cannot create the folder: " + ec.message(), {.path = raw.parent_path().string()});
+  if (fmt == "mano") {
+    // one human episode in five has no second hand at all
+    Rng rng(seed, e.id, -1, -1, Purpose(uint32_t(kHumanPurpose) + 1));
+    return write_mano_file(raw, e, *models, rng.uniform() >= 0.2, seed);
+  }
+  return write_egodex_file(raw, e, *models, seed);
+}
+
+bool touches_dropout(const EpisodeRecord& e, const Span& s) {
+  for (const Dropout& d : e.dropouts)
+    if (d.side == e.side && d.start <= s.goal && d.end >= s.start) return true;
+  return false;
+}
+
+}  // namespace
+
+Result<PresetSize> preset_size(const std::string& preset) {
+  if (preset == "small") return PresetSize{7, 60};
+  if (preset == "large") return PresetSize{80, 90};
+  return invalid_argument(fmt::format("unknown preset '{}' (small or large)", preset), {.field = "preset"});
+}
+
+std::vector<nlohmann::json> SynthPlan::annotations() const {
+  std::vector<nlohmann::json> out;
+  for (const EpisodeRecord& e : episodes) {
+    const bool joints = e.group.rfind("joints_", 0) == 0;  // no wrist pose in the logs
+    const bool gripper = e.group.rfind("droid_", 0) == 0;  // no thumb
+    for (const Span& s : e.script.spans) {
+      if ((s.label == "wrist_roll" && joints) || (s.label == "thumb_opposition" && gripper)) continue;
+      if (touches_dropout(e, s)) continue;
+      out.push_back({{"episode", e.id},
+                     {"start", s.start},
+                     {"goal", s.goal},
+                     {"label", s.label},
+                     {"embodiment", e.embodiment},
+                     {"side", to_string(e.side)}});
+    }
+  }
+  return out;
+}
+
+nlohmann::json SynthPlan::to_json() const {
+  nlohmann::json j = {{"format", "gala-synth"},
+                      {"version", 1},
+                      {"seed", seed},
+                      {"preset", preset},
+                      {"episodes_per_group", episodes_per_group},
+                      {"frames", frames},
+                      {"images", images},
+                      {"annotations", "annotations.jsonl"}};
+  j["groups"] = nlohmann::json::array();
+  for (const SynthGroup& g : groups)
+    j["groups"].push_back({{"name", g.name},
+                           {"format", g.format},
+                           {"embodiment", g.embodiment},
+                           {"output", g.name},
+                           {"convert", g.convert_args},
+                           {"episodes", g.episodes}});
+  j["episodes"] = nlohmann::json::array();
+  for (const EpisodeRecord& e : episodes) {
+    nlohmann::json drops = nlohmann::json::array();
+    for (const Dropout& d : e.dropouts)
+      drops.push_back({{"side", to_string(d.side)}, {"start", d.start}, {"end", d.end}, {"kind", d.kind}});
+    j["episodes"].push_back({{"id", e.id},
+                             {"group", e.group},
+                             {"embodiment", e.embodiment},
+                             {"side", to_string(e.side)},
+                             {"language", e.language},
+                             {"task", task_name(e.script.task)},
+                             {"object", e.script.object},
+                             {"frames", e.script.num_frames},
+                             {"raw", e.raw},
+                             {"dropouts", drops}});
+  }
+  return j;
+}
+
+Result<SynthPlan> write_benchmark(const fs::path& out, const SynthOptions& o) {
+  GALA_ASSIGN_OR_RETURN(const PresetSize size, preset_size(o.preset));
+  SynthPlan plan;
+  plan.seed = o.seed;
+  plan.preset = o.preset;
+  plan.episodes_per_group = o.episodes > 0 ? o.episodes : size.episodes;
+  plan.frames = o.frames > 0 ? o.frames : size.frames;
+  plan.images = o.images;
+  if (plan.frames < 24) return invalid_argument("frames must be at least 24", {.field = "frames"});
+  if (o.images) return unsupported("camera videos (--images) are not written yet", {.field = "images"});
+  std::error_code ec;
+  fs::create_directories(out / "raw", ec);
+  if (ec) return io_error("cannot create the output folder: " + ec.message(), {.path = out.string()});
+  GALA_ASSIGN_OR_RETURN(const io::HumanModels models, io::HumanModels::synthetic());
+  Progress progress("gala-synth", int64_t(kGroups.size()) * plan.episodes_per_group, "episodes", o.progress);
+  for (const GroupDef& g : kGroups) {
+    std::shared_ptr<const emb::Embodiment> spec;
+    if (*g.spec) {
+      const fs::path dir = o.embodiments_dir / g.spec;
+      if (!fs::exists(dir / "embodiment.yaml"))
+        return not_found("no embodiment spec (give the shipped embodiments folder)", {.path = dir.string()});
+      GALA_ASSIGN_OR_RETURN(spec, emb::Embodiment::load(dir));
+    }
+    SynthGroup group{g.name, g.format, *g.spec ? g.spec : "mano", convert_args(g, o.images), {}};
+    if (std::string(g.format) == "joints") {
+      fs::create_directories(out / "raw" / g.spec, ec);
+      GALA_RETURN_IF_ERROR(write_joint_log_descriptor(out / "raw" / g.spec, *spec, g.layout));
+    }
+    for (int k = 0; k < plan.episodes_per_group; ++k) {
+      EpisodeRecord e = make_episode(g, k, o, plan.frames);
+      GALA_RETURN_IF_ERROR(write_episode(out, g, e, spec.get(), &models, o.seed));
+      group.episodes.push_back(e.id);
+      plan.episodes.push_back(std::move(e));
+      progress.add();
+    }
+    plan.groups.push_back(std::move(group));
+  }
+  progress.finish();
+  std::string lines;
+  for (const nlohmann::json& a : plan.annotations()) lines += a.dump() + "\n";
+  GALA_RETURN_IF_ERROR(write_file_atomic((out / "annotations.jsonl").string(), lines));
+  GALA_RETURN_IF_ERROR(write_file_atomic((out / "synth.json").string(), plan.to_json().dump(2) + "\n"));
+  return plan;
+}
+
+}  // namespace gala::synth

@@ -1,0 +1,8 @@
+# Tests of lib/synth: determinism, and the benchmark converted by the real gala-convert and
+# checked by gala-check (ids, embodiments, motions, dropouts against synth.json and
+# annotations.jsonl).
+if(NOT TARGET gala-synth OR NOT TARGET gala-convert OR NOT TARGET gala-check)
+  return()
+endif()
+gala_add_test(synth_test SOURCES synth_test.cpp DEPS gala::synth gala::shard gala::embodiment gala::core)
+add_dependencies(synth_test gala-synth gala-convert gala-check)

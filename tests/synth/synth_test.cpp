@@ -1,0 +1,342 @@
+// Tests of gala-synth: the same seed writes the same bytes; every group converts with the
+// real gala-convert and passes gala-check; the converted episodes carry the ids,
+// embodiments and motions that synth.json and annotations.jsonl promise.
+#include "temp_dir.h"
+#include "tool_run.h"
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/file.h"
+#include "embodiment/embodiment.h"
+#include "shard/reader.h"
+#include "synth/synth.h"
+
+namespace gala::synth {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// every regular file under `root`, relative path → bytes
+std::map<std::string, std::string> files_under(const fs::path& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = value_or_throw(read_file(e.path().string()));
+  return out;
+}
+
+SynthOptions tiny(uint64_t seed) {
+  SynthOptions o;
+  o.seed = seed;
+  o.episodes = 2;
+  o.frames = 30;
+  o.embodiments_dir = fs::path(GALA_SOURCE_DIR) / "embodiments";
+  o.progress.quiet = true;
+  return o;
+}
+
+TEST(SynthScript, SpansCoverTheEpisodeInOrderAndClosureFollowsThem) {
+  const EpisodeScript s = make_script(11, "x-000", 60);
+  ASSERT_EQ(s.num_frames, 60);
+  std::map<std::string, Span> by;
+  for (const Span& sp : s.spans) {
+    EXPECT_GE(sp.start, 0);
+    EXPECT_LT(sp.start, sp.goal) << sp.label;
+    EXPECT_LT(sp.goal, 60) << sp.label;
+    by[sp.label] = sp;
+  }
+  ASSERT_TRUE(by.count("grasp") && by.count("release") && by.count("hold") && by.count("reach"));
+  EXPECT_EQ(by["reach"].goal, by["grasp"].start);
+  EXPECT_EQ(by["hold"].start, by["grasp"].goal);
+  EXPECT_EQ(by["hold"].goal, by["release"].start);
+  // open while reaching, closed to the amplitude after the grasp, open after the release
+  EXPECT_NEAR(s.closure[size_t(by["grasp"].start)], 0.0, 1e-12);
+  EXPECT_NEAR(s.closure[size_t(by["grasp"].goal)], s.closure_amplitude, 1e-12);
+  EXPECT_NEAR(s.closure[size_t(by["release"].goal)], 0.0, 1e-12);
+  EXPECT_NE(instruction(s).find("pick up the " + s.object), std::string::npos);
+}
+
+TEST(SynthBenchmark, SameSeedSameBytesOtherSeedOtherBytes) {
+  const fs::path d = test_support::scratch_dir("synth_determinism");
+  const SynthPlan a = value_or_throw(write_benchmark(d / "a", tiny(3)));
+  // HDF5 stamps objects with a time in seconds unless told not to: let the clock move
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  (void)value_or_throw(write_benchmark(d / "b", tiny(3)));
+  (void)value_or_throw(write_benchmark(d / "c", tiny(4)));
+  const auto fa = files_under(d / "a"), fb = files_under(d / "b"), fc = files_under(d / "c");
+  ASSERT_EQ(a.episodes.size(), 14u);  // 7 groups × 2
+  EXPECT_GT(fa.size(), 14u);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (const auto& [name, bytes] : fa) {
+    ASSERT_TRUE(fb.count(name)) << name;
+    EXPECT_TRUE(bytes == fb.at(name)) << name << " differs between two runs with seed 3";
+  }
+  // another seed: every trajectory differs (names may differ too: EgoDex task folders)
+  int same = 0, compared = 0;
+  for (const auto& [name, bytes] : fa)
+    if (name.rfind("raw/", 0) == 0 && name.find(".json") == std::string::npos && fc.count(name)) {
+      ++compared;
+      same += bytes == fc.at(name);
+    }
+  EXPECT_GT(compared, 8);
+  EXPECT_EQ(same, 0);
+  EXPECT_NE(fa.at("annotations.jsonl"), fc.at("annotations.jsonl"));
+}
+
+TEST(SynthBenchmark, BadOptionsNameTheField) {
+  const fs::path d = test_support::scratch_dir("synth_bad");
+  SynthOptions o = tiny(1);
+  o.preset = "huge";
+  Status st = write_benchmark(d / "x", o).status();
+  EXPECT_EQ(st.message(), "unknown preset 'huge' (small or large)");
+  o = tiny(1);
+  o.embodiments_dir = d / "nowhere";
+  st = write_benchmark(d / "y", o).status();
+  EXPECT_EQ(st.code(), StatusCode::kNotFound);
+  EXPECT_EQ(st.where().path, (d / "nowhere" / "robotiq_2f85").string());
+}
+
+// ---------------------------------------------------------------------------------------
+// converted with the real tools
+
+struct Converted {
+  json plan;
+  std::vector<json> annotations;
+  std::map<std::string, std::string> convert_output;  // group → gala-convert's output
+};
+
+// "cd OUT && gala-convert <args> -o converted/<name>", each argument single-quoted
+test_support::ToolRun convert_group(const fs::path& out, const json& group) {
+  std::string cmd = "cd '" + out.string() + "' && " + GALA_TOOLS_DIR + "/gala-convert";
+  for (std::string a : group["convert"]) {
+    const size_t at = a.find("{embodiments}");
+    if (at != std::string::npos) a.replace(at, 13, std::string(GALA_SOURCE_DIR) + "/embodiments");
+    cmd += " '" + a + "'";
+  }
+  cmd += " -o 'converted/" + group["output"].get<std::string>() + "' -q -j 2 2>&1";
+  test_support::ToolRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class SynthConverted : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    out_ = test_support::scratch_dir("synth_converted") / "bench";
+    const auto r = test_support::run_tool("gala-synth " + out_.string() + " --episodes 3 --frames 40 --seed 5 -q --embodiments " +
+                                          std::string(GALA_SOURCE_DIR) + "/embodiments");
+    ASSERT_EQ(r.code, 0) << r.out;
+    c_.plan = json::parse(value_or_throw(read_file((out_ / "synth.json").string())));
+    std::istringstream lines(value_or_throw(read_file((out_ / "annotations.jsonl").string())));
+    for (std::string line; std::getline(lines, line);) c_.annotations.push_back(json::parse(line));
+    for (const json& g : c_.plan["groups"]) {
+      const auto cr = convert_group(out_, g);
+      ASSERT_EQ(cr.code, 0) << g["name"] << "\n" << cr.out;
+      c_.convert_output[g["name"]] = cr.out;
+    }
+  }
+  static shard::Dataset dataset(const std::string& group) {
+    return value_or_throw(shard::Dataset::open((out_ / "converted" / group).string()));
+  }
+  static fs::path out_;
+  static Converted c_;
+};
+fs::path SynthConverted::out_;
+Converted SynthConverted::c_;
+
+TEST_F(SynthConverted, EveryGroupPassesGalaCheckWithThePlannedIdsAndEmbodiments) {
+  ASSERT_EQ(c_.plan["groups"].size(), 7u);
+  std::map<std::string, json> episodes;
+  for (const json& e : c_.plan["episodes"]) episodes[e["id"]] = e;
+  for (const json& g : c_.plan["groups"]) {
+    const std::string name = g["name"];
+    const auto r = test_support::run_tool("gala-check -q " + (out_ / "converted" / name).string());
+    EXPECT_EQ(r.code, 0) << name << "\n" << r.out;
+    EXPECT_NE(r.out.find("no findings"), std::string::npos) << r.out;
+    // joint values stay inside the limits: nothing was clamped
+    EXPECT_EQ(c_.convert_output[name].find("clamp"), std::string::npos) << c_.convert_output[name];
+    const shard::Dataset ds = dataset(name);
+    std::set<std::string> ids;
+    for (int64_t i = 0; i < ds.num_episodes(); ++i) {
+      const auto ep = value_or_throw(ds.episode(i));
+      ids.insert(ep.id());
+      ASSERT_TRUE(episodes.count(ep.id())) << ep.id();
+      EXPECT_EQ(ep.embodiment(), g["embodiment"].get<std::string>()) << ep.id();
+      EXPECT_EQ(ep.embodiment(), episodes[ep.id()]["embodiment"].get<std::string>());
+      EXPECT_EQ(ep.num_frames(), 40);
+      EXPECT_EQ(ep.info().language, episodes[ep.id()]["language"].get<std::string>()) << ep.id();
+    }
+    const std::vector<std::string> planned = g["episodes"];
+    EXPECT_EQ(ids, std::set<std::string>(planned.begin(), planned.end())) << name;
+  }
+  // every annotation names a converted episode with its embodiment
+  std::map<std::string, std::string> embodiment_of;
+  for (const json& g : c_.plan["groups"])
+    for (const std::string id : g["episodes"]) embodiment_of[id] = g["embodiment"];
+  ASSERT_GT(c_.annotations.size(), 7u * 3 * 5);
+  std::set<std::string> labels;
+  for (const json& a : c_.annotations) {
+    ASSERT_TRUE(embodiment_of.count(a["episode"])) << a.dump();
+    EXPECT_EQ(a["embodiment"], embodiment_of[a["episode"]]) << a.dump();
+    labels.insert(a["label"]);
+  }
+  for (const char* l : {"grasp", "hold", "release", "thumb_opposition", "wrist_roll"}) EXPECT_TRUE(labels.count(l)) << l;
+}
+
+// the converted episode of an annotation and its side
+struct Annotated {
+  shard::EpisodeView ep;
+  Side side;
+  int start, goal;
+};
+std::vector<std::pair<json, Annotated>> annotated(const shard::Dataset& ds, const std::vector<json>& annotations,
+                                                  const std::string& label) {
+  std::vector<std::pair<json, Annotated>> out;
+  for (const json& a : annotations) {
+    if (a["label"] != label) continue;
+    const int64_t i = ds.find(a["episode"].get<std::string>());
+    if (i < 0) continue;
+    out.push_back({a, {value_or_throw(ds.episode(i)), a["side"] == "left" ? Side::kLeft : Side::kRight,
+                       a["start"].get<int>(), a["goal"].get<int>()}});
+  }
+  return out;
+}
+
+TEST_F(SynthConverted, AnnotatedSpansLieInsideTheEpisodeOnValidFrames) {
+  int checked = 0;
+  for (const json& g : c_.plan["groups"]) {
+    const shard::Dataset ds = dataset(g["name"]);
+    for (const json& a : c_.annotations) {
+      const int64_t i = ds.find(a["episode"].get<std::string>());
+      if (i < 0) continue;
+      const auto ep = value_or_throw(ds.episode(i));
+      const int s = a["start"], gl = a["goal"];
+      ASSERT_LE(0, s);
+      ASSERT_LT(s, gl);
+      ASSERT_LT(gl, ep.num_frames());
+      const Side side = a["side"] == "left" ? Side::kLeft : Side::kRight;
+      for (int f = s; f <= gl; ++f) EXPECT_TRUE(ep.valid(f, side)) << a.dump() << " frame " << f;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, int(c_.annotations.size()));
+}
+
+TEST_F(SynthConverted, GripperClosesInsideEveryGraspAndOpensInsideEveryRelease) {
+  const shard::Dataset ds = dataset("droid_robotiq_2f85");
+  for (const char* label : {"grasp", "release"}) {
+    const auto items = annotated(ds, c_.annotations, label);
+    ASSERT_EQ(items.size(), 3u) << label;
+    for (const auto& [a, x] : items) {
+      const auto& names = x.ep.info().state_names;
+      const int g = int(std::find(names.begin(), names.end(), "gripper_position") - names.begin());
+      ASSERT_LT(g, int(names.size()));
+      const double s = x.ep.state(x.start)[size_t(g)], e = x.ep.state(x.goal)[size_t(g)];
+      if (std::string(label) == "grasp")
+        EXPECT_GT(e - s, 0.35) << a.dump();  // closes (0 open … 1 closed) by at least the smallest amplitude
+      else
+        EXPECT_LT(e - s, -0.35) << a.dump();
+    }
+  }
+}
+
+// mean distance (metres) of the points of `parts` to the centroid of the points of part `palm`
+double spread_about_palm(const shard::EpisodeView& ep, int frame, Side side, int palm, const std::set<int>& parts) {
+  const auto p = ep.points(frame, side);
+  const auto ids = ep.part_ids(frame, side);
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int i = 0; i < ep.num_points(); ++i)
+    if (ids[size_t(i)] == palm) {
+      c += Eigen::Vector3d(p[3 * size_t(i)], p[3 * size_t(i) + 1], p[3 * size_t(i) + 2]);
+      ++n;
+    }
+  c /= std::max(n, 1);
+  double d = 0;
+  int m = 0;
+  for (int i = 0; i < ep.num_points(); ++i)
+    if (parts.count(ids[size_t(i)])) {
+      d += (Eigen::Vector3d(p[3 * size_t(i)], p[3 * size_t(i) + 1], p[3 * size_t(i) + 2]) - c).norm();
+      ++m;
+    }
+  return m ? d / m : 0.0;
+}
+
+int part_index(const shard::EpisodeView& ep, const std::string& name) {
+  const auto& n = ep.info().part_names;
+  const auto it = std::find(n.begin(), n.end(), name);
+  return it == n.end() ? -1 : int(it - n.begin());
+}
+
+TEST_F(SynthConverted, DexterousFingersFlexDuringGraspWithinTheirLimits) {
+  for (const char* spec : {"xhand_left", "xhand_right", "fourier_hand_left", "fourier_hand_right"}) {
+    const auto e = value_or_throw(embodiment::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / spec));
+    const shard::Dataset ds = dataset(std::string("joints_") + spec);
+    const auto items = annotated(ds, c_.annotations, "grasp");
+    ASSERT_EQ(items.size(), 3u) << spec;
+    for (const auto& [a, x] : items) {
+      const auto& side = e->spec().side(x.side);
+      const int palm = part_index(x.ep, side.root_link);
+      std::set<int> tips;
+      for (const auto& t : side.tip_links) tips.insert(part_index(x.ep, t));
+      ASSERT_GE(palm, 0);
+      ASSERT_FALSE(tips.count(-1)) << spec;
+      const double open = spread_about_palm(x.ep, x.start, x.side, palm, tips);
+      const double closed = spread_about_palm(x.ep, x.goal, x.side, palm, tips);
+      EXPECT_LT(closed, 0.85 * open) << spec << " " << a.dump() << ": fingertips " << open << " → " << closed << " m";
+    }
+  }
+}
+
+TEST_F(SynthConverted, HumanFingertipsComeToThePalmDuringGrasp) {
+  for (const char* group : {"mano", "egodex"}) {
+    const shard::Dataset ds = dataset(group);
+    const auto items = annotated(ds, c_.annotations, "grasp");
+    ASSERT_EQ(items.size(), 3u) << group;
+    for (const auto& [a, x] : items) {
+      const int palm = part_index(x.ep, "palm");
+      const std::set<int> fingers = {part_index(x.ep, "index"), part_index(x.ep, "middle"), part_index(x.ep, "ring"),
+                                     part_index(x.ep, "pinky")};
+      ASSERT_GE(palm, 0);
+      ASSERT_FALSE(fingers.count(-1));
+      const double open = spread_about_palm(x.ep, x.start, x.side, palm, fingers);
+      const double closed = spread_about_palm(x.ep, x.goal, x.side, palm, fingers);
+      EXPECT_LT(closed, 0.85 * open) << group << " " << a.dump() << ": fingers " << open << " → " << closed << " m";
+    }
+  }
+}
+
+TEST_F(SynthConverted, HumanDropoutsBecomeInvalidFrames) {
+  int dropouts = 0;
+  for (const json& e : c_.plan["episodes"]) {
+    if (e["dropouts"].empty()) continue;
+    const shard::Dataset ds = dataset(e["group"]);
+    const auto ep = value_or_throw(ds.episode(ds.find(e["id"].get<std::string>())));
+    for (const json& d : e["dropouts"]) {
+      const Side side = d["side"] == "left" ? Side::kLeft : Side::kRight;
+      for (int f = d["start"]; f <= d["end"].get<int>(); ++f)
+        EXPECT_FALSE(ep.valid(f, side)) << e["id"] << " " << d.dump() << " frame " << f;
+      EXPECT_TRUE(ep.valid(d["end"].get<int>() + 1, side)) << e["id"] << " after " << d.dump();
+      ++dropouts;
+    }
+  }
+  EXPECT_GT(dropouts, 0) << "seed 5 draws no dropout: choose another seed for the suite";
+}
+
+}  // namespace
+}  // namespace gala::synth
