@@ -402,7 +402,8 @@ struct SeqWriter {
     {
       const hsize_t tn = T;
       H5::DataSpace sp(1, &tn);
-      g.createDataSet("valid", H5::PredType::STD_U8LE, sp, untimed_dataset()).write(h.valid.data(), H5::PredType::NATIVE_UINT8);
+      g.createDataSet("valid", H5::PredType::STD_U8LE, sp, untimed_dataset())
+          .write(h.valid.data(), H5::PredType::NATIVE_UINT8);
     }
     if (s.pose_format == ManoPoseFormat::kRotmat)
       put_f64(g, "pose", h.pose.data(), {T, 16, 3, 3});

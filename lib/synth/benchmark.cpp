@@ -48,8 +48,9 @@ std::vector<std::string> convert_args(const GroupDef& g, bool images) {
   std::vector<std::string> a;
   if (fmt == "droid") a = {"droid", "raw/droid/*/trajectory.h5", "-e", spec};
   if (fmt == "joints")
-    a = {"joints", fmt::format("raw/{}/*.h5", g.spec), "--descriptor", fmt::format("raw/{}/descriptor.json", g.spec),
-         "-e", spec};
+    a = {"joints",       fmt::format("raw/{}/*.h5", g.spec),
+         "--descriptor", fmt::format("raw/{}/descriptor.json", g.spec),
+         "-e",           spec};
   if (fmt == "mano") a = {"mano", "raw/mano/*.h5", "--synthetic-mano"};
   if (fmt == "egodex") a = {"egodex", "raw/egodex/*/*/*.hdf5", "--synthetic-mano"};
   if (images && fmt != "joints") a.push_back("--images");
@@ -191,6 +192,14 @@ Result<SynthPlan> write_benchmark(const fs::path& out, const SynthOptions& o) {
   if (plan.frames < 24) return invalid_argument("frames must be at least 24", {.field = "frames"});
   if (o.images) return unsupported("camera videos (--images) are not written yet", {.field = "images"});
   std::error_code ec;
+  // a folder gala-synth wrote before is rewritten whole (other seeds name other EgoDex
+  // task folders); any other non-empty folder is left alone
+  if (fs::is_directory(out) && !fs::is_empty(out)) {
+    if (!fs::exists(out / "synth.json"))
+      return invalid_argument("the output folder is not empty and holds no synth.json", {.path = out.string()});
+    fs::remove_all(out / "raw", ec);
+    if (ec) return io_error("cannot clear the raw folder: " + ec.message(), {.path = (out / "raw").string()});
+  }
   fs::create_directories(out / "raw", ec);
   if (ec) return io_error("cannot create the output folder: " + ec.message(), {.path = out.string()});
   GALA_ASSIGN_OR_RETURN(const io::HumanModels models, io::HumanModels::synthetic());

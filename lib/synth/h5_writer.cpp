@@ -29,9 +29,7 @@ Result<H5Writer> H5Writer::create(const std::string& path) {
 }
 
 H5Writer::H5Writer(std::string path, int64_t file) : path_(std::move(path)), file_(file) {}
-H5Writer::H5Writer(H5Writer&& other) noexcept : path_(std::move(other.path_)), file_(other.file_) {
-  other.file_ = -1;
-}
+H5Writer::H5Writer(H5Writer&& other) noexcept : path_(std::move(other.path_)), file_(other.file_) { other.file_ = -1; }
 H5Writer::~H5Writer() { (void)close(); }
 
 Status H5Writer::close() {
@@ -66,8 +64,8 @@ int64_t H5Writer::group_for(const std::string& name) {
   return g;
 }
 
-Status H5Writer::put(const std::string& name, const std::vector<uint64_t>& dims, int64_t file_type,
-                     int64_t mem_type, const void* data, size_t count) {
+Status H5Writer::put(const std::string& name, const std::vector<uint64_t>& dims, int64_t file_type, int64_t mem_type,
+                     const void* data, size_t count) {
   size_t n = 1;
   for (uint64_t d : dims) n *= size_t(d);
   if (n != count)

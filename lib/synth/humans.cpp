@@ -84,8 +84,8 @@ ManoParams active_params(const EpisodeScript& s, int f, const human::ManoModel& 
 ManoParams idle_params(int f, const human::ManoModel& right, const Eigen::Matrix<double, human::kNumBetas, 1>& betas,
                        Rng* noise) {
   ManoParams p;
-  p.pose = value_or_throw(human::ManoPose::from_axis_angle(articulation(right, 0.25, 0.2, noise), right,
-                                                            human::HandMean::kFlat));
+  p.pose = value_or_throw(
+      human::ManoPose::from_axis_angle(articulation(right, 0.25, 0.2, noise), right, human::HandMean::kFlat));
   Eigen::Matrix3d R_task_hand;
   const Eigen::Vector3d fwd(1, 0, 0), back(0, 0, 1);
   R_task_hand << fwd, back, fwd.cross(back);

@@ -39,7 +39,8 @@ std::array<double, 7> arm_joints(const std::array<double, 6>& x) {
   std::array<double, 7> q{};
   for (int i = 0; i < 7; ++i) {
     q[size_t(i)] = 0.3 * std::sin(1.0 + i);
-    for (int j = 0; j < 6; ++j) q[size_t(i)] += 0.4 * std::sin(0.7 * i + 1.3 * j + 0.5) * (j < 3 ? x[size_t(j)] : 0.2 * std::sin(x[size_t(j)]));
+    for (int j = 0; j < 6; ++j)
+      q[size_t(i)] += 0.4 * std::sin(0.7 * i + 1.3 * j + 0.5) * (j < 3 ? x[size_t(j)] : 0.2 * std::sin(x[size_t(j)]));
   }
   return q;
 }
@@ -155,8 +156,8 @@ std::vector<JointPlan> joint_plans(const emb::Embodiment& hand) {
     JointPlan jp{src.source, src.scale, src.offset, j.lower, j.upper, std::clamp(0.0, j.lower, j.upper), 0};
     // the end of the range farther from rest closes the hand
     jp.closed = std::abs(j.upper - jp.rest) >= std::abs(j.lower - jp.rest) ? j.upper : j.lower;
-    const bool symmetric = std::abs(std::abs(j.upper - jp.rest) - std::abs(jp.rest - j.lower)) <
-                           0.1 * std::max(1e-9, j.upper - j.lower);
+    const bool symmetric =
+        std::abs(std::abs(j.upper - jp.rest) - std::abs(jp.rest - j.lower)) < 0.1 * std::max(1e-9, j.upper - j.lower);
     if (src.joint.find("thumb_bend") != std::string::npos || src.joint.find("thumb_proximal_yaw") != std::string::npos)
       jp.role = Role::kOpposition;
     else if (symmetric)
@@ -208,8 +209,8 @@ Status write_joint_log_descriptor(const fs::path& folder, const emb::Embodiment&
   return write_file_atomic((folder / "descriptor.json").string(), d.dump(2) + "\n");
 }
 
-Status write_joint_log(const fs::path& file, const emb::Embodiment& hand, JointLogLayout layout,
-                       const EpisodeRecord& e, uint64_t seed) {
+Status write_joint_log(const fs::path& file, const emb::Embodiment& hand, JointLogLayout layout, const EpisodeRecord& e,
+                       uint64_t seed) {
   const EpisodeScript& s = e.script;
   const std::vector<JointPlan> plans = joint_plans(hand);
   const int T = s.num_frames;

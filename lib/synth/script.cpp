@@ -51,8 +51,8 @@ void fill_signals(const std::array<int, kNumSegments + 1>& b, double lift_m, Epi
     const double x = f;
     const double reach = smooth_step(b[kReach], b[kGrasp], x);
     // up while lifting, down again over the second half of the place
-    const double up = smooth_step(b[kLift], b[kRotate], x) -
-                      smooth_step(b[kPlace] + 0.5 * (b[kRelease] - b[kPlace]), b[kRelease], x);
+    const double up =
+        smooth_step(b[kLift], b[kRotate], x) - smooth_step(b[kPlace] + 0.5 * (b[kRelease] - b[kPlace]), b[kRelease], x);
     const double carry = smooth_step(b[kPlace], b[kPlace] + 0.7 * (b[kRelease] - b[kPlace]), x);
     const double away = smooth_step(b[kRetreat], b[kNumSegments], x);
     Eigen::Vector3d p = start + reach * (grasp - start) + carry * (target - grasp);
@@ -101,9 +101,12 @@ EpisodeScript make_script(uint64_t seed, const std::string& episode_id, int num_
   s.roll_rad.assign(T, 0.0);
   fill_signals(b, lift_m, &s);
   const int grasp_mid = b[kGrasp] + int(std::lround(0.6 * (b[kLift] - b[kGrasp])));
-  s.spans = {{"reach", b[kReach], b[kGrasp]},  {"grasp", b[kGrasp], b[kLift]},
-             {"thumb_opposition", b[kGrasp], grasp_mid}, {"lift", b[kLift], b[kRotate]},
-             {"place", b[kPlace], b[kRelease]}, {"hold", b[kLift], b[kRelease]},
+  s.spans = {{"reach", b[kReach], b[kGrasp]},
+             {"grasp", b[kGrasp], b[kLift]},
+             {"thumb_opposition", b[kGrasp], grasp_mid},
+             {"lift", b[kLift], b[kRotate]},
+             {"place", b[kPlace], b[kRelease]},
+             {"hold", b[kLift], b[kRelease]},
              {"release", b[kRelease], b[kRetreat]}};
   if (s.task == Task::kPickRotate) s.spans.insert(s.spans.begin() + 4, {"wrist_roll", b[kRotate], b[kPlace]});
   return s;

@@ -23,7 +23,7 @@ struct SynthOptions {
   std::string preset = "small";  ///< "small" (a demo) or "large" (for the tables)
   int episodes = 0;              ///< episodes per embodiment group; 0 = the preset's
   int frames = 0;                ///< frames per episode (≥ 24); 0 = the preset's
-  bool images = false;           ///< also write camera videos (not implemented yet: an error)
+  bool images = false;           ///< camera videos: not written yet (unsupported error)
   /// The shipped embodiments folder (robotiq_2f85, xhand_*, fourier_hand_*): joint names
   /// and limits come from these specs.
   std::filesystem::path embodiments_dir = "embodiments";
@@ -45,9 +45,9 @@ struct Dropout {
 
 /// One synthetic episode as the converter will see it.
 struct EpisodeRecord {
-  std::string id;          ///< the episode id gala-convert gives it
-  std::string group;       ///< SynthGroup::name
-  std::string embodiment;  ///< the converted episode's embodiment name
+  std::string id;            ///< the episode id gala-convert gives it
+  std::string group;         ///< SynthGroup::name
+  std::string embodiment;    ///< the converted episode's embodiment name
   Side side = Side::kRight;  ///< the side that performs the task
   std::string language;
   std::string raw;  ///< the raw file or folder, relative to OUT
@@ -82,8 +82,9 @@ struct SynthPlan {
   std::vector<nlohmann::json> annotations() const;
 };
 
-/// Writes the benchmark into `out` (created): raw/<group>/…, annotations.jsonl, synth.json.
-/// Errors: invalid_argument for bad options (field named), not_found for a missing
+/// Writes the benchmark into `out` (created; a folder holding a synth.json has its raw/
+/// replaced): raw/<group>/…, annotations.jsonl, synth.json. Errors: invalid_argument for
+/// bad options (field named) or a non-empty `out` without synth.json, not_found for a missing
 /// embodiment spec, io_error naming the file that could not be written.
 Result<SynthPlan> write_benchmark(const std::filesystem::path& out, const SynthOptions& options);
 

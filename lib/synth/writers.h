@@ -54,7 +54,7 @@ Status write_mano_file(const std::filesystem::path& file, const EpisodeRecord& e
 /// A native EgoDex file: the 21 MANO keypoints of hand_track (no parameter noise) posed in
 /// an ARKit world with a slowly moving head camera, 1.5 mm keypoint noise, confidences
 /// 0.9–0.97, NaN joints on "missing" dropouts and confidence 0.15 on "low_confidence" ones.
-Status write_egodex_file(const std::filesystem::path& file, const EpisodeRecord& episode,
-                         const io::HumanModels& models, uint64_t seed);
+Status write_egodex_file(const std::filesystem::path& file, const EpisodeRecord& episode, const io::HumanModels& models,
+                         uint64_t seed);
 
 }  // namespace gala::synth

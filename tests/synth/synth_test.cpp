@@ -104,6 +104,24 @@ TEST(SynthBenchmark, BadOptionsNameTheField) {
   st = write_benchmark(d / "y", o).status();
   EXPECT_EQ(st.code(), StatusCode::kNotFound);
   EXPECT_EQ(st.where().path, (d / "nowhere" / "robotiq_2f85").string());
+  // a folder of someone else's files is not written into
+  fs::create_directories(d / "theirs");
+  std::ofstream(d / "theirs" / "notes.txt") << "mine";
+  st = write_benchmark(d / "theirs", tiny(1)).status();
+  EXPECT_EQ(st.message(), "the output folder is not empty and holds no synth.json");
+  EXPECT_EQ(st.where().path, (d / "theirs").string());
+  EXPECT_TRUE(fs::exists(d / "theirs" / "notes.txt"));
+}
+
+TEST(SynthBenchmark, ARunIntoAnEarlierOutputReplacesItsRawFiles) {
+  const fs::path d = test_support::scratch_dir("synth_rerun") / "out";
+  (void)value_or_throw(write_benchmark(d, tiny(1)));
+  const fs::path stale = d / "raw" / "egodex" / "synth" / "stale_task" / "9.hdf5";
+  fs::create_directories(stale.parent_path());
+  std::ofstream(stale) << "x";
+  const SynthPlan again = value_or_throw(write_benchmark(d, tiny(2)));
+  EXPECT_FALSE(fs::exists(stale));
+  for (const EpisodeRecord& e : again.episodes) EXPECT_TRUE(fs::exists(d / e.raw)) << e.raw;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -138,8 +156,9 @@ class SynthConverted : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     out_ = test_support::scratch_dir("synth_converted") / "bench";
-    const auto r = test_support::run_tool("gala-synth " + out_.string() + " --episodes 3 --frames 40 --seed 5 -q --embodiments " +
-                                          std::string(GALA_SOURCE_DIR) + "/embodiments");
+    const auto r =
+        test_support::run_tool("gala-synth " + out_.string() + " --episodes 3 --frames 40 --seed 5 -q --embodiments " +
+                               std::string(GALA_SOURCE_DIR) + "/embodiments");
     ASSERT_EQ(r.code, 0) << r.out;
     c_.plan = json::parse(value_or_throw(read_file((out_ / "synth.json").string())));
     std::istringstream lines(value_or_throw(read_file((out_ / "annotations.jsonl").string())));
@@ -195,7 +214,8 @@ TEST_F(SynthConverted, EveryGroupPassesGalaCheckWithThePlannedIdsAndEmbodiments)
     EXPECT_EQ(a["embodiment"], embodiment_of[a["episode"]]) << a.dump();
     labels.insert(a["label"]);
   }
-  for (const char* l : {"grasp", "hold", "release", "thumb_opposition", "wrist_roll"}) EXPECT_TRUE(labels.count(l)) << l;
+  for (const char* l : {"grasp", "hold", "release", "thumb_opposition", "wrist_roll"})
+    EXPECT_TRUE(labels.count(l)) << l;
 }
 
 // the converted episode of an annotation and its side
@@ -211,8 +231,9 @@ std::vector<std::pair<json, Annotated>> annotated(const shard::Dataset& ds, cons
     if (a["label"] != label) continue;
     const int64_t i = ds.find(a["episode"].get<std::string>());
     if (i < 0) continue;
-    out.push_back({a, {value_or_throw(ds.episode(i)), a["side"] == "left" ? Side::kLeft : Side::kRight,
-                       a["start"].get<int>(), a["goal"].get<int>()}});
+    out.push_back({a,
+                   {value_or_throw(ds.episode(i)), a["side"] == "left" ? Side::kLeft : Side::kRight,
+                    a["start"].get<int>(), a["goal"].get<int>()}});
   }
   return out;
 }
