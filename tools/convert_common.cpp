@@ -5,6 +5,7 @@
 
 #include "core/hash.h"
 #include "core/log.h"
+#include "io/camera_render.h"
 #include "io/conversion_setup.h"
 #include "shard/synthetic.h"
 #include "tool_main.h"
@@ -41,6 +42,13 @@ void add_common_options(CLI::App* sub, ConvertCommon* c) {
       ->check(CLI::PositiveNumber)
       ->needs(isolate);
   sub->add_option("--seed", c->seed, "global seed of the conversion's random choices")->capture_default_str();
+  auto* render = sub->add_option("--render-camera", c->render_camera,
+                                 "add a camera stream of this name rendered from the clouds (real JPEGs; "
+                                 "io::add_rendered_camera), e.g. for the visual branch on data without video");
+  sub->add_option("--render-size", c->render_size, "with --render-camera: image width and height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 4096))
+      ->needs(render);
   sub->add_flag("-q,--quiet", c->quiet, "no progress output");
 }
 
@@ -52,7 +60,22 @@ int run_conversion(const ConvertCommon& c, const std::string& format, const nloh
 }
 
 int run_conversion_on(const ConvertCommon& c, const std::vector<std::string>& inputs, const std::string& format,
-                      const nlohmann::json& config, const shard::ConvertFn& convert) {
+                      const nlohmann::json& format_config, const shard::ConvertFn& format_convert) {
+  nlohmann::json config = format_config;
+  shard::ConvertFn convert = format_convert;
+  if (!c.render_camera.empty()) {
+    const io::RenderOptions render{.camera = c.render_camera, .width = c.render_size, .height = c.render_size};
+    if (const Status st = io::check_render_options(render); !st.is_ok()) return report(st);
+    config["render_camera"] = {{"name", c.render_camera}, {"size", c.render_size}};
+    convert = [render, format_convert](const std::string& input, int64_t index) -> Result<std::vector<shard::Episode>> {
+      GALA_ASSIGN_OR_RETURN(std::vector<shard::Episode> episodes, format_convert(input, index));
+      for (auto& e : episodes) {
+        const Status st = io::add_rendered_camera(&e, render);
+        if (!st.is_ok()) return Status(st).with_path(input);
+      }
+      return episodes;
+    };
+  }
   auto part = shard::parse_part(c.part);
   if (!part.is_ok()) return report(part.status());
   shard::BatchOptions o;

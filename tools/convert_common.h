@@ -41,6 +41,8 @@ struct ConvertCommon {
   bool isolate = false;        ///< each input in a child process (a crashing reader fails that input only)
   double input_timeout_s = 0;  ///< with isolate: seconds before a child is killed (0: no limit)
   uint64_t seed = 0;           ///< global seed of every random choice of the conversion
+  std::string render_camera;   ///< "": none; else a camera stream of that name rendered from the clouds
+  int render_size = 96;        ///< its image width and height, pixels
 };
 
 /// Adds the shared options to a subcommand.

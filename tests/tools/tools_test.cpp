@@ -11,7 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file.h"
+#include "io/camera_render.h"
 #include "io/cloud_export.h"
+#include "shard/reader.h"
 
 namespace {
 
@@ -226,6 +228,41 @@ TEST_F(ToolsTest, ConvertZstdLevelChangesBytesNotContent) {
   EXPECT_NE(dflt["shards"][0]["xxh64"], one["shards"][0]["xxh64"]);
   EXPECT_EQ(dflt["episodes"][0]["fingerprint"], one["episodes"][0]["fingerprint"]) << "same content";
   EXPECT_EQ(dflt["statistics"], one["statistics"]);
+}
+
+// --render-camera: every converted episode gets a stream of real JPEG frames of the
+// requested size, identical to what io::add_rendered_camera gives, and the option is in
+// the config hash
+TEST_F(ToolsTest, ConvertRenderCameraAddsARenderedStream) {
+  std::ofstream(dir_ / "g.txt") << "gripper 12\n";
+  const std::string in = (dir_ / "g.txt").string();
+  const std::string plain = (dir_ / "plain").string(), cam = (dir_ / "cam").string();
+  ToolRun r = run("gala-convert synthetic -q " + in + " -o " + plain);
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run("gala-convert synthetic -q " + in + " -o " + cam + " --render-camera ego --render-size 32");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(run("gala-check -q --points 0 " + cam).code, 0);
+  auto ds = gala::shard::Dataset::open(cam);
+  ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
+  auto ep = ds->episode(0);
+  ASSERT_TRUE(ep.is_ok());
+  auto reference = gala::shard::Dataset::open(plain)->episode(0)->to_episode();
+  ASSERT_TRUE(reference.is_ok());
+  ASSERT_TRUE(gala::io::add_rendered_camera(&*reference, {.camera = "ego", .width = 32, .height = 32}).is_ok());
+  for (int f : {0, 6, 11}) {
+    auto jpeg = ep->image("ego", f);
+    ASSERT_TRUE(jpeg.is_ok()) << jpeg.status().to_string();
+    ASSERT_GT(jpeg->size(), 100u);
+    EXPECT_EQ(uint8_t((*jpeg)[0]), 0xFF);  // JPEG start-of-image
+    EXPECT_EQ(uint8_t((*jpeg)[1]), 0xD8);
+    EXPECT_EQ(std::string(*jpeg), reference->cameras.at(0).jpeg.at(size_t(f))) << "frame " << f;
+  }
+  const auto hash = [](const std::string& d) {
+    return nlohmann::json::parse(*gala::read_file(d + "/manifest.json"))["config_hash"];
+  };
+  EXPECT_NE(hash(plain), hash(cam));
+  r = run("gala-convert synthetic -q " + in + " -o " + (dir_ / "bad").string() + " --render-size 32");
+  EXPECT_EQ(r.code, 2) << "--render-size needs --render-camera: " << r.out;
 }
 
 }  // namespace
