@@ -14,6 +14,8 @@ gala_add_tool(gala-convert SOURCES gala_convert.cpp convert_common.cpp convert_m
   DEPS gala::shard gala::io CLI11::CLI11)
 gala_add_tool(gala-retrieval SOURCES gala_retrieval.cpp DEPS gala::eval CLI11::CLI11)
 gala_add_tool(gala-probe SOURCES gala_probe.cpp DEPS gala::eval CLI11::CLI11)
+# feature files of the baselines (native kinematics)
+gala_add_tool(gala-features SOURCES gala_features.cpp DEPS gala::eval CLI11::CLI11)
 # looking at an embodiment spec before converting data: printout, pictures, axes check
 gala_add_tool(gala-embodiment SOURCES embodiment.cpp DEPS gala::embodiment CLI11::CLI11)
 # pair sets, and the libtorch trainer's tools when it is built

@@ -1,5 +1,6 @@
 // gala-probe: the fine-grained motion probe (paper Sec. IV-A) over a dataset and the
-// latent-code sidecars of frozen models; the work is gala::eval (lib/eval/probe.h).
+// latent-code sidecars of frozen models and feature files; the work is gala::eval
+// (lib/eval/probe.h).
 #include <iostream>
 #include <sstream>
 
@@ -13,13 +14,16 @@ int main(int argc, char** argv) {
       "state and frozen latent codes; position (cm), rotation (deg) and finger (deg) errors on held-out episodes",
       "gala-probe"};
   std::string dataset, json_out, split = "0.7,0.15";
-  std::vector<std::string> codes;
+  std::vector<std::string> codes, features;
   bool no_state = false, quiet = false;
   int num_seeds = 3;
   gala::eval::ProbeInputOptions in;
   gala::eval::MlpOptions mlp;
   app.add_option("dataset", dataset, "dataset folder, manifest or shard")->required();
   app.add_option("--codes", codes, "latent-code sidecar (repeatable): its codes are probe inputs")
+      ->allow_extra_args(false);
+  app.add_option("--features", features,
+                 "feature file, .glf (repeatable): its row (episode, s, s + H) is a probe input, after the codes")
       ->allow_extra_args(false);
   app.add_flag("--no-state", no_state, "leave the start-frame state out of the input");
   app.add_option("--finger-joints", in.finger_joints,
@@ -29,7 +33,8 @@ int main(int argc, char** argv) {
   app.add_option("--gripper-scale", in.gripper_rad_per_unit, "radians per unit of a gripper position entry")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--horizon", in.horizon, "frames from start to goal (default: the sidecars'; required without them)")
+  app.add_option("--horizon", in.horizon,
+                 "frames from start to goal (default: the sidecars' or a dense feature file's; required without them)")
       ->check(CLI::PositiveNumber);
   app.add_option("--split", split, "train,validation fractions of episodes (the rest is test)")->capture_default_str();
   app.add_option("--split-seed", in.split.seed, "seed of the episode split")->capture_default_str();
@@ -72,8 +77,10 @@ int main(int argc, char** argv) {
         gala::log::warn("{} has no codebook in its description: its codes enter the probe one-hot ({} values each)", c,
                         sources.back().codes.codebook_size);
     }
+    std::vector<gala::eval::FeatureSource> feature_sources;
+    for (const auto& f : features) feature_sources.push_back(gala::value_or_throw(gala::eval::load_feature_source(f)));
     gala::log::info("building probe examples from {} episodes", ds.num_episodes());
-    const auto ex = gala::value_or_throw(gala::eval::build_probe_examples(ds, sources, in));
+    const auto ex = gala::value_or_throw(gala::eval::build_probe_examples(ds, sources, in, feature_sources));
     gala::log::info(
         "{} examples from {} pairs ({} without a side valid at both ends, {} without codes) in {:.2f} s: "
         "{:.0f} examples/s",

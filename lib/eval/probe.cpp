@@ -178,33 +178,41 @@ int64_t ProbeExamples::episodes_in(ProbeSplit s) const {
 namespace {
 
 // the options that can be checked before any file is read
-Status check_input_options(const std::vector<LatentSource>& sources, const ProbeInputOptions& o) {
+Status check_input_options(const std::vector<LatentSource>& sources, const std::vector<FeatureSource>& features,
+                           const ProbeInputOptions& o) {
   if (!(o.split.train > 0) || o.split.validation < 0 || o.split.train + o.split.validation >= 1.0 + 1e-12)
     return invalid_argument(fmt::format("split fractions {} (train) and {} (validation) must be positive, leaving room "
                                         "for a test split",
                                         o.split.train, o.split.validation),
                             {.field = "split"});
-  if (!o.use_state && sources.empty())
-    return invalid_argument("no probe input: the state is disabled and no latent-code file is given");
+  if (!o.use_state && sources.empty() && features.empty())
+    return invalid_argument("no probe input: the state is disabled and no latent-code or feature file is given");
   return Status::ok();
 }
 
-// horizon: the sidecars agree with each other and with the option
-Result<int> agreed_horizon(const std::vector<LatentSource>& sources, int option) {
+// horizon: the sidecars and the dense feature files agree with each other and with the option
+Result<int> agreed_horizon(const std::vector<LatentSource>& sources, const std::vector<FeatureSource>& features,
+                           int option) {
   int horizon = option;
   std::string horizon_from = horizon > 0 ? "the horizon option" : "";
-  for (const auto& s : sources) {
+  const auto agree = [&](const std::string& name, int h, const char* field) -> Status {
     if (horizon <= 0) {
-      horizon = s.codes.horizon;
-      horizon_from = s.name;
-    } else if (s.codes.horizon != horizon) {
+      horizon = h;
+      horizon_from = name;
+    } else if (h != horizon) {
       return invalid_argument(
-          fmt::format("horizon mismatch: {} has horizon {}, {} has {}", s.name, s.codes.horizon, horizon_from, horizon),
-          {.path = s.name, .field = "header.horizon"});
+          fmt::format("horizon mismatch: {} has horizon {}, {} has {}", name, h, horizon_from, horizon),
+          {.path = name, .field = field});
     }
-  }
+    return Status::ok();
+  };
+  for (const auto& s : sources) GALA_RETURN_IF_ERROR(agree(s.name, s.codes.horizon, "header.horizon"));
+  for (const auto& f : features)
+    if (f.horizon > 0) GALA_RETURN_IF_ERROR(agree(f.name, f.horizon, "description.horizon"));
   if (horizon <= 0)
-    return invalid_argument("no horizon: give one when no latent-code file is given", {.field = "horizon"});
+    return invalid_argument(
+        "no horizon: give one when no latent-code file or dense feature file (description.horizon) is given",
+        {.field = "horizon"});
   return horizon;
 }
 
@@ -325,12 +333,13 @@ Result<DatasetPass> read_dataset(const shard::Dataset& dataset, const std::vecto
 // where each block starts in an input row; -1 for a block that is absent
 struct InputLayout {
   int state_at = -1, embodiment_at = -1, side_at = -1;
-  std::vector<int> source_at;  // per source
+  std::vector<int> source_at;   // per source
+  std::vector<int> feature_at;  // per feature file
 };
 
-// the input blocks: state, embodiment one-hot, side one-hot, one per sidecar
-InputLayout lay_out_inputs(const DatasetPass& pass, const std::vector<LatentSource>& sources, bool use_state,
-                           ProbeExamples* ex) {
+// the input blocks: state, embodiment one-hot, side one-hot, one per sidecar, one per feature file
+InputLayout lay_out_inputs(const DatasetPass& pass, const std::vector<LatentSource>& sources,
+                           const std::vector<FeatureSource>& features, bool use_state, ProbeExamples* ex) {
   auto add_block = [&](std::string name, int size, std::string detail) {
     ex->blocks.push_back({std::move(name), ex->input_dim, size, std::move(detail)});
     ex->input_dim += size;
@@ -357,12 +366,17 @@ InputLayout lay_out_inputs(const DatasetPass& pass, const std::vector<LatentSour
                                       s.codes.codes_per_frame, s.codes.codebook_size)
                         : fmt::format("{} codes x {}-d codebook", s.codes.codes_per_frame, s.code_dim));
   }
+  for (const auto& f : features) {
+    at.feature_at.push_back(ex->input_dim);
+    add_block(f.label, f.dim(), f.detail());
+  }
   return at;
 }
 
 // what every example of the dataset shares
 struct ExampleInputs {
   const std::vector<LatentSource>& sources;
+  const std::vector<FeatureSource>& features;
   const InputLayout& at;
   const std::map<std::string, int>& embodiment_index;
   int horizon;
@@ -378,8 +392,26 @@ Result<bool> all_sources_have_codes(const std::vector<LatentSource>& sources, co
   return true;
 }
 
-// the input row of (e, start frame s, side): zeros but for the blocks that apply
-void append_input(const ExampleInputs& in, const EpisodeData& e, int s, size_t side, ProbeExamples* ex) {
+// the row of the pair (s, g) of `e` in each feature file; not_found naming the first
+// file without one
+Status feature_rows(const std::vector<FeatureSource>& features, const EpisodeData& e, int s, int g,
+                    std::vector<int64_t>* rows) {
+  rows->resize(features.size());
+  for (size_t k = 0; k < features.size(); ++k) {
+    (*rows)[k] = features[k].find(e.id, s, g);
+    if ((*rows)[k] < 0)
+      return not_found(fmt::format("feature file {} has no row for episode '{}' start {} goal {} (the pair (s, s + {}), "
+                                   "some side valid at both ends)",
+                                   features[k].name, e.id, s, g, g - s),
+                       {.path = features[k].name, .episode = e.id, .frame = s, .field = "keys"});
+  }
+  return Status::ok();
+}
+
+// the input row of (e, start frame s, side): zeros but for the blocks that apply;
+// `rows` are the pair's rows in the feature files
+void append_input(const ExampleInputs& in, const EpisodeData& e, int s, size_t side,
+                  const std::vector<int64_t>& rows, ProbeExamples* ex) {
   const size_t row = ex->inputs.size();
   ex->inputs.resize(row + size_t(ex->input_dim), 0.f);
   float* x = ex->inputs.data() + row;
@@ -391,6 +423,8 @@ void append_input(const ExampleInputs& in, const EpisodeData& e, int s, size_t s
   x[in.at.side_at + side] = 1.f;
   for (size_t k = 0; k < in.sources.size(); ++k)
     in.sources[k].feature(in.sources[k].codes.at(e.sidecar_episode[k], s), x + in.at.source_at[k]);
+  for (size_t k = 0; k < in.features.size(); ++k)
+    std::copy_n(in.features[k].row(rows[k]), in.features[k].dim(), x + in.at.feature_at[k]);
 }
 
 // the targets of (e, s → g, hand): Δp and ΔR in the start wrist frame, Δq of the finger joints
@@ -420,6 +454,7 @@ void append_targets(const EpisodeData& e, const FingerJoints& fj, int s, int g, 
 Status add_episode_examples(const ExampleInputs& in, int64_t i, const EpisodeData& e, ProbeSplit split,
                             ProbeExamples* ex) {
   const FingerJoints& fj = ex->finger_joints[size_t(e.layout)];
+  std::vector<int64_t> rows;
   for (int s = 0; s + in.horizon < e.frames; ++s) {
     const int g = s + in.horizon;
     ++ex->pairs_considered;
@@ -434,10 +469,11 @@ Status add_episode_examples(const ExampleInputs& in, int64_t i, const EpisodeDat
       ++ex->pairs_no_code;
       continue;
     }
+    GALA_RETURN_IF_ERROR(feature_rows(in.features, e, s, g, &rows));
     for (const Side hand : kSides) {
       const size_t side = size_t(index_of(hand));
       if (!(e.valid_at(s, hand) && e.valid_at(g, hand))) continue;
-      append_input(in, e, s, side, ex);
+      append_input(in, e, s, side, rows, ex);
       append_targets(e, fj, s, g, hand, ex);
       ex->episode.push_back(i);
       ex->start.push_back(s);
@@ -451,15 +487,15 @@ Status add_episode_examples(const ExampleInputs& in, int64_t i, const EpisodeDat
 }  // namespace
 
 Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const std::vector<LatentSource>& sources,
-                                           const ProbeInputOptions& o) {
+                                           const ProbeInputOptions& o, const std::vector<FeatureSource>& features) {
   const auto t0 = Clock::now();
   ProbeExamples ex;
-  GALA_RETURN_IF_ERROR(check_input_options(sources, o));
-  GALA_ASSIGN_OR_RETURN(ex.horizon, agreed_horizon(sources, o.horizon));
+  GALA_RETURN_IF_ERROR(check_input_options(sources, features, o));
+  GALA_ASSIGN_OR_RETURN(ex.horizon, agreed_horizon(sources, features, o.horizon));
   GALA_ASSIGN_OR_RETURN(const std::regex finger_re, finger_regex(o.finger_joints));
   GALA_ASSIGN_OR_RETURN(const DatasetPass pass, read_dataset(dataset, sources, finger_re, o, &ex));
-  const InputLayout at = lay_out_inputs(pass, sources, o.use_state, &ex);
-  const ExampleInputs in{sources, at, pass.embodiment_index, ex.horizon};
+  const InputLayout at = lay_out_inputs(pass, sources, features, o.use_state, &ex);
+  const ExampleInputs in{sources, features, at, pass.embodiment_index, ex.horizon};
   for (size_t i = 0; i < pass.eps.size(); ++i) {
     const EpisodeData& e = pass.eps[i];
     const ProbeSplit split = probe_split(e.id, o.split);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "eval/feature_source.h"
 #include "pairs/latent_codes.h"
 #include "shard/reader.h"
 
@@ -74,15 +75,16 @@ struct ProbeInputOptions {
   bool use_state = true;                             ///< start-frame state (and side) in the input
   std::string finger_joints = kDefaultFingerJoints;  ///< regex over state names, see above
   double gripper_rad_per_unit = kDefaultGripperRadPerUnit;
-  /// Frames from start to goal. 0: taken from the sidecars; required without sidecars,
-  /// and must equal theirs when both are given.
+  /// Frames from start to goal. 0: taken from the code sidecars or a dense feature file
+  /// (description.horizon); required without them, and must equal theirs when both are
+  /// given.
   int horizon = 0;
   SplitOptions split;
 };
 
 /// A named slice of the input vector.
 struct FeatureBlock {
-  std::string name;  ///< "state", "embodiment", "side", or the sidecar's branch/name
+  std::string name;  ///< "state", "embodiment", "side", or the sidecar's branch/name (a feature file's branch/method/name)
   int offset = 0, size = 0;
   std::string detail;  ///< e.g. "4 codes × 32-d codebook" or "4 codes one-hot (no codebook)"
 };
@@ -126,9 +128,14 @@ struct ProbeExamples {
 
 /// Builds the examples. Sidecar episodes are matched to dataset episodes by id; every
 /// dataset episode must be in every sidecar with the same frame count, and all sidecars
-/// must share one horizon. Errors name the file, the episode and the field.
+/// (and the dense feature files, description.horizon) must share one horizon. Each
+/// feature file adds its row (episode, s, s + H) to the input of every example of that
+/// pair, after the code blocks. Errors name the file, the episode and the field; a pair
+/// that a feature file has no row for is a not_found naming the file, episode, start and
+/// goal.
 Result<ProbeExamples> build_probe_examples(const shard::Dataset& dataset, const std::vector<LatentSource>& sources,
-                                           const ProbeInputOptions& options);
+                                           const ProbeInputOptions& options,
+                                           const std::vector<FeatureSource>& features = {});
 
 /// A multilayer perceptron with two ReLU hidden layers (inputs → h → h → outputs), float32.
 class Mlp {

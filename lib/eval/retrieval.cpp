@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <numeric>
+#include <ranges>
 #include <set>
 #include <unordered_map>
 
@@ -32,8 +33,9 @@ double average_precision(const std::vector<uint8_t>& rel) {
 
 namespace {
 
-// ℓ2-normalised copies of the features, which all have the first one's length
-Result<std::vector<std::vector<float>>> unit_features(const std::vector<RetrievalItem>& items) {
+// ℓ2-normalised copies of the features, which all have the first one's length (an
+// allowed zero feature stays zero: cosine 0 with everything)
+Result<std::vector<std::vector<float>>> unit_features(const std::vector<RetrievalItem>& items, bool allow_zero) {
   const size_t dim = items.front().feature.size();
   std::vector<std::vector<float>> unit(items.size());
   for (size_t i = 0; i < items.size(); ++i) {
@@ -43,11 +45,11 @@ Result<std::vector<std::vector<float>>> unit_features(const std::vector<Retrieva
                               {.field = "feature"});
     double n2 = 0;
     for (float v : f) n2 += double(v) * v;
-    if (!(n2 > 0) || !std::isfinite(n2))
+    if (!std::isfinite(n2) || (!(n2 > 0) && !allow_zero))
       return invalid_argument(
           fmt::format("item {} ({}, {}) has a zero or non-finite feature", i, items[i].embodiment, items[i].label),
           {.field = "feature"});
-    const double inv = 1.0 / std::sqrt(n2);
+    const double inv = n2 > 0 ? 1.0 / std::sqrt(n2) : 0.0;
     unit[i].resize(dim);
     for (size_t k = 0; k < dim; ++k) unit[i][k] = float(f[k] * inv);
   }
@@ -126,16 +128,47 @@ Status average_over_pairs(RetrievalReport& report) {
 
 }  // namespace
 
-Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalItem>& items, const RetrievalOptions& o) {
-  if (items.empty()) return invalid_argument("no retrieval items");
-  if (o.precision_k < 1) return invalid_argument("precision k must be at least 1");
-  GALA_ASSIGN_OR_RETURN(const std::vector<std::vector<float>> unit, unit_features(items));
-  std::map<std::string, std::vector<size_t>> by_embodiment;
-  for (size_t i = 0; i < items.size(); ++i) by_embodiment[items[i].embodiment].push_back(i);
-  if (by_embodiment.size() < 2) return invalid_argument("retrieval across embodiments needs at least two embodiments");
+const char* to_string(RetrievalTrack t) { return t == RetrievalTrack::kRobotOnly ? "robot-only" : "all"; }
 
+bool is_human_item(const RetrievalItem& item, const RetrievalOptions& o) {
+  if (!item.embodiment_kind.empty()) return item.embodiment_kind == "human_hand";
+  return std::find(o.human_embodiments.begin(), o.human_embodiments.end(), item.embodiment) !=
+         o.human_embodiments.end();
+}
+
+Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalItem>& all_items,
+                                                   const RetrievalOptions& o) {
+  if (all_items.empty()) return invalid_argument("no retrieval items");
+  if (o.precision_k < 1) return invalid_argument("precision k must be at least 1");
   RetrievalReport report;
   report.precision_k = o.precision_k;
+  report.track = o.track;
+  // the track's items (a copy only when some are dropped)
+  std::vector<RetrievalItem> robot_items;
+  if (o.track == RetrievalTrack::kRobotOnly)
+    for (const auto& it : all_items) {
+      if (is_human_item(it, o))
+        ++report.dropped_human;
+      else
+        robot_items.push_back(it);
+    }
+  const std::vector<RetrievalItem>& items = o.track == RetrievalTrack::kRobotOnly ? robot_items : all_items;
+  report.items = int64_t(items.size());
+  if (items.empty())
+    return invalid_argument(fmt::format("the robot-only track has no items: all {} are human", all_items.size()),
+                            {.field = "track"});
+  GALA_ASSIGN_OR_RETURN(const std::vector<std::vector<float>> unit, unit_features(items, o.allow_zero_features));
+  std::map<std::string, std::vector<size_t>> by_embodiment;
+  for (size_t i = 0; i < items.size(); ++i) by_embodiment[items[i].embodiment].push_back(i);
+  if (by_embodiment.size() < 2)
+    return invalid_argument(
+        o.track == RetrievalTrack::kRobotOnly
+            ? fmt::format("retrieval across embodiments needs at least two embodiments; the robot-only track keeps "
+                          "{} ({} human items dropped)",
+                          fmt::join(std::views::keys(by_embodiment), ", "), report.dropped_human)
+            : std::string("retrieval across embodiments needs at least two embodiments"),
+        {.field = "embodiment"});
+  for (const auto& [e, rows] : by_embodiment) report.embodiments.push_back(e);
   for (const auto& [eq, queries] : by_embodiment) {
     for (const auto& [eg, gallery] : by_embodiment) {
       if (eq == eg) continue;
@@ -150,8 +183,14 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
 }
 
 nlohmann::json RetrievalReport::to_json() const {
-  nlohmann::json j = {
-      {"recall_at_1", recall_at_1}, {"precision_at_k", precision_at_k}, {"k", precision_k}, {"mean_ap", mean_ap}};
+  nlohmann::json j = {{"recall_at_1", recall_at_1},
+                      {"precision_at_k", precision_at_k},
+                      {"k", precision_k},
+                      {"mean_ap", mean_ap},
+                      {"track", to_string(track)},
+                      {"items", items},
+                      {"dropped_human", dropped_human},
+                      {"embodiments", embodiments}};
   auto& pj = j["pairs"] = nlohmann::json::array();
   for (const auto& p : pairs)
     pj.push_back({{"query", p.query_embodiment},
@@ -165,7 +204,10 @@ nlohmann::json RetrievalReport::to_json() const {
 }
 
 std::string RetrievalReport::to_text() const {
-  std::string out = fmt::format("{:<20} {:<20} {:>7} {:>7} {:>7} {:>8}\n", "query", "gallery", "R@1",
+  std::string out = fmt::format("track {}: {} items over {} embodiments", to_string(track), items, embodiments.size());
+  if (track == RetrievalTrack::kRobotOnly) out += fmt::format(" ({} human items dropped)", dropped_human);
+  out += "\n";
+  out += fmt::format("{:<20} {:<20} {:>7} {:>7} {:>7} {:>8}\n", "query", "gallery", "R@1",
                                 fmt::format("P@{}", precision_k), "mAP", "queries");
   for (const auto& p : pairs)
     out += fmt::format("{:<20} {:<20} {:>7.2f} {:>7.2f} {:>7.2f} {:>8}\n", p.query_embodiment, p.gallery_embodiment,
@@ -220,6 +262,8 @@ Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path)
                        j.at("feature").get<std::vector<float>>()};
       if (j.contains("episode")) it.episode = j["episode"].get<std::string>();
       if (j.contains("start")) it.start = j["start"].get<int>();
+      if (j.contains("goal")) it.goal = j["goal"].get<int>();
+      if (j.contains("embodiment_kind")) it.embodiment_kind = j["embodiment_kind"].get<std::string>();
       items.push_back(std::move(it));
     } catch (const std::exception& e) {
       return invalid_argument(fmt::format("line {}: {}", line, e.what()), {.path = path});
@@ -236,6 +280,9 @@ Status write_retrieval_items(const std::string& path, const std::vector<Retrieva
                        nlohmann::json(it.label).dump());
     if (!it.episode.empty()) out += fmt::format(", \"episode\": {}", nlohmann::json(it.episode).dump());
     if (it.start >= 0) out += fmt::format(", \"start\": {}", it.start);
+    if (it.goal >= 0) out += fmt::format(", \"goal\": {}", it.goal);
+    if (!it.embodiment_kind.empty())
+      out += fmt::format(", \"embodiment_kind\": {}", nlohmann::json(it.embodiment_kind).dump());
     // fmt writes the shortest decimal that reads back to the same float
     out += fmt::format(", \"feature\": [{}]}}\n", fmt::join(it.feature, ", "));
   }
@@ -275,6 +322,11 @@ Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::s
       if (!j["embodiment"].is_string() || j["embodiment"].get<std::string>().empty())
         return bad("\"embodiment\" is not a non-empty string", "embodiment");
       a.embodiment = j["embodiment"].get<std::string>();
+    }
+    if (j.contains("side")) {
+      if (!j["side"].is_string() || (j["side"] != "left" && j["side"] != "right"))
+        return bad("\"side\" is not \"left\" or \"right\"", "side");
+      a.side = j["side"].get<std::string>();
     }
     out.push_back(std::move(a));
     return Status::ok();
@@ -365,23 +417,34 @@ Result<int> annotated_episode_frames(const AnnotationSite& site, const LatentSou
   return frames;
 }
 
+// an item's embodiment, its kind and the episode's frame count in the dataset
+struct ItemEmbodiment {
+  std::string embodiment, kind;
+  int dataset_frames = -1;  // -1: the episode is not in the dataset (or there is none)
+};
+
 // the annotation's embodiment, else that of the episode in `dataset` (which must have
-// the sidecars' frame count); `first_name` names the first sidecar
-Result<std::string> item_embodiment(const AnnotationSite& site, int frames, const shard::Dataset* dataset,
-                                    const std::string& first_name) {
+// the sidecars' frame count `frames` when that is known, >= 0); the kind is the dataset
+// episode's; `first_name` names the first sidecar
+Result<ItemEmbodiment> item_embodiment(const AnnotationSite& site, int frames, const shard::Dataset* dataset,
+                                       const std::string& first_name) {
   const RetrievalAnnotation& a = site.a;
   const std::string& at = site.at;
-  std::string embodiment = a.embodiment;
+  ItemEmbodiment out;
+  std::string& embodiment = out.embodiment;
+  embodiment = a.embodiment;
   if (dataset) {
     const int64_t d = dataset->find(a.episode);
     if (d >= 0) {
       GALA_ASSIGN_OR_RETURN(shard::EpisodeView v, dataset->episode(d));
-      if (v.num_frames() != frames)
+      if (frames >= 0 && v.num_frames() != frames)
         return invalid_argument(
             fmt::format("{}: episode '{}' has {} frames in the dataset but {} in latent-code file {}", at, a.episode,
                         v.num_frames(), frames, first_name),
             site.ctx("episode"));
       if (embodiment.empty()) embodiment = v.embodiment();
+      out.kind = v.embodiment_kind();
+      out.dataset_frames = v.num_frames();
     } else if (embodiment.empty()) {
       return not_found(
           fmt::format("{}: episode '{}' is not in the dataset and the line gives no \"embodiment\"", at, a.episode),
@@ -392,7 +455,7 @@ Result<std::string> item_embodiment(const AnnotationSite& site, int frames, cons
     return invalid_argument(
         fmt::format("{}: no embodiment: the line gives no \"embodiment\" and no dataset is given", at),
         site.ctx("embodiment"));
-  return embodiment;
+  return out;
 }
 
 // the concatenated features (`dim` values) of the sidecar rows (episode, start)
@@ -423,6 +486,65 @@ Result<std::vector<float>> item_feature(const AnnotationSite& site, const std::v
   return feature;
 }
 
+// the feature files agree on the horizon with each other and with the sidecars'
+// (`codes_horizon`, 0 without sidecars); returns the common horizon, 0 when none declares one
+Result<int> feature_horizon(const std::vector<FeatureSource>& features, int codes_horizon,
+                            const std::string& codes_name) {
+  int horizon = codes_horizon;
+  std::string from = codes_name;
+  for (const auto& f : features) {
+    if (f.horizon <= 0) continue;
+    if (horizon <= 0) {
+      horizon = f.horizon;
+      from = f.name;
+    } else if (f.horizon != horizon) {
+      return invalid_argument(
+          fmt::format("horizon mismatch: {} has horizon {}, {} has {}", f.name, f.horizon, from, horizon),
+          {.path = f.name, .field = "description.horizon"});
+    }
+  }
+  return horizon;
+}
+
+// the goal of an annotation without sidecars: its own, else start + the feature files'
+// horizon; the start and goal are checked against each other (the episode's frame
+// count is checked later, against the dataset)
+Result<int> free_goal(const AnnotationSite& site, int horizon, const std::vector<FeatureSource>& features) {
+  const RetrievalAnnotation& a = site.a;
+  if (a.start < 0)
+    return invalid_argument(fmt::format("{}: start {} is negative", site.at, a.start), site.ctx("start"));
+  int goal = 0;
+  if (a.goal) {
+    goal = *a.goal;
+  } else if (horizon > 0) {
+    goal = a.start + horizon;
+  } else {
+    return invalid_argument(fmt::format("{}: no goal: the line gives no \"goal\" and feature file {} has no horizon "
+                                        "(description.horizon)",
+                                        site.at, features.front().name),
+                            site.ctx("goal"));
+  }
+  if (goal <= a.start)
+    return invalid_argument(fmt::format("{}: goal {} is not after start {}", site.at, goal, a.start),
+                            site.ctx("goal"));
+  return goal;
+}
+
+// appends the rows (episode, start, goal) of the feature files to `feature`
+Status append_feature_rows(const AnnotationSite& site, const std::vector<FeatureSource>& features, int goal,
+                           std::vector<float>* feature) {
+  const RetrievalAnnotation& a = site.a;
+  for (const auto& f : features) {
+    const int64_t r = f.find(a.episode, a.start, goal);
+    if (r < 0)
+      return not_found(fmt::format("{}: feature file {} has no row for episode '{}' start {} goal {}", site.at, f.name,
+                                   a.episode, a.start, goal),
+                       site.ctx("features"));
+    feature->insert(feature->end(), f.row(r), f.row(r) + f.dim());
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
@@ -430,9 +552,22 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
                                                          const shard::Dataset* dataset,
                                                          const std::string& annotations_path) {
   if (sources.empty()) return invalid_argument("no latent-code file to take the features from");
+  return build_retrieval_items(annotations, sources, {}, dataset, annotations_path);
+}
+
+Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
+                                                         const std::vector<LatentSource>& sources,
+                                                         const std::vector<FeatureSource>& features,
+                                                         const shard::Dataset* dataset,
+                                                         const std::string& annotations_path) {
+  if (sources.empty() && features.empty())
+    return invalid_argument("no latent-code or feature file to take the features from");
   if (annotations.empty()) return invalid_argument("no annotations", {.path = annotations_path});
   const std::vector<EpisodeIndex> index = index_episodes(sources);
-  GALA_RETURN_IF_ERROR(check_sources_agree(sources, index));
+  if (!sources.empty()) GALA_RETURN_IF_ERROR(check_sources_agree(sources, index));
+  const int codes_horizon = sources.empty() ? 0 : sources.front().codes.horizon;
+  GALA_ASSIGN_OR_RETURN(const int horizon,
+                        feature_horizon(features, codes_horizon, sources.empty() ? "" : sources.front().name));
 
   int dim = 0;
   for (const auto& s : sources) dim += s.feature_dim();
@@ -441,13 +576,30 @@ Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<Retri
   for (size_t n = 0; n < annotations.size(); ++n) {
     const RetrievalAnnotation& a = annotations[n];
     const AnnotationSite site{a, where_of(a, n), annotations_path};
-    GALA_ASSIGN_OR_RETURN(const int frames, annotated_episode_frames(site, sources.front(), index[0]));
     RetrievalItem item;
     item.label = a.label;
     item.episode = a.episode;
     item.start = a.start;
-    GALA_ASSIGN_OR_RETURN(item.embodiment, item_embodiment(site, frames, dataset, sources.front().name));
-    GALA_ASSIGN_OR_RETURN(item.feature, item_feature(site, sources, index, frames, dim));
+    int frames = -1;  // the sidecars' frame count of the episode
+    if (!sources.empty()) {
+      GALA_ASSIGN_OR_RETURN(frames, annotated_episode_frames(site, sources.front(), index[0]));
+      item.goal = a.start + codes_horizon;
+    } else {
+      GALA_ASSIGN_OR_RETURN(item.goal, free_goal(site, horizon, features));
+    }
+    GALA_ASSIGN_OR_RETURN(const ItemEmbodiment e,
+                          item_embodiment(site, frames, dataset, sources.empty() ? "" : sources.front().name));
+    item.embodiment = e.embodiment;
+    item.embodiment_kind = e.kind;
+    // (with sidecars, their row says why a pair past the end has no codes)
+    if (sources.empty() && e.dataset_frames >= 0 && item.goal >= e.dataset_frames)
+      return invalid_argument(fmt::format("{}: goal {} is outside episode '{}' (frames 0 to {})", site.at, item.goal,
+                                          a.episode, e.dataset_frames - 1),
+                              site.ctx("goal"));
+    if (!sources.empty()) {
+      GALA_ASSIGN_OR_RETURN(item.feature, item_feature(site, sources, index, frames, dim));
+    }
+    GALA_RETURN_IF_ERROR(append_feature_rows(site, features, item.goal, &item.feature));
     items.push_back(std::move(item));
   }
   return items;

@@ -2,7 +2,8 @@
 // and compared by cosine similarity; each query is retrieved against every other
 // embodiment separately; R@1, P@k and mAP are macro-averaged over motion classes, then
 // over directed embodiment pairs. Items come ready-made (JSON Lines) or are built from
-// annotated transitions and the latent-code sidecars gala-encode writes.
+// annotated transitions and the latent-code sidecars gala-encode writes, or feature
+// files (any span); the robot-only track leaves the human items out.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "eval/feature_source.h"
 #include "eval/probe.h"
 #include "shard/reader.h"
 
@@ -26,11 +28,32 @@ struct RetrievalItem {
   std::vector<float> feature;
   std::string episode;  ///< where the item comes from, when known (built from annotations); not used by the metrics
   int start = -1;       ///< its start frame, when known
+  int goal = -1;        ///< its goal frame, when known
+  /// The dataset episode's embodiment kind ("human_hand", "dexterous_hand", "gripper"),
+  /// when known; decides the robot-only track.
+  std::string embodiment_kind;
 };
+
+/// Which items take part: all, or only the robots' (the items that are not human).
+enum class RetrievalTrack : uint8_t { kAll, kRobotOnly };
+const char* to_string(RetrievalTrack track);  ///< "all", "robot-only"
+
+/// Embodiment names gala's human converters write (gala-convert mano and egodex).
+inline const std::vector<std::string> kDefaultHumanEmbodiments = {"mano"};
 
 struct RetrievalOptions {
   int precision_k = 5;  ///< k of P@k
+  RetrievalTrack track = RetrievalTrack::kAll;
+  /// Embodiments taken as human for an item without an embodiment kind.
+  std::vector<std::string> human_embodiments = kDefaultHumanEmbodiments;
+  /// An all-zero feature (no motion, e.g. a native joint-state change of a hold) has
+  /// cosine 0 with every item instead of being an error.
+  bool allow_zero_features = false;
 };
+
+/// Whether an item is human: its embodiment kind is "human_hand" when it has one, else
+/// its embodiment is one of `options.human_embodiments`.
+bool is_human_item(const RetrievalItem& item, const RetrievalOptions& options);
 
 /// Metrics of one directed pair (queries of one embodiment against another's gallery).
 struct PairMetrics {
@@ -45,15 +68,20 @@ struct PairMetrics {
 struct RetrievalReport {
   double recall_at_1 = 0, precision_at_k = 0, mean_ap = 0;  ///< macro over directed pairs
   int precision_k = 5;
-  std::vector<PairMetrics> pairs;
+  RetrievalTrack track = RetrievalTrack::kAll;
+  int64_t items = 0;                     ///< items scored (after the track's filter)
+  int64_t dropped_human = 0;             ///< human items the robot-only track left out
+  std::vector<std::string> embodiments;  ///< those scored, in name order (the pairs' order)
+  std::vector<PairMetrics> pairs;        ///< every directed pair (e_q, e_g), e_q then e_g in name order
   nlohmann::json to_json() const;
   /// A table in percent, one row per directed pair and the macro average.
   std::string to_text() const;
 };
 
-/// Runs the benchmark. Ties in similarity rank the earlier gallery item first. Errors:
-/// fewer than two embodiments, features of different lengths, an all-zero or non-finite
-/// feature (it has no direction), naming the item.
+/// Runs the benchmark on the items of `options.track`. Ties in similarity rank the
+/// earlier gallery item first. Errors: fewer than two embodiments (after the track's
+/// filter), features of different lengths, a non-finite feature or (unless
+/// allow_zero_features) an all-zero one (it has no direction), naming the item.
 Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalItem>& items,
                                                    const RetrievalOptions& options = {});
 
@@ -62,28 +90,30 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
 double average_precision(const std::vector<uint8_t>& relevant_in_rank_order);
 
 /// Reads items from JSON Lines: {"embodiment": ..., "label": ..., "feature": [...]} per line,
-/// optionally "episode" and "start"; other keys are ignored. Errors name the line.
+/// optionally "episode", "start", "goal" and "embodiment_kind"; other keys are ignored.
+/// Errors name the line.
 Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path);
 /// Writes items in the format load_retrieval_items reads (features as the shortest text
 /// that reads back to the same float, so a reloaded file gives the same report).
 /// Errors: io_error.
 Status write_retrieval_items(const std::string& path, const std::vector<RetrievalItem>& items);
 
-/// One annotated transition: the start–goal pair (start, start + H) of an episode, H the
-/// horizon of the latent-code sidecars.
+/// One annotated transition (start, goal) of an episode: with latent-code sidecars the
+/// goal is start + H (H their horizon); with feature files only it is free.
 struct RetrievalAnnotation {
   std::string episode;      ///< episode id, as in the sidecars (and the dataset)
   int start = 0;            ///< start frame s
   std::string label;        ///< motion class, e.g. "grasp", "hold", "release"
-  std::optional<int> goal;  ///< goal frame when annotated; must be start + H
+  std::optional<int> goal;  ///< goal frame when annotated; with sidecars it must be start + H
   std::string embodiment;   ///< empty: the dataset episode's embodiment
+  std::string side;         ///< "left", "right" or empty (not used by the metrics)
   int64_t line = 0;         ///< 1-based line of the annotation file (0: made in code)
 };
 
 /// Reads annotations from JSON Lines, one per line:
-/// {"episode": "xhand-007", "start": 120, "label": "grasp"}, optionally "goal" (frame)
-/// and "embodiment"; blank lines are skipped, other keys ignored. Errors
-/// (invalid_argument) name the file and the line.
+/// {"episode": "xhand-007", "start": 120, "label": "grasp"}, optionally "goal" (frame),
+/// "embodiment" and "side" ("left" or "right"); blank lines are skipped, other keys
+/// ignored. Errors (invalid_argument) name the file and the line.
 Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::string& path);
 
 /// Builds one item per annotation: its feature is the concatenation, over `sources` in
@@ -99,6 +129,21 @@ Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::s
 /// sidecars, a code outside the codebook (data_loss).
 Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
                                                          const std::vector<LatentSource>& sources,
+                                                         const shard::Dataset* dataset = nullptr,
+                                                         const std::string& annotations_path = {});
+
+/// As above with feature files too: each item's feature is the code blocks (`sources` in
+/// order), then the row (episode, start, goal) of each feature file in order. With
+/// sidecars the goal is start + H as above; without, an annotation's goal is free (its
+/// `goal`, else start + the feature files' description.horizon). The item's
+/// embodiment_kind is the dataset episode's. Further errors: neither sidecars nor
+/// feature files; feature files whose horizons disagree with each other or the
+/// sidecars' (naming both files); and, naming the line: no goal and no horizon, a goal
+/// not after the start, a goal past the dataset episode's last frame, a transition a
+/// feature file has no row for (naming the file, episode, start and goal).
+Result<std::vector<RetrievalItem>> build_retrieval_items(const std::vector<RetrievalAnnotation>& annotations,
+                                                         const std::vector<LatentSource>& sources,
+                                                         const std::vector<FeatureSource>& features,
                                                          const shard::Dataset* dataset = nullptr,
                                                          const std::string& annotations_path = {});
 
