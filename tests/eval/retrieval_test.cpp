@@ -7,10 +7,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <stdexcept>
 
 #include "core/file.h"
+#include "pairs/features.h"
 #include "pairs/latent_codes.h"
 #include "shard/synthetic.h"
 #include "shard/writer.h"
@@ -51,6 +55,143 @@ TEST(RetrievalTest, MatchesTheWorkedExample) {
   EXPECT_NEAR(r->precision_at_k, 0.5, 1e-12);
   EXPECT_DOUBLE_EQ(r->mean_ap, 0.9375);
   EXPECT_NE(r->to_text().find("87.50"), std::string::npos) << r->to_text();
+}
+
+// Three embodiments (A, B robots; H human), three classes, features unit vectors at
+// the angles below (cosine ranks by angular distance; no two distances tie):
+//   A: a1 grasp 0°, a2 release 90°, a3 lift 180°
+//   B: b1 grasp 10°, b2 release 165°, b3 lift 100°, b4 grasp 60°
+//   H: h1 grasp 40°, h2 lift 200°
+// Per directed pair, (R@1, P@5, AP) per query, then macro over classes (k clips to the
+// gallery size, so P@5 is the share of positives in the whole gallery here):
+//   A→B: a1 b1 b4 b3 b2 (1, 2/4, 1); a2 b3 b4 b2 b1 (0, 1/4, 1/3); a3 b2 b3 b4 b1 (0, 1/4, 1/2)
+//        → R@1 1/3, P 1/3, mAP (1 + 1/3 + 1/2)/3 = 11/18
+//   A→H: a1 h1 h2 (1, 1/2, 1); a2 skipped (no release in H); a3 h2 h1 (1, 1/2, 1) → 1, 1/2, 1
+//   B→A: b1 a1 a2 a3 (1, 1/3, 1); b2 a3 a2 a1 (0, 1/3, 1/2); b3 a2 a3 a1 (0, 1/3, 1/2);
+//        b4 a2 a1 a3 (0, 1/3, 1/2) → grasp (1/2, 1/3, 3/4), release, lift (0, 1/3, 1/2)
+//        → R@1 1/6, P 1/3, mAP 7/12
+//   B→H: b1 h1 h2 (1, 1/2, 1); b2 skipped; b3 h1 h2 (0, 1/2, 1/2); b4 h1 h2 (1, 1/2, 1)
+//        → R@1 1/2, P 1/2, mAP 3/4
+//   H→A: h1 a1 a2 a3 (1, 1/3, 1); h2 a3 a2 a1 (1, 1/3, 1) → 1, 1/3, 1
+//   H→B: h1 b4 b1 b3 b2 (1, 2/4, 1); h2 b2 b3 b4 b1 (0, 1/4, 1/2) → R@1 1/2, P 3/8, mAP 3/4
+// Track all (mean over the 6 pairs): R@1 7/12, P 19/48, mAP 169/216.
+// Track robot-only (A→B, B→A): R@1 1/4, P 1/3, mAP 43/72.
+// P@2 of A→B: a1 (1), a2 (0), a3 (1/2) → 1/2.
+std::vector<RetrievalItem> three_embodiments() {
+  const auto at = [](const std::string& e, const std::string& label, double deg, const std::string& kind) {
+    const double r = deg * 3.14159265358979323846 / 180.0;
+    RetrievalItem it{e, label, {float(std::cos(r)), float(std::sin(r))}};
+    it.embodiment_kind = kind;
+    return it;
+  };
+  return {at("A", "grasp", 0, "gripper"),   at("A", "release", 90, "gripper"), at("A", "lift", 180, "gripper"),
+          at("B", "grasp", 10, "dexterous_hand"), at("B", "release", 165, "dexterous_hand"),
+          at("B", "lift", 100, "dexterous_hand"), at("B", "grasp", 60, "dexterous_hand"),
+          at("H", "grasp", 40, "human_hand"), at("H", "lift", 200, "human_hand")};
+}
+
+const PairMetrics& pair_of(const RetrievalReport& r, const std::string& q, const std::string& g) {
+  const auto it = std::find_if(r.pairs.begin(), r.pairs.end(), [&](const PairMetrics& p) {
+    return p.query_embodiment == q && p.gallery_embodiment == g;
+  });
+  if (it == r.pairs.end()) throw std::runtime_error("no pair " + q + " -> " + g);
+  return *it;
+}
+
+TEST(RetrievalTest, ThreeEmbodimentsThreeClassesMatchTheHandComputedRanking) {
+  const auto r = value_or_throw(cross_embodiment_retrieval(three_embodiments()));
+  ASSERT_EQ(r.pairs.size(), 6u);
+  EXPECT_EQ(r.embodiments, (std::vector<std::string>{"A", "B", "H"}));
+  EXPECT_EQ(r.items, 9);
+  const struct {
+    const char *q, *g;
+    double r1, pk, ap;
+    int queries, skipped;
+  } want[] = {{"A", "B", 1.0 / 3, 1.0 / 3, 11.0 / 18, 3, 0}, {"A", "H", 1, 0.5, 1, 2, 1},
+              {"B", "A", 1.0 / 6, 1.0 / 3, 7.0 / 12, 4, 0},  {"B", "H", 0.5, 0.5, 0.75, 3, 1},
+              {"H", "A", 1, 1.0 / 3, 1, 2, 0},               {"H", "B", 0.5, 3.0 / 8, 0.75, 2, 0}};
+  for (size_t i = 0; i < 6; ++i) {
+    const PairMetrics& p = r.pairs[i];
+    EXPECT_EQ(p.query_embodiment, want[i].q);
+    EXPECT_EQ(p.gallery_embodiment, want[i].g);
+    EXPECT_NEAR(p.recall_at_1, want[i].r1, 1e-12) << want[i].q << " -> " << want[i].g;
+    EXPECT_NEAR(p.precision_at_k, want[i].pk, 1e-12) << want[i].q << " -> " << want[i].g;
+    EXPECT_NEAR(p.mean_ap, want[i].ap, 1e-12) << want[i].q << " -> " << want[i].g;
+    EXPECT_EQ(p.queries, want[i].queries);
+    EXPECT_EQ(p.skipped, want[i].skipped);
+  }
+  EXPECT_NEAR(r.recall_at_1, 7.0 / 12, 1e-12);
+  EXPECT_NEAR(r.precision_at_k, 19.0 / 48, 1e-12);
+  EXPECT_NEAR(r.mean_ap, 169.0 / 216, 1e-12);
+  // the JSON has what a heat map needs: every directed pair with its figures
+  const auto j = r.to_json();
+  EXPECT_EQ(j["track"], "all");
+  EXPECT_EQ(j["pairs"].size(), 6u);
+  EXPECT_EQ(j["pairs"][3]["query"], "B");
+  EXPECT_EQ(j["pairs"][3]["gallery"], "H");
+  EXPECT_NEAR(j["pairs"][3]["mean_ap"].get<double>(), 0.75, 1e-12);
+  // the top-k cut: P@2 of A→B
+  RetrievalOptions k2;
+  k2.precision_k = 2;
+  EXPECT_NEAR(pair_of(value_or_throw(cross_embodiment_retrieval(three_embodiments(), k2)), "A", "B").precision_at_k,
+              0.5, 1e-12);
+}
+
+TEST(RetrievalTest, RobotOnlyTrackDropsTheHumanItems) {
+  RetrievalOptions o;
+  o.track = RetrievalTrack::kRobotOnly;
+  const auto r = value_or_throw(cross_embodiment_retrieval(three_embodiments(), o));
+  EXPECT_EQ(r.track, RetrievalTrack::kRobotOnly);
+  EXPECT_EQ(r.dropped_human, 2);
+  EXPECT_EQ(r.items, 7);
+  ASSERT_EQ(r.pairs.size(), 2u);
+  EXPECT_NEAR(pair_of(r, "A", "B").mean_ap, 11.0 / 18, 1e-12);  // the same pairs score as on the full track
+  EXPECT_NEAR(r.recall_at_1, 0.25, 1e-12);
+  EXPECT_NEAR(r.precision_at_k, 1.0 / 3, 1e-12);
+  EXPECT_NEAR(r.mean_ap, 43.0 / 72, 1e-12);
+  EXPECT_EQ(r.to_json()["track"], "robot-only");
+  EXPECT_NE(r.to_text().find("track robot-only: 7 items over 2 embodiments (2 human items dropped)"),
+            std::string::npos)
+      << r.to_text();
+  // without a kind the embodiment name decides: "mano" by default, or the names given
+  auto items = three_embodiments();
+  for (auto& it : items) it.embodiment_kind.clear();
+  EXPECT_EQ(value_or_throw(cross_embodiment_retrieval(items, o)).pairs.size(), 6u);  // nothing is human
+  for (auto& it : items)
+    if (it.embodiment == "H") it.embodiment = "mano";
+  EXPECT_NEAR(value_or_throw(cross_embodiment_retrieval(items, o)).mean_ap, 43.0 / 72, 1e-12);
+  for (auto& it : items)
+    if (it.embodiment == "mano") it.embodiment = "H";
+  o.human_embodiments = {"H"};
+  EXPECT_EQ(value_or_throw(cross_embodiment_retrieval(items, o)).dropped_human, 2);
+  // a kind wins over the name
+  items = three_embodiments();
+  o.human_embodiments = {"A"};
+  EXPECT_EQ(value_or_throw(cross_embodiment_retrieval(items, o)).embodiments, (std::vector<std::string>{"A", "B"}));
+  // one robot left: an error that says what the track kept
+  o.human_embodiments = kDefaultHumanEmbodiments;
+  items.erase(items.begin(), items.begin() + 3);  // no A
+  const auto one = cross_embodiment_retrieval(items, o);
+  ASSERT_FALSE(one.is_ok());
+  EXPECT_EQ(one.status().message(),
+            "retrieval across embodiments needs at least two embodiments; the robot-only track keeps B (2 human "
+            "items dropped)");
+}
+
+TEST(RetrievalTest, ZeroFeaturesAreAnErrorUnlessAllowed) {
+  // B's release item has no motion: with the option its cosine is 0 with everything
+  auto items = worked_example();
+  items[3].feature = {0, 0};
+  EXPECT_FALSE(cross_embodiment_retrieval(items).is_ok());
+  RetrievalOptions o;
+  o.allow_zero_features = true;
+  const auto r = value_or_throw(cross_embodiment_retrieval(items, o));
+  // A→B: a1 (1,0) ranks b1 (1), b3 (0.6), b2 (0) → AP 1; a2 (0,1) ranks b3 (0.8), b1 (0), b2 (0; tie, later)
+  //      → relevance 0 0 1: R@1 0, AP 1/3. Macro: R@1 1/2, mAP 2/3.
+  EXPECT_NEAR(pair_of(r, "A", "B").recall_at_1, 0.5, 1e-12);
+  EXPECT_NEAR(pair_of(r, "A", "B").mean_ap, 2.0 / 3, 1e-12);
+  items[3].feature = {std::nanf(""), 0};
+  EXPECT_FALSE(cross_embodiment_retrieval(items, o).is_ok());  // non-finite stays an error
 }
 
 TEST(RetrievalTest, CosineIgnoresFeatureScale) {
@@ -427,6 +568,144 @@ TEST(RetrievalItemsTest, ErrorsNameTheAnnotationLine) {
 }
 
 // ---------------------------------------------------------------------------------------
+// items from feature files: transitions of any span
+
+// rows per episode of kSidecarEpisodes: grasp 3 → 9, hold 11 → 25, release 19 → 21
+// (spans 6, 14, 2), each the unit vector of its label plus 0.01 · episode ordinal in the
+// last value; (3 → 4) is a decoy with the release vector; (3 → 8) is the pair
+// (s, s + H) of the codes' horizon 5, value (7, 7, 7)
+constexpr int kSpanStart[3] = {3, 11, 19}, kSpanGoal[3] = {9, 25, 21};
+pairs::FeatureTable span_features(std::optional<int> horizon = std::nullopt) {
+  pairs::FeatureTable t;
+  t.episodes = kSidecarEpisodes;
+  t.dim = 3;
+  t.description = {{"method", "test"}};
+  if (horizon) t.description["horizon"] = *horizon;
+  for (int e = 0; e < int(t.episodes.size()); ++e) {
+    for (int l = 0; l < 3; ++l) {
+      t.keys.push_back({e, kSpanStart[l], kSpanGoal[l]});
+      std::vector<float> v(3, 0.f);
+      v[size_t(l)] = 1.f;
+      v[2] += 0.01f * float(e);
+      t.values.insert(t.values.end(), v.begin(), v.end());
+    }
+    t.keys.push_back({e, 3, 4});
+    t.values.insert(t.values.end(), {0.f, 0.f, 1.f});
+    t.keys.push_back({e, 3, 8});
+    t.values.insert(t.values.end(), {7.f, 7.f, 7.f});
+  }
+  return t;
+}
+
+// the annotations of annotations_text() with the goals of span_features()
+std::string span_annotations_text() {
+  std::string t;
+  for (const auto& id : kSidecarEpisodes)
+    for (int l = 0; l < 3; ++l)
+      t += fmt::format("{{\"episode\": \"{}\", \"start\": {}, \"goal\": {}, \"label\": \"{}\", \"side\": \"right\", "
+                       "\"annotator\": \"x\"{}}}\n",
+                       id, kSpanStart[l], kSpanGoal[l], kLabels[size_t(l)],
+                       id[0] == 'x' ? ", \"embodiment\": \"xhand\"" : "");
+  return t;
+}
+
+FeatureSource feature_source(pairs::FeatureTable t, const std::string& name) {
+  return value_or_throw(make_feature_source(std::move(t), name));
+}
+
+TEST(RetrievalItemsTest, FeatureFilesTakeTheRowOfExactlyTheAnnotatedTransition) {
+  TempDir tmp("spans");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  const auto ann = annotations_in(span_annotations_text(), tmp / "a.jsonl");
+  ASSERT_EQ(ann.size(), 15u);
+  EXPECT_EQ(ann[0].side, "right");
+  const std::vector<FeatureSource> feat = {feature_source(span_features(), "feat.glf")};
+  const auto items = value_or_throw(build_retrieval_items(ann, {}, feat, &ds, tmp / "a.jsonl"));
+  ASSERT_EQ(items.size(), 15u);
+  // line 11: hand-1 (ordinal 3), hold 11 → 25: (0, 1, 0.03)
+  EXPECT_EQ(items[10].episode, "hand-1");
+  EXPECT_EQ(items[10].start, 11);
+  EXPECT_EQ(items[10].goal, 25);
+  EXPECT_EQ(items[10].feature, (std::vector<float>{0, 1, 0.03f}));
+  EXPECT_EQ(items[10].embodiment, "synthetic_hand");
+  EXPECT_EQ(items[10].embodiment_kind, "human_hand");
+  EXPECT_EQ(items[0].embodiment_kind, "gripper");
+  EXPECT_EQ(items[14].embodiment, "xhand");  // not in the dataset: no kind
+  EXPECT_EQ(items[14].embodiment_kind, "");
+  // features that follow the labels retrieve perfectly on both tracks; the robot-only
+  // track drops the six synthetic_hand items (kind human_hand from the dataset)
+  const auto all = value_or_throw(cross_embodiment_retrieval(items));
+  EXPECT_EQ(all.pairs.size(), 6u);
+  EXPECT_DOUBLE_EQ(all.mean_ap, 1.0);
+  RetrievalOptions robot;
+  robot.track = RetrievalTrack::kRobotOnly;
+  const auto ro = value_or_throw(cross_embodiment_retrieval(items, robot));
+  EXPECT_EQ(ro.dropped_human, 6);
+  EXPECT_EQ(ro.embodiments, (std::vector<std::string>{"synthetic_gripper", "xhand"}));
+  EXPECT_DOUBLE_EQ(ro.recall_at_1, 1.0);
+  // the same start with another goal is another row: the decoy 3 → 4
+  auto decoy = annotations_in("{\"episode\": \"grip-1\", \"start\": 3, \"goal\": 4, \"label\": \"grasp\"}\n",
+                              tmp / "d.jsonl");
+  EXPECT_EQ(value_or_throw(build_retrieval_items(decoy, {}, feat, &ds))[0].feature, (std::vector<float>{0, 0, 1}));
+  // no goal: start + the dense file's horizon (6: grasp 3 → 9, 0.01 · ordinal 1)
+  auto no_goal = annotations_in("{\"episode\": \"grip-1\", \"start\": 3, \"label\": \"grasp\"}\n", tmp / "n.jsonl");
+  const auto dense = feature_source(span_features(6), "dense.glf");
+  const auto g = value_or_throw(build_retrieval_items(no_goal, {}, {dense}, &ds));
+  EXPECT_EQ(g[0].goal, 9);
+  EXPECT_EQ(g[0].feature, (std::vector<float>{1, 0, 0.01f}));
+  // with codes (horizon 5) the goal is s + 5 and the feature row (3 → 8) follows the code blocks
+  const auto both = value_or_throw(build_retrieval_items(no_goal, {source(geometric_codes(), "geo.glc")}, feat, &ds));
+  EXPECT_EQ(both[0].goal, 8);
+  EXPECT_EQ(both[0].feature, (std::vector<float>{1, 0, 0, 1, 1, 1, 7, 7, 7}));
+}
+
+TEST(RetrievalItemsTest, FeatureFileErrorsNameTheLineAndTheFile) {
+  TempDir tmp("span_errors");
+  write_dataset(tmp / "data");
+  const auto ds = value_or_throw(shard::Dataset::open(tmp / "data"));
+  const std::vector<FeatureSource> feat = {feature_source(span_features(), "feat.glf")};
+  const auto error_of = [&](const std::string& line, const std::vector<LatentSource>& codes = {},
+                            const std::vector<FeatureSource>& features = {}) -> Status {
+    const std::string path = tmp / "a.jsonl";
+    throw_if_error(write_file_atomic(path, line + "\n"));
+    auto ann = load_retrieval_annotations(path);
+    if (!ann.is_ok()) return ann.status();
+    return build_retrieval_items(*ann, codes, features.empty() ? feat : features, &ds, path).status();
+  };
+  const auto expect_error = [&](const Status& s, const std::string& text) {
+    EXPECT_FALSE(s.is_ok()) << text;
+    EXPECT_NE(s.to_string().find(text), std::string::npos) << s.to_string();
+  };
+  const Status missing = error_of("{\"episode\": \"grip-0\", \"start\": 3, \"goal\": 10, \"label\": \"grasp\"}");
+  expect_error(missing, "line 1: feature file feat.glf has no row for episode 'grip-0' start 3 goal 10");
+  EXPECT_EQ(missing.where().path, tmp / "a.jsonl");
+  EXPECT_EQ(missing.code(), StatusCode::kNotFound);
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}"),
+               "line 1: no goal: the line gives no \"goal\" and feature file feat.glf has no horizon "
+               "(description.horizon)");
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": 3, \"goal\": 3, \"label\": \"grasp\"}"),
+               "line 1: goal 3 is not after start 3");
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": -2, \"goal\": 3, \"label\": \"grasp\"}"),
+               "line 1: start -2 is negative");
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": 3, \"goal\": 30, \"label\": \"grasp\"}"),
+               "line 1: goal 30 is outside episode 'grip-0' (frames 0 to 29)");
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\", \"side\": \"up\"}"),
+               "line 1: \"side\" is not \"left\" or \"right\"");
+  // a dense file whose horizon is not the codes'
+  expect_error(error_of("{\"episode\": \"grip-0\", \"start\": 3, \"label\": \"grasp\"}",
+                        {source(geometric_codes(), "geo.glc")}, {feature_source(span_features(6), "dense.glf")}),
+               "horizon mismatch: dense.glf has horizon 6, geo.glc has 5");
+  // a bad description key of a feature file
+  pairs::FeatureTable t = span_features();
+  t.description["horizon"] = "six";
+  const auto bad = make_feature_source(t, "bad.glf");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().where().field, "description.horizon");
+  EXPECT_FALSE(build_retrieval_items(annotations_in(span_annotations_text(), tmp / "b.jsonl"), {}, {}, &ds).is_ok());
+}
+
+// ---------------------------------------------------------------------------------------
 // the tool
 
 TEST(RetrievalCliTest, BothInputFormsGiveTheSameReport) {
@@ -478,6 +757,55 @@ TEST(RetrievalCliTest, BothInputFormsGiveTheSameReport) {
                              " --dataset " + tmp / "data");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("gala-retrieval: error: line 2: start 40 is outside episode 'grip-0'"), std::string::npos)
+      << r.out;
+}
+
+TEST(RetrievalCliTest, FeatureFilesAndTheRobotOnlyTrack) {
+  TempDir tmp("cli_features");
+  write_dataset(tmp / "data");
+  throw_if_error(pairs::write_features(tmp / "feat.glf", span_features()));
+  throw_if_error(write_file_atomic(tmp / "a.jsonl", span_annotations_text()));
+  const std::string base = "gala-retrieval --annotations " + tmp / "a.jsonl" + " --features " + tmp / "feat.glf" +
+                           " --dataset " + tmp / "data";
+  auto a = test_support::run_tool(base + " --track robot-only --json --write-items " + tmp / "items.jsonl");
+  ASSERT_EQ(a.code, 0) << a.out;
+  const auto j = nlohmann::json::parse(a.out);
+  EXPECT_EQ(j["track"], "robot-only");
+  EXPECT_EQ(j["dropped_human"], 6);
+  EXPECT_EQ(j["embodiments"], (nlohmann::json{"synthetic_gripper", "xhand"}));
+  ASSERT_EQ(j["pairs"].size(), 2u);
+  EXPECT_EQ(j["pairs"][0]["query"], "synthetic_gripper");
+  EXPECT_DOUBLE_EQ(j["pairs"][0]["mean_ap"].get<double>(), 1.0);
+  // the items file keeps goal and kind, so the track gives the same report from it
+  const auto items = value_or_throw(load_retrieval_items(tmp / "items.jsonl"));
+  EXPECT_EQ(items[10].goal, 25);
+  EXPECT_EQ(items[10].embodiment_kind, "human_hand");
+  auto b = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " --track robot-only --json");
+  ASSERT_EQ(b.code, 0) << b.out;
+  EXPECT_EQ(a.out, b.out);
+  // the text report names the track
+  a = test_support::run_tool(base);
+  ASSERT_EQ(a.code, 0) << a.out;
+  EXPECT_NE(a.out.find("track all: 15 items over 3 embodiments"), std::string::npos) << a.out;
+  // --human-embodiment applies where no kind is known: the xhand items go too
+  a = test_support::run_tool(base + " --track robot-only --human-embodiment xhand");
+  EXPECT_EQ(a.code, 1) << a.out;
+  EXPECT_NE(a.out.find("the robot-only track keeps synthetic_gripper (9 human items dropped)"), std::string::npos)
+      << a.out;
+  // usage
+  auto r = test_support::run_tool(base + " --track robots");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = test_support::run_tool("gala-retrieval " + tmp / "items.jsonl" + " --features " + tmp / "feat.glf");
+  EXPECT_EQ(r.code, 2) << r.out;
+  // a missing row: exit 1, line and file named
+  throw_if_error(write_file_atomic(tmp / "m.jsonl", "{\"episode\": \"grip-0\", \"start\": 2, \"goal\": 9, "
+                                                    "\"label\": \"grasp\"}\n"));
+  r = test_support::run_tool("gala-retrieval --annotations " + tmp / "m.jsonl" + " --features " + tmp / "feat.glf" +
+                             " --dataset " + tmp / "data");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("gala-retrieval: error: line 1: feature file " + tmp / "feat.glf" +
+                       " has no row for episode 'grip-0' start 2 goal 9"),
+            std::string::npos)
       << r.out;
 }
 
