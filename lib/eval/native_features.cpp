@@ -62,7 +62,7 @@ struct Builder {
   // z-scores every column over the rows that have it; absent entries stay 0
   void standardise() {
     const size_t dim = size_t(table.dim), rows = table.keys.size();
-    std::vector<double> mean(dim, 0), sd(dim, 0), n(dim, 0);
+    std::vector<double> mean(dim, 0), sd(dim, 0), n(dim, 0), rms(dim, 0);
     for (size_t r = 0; r < rows; ++r)
       for (size_t k = 0; k < dim; ++k)
         if (present[r * dim + k]) {
@@ -72,12 +72,19 @@ struct Builder {
     for (size_t k = 0; k < dim; ++k) mean[k] = n[k] > 0 ? mean[k] / n[k] : 0;
     for (size_t r = 0; r < rows; ++r)
       for (size_t k = 0; k < dim; ++k)
-        if (present[r * dim + k]) sd[k] += std::pow(table.values[r * dim + k] - mean[k], 2);
-    for (size_t k = 0; k < dim; ++k) sd[k] = n[k] > 0 ? std::sqrt(sd[k] / n[k]) : 0;
+        if (present[r * dim + k]) {
+          sd[k] += std::pow(table.values[r * dim + k] - mean[k], 2);
+          rms[k] += std::pow(table.values[r * dim + k], 2);
+        }
+    for (size_t k = 0; k < dim; ++k) {
+      sd[k] = n[k] > 0 ? std::sqrt(sd[k] / n[k]) : 0;
+      rms[k] = n[k] > 0 ? std::sqrt(rms[k] / n[k]) : 0;
+    }
     for (size_t r = 0; r < rows; ++r)
       for (size_t k = 0; k < dim; ++k) {
         float& x = table.values[r * dim + k];
-        const bool spread = sd[k] > 1e-9 * std::max(1.0, std::fabs(mean[k]));
+        // a spread below float rounding of the column's size is no spread: constant
+        const bool spread = sd[k] > 1e-6 * rms[k] && sd[k] > 0;
         x = !present[r * dim + k] || !spread ? 0.f : float((x - mean[k]) / sd[k]);
       }
     table.description["mean"] = mean;

@@ -12,6 +12,7 @@
 
 #include "core/file.h"
 #include "core/rng.h"
+#include "eval/native_features.h"
 #include "shard/writer.h"
 #include "tool_run.h"
 
@@ -329,6 +330,78 @@ TEST(ProbeTest, CodesCarryingFingerMotionBeatStateOnly) {
   const auto codes_only = value_or_throw(build_probe_examples(ds, {src}, o));
   EXPECT_EQ(codes_only.blocks.front().name, "side");
   EXPECT_EQ(codes_only.input_dim, 3);
+}
+
+TEST(ProbeTest, FeatureFilesEnterTheInputByTheirKey) {
+  TempDir tmp("features");
+  // one right hand over 5 frames, horizon 2: pairs (0, 2), (1, 3), (2, 4)
+  Episode a = blank_episode("ep", 5, {"right_index_joint1"});
+  for (int f = 0; f < 5; ++f) set_pose(&a, f, Side::kRight, Eigen::Matrix3d::Identity(), {0.01 * f, 0, 0});
+  const auto ds = write_dataset(tmp / "data", {a});
+  pairs::FeatureTable t;
+  t.episodes = {"other", "ep"};
+  t.dim = 2;
+  t.keys = {{1, 0, 2}, {1, 1, 3}, {1, 2, 4}, {1, 0, 3}, {0, 0, 2}};  // (0, 3): another span, unused
+  t.values = {1, 2, 3, 4, 5, 6, -1, -1, -9, -9};
+  t.description = {{"method", "native"}, {"horizon", 2}};
+  ProbeInputOptions o;
+  o.use_state = false;
+  const auto ex = value_or_throw(build_probe_examples(ds, {}, o, {value_or_throw(make_feature_source(t, "f.glf"))}));
+  EXPECT_EQ(ex.horizon, 2);  // from the dense file
+  ASSERT_EQ(ex.size(), 3);
+  ASSERT_EQ(ex.blocks.size(), 2u);
+  EXPECT_EQ(ex.blocks[1].name, "native");
+  EXPECT_EQ(ex.blocks[1].offset, 2);
+  EXPECT_EQ(ex.blocks[1].detail, "2-d features, method native, dense horizon 2");
+  // inputs: side one-hot (right) then the row of (ep, s, s + 2)
+  EXPECT_EQ(ex.inputs, (std::vector<float>{0, 1, 1, 2, 0, 1, 3, 4, 0, 1, 5, 6}));
+
+  // the branch names the block when there is one
+  t.description["branch"] = "geometric";
+  EXPECT_EQ(value_or_throw(build_probe_examples(ds, {}, o, {value_or_throw(make_feature_source(t, "f.glf"))}))
+                .blocks[1]
+                .name,
+            "geometric");
+  // a horizon that disagrees with the option
+  o.horizon = 3;
+  auto r = build_probe_examples(ds, {}, o, {value_or_throw(make_feature_source(t, "f.glf"))});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().message(), "horizon mismatch: f.glf has horizon 2, the horizon option has 3");
+  // a file of annotated transitions (no horizon) needs --horizon, then lacks rows
+  o.horizon = 0;
+  t.description.erase("horizon");
+  r = build_probe_examples(ds, {}, o, {value_or_throw(make_feature_source(t, "f.glf"))});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("no horizon"), std::string::npos) << r.status().to_string();
+  o.horizon = 3;  // pairs (0, 3), (1, 4): only (0, 3) has a row
+  r = build_probe_examples(ds, {}, o, {value_or_throw(make_feature_source(t, "f.glf"))});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(r.status().message(),
+            "feature file f.glf has no row for episode 'ep' start 1 goal 4 (the pair (s, s + 3), some side valid at "
+            "both ends)");
+  EXPECT_EQ(r.status().where().path, "f.glf");
+  EXPECT_EQ(r.status().where().episode, "ep");
+  EXPECT_EQ(r.status().where().frame, 1);
+}
+
+TEST(ProbeTest, NativeFeaturesCarryTheFingerMotion) {
+  // the joint-state change is the finger target itself: the probe should nearly solve it
+  TempDir tmp("native");
+  const auto eps = random_walk_episodes(48);
+  const auto ds = write_dataset(tmp / "data", eps);
+  NativeFeatureOptions no;
+  no.horizon = kHorizon;
+  const FeatureSource native = value_or_throw(make_feature_source(value_or_throw(native_features(ds, no)), "n.glf"));
+  ProbeInputOptions o;
+  o.horizon = kHorizon;
+  const auto state_only = value_or_throw(build_probe_examples(ds, {}, o));
+  const auto with_native = value_or_throw(build_probe_examples(ds, {}, o, {native}));
+  ASSERT_EQ(state_only.size(), with_native.size());
+  const auto r_state = value_or_throw(run_probe(state_only, small_mlp(), {0}));
+  const auto r_native = value_or_throw(run_probe(with_native, small_mlp(), {0}));
+  EXPECT_GT(r_state.mean.finger_deg, 5.0) << r_state.to_text();
+  EXPECT_LT(r_native.mean.finger_deg, 0.25 * r_state.mean.finger_deg) << r_native.to_text() << r_state.to_text();
 }
 
 TEST(ProbeTest, IdenticalSeedsGiveIdenticalReports) {
