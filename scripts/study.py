@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The GALA paper's study (questions Q1 and Q2, Sections IV-B and IV-C) in one command.
 
     scripts/study.py [--preset small|large] [--out DIR] [--bin DIR] [--seeds N] ...
@@ -67,7 +67,8 @@ METHODS = {
     "gala_resampled": {"label": "GALA, per-frame resampled clouds", "set": [], "clouds": "resampled"},
     "native": {"label": "Native kinematics", "native": True, "clouds": "sample_once"},
 }
-RETRIEVAL_LABELS = ("grasp", "hold", "release")  # the paper's three classes (Sec. IV-C)
+RETRIEVAL_LABELS = ("grasp", "hold", "release")
+CAMERA = "ego"  # the stream gala-convert --render-camera adds to every converted episode  # the paper's three classes (Sec. IV-C)
 
 
 def fmt_seconds(s):
@@ -108,7 +109,7 @@ class Study:
             "encode": 2 * len(trained) * len(self.seeds),
             "features": 2 if "native" in methods else 0,
             "probe": runs + 1,
-            "retrieve": 2 * runs,
+            "retrieve": 2 * runs - (1 if "native" in methods else 0),
         })
 
     def eta(self):
@@ -142,13 +143,20 @@ class Study:
         print(f"study: [{fmt_seconds(elapsed)} elapsed, ETA {fmt_seconds(self.eta())}] {text}", file=sys.stderr,
               flush=True)
 
-    def tool(self, name, *argv, log=None):
+    def tool(self, name, *argv, log=None, stdout_to=None):
+        """Runs a gala tool, its output appended to OUT/logs/<log>; stdout into `stdout_to` if given."""
         cmd = [str(self.bin / name)] + [str(a) for a in argv]
         log = self.out / "logs" / (log or name + ".log")
         with open(log, "a") as f:
             f.write("$ " + " ".join(shlex.quote(c) for c in cmd) + "\n")
             f.flush()
-            r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
+            if stdout_to:
+                with open(str(stdout_to) + ".tmp", "w") as o:
+                    r = subprocess.run(cmd, stdout=o, stderr=f)
+                if r.returncode == 0:
+                    os.replace(str(stdout_to) + ".tmp", stdout_to)
+            else:
+                r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
         if r.returncode != 0:
             tail = log.read_text().splitlines()[-15:]
             sys.exit(f"study: error: {name} failed (exit {r.returncode}); last lines of {log}:\n" + "\n".join(tail))
@@ -157,7 +165,8 @@ class Study:
 
     def synthesise(self):
         synth = self.out / "synth"
-        argv = [synth, *self.preset["synth"], "--seed", self.args.data_seed, "--images", "-q"]
+        argv = [synth, *self.preset["synth"], "--seed", self.args.data_seed, "--embodiments", ROOT / "embodiments",
+                "-q"]
         self.job("synth", "synthesise", [str(a) for a in argv], lambda: self.fresh(synth, "gala-synth", *argv))
         self.plan_doc = json.loads((synth / "synth.json").read_text())
         self.plan()
@@ -178,7 +187,8 @@ class Study:
                 args = [a.replace("{embodiments}", str(ROOT / "embodiments")) for a in g["convert"]]
                 # inputs are relative to the synth folder: run from there
                 out = self.out / folder / g["output"]
-                argv = args + ["-o", out, "--quiet"] + extra
+                # one camera stream rendered from the clouds for every embodiment: the visual branch
+                argv = args + ["-o", out, "--quiet", "--render-camera", CAMERA, "--render-size", 64] + extra
                 self.job("convert", f"convert {variant} {g['output']}", [str(a) for a in argv] + [self.plan_key()],
                          lambda argv=argv, out=out: self.convert_one(out, argv))
                 outs.append(out)
@@ -210,7 +220,7 @@ class Study:
         self.tool("gala-check", "--quiet", combined)
 
     def camera(self):
-        return self.plan_doc.get("camera") or ""
+        return CAMERA
 
     def active_methods(self):
         out = []
@@ -281,12 +291,24 @@ class Study:
                 run / "transitions.glf"))
 
     def retrieval_annotations(self):
-        """The paper's three classes only; finer labels stay in synth/annotations.jsonl."""
+        """The paper's three classes only (finer labels stay in synth/annotations.jsonl), and one
+        embodiment per hand model: the left and right XHand are one embodiment, as in the paper's
+        four (human hand, gripper, two dexterous hands)."""
         src = self.out / "synth" / "annotations.jsonl"
         dst = self.out / "annotations-retrieval.jsonl"
-        lines = [ln for ln in src.read_text().splitlines()
-                 if ln.strip() and json.loads(ln).get("label") in RETRIEVAL_LABELS]
-        dst.write_text("\n".join(lines) + "\n")
+        out = []
+        for line in src.read_text().splitlines():
+            if not line.strip():
+                continue
+            a = json.loads(line)
+            if a.get("label") not in RETRIEVAL_LABELS:
+                continue
+            name = a.get("embodiment", "")
+            for suffix in ("_left", "_right"):
+                if name.endswith(suffix):
+                    a["embodiment"] = name[: -len(suffix)]
+            out.append(json.dumps(a))
+        dst.write_text("\n".join(out) + "\n")
         return dst
 
     def inputs_of(self, method, seed, what):
@@ -321,12 +343,14 @@ class Study:
                 self.job("probe", f"probe {m} seed {seed}", key, lambda m=m, seed=seed, run=run, ds=ds: self.tool(
                     "gala-probe", ds[group], *self.inputs_of(m, seed, "probe"), "--horizon", self.horizon,
                     "--epochs", self.preset["probe_epochs"], "--seeds", 3, "--json", run / "probe.json", "-q"))
-                for track in ("all", "robot-only"):
+                # the native baseline has no human counterpart: robot-only track (as in the paper)
+                for track in (("robot-only",) if METHODS[m].get("native") else ("all", "robot-only")):
                     self.job("retrieve", f"retrieve {m} seed {seed} ({track})", key + [track],
                              lambda m=m, seed=seed, run=run, ds=ds, track=track: self.tool(
                                  "gala-retrieval", "--annotations", annotations, "--dataset", ds["all"],
                                  *self.inputs_of(m, seed, "retrieve"), "--track", track, "--json",
-                                 run / f"retrieval-{track}.json"))
+                                 *(["--allow-zero-features"] if METHODS[m].get("native") else []),
+                                 stdout_to=run / f"retrieval-{track}.json"))
         # the probe's floor: the start state alone
         state = self.out / "runs" / "state_only" / "probe.json"
         state.parent.mkdir(parents=True, exist_ok=True)

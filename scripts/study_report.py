@@ -42,24 +42,37 @@ def collect(study):
         rows[m] = {
             "label": METHODS[m]["label"],
             "probe": [(_read_json(r / "probe.json") or {}).get("mean", {}) for r in runs],
-            "retrieval": {t: [_read_json(r / f"retrieval-{t}.json") for r in runs] for t in ("all", "robot-only")},
+            "retrieval": {t: [_read_json(r / f"retrieval-{t}.json") for r in runs]
+                          for t in (("robot-only",) if METHODS[m].get("native") else ("all", "robot-only"))},
             "logs": [_log(r) for r in runs],
             "seeds": seeds,
         }
     state = _read_json(study.out / "runs" / "state_only" / "probe.json")
     rows["state_only"] = {"label": "State only (probe floor)", "probe": [state["mean"]] if state else [],
                           "retrieval": {}, "logs": [], "seeds": [0]}
+    # no input at all: the training split's mean motion (every probe reports it)
+    rows["train_mean"] = {"label": "Training mean (no input)",
+                          "probe": [state["baseline_train_mean"]] if state else [], "retrieval": {}, "logs": [],
+                          "seeds": [0]}
     return rows
+
+
+def _has_motion(rows, key):
+    """False when the probe data has no such motion (joint logs without wrist poses): the
+    training mean then predicts it exactly and the error is 0 for every method."""
+    base = rows.get("train_mean", {}).get("probe") or [{}]
+    v = base[0].get(key)
+    return v is None or v > 0
 
 
 def table_probe(rows):
     out = ["| Method | Position error (cm) ↓ | Rotation error (°) ↓ | Finger error (°) ↓ | seeds |",
            "|---|---|---|---|---|"]
+    keys = ("position_cm", "rotation_deg", "finger_deg")
     for m, r in rows.items():
         p = r["probe"]
-        out.append(f"| {r['label']} | {_cell([x.get('position_cm') for x in p])} | "
-                   f"{_cell([x.get('rotation_deg') for x in p])} | {_cell([x.get('finger_deg') for x in p])} | "
-                   f"{len(p)} |")
+        cells = [_cell([x.get(k) for x in p]) if _has_motion(rows, k) else "n/a (no such motion)" for k in keys]
+        out.append(f"| {r['label']} | " + " | ".join(cells) + f" | {len(p)} |")
     return "\n".join(out)
 
 
@@ -108,7 +121,9 @@ def _plots(rows, folder):
 
     # probe errors per method
     metrics = (("position_cm", "position (cm)"), ("rotation_deg", "rotation (°)"), ("finger_deg", "finger (°)"))
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
+    metrics = [m for m in metrics if _has_motion(rows, m[0])] or list(metrics[2:])
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics) + 1, 3.8), squeeze=False)
+    axes = axes[0]
     labels = [r["label"] for r in rows.values()]
     for ax, (key, title) in zip(axes, metrics):
         stats = [_mean_std([x.get(key) for x in r["probe"]]) for r in rows.values()]
@@ -160,7 +175,7 @@ def _ranking(rows, key_fn, better, what):
         return []
     lines = []
     for m, r in rows.items():
-        if m in ("gala", "state_only"):
+        if m in ("gala", "state_only", "train_mean"):
             continue
         v, vs = _mean_std(key_fn(r))
         if v is None:
@@ -206,8 +221,10 @@ def write_report(study, folder):
         "## Where GALA stands",
         "",
     ]
-    lines += _ranking(rows, lambda r: [x.get("finger_deg") for x in r["probe"]], "lower", "finger error (°)")
-    lines += _ranking(rows, lambda r: [x.get("position_cm") for x in r["probe"]], "lower", "position error (cm)")
+    for key, what in (("finger_deg", "finger error (°)"), ("position_cm", "position error (cm)"),
+                      ("rotation_deg", "rotation error (°)")):
+        if _has_motion(rows, key):
+            lines += _ranking(rows, lambda r, key=key: [x.get(key) for x in r["probe"]], "lower", what)
     lines += _ranking(rows, lambda r: [100 * x["mean_ap"] for x in r["retrieval"].get("all", []) if x], "higher",
                       "mAP, human–robot track (%)")
     lines += _ranking(rows, lambda r: [100 * x["mean_ap"] for x in r["retrieval"].get("robot-only", []) if x],

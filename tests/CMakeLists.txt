@@ -8,6 +8,6 @@ foreach(d core geometry render shard check embodiment human io pairs train eval 
     add_subdirectory(${d})
   endif()
 endforeach()
-foreach(d tools install cmake crash docs)
+foreach(d tools install cmake crash docs study)
   add_subdirectory(${d})
 endforeach()

@@ -13,15 +13,19 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_option("-o,--output", o.output,
-                 "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc); visual codes go to <path minus "
-                 ".glc>.visual.glc");
+                 "geometric sidecar path (default <dataset>/latent-codes-h<H>.glc; with --annotations <dataset>/<stem>.glf); visual ones go to <path minus "
+                 ".glc/.glf>.visual.glc/.glf");
   app.add_option("--batch", o.batch_size, "pairs per forward pass")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--threads", o.threads, "torch threads")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--camera", o.camera, "camera stream for the visual branch (default: the training configuration's)");
+  app.add_option("--annotations", o.annotations,
+                 "annotated transitions (JSON Lines): encode exactly these pairs, any span, into feature files (.glf)");
   app.add_flag("-q,--quiet", o.quiet, "no progress");
   return gala::tools::run_tool(app, argc, argv, [&] {
     gala::train::tune_allocator_for_training();
-    const auto paths = gala::value_or_throw(gala::train::encode_dataset(checkpoint, dataset, o));
+    const auto paths = gala::value_or_throw(o.annotations.empty()
+                                                ? gala::train::encode_dataset(checkpoint, dataset, o)
+                                                : gala::train::encode_transitions(checkpoint, dataset, o));
     if (!o.quiet)
       for (const auto& p : paths) gala::log::info("wrote {}", p);
     return 0;

@@ -1,10 +1,16 @@
 // gala-encode's work: a trained model over every (episode, start frame) of a dataset,
 // written as a latent-code sidecar next to the shards.
 #include <filesystem>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "core/hash.h"
 #include "core/log.h"
+#include "core/file.h"
 #include "core/progress.h"
+#include "pairs/features.h"
 #include "pairs/latent_codes.h"
 #include "pairs/pair_file.h"
 #include "shard/reader.h"
@@ -174,7 +180,163 @@ Result<std::vector<std::string>> write_branches(const std::vector<Branch>& branc
   return written;
 }
 
+// one annotated transition to encode, and the line that asked for it
+struct Transition {
+  int64_t episode = 0;  // dataset ordinal
+  int start = 0;
+  int goal = 0;
+  int line = 0;
+};
+
+// the distinct (episode, start, goal) of the annotation file, in first-seen order
+Result<std::vector<Transition>> read_transitions(const std::string& path, const pairs::PairSampler& sampler,
+                                                 const shard::Dataset& ds, int horizon) {
+  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(path));
+  std::vector<Transition> out;
+  std::map<std::tuple<int64_t, int, int>, size_t> seen;
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  std::vector<int> goals;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto bad = [&](const std::string& what, const std::string& episode = "") {
+      return invalid_argument(what + " (line " + std::to_string(number) + ")",
+                              ErrorContext{.path = path, .episode = episode});
+    };
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return bad("not a JSON object");
+    if (!j.contains("episode") || !j["episode"].is_string()) return bad("needs \"episode\" (a string)");
+    if (!j.contains("start") || !j["start"].is_number_integer()) return bad("needs \"start\" (an integer frame)");
+    const std::string id = j["episode"];
+    Transition t{.start = j["start"].get<int>(), .line = number};
+    t.goal = t.start + horizon;
+    if (j.contains("goal")) {
+      if (!j["goal"].is_number_integer()) return bad("\"goal\" must be an integer frame", id);
+      t.goal = j["goal"].get<int>();
+    }
+    t.episode = ds.find(id);
+    if (t.episode < 0) return bad("episode is not in the dataset", id);
+    const int frames = sampler.num_frames(t.episode);
+    if (t.start < 0 || t.start >= frames || t.goal >= frames)
+      return bad("frames " + std::to_string(t.start) + "→" + std::to_string(t.goal) + " outside the episode's " +
+                     std::to_string(frames),
+                 id);
+    if (t.goal <= t.start) return bad("goal must come after start", id);
+    if (seen.emplace(std::tuple{t.episode, t.start, t.goal}, out.size()).second) out.push_back(t);
+  }
+  if (out.empty()) return invalid_argument("no annotated transitions", ErrorContext{.path = path});
+  return out;
+}
+
+// post-quantisation latent of `codes` (codes_per_pair entries) from a flat codebook
+void append_latent(const int32_t* codes, int count, const std::vector<float>& codebook, int code_dim,
+                   std::vector<float>* out) {
+  for (int c = 0; c < count; ++c) {
+    const float* row = codebook.data() + size_t(codes[c]) * size_t(code_dim);
+    out->insert(out->end(), row, row + code_dim);
+  }
+}
+
+std::string visual_features_path(const std::string& geometric_path) {
+  const std::string ext = ".glf";
+  if (geometric_path.size() >= ext.size() &&
+      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
+    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glf";
+  return geometric_path + ".visual.glf";
+}
+
 }  // namespace
+
+Result<std::vector<std::string>> encode_transitions(const std::string& checkpoint, const std::string& dataset,
+                                                    const EncodeOptions& o) {
+  namespace fs = std::filesystem;
+  GALA_RETURN_IF_ERROR(check_encode_options(o));
+  if (o.annotations.empty()) return invalid_argument("no annotation file", ErrorContext{.field = "annotations"});
+  GALA_ASSIGN_OR_RETURN(auto encoder, LatentEncoder::load(checkpoint, o.threads));
+  GALA_ASSIGN_OR_RETURN(const auto ds, shard::Dataset::open(dataset));
+  GALA_ASSIGN_OR_RETURN(const pairs::SamplerOptions so, encode_sampler_options(*encoder, checkpoint, o));
+  auto sampler = pairs::PairSampler::create(ds, so);
+  if (!sampler.is_ok()) return Status(sampler.status()).with_path(dataset);
+  GALA_ASSIGN_OR_RETURN(const std::vector<Transition> transitions,
+                        read_transitions(o.annotations, *sampler, ds, o.horizon));
+
+  const auto& mc = encoder->config().model;
+  struct Out {
+    bool visual;
+    int code_dim;
+    std::vector<float> codebook;
+    pairs::FeatureTable table;
+  };
+  std::vector<Out> outs;
+  const nlohmann::json common = common_description(*encoder, checkpoint, dataset, so);
+  const auto add_out = [&](bool visual, int code_dim, std::vector<float> codebook, int per_pair) {
+    Out x{.visual = visual, .code_dim = code_dim, .codebook = std::move(codebook)};
+    x.table.dim = per_pair * code_dim;
+    x.table.description = common;
+    x.table.description.update({{"method", "gala"},
+                                {"branch", visual ? "visual" : "geometric"},
+                                {"feature", "post-quantisation latent (codebook rows of the pair's codes)"},
+                                {"annotations", fs::path(o.annotations).filename().string()}});
+    for (int64_t e = 0; e < sampler->num_episodes(); ++e) x.table.episodes.push_back(sampler->episode_id(e));
+    outs.push_back(std::move(x));
+  };
+  if (encoder->has_geometric()) add_out(false, mc.code_dim, encoder->codebook(), encoder->codes_per_pair());
+  if (encoder->has_visual())
+    add_out(true, mc.visual.code_dim, encoder->visual_codebook(), encoder->visual_codes_per_pair());
+
+  pairs::PairBatch batch;
+  sampler->prepare_batch(o.batch_size, &batch);
+  std::vector<const Transition*> pending;
+  const auto flush = [&]() -> Status {
+    if (pending.empty()) return Status::ok();
+    batch.size = int(pending.size());
+    GALA_ASSIGN_OR_RETURN(const PairCodes codes, encoder->encode(batch));
+    for (auto& x : outs) {
+      const std::vector<int32_t>& src = x.visual ? codes.visual : codes.geometric;
+      const int w = x.visual ? encoder->visual_codes_per_pair() : encoder->codes_per_pair();
+      for (size_t i = 0; i < pending.size(); ++i) {
+        x.table.keys.push_back({.episode = int32_t(pending[i]->episode),
+                                .start = pending[i]->start,
+                                .goal = pending[i]->goal});
+        append_latent(src.data() + i * size_t(w), w, x.codebook, x.code_dim, &x.table.values);
+      }
+    }
+    pending.clear();
+    batch.size = o.batch_size;
+    return Status::ok();
+  };
+  Progress progress("encode", int64_t(transitions.size()), "transitions", {.quiet = o.quiet});
+  for (const Transition& t : transitions) {
+    const pairs::PairSpec spec{.episode = t.episode, .start_frame = t.start, .goal_frame = t.goal};
+    const int slot = int(pending.size());
+    // point subset keyed like gala-encode's dense rows: (episode ordinal, start frame)
+    GALA_RETURN_IF_ERROR(sampler->fill_spec(spec, false, t.start, t.episode, &batch, slot));
+    const pairs::PairInfo& info = batch.info[size_t(slot)];
+    if (encoder->has_geometric() && !info.valid[0] && !info.valid[1])
+      return invalid_argument("no hand is valid at both the start and the goal (line " + std::to_string(t.line) + ")",
+                              ErrorContext{.path = o.annotations, .episode = sampler->episode_id(t.episode)});
+    pending.push_back(&t);
+    if (int(pending.size()) == o.batch_size) GALA_RETURN_IF_ERROR(flush());
+    progress.add(1);
+  }
+  GALA_RETURN_IF_ERROR(flush());
+  progress.finish();
+
+  std::string path = o.output;
+  if (path.empty()) {
+    const fs::path root = fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
+    path = (root / (fs::path(o.annotations).stem().string() + ".glf")).string();
+  }
+  std::vector<std::string> written;
+  for (const auto& x : outs) {
+    const std::string p = x.visual ? visual_features_path(path) : path;
+    GALA_RETURN_IF_ERROR(pairs::write_features(p, x.table));
+    written.push_back(p);
+  }
+  return written;
+}
 
 std::string visual_codes_path(const std::string& geometric_path) {
   const std::string ext = ".glc";

@@ -147,6 +147,9 @@ struct EncodeOptions {
   /// (needed when it was trained from a pair file, whose configuration names none).
   std::string camera;
   bool quiet = false;
+  /// Annotated transitions (JSON Lines with `episode`, `start`, `goal`; docs/formats/annotations.md):
+  /// when set, encode exactly those pairs, of any span, into feature files instead of sidecars
+  std::string annotations;
 };
 
 /// Runs `checkpoint` over every episode and start frame of `dataset` (normalised pairs,
@@ -156,6 +159,17 @@ struct EncodeOptions {
 /// paths written, geometric first (an image-only model writes only the visual file).
 Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
                                                 const EncodeOptions& options);
+
+/// Runs `checkpoint` over the annotated transitions (options.annotations: each line's
+/// `episode`, `start` and `goal`, any span; a line without `goal` uses start + horizon)
+/// and writes one feature file per branch (docs/formats/features.md), one row per distinct
+/// (episode, start, goal) in first-seen order: the post-quantisation latent, the codebook
+/// rows of the pair's codes concatenated (the feature gala-retrieval uses for codes). The
+/// geometric file at `output` (default <dataset folder>/<annotations stem>.glf), the visual
+/// one beside it (`.glf` → `.visual.glf`). Errors name the annotation file and line: an
+/// unknown episode, a frame outside it, goal ≤ start, no hand valid at both ends.
+Result<std::vector<std::string>> encode_transitions(const std::string& checkpoint, const std::string& dataset,
+                                                    const EncodeOptions& options);
 
 /// The visual sidecar beside a geometric one: `x.glc` → `x.visual.glc` (else `+ ".visual.glc"`).
 std::string visual_codes_path(const std::string& geometric_path);

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """scripts/study.py end to end on a tiny setting (2 seeds, a few steps): every stage runs
 on the real tools, the report holds Tables I and II with a mean ± std for each method, a
 second run redoes nothing, and a changed --steps redoes training but not the data.
@@ -58,7 +58,7 @@ def main():
         report = (out / "report" / "report.md").read_text()
         results = json.loads((out / "report" / "results.json").read_text())
         for label in ("GALA", "GALA w/o UEMR", "Native kinematics", "State only"):
-            rows = [ln for ln in report.splitlines() if ln.startswith(f"| {label} |")]
+            rows = [ln for ln in report.splitlines() if ln.startswith(f"| {label}")]
             check(rows, f"Table I has a row for {label}")
             if rows:
                 check(re.search(r"\| \d+\.\d\d ± \d+\.\d\d \|", rows[0]), f"{label}: a mean ± std cell: {rows[0]}")

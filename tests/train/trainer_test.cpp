@@ -9,6 +9,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/file.h"
+#include "pairs/features.h"
 #include "pairs/latent_codes.h"
 #include "pairs/pair_file.h"
 #include "shard/reader.h"
@@ -509,6 +511,82 @@ TEST(TrainerTest, EncodeWritesGeometricAndVisualSidecars) {
   const PairCodes c = value_or_throw(enc->encode(b));
   EXPECT_EQ(c.visual, (std::vector<int32_t>{vis.at(2, 3)[0], vis.at(2, 3)[1]}));
   EXPECT_EQ(c.geometric, (std::vector<int32_t>{geo.at(2, 3)[0], geo.at(2, 3)[1]}));
+}
+
+// gala-encode --annotations: one feature row per distinct annotated transition, any span,
+// the codebook rows of exactly the codes a batch of that pair encodes to; a transition of
+// span H gives the dense sidecar's codes at its start
+TEST(TrainerTest, EncodeTransitionsWritesTheLatentOfEachAnnotatedPair) {
+  const json doc = testing::tiny_visual_config((testing::temp_dir() / "transitions").string());
+  auto t = make(doc);
+  run_steps(*t, 3);
+  const std::string ckpt = (testing::temp_dir() / "transitions.pt").string();
+  ASSERT_TRUE(t->save_checkpoint(ckpt).is_ok());
+  const std::string ds = doc["data"]["dataset"].get<std::string>();
+  const auto dataset = value_or_throw(shard::Dataset::open(ds));
+  const std::string ep1 = value_or_throw(dataset.episode(1)).id(), ep2 = value_or_throw(dataset.episode(2)).id();
+  const std::string ann = (testing::temp_dir() / "transitions.jsonl").string();
+  ASSERT_TRUE(write_file_atomic(ann, "{\"episode\": \"" + ep2 + "\", \"start\": 3, \"goal\": 8, \"label\": \"grasp\"}\n"
+                                     "\n"
+                                     "{\"episode\": \"" + ep1 + "\", \"start\": 0, \"goal\": 11, \"label\": \"hold\"}\n"
+                                     "{\"episode\": \"" + ep2 + "\", \"start\": 3, \"goal\": 8, \"label\": \"again\"}\n"
+                                     "{\"episode\": \"" + ep1 + "\", \"start\": 2, \"label\": \"no goal: s + H\"}\n")
+                  .is_ok());
+  EncodeOptions o;
+  o.horizon = 5;
+  o.threads = 1;
+  o.quiet = true;
+  o.batch_size = 2;  // two batches
+  o.annotations = ann;
+  o.output = (testing::temp_dir() / "transitions.glf").string();
+  const auto paths = value_or_throw(encode_transitions(ckpt, ds, o));
+  ASSERT_EQ(paths, (std::vector<std::string>{o.output, (testing::temp_dir() / "transitions.visual.glf").string()}));
+  const auto geo = value_or_throw(pairs::read_features(paths[0]));
+  const auto vis = value_or_throw(pairs::read_features(paths[1]));
+  EXPECT_EQ(geo.description["branch"], "geometric");
+  EXPECT_EQ(vis.description["branch"], "visual");
+  ASSERT_EQ(geo.keys.size(), 3u);  // the repeated transition once
+  const auto enc = value_or_throw(LatentEncoder::load(ckpt, 1));
+  ASSERT_EQ(geo.dim, enc->codes_per_pair() * 8);
+  ASSERT_EQ(vis.dim, enc->visual_codes_per_pair() * 8);
+  // the rows are the codebook rows of the codes of exactly that pair
+  pairs::SamplerOptions so = enc->config().data.sampler;
+  so.augment = false;
+  so.interval = {pairs::IntervalUnit::kFrames, 5, 5};
+  so.num_points = enc->num_points();
+  const auto sampler = value_or_throw(pairs::PairSampler::create(dataset, so));
+  const pairs::FeatureIndex gi(geo), vi(vis);
+  const auto book = enc->codebook(), vbook = enc->visual_codebook();
+  const struct { int64_t e; int s, g; } cases[] = {{2, 3, 8}, {1, 0, 11}, {1, 2, 7}};
+  for (const auto& c : cases) {
+    pairs::PairBatch b;
+    sampler.prepare_batch(1, &b);
+    ASSERT_TRUE(sampler.fill_spec({.episode = c.e, .start_frame = c.s, .goal_frame = c.g}, false, c.s, c.e, &b, 0)
+                    .is_ok());
+    const PairCodes codes = value_or_throw(enc->encode(b));
+    const std::string id = sampler.episode_id(c.e);
+    const int64_t gr = gi.find(id, c.s, c.g), vr = vi.find(id, c.s, c.g);
+    ASSERT_GE(gr, 0) << id << " " << c.s << "→" << c.g;
+    ASSERT_GE(vr, 0);
+    for (size_t k = 0; k < codes.geometric.size(); ++k)
+      for (int j = 0; j < 8; ++j) EXPECT_EQ(gi.row(gr)[k * 8 + j], book[size_t(codes.geometric[k]) * 8 + j]);
+    for (size_t k = 0; k < codes.visual.size(); ++k)
+      for (int j = 0; j < 8; ++j) EXPECT_EQ(vi.row(vr)[k * 8 + j], vbook[size_t(codes.visual[k]) * 8 + j]);
+  }
+  // errors name the file and the line
+  const auto fails = [&](const std::string& line) {
+    ASSERT_TRUE(write_file_atomic(ann, "{\"episode\": \"" + ep1 + "\", \"start\": 0, \"goal\": 4}\n" + line + "\n")
+                    .is_ok());
+    const auto r = encode_transitions(ckpt, ds, o);
+    ASSERT_FALSE(r.is_ok()) << line;
+    EXPECT_NE(r.status().to_string().find("line 2"), std::string::npos) << r.status().to_string();
+    EXPECT_NE(r.status().to_string().find(ann), std::string::npos) << r.status().to_string();
+  };
+  fails("{\"episode\": \"nope\", \"start\": 0, \"goal\": 4}");
+  fails("{\"episode\": \"" + ep1 + "\", \"start\": 5, \"goal\": 5}");
+  fails("{\"episode\": \"" + ep1 + "\", \"start\": 0, \"goal\": 400}");
+  fails("{\"start\": 0}");
+  fails("not json");
 }
 
 TEST(TrainerTest, TorchScriptImageEncoderReplacesTheBuiltInCnn) {
