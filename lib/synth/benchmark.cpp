@@ -47,13 +47,19 @@ std::vector<std::string> convert_args(const GroupDef& g, bool images) {
   const std::string fmt = g.format, spec = std::string("{embodiments}/") + g.spec;
   std::vector<std::string> a;
   if (fmt == "droid") a = {"droid", "raw/droid/*/trajectory.h5", "-e", spec};
+  // the videos' own width (the converters' default, 320, would enlarge them); DROID's
+  // files hold no intrinsics, the benchmark states them beside the episodes
+  if (images && fmt == "droid")
+    a.insert(a.end(), {"--images", "--image-width", std::to_string(kDroidVideoWidth), "--intrinsics",
+                       "raw/droid/intrinsics.json"});
   if (fmt == "joints")
     a = {"joints",       fmt::format("raw/{}/*.h5", g.spec),
          "--descriptor", fmt::format("raw/{}/descriptor.json", g.spec),
          "-e",           spec};
   if (fmt == "mano") a = {"mano", "raw/mano/*.h5", "--synthetic-mano"};
   if (fmt == "egodex") a = {"egodex", "raw/egodex/*/*/*.hdf5", "--synthetic-mano"};
-  if (images && fmt != "joints") a.push_back("--images");
+  if (images && (fmt == "mano" || fmt == "egodex"))
+    a.insert(a.end(), {"--images", "--image-width", std::to_string(kHumanVideoWidth)});
   return a;
 }
 
@@ -95,11 +101,12 @@ EpisodeRecord make_episode(const GroupDef& g, int k, const SynthOptions& o, int 
   return e;
 }
 
-Status write_episode(const fs::path& out, const GroupDef& g, const EpisodeRecord& e, const emb::Embodiment* spec,
-                     const io::HumanModels* models, uint64_t seed) {
+Status write_episode(const fs::path& out, const GroupDef& g, const EpisodeRecord& e,
+                     const std::shared_ptr<const emb::Embodiment>& spec, const io::HumanModels* models, uint64_t seed,
+                     bool images) {
   const std::string fmt = g.format;
   const fs::path raw = out / e.raw;
-  if (fmt == "droid") return write_droid_episode(raw, e, seed);
+  if (fmt == "droid") return write_droid_episode(raw, e, seed, images ? spec : nullptr);
   if (fmt == "joints") return write_joint_log(raw, *spec, g.layout, e, seed);
   std::error_code ec;
   fs::create_directories(raw.parent_path(), ec);
@@ -107,9 +114,9 @@ Status write_episode(const fs::path& out, const GroupDef& g, const EpisodeRecord
   if (fmt == "mano") {
     // one human episode in five has no second hand at all
     Rng rng(seed, e.id, -1, -1, Purpose(uint32_t(kHumanPurpose) + 1));
-    return write_mano_file(raw, e, *models, rng.uniform() >= 0.2, seed);
+    return write_mano_file(raw, e, *models, rng.uniform() >= 0.2, seed, images);
   }
-  return write_egodex_file(raw, e, *models, seed);
+  return write_egodex_file(raw, e, *models, seed, images);
 }
 
 bool touches_dropout(const EpisodeRecord& e, const Span& s) {
@@ -190,7 +197,6 @@ Result<SynthPlan> write_benchmark(const fs::path& out, const SynthOptions& o) {
   plan.frames = o.frames > 0 ? o.frames : size.frames;
   plan.images = o.images;
   if (plan.frames < 24) return invalid_argument("frames must be at least 24", {.field = "frames"});
-  if (o.images) return unsupported("camera videos (--images) are not written yet", {.field = "images"});
   std::error_code ec;
   // a folder gala-synth wrote before is rewritten whole (other seeds name other EgoDex
   // task folders); any other non-empty folder is left alone
@@ -217,9 +223,16 @@ Result<SynthPlan> write_benchmark(const fs::path& out, const SynthOptions& o) {
       fs::create_directories(out / "raw" / g.spec, ec);
       GALA_RETURN_IF_ERROR(write_joint_log_descriptor(out / "raw" / g.spec, *spec, g.layout));
     }
+    if (std::string(g.format) == "droid" && o.images) {
+      const shard::CameraIntrinsics k = droid_video_intrinsics();
+      const nlohmann::json intrinsics = {{kDroidCameraSerial, {k.fx, k.fy, k.cx, k.cy}}};
+      fs::create_directories(out / "raw" / "droid", ec);
+      GALA_RETURN_IF_ERROR(
+          write_file_atomic((out / "raw" / "droid" / "intrinsics.json").string(), intrinsics.dump(2) + "\n"));
+    }
     for (int k = 0; k < plan.episodes_per_group; ++k) {
       EpisodeRecord e = make_episode(g, k, o, plan.frames);
-      GALA_RETURN_IF_ERROR(write_episode(out, g, e, spec.get(), &models, o.seed));
+      GALA_RETURN_IF_ERROR(write_episode(out, g, e, spec, &models, o.seed, o.images));
       group.episodes.push_back(e.id);
       plan.episodes.push_back(std::move(e));
       progress.add();

@@ -127,9 +127,30 @@ io::HandTrack hand_track(const EpisodeRecord& e, const io::HumanModels& models, 
   return t;
 }
 
+Status write_head_camera_video(const fs::path& mp4, const EpisodeRecord& e, const io::HandTrack& track,
+                               const io::HumanModels& models, uint64_t seed) {
+  io::HumanEpisodeMeta meta;
+  meta.id = e.id;
+  meta.dataset = "synth_video";
+  meta.source_path = mp4.string();
+  meta.language = e.language;
+  meta.fps = kHumanFps;
+  io::HumanConvertOptions o;
+  o.seed = seed;
+  const std::array<const human::ManoModel*, 2> m = {&models.get(Side::kLeft), &models.get(Side::kRight)};
+  GALA_ASSIGN_OR_RETURN(const shard::Episode ep, io::hands_to_episode(track, m, meta, o));
+  io::RenderCamera camera;  // the recorded head camera: the episode's reference frame
+  camera.virtual_view = false;
+  camera.T_ref_camera = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  camera.intrinsics = human_video_intrinsics();
+  camera.width = kHumanVideoWidth;
+  camera.height = kHumanVideoHeight;
+  return write_camera_video(mp4, ep, camera, kHumanFps);
+}
+
 Status write_mano_file(const fs::path& file, const EpisodeRecord& e, const io::HumanModels& models, bool other_hand,
-                       uint64_t seed) {
-  const io::HandTrack track = hand_track(e, models, seed, true);
+                       uint64_t seed, bool images) {
+  io::HandTrack track = hand_track(e, models, seed, true);
   io::ManoSequence seq;
   const int T = e.script.num_frames;
   seq.num_frames = T;
@@ -141,9 +162,10 @@ Status write_mano_file(const fs::path& file, const EpisodeRecord& e, const io::H
   seq.pose_format = io::ManoPoseFormat::kAxisAngle;
   seq.hand_mean = human::HandMean::kFlat;
   seq.tips = io::TipConvention::kSmplx;
-  seq.intrinsics = shard::CameraIntrinsics{736.6339, 736.6339, 960, 540};
-  seq.image_width = 1920;
-  seq.image_height = 1080;
+  seq.intrinsics = human_recording_intrinsics();
+  seq.image_width = kHumanRecordingWidth;
+  seq.image_height = kHumanRecordingHeight;
+  if (images) seq.video = file.stem().string() + ".mp4";
   for (const Side side : {Side::kLeft, Side::kRight}) {
     if (side != e.side && !other_hand) continue;
     io::ManoSequenceSide& h = seq.sides[size_t(index_of(side))];
@@ -156,9 +178,18 @@ Status write_mano_file(const fs::path& file, const EpisodeRecord& e, const io::H
       for (double v : aa) h.pose.push_back(valid ? v : 0.0);
       for (int b = 0; b < human::kNumBetas; ++b) h.betas.push_back(p.betas[b]);
       for (int c = 0; c < 3; ++c) h.trans.push_back(valid ? p.trans[c] : 0.0);
+      track.present[size_t(index_of(side))][size_t(f)] = valid ? 1 : 0;
     }
   }
-  return io::write_mano_sequence(seq, file.string());
+  GALA_RETURN_IF_ERROR(io::write_mano_sequence(seq, file.string()));
+  if (!images) return Status::ok();
+  // the video shows the hands the file holds
+  const Side idle = e.side == Side::kRight ? Side::kLeft : Side::kRight;
+  if (!other_hand) {
+    track.params[size_t(index_of(idle))].clear();
+    track.present[size_t(index_of(idle))].clear();
+  }
+  return write_head_camera_video(file.parent_path() / seq.video, e, track, models, seed);
 }
 
 namespace {
@@ -176,8 +207,9 @@ Eigen::Matrix4d world_camera(int f) {
 
 }  // namespace
 
-Status write_egodex_file(const fs::path& file, const EpisodeRecord& e, const io::HumanModels& models, uint64_t seed) {
-  const io::HandTrack track = hand_track(e, models, seed, false);
+Status write_egodex_file(const fs::path& file, const EpisodeRecord& e, const io::HumanModels& models, uint64_t seed,
+                         bool images) {
+  io::HandTrack track = hand_track(e, models, seed, false);
   const int T = e.script.num_frames;
   const uint64_t N = uint64_t(T);
   GALA_ASSIGN_OR_RETURN(H5Writer h5, H5Writer::create(file.string()));
@@ -186,7 +218,9 @@ Status write_egodex_file(const fs::path& file, const EpisodeRecord& e, const io:
     const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> Twc = world_camera(f);
     for (int i = 0; i < 16; ++i) cam[size_t(f) * 16 + size_t(i)] = float(Twc.data()[i]);
   }
-  GALA_RETURN_IF_ERROR(h5.f32("camera/intrinsic", {3, 3}, {736.6339f, 0, 960, 0, 736.6339f, 540, 0, 0, 1}));
+  const shard::CameraIntrinsics K = images ? human_video_intrinsics() : human_recording_intrinsics();
+  GALA_RETURN_IF_ERROR(
+      h5.f32("camera/intrinsic", {3, 3}, {float(K.fx), 0, float(K.cx), 0, float(K.fy), float(K.cy), 0, 0, 1}));
   GALA_RETURN_IF_ERROR(h5.f32("transforms/camera", {N, 4, 4}, cam));
   for (const Side side : {Side::kLeft, Side::kRight}) {
     const auto names = human::egodex_keypoint_joints(side);
@@ -208,6 +242,7 @@ Status write_egodex_file(const fs::path& file, const EpisodeRecord& e, const io:
               missing ? std::numeric_limits<float>::quiet_NaN() : float(Twj.data()[i]);
         conf[size_t(k)][size_t(f)] = low ? 0.15f : float(0.9 + 0.07 * rng.uniform());
       }
+      track.present[size_t(index_of(side))][size_t(f)] = missing ? 0 : 1;  // out of view
     }
     for (int k = 0; k < human::kNumKeypoints; ++k) {
       GALA_RETURN_IF_ERROR(h5.f32("transforms/" + names[size_t(k)], {N, 4, 4}, poses[size_t(k)]));
@@ -220,7 +255,9 @@ Status write_egodex_file(const fs::path& file, const EpisodeRecord& e, const io:
   GALA_RETURN_IF_ERROR(h5.attribute("llm_description", e.language));
   GALA_RETURN_IF_ERROR(h5.attribute("llm_type", "basic"));
   GALA_RETURN_IF_ERROR(h5.attribute("source", "gala-synth"));
-  return h5.close();
+  GALA_RETURN_IF_ERROR(h5.close());
+  if (!images) return Status::ok();
+  return write_head_camera_video(file.parent_path() / (file.stem().string() + ".mp4"), e, track, models, seed);
 }
 
 }  // namespace gala::synth

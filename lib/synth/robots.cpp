@@ -10,6 +10,8 @@
 
 #include "core/file.h"
 #include "core/rng.h"
+#include "geometry/transform.h"
+#include "io/droid.h"
 #include "synth/h5_writer.h"
 #include "synth/writers.h"
 
@@ -91,18 +93,25 @@ DroidArrays droid_arrays(const EpisodeRecord& e, uint64_t seed) {
 
 }  // namespace
 
-Status write_droid_episode(const fs::path& folder, const EpisodeRecord& e, uint64_t seed) {
-  std::error_code ec;
-  fs::create_directories(folder, ec);
-  if (ec) return io_error("cannot create the episode folder: " + ec.message(), {.path = folder.string()});
-  const DroidArrays a = droid_arrays(e, seed);
+namespace {
+
+// trajectory.h5 of a DROID episode; `camera` (x, y, z m; roll, pitch, yaw rad) adds the
+// exterior camera's extrinsics, the same in every step
+Status write_trajectory(const fs::path& file, const EpisodeRecord& e, const DroidArrays& a,
+                        const std::array<double, 6>* camera) {
   const uint64_t T = uint64_t(e.script.num_frames);
-  GALA_ASSIGN_OR_RETURN(H5Writer h5, H5Writer::create((folder / "trajectory.h5").string()));
+  GALA_ASSIGN_OR_RETURN(H5Writer h5, H5Writer::create(file.string()));
   GALA_RETURN_IF_ERROR(h5.f64("observation/robot_state/cartesian_position", {T, 6}, a.cartesian));
   GALA_RETURN_IF_ERROR(h5.f64("observation/robot_state/gripper_position", {T}, a.gripper));
   GALA_RETURN_IF_ERROR(h5.f64("observation/robot_state/joint_positions", {T, 7}, a.joints));
   GALA_RETURN_IF_ERROR(h5.i64("observation/timestamp/robot_state/robot_timestamp_seconds", {T}, a.seconds));
   GALA_RETURN_IF_ERROR(h5.i64("observation/timestamp/robot_state/robot_timestamp_nanos", {T}, a.nanos));
+  if (camera) {
+    std::vector<double> rows;
+    for (uint64_t f = 0; f < T; ++f) rows.insert(rows.end(), camera->begin(), camera->end());
+    GALA_RETURN_IF_ERROR(
+        h5.f64(fmt::format("observation/camera_extrinsics/{}_left", kDroidCameraSerial), {T, 6}, rows));
+  }
   GALA_RETURN_IF_ERROR(h5.f64("action/cartesian_position", {T, 6}, a.a_cartesian));
   GALA_RETURN_IF_ERROR(h5.f64("action/cartesian_velocity", {T, 6}, a.a_cart_vel));
   GALA_RETURN_IF_ERROR(h5.f64("action/gripper_position", {T}, a.a_gripper));
@@ -110,13 +119,52 @@ Status write_droid_episode(const fs::path& folder, const EpisodeRecord& e, uint6
   GALA_RETURN_IF_ERROR(h5.f64("action/joint_position", {T, 7}, a.a_joints));
   GALA_RETURN_IF_ERROR(h5.f64("action/joint_velocity", {T, 7}, a.a_joint_vel));
   GALA_RETURN_IF_ERROR(h5.attribute("current_task", e.language));
-  GALA_RETURN_IF_ERROR(h5.close());
-  const nlohmann::json meta = {{"uuid", e.id},
-                               {"current_task", e.language},
-                               {"trajectory_length", T},
-                               {"success", true},
-                               {"synthetic", "gala-synth"}};
-  return write_file_atomic((folder / ("metadata_" + e.id + ".json")).string(), meta.dump(2) + "\n");
+  return h5.close();
+}
+
+// the exterior camera: the episode as the converter reads it, the renderer's virtual
+// camera looking at the robot, its video; returns the camera's pose as x, y, z, roll,
+// pitch, yaw (T_base_camera)
+Result<std::array<double, 6>> write_droid_video(const fs::path& folder, const EpisodeRecord& e,
+                                                const std::shared_ptr<const emb::Embodiment>& gripper) {
+  io::DroidOptions o;
+  o.embodiment = gripper;
+  GALA_ASSIGN_OR_RETURN(const shard::Episode ep, io::read_droid_episode(folder, o));
+  GALA_ASSIGN_OR_RETURN(const io::RenderCamera camera,
+                        io::choose_render_camera(ep, video_render_options(kDroidVideoWidth, kDroidVideoHeight)));
+  const fs::path mp4 = folder / "recordings" / "MP4" / (std::string(kDroidCameraSerial) + ".mp4");
+  GALA_RETURN_IF_ERROR(write_camera_video(mp4, ep, camera, kDroidFps));
+  Eigen::Matrix3d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = camera.T_ref_camera[size_t(4 * r + c)];
+  const Eigen::Vector3d rpy = geometry::rpy_from_rotation(R);
+  return std::array<double, 6>{
+      camera.T_ref_camera[3], camera.T_ref_camera[7], camera.T_ref_camera[11], rpy[0], rpy[1], rpy[2]};
+}
+
+}  // namespace
+
+Status write_droid_episode(const fs::path& folder, const EpisodeRecord& e, uint64_t seed,
+                           const std::shared_ptr<const emb::Embodiment>& video_gripper) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) return io_error("cannot create the episode folder: " + ec.message(), {.path = folder.string()});
+  const DroidArrays a = droid_arrays(e, seed);
+  const fs::path trajectory = folder / "trajectory.h5";
+  GALA_RETURN_IF_ERROR(write_trajectory(trajectory, e, a, nullptr));
+  nlohmann::json meta = {{"uuid", e.id},
+                         {"current_task", e.language},
+                         {"trajectory_length", e.script.num_frames},
+                         {"success", true},
+                         {"synthetic", "gala-synth"}};
+  if (video_gripper) {
+    meta["ext1_cam_serial"] = kDroidCameraSerial;
+    meta["ext1_mp4_path"] = fmt::format("recordings/MP4/{}.mp4", kDroidCameraSerial);
+  }
+  GALA_RETURN_IF_ERROR(write_file_atomic((folder / ("metadata_" + e.id + ".json")).string(), meta.dump(2) + "\n"));
+  if (!video_gripper) return Status::ok();
+  GALA_ASSIGN_OR_RETURN(const auto camera, write_droid_video(folder, e, video_gripper));
+  return write_trajectory(trajectory, e, a, &camera);
 }
 
 namespace {

@@ -23,7 +23,10 @@ struct SynthOptions {
   std::string preset = "small";  ///< "small" (a demo) or "large" (for the tables)
   int episodes = 0;              ///< episodes per embodiment group; 0 = the preset's
   int frames = 0;                ///< frames per episode (≥ 24); 0 = the preset's
-  bool images = false;           ///< camera videos: not written yet (unsupported error)
+  /// Camera videos where each layout keeps them (DROID recordings/MP4, the MANO
+  /// sequence's `video`, EgoDex's <k>.mp4), rendered from the episodes' geometry; joint
+  /// logs have none.
+  bool images = false;
   /// The shipped embodiments folder (robotiq_2f85, xhand_*, fourier_hand_*): joint names
   /// and limits come from these specs.
   std::filesystem::path embodiments_dir = "embodiments";

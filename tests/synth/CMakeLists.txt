@@ -4,5 +4,7 @@
 if(NOT TARGET gala-synth OR NOT TARGET gala-convert OR NOT TARGET gala-check)
   return()
 endif()
-gala_add_test(synth_test SOURCES synth_test.cpp DEPS gala::synth gala::shard gala::embodiment gala::core)
+gala_add_test(synth_test SOURCES synth_test.cpp DEPS gala::synth gala::shard gala::render gala::geometry gala::embodiment gala::core)
 add_dependencies(synth_test gala-synth gala-convert gala-check)
+# the converted benchmark the SynthConverted tests share (written once per tool build)
+target_compile_definitions(synth_test PRIVATE GALA_SYNTH_TEST_CACHE="${CMAKE_CURRENT_BINARY_DIR}/synth_cache")

@@ -7,6 +7,13 @@
 
 #include <Eigen/Core>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -19,7 +26,10 @@
 #include "core/file.h"
 #include "embodiment/embodiment.h"
 #include "shard/reader.h"
+#include "geometry/transform.h"
+#include "render/image.h"
 #include "synth/synth.h"
+#include "synth/writers.h"
 
 namespace gala::synth {
 namespace {
@@ -66,16 +76,34 @@ TEST(SynthScript, SpansCoverTheEpisodeInOrderAndClosureFollowsThem) {
   EXPECT_NE(instruction(s).find("pick up the " + s.object), std::string::npos);
 }
 
+SynthOptions tiny_with_images(uint64_t seed) {
+  SynthOptions o = tiny(seed);
+  o.images = true;
+  return o;
+}
+
 TEST(SynthBenchmark, SameSeedSameBytesOtherSeedOtherBytes) {
   const fs::path d = test_support::scratch_dir("synth_determinism");
-  const SynthPlan a = value_or_throw(write_benchmark(d / "a", tiny(3)));
-  // HDF5 stamps objects with a time in seconds unless told not to: let the clock move
+  const SynthPlan a = value_or_throw(write_benchmark(d / "a", tiny_with_images(3)));
+  // HDF5 stamps objects with a time in seconds unless told not to (and a muxer might
+  // stamp the MP4s): let the clock move
   std::this_thread::sleep_for(std::chrono::milliseconds(1100));
-  (void)value_or_throw(write_benchmark(d / "b", tiny(3)));
-  (void)value_or_throw(write_benchmark(d / "c", tiny(4)));
+  (void)value_or_throw(write_benchmark(d / "b", tiny_with_images(3)));
+  (void)value_or_throw(write_benchmark(d / "c", tiny_with_images(4)));
   const auto fa = files_under(d / "a"), fb = files_under(d / "b"), fc = files_under(d / "c");
   ASSERT_EQ(a.episodes.size(), 14u);  // 7 groups × 2
   EXPECT_GT(fa.size(), 14u);
+  // one video per DROID, MANO and EgoDex episode, none for the joint logs
+  int videos = 0;
+  for (const auto& [name, bytes] : fa)
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, ".mp4") == 0) {
+      ++videos;
+      EXPECT_GT(bytes.size(), 1000u) << name;
+      EXPECT_TRUE(name.rfind("raw/droid/", 0) == 0 || name.rfind("raw/mano/", 0) == 0 ||
+                  name.rfind("raw/egodex/", 0) == 0)
+          << name;
+    }
+  EXPECT_EQ(videos, 6);
   ASSERT_EQ(fa.size(), fb.size());
   for (const auto& [name, bytes] : fa) {
     ASSERT_TRUE(fb.count(name)) << name;
@@ -88,7 +116,7 @@ TEST(SynthBenchmark, SameSeedSameBytesOtherSeedOtherBytes) {
       ++compared;
       same += bytes == fc.at(name);
     }
-  EXPECT_GT(compared, 8);
+  EXPECT_GT(compared, 8 + 4);  // DROID and MANO videos keep their names across seeds
   EXPECT_EQ(same, 0);
   EXPECT_NE(fa.at("annotations.jsonl"), fc.at("annotations.jsonl"));
 }
@@ -116,6 +144,7 @@ TEST(SynthBenchmark, BadOptionsNameTheField) {
 TEST(SynthBenchmark, ARunIntoAnEarlierOutputReplacesItsRawFiles) {
   const fs::path d = test_support::scratch_dir("synth_rerun") / "out";
   (void)value_or_throw(write_benchmark(d, tiny(1)));
+  EXPECT_EQ(value_or_throw(read_file((d / "synth.json").string())).find("--images"), std::string::npos);
   const fs::path stale = d / "raw" / "egodex" / "synth" / "stale_task" / "9.hdf5";
   fs::create_directories(stale.parent_path());
   std::ofstream(stale) << "x";
@@ -152,22 +181,68 @@ test_support::ToolRun convert_group(const fs::path& out, const json& group) {
   return r;
 }
 
+// What the converted benchmark depends on besides the test's arguments: the tools' and
+// the embodiment specs' sizes and modification times. A rebuilt tool or an edited spec
+// makes a new key, so the cache is redone.
+std::string cache_key(const std::string& args) {
+  std::string key = args + "\n";
+  const auto stamp = [&](const fs::path& p) {
+    std::error_code ec;
+    key += fmt::format("{} {} {}\n", p.string(), fs::file_size(p, ec),
+                       fs::last_write_time(p, ec).time_since_epoch().count());
+  };
+  for (const char* tool : {"gala-synth", "gala-convert"}) stamp(fs::path(GALA_TOOLS_DIR) / tool);
+  std::vector<fs::path> specs;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(GALA_SOURCE_DIR) / "embodiments"))
+    if (e.is_regular_file()) specs.push_back(e.path());
+  std::sort(specs.begin(), specs.end());
+  for (const auto& p : specs) stamp(p);
+  return key;
+}
+
+// The benchmark every SynthConverted test reads, synthesised (with images) and converted
+// once: ctest runs each test in its own process, so the first one writes it under the
+// build tree's cache folder while holding a lock, and the others (also those running in
+// parallel) wait for the lock and reuse it when its key still matches.
 class SynthConverted : public ::testing::Test {
  protected:
+  static constexpr const char* kArgs = "--episodes 3 --frames 40 --seed 5 --images";
+
   static void SetUpTestSuite() {
-    out_ = test_support::scratch_dir("synth_converted") / "bench";
-    const auto r =
-        test_support::run_tool("gala-synth " + out_.string() + " --episodes 3 --frames 40 --seed 5 -q --embodiments " +
-                               std::string(GALA_SOURCE_DIR) + "/embodiments");
-    ASSERT_EQ(r.code, 0) << r.out;
+    const fs::path root = GALA_SYNTH_TEST_CACHE;
+    fs::create_directories(root);
+    const int lock = ::open((root / "lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ASSERT_GE(lock, 0) << "cannot open " << (root / "lock");
+    ASSERT_EQ(::flock(lock, LOCK_EX), 0);
+    out_ = root / "bench";
+    const std::string key = cache_key(kArgs);
+    const auto cached = read_file((root / "key").string());
+    if (!cached.is_ok() || *cached != key) build(root, key);
+    ::close(lock);  // releases the lock
+    if (HasFatalFailure()) return;
     c_.plan = json::parse(value_or_throw(read_file((out_ / "synth.json").string())));
     std::istringstream lines(value_or_throw(read_file((out_ / "annotations.jsonl").string())));
     for (std::string line; std::getline(lines, line);) c_.annotations.push_back(json::parse(line));
-    for (const json& g : c_.plan["groups"]) {
+    for (const json& g : c_.plan["groups"])
+      c_.convert_output[g["name"]] =
+          value_or_throw(read_file((root / ("convert_" + g["name"].get<std::string>() + ".txt")).string()));
+  }
+  // synthesises and converts into root/bench; writes root/key last
+  static void build(const fs::path& root, const std::string& key) {
+    std::error_code ec;
+    fs::remove(root / "key", ec);
+    fs::remove_all(out_, ec);
+    const auto r = test_support::run_tool("gala-synth " + out_.string() + " " + kArgs + " -q --embodiments " +
+                                          std::string(GALA_SOURCE_DIR) + "/embodiments");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const json plan = json::parse(value_or_throw(read_file((out_ / "synth.json").string())));
+    for (const json& g : plan["groups"]) {
       const auto cr = convert_group(out_, g);
       ASSERT_EQ(cr.code, 0) << g["name"] << "\n" << cr.out;
-      c_.convert_output[g["name"]] = cr.out;
+      ASSERT_TRUE(
+          write_file_atomic((root / ("convert_" + g["name"].get<std::string>() + ".txt")).string(), cr.out).is_ok());
     }
+    ASSERT_TRUE(write_file_atomic((root / "key").string(), key).is_ok());
   }
   static shard::Dataset dataset(const std::string& group) {
     return value_or_throw(shard::Dataset::open((out_ / "converted" / group).string()));
@@ -357,6 +432,132 @@ TEST_F(SynthConverted, HumanDropoutsBecomeInvalidFrames) {
     }
   }
   EXPECT_GT(dropouts, 0) << "seed 5 draws no dropout: choose another seed for the suite";
+}
+
+// ---------------------------------------------------------------------------------------
+// camera videos (--images), as gala-convert --images stores them
+
+struct ImageGroup {
+  const char* group;
+  const char* camera;  // the stream the converter names
+  int width, height;
+  shard::CameraIntrinsics intrinsics;
+};
+std::vector<ImageGroup> image_groups() {
+  return {{"droid_robotiq_2f85", "exterior_1", kDroidVideoWidth, kDroidVideoHeight, droid_video_intrinsics()},
+          {"mano", "ego", kHumanVideoWidth, kHumanVideoHeight, human_video_intrinsics()},
+          {"egodex", "ego", kHumanVideoWidth, kHumanVideoHeight, human_video_intrinsics()}};
+}
+
+render::Image frame_image(const shard::EpisodeView& ep, const std::string& camera, int frame) {
+  return value_or_throw(render::decode_image(value_or_throw(ep.image(camera, frame))));
+}
+
+TEST_F(SynthConverted, ImageGroupsStoreOneDecodableFramePerStepAtTheVideoSize) {
+  for (const ImageGroup& ig : image_groups()) {
+    SCOPED_TRACE(ig.group);
+    const shard::Dataset ds = dataset(ig.group);
+    ASSERT_EQ(ds.num_episodes(), 3);
+    for (int64_t i = 0; i < ds.num_episodes(); ++i) {
+      const auto ep = value_or_throw(ds.episode(i));
+      SCOPED_TRACE(ep.id());
+      ASSERT_EQ(ep.info().cameras.size(), 1u);
+      const shard::CameraInfo& cam = ep.info().cameras[0];
+      EXPECT_EQ(cam.name, ig.camera);
+      EXPECT_EQ(cam.width, ig.width);
+      EXPECT_EQ(cam.height, ig.height);
+      // the intrinsics the raw files state, at the stored size
+      EXPECT_NEAR(cam.intrinsics.fx, ig.intrinsics.fx, 1e-3);
+      EXPECT_NEAR(cam.intrinsics.fy, ig.intrinsics.fy, 1e-3);
+      EXPECT_NEAR(cam.intrinsics.cx, ig.intrinsics.cx, 1e-3);
+      EXPECT_NEAR(cam.intrinsics.cy, ig.intrinsics.cy, 1e-3);
+      EXPECT_EQ(ep.has_camera_poses(ig.camera), std::string(ig.group) == "droid_robotiq_2f85");
+      for (int f = 0; f < ep.num_frames(); ++f) {
+        const render::Image im = frame_image(ep, ig.camera, f);
+        ASSERT_EQ(im.width, ig.width) << "frame " << f;
+        ASSERT_EQ(im.height, ig.height) << "frame " << f;
+      }
+    }
+  }
+  // the joint logs have no video in their layout
+  for (const char* g : {"joints_xhand_left", "joints_fourier_hand_right"})
+    EXPECT_TRUE(value_or_throw(dataset(g).episode(0)).info().cameras.empty()) << g;
+}
+
+bool lit(const render::Image& im, int x, int y) {
+  const auto c = im.pixel(x, y);
+  return std::max({c[0], c[1], c[2]}) > 70;  // the background is (24, 24, 24)
+}
+
+// The converted clouds projected with the stored camera (T_ref_camera, intrinsics) land
+// on drawn pixels: the video shows the geometry where the camera's numbers say it is.
+TEST_F(SynthConverted, ImagesShowTheCloudsWhereTheStoredCameraProjectsThem) {
+  for (const ImageGroup& ig : image_groups()) {
+    SCOPED_TRACE(ig.group);
+    const shard::Dataset ds = dataset(ig.group);
+    for (int64_t i = 0; i < ds.num_episodes(); ++i) {
+      const auto ep = value_or_throw(ds.episode(i));
+      const shard::CameraIntrinsics k = ep.info().cameras.at(0).intrinsics;
+      int projected_total = 0;
+      for (int f = 0; f < ep.num_frames(); f += 3) {
+        const render::Image im = frame_image(ep, ig.camera, f);
+        Eigen::Matrix4d T_ref_camera = Eigen::Matrix4d::Identity();  // humans: the camera is the reference frame
+        if (ep.has_camera_poses(ig.camera)) {
+          const auto pose = ep.camera_pose(ig.camera, f);
+          T_ref_camera = geometry::load_pose_matrix(std::span<const double, 16>(pose.data(), 16));
+        }
+        int projected = 0, drawn = 0, background = 0, lit_pixels = 0;
+        for (const Side side : {Side::kLeft, Side::kRight}) {
+          if (!ep.valid(f, side)) continue;
+          const Eigen::Matrix4d T_camera_wrist = T_ref_camera.inverse() * geometry::load_pose_matrix(ep.pose(f, side));
+          const auto p = ep.points(f, side);
+          for (int n = 0; n < ep.num_points(); ++n) {
+            const Eigen::Vector4d q =
+                T_camera_wrist * Eigen::Vector4d(p[3 * size_t(n)], p[3 * size_t(n) + 1], p[3 * size_t(n) + 2], 1.0);
+            if (q.z() < 0.01) continue;
+            const int u = int(std::lround(k.fx * q.x() / q.z() + k.cx)),
+                      v = int(std::lround(k.fy * q.y() / q.z() + k.cy));
+            if (u < 1 || v < 1 || u >= im.width - 1 || v >= im.height - 1) continue;
+            ++projected;
+            drawn += lit(im, u, v);
+          }
+        }
+        for (int y = 0; y < im.height; ++y)
+          for (int x = 0; x < im.width; ++x) lit_pixels += lit(im, x, y), background += !lit(im, x, y);
+        projected_total += projected;
+        if (projected == 0) {
+          EXPECT_LT(lit_pixels, 10) << ep.id() << " frame " << f << ": nothing in view, yet drawn pixels";
+          continue;
+        }
+        EXPECT_GE(double(drawn), 0.9 * projected)
+            << ep.id() << " frame " << f << ": " << drawn << " of " << projected << " points on drawn pixels";
+        EXPECT_GT(background, im.width * im.height / 2) << ep.id() << " frame " << f;
+      }
+      EXPECT_GT(projected_total, 1000) << ep.id() << ": the cloud is in view";
+    }
+  }
+}
+
+TEST_F(SynthConverted, ImagesChangeWhenTheHandCloses) {
+  for (const ImageGroup& ig : image_groups()) {
+    SCOPED_TRACE(ig.group);
+    const shard::Dataset ds = dataset(ig.group);
+    const auto items = annotated(ds, c_.annotations, "grasp");
+    ASSERT_EQ(items.size(), 3u);
+    for (const auto& [a, x] : items) {
+      const render::Image open = frame_image(x.ep, ig.camera, x.start), closed = frame_image(x.ep, ig.camera, x.goal);
+      int changed = 0;
+      for (int y = 0; y < open.height; ++y)
+        for (int c = 0; c < open.width; ++c) {
+          const auto p = open.pixel(c, y), q = closed.pixel(c, y);
+          int d = 0;
+          for (int ch = 0; ch < 3; ++ch) d = std::max(d, std::abs(int(p[size_t(ch)]) - int(q[size_t(ch)])));
+          changed += d > 40;
+        }
+      // the hand fills ~1–3 % of the small frames; closing it redraws a good part of that
+      EXPECT_GT(changed, 40) << a.dump() << ": " << changed << " pixels changed";
+    }
+  }
 }
 
 }  // namespace
