@@ -1,6 +1,6 @@
 # Tests of lib/synth: determinism, and the benchmark converted by the real gala-convert and
-# checked by gala-check (ids, embodiments, motions, dropouts against synth.json and
-# annotations.jsonl).
+# checked by gala-check (ids, embodiments, motions, dropouts, camera frames against
+# synth.json and annotations.jsonl).
 if(NOT TARGET gala-synth OR NOT TARGET gala-convert OR NOT TARGET gala-check)
   return()
 endif()

@@ -1,6 +1,7 @@
-// Tests of gala-synth: the same seed writes the same bytes; every group converts with the
-// real gala-convert and passes gala-check; the converted episodes carry the ids,
-// embodiments and motions that synth.json and annotations.jsonl promise.
+// Tests of gala-synth: the same seed writes the same bytes (MP4s included); every group
+// converts with the real gala-convert and passes gala-check; the converted episodes carry
+// the ids, embodiments, motions and camera frames that synth.json and annotations.jsonl
+// promise. The converted benchmark is written once and shared by the SynthConverted tests.
 #include "temp_dir.h"
 #include "tool_run.h"
 #include <gtest/gtest.h>
