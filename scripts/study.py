@@ -33,15 +33,18 @@ ROOT = Path(__file__).resolve().parent.parent
 PRESETS = {
     "small": {
         "synth": ["--preset", "small"],
-        "steps": 120,
+        "steps": 100,
         "horizon": 8,
         "probe_epochs": 60,
+        # the sizes of examples/train_tiny.yaml: about 0.2 s a step on one of two cores
         "train": [
-            "data.num_points=256", "data.interval.max=10", "data.image_size=32", "data.loader_threads=1",
-            "model.encoder.centroids=32", "model.encoder.neighbours=16", "model.encoder.width=32",
-            "model.dim=64", "model.layers=2", "model.decoder_width=64", "model.codebook_size=32",
-            "model.visual.width=16", "model.visual.codebook_size=32", "train.batch_size=16",
-            "train.warmup_steps=10", "train.log_every=20", "train.checkpoint_every=0",
+            "data.num_points=128", "data.interval.max=10", "data.image_size=32", "data.loader_threads=1",
+            "model.encoder.centroids=16", "model.encoder.neighbours=16", "model.encoder.width=32",
+            "model.dim=32", "model.heads=2", "model.layers=1", "model.latent_tokens=2", "model.code_dim=16",
+            "model.decoder_width=32", "model.codebook_size=32", "model.language_buckets=64",
+            "model.visual.width=16", "model.visual.latent_tokens=2", "model.visual.code_dim=16",
+            "model.visual.codebook_size=32", "train.batch_size=16", "train.warmup_steps=10",
+            "train.log_every=20", "train.checkpoint_every=0",
         ],
         # guesses for the ETA before a job of the kind has run (seconds)
         "guess": {"synth": 10, "convert": 5, "train": 30, "encode": 8, "probe": 10, "retrieve": 2, "features": 2},
