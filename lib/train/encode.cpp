@@ -30,6 +30,20 @@ nlohmann::json codebook_json(const std::vector<float>& flat, int codes) {
   return rows;
 }
 
+// the visual file beside a geometric one: x<ext> → x.visual<ext> (else + ".visual" + ext)
+std::string visual_sibling(const std::string& geometric_path, const std::string& ext) {
+  if (geometric_path.size() >= ext.size() &&
+      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
+    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual" + ext;
+  return geometric_path + ".visual" + ext;
+}
+
+// where outputs go by default: the dataset's folder (a shard's or manifest's parent)
+std::filesystem::path dataset_folder(const std::string& dataset) {
+  namespace fs = std::filesystem;
+  return fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
+}
+
 // one sidecar per branch the model has
 struct Branch {
   pairs::LatentCodes codes;
@@ -165,12 +179,8 @@ Status encode_pairs(const LatentEncoder& encoder, const pairs::PairSampler& samp
 // the sidecars: the geometric one at `output` (default: in the dataset's folder), the visual one beside it
 Result<std::vector<std::string>> write_branches(const std::vector<Branch>& branches, const std::string& dataset,
                                                 const EncodeOptions& o) {
-  namespace fs = std::filesystem;
   std::string path = o.output;
-  if (path.empty()) {
-    const fs::path root = fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
-    path = (root / ("latent-codes-h" + std::to_string(o.horizon) + ".glc")).string();
-  }
+  if (path.empty()) path = (dataset_folder(dataset) / ("latent-codes-h" + std::to_string(o.horizon) + ".glc")).string();
   std::vector<std::string> written;
   for (const auto& b : branches) {
     const std::string p = b.visual ? visual_codes_path(path) : path;
@@ -239,13 +249,6 @@ void append_latent(const int32_t* codes, int count, const std::vector<float>& co
   }
 }
 
-std::string visual_features_path(const std::string& geometric_path) {
-  const std::string ext = ".glf";
-  if (geometric_path.size() >= ext.size() &&
-      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
-    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glf";
-  return geometric_path + ".visual.glf";
-}
 
 }  // namespace
 
@@ -325,26 +328,17 @@ Result<std::vector<std::string>> encode_transitions(const std::string& checkpoin
   progress.finish();
 
   std::string path = o.output;
-  if (path.empty()) {
-    const fs::path root = fs::is_directory(dataset) ? fs::path(dataset) : fs::path(dataset).parent_path();
-    path = (root / (fs::path(o.annotations).stem().string() + ".glf")).string();
-  }
+  if (path.empty()) path = (dataset_folder(dataset) / (fs::path(o.annotations).stem().string() + ".glf")).string();
   std::vector<std::string> written;
   for (const auto& x : outs) {
-    const std::string p = x.visual ? visual_features_path(path) : path;
+    const std::string p = x.visual ? visual_sibling(path, ".glf") : path;
     GALA_RETURN_IF_ERROR(pairs::write_features(p, x.table));
     written.push_back(p);
   }
   return written;
 }
 
-std::string visual_codes_path(const std::string& geometric_path) {
-  const std::string ext = ".glc";
-  if (geometric_path.size() >= ext.size() &&
-      geometric_path.compare(geometric_path.size() - ext.size(), ext.size(), ext) == 0)
-    return geometric_path.substr(0, geometric_path.size() - ext.size()) + ".visual.glc";
-  return geometric_path + ".visual.glc";
-}
+std::string visual_codes_path(const std::string& geometric_path) { return visual_sibling(geometric_path, ".glc"); }
 
 Result<std::vector<std::string>> encode_dataset(const std::string& checkpoint, const std::string& dataset,
                                                 const EncodeOptions& o) {
