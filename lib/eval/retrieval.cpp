@@ -13,7 +13,6 @@
 #include <functional>
 #include <map>
 #include <numeric>
-#include <ranges>
 #include <set>
 #include <unordered_map>
 
@@ -160,15 +159,15 @@ Result<RetrievalReport> cross_embodiment_retrieval(const std::vector<RetrievalIt
   GALA_ASSIGN_OR_RETURN(const std::vector<std::vector<float>> unit, unit_features(items, o.allow_zero_features));
   std::map<std::string, std::vector<size_t>> by_embodiment;
   for (size_t i = 0; i < items.size(); ++i) by_embodiment[items[i].embodiment].push_back(i);
+  for (const auto& [e, rows] : by_embodiment) report.embodiments.push_back(e);
   if (by_embodiment.size() < 2)
     return invalid_argument(
         o.track == RetrievalTrack::kRobotOnly
             ? fmt::format("retrieval across embodiments needs at least two embodiments; the robot-only track keeps "
                           "{} ({} human items dropped)",
-                          fmt::join(std::views::keys(by_embodiment), ", "), report.dropped_human)
+                          fmt::join(report.embodiments, ", "), report.dropped_human)
             : std::string("retrieval across embodiments needs at least two embodiments"),
         {.field = "embodiment"});
-  for (const auto& [e, rows] : by_embodiment) report.embodiments.push_back(e);
   for (const auto& [eq, queries] : by_embodiment) {
     for (const auto& [eg, gallery] : by_embodiment) {
       if (eq == eg) continue;
