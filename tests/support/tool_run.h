@@ -14,9 +14,8 @@ struct ToolRun {
   std::string out;  ///< stdout and stderr together
 };
 
-/// Runs "<build>/bin/<args>" (e.g. "gala-check -q data/") and waits for it.
-inline ToolRun run_tool(const std::string& args) {
-  const std::string cmd = std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1";
+/// Runs a shell command line and waits for it: its stdout (add "2>&1" for stderr) and exit code.
+inline ToolRun run_shell(const std::string& cmd) {
   ToolRun r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -27,5 +26,8 @@ inline ToolRun run_tool(const std::string& args) {
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+/// Runs "<build>/bin/<args>" (e.g. "gala-check -q data/") and waits for it.
+inline ToolRun run_tool(const std::string& args) { return run_shell(std::string(GALA_TOOLS_DIR) + "/" + args + " 2>&1"); }
 
 }  // namespace gala::test_support

@@ -172,14 +172,7 @@ test_support::ToolRun convert_group(const fs::path& out, const json& group) {
     cmd += " '" + a + "'";
   }
   cmd += " -o 'converted/" + group["output"].get<std::string>() + "' -q -j 2 2>&1";
-  test_support::ToolRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test_support::run_shell(cmd);
 }
 
 // What the converted benchmark depends on besides the test's arguments: the tools' and
