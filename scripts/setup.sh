@@ -26,7 +26,7 @@ done
 packages=(
   build-essential cmake ninja-build ccache pkg-config git
   liburdfdom-dev libassimp-dev libeigen3-dev libpcl-dev libopencv-dev libcgal-dev
-  libembree-dev libtorch-dev libhdf5-dev
+  libembree-dev libtorch-dev libgloo-dev libhdf5-dev
   nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libxxhash-dev libnanoflann-dev libopenblas0-pthread
