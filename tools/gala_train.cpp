@@ -5,7 +5,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Train the reference geometric latent-action model (UEMR) on gala shards", "gala-train"};
-  std::string config, dataset, output, resume, device;
+  std::string config, dataset, output, resume, device, dist_file;
   int64_t steps = -1;
   int threads = 0;
   std::vector<std::string> settings;
@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "torch threads (overrides threads)")->check(CLI::PositiveNumber);
   app.add_option("--set", settings, "KEY=VALUE: override one configuration key (dotted path, YAML value); repeatable")
       ->allow_extra_args(false);
+  app.add_option("--dist-file", dist_file,
+                 "data-parallel rendezvous through this file on a shared folder (as GALA_DIST_FILE; ranks from "
+                 "RANK/WORLD_SIZE or Slurm, docs/distributed.md)");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   return gala::tools::run_tool(app, argc, argv, [&] {
     gala::train::tune_allocator_for_training();
@@ -31,7 +34,10 @@ int main(int argc, char** argv) {
     if (!device.empty()) patch["device"] = device;
     if (threads > 0) patch["threads"] = threads;
     const auto cfg = gala::value_or_throw(gala::train::load_config(config, patch));
-    auto trainer = gala::value_or_throw(gala::train::Trainer::create(cfg));
+    // a data-parallel job's ranks from torchrun's or Slurm's environment (one process otherwise)
+    if (!dist_file.empty()) ::setenv("GALA_DIST_FILE", dist_file.c_str(), 1);
+    const auto dist = gala::value_or_throw(gala::train::distributed_from_environment());
+    auto trainer = gala::value_or_throw(gala::train::Trainer::create(cfg, dist));
     if (!resume.empty()) gala::throw_if_error(trainer->resume(resume));
     return gala::tools::report(trainer->run(quiet));
   });

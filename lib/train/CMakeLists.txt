@@ -43,11 +43,11 @@ if(NOT Torch_FOUND)
 endif()
 gala_module(train REQUIRES pairs shard core PRIVATE_PACKAGES Torch)
 gala_add_module(train
-  SOURCES config.cpp model.cpp trainer.cpp encode.cpp
+  SOURCES config.cpp model.cpp trainer.cpp encode.cpp distributed.cpp
   PUBLIC_DEPS gala::pairs gala::shard gala::core
   PRIVATE_DEPS ${TORCH_LIBRARIES}
   # the public API; model_impl.h (torch) and ops.h (test entry points) stay internal
-  HEADERS config.h trainer.h)
+  HEADERS config.h distributed.h trainer.h)
 # a wheel's libtorch finds its CUDA runtime, cuDNN and NCCL in the nvidia-* wheels beside it
 # (its own rpaths); the linker must look there too, before the system's (this machine's
 # CUDA toolkit ships an older NCCL), and so must the tools at run time
@@ -64,6 +64,19 @@ endif()
 # system libfmt of another version
 if(GALA_TORCH_DIR AND EXISTS "${GALA_TORCH_DIR}/include/fmt/format.h")
   target_compile_definitions(gala_train PRIVATE FMT_HEADER_ONLY=1)
+endif()
+# data-parallel training (distributed.cpp) uses c10d's ProcessGroupGloo, whose header
+# includes Gloo's (Debian: libgloo-dev; a torch wheel carries Gloo inside libtorch_cpu)
+find_path(GALA_GLOO_INCLUDE_DIR gloo/context.h HINTS "${GALA_TORCH_DIR}/include")
+if(NOT GALA_GLOO_INCLUDE_DIR)
+  message(FATAL_ERROR "gala: Gloo's headers (gloo/context.h) are missing; install libgloo-dev (scripts/setup.sh does)")
+endif()
+target_include_directories(gala_train SYSTEM PRIVATE "${GALA_GLOO_INCLUDE_DIR}")
+if(NOT GALA_TORCH_DIR)
+  find_library(GALA_GLOO_LIBRARY gloo)
+  if(GALA_GLOO_LIBRARY)
+    target_link_libraries(gala_train PRIVATE "${GALA_GLOO_LIBRARY}")
+  endif()
 endif()
 # torch's headers trip -Wpedantic/-Wextra in ways that are not ours
 target_compile_options(gala_train PRIVATE -Wno-pedantic -Wno-extra -Wno-unused-variable)

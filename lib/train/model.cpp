@@ -390,7 +390,8 @@ void LamImpl::apply_codebook_updates() {
   if (visual_quantizer) visual_quantizer->apply_update();
 }
 
-void LamImpl::initialise_codebooks(const std::vector<LamInputs>& parts) {
+void LamImpl::initialise_codebooks(const std::vector<LamInputs>& parts,
+                                   const std::function<torch::Tensor(const torch::Tensor&)>& across_ranks) {
   const bool geometric = quantizer && quantizer->initialised.item<int64_t>() == 0;
   const bool image = visual_quantizer && visual_quantizer->initialised.item<int64_t>() == 0;
   if (!geometric && !image) return;
@@ -402,8 +403,9 @@ void LamImpl::initialise_codebooks(const std::vector<LamInputs>& parts) {
     if (image) zv.push_back(z.visual.reshape({-1, config.visual.code_dim}));
   }
   const int64_t directions = config.bidirectional ? 2 : 1;
-  if (geometric) quantizer->initialise(merge_rows(zg, directions));
-  if (image) visual_quantizer->initialise(merge_rows(zv, directions));
+  const auto all = [&](const torch::Tensor& rows) { return across_ranks ? across_ranks(rows) : rows; };
+  if (geometric) quantizer->initialise(all(merge_rows(zg, directions)));
+  if (image) visual_quantizer->initialise(all(merge_rows(zv, directions)));
 }
 
 LamOutput LamImpl::forward(const LamInputs& in, bool train) {

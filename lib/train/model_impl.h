@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -155,8 +156,11 @@ struct LamImpl : torch::nn::Module {
   void apply_codebook_updates();
   /// Initialises the codebooks (if not yet) from the encoder outputs of `parts`, the
   /// micro-batches of one step in order, merged into the row order of the one batch
-  /// they form (merge_rows()); no gradient.
-  void initialise_codebooks(const std::vector<LamInputs>& parts);
+  /// they form (merge_rows()); no gradient. In a data-parallel run `across_ranks` maps
+  /// this rank's merged rows to those of the whole step (every rank's, merged again), so
+  /// every rank draws the same codes from the same rows as one process would.
+  void initialise_codebooks(const std::vector<LamInputs>& parts,
+                            const std::function<torch::Tensor(const torch::Tensor&)>& across_ranks = {});
   /// `in` with the reversed pairs appended (rows [0, B) forward, [B, 2B) backward) when
   /// bidirectional, else `in`.
   LamInputs with_directions(const LamInputs& in) const;

@@ -22,6 +22,7 @@
 #include "pairs/loader.h"
 #include "pairs/pair_file.h"
 #include "shard/reader.h"
+#include "train/distributed_impl.h"
 #include "train/model_impl.h"
 
 namespace gala::train {
@@ -35,13 +36,15 @@ constexpr const char* kCheckpointFormat = "gala-lam-checkpoint";
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-Result<torch::Device> pick_device(const std::string& name) {
+// `local_rank`: a data-parallel rank's place on its machine picks its GPU
+Result<torch::Device> pick_device(const std::string& name, int local_rank = 0) {
   if (name == "cpu") return torch::Device(torch::kCPU);
   if (torch::cuda::is_available()) {
     // cuBLAS needs a fixed workspace for deterministic matrix products; it must be set
     // before the first CUDA call (a value the user exported wins)
     ::setenv("CUBLAS_WORKSPACE_CONFIG", ":4096:8", /*overwrite=*/0);
-    return torch::Device(torch::kCUDA);
+    const int64_t gpus = int64_t(torch::cuda::device_count());
+    return torch::Device(torch::kCUDA, c10::DeviceIndex(gpus > 0 ? local_rank % gpus : 0));
   }
   if (name == "auto") return torch::Device(torch::kCPU);
   return unsupported("device cuda requested but this libtorch has no CUDA device", ErrorContext{.field = "/device"});
@@ -101,9 +104,9 @@ struct CodeUsage {
   double perplexity = 0;
   int used = 0;
 };
-CodeUsage code_usage(const torch::Tensor& codes, int codebook_size) {
-  const auto hist = torch::bincount(codes.reshape({-1}).to(torch::kCPU), {}, codebook_size).to(torch::kDouble);
-  const auto p = hist / hist.sum();
+// `hist`: assignments per code (the batch's, summed over ranks in a data-parallel run)
+CodeUsage code_usage(const torch::Tensor& hist) {
+  const auto p = hist.to(torch::kCPU).to(torch::kDouble) / hist.sum().item<double>();
   const auto nz = p.masked_select(p > 0);
   return {std::exp(-(nz * nz.log()).sum().item<double>()), int(nz.numel())};
 }
@@ -184,14 +187,37 @@ struct Trainer::Impl {
   std::unique_ptr<torch::optim::Adam> optimizer;
   int64_t step = 0;
   int64_t total_restarts = 0;
+  // data-parallel: this process's rank among `world` (1: a single-process run, no comm)
+  std::unique_ptr<detail::Communicator> comm;
+  int rank = 0;
+  int world = 1;
+
+  bool writes() const { return rank == 0; }
+  // pairs of one step on this rank: rank r takes pairs [r·B/W, (r+1)·B/W) of the step's B,
+  // so the step's pairs are those of a one-process run whatever W is
+  int local_batch() const { return config.train.batch_size / world; }
 
   void start_loader() {
     if (!sampler) return;
     loader.reset();
-    loader = std::make_unique<pairs::PairLoader>(*sampler, pairs::LoaderOptions{.batch_size = config.train.batch_size,
-                                                                                .first_batch = step,
+    // loader batch b holds global pairs [b·B/W, (b+1)·B/W): step s on rank r is b = s·W + r
+    loader = std::make_unique<pairs::PairLoader>(*sampler, pairs::LoaderOptions{.batch_size = local_batch(),
+                                                                                .first_batch = step * world + rank,
+                                                                                .batch_stride = world,
                                                                                 .threads = config.data.loader_threads,
                                                                                 .capacity = config.data.prefetch});
+  }
+
+  // across ranks: this rank's rows of the step (each rank's forward rows, then its
+  // backward ones) → the whole step's in one process's order (merge_rows)
+  torch::Tensor rows_of_all_ranks(const torch::Tensor& local, int64_t directions) {
+    return comm ? detail::merge_rows(comm->gather(local), directions) : local;
+  }
+  // assignments per code of this step's codes (summed over ranks)
+  torch::Tensor code_histogram(const std::vector<torch::Tensor>& codes, int codebook_size) {
+    auto hist = torch::bincount(torch::cat(codes).reshape({-1}).to(torch::kCPU), {}, codebook_size).to(torch::kFloat);
+    if (comm) comm->sum({hist});
+    return hist;
   }
 
   // the batch of step `step`, and how long we waited for it
@@ -205,12 +231,12 @@ struct Trainer::Impl {
     const auto t0 = Clock::now();
     const pairs::PairBatch& all = fixed->pairs;
     pairs::PairBatch b;
-    const int B = config.train.batch_size;
+    const int B = local_batch();
     // images only for a visual model (a version-2 pair file; create() checked the size)
     const int image_size = config.model.visual.enabled ? all.image_size : 0;
     b.resize(B, all.num_points, image_size);
     for (int i = 0; i < B; ++i) {
-      const int src = int((step * B + i) % all.size);
+      const int src = int((step * config.train.batch_size + rank * B + i) % all.size);
       std::ranges::copy(all.start_pair(src), b.start_pair(i).begin());
       std::ranges::copy(all.goal_pair(src), b.goal_pair(i).begin());
       if (image_size > 0) {
@@ -224,6 +250,34 @@ struct Trainer::Impl {
   }
 
   int image_size() const { return config.model.visual.enabled ? config.data.sampler.image_size : 0; }
+
+  // every rank must train the same model on the same data: the configuration (less the
+  // paths a rank may see under another name), the manifest and the initial weights agree
+  Status check_ranks_agree() {
+    json same = config.source;
+    same.erase("output");
+    if (same.contains("data")) same["data"].erase("dataset"), same["data"].erase("fixed_pairs");
+    double weights = 0;
+    for (const auto& p : model->parameters()) weights += p.detach().to(torch::kDouble).abs().sum().item<double>();
+    // XXH64 digests as two exact 32-bit halves each, and the weights' L1 norm, in doubles
+    const uint64_t c = xxh64(same.dump()), d = xxh64(manifest_hash);
+    const auto mine = torch::tensor({double(c >> 32), double(c & 0xffffffffu), double(d >> 32),
+                                     double(d & 0xffffffffu), weights, double(config.train.steps)},
+                                    torch::kDouble);
+    const auto all = comm->gather(mine);
+    const char* what[] = {"configuration", "configuration", "dataset manifest", "dataset manifest", "initial weights",
+                          "train.steps"};
+    for (int r = 1; r < world; ++r) {
+      for (int k = 0; k < int(mine.numel()); ++k) {
+        if (all[size_t(r)][k].item<double>() != all[0][k].item<double>())
+          return invalid_argument(fmt::format("rank {} has another {} than rank 0 (every rank needs the same "
+                                              "configuration, dataset and gala build)",
+                                              r, what[k]),
+                                  ErrorContext{.field = k < 2 ? "/" : k < 4 ? "/data/dataset" : k == 5 ? "/train/steps" : "/model"});
+      }
+    }
+    return Status::ok();
+  }
 
   json meta() const {
     return {{"format", kCheckpointFormat},
@@ -258,11 +312,18 @@ std::vector<std::pair<std::string, std::vector<float>>> Trainer::model_state() c
   return out;
 }
 
-Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
+Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config, const DistributedOptions& distributed) {
   std::unique_ptr<Trainer> t(new Trainer());
   Impl& m = *t->impl_;
   m.config = config;
-  GALA_ASSIGN_OR_RETURN(m.device, pick_device(config.device));
+  m.rank = distributed.rank;
+  m.world = distributed.world_size;
+  if (m.world > 1 && config.train.batch_size % (m.world * config.train.grad_accumulation) != 0)
+    return invalid_argument(fmt::format("train.batch_size {} is not divisible by {} processes × train.grad_accumulation "
+                                        "{} (every rank takes an equal share of each step's pairs)",
+                                        config.train.batch_size, m.world, config.train.grad_accumulation),
+                            ErrorContext{.field = "/train/batch_size"});
+  GALA_ASSIGN_OR_RETURN(m.device, pick_device(config.device, distributed.local_rank));
   if (!config.data.fixed_pairs.empty()) {
     GALA_ASSIGN_OR_RETURN(auto set, pairs::read_pair_file(config.data.fixed_pairs));
     if (set.pairs.size == 0)
@@ -303,6 +364,10 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
   m.optimizer = std::make_unique<torch::optim::Adam>(
       m.model->parameters(),
       torch::optim::AdamOptions(config.train.learning_rate).weight_decay(config.train.weight_decay));
+  if (m.world > 1) {
+    GALA_ASSIGN_OR_RETURN(m.comm, detail::Communicator::connect(distributed));
+    GALA_RETURN_IF_ERROR(m.check_ranks_agree());
+  }
   m.start_loader();
   return t;
 }
@@ -332,6 +397,15 @@ Status Trainer::resume(const std::string& path) {
   }
   m.step = meta.value("step", int64_t(0));
   m.total_restarts = meta.value("total_restarts", int64_t(0));
+  if (m.comm) {
+    // every rank must continue from the same step (the same checkpoint file)
+    const auto steps = m.comm->gather(torch::tensor({double(m.step)}, torch::kDouble));
+    for (int r = 1; r < m.world; ++r)
+      if (steps[size_t(r)].item<double>() != double(m.step))
+        return invalid_argument(fmt::format("rank {} resumes from step {}, rank 0 from step {}", r,
+                                            int64_t(steps[size_t(r)].item<double>()), m.step),
+                                ErrorContext{.path = path, .field = "step"});
+  }
   m.start_loader();
   return Status::ok();
 }
@@ -368,8 +442,9 @@ Result<StepStats> Trainer::step() {
   }
   const bool restart_now = mc.restart_every > 0 && (m.step + 1) % mc.restart_every == 0;
   m.model->train();
-  // the first step's codebooks start from the encoder outputs of all its pairs
-  m.model->initialise_codebooks(parts);
+  const int64_t directions = mc.bidirectional ? 2 : 1;
+  // the first step's codebooks start from the encoder outputs of all its pairs (every rank's)
+  m.model->initialise_codebooks(parts, [&](const torch::Tensor& rows) { return m.rows_of_all_ranks(rows, directions); });
   m.optimizer->zero_grad();
   // every micro-batch sees the codebooks from before the step; each loss is a mean over
   // its B / K pairs, so the sum of loss / K has the full batch's mean gradient
@@ -400,6 +475,32 @@ Result<StepStats> Trainer::step() {
       if (restart_now) visual_z_flat.push_back(out.visual_z_flat);
     }
   }
+  if (m.comm) {
+    // data-parallel: each rank's gradient is the mean over its B / W pairs, so the step's
+    // is their mean over ranks; codebook statistics are sums, so they add up; the losses
+    // of the log are means over the ranks' equal shares. One collective for all of it.
+    std::vector<torch::Tensor> grads, stats;
+    for (const auto& p : m.model->parameters())
+      if (p.grad().defined()) grads.push_back(p.grad());
+    for (const detail::VectorQuantizer& q : {m.model->quantizer, m.model->visual_quantizer}) {
+      if (!q) continue;  // a branch the model lacks
+      if (q->pending_count.defined()) stats.push_back(q->pending_count);
+      if (q->pending_sum.defined()) stats.push_back(q->pending_sum);
+    }
+    auto losses = torch::stack({total, rec_forward, rec_backward, commitment, image_rec_forward, image_rec_backward,
+                                visual_commitment, visual_codebook_loss})
+                      .to(torch::kFloat);
+    std::vector<torch::Tensor> all = grads;
+    all.insert(all.end(), stats.begin(), stats.end());
+    all.push_back(losses);
+    m.comm->sum(all);
+    const double w = m.world;
+    for (auto& g : grads) g.div_(w);
+    losses.div_(w);
+    total = losses[0], rec_forward = losses[1], rec_backward = losses[2], commitment = losses[3];
+    image_rec_forward = losses[4], image_rec_backward = losses[5], visual_commitment = losses[6];
+    visual_codebook_loss = losses[7];
+  }
   // once per step: the EMA step from all micro-batches' statistics, the clip of the
   // accumulated gradient, the optimiser step and the dead-code restarts
   m.model->apply_codebook_updates();
@@ -410,16 +511,16 @@ Result<StepStats> Trainer::step() {
   for (auto& group : m.optimizer->param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(st.learning_rate);
   m.optimizer->step();
-  const int64_t directions = mc.bidirectional ? 2 : 1;
   st.point_clouds = mc.point_clouds;
   st.visual = mc.visual.enabled;
   if (mc.point_clouds) {
     if (restart_now) {
       st.dead_restarts =
-          m.model->quantizer->restart_dead(detail::merge_rows(z_flat, directions), mc.dead_code_threshold,
+          m.model->quantizer->restart_dead(m.rows_of_all_ranks(detail::merge_rows(z_flat, directions), directions),
+                                           mc.dead_code_threshold,
                                            rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(torch::cat(codes), mc.codebook_size);
+    const CodeUsage u = code_usage(m.code_histogram(codes, mc.codebook_size));
     st.perplexity = u.perplexity;
     st.codes_used = u.used;
     st.usage = double(u.used) / mc.codebook_size;
@@ -430,10 +531,10 @@ Result<StepStats> Trainer::step() {
   if (mc.visual.enabled) {
     if (restart_now) {
       st.visual_dead_restarts = m.model->visual_quantizer->restart_dead(
-          detail::merge_rows(visual_z_flat, directions), mc.dead_code_threshold,
+          m.rows_of_all_ranks(detail::merge_rows(visual_z_flat, directions), directions), mc.dead_code_threshold,
           rng_key(m.config.seed, "restart_visual", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(torch::cat(visual_codes), mc.visual.codebook_size);
+    const CodeUsage u = code_usage(m.code_histogram(visual_codes, mc.visual.codebook_size));
     st.visual_perplexity = u.perplexity;
     st.visual_codes_used = u.used;
     st.visual_usage = double(u.used) / mc.visual.codebook_size;
@@ -444,7 +545,7 @@ Result<StepStats> Trainer::step() {
   }
   m.total_restarts += st.dead_restarts + st.visual_dead_restarts;
   st.loss = total.item<double>();
-  st.batch_size = batch.size;
+  st.batch_size = batch.size * m.world;
   st.total_restarts = m.total_restarts;
   ++m.step;
   st.step = m.step;
@@ -458,35 +559,43 @@ Status Trainer::run(bool quiet) {
   Impl& m = *impl_;
   const auto& c = m.config;
   if (c.output.empty()) return invalid_argument("configuration has no output folder", ErrorContext{.field = "/output"});
-  std::error_code ec;
-  fs::create_directories(fs::path(c.output) / "checkpoints", ec);
-  if (ec) return io_error("cannot create the output folder: " + ec.message(), ErrorContext{.path = c.output});
-  remove_stale_temporaries((fs::path(c.output) / "checkpoints").string());  // a killed run's partial checkpoint
+  // data-parallel: rank 0 writes the log and the checkpoints, every rank steps
+  const bool writes = m.writes();
+  quiet = quiet || !writes;
   const std::string log_path = (fs::path(c.output) / "log.jsonl").string();
-  if (m.step > 0 && fs::exists(log_path)) {
-    // resumed: keep the log's lines up to the checkpoint's step, drop those after it
-    std::ifstream in(log_path);
-    std::string line, kept;
-    while (std::getline(in, line)) {
-      const auto j = json::parse(line, nullptr, false);
-      if (!j.is_discarded() && j.value("step", int64_t(0)) <= m.step) kept += line + "\n";
+  std::ofstream jsonl;
+  if (writes) {
+    std::error_code ec;
+    fs::create_directories(fs::path(c.output) / "checkpoints", ec);
+    if (ec) return io_error("cannot create the output folder: " + ec.message(), ErrorContext{.path = c.output});
+    remove_stale_temporaries((fs::path(c.output) / "checkpoints").string());  // a killed run's partial checkpoint
+    if (m.step > 0 && fs::exists(log_path)) {
+      // resumed: keep the log's lines up to the checkpoint's step, drop those after it
+      std::ifstream in(log_path);
+      std::string line, kept;
+      while (std::getline(in, line)) {
+        const auto j = json::parse(line, nullptr, false);
+        if (!j.is_discarded() && j.value("step", int64_t(0)) <= m.step) kept += line + "\n";
+      }
+      in.close();
+      GALA_RETURN_IF_ERROR(write_file_atomic(log_path, kept));
     }
-    in.close();
-    GALA_RETURN_IF_ERROR(write_file_atomic(log_path, kept));
+    jsonl.open(log_path, m.step > 0 ? std::ios::app : std::ios::trunc);
+    if (!jsonl) return io_error("cannot open the log for writing", ErrorContext{.path = log_path});
   }
-  std::ofstream jsonl(log_path, m.step > 0 ? std::ios::app : std::ios::trunc);
-  if (!jsonl) return io_error("cannot open the log for writing", ErrorContext{.path = log_path});
   if (!quiet)
-    log::info("training {} parameters on {} for {} steps (batch {}{}, {} points per cloud), from step {}",
-              num_parameters(), m.device.str(), c.train.steps, c.train.batch_size,
+    log::info("training {} parameters on {}{} for {} steps (batch {}{}{}, {} points per cloud), from step {}",
+              num_parameters(), m.device.str(), m.world > 1 ? fmt::format(" in each of {} processes", m.world) : "",
+              c.train.steps, c.train.batch_size,
+              m.world > 1 ? fmt::format(", {} per process", m.local_batch()) : std::string(),
               c.train.grad_accumulation > 1 ? fmt::format(" in {} micro-batches of {}", c.train.grad_accumulation,
-                                                          c.train.batch_size / c.train.grad_accumulation)
+                                                          m.local_batch() / c.train.grad_accumulation)
                                             : std::string(),
               m.num_points, m.step);
   double window_s = 0, window_wait = 0;
   while (m.step < c.train.steps) {
     GALA_ASSIGN_OR_RETURN(const StepStats st, step());
-    jsonl << st.to_json().dump() << '\n';
+    if (writes) jsonl << st.to_json().dump() << '\n';
     window_s += st.step_s;
     window_wait += st.data_wait_s;
     if (!quiet && (st.step % c.train.log_every == 0 || st.step == c.train.steps)) {
@@ -502,7 +611,7 @@ Status Trainer::run(bool quiet) {
                 window_s > 0 ? 100 * window_wait / window_s : 0.0);
       window_s = window_wait = 0;
     }
-    if (c.train.checkpoint_every > 0 && st.step % c.train.checkpoint_every == 0) {
+    if (writes && c.train.checkpoint_every > 0 && st.step % c.train.checkpoint_every == 0) {
       // the log reaches the disk before the checkpoint that a resume starts from, so a
       // run killed after it keeps every line up to that step
       jsonl.flush();
@@ -512,9 +621,14 @@ Status Trainer::run(bool quiet) {
       GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / name).string()));
     }
   }
-  jsonl.flush();
-  GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / "final.pt").string()));
-  if (!quiet) log::info("wrote {}", (fs::path(c.output) / "checkpoints" / "final.pt").string());
+  if (writes) {
+    jsonl.flush();
+    GALA_RETURN_IF_ERROR(save_checkpoint((fs::path(c.output) / "checkpoints" / "final.pt").string()));
+    if (!quiet) log::info("wrote {}", (fs::path(c.output) / "checkpoints" / "final.pt").string());
+  }
+  // every rank returns once the final checkpoint is written (a launcher that waits for
+  // all ranks then finds it)
+  if (m.comm) m.comm->barrier();
   return Status::ok();
 }
 

@@ -13,6 +13,7 @@
 #include "core/status.h"
 #include "pairs/sampler.h"
 #include "train/config.h"
+#include "train/distributed.h"
 
 namespace gala::train {
 
@@ -56,9 +57,15 @@ struct StepStats {
 class Trainer {
  public:
   /// Builds the data pipeline and the model from `config`; sets torch's thread count,
-  /// seed and deterministic mode. Errors: invalid_argument (config, dataset),
-  /// unsupported (device cuda without CUDA).
-  static Result<std::unique_ptr<Trainer>> create(const TrainConfig& config);
+  /// seed and deterministic mode. With a `distributed` world of W > 1 processes it joins
+  /// the job (docs/distributed.md): this rank reads pairs [r·B/W, (r+1)·B/W) of every
+  /// step's B, gradients are averaged and codebook statistics summed over the ranks, so
+  /// the run follows the one-process run with batch B (up to float rounding), and only
+  /// rank 0 writes. Errors: invalid_argument (config, dataset, a batch not divisible by
+  /// W × grad_accumulation, ranks that disagree on configuration, data or weights),
+  /// unsupported (device cuda without CUDA), io_error (the rendezvous failed).
+  static Result<std::unique_ptr<Trainer>> create(const TrainConfig& config,
+                                                 const DistributedOptions& distributed = {});
   ~Trainer();
 
   /// Restores weights, codebook, optimiser state and step from a checkpoint written by
@@ -81,7 +88,8 @@ class Trainer {
 
   /// Runs until config.train.steps: console line every log_every steps, one JSONL line
   /// per step to `<output>/log.jsonl` (on resume: lines after the resumed step dropped, then appended), checkpoints to
-  /// `<output>/checkpoints/step-NNNNNNNN.pt` every checkpoint_every and `final.pt`.
+  /// `<output>/checkpoints/step-NNNNNNNN.pt` every checkpoint_every and `final.pt`. In a
+  /// data-parallel run only rank 0 writes and logs; every rank returns after final.pt exists.
   Status run(bool quiet = false);
 
  private:

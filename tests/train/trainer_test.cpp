@@ -5,8 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numeric>
 
 #include "core/file.h"
@@ -15,6 +21,7 @@
 #include "pairs/pair_file.h"
 #include "shard/reader.h"
 #include "test_util.h"
+#include "tool_run.h"
 #include "train/ops.h"
 
 namespace gala::train {
@@ -262,6 +269,139 @@ TEST(TrainerTest, ResumeWithGradAccumulationReproducesTheUninterruptedRun) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].second, b[i].second) << a[i].first;
   // the run's stored configuration carries K
   EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).config["train"]["grad_accumulation"], 2);
+}
+
+// ---------------------------------------------------------------- data-parallel runs
+
+// a TCP port of 127.0.0.1 that was free a moment ago (the kernel's pick)
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+    return 0;
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// gala-train on `doc` (written as YAML: JSON is YAML) in `world` processes at once, each
+// with the torchrun-style environment `rendezvous` and RANK set, and `extra` arguments
+// ("{rank}" replaced by the rank): every rank's exit code and output
+std::vector<test_support::ToolRun> run_ranks(const json& doc, int world, const std::string& rendezvous,
+                                             const std::string& extra = "") {
+  const auto dir = testing::temp_dir() / ("ranks-" + std::to_string(::getpid()) + "-" + std::to_string(free_port()));
+  std::filesystem::create_directories(dir);
+  const auto yaml = dir / "config.yaml";
+  std::ofstream(yaml) << doc.dump(2);
+  std::string cmd;
+  for (int r = 0; r < world; ++r) {
+    const auto out = dir / ("rank" + std::to_string(r));
+    std::string args = extra;
+    for (size_t at; (at = args.find("{rank}")) != std::string::npos;) args.replace(at, 6, std::to_string(r));
+    cmd += "(WORLD_SIZE=" + std::to_string(world) + " RANK=" + std::to_string(r) + " GALA_DIST_TIMEOUT_S=120 " +
+           rendezvous + " " + GALA_TOOLS_DIR + "/gala-train " + yaml.string() + " --threads 1 -q " + args + " > " +
+           out.string() + ".log 2>&1; echo $? > " + out.string() + ".rc) & ";
+  }
+  test_support::run_shell(cmd + "wait");
+  auto runs = std::vector<test_support::ToolRun>(static_cast<size_t>(world));
+  for (int r = 0; r < world; ++r) {
+    const auto out = dir / ("rank" + std::to_string(r));
+    runs[size_t(r)].out = value_or_throw(read_file((out.string() + ".log")));
+    runs[size_t(r)].code = std::stoi(value_or_throw(read_file(out.string() + ".rc")));
+  }
+  return runs;
+}
+
+std::vector<json> log_lines(const std::string& run_dir) {
+  std::vector<json> lines;
+  std::ifstream in(run_dir + "/log.jsonl");
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  return lines;
+}
+
+// the state of a checkpoint (weights, codebooks and their EMA statistics)
+std::vector<std::pair<std::string, std::vector<float>>> checkpoint_state(const json& doc, const std::string& ckpt) {
+  auto t = make(doc);
+  throw_if_error(t->resume(ckpt));
+  return t->model_state();
+}
+
+// Two processes with a global batch of 8 take the steps of one process with batch 8. Rank
+// r computes the gradient of its 4 pairs, so the 2-process step is the one-process step
+// in 2 micro-batches (train.grad_accumulation 2) bit for bit: the same halves of the same
+// pairs, the mean of two means, the EMA statistics and code histograms summed, the
+// restarts drawn from every rank's encoder outputs. Against the one-process step in one
+// batch it agrees to float rounding. The run uses the accumulation test's configuration:
+// dead-code restarts at steps 2 and 4 and a gradient clip that binds.
+TEST(TrainerTest, TwoProcessesTakeTheStepsOfOneProcess) {
+  json doc = accumulation_config("dp-two", 1);
+  doc["train"]["steps"] = 4;
+  doc["train"]["checkpoint_every"] = 2;
+  const std::string run_dir = doc["output"];
+  // rendezvous through a TCP store that rank 0 serves, as torchrun and srun jobs do
+  const int port = free_port();
+  ASSERT_GT(port, 0);
+  const auto ranks = run_ranks(doc, 2, "MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port));
+  for (size_t r = 0; r < ranks.size(); ++r) ASSERT_EQ(ranks[r].code, 0) << "rank " << r << ": " << ranks[r].out;
+  const auto logged = log_lines(run_dir);
+  ASSERT_EQ(logged.size(), 4u);  // rank 0's lines only, once each
+
+  auto accumulated = make(accumulation_config("dp-k2", 2));
+  auto full = make(accumulation_config("dp-k1", 1));
+  int restarts = 0;
+  for (int i = 0; i < 4; ++i) {
+    const StepStats a = value_or_throw(accumulated->step()), f = value_or_throw(full->step());
+    const json& d = logged[size_t(i)];
+    EXPECT_EQ(d["step"], i + 1);
+    EXPECT_EQ(d["loss"].get<double>(), a.loss) << "step " << i + 1;
+    EXPECT_EQ(d["grad_norm"].get<double>(), a.grad_norm) << "step " << i + 1;
+    EXPECT_EQ(d["rec_forward"].get<double>(), a.rec_forward) << "step " << i + 1;
+    EXPECT_EQ(d["codes_used"].get<int>(), a.codes_used) << "step " << i + 1;
+    EXPECT_EQ(d["perplexity"].get<double>(), a.perplexity) << "step " << i + 1;
+    EXPECT_EQ(d["dead_code_restarts"].get<int>(), a.dead_restarts) << "step " << i + 1;
+    EXPECT_NEAR(d["loss"].get<double>(), f.loss, 1e-5 * f.loss) << "step " << i + 1;
+    EXPECT_EQ(d["dead_code_restarts"].get<int>(), f.dead_restarts) << "step " << i + 1;
+    restarts += f.dead_restarts;
+  }
+  EXPECT_GT(restarts, 0);  // the restarts drew from both ranks' rows
+  const auto state = checkpoint_state(doc, run_dir + "/checkpoints/final.pt");
+  const auto want = accumulated->model_state();
+  ASSERT_EQ(state.size(), want.size());
+  for (size_t i = 0; i < state.size(); ++i) EXPECT_EQ(state[i].second, want[i].second) << state[i].first;
+  expect_same_state(full->model_state(), state, 16, "2 processes");
+
+  // resumed in one process (with the same pairs per step: 2 micro-batches) from the
+  // 2-process checkpoint of step 2, the run continues with the same losses
+  auto one = make(accumulation_config("dp-resumed", 2));
+  throw_if_error(one->resume(run_dir + "/checkpoints/step-00000002.pt"));
+  for (int i = 2; i < 4; ++i)
+    EXPECT_EQ(value_or_throw(one->step()).loss, logged[size_t(i)]["loss"].get<double>()) << "step " << i + 1;
+}
+
+TEST(TrainerTest, DataParallelErrorsNameTheCause) {
+  // the step's pairs must split evenly over the ranks and their micro-batches (checked
+  // before joining the job)
+  json doc = accumulation_config("dp-odd", 1);
+  doc["train"]["batch_size"] = 6;
+  const auto cfg = value_or_throw(config_from_json(doc, "test.yaml"));
+  const auto r = Trainer::create(cfg, DistributedOptions{.rank = 0, .world_size = 4, .file_store = "unused"});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/train/batch_size");
+  EXPECT_NE(r.status().message().find("not divisible by 4 processes"), std::string::npos) << r.status().message();
+
+  // ranks started with different configurations fail, all of them, saying so
+  json ok = accumulation_config("dp-disagree", 1);
+  ok["train"]["steps"] = 2;
+  const auto store = (testing::temp_dir() / ("store-" + std::to_string(::getpid()))).string();
+  const auto ranks = run_ranks(ok, 2, "GALA_DIST_FILE=" + store, "--set seed={rank}");
+  for (size_t k = 0; k < ranks.size(); ++k) {
+    EXPECT_EQ(ranks[k].code, 1) << ranks[k].out;
+    EXPECT_NE(ranks[k].out.find("rank 1 has another configuration than rank 0"), std::string::npos) << ranks[k].out;
+  }
 }
 
 TEST(TrainerTest, SameSeedSameLossesOtherSeedOthers) {

@@ -1,0 +1,211 @@
+// The job's layout from the environment, the c10d rendezvous and the collectives.
+#include "train/distributed.h"
+
+#include <torch/csrc/distributed/c10d/FileStore.hpp>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <charconv>
+#include <chrono>
+#include <cstdlib>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+
+#include "train/distributed_impl.h"
+
+namespace gala::train {
+namespace {
+
+// a whole-string integer, or nullopt
+std::optional<int64_t> to_integer(const char* text) {
+  if (text == nullptr || *text == '\0') return std::nullopt;
+  const std::string_view s(text);
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+std::string first_host_of_nodelist(const std::string& nodelist) {
+  // the first entry is what precedes the first comma outside brackets
+  size_t end = 0;
+  int depth = 0;
+  for (; end < nodelist.size(); ++end) {
+    if (nodelist[end] == '[') ++depth;
+    if (nodelist[end] == ']') --depth;
+    if (nodelist[end] == ',' && depth == 0) break;
+  }
+  const std::string first = nodelist.substr(0, end);
+  const size_t open = first.find('[');
+  if (open == std::string::npos) return first;
+  // "gpu[003-010,012]": the prefix and the first number of the first range, zeros kept
+  const std::string inside = first.substr(open + 1);
+  const size_t stop = inside.find_first_of("-,]");
+  return first.substr(0, open) + inside.substr(0, stop);
+}
+
+Result<DistributedOptions> distributed_from_environment(const std::function<const char*(const char*)>& getenv_fn) {
+  const auto env = [&](const char* name) -> const char* {
+    const char* v = getenv_fn ? getenv_fn(name) : std::getenv(name);
+    return v != nullptr && *v != '\0' ? v : nullptr;
+  };
+  const auto integer = [&](const char* name) -> Result<int64_t> {
+    const auto v = to_integer(env(name));
+    if (!v) return invalid_argument(std::string(name) + "='" + env(name) + "' is not an integer",
+                                    ErrorContext{.field = name});
+    return *v;
+  };
+  DistributedOptions o;
+  if (env("WORLD_SIZE")) {
+    o.source = "torchrun";
+    GALA_ASSIGN_OR_RETURN(const int64_t world, integer("WORLD_SIZE"));
+    if (!env("RANK")) return invalid_argument("WORLD_SIZE is set but RANK is not", ErrorContext{.field = "RANK"});
+    GALA_ASSIGN_OR_RETURN(const int64_t rank, integer("RANK"));
+    o.world_size = int(world);
+    o.rank = int(rank);
+    if (env("LOCAL_RANK")) {
+      GALA_ASSIGN_OR_RETURN(const int64_t local, integer("LOCAL_RANK"));
+      o.local_rank = int(local);
+    } else {
+      o.local_rank = o.rank;
+    }
+  } else if (env("SLURM_NTASKS")) {
+    o.source = "slurm";
+    GALA_ASSIGN_OR_RETURN(const int64_t world, integer("SLURM_NTASKS"));
+    o.world_size = int(world);
+    if (o.world_size > 1) {
+      if (!env("SLURM_PROCID"))
+        return invalid_argument("SLURM_NTASKS is set but SLURM_PROCID is not (start the ranks with srun)",
+                                ErrorContext{.field = "SLURM_PROCID"});
+      GALA_ASSIGN_OR_RETURN(const int64_t rank, integer("SLURM_PROCID"));
+      o.rank = int(rank);
+      if (env("SLURM_LOCALID")) {
+        GALA_ASSIGN_OR_RETURN(const int64_t local, integer("SLURM_LOCALID"));
+        o.local_rank = int(local);
+      }
+      if (!env("MASTER_ADDR") && env("SLURM_JOB_NODELIST")) o.master_addr = first_host_of_nodelist(env("SLURM_JOB_NODELIST"));
+      if (!env("MASTER_PORT") && env("SLURM_JOB_ID")) {
+        GALA_ASSIGN_OR_RETURN(const int64_t job, integer("SLURM_JOB_ID"));
+        o.master_port = int(20000 + job % 20000);
+      }
+    }
+  } else {
+    return o;
+  }
+  if (o.world_size < 1)
+    return invalid_argument("a world of " + std::to_string(o.world_size) + " processes",
+                            ErrorContext{.field = o.source == "slurm" ? "SLURM_NTASKS" : "WORLD_SIZE"});
+  if (o.rank < 0 || o.rank >= o.world_size)
+    return invalid_argument("rank " + std::to_string(o.rank) + " is outside a world of " +
+                                std::to_string(o.world_size),
+                            ErrorContext{.field = o.source == "slurm" ? "SLURM_PROCID" : "RANK"});
+  if (env("GALA_DIST_TIMEOUT_S")) {
+    char* end = nullptr;
+    const double t = std::strtod(env("GALA_DIST_TIMEOUT_S"), &end);
+    if (end == nullptr || *end != '\0' || !(t > 0))
+      return invalid_argument("GALA_DIST_TIMEOUT_S must be a positive number of seconds",
+                              ErrorContext{.field = "GALA_DIST_TIMEOUT_S"});
+    o.timeout_s = t;
+  }
+  if (env("MASTER_ADDR")) o.master_addr = env("MASTER_ADDR");
+  if (env("MASTER_PORT")) {
+    GALA_ASSIGN_OR_RETURN(const int64_t port, integer("MASTER_PORT"));
+    if (port <= 0 || port > 65535)
+      return invalid_argument("MASTER_PORT must be 1 … 65535", ErrorContext{.field = "MASTER_PORT"});
+    o.master_port = int(port);
+  }
+  if (env("GALA_DIST_FILE")) o.file_store = env("GALA_DIST_FILE");
+  if (o.distributed() && o.file_store.empty() && (o.master_addr.empty() || o.master_port == 0))
+    return invalid_argument("a " + std::to_string(o.world_size) + "-process job (" + o.source +
+                                ") needs MASTER_ADDR and MASTER_PORT, or GALA_DIST_FILE for a file rendezvous",
+                            ErrorContext{.field = o.master_addr.empty() ? "MASTER_ADDR" : "MASTER_PORT"});
+  return o;
+}
+
+namespace detail {
+
+struct Communicator::Impl {
+  DistributedOptions options;
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
+
+  // waits for a c10d operation; its failure names the operation
+  void wait(const c10::intrusive_ptr<c10d::Work>& work, const char* what) {
+    try {
+      work->wait();
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("distributed ") + what + " failed on rank " +
+                               std::to_string(options.rank) + ": " + e.what());
+    }
+  }
+};
+
+Communicator::Communicator() : impl_(std::make_unique<Impl>()) {}
+Communicator::~Communicator() = default;
+int Communicator::rank() const { return impl_->options.rank; }
+int Communicator::world_size() const { return impl_->options.world_size; }
+
+Result<std::unique_ptr<Communicator>> Communicator::connect(const DistributedOptions& o) {
+  std::unique_ptr<Communicator> c(new Communicator());
+  Impl& m = *c->impl_;
+  m.options = o;
+  const auto timeout = std::chrono::milliseconds(int64_t(o.timeout_s * 1000));
+  const std::string where = o.file_store.empty() ? o.master_addr + ":" + std::to_string(o.master_port) : o.file_store;
+  try {
+    if (!o.file_store.empty()) {
+      m.store = c10::make_intrusive<c10d::FileStore>(o.file_store, o.world_size);
+      m.store->setTimeout(timeout);
+    } else {
+      c10d::TCPStoreOptions so;
+      so.port = uint16_t(o.master_port);
+      so.isServer = o.rank == 0;
+      so.numWorkers = size_t(o.world_size);
+      so.waitWorkers = true;
+      so.timeout = timeout;
+      m.store = c10::make_intrusive<c10d::TCPStore>(o.master_addr, so);
+    }
+    auto options = c10d::ProcessGroupGloo::Options::create(timeout);
+    // GLOO_SOCKET_IFNAME picks the interface as for PyTorch; else the hostname's address
+    // (c10d falls back to the loopback interface when it does not resolve)
+    if (const char* ifname = std::getenv("GLOO_SOCKET_IFNAME"); ifname != nullptr && *ifname != '\0')
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(ifname));
+    else
+      options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    m.group = c10::make_intrusive<c10d::ProcessGroupGloo>(m.store, o.rank, o.world_size, options);
+  } catch (const std::exception& e) {
+    return io_error("cannot join the " + std::to_string(o.world_size) + "-process job as rank " +
+                        std::to_string(o.rank) + " through " + where + ": " + e.what(),
+                    ErrorContext{.path = o.file_store});
+  }
+  return c;
+}
+
+void Communicator::sum(const std::vector<torch::Tensor>& tensors) {
+  if (tensors.empty()) return;
+  std::vector<torch::Tensor> flat_parts;
+  for (const auto& t : tensors) flat_parts.push_back(t.reshape({-1}));
+  std::vector<torch::Tensor> buffer{torch::cat(flat_parts)};
+  impl_->wait(impl_->group->allreduce(buffer), "sum");
+  int64_t offset = 0;
+  for (const auto& t : tensors) {
+    const int64_t n = t.numel();
+    t.copy_(buffer[0].narrow(0, offset, n).view(t.sizes()));
+    offset += n;
+  }
+}
+
+std::vector<torch::Tensor> Communicator::gather(const torch::Tensor& t) {
+  std::vector<torch::Tensor> input{t.contiguous()};
+  std::vector<std::vector<torch::Tensor>> output(1);
+  for (int r = 0; r < world_size(); ++r) output[0].push_back(torch::empty_like(input[0]));
+  impl_->wait(impl_->group->allgather(output, input), "gather");
+  return output[0];
+}
+
+void Communicator::barrier() { impl_->wait(impl_->group->barrier(), "barrier"); }
+
+}  // namespace detail
+}  // namespace gala::train

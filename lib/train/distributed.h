@@ -1,0 +1,49 @@
+// Data-parallel training over processes and machines (docs/distributed.md): who this
+// process is in the job, read from the environment that torchrun and Slurm set, and the
+// rendezvous that joins the processes. Torch-free; the collectives live in distributed.cpp.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "core/status.h"
+
+namespace gala::train {
+
+/// One process's place in a data-parallel job. world_size 1 is the ordinary single-process run.
+struct DistributedOptions {
+  int rank = 0;        ///< 0 … world_size − 1; rank 0 writes the log and the checkpoints
+  int world_size = 1;  ///< processes in the job
+  int local_rank = 0;  ///< rank among the processes of this machine (picks the CUDA device)
+  /// Rendezvous through a TCP store that rank 0 serves at master_addr:master_port ...
+  std::string master_addr;
+  int master_port = 0;
+  /// ... or, when set, through a file on a folder every process sees (no network port;
+  /// the file must not exist or be empty when the job starts)
+  std::string file_store;
+  double timeout_s = 1800;  ///< a collective or the rendezvous that waits longer fails
+  /// Where the values came from ("torchrun", "slurm", "options"), for messages.
+  std::string source = "options";
+
+  bool distributed() const { return world_size > 1; }
+};
+
+/// Reads the job's layout from environment variables (`getenv` is std::getenv unless a
+/// test passes its own):
+/// - torchrun / torch.distributed style: WORLD_SIZE, RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT;
+/// - otherwise Slurm (`srun`, one task per process): SLURM_NTASKS, SLURM_PROCID,
+///   SLURM_LOCALID; MASTER_ADDR defaults to the first host of SLURM_JOB_NODELIST and
+///   MASTER_PORT to 20000 + SLURM_JOB_ID mod 20000 (so two jobs on one node differ);
+/// - GALA_DIST_FILE, when set, rendezvous through that file instead of TCP;
+///   GALA_DIST_TIMEOUT_S overrides the timeout.
+/// Without WORLD_SIZE or SLURM_NTASKS (or with a world of 1) the result is the
+/// single-process default. Errors: invalid_argument naming the variable (not a number, a
+/// rank outside the world, no MASTER_ADDR/MASTER_PORT and no file store).
+Result<DistributedOptions> distributed_from_environment(
+    const std::function<const char*(const char*)>& getenv = {});
+
+/// The first host of a Slurm node list: "gpu[003-010,012],cpu1" → "gpu003".
+std::string first_host_of_nodelist(const std::string& nodelist);
+
+}  // namespace gala::train

@@ -1,0 +1,102 @@
+// The layout of a data-parallel job as torchrun and Slurm describe it in the environment
+// (train/distributed.h); the training itself is tested in trainer_test.cpp.
+#include "train/distributed.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <string>
+
+namespace gala::train {
+namespace {
+
+using Env = std::map<std::string, std::string>;
+
+Result<DistributedOptions> from(const Env& env) {
+  return distributed_from_environment([&](const char* name) -> const char* {
+    const auto it = env.find(name);
+    return it == env.end() ? nullptr : it->second.c_str();
+  });
+}
+
+TEST(DistributedEnvTest, NoJobIsOneProcess) {
+  const auto o = value_or_throw(from({}));
+  EXPECT_EQ(o.world_size, 1);
+  EXPECT_EQ(o.rank, 0);
+  EXPECT_FALSE(o.distributed());
+  // a Slurm allocation of one task is not a job of several either
+  EXPECT_FALSE(value_or_throw(from({{"SLURM_NTASKS", "1"}, {"SLURM_PROCID", "0"}})).distributed());
+}
+
+TEST(DistributedEnvTest, TorchrunVariables) {
+  const auto o = value_or_throw(from({{"WORLD_SIZE", "8"}, {"RANK", "5"}, {"LOCAL_RANK", "1"},
+                                      {"MASTER_ADDR", "node07"}, {"MASTER_PORT", "29500"}}));
+  EXPECT_EQ(o.world_size, 8);
+  EXPECT_EQ(o.rank, 5);
+  EXPECT_EQ(o.local_rank, 1);
+  EXPECT_EQ(o.master_addr, "node07");
+  EXPECT_EQ(o.master_port, 29500);
+  EXPECT_EQ(o.source, "torchrun");
+  EXPECT_TRUE(o.file_store.empty());
+  // torchrun's variables win over Slurm's (torchrun started inside an allocation)
+  const auto t = value_or_throw(from({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"MASTER_ADDR", "a"}, {"MASTER_PORT", "1"},
+                                      {"SLURM_NTASKS", "4"}, {"SLURM_PROCID", "3"}}));
+  EXPECT_EQ(t.world_size, 2);
+  EXPECT_EQ(t.rank, 1);
+  EXPECT_EQ(t.local_rank, 1);  // LOCAL_RANK missing: the rank
+}
+
+TEST(DistributedEnvTest, SlurmVariables) {
+  const auto o = value_or_throw(from({{"SLURM_NTASKS", "16"}, {"SLURM_PROCID", "9"}, {"SLURM_LOCALID", "1"},
+                                      {"SLURM_JOB_NODELIST", "gpu[003-010,012],cpu1"}, {"SLURM_JOB_ID", "123456"}}));
+  EXPECT_EQ(o.world_size, 16);
+  EXPECT_EQ(o.rank, 9);
+  EXPECT_EQ(o.local_rank, 1);
+  EXPECT_EQ(o.master_addr, "gpu003");
+  EXPECT_EQ(o.master_port, 20000 + 123456 % 20000);
+  EXPECT_EQ(o.source, "slurm");
+  // what the user exports wins over what gala derives
+  const auto m = value_or_throw(from({{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_JOB_NODELIST", "n1"},
+                                      {"SLURM_JOB_ID", "7"}, {"MASTER_ADDR", "10.0.0.2"}, {"MASTER_PORT", "4000"}}));
+  EXPECT_EQ(m.master_addr, "10.0.0.2");
+  EXPECT_EQ(m.master_port, 4000);
+}
+
+TEST(DistributedEnvTest, FileRendezvousNeedsNoAddress) {
+  const auto o = value_or_throw(from({{"WORLD_SIZE", "2"}, {"RANK", "0"}, {"GALA_DIST_FILE", "/shared/run/store"},
+                                      {"GALA_DIST_TIMEOUT_S", "90"}}));
+  EXPECT_EQ(o.file_store, "/shared/run/store");
+  EXPECT_DOUBLE_EQ(o.timeout_s, 90);
+}
+
+TEST(DistributedEnvTest, BadValuesNameTheVariable) {
+  const auto field = [](const Env& env) {
+    const auto r = from(env);
+    EXPECT_FALSE(r.is_ok());
+    return r.is_ok() ? std::string() : r.status().where().field;
+  };
+  EXPECT_EQ(field({{"WORLD_SIZE", "two"}, {"RANK", "0"}}), "WORLD_SIZE");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}}), "RANK");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "2"}, {"GALA_DIST_FILE", "f"}}), "RANK");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "-1"}, {"GALA_DIST_FILE", "f"}}), "RANK");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "1"}}), "MASTER_ADDR");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"MASTER_ADDR", "h"}}), "MASTER_PORT");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "70000"}}),
+            "MASTER_PORT");
+  EXPECT_EQ(field({{"SLURM_NTASKS", "4"}}), "SLURM_PROCID");
+  EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "0"}, {"GALA_DIST_FILE", "f"}, {"GALA_DIST_TIMEOUT_S", "-3"}}),
+            "GALA_DIST_TIMEOUT_S");
+  const auto r = from({{"WORLD_SIZE", "2"}, {"RANK", "1"}});
+  EXPECT_NE(r.status().message().find("GALA_DIST_FILE"), std::string::npos) << r.status().message();
+}
+
+TEST(DistributedEnvTest, FirstHostOfNodelist) {
+  EXPECT_EQ(first_host_of_nodelist("node17"), "node17");
+  EXPECT_EQ(first_host_of_nodelist("a1,a2"), "a1");
+  EXPECT_EQ(first_host_of_nodelist("gpu[003-010,012]"), "gpu003");
+  EXPECT_EQ(first_host_of_nodelist("gpu[7,9],x[1-2]"), "gpu7");
+  EXPECT_EQ(first_host_of_nodelist("rack2-n[10-11]"), "rack2-n10");
+}
+
+}  // namespace
+}  // namespace gala::train
