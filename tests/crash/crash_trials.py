@@ -23,7 +23,11 @@ train    examples/train_tiny.yaml with checkpoint_every 3 and batch_size 8, 12 s
          step-N.pt; from scratch without one) to the same step count, and requires
          log.jsonl to hold steps 1..12 once each, in order, with the reference's losses.
          Checkpoints cut short must be refused by --resume; a partial checkpoint left by
-         a kill is reported.
+         a kill is reported. Then the same run as 2 data-parallel processes (WORLD_SIZE=2,
+         a rendezvous file): its losses must be those of one process with
+         grad_accumulation 2, bit for bit; --dp-trials times both ranks are killed at a
+         random moment (the last time rank 1 alone: rank 0 must then fail with a message)
+         and resumed, and the log must hold the 2-process reference's losses.
 disk     gala-convert (full at 3 MiB, at half the output, and with room for everything
          but manifest.json) and gala-make-example (1 and 3 MiB) write into a small tmpfs:
          non-zero exit, a message naming the disk problem ("No space left on device"),
@@ -488,6 +492,108 @@ def train_section(args, tally, rng, work):
         if not problems or not args.keep:
             rmtree(run_dir)
 
+    dp_trials(args, tally, rng, work, cmd)
+
+
+def dp_trials(args, tally, rng, work, cmd):
+    """The same run as 2 data-parallel processes (file rendezvous): killed and resumed."""
+    stores = iter(range(1 << 30))
+
+    def launch(run_dir, resume=None, kill_at=None, kill_ranks=(0, 1), kill_after_step=None):
+        # a fresh rendezvous file per launch (a killed job's file must not be reused)
+        store = os.path.join(work, "store-%d" % next(stores))
+        procs, logs = [], []
+        for rank in (0, 1):
+            env = dict(os.environ, WORLD_SIZE="2", RANK=str(rank), GALA_DIST_FILE=store, GALA_DIST_TIMEOUT_S="60")
+            log = tempfile.TemporaryFile(mode="w+")
+            procs.append(subprocess.Popen(cmd(run_dir, resume), env=env, stdout=log, stderr=subprocess.STDOUT))
+            logs.append(log)
+        killed = False
+        if kill_after_step is not None:  # once rank 0 has logged that step
+            log_path = os.path.join(run_dir, "log.jsonl")
+            while (any(p.poll() is None for p in procs) and
+                   sum(1 for s, _ in loss_trace(log_path) if s is not None) < kill_after_step):
+                time.sleep(0.005)
+            kill_at = 0.0
+        if kill_at is not None:
+            deadline = time.monotonic() + kill_at
+            while time.monotonic() < deadline and any(p.poll() is None for p in procs):
+                time.sleep(0.005)
+            for rank in kill_ranks:
+                if procs[rank].poll() is None:
+                    procs[rank].kill()  # SIGKILL
+                    killed = True
+        t0 = time.monotonic()
+        codes = [p.wait(timeout=300) for p in procs]
+        waited = time.monotonic() - t0
+        outs = []
+        for log in logs:
+            log.seek(0)
+            outs.append(log.read())
+            log.close()
+        return codes, outs, killed, waited
+
+    ref_dir = os.path.join(work, "dp-ref")
+    t0 = time.monotonic()
+    codes, outs, _, _ = launch(ref_dir)
+    duration = time.monotonic() - t0
+    ref = loss_trace(os.path.join(ref_dir, "log.jsonl"))
+    problems = ["rank %d exited %d: %s" % (r, c, tail(outs[r])) for r, c in enumerate(codes) if c != 0]
+    if not problems and [s for s, _ in ref] != list(range(1, TRAIN_STEPS + 1)):
+        problems.append("2-process log steps are %s" % [s for s, _ in ref])
+    # rank r takes pairs [4r, 4r + 4) of each step's 8: one process in 2 micro-batches
+    # takes the same halves, so its losses are the same bit for bit
+    acc_dir = os.path.join(work, "dp-accumulated")
+    r = run(cmd(acc_dir) + ["--set", "train.grad_accumulation=2"])
+    acc = loss_trace(os.path.join(acc_dir, "log.jsonl"))
+    if not problems and (r.returncode != 0 or acc != ref):
+        problems.append("one process with grad_accumulation 2 logs other losses than 2 processes (exit %d): "
+                        "steps %s" % (r.returncode, describe_steps([s for (s, a), (_, b) in zip(acc, ref) if a != b])))
+    rmtree(acc_dir)
+    if not tally.record("train 2-process reference run", problems,
+                        "%d steps in %.2f s, the losses of 1 process in 2 micro-batches" % (TRAIN_STEPS, duration)
+                        if not problems else ""):
+        return
+    ref_loss = dict(ref)
+    for t in range(args.dp_trials):
+        run_dir = os.path.join(work, "dp-%02d" % t)
+        # the last trial kills rank 1 alone, once training runs: rank 0 must fail soon, not
+        # wait for ever (a rank lost at the rendezvous is waited for up to the timeout)
+        alone = t == args.dp_trials - 1
+        delay = rng.uniform(0.0, duration)
+        if alone:
+            after = rng.randint(1, TRAIN_STEPS - 2)
+            codes, outs, killed, waited = launch(run_dir, kill_ranks=(1,), kill_after_step=after)
+        else:
+            codes, outs, killed, waited = launch(run_dir, kill_at=delay)
+        problems = []
+        survivor = ""
+        if alone and killed:
+            finished = os.path.exists(os.path.join(run_dir, "checkpoints", "final.pt"))
+            if codes[0] == 0 and not finished:
+                problems.append("rank 0 exited 0 after rank 1 was killed")
+            elif codes[0] != 0 and "distributed" not in outs[0]:
+                problems.append("rank 0's message does not say the job failed: " + tail(outs[0]))
+            survivor = "; rank 0 exited %d %.1f s after the kill: %s" % (codes[0], waited, tail(outs[0], 1)[:160])
+        logged = [s for s, _ in loss_trace(os.path.join(run_dir, "log.jsonl")) if s is not None]
+        resume, from_step = newest_checkpoint(run_dir)
+        codes, outs, _, _ = launch(run_dir, resume)
+        problems += ["resumed rank %d exited %d: %s" % (r, c, tail(outs[r])) for r, c in enumerate(codes) if c != 0]
+        trace = loss_trace(os.path.join(run_dir, "log.jsonl"))
+        if [s for s, _ in trace] != list(range(1, TRAIN_STEPS + 1)):
+            problems.append("log steps after resume: %s" % describe_steps([s for s, _ in trace if s]))
+        wrong = [s for s, loss in trace if s in ref_loss and loss != ref_loss[s]]
+        if wrong:
+            problems.append("loss differs from the 2-process reference at steps %s" % describe_steps(wrong))
+        detail = "%s%s; log held steps %s; resumed from %s" % (
+            "rank 1 alone killed after step %d" % after if alone else "both ranks killed at %.3f s" % delay,
+            "" if killed else " (run had finished)", describe_steps(logged) or "none",
+            ("step %d (%s)" % (from_step, os.path.basename(resume))) if resume else "scratch")
+        detail += survivor
+        tally.record("train 2-process trial %d" % t, problems, detail)
+        if not problems or not args.keep:
+            rmtree(run_dir)
+
 
 # --------------------------------------------------------------------------- disk
 
@@ -593,6 +699,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tools-dir", required=True, help="folder holding gala-convert, gala-check, gala-train, ...")
     ap.add_argument("--trials", type=int, default=20, help="kill trials per section (default 20)")
+    ap.add_argument("--dp-trials", type=int, default=5,
+                    help="kill trials of the 2-process (data-parallel) training run (default 5)")
     ap.add_argument("--which", choices=["convert", "train", "disk", "all"], default="all")
     ap.add_argument("--concurrent-runs", type=int, default=3,
                     help="extra uninterrupted runs of the two --part jobs at the same time (default 3)")
