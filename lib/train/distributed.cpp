@@ -2,6 +2,7 @@
 #include "train/distributed.h"
 
 #include <torch/csrc/distributed/c10d/FileStore.hpp>
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
@@ -66,6 +67,10 @@ Result<DistributedOptions> distributed_from_environment(const std::function<cons
     GALA_ASSIGN_OR_RETURN(const int64_t rank, integer("RANK"));
     o.world_size = int(world);
     o.rank = int(rank);
+    if (env("TORCHELASTIC_USE_AGENT_STORE") && std::string_view(env("TORCHELASTIC_USE_AGENT_STORE")) == "True") {
+      o.launcher_store = true;
+      o.store_prefix = std::string("gala/") + (env("TORCHELASTIC_RESTART_COUNT") ? env("TORCHELASTIC_RESTART_COUNT") : "0") + "/";
+    }
     if (env("LOCAL_RANK")) {
       GALA_ASSIGN_OR_RETURN(const int64_t local, integer("LOCAL_RANK"));
       o.local_rank = int(local);
@@ -161,11 +166,13 @@ Result<std::unique_ptr<Communicator>> Communicator::connect(const DistributedOpt
     } else {
       c10d::TCPStoreOptions so;
       so.port = uint16_t(o.master_port);
-      so.isServer = o.rank == 0;
+      so.isServer = o.rank == 0 && !o.launcher_store;
       so.numWorkers = size_t(o.world_size);
       so.waitWorkers = true;
       so.timeout = timeout;
       m.store = c10::make_intrusive<c10d::TCPStore>(o.master_addr, so);
+      // a store the launcher serves holds its own keys, and those of earlier restarts
+      if (!o.store_prefix.empty()) m.store = c10::make_intrusive<c10d::PrefixStore>(o.store_prefix, m.store);
     }
     auto options = c10d::ProcessGroupGloo::Options::create(timeout);
     // GLOO_SOCKET_IFNAME picks the interface as for PyTorch; else the hostname's address

@@ -22,6 +22,11 @@ struct DistributedOptions {
   /// ... or, when set, through a file on a folder every process sees (no network port;
   /// the file must not exist or be empty when the job starts)
   std::string file_store;
+  /// The launcher already serves the TCP store at master_addr:master_port (torchrun's
+  /// agent: TORCHELASTIC_USE_AGENT_STORE=True), so rank 0 connects to it like the others;
+  /// keys then carry the prefix "gala/<TORCHELASTIC_RESTART_COUNT>/".
+  bool launcher_store = false;
+  std::string store_prefix;
   double timeout_s = 1800;  ///< a collective or the rendezvous that waits longer fails
   /// Where the values came from ("torchrun", "slurm", "options"), for messages.
   std::string source = "options";
@@ -31,7 +36,8 @@ struct DistributedOptions {
 
 /// Reads the job's layout from environment variables (`getenv` is std::getenv unless a
 /// test passes its own):
-/// - torchrun / torch.distributed style: WORLD_SIZE, RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT;
+/// - torchrun / torch.distributed style: WORLD_SIZE, RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT
+///   (and TORCHELASTIC_USE_AGENT_STORE, TORCHELASTIC_RESTART_COUNT from `torchrun --no-python`);
 /// - otherwise Slurm (`srun`, one task per process): SLURM_NTASKS, SLURM_PROCID,
 ///   SLURM_LOCALID; MASTER_ADDR defaults to the first host of SLURM_JOB_NODELIST and
 ///   MASTER_PORT to 20000 + SLURM_JOB_ID mod 20000 (so two jobs on one node differ);

@@ -46,6 +46,19 @@ TEST(DistributedEnvTest, TorchrunVariables) {
   EXPECT_EQ(t.local_rank, 1);  // LOCAL_RANK missing: the rank
 }
 
+// torchrun >= 2 serves the store itself (its agent's): every rank is a client of it,
+// under a prefix per restart
+TEST(DistributedEnvTest, TorchrunAgentStore) {
+  const auto o = value_or_throw(from({{"WORLD_SIZE", "2"}, {"RANK", "0"}, {"MASTER_ADDR", "127.0.0.1"},
+                                      {"MASTER_PORT", "29500"}, {"TORCHELASTIC_USE_AGENT_STORE", "True"},
+                                      {"TORCHELASTIC_RESTART_COUNT", "3"}}));
+  EXPECT_TRUE(o.launcher_store);
+  EXPECT_EQ(o.store_prefix, "gala/3/");
+  EXPECT_FALSE(value_or_throw(from({{"WORLD_SIZE", "2"}, {"RANK", "0"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "1"},
+                                    {"TORCHELASTIC_USE_AGENT_STORE", "False"}}))
+                   .launcher_store);
+}
+
 TEST(DistributedEnvTest, SlurmVariables) {
   const auto o = value_or_throw(from({{"SLURM_NTASKS", "16"}, {"SLURM_PROCID", "9"}, {"SLURM_LOCALID", "1"},
                                       {"SLURM_JOB_NODELIST", "gpu[003-010,012],cpu1"}, {"SLURM_JOB_ID", "123456"}}));
