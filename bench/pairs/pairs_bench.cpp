@@ -71,6 +71,22 @@ void BM_Loader(benchmark::State& state) {
 }
 BENCHMARK(BM_Loader)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
+// The pair stream of one data-parallel rank of R (gala-train's split: a global batch of
+// 64, this rank's 64 / R pairs per step, loader batches r, r + R, r + 2R, …), one worker
+// thread. Each rank assembles only its own pairs, so its pairs/s should not fall with R;
+// with a core per rank the job's stream is R times it ("job_pairs_per_s").
+void BM_LoaderRank(benchmark::State& state) {
+  const int ranks = int(state.range(0));
+  const auto s = value_or_throw(pairs::PairSampler::create(dataset(), {}));
+  pairs::PairLoader loader(
+      s, {.batch_size = 64 / ranks, .first_batch = ranks - 1, .batch_stride = ranks, .threads = 1, .capacity = 8});
+  for (auto _ : state) benchmark::DoNotOptimize(loader.next().is_ok());
+  const double pairs = double(state.iterations()) * (64 / ranks);
+  state.counters["rank_pairs_per_s"] = benchmark::Counter(pairs, benchmark::Counter::kIsRate);
+  state.counters["job_pairs_per_s"] = benchmark::Counter(pairs * ranks, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_LoaderRank)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
 // one camera frame to a 64 × 64 model input: a 1280 × 720 JPEG (quality 90) through
 // decode_square_rgb (reduced-scale decode when the frame is large) against decoding the
 // whole frame and area-resizing its square (what the reduction saves)
