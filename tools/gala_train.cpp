@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> settings;
   bool quiet = false;
   app.add_option("config", config, "YAML configuration")->required();
-  app.add_option("--dataset", dataset, "dataset (overrides data.dataset)");
+  app.add_option("--dataset", dataset,
+                 "dataset (replaces the configuration's data.dataset, data.datasets or data.fixed_pairs)");
   app.add_option("--output", output, "run folder (overrides output)");
   app.add_option("--resume", resume, "continue from this checkpoint");
   app.add_option("--steps", steps, "total steps (overrides train.steps)")->check(CLI::NonNegativeNumber);
@@ -25,7 +26,12 @@ int main(int argc, char** argv) {
     gala::train::tune_allocator_for_training();
     nlohmann::json patch = nlohmann::json::object();
     for (const auto& s : settings) gala::throw_if_error(gala::train::merge_setting(s, &patch));
-    if (!dataset.empty()) patch["data"]["dataset"] = dataset;
+    if (!dataset.empty()) {
+      // one data source: the merge patch's nulls remove the configuration's others
+      patch["data"]["dataset"] = dataset;
+      patch["data"]["datasets"] = nullptr;
+      patch["data"]["fixed_pairs"] = nullptr;
+    }
     if (!output.empty()) patch["output"] = output;
     if (steps >= 0) patch["train"]["steps"] = steps;
     if (!device.empty()) patch["device"] = device;

@@ -19,6 +19,7 @@ enum class Purpose : uint32_t {
   kShuffle = 5,        ///< epoch order
   kSynthetic = 6,      ///< synthetic example and test data
   kModelInit = 7,      ///< model parameters
+  kMixture = 8,        ///< which dataset of a mixture a pair comes from
   kUser = 100,         ///< first value free for downstream code
 };
 

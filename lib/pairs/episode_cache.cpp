@@ -7,7 +7,16 @@
 namespace gala::pairs {
 
 EpisodeCache::EpisodeCache(shard::Dataset dataset, size_t budget_bytes)
-    : dataset_(std::move(dataset)), budget_(budget_bytes) {}
+    : EpisodeCache(std::vector<shard::Dataset>{std::move(dataset)}, budget_bytes) {}
+
+EpisodeCache::EpisodeCache(std::vector<shard::Dataset> datasets, size_t budget_bytes)
+    : datasets_(std::move(datasets)), budget_(budget_bytes) {
+  int64_t first = 0;
+  for (const auto& d : datasets_) {
+    first_.push_back(first);
+    first += d.num_episodes();
+  }
+}
 
 Result<std::shared_ptr<const shard::EpisodeView>> EpisodeCache::get(int64_t i) const {
   {
@@ -21,7 +30,9 @@ Result<std::shared_ptr<const shard::EpisodeView>> EpisodeCache::get(int64_t i) c
   }
   // open outside the lock: other threads keep drawing from cached episodes meanwhile
   // (two threads may open the same episode at once; the second insert keeps the first)
-  GALA_ASSIGN_OR_RETURN(shard::EpisodeView opened, dataset_.episode(i));
+  // the dataset holding ordinal i: the last whose first episode is <= i
+  const size_t d = size_t(std::upper_bound(first_.begin(), first_.end(), i) - first_.begin()) - 1;
+  GALA_ASSIGN_OR_RETURN(shard::EpisodeView opened, datasets_[d].episode(i - first_[d]));
   auto view = std::make_shared<const shard::EpisodeView>(std::move(opened));
   std::vector<std::shared_ptr<const shard::EpisodeView>> dropped;
   {

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <unordered_map>
+#include <vector>
 
 #include "core/status.h"
 #include "shard/reader.h"
@@ -28,12 +29,14 @@ class EpisodeCache {
   /// `budget_bytes`: the most the cache holds (the most recently used episode is always
   /// kept, so one episode larger than the budget still reads). 0 = unbounded.
   EpisodeCache(shard::Dataset dataset, size_t budget_bytes);
+  /// Several datasets under one budget (a mixture): ordinal i counts the episodes of the
+  /// datasets in order, each dataset's in its own ordinal order.
+  EpisodeCache(std::vector<shard::Dataset> datasets, size_t budget_bytes);
 
-  /// Episode `i` of the dataset (its ordinal), opened and checked on first use.
+  /// Episode `i` (its ordinal), opened and checked on first use.
   /// Errors are the reader's (data_loss naming the shard, episode and field).
   Result<std::shared_ptr<const shard::EpisodeView>> get(int64_t i) const;
 
-  const shard::Dataset& dataset() const { return dataset_; }
   size_t budget_bytes() const { return budget_; }
   Stats stats() const;
 
@@ -44,7 +47,8 @@ class EpisodeCache {
     size_t bytes = 0;
     Lru::iterator position;
   };
-  shard::Dataset dataset_;
+  std::vector<shard::Dataset> datasets_;
+  std::vector<int64_t> first_;  ///< ordinal of each dataset's first episode
   size_t budget_;
   mutable std::mutex mutex_;
   mutable Lru lru_;

@@ -258,11 +258,22 @@ uint64_t permute_index(uint64_t i, uint64_t n, uint64_t key) {
 }
 
 Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const SamplerOptions& o) {
+  std::vector<SamplerSource> one(1);
+  one[0].dataset = dataset;
+  return create_mixture(std::move(one), o, false);
+}
+
+Result<PairSampler> PairSampler::create(std::vector<SamplerSource> sources, const SamplerOptions& o) {
+  return create_mixture(std::move(sources), o, true);
+}
+
+Result<PairSampler> PairSampler::create_mixture(std::vector<SamplerSource> sources, const SamplerOptions& o,
+                                                bool name_datasets) {
   const auto bad = [](const std::string& key, const std::string& what) {
     return invalid_argument(what, ErrorContext{.field = key});
   };
-  if (!(o.interval.min >= 0) || !(o.interval.max >= o.interval.min) || o.interval.max <= 0)
-    return bad("interval", "interval range must satisfy 0 <= min <= max and max > 0");
+  const auto bad_interval = [](const IntervalRange& r) { return !(r.min >= 0) || !(r.max >= r.min) || r.max <= 0; };
+  if (bad_interval(o.interval)) return bad("interval", "interval range must satisfy 0 <= min <= max and max > 0");
   if (o.num_points < 0) return bad("num_points", "num_points must be >= 0");
   if (!(o.reverse_probability >= 0 && o.reverse_probability <= 1))
     return bad("reverse_probability", "reverse_probability must be in [0, 1]");
@@ -270,56 +281,117 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
     return bad("augment.scale", "augmentation scale range must satisfy 0 < min <= max");
   if (o.pairs_per_epoch < 0) return bad("pairs_per_epoch", "pairs_per_epoch must be >= 0");
   if (!o.camera.empty() && o.image_size < 1) return bad("image_size", "image_size must be at least 1 pixel");
+  if (sources.empty()) return bad("datasets", "a mixture needs at least one dataset");
+  // an error about one dataset: its root, and with a mixture the field under datasets/<d>/
+  const auto field_of = [&](size_t d, const std::string& key) {
+    return name_datasets ? "datasets/" + std::to_string(d) + "/" + key : key;
+  };
+  const auto where = [&](size_t d, const std::string& key) {
+    return ErrorContext{.path = sources[d].dataset.root(), .field = field_of(d, key)};
+  };
 
   auto st = std::make_shared<State>();
   st->options = o;
-  const bool seconds = o.interval.unit == IntervalUnit::kSeconds;
-  // headers, validity and timestamps only: the clouds are read when a pair needs them
-  for (int64_t e = 0; e < dataset.num_episodes(); ++e) {
-    GALA_ASSIGN_OR_RETURN(shard::EpisodeSummary summary, dataset.episode_summary(e));
-    const shard::EpisodeHeader& h = *summary.info;
-    if (st->stored_points == 0) st->stored_points = h.num_points;
-    if (h.num_points != st->stored_points) {
-      return invalid_argument("episode has " + std::to_string(h.num_points) + " points per cloud, others " +
-                                  std::to_string(st->stored_points),
-                              ErrorContext{.episode = h.id, .field = "num_points"});
-    }
-    EpisodeInfo info;
-    info.id = h.id;
-    info.num_frames = h.num_frames;
-    info.first_slot = st->valid.size();
-    bool ever[2] = {false, false};
-    for (int f = 0; f < h.num_frames; ++f)
-      for (const Side side : kSides) ever[index_of(side)] |= summary.is_valid(f, side);
-    if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? Side::kLeft : Side::kRight;
-    st->valid.insert(st->valid.end(), summary.valid.begin(), summary.valid.end());
-    if (seconds) st->timestamps_s.insert(st->timestamps_s.end(), summary.timestamps_s.begin(), summary.timestamps_s.end());
-    st->language_hash.push_back(h.language.empty() ? 0 : xxh64(h.language));
-    const bool camera = !o.camera.empty() && h.has_camera(o.camera);
-    st->has_camera.push_back(camera ? 1 : 0);
-    st->info.push_back(std::move(info));
+  double total_weight = 0;
+  bool seconds = false;
+  for (size_t d = 0; d < sources.size(); ++d) {
+    const SamplerSource& src = sources[d];
+    if (!(src.weight > 0) || !std::isfinite(src.weight))
+      return invalid_argument("dataset weight must be a finite number > 0", where(d, "weight"));
+    if (src.interval && bad_interval(*src.interval))
+      return invalid_argument("interval range must satisfy 0 <= min <= max and max > 0", where(d, "interval"));
+    Source s;
+    s.interval = src.interval.value_or(o.interval);
+    seconds |= s.interval.unit == IntervalUnit::kSeconds;
+    total_weight += src.weight;
+    st->sources.push_back(s);
   }
-  if (o.num_points > st->stored_points)
-    return bad("num_points", "num_points " + std::to_string(o.num_points) + " exceeds the stored " +
-                                 std::to_string(st->stored_points) + " points per cloud");
-  st->out_points = o.num_points > 0 ? o.num_points : st->stored_points;
+  double cumulative = 0;
+  for (size_t d = 0; d < sources.size(); ++d) {
+    Source& s = st->sources[d];
+    s.share = sources[d].weight / total_weight;
+    cumulative += s.share;
+    // the last one closes the range exactly: a uniform draw below 1 always finds a dataset
+    s.cumulative = d + 1 == sources.size() ? 1.0 : cumulative;
+  }
+
+  // headers, validity and timestamps only: the clouds are read when a pair needs them
+  for (size_t d = 0; d < sources.size(); ++d) {
+    const shard::Dataset& dataset = sources[d].dataset;
+    Source& source = st->sources[d];
+    source.first_episode = int64_t(st->info.size());
+    for (int64_t e = 0; e < dataset.num_episodes(); ++e) {
+      GALA_ASSIGN_OR_RETURN(shard::EpisodeSummary summary, dataset.episode_summary(e));
+      const shard::EpisodeHeader& h = *summary.info;
+      if (source.stored_points == 0) source.stored_points = h.num_points;
+      if (h.num_points != source.stored_points) {
+        return invalid_argument("episode has " + std::to_string(h.num_points) + " points per cloud, others " +
+                                    std::to_string(source.stored_points),
+                                ErrorContext{.path = dataset.root(), .episode = h.id, .field = "num_points"});
+      }
+      EpisodeInfo info;
+      info.id = h.id;
+      info.embodiment = h.embodiment;
+      info.num_frames = h.num_frames;
+      info.source = int(d);
+      info.first_slot = st->valid.size();
+      bool ever[2] = {false, false};
+      for (int f = 0; f < h.num_frames; ++f)
+        for (const Side side : kSides) ever[index_of(side)] |= summary.is_valid(f, side);
+      if (o.duplicate_single_arm && ever[0] != ever[1]) info.single_arm_side = ever[0] ? Side::kLeft : Side::kRight;
+      st->valid.insert(st->valid.end(), summary.valid.begin(), summary.valid.end());
+      if (seconds)
+        st->timestamps_s.insert(st->timestamps_s.end(), summary.timestamps_s.begin(), summary.timestamps_s.end());
+      st->language_hash.push_back(h.language.empty() ? 0 : xxh64(h.language));
+      const bool camera = !o.camera.empty() && h.has_camera(o.camera);
+      st->has_camera.push_back(camera ? 1 : 0);
+      st->info.push_back(std::move(info));
+    }
+    if (o.num_points > source.stored_points)
+      return invalid_argument("num_points " + std::to_string(o.num_points) + " exceeds the stored " +
+                                  std::to_string(source.stored_points) + " points per cloud",
+                              ErrorContext{.path = dataset.root(), .field = "num_points"});
+  }
+  // every stored point (num_points 0) needs one count for all: a batch has one size
+  for (size_t d = 1; d < sources.size(); ++d) {
+    if (o.num_points == 0 && st->sources[d].stored_points != st->sources[0].stored_points)
+      return invalid_argument("num_points 0 (every stored point) needs one stored count in every dataset: " +
+                                  std::to_string(st->sources[d].stored_points) + " here, " +
+                                  std::to_string(st->sources[0].stored_points) + " in the first",
+                              ErrorContext{.path = sources[d].dataset.root(), .field = "num_points"});
+  }
+  st->out_points = o.num_points > 0 ? o.num_points : st->sources[0].stored_points;
   if (!o.camera.empty() && std::find(st->has_camera.begin(), st->has_camera.end(), 1) == st->has_camera.end())
-    return invalid_argument("no episode has a camera stream named '" + o.camera + "'",
-                            ErrorContext{.path = dataset.root(), .field = "camera"});
-  st->cache = std::make_unique<EpisodeCache>(dataset, o.episode_cache_bytes);
+    return invalid_argument(
+        "no episode has a camera stream named '" + o.camera + "'",
+        ErrorContext{.path = sources.size() == 1 ? sources[0].dataset.root() : std::string(), .field = "camera"});
+  std::vector<std::string> roots;
+  std::vector<shard::Dataset> datasets;
+  for (SamplerSource& src : sources) {
+    roots.push_back(src.dataset.root());
+    datasets.push_back(std::move(src.dataset));
+  }
+  st->cache = std::make_unique<EpisodeCache>(std::move(datasets), o.episode_cache_bytes);
 
   PairSampler sampler;
   sampler.s_ = st;
   std::vector<int> goals;
-  for (size_t e = 0; e < st->info.size(); ++e) {
-    for (int f = 0; f < st->info[e].num_frames; ++f) {
-      sampler.goals_of(int64_t(e), f, &goals);
-      if (!goals.empty()) st->candidates.push_back((uint64_t(e) << 32) | uint32_t(f));
+  for (size_t d = 0; d < st->sources.size(); ++d) {
+    Source& source = st->sources[d];
+    source.first_candidate = int64_t(st->candidates.size());
+    const int64_t end_episode =
+        d + 1 < st->sources.size() ? st->sources[d + 1].first_episode : int64_t(st->info.size());
+    for (int64_t e = source.first_episode; e < end_episode; ++e) {
+      for (int f = 0; f < st->info[size_t(e)].num_frames; ++f) {
+        sampler.goals_of(e, f, &goals);
+        if (!goals.empty()) st->candidates.push_back((uint64_t(e) << 32) | uint32_t(f));
+      }
     }
+    source.num_candidates = int64_t(st->candidates.size()) - source.first_candidate;
+    if (source.num_candidates == 0)
+      return invalid_argument("no start frame has a goal in the interval range with a valid hand at both ends",
+                              ErrorContext{.path = roots[d], .field = field_of(d, "interval")});
   }
-  if (st->candidates.empty())
-    return invalid_argument("no start frame has a goal in the interval range with a valid hand at both ends",
-                            ErrorContext{.path = dataset.root(), .field = "interval"});
   st->pairs_per_epoch = o.pairs_per_epoch > 0 ? o.pairs_per_epoch : int64_t(st->candidates.size());
   return sampler;
 }
@@ -327,7 +399,7 @@ Result<PairSampler> PairSampler::create(const shard::Dataset& dataset, const Sam
 void PairSampler::goals_of(int64_t episode, int start, std::vector<int>* out) const {
   out->clear();
   const EpisodeInfo& ep = s_->info[size_t(episode)];
-  const auto& o = s_->options;
+  const IntervalRange& interval = s_->sources[size_t(ep.source)].interval;
   const std::optional<Side> single = ep.single_arm_side;
   const uint8_t* valid = s_->valid.data() + ep.first_slot;
   const auto is_valid = [&](int f, Side side) { return valid[shard::Episode::slot(f, side)] != 0; };
@@ -337,30 +409,50 @@ void PairSampler::goals_of(int64_t episode, int start, std::vector<int>* out) co
            (is_valid(start, Side::kRight) && is_valid(g, Side::kRight));
   };
   const int T = ep.num_frames;
-  if (o.interval.unit == IntervalUnit::kFrames) {
-    const int lo = std::max(start + 1, start + int(std::ceil(o.interval.min)));
-    const int hi = std::min(T - 1, start + int(std::floor(o.interval.max)));
+  if (interval.unit == IntervalUnit::kFrames) {
+    const int lo = std::max(start + 1, start + int(std::ceil(interval.min)));
+    const int hi = std::min(T - 1, start + int(std::floor(interval.max)));
     for (int g = lo; g <= hi; ++g)
       if (usable(g)) out->push_back(g);
   } else {
-    // timestamps are kept in seconds mode only: T per episode, in the order of `valid`
+    // timestamps are kept when some interval is in seconds: T per episode, in the order
+    // of `valid`
     const double* t = s_->timestamps_s.data() + ep.first_slot / kNumSides;
     for (int g = start + 1; g < T; ++g) {
       const double dt = t[size_t(g)] - t[size_t(start)];
-      if (dt > o.interval.max) break;
-      if (dt >= o.interval.min && usable(g)) out->push_back(g);
+      if (dt > interval.max) break;
+      if (dt >= interval.min && usable(g)) out->push_back(g);
     }
   }
 }
 
+int PairSampler::pick_dataset(uint64_t key, int64_t index) const {
+  const auto& sources = s_->sources;
+  // one dataset draws nothing here, so its pairs are those of a sampler without mixtures
+  if (sources.size() == 1) return 0;
+  Rng rng(key, "mixture", index, -1, Purpose::kMixture);
+  const double u = rng.uniform();
+  for (size_t d = 0; d + 1 < sources.size(); ++d)
+    if (u < sources[d].cumulative) return int(d);
+  return int(sources.size()) - 1;
+}
+
 PairSpec PairSampler::draw(int64_t epoch, int64_t index) const {
   const uint64_t key = epoch_key(s_->options.seed, epoch);
-  const uint64_t n = s_->candidates.size();
+  const int d = pick_dataset(key, index);
+  const Source& source = s_->sources[size_t(d)];
+  // index walks the dataset's own permutation of its candidates; a new round (index past
+  // its candidate count) and each dataset after the first have their own permutation key
+  const uint64_t n = uint64_t(source.num_candidates);
   const uint64_t round = uint64_t(index) / n;
-  const uint64_t cand = s_->candidates[permute_index(uint64_t(index) % n, n, mix64(key + round))];
+  uint64_t permutation_key = mix64(key + round);
+  if (d > 0) permutation_key = mix64(permutation_key ^ mix64(uint64_t(d)));
+  const uint64_t cand =
+      s_->candidates[size_t(source.first_candidate) + permute_index(uint64_t(index) % n, n, permutation_key)];
   PairSpec spec;
   spec.episode = int64_t(cand >> 32);
   spec.start_frame = int32_t(cand & 0xffffffffu);
+  spec.dataset = d;
   thread_local std::vector<int> goals;
   goals_of(spec.episode, spec.start_frame, &goals);
   Rng rng(key, "", index, -1, Purpose::kPairInterval);
@@ -382,6 +474,8 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
   PairInfo& info = batch->info[size_t(slot)];
   info = PairInfo{};
   info.spec = spec;
+  const EpisodeInfo& episode = s_->info[size_t(spec.episode)];
+  info.spec.dataset = episode.source;
   info.language_hash = s_->language_hash[size_t(spec.episode)];
   GALA_ASSIGN_OR_RETURN(const std::shared_ptr<const shard::EpisodeView> ep, s_->cache->get(spec.episode));
   const PairSlot p{.ep = *ep,
@@ -392,8 +486,9 @@ Status PairSampler::fill_spec(const PairSpec& spec, bool augment, int64_t key_in
                    .g_frame = spec.reversed ? spec.start_frame : spec.goal_frame,
                    .reversed = spec.reversed,
                    .info = info};
-  const std::span<const int32_t> subset = point_subset(s_->stored_points, p.n, key, key_index);
-  const std::array<Side, 2> source = gather_branches(p, s_->info[size_t(spec.episode)].single_arm_side, subset);
+  const int stored_points = s_->sources[size_t(episode.source)].stored_points;
+  const std::span<const int32_t> subset = point_subset(stored_points, p.n, key, key_index);
+  const std::array<Side, 2> source = gather_branches(p, episode.single_arm_side, subset);
 
   // normalisation: per hand, or one over every valid real branch
   const ErrorContext where{.episode = p.ep.id(), .frame = p.s_frame, .field = "points"};

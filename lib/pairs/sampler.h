@@ -1,6 +1,7 @@
-// Start–goal pair sampling over a shard::Dataset (paper Sec. III-A-2/3): interval draw,
-// shared-centre/scale normalisation, pair-consistent Sim(3) augmentation, optional
-// reversal and single-arm duplication, deterministic from (seed, epoch, index).
+// Start–goal pair sampling over a shard::Dataset, or a weighted mixture of several (paper
+// Sec. III-A-2/3): interval draw, shared-centre/scale normalisation, pair-consistent
+// Sim(3) augmentation, optional reversal and single-arm duplication, deterministic from
+// (seed, epoch, index).
 #pragma once
 
 #include <cstdint>
@@ -40,6 +41,7 @@ enum class NormalizationScope {
 
 struct SamplerOptions {
   uint64_t seed = 1;
+  /// The interval of every dataset that has none of its own (SamplerSource::interval).
   IntervalRange interval;
   /// Points per cloud handed out; 0 = every stored point. Fewer points are a random
   /// subset (the same indices for start and goal and both sides, so temporal point
@@ -55,7 +57,7 @@ struct SamplerOptions {
   double reverse_probability = 0;
   /// Single-arm episodes (one side never valid) feed the valid side to both branches.
   bool duplicate_single_arm = true;
-  /// Pairs per epoch; 0 = one per candidate start frame.
+  /// Pairs per epoch; 0 = one per candidate start frame (of all datasets together).
   int64_t pairs_per_epoch = 0;
   /// Camera stream whose frames travel with each pair (the visual branch); "" = none.
   /// Each emitted image is the centre square of the stored frame resized to
@@ -68,12 +70,27 @@ struct SamplerOptions {
   size_t episode_cache_bytes = size_t(1) << 30;
 };
 
+/// One dataset of a mixture (an entry of gala-train's data.datasets).
+struct SamplerSource {
+  shard::Dataset dataset;
+  /// Relative share of the pairs: a pair comes from this dataset with probability
+  /// weight / (sum of all weights); > 0.
+  double weight = 1;
+  /// This dataset's start–goal interval; none = SamplerOptions::interval.
+  std::optional<IntervalRange> interval;
+};
+
 /// Which frames of which episode make a pair (before normalisation).
 struct PairSpec {
-  int64_t episode = 0;  ///< dataset ordinal
+  /// Sampler ordinal: the episodes of the sampler's datasets in order, each dataset's in
+  /// its own ordinal order (with one dataset, the dataset ordinal).
+  int64_t episode = 0;
   int32_t start_frame = 0;
   int32_t goal_frame = 0;
   bool reversed = false;  ///< the emitted start is goal_frame's cloud and vice versa
+  /// Index of the dataset (SamplerSource, data.datasets entry) holding the episode; 0
+  /// with one dataset. fill_spec sets it from `episode`.
+  int32_t dataset = 0;
 };
 
 /// What was done to one pair; per side 0 left, 1 right.
@@ -144,16 +161,39 @@ class PairSampler {
   /// candidate; the reader's data_loss for a damaged header, validity or timestamps
   /// (damage elsewhere surfaces from fill() when a pair reads it).
   static Result<PairSampler> create(const shard::Dataset& dataset, const SamplerOptions& options);
+  /// A mixture: pair k comes from dataset d with probability weight_d / Σ weights (a keyed
+  /// draw per pair, Purpose::kMixture), then is that dataset's own draw under its own
+  /// interval. Every dataset must hold a candidate; with num_points 0 they must store the
+  /// same points per cloud. Errors as above; an error about one dataset names the field
+  /// "datasets/<d>/<key>" (d its index, e.g. "datasets/1/weight") and its root as path,
+  /// an empty list the field "datasets". One source draws exactly the pairs of
+  /// create(dataset, options).
+  static Result<PairSampler> create(std::vector<SamplerSource> sources, const SamplerOptions& options);
 
   const SamplerOptions& options() const { return s_->options; }
   int64_t pairs_per_epoch() const { return s_->pairs_per_epoch; }
   int64_t num_candidates() const { return int64_t(s_->candidates.size()); }
+  /// Datasets of the mixture (1 for create(dataset, options)).
+  int num_datasets() const { return int(s_->sources.size()); }
+  /// Candidate start frames of dataset `d`.
+  int64_t num_candidates(int d) const { return s_->sources[size_t(d)].num_candidates; }
+  /// Share of the pairs drawn from dataset `d`: weight_d / Σ weights.
+  double share(int d) const { return s_->sources[size_t(d)].share; }
+  /// The interval rule of dataset `d` (its own or SamplerOptions::interval).
+  const IntervalRange& interval(int d) const { return s_->sources[size_t(d)].interval; }
+  /// Sampler ordinal of dataset `d`'s first episode (its episodes are consecutive).
+  int64_t first_episode(int d) const { return s_->sources[size_t(d)].first_episode; }
+  /// Index of the dataset holding sampler episode `i`.
+  int dataset_of(int64_t i) const { return s_->info[size_t(i)].source; }
+  /// Embodiment name of sampler episode `i` (its header's `embodiment`).
+  const std::string& embodiment(int64_t i) const { return s_->info[size_t(i)].embodiment; }
   /// Points per emitted cloud.
   int num_points() const { return s_->out_points; }
   /// Side of the emitted images, pixels; 0 without a camera.
   int image_size() const { return s_->options.camera.empty() ? 0 : s_->options.image_size; }
   /// Sizes `batch` for `pairs` pairs of this sampler (points and images).
   void prepare_batch(int pairs, PairBatch* batch) const { batch->resize(pairs, num_points(), image_size()); }
+  /// Episodes of all datasets together; the accessors below take sampler ordinals.
   int64_t num_episodes() const { return int64_t(s_->info.size()); }
   const std::string& episode_id(int64_t i) const { return s_->info[size_t(i)].id; }
   int num_frames(int64_t i) const { return s_->info[size_t(i)].num_frames; }
@@ -161,8 +201,10 @@ class PairSampler {
   Result<std::shared_ptr<const shard::EpisodeView>> episode(int64_t i) const { return s_->cache->get(i); }
   EpisodeCache::Stats cache_stats() const { return s_->cache->stats(); }
 
-  /// The frames of pair (epoch, index): a candidate from a keyed permutation of the
-  /// epoch, a goal from Rng(epoch key, "", index, −1, kPairInterval), then the reversal.
+  /// The frames of pair (epoch, index): with several datasets first the dataset, from
+  /// Rng(epoch key, "mixture", index, −1, kMixture); then a candidate of that dataset from
+  /// a keyed permutation of the epoch, a goal from Rng(epoch key, "", index, −1,
+  /// kPairInterval), then the reversal.
   PairSpec draw(int64_t epoch, int64_t index) const;
   /// Assembles global pair `global_index` into slot `slot` of `batch` (already sized).
   Status fill(int64_t global_index, PairBatch* batch, int slot) const;
@@ -173,28 +215,44 @@ class PairSampler {
   /// Pairs [first, first + count) of the global stream as one batch.
   Status make_batch(int64_t first, int count, PairBatch* out) const;
 
-  /// Goal frames in range of `start` in `episode` where some branch is valid at both ends.
+  /// Goal frames in range of `start` in `episode` (under its dataset's interval) where
+  /// some branch is valid at both ends.
   void goals_of(int64_t episode, int start, std::vector<int>* out) const;
 
  private:
+  static Result<PairSampler> create_mixture(std::vector<SamplerSource> sources, const SamplerOptions& options,
+                                            bool name_datasets);
   Status fill_images(const shard::EpisodeView& ep, const PairSpec& spec, PairBatch* batch, int slot) const;
+  /// The dataset of pair (epoch key, index).
+  int pick_dataset(uint64_t key, int64_t index) const;
   struct EpisodeInfo {
     std::string id;
+    std::string embodiment;
     int num_frames = 0;
+    int source = 0;                       ///< index into State::sources
     size_t first_slot = 0;                ///< where its T×2 validity starts in State::valid
     std::optional<Side> single_arm_side;  ///< the only side ever valid, if one is
   };
+  struct Source {
+    IntervalRange interval;
+    double share = 1;             ///< weight / Σ weights
+    double cumulative = 1;        ///< Σ of the shares up to and including this one (the last is 1)
+    int64_t first_episode = 0;    ///< sampler ordinal
+    int64_t first_candidate = 0;  ///< its candidates are State::candidates[first, first + num)
+    int64_t num_candidates = 0;
+    int stored_points = 0;
+  };
   struct State {
     SamplerOptions options;
+    std::vector<Source> sources;
     std::unique_ptr<EpisodeCache> cache;
     std::vector<EpisodeInfo> info;
     std::vector<uint8_t> valid;         ///< every episode's valid [T, 2], concatenated
-    std::vector<double> timestamps_s;   ///< every episode's timestamps (seconds intervals only)
+    std::vector<double> timestamps_s;   ///< every episode's timestamps (when some interval is in seconds)
     std::vector<uint64_t> language_hash;
     std::vector<uint8_t> has_camera;   ///< per episode: holds options.camera
-    std::vector<uint64_t> candidates;  ///< (episode << 32) | start frame
+    std::vector<uint64_t> candidates;  ///< (episode << 32) | start frame, grouped by source
     int64_t pairs_per_epoch = 0;
-    int stored_points = 0;
     int out_points = 0;
   };
   std::shared_ptr<const State> s_;

@@ -55,6 +55,26 @@ void read_augment(const json& a, pairs::SamplerOptions& s) {
   s.shared_augmentation = get<bool>(a, "shared", s.shared_augmentation);
 }
 
+// an interval mapping; the keys it leaves out keep `fallback`'s values
+pairs::IntervalRange read_interval(const json& iv, pairs::IntervalRange fallback) {
+  pairs::IntervalRange r = fallback;
+  if (iv.contains("unit"))
+    r.unit = iv["unit"].get<std::string>() == "seconds" ? pairs::IntervalUnit::kSeconds : pairs::IntervalUnit::kFrames;
+  r.min = get<double>(iv, "min", r.min);
+  r.max = get<double>(iv, "max", r.max);
+  return r;
+}
+
+// the default log name of a data.datasets entry: the path's last part, without a
+// trailing manifest.json or .gshard ("robots/grasp/manifest.json" -> "grasp")
+std::string entry_name(const std::string& path) {
+  std::filesystem::path p = std::filesystem::path(path).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();  // a trailing slash
+  if (p.filename() == "manifest.json") p = p.parent_path();
+  if (p.extension() == ".gshard") return p.stem().string();
+  return p.filename().string();
+}
+
 // the data section; the sampler draws from the run's seed
 DataConfig read_data(const json& d, uint64_t seed) {
   DataConfig dc;
@@ -65,12 +85,16 @@ DataConfig read_data(const json& d, uint64_t seed) {
   pairs::SamplerOptions& s = dc.sampler;
   s.seed = seed;
   s.num_points = 256;
-  if (d.contains("interval")) {
-    const json& iv = d["interval"];
-    s.interval.unit = get<std::string>(iv, "unit", "frames") == "seconds" ? pairs::IntervalUnit::kSeconds
-                                                                          : pairs::IntervalUnit::kFrames;
-    s.interval.min = get<double>(iv, "min", s.interval.min);
-    s.interval.max = get<double>(iv, "max", s.interval.max);
+  if (d.contains("interval")) s.interval = read_interval(d["interval"], s.interval);
+  if (d.contains("datasets")) {
+    for (const json& e : d["datasets"]) {
+      DatasetEntry entry;
+      entry.path = e["path"].get<std::string>();
+      entry.weight = get<double>(e, "weight", entry.weight);
+      if (e.contains("interval")) entry.interval = read_interval(e["interval"], s.interval);
+      entry.name = get<std::string>(e, "name", entry_name(entry.path));
+      dc.datasets.push_back(std::move(entry));
+    }
   }
   s.num_points = get<int>(d, "num_points", s.num_points);
   s.normalization = get<std::string>(d, "normalization", "per_hand") == "both_hands"
@@ -153,6 +177,36 @@ Status reconcile_model_and_data(ModelConfig& mc, DataConfig& dc, const std::stri
   return Status::ok();
 }
 
+// exactly one of data.dataset, data.datasets and data.fixed_pairs; the mixture's log
+// names are unique
+Status check_data_source(const DataConfig& d, const std::string& display_path) {
+  const int sources = int(!d.dataset.empty()) + int(!d.datasets.empty()) + int(!d.fixed_pairs.empty());
+  if (sources == 0)
+    return invalid_argument("configuration needs data.dataset, data.datasets or data.fixed_pairs",
+                            ErrorContext{.path = display_path, .field = "/data/dataset"});
+  if (sources > 1) {
+    // the field named is the second of those given, in the order dataset, datasets, fixed_pairs
+    const std::string second = !d.dataset.empty() && !d.datasets.empty() ? "/data/datasets" : "/data/fixed_pairs";
+    return invalid_argument("data.dataset, data.datasets and data.fixed_pairs exclude each other: give one",
+                            ErrorContext{.path = display_path, .field = second});
+  }
+  for (size_t i = 0; i < d.datasets.size(); ++i) {
+    const std::string& name = d.datasets[i].name;
+    const std::string field = fmt::format("/data/datasets/{}/name", i);
+    if (name.empty())
+      return invalid_argument("dataset entry " + std::to_string(i) + " has no name to log its pairs under (set name)",
+                              ErrorContext{.path = display_path, .field = field});
+    for (size_t j = 0; j < i; ++j) {
+      if (d.datasets[j].name == name)
+        return invalid_argument(fmt::format("datasets {} and {} are both named '{}' (the key of their pair counts in "
+                                            "log.jsonl): set a distinct name",
+                                            j, i, name),
+                                ErrorContext{.path = display_path, .field = field});
+    }
+  }
+  return Status::ok();
+}
+
 // the train section (the optimiser)
 OptimConfig read_optim(const json& t) {
   OptimConfig oc;
@@ -207,9 +261,7 @@ Result<TrainConfig> config_from_json(const json& doc, const std::string& display
                                         "micro-batches of a step have equal size)",
                                         c.train.batch_size, c.train.grad_accumulation),
                             ErrorContext{.path = display_path, .field = "/train/grad_accumulation"});
-  if (c.data.dataset.empty() && c.data.fixed_pairs.empty())
-    return invalid_argument("configuration needs data.dataset or data.fixed_pairs",
-                            ErrorContext{.path = display_path, .field = "/data/dataset"});
+  GALA_RETURN_IF_ERROR(check_data_source(c.data, display_path));
   return c;
 }
 
@@ -255,6 +307,8 @@ Result<TrainConfig> load_config(const std::string& path, const json& overrides) 
     if (doc.contains("data")) {
       resolve(doc["data"], "dataset");
       resolve(doc["data"], "fixed_pairs");
+      if (doc["data"].is_object() && doc["data"].contains("datasets") && doc["data"]["datasets"].is_array())
+        for (json& entry : doc["data"]["datasets"]) resolve(entry, "path");
     }
     if (doc.contains("model") && doc["model"].is_object()) {
       for (const char* branch : {"encoder", "visual"})
@@ -270,6 +324,53 @@ std::string dataset_manifest_hash(const std::string& dataset_path) {
   auto ds = shard::Dataset::open(dataset_path, {.verify_checksums = false});
   if (!ds.is_ok() || !ds->manifest()) return "";
   return hex64(xxh64(ds->manifest()->to_json().dump()));
+}
+
+std::string data_manifest_hash(const DataConfig& data) {
+  if (data.datasets.empty()) return dataset_manifest_hash(data.dataset);
+  // weights belong to the mixture: another weight is another pair stream
+  json list = json::array();
+  for (const DatasetEntry& e : data.datasets)
+    list.push_back({{"manifest_hash", dataset_manifest_hash(e.path)}, {"weight", e.weight}});
+  return hex64(xxh64(list.dump()));
+}
+
+Result<pairs::PairSampler> open_sampler(const DataConfig& data) {
+  // the sampler names its keys as the data section's ("num_points", "datasets/1/weight"):
+  // they become JSON paths of the configuration
+  const auto in_config = [](Status s) {
+    if (!s.where().field.empty() && s.where().field[0] != '/') {
+      ErrorContext w = s.where();
+      w.field = "/data/" + w.field;
+      s = Status(s.code(), s.message(), w);
+    }
+    return s;
+  };
+  if (data.datasets.empty() && data.dataset.empty())
+    return invalid_argument("the data section samples no dataset (data.fixed_pairs is cycled as it is)",
+                            ErrorContext{.field = "/data/dataset"});
+  if (data.datasets.empty()) {
+    GALA_ASSIGN_OR_RETURN(shard::Dataset ds, shard::Dataset::open(data.dataset));
+    auto sampler = pairs::PairSampler::create(ds, data.sampler);
+    if (!sampler.is_ok()) return in_config(sampler.status());
+    return sampler;
+  }
+  std::vector<pairs::SamplerSource> sources;
+  for (size_t i = 0; i < data.datasets.size(); ++i) {
+    const DatasetEntry& e = data.datasets[i];
+    auto ds = shard::Dataset::open(e.path);
+    if (!ds.is_ok()) {
+      // the reader names the file; the entry is named where the reader names no field
+      if (!ds.status().where().field.empty()) return ds.status();
+      ErrorContext w = ds.status().where();
+      w.field = fmt::format("/data/datasets/{}/path", i);
+      return Status(ds.status().code(), ds.status().message(), w);
+    }
+    sources.push_back({.dataset = std::move(ds).value(), .weight = e.weight, .interval = e.interval});
+  }
+  auto sampler = pairs::PairSampler::create(std::move(sources), data.sampler);
+  if (!sampler.is_ok()) return in_config(sampler.status());
+  return sampler;
 }
 
 }  // namespace gala::train

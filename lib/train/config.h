@@ -5,16 +5,31 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "core/status.h"
 #include "pairs/sampler.h"
 
 namespace gala::train {
 
-/// The data section: where pairs come from and how they are prepared.
+/// One entry of data.datasets: a dataset of the mixture.
+struct DatasetEntry {
+  std::string path;   ///< as data.dataset
+  double weight = 1;  ///< the entry's share of the pairs is weight / Σ weights
+  /// The entry's own interval (keys it leaves out come from data.interval); none = data.interval.
+  std::optional<pairs::IntervalRange> interval;
+  /// Key of the entry's pair count in log.jsonl: `name`, else the path's last part (a
+  /// trailing manifest.json or .gshard dropped). Unique within the list.
+  std::string name;
+};
+
+/// The data section: where pairs come from and how they are prepared. Exactly one of
+/// dataset, datasets and fixed_pairs is set.
 struct DataConfig {
   std::string dataset;            ///< manifest, folder with manifest.json, or one .gshard
+  std::vector<DatasetEntry> datasets;  ///< a mixture (data.datasets) instead of `dataset`
   std::string fixed_pairs;        ///< optional pair file (gala-pairs); cycled instead of sampling
   pairs::SamplerOptions sampler;  ///< seed is the run's seed; num_points defaults to 256 here
   int loader_threads = 1;
@@ -109,12 +124,25 @@ Status merge_setting(const std::string& assignment, nlohmann::json* patch);
 /// missing keys). Errors: invalid_argument naming the JSON path of the bad key
 /// (ErrorContext::field) and what was expected.
 Result<TrainConfig> config_from_json(const nlohmann::json& doc, const std::string& display_path);
-/// Reads a YAML file; relative dataset/fixed_pairs/output/torchscript paths resolve
-/// against the file's folder. `overrides` (a JSON merge patch, e.g. from command-line
-/// options, paths as given) is applied after that and before validation.
+/// Reads a YAML file; relative dataset/datasets[].path/fixed_pairs/output/torchscript
+/// paths resolve against the file's folder. `overrides` (a JSON merge patch, e.g. from
+/// command-line options, paths as given; null removes a key) is applied after that and
+/// before validation.
 Result<TrainConfig> load_config(const std::string& path, const nlohmann::json& overrides = nlohmann::json::object());
 
 /// 16 hex digits of XXH64 over the dataset's manifest JSON ("" without a manifest).
 std::string dataset_manifest_hash(const std::string& dataset_path);
+/// What a checkpoint records of the data section's datasets: dataset_manifest_hash of
+/// data.dataset; for data.datasets, 16 hex digits of XXH64 over the list of every entry's
+/// manifest hash and weight, in order (so resume refuses another mixture); "" for
+/// fixed pairs.
+std::string data_manifest_hash(const DataConfig& data);
+
+/// The pair sampler of the data section (data.dataset or data.datasets opened, each
+/// entry with its weight and interval). Errors: the reader's for a dataset that does not
+/// open (an entry's /data/datasets/<i>/path where the reader names no field), the
+/// sampler's with their fields as JSON paths (/data/num_points, /data/datasets/1/interval);
+/// invalid_argument for a configuration of fixed pairs.
+Result<pairs::PairSampler> open_sampler(const DataConfig& data);
 
 }  // namespace gala::train

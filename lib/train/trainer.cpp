@@ -165,6 +165,8 @@ json StepStats::to_json() const {
               {"visual_codes_used", visual_codes_used},
               {"visual_dead_code_restarts", visual_dead_restarts}});
   }
+  if (!embodiments.empty()) j["embodiments"] = embodiments;
+  if (!datasets.empty()) j["datasets"] = datasets;
   j.update({{"dead_code_restarts_total", total_restarts},
             {"step_s", step_s},
             {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
@@ -225,6 +227,16 @@ struct Trainer::Impl {
 
   int image_size() const { return config.model.visual.enabled ? config.data.sampler.image_size : 0; }
 
+  // the batch's pairs per embodiment and, with data.datasets, per entry (sampled pairs
+  // only: a pair file's records name no embodiment)
+  void count_pairs(const pairs::PairBatch& batch, StepStats* st) const {
+    if (!sampler) return;
+    for (const pairs::PairInfo& info : batch.info) {
+      ++st->embodiments[sampler->embodiment(info.spec.episode)];
+      if (!config.data.datasets.empty()) ++st->datasets[config.data.datasets[size_t(info.spec.dataset)].name];
+    }
+  }
+
   json meta() const {
     return {{"format", kCheckpointFormat},
             {"version", 1},
@@ -278,20 +290,9 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config) {
     m.manifest_hash = set.description.value("dataset_manifest_hash", "");
     m.fixed = std::move(set);
   } else {
-    GALA_ASSIGN_OR_RETURN(auto ds, shard::Dataset::open(config.data.dataset));
-    auto sampler = pairs::PairSampler::create(ds, config.data.sampler);
-    if (!sampler.is_ok()) {
-      Status s = sampler.status();
-      if (!s.where().field.empty() && s.where().field[0] != '/') {
-        ErrorContext w = s.where();
-        w.field = "/data/" + w.field;
-        s = Status(s.code(), s.message(), w);
-      }
-      return s;
-    }
-    m.sampler = std::move(sampler).value();
+    GALA_ASSIGN_OR_RETURN(m.sampler, open_sampler(config.data));
     m.num_points = m.sampler->num_points();
-    m.manifest_hash = dataset_manifest_hash(config.data.dataset);
+    m.manifest_hash = data_manifest_hash(config.data);
   }
   set_determinism(config, m.device);
   try {
@@ -352,6 +353,7 @@ Result<StepStats> Trainer::step() {
   const auto t0 = Clock::now();
   StepStats st;
   GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
+  m.count_pairs(batch, &st);
   const auto& mc = m.config.model;
   const detail::LamInputs t = to_tensors(batch, m.device, mc.visual.enabled);
   // train.grad_accumulation: the step's pairs in K consecutive micro-batches of B / K

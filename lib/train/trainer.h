@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -49,6 +50,11 @@ struct StepStats {
   double step_s = 0;         ///< wall time of the step, data included
   double data_wait_s = 0;    ///< of which waiting for the batch
   int batch_size = 0;
+  /// The step's pairs per embodiment (the episode header's name), when they are sampled
+  /// from data.dataset or data.datasets; each map sums to batch_size.
+  std::map<std::string, int> embodiments;
+  /// The step's pairs per data.datasets entry (by its name); empty without a mixture.
+  std::map<std::string, int> datasets;
   nlohmann::json to_json() const;
 };
 

@@ -83,7 +83,8 @@ class PairDataset(_torch.utils.data.IterableDataset):
     (read as gala-train reads it), a dict of gala-train keys (``seed``, ``data``,
     ``train``, ``model``: docs/tools/gala-train.md), or None for gala-train's defaults;
     ``overrides`` is merged into it (e.g. ``{"data": {"num_points": 1024}}``). The
-    configuration's data.dataset is replaced by ``dataset``. ``batch_size`` defaults to
+    configuration's data source (data.dataset, a data.datasets mixture or
+    data.fixed_pairs) is replaced by ``dataset``. ``batch_size`` defaults to
     train.batch_size and ``num_batches`` to train.steps − first_batch (the batches of one
     gala-train run); ``rank`` and ``world_size`` default to torch.distributed's when it is
     initialised, else 0 and 1. ``threads``: C++ threads that assemble batches ahead of
@@ -108,11 +109,17 @@ class PairDataset(_torch.utils.data.IterableDataset):
         patch = _merge({}, overrides or {})
         if batch_size is not None:
             _merge(patch, {"train": {"batch_size": int(batch_size)}})
-        _merge(patch, {"data": {"dataset": _os.path.abspath(self.dataset_path)}})
+        # ``dataset`` is the one data source: a mixture (data.datasets) or pair file of the
+        # configuration is dropped (None is a merge patch's removal)
+        _merge(patch, {"data": {"dataset": _os.path.abspath(self.dataset_path), "datasets": None,
+                                "fixed_pairs": None}})
         if path:
             self._config_path, self._config_json = path, _json.dumps(patch)
         else:
-            self._config_path, self._config_json = "", _json.dumps(_merge(doc, patch))
+            doc = _merge(doc, patch)
+            for key in ("datasets", "fixed_pairs"):
+                doc["data"].pop(key)
+            self._config_path, self._config_json = "", _json.dumps(doc)
         if rank is None or world_size is None:
             dist = _torch.distributed
             if dist.is_available() and dist.is_initialized():

@@ -51,6 +51,22 @@ def test_a_gala_train_yaml_file_gives_the_same_batches_as_the_dict(example, tmp_
     assert len(from_file) == 6 and from_file.batch_size == 8
 
 
+def test_the_dataset_given_replaces_a_mixture_or_pair_file_of_the_configuration(example, tmp_path):
+    # gala-train's data.datasets (a mixture) and data.fixed_pairs are data sources too: the
+    # dataset given replaces them, in a file as in a dict
+    config = tmp_path / "mixture.yaml"
+    config.write_text("seed: 7\n"
+                      "data:\n  datasets:\n    - {path: robots/, weight: 2}\n    - {path: humans/}\n"
+                      "  num_points: 64\n  interval: {min: 1, max: 6}\n  reverse_probability: 0.3\n"
+                      "train: {batch_size: 8, steps: 6}\n")
+    plain = PairDataset(example, CONFIG)
+    from_file = PairDataset(example, config)
+    with_pairs = PairDataset(example, {**CONFIG, "data": {**CONFIG["data"], "fixed_pairs": "x.gpairs"}})
+    for key in PAIR_KEYS:
+        np.testing.assert_array_equal(from_file.batch(1)[key], plain.batch(1)[key], err_msg=key)
+        np.testing.assert_array_equal(with_pairs.batch(1)[key], plain.batch(1)[key], err_msg=key)
+
+
 def collect(loader):
     return [{k: v.clone() if hasattr(v, "clone") else v for k, v in b.items()} for b in loader]
 

@@ -60,8 +60,9 @@ TEST(CliTest, TrainWritesLogAndCheckpointsThenEncodeWritesCodes) {
   while (std::getline(log, line)) {
     const auto j = nlohmann::json::parse(line);
     for (const char* key : {"loss", "rec_forward", "rec_backward", "commitment", "perplexity", "codebook_usage",
-                            "dead_code_restarts", "pairs_per_s", "data_wait_share"})
+                            "dead_code_restarts", "pairs_per_s", "data_wait_share", "embodiments"})
       EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_FALSE(j.contains("datasets"));  // only a mixture counts pairs per dataset
     ++lines;
   }
   EXPECT_EQ(lines, 4);
@@ -86,6 +87,50 @@ TEST(CliTest, TrainWritesLogAndCheckpointsThenEncodeWritesCodes) {
   r = run("gala-encode -q " + out + "/checkpoints/final.pt " + testing::dataset_dir() + " --horizon 3");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(testing::dataset_dir() + "/latent-codes-h3.glc"));
+}
+
+// A mixture with paths relative to the YAML file: every log line counts the step's pairs
+// per dataset and per embodiment, each summing to train.batch_size; --dataset replaces
+// the mixture.
+TEST(CliTest, MixtureLogsPairCountsPerDatasetAndEmbodiment) {
+  testing::example_dir("cli-grippers", 2, 0, 41);
+  testing::example_dir("cli-hands", 0, 2, 42);
+  // the data section of kTinyYaml with the mixture added
+  std::string text = kTinyYaml;
+  text.replace(text.find("data:\n"), 6,
+               "data:\n  datasets:\n    - {path: cli-grippers, weight: 3, name: robots}\n"
+               "    - {path: ./cli-hands/, weight: 1, interval: {min: 3, max: 5, unit: frames}}\n");
+  const std::string mix = write_yaml("mixture.yaml", text);
+  const std::string out = (testing::temp_dir() / "cli-mixture").string();
+  ToolRun r = run("gala-train -q " + mix + " --output " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream log(out + "/log.jsonl");
+  std::string line;
+  int lines = 0, robots = 0;
+  while (std::getline(log, line)) {
+    const auto j = nlohmann::json::parse(line);
+    ASSERT_TRUE(j.contains("datasets")) << line;
+    ASSERT_TRUE(j.contains("embodiments")) << line;
+    int sum = 0, embodied = 0;
+    for (const auto& [name, n] : j["datasets"].items()) {
+      EXPECT_TRUE(name == "robots" || name == "cli-hands") << name;
+      sum += n.get<int>();
+    }
+    for (const auto& [name, n] : j["embodiments"].items()) embodied += n.get<int>();
+    EXPECT_EQ(sum, 4) << line;
+    EXPECT_EQ(embodied, 4) << line;
+    robots += j["datasets"].value("robots", 0);
+    EXPECT_EQ(j["datasets"].value("robots", 0), j["embodiments"].value("synthetic_gripper", 0)) << line;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 4);
+  EXPECT_GT(robots, 0);
+  // --dataset replaces the mixture: no dataset counts
+  r = run("gala-train -q " + mix + " --dataset " + testing::dataset_dir() + " --output " + out + "-single --steps 1");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream single(out + "-single/log.jsonl");
+  ASSERT_TRUE(std::getline(single, line));
+  EXPECT_FALSE(nlohmann::json::parse(line).contains("datasets")) << line;
 }
 
 TEST(CliTest, BadConfigExitsOneNamingTheKey) {

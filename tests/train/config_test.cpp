@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <numbers>
 
@@ -200,21 +202,162 @@ TEST(ConfigTest, PaperPresetHoldsThePapersValues) {
   for (const auto& k : keys) EXPECT_NE(method.find("| `" + k + "` |"), std::string::npos) << k << " is not in docs/method.md";
 }
 
-// every key of the schema appears, dotted and in backticks, in docs/tools/gala-train.md
-void collect_keys(const json& schema, const std::string& prefix, std::vector<std::string>* out) {
+// data.datasets: each entry's path, weight, interval (what it leaves out from
+// data.interval) and log name (the path's last part by default)
+TEST(ConfigTest, DatasetsMixtureIsRead) {
+  json j = testing::tiny_config("/tmp/o");
+  j["data"].erase("dataset");
+  j["data"]["interval"] = {{"unit", "frames"}, {"min", 1}, {"max", 8}};
+  j["data"]["datasets"] = json::parse(R"([
+    {"path": "/data/robots/", "weight": 2},
+    {"path": "/data/humans/manifest.json", "weight": 0.5, "interval": {"min": 5, "max": 30}},
+    {"path": "/data/extra.gshard", "interval": {"unit": "seconds", "max": 3}},
+    {"path": "/data/more", "name": "custom"}
+  ])");
+  const TrainConfig c = value_or_throw(config_from_json(j, "c.yaml"));
+  EXPECT_TRUE(c.data.dataset.empty());
+  ASSERT_EQ(c.data.datasets.size(), 4u);
+  const auto& d = c.data.datasets;
+  EXPECT_EQ(d[0].path, "/data/robots/");
+  EXPECT_EQ(d[0].weight, 2);
+  EXPECT_FALSE(d[0].interval.has_value());
+  EXPECT_EQ(d[1].weight, 0.5);
+  ASSERT_TRUE(d[1].interval.has_value());
+  EXPECT_EQ(d[1].interval->unit, pairs::IntervalUnit::kFrames);
+  EXPECT_EQ(d[1].interval->min, 5);
+  EXPECT_EQ(d[1].interval->max, 30);
+  EXPECT_EQ(d[2].weight, 1);
+  ASSERT_TRUE(d[2].interval.has_value());
+  EXPECT_EQ(d[2].interval->unit, pairs::IntervalUnit::kSeconds);
+  EXPECT_EQ(d[2].interval->min, 1);  // from data.interval
+  EXPECT_EQ(d[2].interval->max, 3);
+  EXPECT_EQ(d[0].name, "robots");
+  EXPECT_EQ(d[1].name, "humans");
+  EXPECT_EQ(d[2].name, "extra");
+  EXPECT_EQ(d[3].name, "custom");
+}
+
+// exactly one data source; the error names the second one given
+TEST(ConfigTest, DataSourcesExcludeEachOther) {
+  json base = testing::tiny_config("/tmp/o");
+  base["data"].erase("dataset");
+  const json mixture = json::array({{{"path", "/a"}}});
+  const auto field_of = [&](const json& data_patch) {
+    json j = base;
+    j["data"].update(data_patch);
+    const auto r = config_from_json(j, "c.yaml");
+    EXPECT_FALSE(r.is_ok()) << data_patch.dump();
+    return r.is_ok() ? std::string("ok") : r.status().where().field;
+  };
+  EXPECT_EQ(field_of({{"dataset", "/x"}, {"datasets", mixture}}), "/data/datasets");
+  EXPECT_EQ(field_of({{"dataset", "/x"}, {"fixed_pairs", "/p.gpairs"}}), "/data/fixed_pairs");
+  EXPECT_EQ(field_of({{"datasets", mixture}, {"fixed_pairs", "/p.gpairs"}}), "/data/fixed_pairs");
+  EXPECT_EQ(field_of(json::object()), "/data/dataset");
+  json both = base;
+  both["data"]["dataset"] = "/x";
+  both["data"]["datasets"] = mixture;
+  EXPECT_NE(config_from_json(both, "c.yaml").status().message().find("exclude each other"), std::string::npos);
+}
+
+// a bad entry is named by its JSON path: weight <= 0, an empty list, a missing path, an
+// unknown key, two entries logged under one name
+TEST(ConfigTest, BadMixtureEntriesAreNamed) {
+  const auto field_of = [](const json& datasets) {
+    json j = testing::tiny_config("/tmp/o");
+    j["data"].erase("dataset");
+    j["data"]["datasets"] = datasets;
+    const auto r = config_from_json(j, "c.yaml");
+    EXPECT_FALSE(r.is_ok()) << datasets.dump();
+    return r.is_ok() ? std::string("ok") : r.status().where().field;
+  };
+  EXPECT_EQ(field_of(json::parse(R"([{"path": "/a"}, {"path": "/b", "weight": 0}])")), "/data/datasets/1/weight");
+  EXPECT_EQ(field_of(json::parse(R"([{"path": "/a", "weight": -2}])")), "/data/datasets/0/weight");
+  EXPECT_EQ(field_of(json::array()), "/data/datasets");
+  EXPECT_EQ(field_of(json::parse(R"([{"weight": 1}])")), "/data/datasets/0");
+  EXPECT_EQ(field_of(json::parse(R"([{"path": "/a", "wieght": 1}])")), "/data/datasets/0");
+  EXPECT_EQ(field_of(json::parse(R"([{"path": "/a", "interval": {"max": 0}}])")), "/data/datasets/0/interval/max");
+  EXPECT_EQ(field_of(json::parse(R"([{"path": "/x/a"}, {"path": "/y/a/"}])")), "/data/datasets/1/name");
+  // named apart, the same folder names are fine
+  json j = testing::tiny_config("/tmp/o");
+  j["data"].erase("dataset");
+  j["data"]["datasets"] = json::parse(R"([{"path": "/x/a"}, {"path": "/y/a", "name": "a2"}])");
+  EXPECT_TRUE(config_from_json(j, "c.yaml").is_ok());
+}
+
+// relative entry paths resolve against the YAML file's folder, like data.dataset
+TEST(ConfigTest, MixturePathsResolveAgainstTheFile) {
+  const auto dir = testing::temp_dir() / "mixture-config";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "run.yaml").string();
+  throw_if_error(write_file_atomic(path,
+                                   "data:\n  datasets:\n    - {path: robots/, weight: 2}\n"
+                                   "    - {path: /abs/humans, interval: {min: 5, max: 30, unit: frames}}\n"));
+  const TrainConfig c = value_or_throw(load_config(path));
+  ASSERT_EQ(c.data.datasets.size(), 2u);
+  EXPECT_EQ(c.data.datasets[0].path, (dir / "robots/").lexically_normal().string());
+  EXPECT_EQ(c.data.datasets[1].path, "/abs/humans");
+  EXPECT_EQ(c.data.datasets[0].name, "robots");
+  // --dataset (a merge patch with the others removed) replaces the mixture
+  json patch;
+  patch["data"]["dataset"] = "/other";
+  patch["data"]["datasets"] = nullptr;
+  patch["data"]["fixed_pairs"] = nullptr;
+  const TrainConfig single = value_or_throw(load_config(path, patch));
+  EXPECT_TRUE(single.data.datasets.empty());
+  EXPECT_EQ(single.data.dataset, "/other");
+}
+
+// the checkpoint's hash covers every dataset of a mixture and its weight; the single form
+// keeps the dataset's own manifest hash
+TEST(ConfigTest, MixtureManifestHashCoversEveryDatasetAndWeight) {
+  const std::string a = testing::example_dir("hash-a", 1, 1, 21), b = testing::example_dir("hash-b", 1, 1, 22);
+  DataConfig single;
+  single.dataset = a;
+  EXPECT_EQ(data_manifest_hash(single), dataset_manifest_hash(a));
+  EXPECT_EQ(dataset_manifest_hash(a).size(), 16u);
+  EXPECT_NE(dataset_manifest_hash(a), dataset_manifest_hash(b));
+  DataConfig mix;
+  mix.datasets = {{.path = a, .weight = 2}, {.path = b, .weight = 1}};
+  const std::string h = data_manifest_hash(mix);
+  EXPECT_EQ(h.size(), 16u);
+  DataConfig reweighted = mix;
+  reweighted.datasets[1].weight = 3;
+  DataConfig swapped = mix;
+  swapped.datasets[1].path = a;
+  DataConfig renamed = mix;
+  renamed.datasets[0].name = "other";  // the log name is not part of the data
+  EXPECT_NE(data_manifest_hash(reweighted), h);
+  EXPECT_NE(data_manifest_hash(swapped), h);
+  EXPECT_EQ(data_manifest_hash(renamed), h);
+}
+
+// every key of the schema appears, dotted and in backticks, in docs/tools/gala-train.md;
+// a shared definition ($ref) counts under each key that uses it, an array's entries as
+// `key[].entry_key`
+void collect_keys(const json& root, const json& schema, const std::string& prefix, std::vector<std::string>* out) {
+  if (schema.contains("$ref")) {
+    const std::string ref = schema["$ref"].get<std::string>();
+    const std::string defs = "#/definitions/";
+    if (ref.rfind(defs, 0) == 0) collect_keys(root, root["definitions"][ref.substr(defs.size())], prefix, out);
+    return;
+  }
+  if (schema.contains("items")) collect_keys(root, schema["items"], prefix + "[]", out);
   if (!schema.contains("properties")) return;
   for (const auto& [key, sub] : schema["properties"].items()) {
     const std::string path = prefix.empty() ? key : prefix + "." + key;
     out->push_back(path);
-    collect_keys(sub, path, out);
+    collect_keys(root, sub, path, out);
   }
 }
 
 TEST(ConfigTest, DocsDocumentEverySchemaKey) {
   const json schema = json::parse(embedded_schema("train_config.schema.json"));
   std::vector<std::string> keys;
-  collect_keys(schema, "", &keys);
+  collect_keys(schema, schema, "", &keys);
   EXPECT_GT(keys.size(), 50u);
+  // the shared interval definition is reached from both its uses
+  EXPECT_NE(std::find(keys.begin(), keys.end(), "data.interval.unit"), keys.end());
+  EXPECT_NE(std::find(keys.begin(), keys.end(), "data.datasets[].interval.max"), keys.end());
   const std::string doc = value_or_throw(read_file(std::string(GALA_SOURCE_DIR) + "/docs/tools/gala-train.md"));
   for (const auto& k : keys) EXPECT_NE(doc.find("| `" + k + "` |"), std::string::npos) << k << " is not documented";
 }

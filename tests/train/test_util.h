@@ -36,6 +36,21 @@ inline std::string dataset_dir() {
   return dir;
 }
 
+/// An example dataset of `grippers` gripper and `hands` hand episodes, 24 frames, 128
+/// points, seeded by `seed`, at temp_dir()/name; written once per name.
+inline std::string example_dir(const std::string& name, int grippers, int hands, uint64_t seed) {
+  const auto d = temp_dir() / name;
+  if (std::filesystem::exists(d / "manifest.json")) return d.string();
+  shard::ExampleDatasetOptions o;
+  o.gripper_episodes = grippers;
+  o.hand_episodes = hands;
+  o.episode.num_frames = 24;
+  o.episode.num_points = 128;
+  o.episode.seed = seed;
+  value_or_throw(shard::write_example_dataset(d.string(), o));
+  return d.string();
+}
+
 /// Episodes of the example kinds with a rendered 32 × 32 camera stream ("synthetic_cam").
 inline std::string visual_dataset_dir(const std::string& name, int grippers, int hands, int frames) {
   const auto d = temp_dir() / name;

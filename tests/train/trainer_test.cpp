@@ -121,6 +121,93 @@ TEST(TrainerTest, ResumeReproducesTheUninterruptedLosses) {
   EXPECT_EQ(s.where().field, "/model");
 }
 
+// a grippers-only and a hands-only dataset mixed 3:1, the hands with their own interval
+json mixture_config(const std::string& name) {
+  json doc = testing::tiny_config((testing::temp_dir() / name).string());
+  doc["data"].erase("dataset");
+  doc["data"]["datasets"] = {{{"path", testing::example_dir("mix-grippers", 2, 0, 31)}, {"weight", 3}},
+                             {{"path", testing::example_dir("mix-hands", 0, 2, 32)},
+                              {"weight", 1},
+                              {"interval", {{"unit", "frames"}, {"min", 5}, {"max", 9}}}}};
+  return doc;
+}
+
+// Each step reports its pairs per dataset entry and per embodiment, each summing to the
+// batch; over 60 steps (480 pairs) the gripper dataset's share is near its 3/4 weight. A
+// checkpoint carries the mixture's hash: the same mixture resumes with the same losses,
+// one with another weight is refused.
+TEST(TrainerTest, MixtureCountsPairsPerDatasetAndEmbodiment) {
+  const json doc = mixture_config("mixture");
+  auto t = make(doc);
+  int64_t grippers = 0;
+  for (int i = 0; i < 60; ++i) {
+    const StepStats st = value_or_throw(t->step());
+    for (const auto& [name, n] : st.datasets) EXPECT_TRUE(name == "mix-grippers" || name == "mix-hands") << name;
+    int sum = 0, embodied = 0;
+    for (const auto& [name, n] : st.datasets) sum += n;
+    for (const auto& [name, n] : st.embodiments) embodied += n;
+    EXPECT_EQ(sum, 8);
+    EXPECT_EQ(embodied, 8);
+    // one embodiment per dataset: their counts agree
+    const auto count = [](const std::map<std::string, int>& m, const char* key) {
+      const auto it = m.find(key);
+      return it == m.end() ? 0 : it->second;
+    };
+    EXPECT_EQ(count(st.embodiments, "synthetic_gripper"), count(st.datasets, "mix-grippers"));
+    EXPECT_EQ(count(st.embodiments, "synthetic_hand"), count(st.datasets, "mix-hands"));
+    grippers += count(st.datasets, "mix-grippers");
+    if (i == 0) {
+      const json j = st.to_json();
+      EXPECT_EQ(j["datasets"], json(st.datasets));
+      EXPECT_EQ(j["embodiments"], json(st.embodiments));
+    }
+  }
+  // 480 draws of p = 0.75: σ ≈ 0.02
+  EXPECT_NEAR(double(grippers) / 480, 0.75, 0.08);
+  RecordProperty("gripper_share", std::to_string(double(grippers) / 480));
+
+  const std::string ckpt = (testing::temp_dir() / "mixture-6.pt").string();
+  expect_resume_reproduces(doc, 6, 10, ckpt);
+  EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).manifest_hash,
+            data_manifest_hash(value_or_throw(config_from_json(doc, "t.yaml")).data));
+  json reweighted = doc;
+  reweighted["data"]["datasets"][1]["weight"] = 2;
+  const Status s = make(reweighted)->resume(ckpt);
+  EXPECT_FALSE(s.is_ok());
+  EXPECT_EQ(s.where().field, "manifest_hash");
+}
+
+// The single data.dataset form logs embodiments but no dataset counts.
+TEST(TrainerTest, SingleDatasetLogsEmbodimentsOnly) {
+  auto t = make(testing::tiny_config((testing::temp_dir() / "single-counts").string()));
+  const StepStats st = value_or_throw(t->step());
+  EXPECT_TRUE(st.datasets.empty());
+  int sum = 0;
+  for (const auto& [name, n] : st.embodiments) sum += n;
+  EXPECT_EQ(sum, 8);
+  const json j = st.to_json();
+  EXPECT_FALSE(j.contains("datasets"));
+  EXPECT_TRUE(j.contains("embodiments"));
+}
+
+// A sampler error about one entry of the mixture names it as a JSON path.
+TEST(TrainerTest, MixtureEntryErrorsNameTheEntry) {
+  json doc = mixture_config("mixture-bad");
+  doc["data"]["datasets"][1]["interval"] = {{"min", 40}, {"max", 50}};  // longer than its episodes
+  const auto r = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.status().where().field, "/data/datasets/1/interval");
+  EXPECT_EQ(r.status().where().path, testing::example_dir("mix-hands", 0, 2, 32));
+  // an entry whose dataset does not open: the reader's message and path, the entry's field
+  doc = mixture_config("mixture-missing");
+  const std::string missing = (testing::temp_dir() / "no-such-dataset").string();
+  doc["data"]["datasets"][1]["path"] = missing;
+  const auto m = Trainer::create(value_or_throw(config_from_json(doc, "t.yaml")));
+  ASSERT_FALSE(m.is_ok());
+  EXPECT_EQ(m.status().where().field, "/data/datasets/1/path");
+  EXPECT_EQ(m.status().where().path, missing);
+}
+
 // every step uses the scheduled rate, also after a resume; the rate changes the training
 TEST(TrainerTest, StepsFollowTheLearningRateScheduleAcrossAResume) {
   json doc = testing::tiny_config((testing::temp_dir() / "schedule").string());
