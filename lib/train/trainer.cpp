@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <optional>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -168,6 +169,8 @@ json StepStats::to_json() const {
               {"visual_codes_used", visual_codes_used},
               {"visual_dead_code_restarts", visual_dead_restarts}});
   }
+  if (!embodiments.empty()) j["embodiments"] = embodiments;
+  if (!datasets.empty()) j["datasets"] = datasets;
   j.update({{"dead_code_restarts_total", total_restarts},
             {"step_s", step_s},
             {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
@@ -256,7 +259,11 @@ struct Trainer::Impl {
   Status check_ranks_agree() {
     json same = config.source;
     same.erase("output");
-    if (same.contains("data")) same["data"].erase("dataset"), same["data"].erase("fixed_pairs");
+    if (same.contains("data")) {
+      same["data"].erase("dataset"), same["data"].erase("fixed_pairs");
+      if (same["data"].contains("datasets"))
+        for (auto& entry : same["data"]["datasets"]) entry.erase("path");
+    }
     double weights = 0;
     for (const auto& p : model->parameters()) weights += p.detach().to(torch::kDouble).abs().sum().item<double>();
     // XXH64 digests as two exact 32-bit halves each, and the weights' L1 norm, in doubles
@@ -278,6 +285,43 @@ struct Trainer::Impl {
     }
     return Status::ok();
   }
+
+  // the batch's pairs per embodiment and, with data.datasets, per entry (sampled pairs
+  // only: a pair file's records name no embodiment)
+  void count_pairs(const pairs::PairBatch& batch, StepStats* st) {
+    if (!sampler) return;
+    for (const pairs::PairInfo& info : batch.info) {
+      ++st->embodiments[sampler->embodiment(info.spec.episode)];
+      if (!config.data.datasets.empty()) ++st->datasets[config.data.datasets[size_t(info.spec.dataset)].name];
+    }
+    if (!comm) return;
+    // data-parallel: the whole step's counts, summed over the ranks in a fixed key order
+    // (every embodiment of the data, then every entry), zero counts left out as above
+    if (embodiment_names.empty()) {
+      std::set<std::string> names;
+      for (int64_t e = 0; e < sampler->num_episodes(); ++e) names.insert(sampler->embodiment(e));
+      embodiment_names.assign(names.begin(), names.end());
+    }
+    const size_t E = embodiment_names.size(), D = config.data.datasets.size();
+    auto counts = torch::zeros({int64_t(E + D)}, torch::kFloat);
+    auto* c = counts.data_ptr<float>();
+    for (size_t k = 0; k < E; ++k) {
+      const auto it = st->embodiments.find(embodiment_names[k]);
+      c[k] = it == st->embodiments.end() ? 0.0f : float(it->second);
+    }
+    for (size_t k = 0; k < D; ++k) {
+      const auto it = st->datasets.find(config.data.datasets[k].name);
+      c[E + k] = it == st->datasets.end() ? 0.0f : float(it->second);
+    }
+    comm->sum({counts});
+    st->embodiments.clear();
+    st->datasets.clear();
+    for (size_t k = 0; k < E; ++k)
+      if (c[k] > 0) st->embodiments[embodiment_names[k]] = int(c[k]);
+    for (size_t k = 0; k < D; ++k)
+      if (c[E + k] > 0) st->datasets[config.data.datasets[k].name] = int(c[E + k]);
+  }
+  std::vector<std::string> embodiment_names;  // of every episode, sorted (data-parallel counts)
 
   json meta() const {
     return {{"format", kCheckpointFormat},
@@ -339,20 +383,9 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config, cons
     m.manifest_hash = set.description.value("dataset_manifest_hash", "");
     m.fixed = std::move(set);
   } else {
-    GALA_ASSIGN_OR_RETURN(auto ds, shard::Dataset::open(config.data.dataset));
-    auto sampler = pairs::PairSampler::create(ds, config.data.sampler);
-    if (!sampler.is_ok()) {
-      Status s = sampler.status();
-      if (!s.where().field.empty() && s.where().field[0] != '/') {
-        ErrorContext w = s.where();
-        w.field = "/data/" + w.field;
-        s = Status(s.code(), s.message(), w);
-      }
-      return s;
-    }
-    m.sampler = std::move(sampler).value();
+    GALA_ASSIGN_OR_RETURN(m.sampler, open_sampler(config.data));
     m.num_points = m.sampler->num_points();
-    m.manifest_hash = dataset_manifest_hash(config.data.dataset);
+    m.manifest_hash = data_manifest_hash(config.data);
   }
   set_determinism(config, m.device);
   try {
@@ -426,6 +459,7 @@ Result<StepStats> Trainer::step() {
   const auto t0 = Clock::now();
   StepStats st;
   GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
+  m.count_pairs(batch, &st);
   const auto& mc = m.config.model;
   const detail::LamInputs t = to_tensors(batch, m.device, mc.visual.enabled);
   // train.grad_accumulation: the step's pairs in K consecutive micro-batches of B / K
