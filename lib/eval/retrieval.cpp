@@ -220,33 +220,9 @@ namespace {
 
 // calls `row(line, text)` for each non-blank line (1-based line numbers); stops at the
 // first error and returns it
-Status for_each_line(const std::string& text, const std::function<Status(int64_t, const std::string&)>& row) {
-  size_t at = 0;
-  int64_t line = 0;
-  while (at < text.size()) {
-    size_t end = text.find('\n', at);
-    if (end == std::string::npos) end = text.size();
-    ++line;
-    const std::string r = text.substr(at, end - at);
-    at = end + 1;
-    if (r.find_first_not_of(" \t\r") == std::string::npos) continue;
-    GALA_RETURN_IF_ERROR(row(line, r));
-  }
-  return Status::ok();
-}
-
 // "line N" for an annotation read from a file, "annotation N" (1-based) for one made in code
 std::string where_of(const RetrievalAnnotation& a, size_t index) {
   return a.line > 0 ? fmt::format("line {}", a.line) : fmt::format("annotation {}", index + 1);
-}
-
-// a frame number from a JSON value: an integer that fits an int
-bool read_frame(const nlohmann::json& v, int* out) {
-  if (!v.is_number_integer()) return false;
-  const int64_t f = v.get<int64_t>();
-  if (f < INT32_MIN || f > INT32_MAX) return false;
-  *out = int(f);
-  return true;
 }
 
 }  // namespace
@@ -254,7 +230,7 @@ bool read_frame(const nlohmann::json& v, int* out) {
 Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path) {
   GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
   std::vector<RetrievalItem> items;
-  GALA_RETURN_IF_ERROR(for_each_line(text, [&](int64_t line, const std::string& row) -> Status {
+  GALA_RETURN_IF_ERROR(pairs::for_each_json_line(text, [&](int64_t line, const std::string& row) -> Status {
     try {
       const auto j = nlohmann::json::parse(row);
       RetrievalItem it{j.at("embodiment").get<std::string>(), j.at("label").get<std::string>(),
@@ -289,48 +265,7 @@ Status write_retrieval_items(const std::string& path, const std::vector<Retrieva
 }
 
 Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::string& path) {
-  GALA_ASSIGN_OR_RETURN(std::string text, read_file(path));
-  std::vector<RetrievalAnnotation> out;
-  GALA_RETURN_IF_ERROR(for_each_line(text, [&](int64_t line, const std::string& row) -> Status {
-    const auto bad = [&](const std::string& what, const std::string& field) {
-      return invalid_argument(fmt::format("line {}: {}", line, what), {.path = path, .field = field});
-    };
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(row);
-    } catch (const std::exception& e) {
-      return bad(e.what(), "");
-    }
-    if (!j.is_object()) return bad("an annotation is a JSON object", "");
-    RetrievalAnnotation a;
-    a.line = line;
-    if (!j.contains("episode") || !j["episode"].is_string() || j["episode"].get<std::string>().empty())
-      return bad("\"episode\" (an episode id) is missing or not a non-empty string", "episode");
-    a.episode = j["episode"].get<std::string>();
-    if (!j.contains("start") || !read_frame(j["start"], &a.start))
-      return bad("\"start\" (the start frame) is missing or not an integer", "start");
-    if (!j.contains("label") || !j["label"].is_string() || j["label"].get<std::string>().empty())
-      return bad("\"label\" is missing or not a non-empty string", "label");
-    a.label = j["label"].get<std::string>();
-    if (j.contains("goal")) {
-      int g = 0;
-      if (!read_frame(j["goal"], &g)) return bad("\"goal\" is not an integer frame", "goal");
-      a.goal = g;
-    }
-    if (j.contains("embodiment")) {
-      if (!j["embodiment"].is_string() || j["embodiment"].get<std::string>().empty())
-        return bad("\"embodiment\" is not a non-empty string", "embodiment");
-      a.embodiment = j["embodiment"].get<std::string>();
-    }
-    if (j.contains("side")) {
-      if (!j["side"].is_string() || (j["side"] != "left" && j["side"] != "right"))
-        return bad("\"side\" is not \"left\" or \"right\"", "side");
-      a.side = j["side"].get<std::string>();
-    }
-    out.push_back(std::move(a));
-    return Status::ok();
-  }));
-  return out;
+  return pairs::read_annotations(path, /*require_label=*/true);
 }
 
 namespace {

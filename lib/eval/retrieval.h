@@ -16,6 +16,7 @@
 #include "core/status.h"
 #include "eval/feature_source.h"
 #include "eval/probe.h"
+#include "pairs/annotations.h"
 #include "shard/reader.h"
 
 namespace gala::eval {
@@ -98,22 +99,13 @@ Result<std::vector<RetrievalItem>> load_retrieval_items(const std::string& path)
 /// Errors: io_error.
 Status write_retrieval_items(const std::string& path, const std::vector<RetrievalItem>& items);
 
-/// One annotated transition (start, goal) of an episode: with latent-code sidecars the
-/// goal is start + H (H their horizon); with feature files only it is free.
-struct RetrievalAnnotation {
-  std::string episode;      ///< episode id, as in the sidecars (and the dataset)
-  int start = 0;            ///< start frame s
-  std::string label;        ///< motion class, e.g. "grasp", "hold", "release"
-  std::optional<int> goal;  ///< goal frame when annotated; with sidecars it must be start + H
-  std::string embodiment;   ///< empty: the dataset episode's embodiment
-  std::string side;         ///< "left", "right" or empty (not used by the metrics)
-  int64_t line = 0;         ///< 1-based line of the annotation file (0: made in code)
-};
+/// One annotated transition (start, goal) of an episode (pairs/annotations.h): with
+/// latent-code sidecars the goal is start + H (H their horizon); with feature files only it
+/// is free.
+using RetrievalAnnotation = pairs::Annotation;
 
-/// Reads annotations from JSON Lines, one per line:
-/// {"episode": "xhand-007", "start": 120, "label": "grasp"}, optionally "goal" (frame),
-/// "embodiment" and "side" ("left" or "right"); blank lines are skipped, other keys
-/// ignored. Errors (invalid_argument) name the file and the line.
+/// Reads an annotation file with pairs::read_annotations, a "label" required on every line.
+/// Errors (invalid_argument) name the file and the line.
 Result<std::vector<RetrievalAnnotation>> load_retrieval_annotations(const std::string& path);
 
 /// Builds one item per annotation: its feature is the concatenation, over `sources` in

@@ -10,6 +10,7 @@
 #include "core/log.h"
 #include "core/file.h"
 #include "core/progress.h"
+#include "pairs/annotations.h"
 #include "pairs/features.h"
 #include "pairs/latent_codes.h"
 #include "pairs/pair_file.h"
@@ -201,39 +202,24 @@ struct Transition {
 // the distinct (episode, start, goal) of the annotation file, in first-seen order
 Result<std::vector<Transition>> read_transitions(const std::string& path, const pairs::PairSampler& sampler,
                                                  const shard::Dataset& ds, int horizon) {
-  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(path));
+  GALA_ASSIGN_OR_RETURN(const std::vector<pairs::Annotation> annotations,
+                        pairs::read_annotations(path, /*require_label=*/false));
   std::vector<Transition> out;
   std::map<std::tuple<int64_t, int, int>, size_t> seen;
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  std::vector<int> goals;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto bad = [&](const std::string& what, const std::string& episode = "") {
-      return invalid_argument(what + " (line " + std::to_string(number) + ")",
-                              ErrorContext{.path = path, .episode = episode});
+  for (const pairs::Annotation& a : annotations) {
+    const auto bad = [&](const std::string& what, const char* field) {
+      return invalid_argument("line " + std::to_string(a.line) + ": " + what,
+                              ErrorContext{.path = path, .episode = a.episode, .field = field});
     };
-    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded() || !j.is_object()) return bad("not a JSON object");
-    if (!j.contains("episode") || !j["episode"].is_string()) return bad("needs \"episode\" (a string)");
-    if (!j.contains("start") || !j["start"].is_number_integer()) return bad("needs \"start\" (an integer frame)");
-    const std::string id = j["episode"];
-    Transition t{.start = j["start"].get<int>(), .line = number};
-    t.goal = t.start + horizon;
-    if (j.contains("goal")) {
-      if (!j["goal"].is_number_integer()) return bad("\"goal\" must be an integer frame", id);
-      t.goal = j["goal"].get<int>();
-    }
-    t.episode = ds.find(id);
-    if (t.episode < 0) return bad("episode is not in the dataset", id);
+    Transition t{.start = a.start, .goal = a.goal.value_or(a.start + horizon), .line = int(a.line)};
+    t.episode = ds.find(a.episode);
+    if (t.episode < 0) return bad("episode is not in the dataset", "episode");
     const int frames = sampler.num_frames(t.episode);
     if (t.start < 0 || t.start >= frames || t.goal >= frames)
       return bad("frames " + std::to_string(t.start) + "→" + std::to_string(t.goal) + " outside the episode's " +
                      std::to_string(frames),
-                 id);
-    if (t.goal <= t.start) return bad("goal must come after start", id);
+                 "start");
+    if (t.goal <= t.start) return bad("goal must come after start", "goal");
     if (seen.emplace(std::tuple{t.episode, t.start, t.goal}, out.size()).second) out.push_back(t);
   }
   if (out.empty()) return invalid_argument("no annotated transitions", ErrorContext{.path = path});
