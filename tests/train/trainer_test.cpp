@@ -451,7 +451,8 @@ TEST(TrainerTest, TwoProcessesTakeTheStepsOfOneProcess) {
     EXPECT_EQ(d["perplexity"].get<double>(), a.perplexity) << "step " << i + 1;
     EXPECT_EQ(d["dead_code_restarts"].get<int>(), a.dead_restarts) << "step " << i + 1;
     // the whole step's pairs per embodiment (both ranks' halves)
-    EXPECT_EQ(d["embodiments"].get<std::map<std::string, int>>(), a.embodiments) << "step " << i + 1;
+    const auto embodiments = d["embodiments"].get<std::map<std::string, int>>();
+    EXPECT_EQ(embodiments, a.embodiments) << "step " << i + 1;
     EXPECT_NEAR(d["loss"].get<double>(), f.loss, 1e-5 * f.loss) << "step " << i + 1;
     EXPECT_EQ(d["dead_code_restarts"].get<int>(), f.dead_restarts) << "step " << i + 1;
     restarts += f.dead_restarts;
