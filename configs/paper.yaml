@@ -43,6 +43,7 @@ train:
   steps: 3000
   batch_size: 32
   grad_accumulation: 1
+  precision: fp32          # gala's choice (the paper states no precision); bf16 is meant for GPUs
   learning_rate: 0.001
   weight_decay: 0.0
   lr_schedule: cosine

@@ -216,6 +216,7 @@ OptimConfig read_optim(const json& t) {
   oc.learning_rate = get<double>(t, "learning_rate", oc.learning_rate);
   oc.weight_decay = get<double>(t, "weight_decay", oc.weight_decay);
   oc.lr_schedule = get<std::string>(t, "lr_schedule", oc.lr_schedule);
+  oc.precision = get<std::string>(t, "precision", oc.precision);
   oc.warmup_steps = get<int64_t>(t, "warmup_steps", oc.warmup_steps);
   oc.min_learning_rate = get<double>(t, "min_learning_rate", oc.min_learning_rate);
   oc.grad_clip = get<double>(t, "grad_clip", oc.grad_clip);

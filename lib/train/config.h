@@ -82,6 +82,12 @@ struct OptimConfig {
   /// step's pairs; their gradients and codebook EMA statistics are summed and applied
   /// once, so the step equals one batch of batch_size up to float rounding
   int grad_accumulation = 1;
+  /// "fp32", or "bf16": the forward pass under torch's autocast with bfloat16 (the point,
+  /// decoder and image networks' matrix products and convolutions), while the transformer,
+  /// every distance the model ranks or minimises (k-nearest neighbours, code choice,
+  /// Chamfer, pixel error), the codebooks, the weights, their gradients and the optimiser
+  /// stay float32
+  std::string precision = "fp32";
   double learning_rate = 1e-3;
   double weight_decay = 0;
   /// "constant", or "cosine": from learning_rate down to min_learning_rate at `steps`

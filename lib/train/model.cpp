@@ -12,8 +12,54 @@
 namespace gala::train {
 namespace detail {
 
-torch::Tensor masked_chamfer(const torch::Tensor& a, const torch::Tensor& am, const torch::Tensor& b,
+AutocastScope::AutocastScope(const std::string& precision, const torch::Device& device) {
+  if (precision != "bf16") return;
+  active_ = true;
+  type_ = device.type();
+  // torch 2 keys autocast by device type; 1.13 has one switch for CUDA and one for the CPU
+#if TORCH_VERSION_MAJOR >= 2
+  was_enabled_ = at::autocast::is_autocast_enabled(type_);
+  was_dtype_ = at::autocast::get_autocast_dtype(type_);
+  at::autocast::set_autocast_dtype(type_, at::kBFloat16);
+  at::autocast::set_autocast_enabled(type_, true);
+#else
+  if (type_ == c10::DeviceType::CUDA) {
+    was_enabled_ = at::autocast::is_enabled();
+    was_dtype_ = at::autocast::get_autocast_gpu_dtype();
+    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+    at::autocast::set_enabled(true);
+  } else {
+    was_enabled_ = at::autocast::is_cpu_enabled();
+    was_dtype_ = at::autocast::get_autocast_cpu_dtype();
+    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+    at::autocast::set_cpu_enabled(true);
+  }
+#endif
+  at::autocast::increment_nesting();
+}
+
+AutocastScope::~AutocastScope() {
+  if (!active_) return;
+  // the bfloat16 copies of the weights are cached for one forward pass only
+  if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+#if TORCH_VERSION_MAJOR >= 2
+  at::autocast::set_autocast_enabled(type_, was_enabled_);
+  at::autocast::set_autocast_dtype(type_, was_dtype_);
+#else
+  if (type_ == c10::DeviceType::CUDA) {
+    at::autocast::set_enabled(was_enabled_);
+    at::autocast::set_autocast_gpu_dtype(was_dtype_);
+  } else {
+    at::autocast::set_cpu_enabled(was_enabled_);
+    at::autocast::set_autocast_cpu_dtype(was_dtype_);
+  }
+#endif
+}
+
+torch::Tensor masked_chamfer(const torch::Tensor& a_in, const torch::Tensor& am, const torch::Tensor& b_in,
                              const torch::Tensor& bm) {
+  Float32Region fp32;
+  const auto a = a_in.to(torch::kFloat), b = b_in.to(torch::kFloat);
   const auto d = (a.pow(2).sum(-1).unsqueeze(2) + b.pow(2).sum(-1).unsqueeze(1) - 2 * torch::bmm(a, b.transpose(1, 2)))
                      .clamp_min(0);
   constexpr double kFar = 1e30;
@@ -41,9 +87,13 @@ PointEncoderImpl::PointEncoderImpl(const ModelConfig& c, int n)
 torch::Tensor PointEncoderImpl::forward(const torch::Tensor& p) {
   const int64_t B = p.size(0), N = p.size(1);
   const auto cent = p.index_select(1, centroid_index);  // (B, M, 3)
-  const auto d =
-      cent.pow(2).sum(-1).unsqueeze(2) + p.pow(2).sum(-1).unsqueeze(1) - 2 * torch::bmm(cent, p.transpose(1, 2));
-  const auto knn = std::get<1>(d.topk(neighbours, -1, /*largest=*/false, /*sorted=*/true));  // (B, M, k)
+  torch::Tensor knn;
+  {
+    Float32Region fp32;  // the neighbours of a centroid, in float32 under any autocast
+    const auto d =
+        cent.pow(2).sum(-1).unsqueeze(2) + p.pow(2).sum(-1).unsqueeze(1) - 2 * torch::bmm(cent, p.transpose(1, 2));
+    knn = std::get<1>(d.topk(neighbours, -1, /*largest=*/false, /*sorted=*/true));  // (B, M, k)
+  }
   const auto grouped =
       p.gather(1, knn.reshape({B, -1, 1}).expand({B, centroids * neighbours, 3})).view({B, centroids, neighbours, 3});
   // groups are ~0.1 units across in the unit ball: scale relative offsets up to O(1)
@@ -62,7 +112,9 @@ VectorQuantizerImpl::VectorQuantizerImpl(int k, int d, double dec, double eps, b
 }
 
 VectorQuantizerImpl::Output VectorQuantizerImpl::forward(const torch::Tensor& z, bool update) {
-  const auto flat = z.reshape({-1, dim});
+  // code choice, EMA statistics and the VQ losses in float32 under any autocast
+  Float32Region fp32;
+  const auto flat = z.reshape({-1, dim}).to(torch::kFloat);
   if (update && initialised.item<int64_t>() == 0) initialise(flat.detach());
   torch::Tensor idx;
   {
@@ -137,7 +189,8 @@ int VectorQuantizerImpl::restart_dead(const torch::Tensor& z_flat, double thresh
   }
   const auto dev = codebook.device();
   const auto di = torch::tensor(dead, torch::kLong).to(dev);
-  const auto src = z_flat.index_select(0, torch::tensor(pick, torch::kLong).to(z_flat.device())).to(dev);
+  // rows of a bfloat16 forward pass (train.precision bf16) become float32 codes
+  const auto src = z_flat.index_select(0, torch::tensor(pick, torch::kLong).to(z_flat.device())).to(dev).to(codebook.scalar_type());
   codebook.index_copy_(0, di, src);
   ema_sum.index_copy_(0, di, src);
   ema_count.index_fill_(0, di, 1.0);
@@ -347,7 +400,13 @@ Latents LamImpl::encode(const LamInputs& in) {
   parts.insert(parts.end(), body.begin(), body.end());
   body_pad.insert(body_pad.begin(), torch::zeros({R, prefix}, bool_opts));
   const auto x = torch::cat(parts, 1).transpose(0, 1);  // (S, R, D)
-  const auto y = transformer->forward(x, /*src_mask=*/{}, torch::cat(body_pad, 1));
+  // the transformer runs in float32 under any autocast: its sequences are a few dozen
+  // tokens (little to gain), and libtorch 1.13's attention has no bfloat16 masking
+  torch::Tensor y;
+  {
+    Float32Region fp32;
+    y = transformer->forward(x.to(torch::kFloat), /*src_mask=*/{}, torch::cat(body_pad, 1));
+  }
   Latents z;
   if (P > 0) z.geometric = to_code->forward(y.slice(0, 0, P).transpose(0, 1)).reshape({B, groups, P, config.code_dim});
   if (V > 0) {
@@ -431,8 +490,10 @@ LamOutput LamImpl::forward(const LamInputs& in, bool train) {
     // every point of a valid branch is valid: the unmasked Chamfer (hand masks below) saves
     // two (N × N) temporaries per cloud over masked_chamfer
     const auto target = x.goal.reshape({Rb * 2, N, 3});
-    const auto d = (pred.pow(2).sum(-1).unsqueeze(2) + target.pow(2).sum(-1).unsqueeze(1) -
-                    2 * torch::bmm(pred, target.transpose(1, 2)))
+    Float32Region fp32;  // the Chamfer distance in float32 under any autocast
+    const auto pred32 = pred.to(torch::kFloat);
+    const auto d = (pred32.pow(2).sum(-1).unsqueeze(2) + target.pow(2).sum(-1).unsqueeze(1) -
+                    2 * torch::bmm(pred32, target.transpose(1, 2)))
                        .clamp_min(0);
     const auto cd = (d.amin(2).mean(1) + d.amin(1).mean(1)).view({Rb, 2});
     const auto rows = (cd * x.valid).sum(1);  // Eq. 3
@@ -449,7 +510,8 @@ LamOutput LamImpl::forward(const LamInputs& in, bool train) {
     const auto vq = visual_quantizer->forward(z.visual, train);
     const auto pred =
         image_decoder->forward(x.start_image, vq.quantized.reshape({Rb, int64_t(v.latent_tokens) * v.code_dim}));
-    const auto rows = (pred - x.goal_image).pow(2).mean({1, 2, 3}) * x.image_valid;  // L_I-rec per pair
+    Float32Region fp32;
+    const auto rows = (pred.to(torch::kFloat) - x.goal_image).pow(2).mean({1, 2, 3}) * x.image_valid;  // L_I-rec per pair
     out.image_rec_forward = rows.slice(0, 0, B).mean();
     if (bidir) out.image_rec_backward = rows.slice(0, B).mean();
     out.visual_commitment = vq.commitment;

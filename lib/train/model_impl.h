@@ -2,8 +2,10 @@
 // and trainer.cpp include this (it pulls in <torch/torch.h>); public headers stay torch-free.
 #pragma once
 
+#include <ATen/autocast_mode.h>
 #include <torch/script.h>
 #include <torch/torch.h>
+#include <torch/version.h>
 
 #include <cstdint>
 #include <functional>
@@ -13,6 +15,30 @@
 #include "train/config.h"
 
 namespace gala::train::detail {
+
+/// Float32 inside the scope whatever autocast outside says (torch.autocast(enabled=False)):
+/// for the distances the model ranks or minimises, whose |a|² + |b|² − 2 a·b form loses
+/// every digit in bfloat16. Inputs must be cast to float inside.
+struct Float32Region {
+  c10::impl::ExcludeDispatchKeyGuard guard{
+      c10::DispatchKeySet({c10::DispatchKey::AutocastCPU, c10::DispatchKey::AutocastCUDA})};
+};
+
+/// train.precision "bf16": bfloat16 autocast on `device`'s type for the scope (forward
+/// passes only; backward runs outside it, as torch recommends); "fp32": nothing.
+class AutocastScope {
+ public:
+  AutocastScope(const std::string& precision, const torch::Device& device);
+  ~AutocastScope();
+  AutocastScope(const AutocastScope&) = delete;
+  AutocastScope& operator=(const AutocastScope&) = delete;
+
+ private:
+  bool active_ = false;
+  bool was_enabled_ = false;
+  c10::DeviceType type_ = c10::DeviceType::CPU;
+  at::ScalarType was_dtype_ = at::kFloat;
+};
 
 /// Masked symmetric Chamfer distance per batch row, squared Euclidean: a (B,N,3) with
 /// point mask am (B,N), b (B,M,3) with bm (B,M) (1 valid, 0 not). Rows without a valid

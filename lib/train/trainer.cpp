@@ -478,7 +478,11 @@ Result<StepStats> Trainer::step() {
   m.model->train();
   const int64_t directions = mc.bidirectional ? 2 : 1;
   // the first step's codebooks start from the encoder outputs of all its pairs (every rank's)
-  m.model->initialise_codebooks(parts, [&](const torch::Tensor& rows) { return m.rows_of_all_ranks(rows, directions); });
+  {
+    const detail::AutocastScope autocast(m.config.train.precision, m.device);
+    m.model->initialise_codebooks(parts,
+                                  [&](const torch::Tensor& rows) { return m.rows_of_all_ranks(rows, directions); });
+  }
   m.optimizer->zero_grad();
   // every micro-batch sees the codebooks from before the step; each loss is a mean over
   // its B / K pairs, so the sum of loss / K has the full batch's mean gradient
@@ -490,7 +494,11 @@ Result<StepStats> Trainer::step() {
     sum = sum.defined() ? sum + v : v;
   };
   for (const detail::LamInputs& p : parts) {
-    const detail::LamOutput out = m.model->forward(p, true);
+    const detail::LamOutput out = [&] {
+      // train.precision bf16: the forward pass under autocast, the backward outside it
+      const detail::AutocastScope autocast(m.config.train.precision, m.device);
+      return m.model->forward(p, true);
+    }();
     (K == 1 ? out.total : out.total / double(K)).backward();
     add(total, out.total);
     add(rec_forward, out.rec_forward);
@@ -745,7 +753,10 @@ Result<PairCodes> LatentEncoder::encode(const pairs::PairBatch& batch) const {
   PairCodes out;
   if (batch.size == 0) return out;
   const detail::LamInputs t = to_tensors(batch, m.device, has_visual());
-  const auto codes = m.model->codes(t);
+  const auto codes = [&] {
+    const detail::AutocastScope autocast(m.config.train.precision, m.device);  // as trained
+    return m.model->codes(t);
+  }();
   const auto to_int = [](const torch::Tensor& c) {
     const auto x = c.to(torch::kCPU).to(torch::kInt).contiguous();
     return std::vector<int32_t>(x.data_ptr<int32_t>(), x.data_ptr<int32_t>() + x.numel());

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <numeric>
 
@@ -492,6 +493,35 @@ TEST(TrainerTest, DataParallelErrorsNameTheCause) {
     EXPECT_EQ(ranks[k].code, 1) << ranks[k].out;
     EXPECT_NE(ranks[k].out.find("rank 1 has another configuration than rank 0"), std::string::npos) << ranks[k].out;
   }
+}
+
+// train.precision bf16: the forward pass in bfloat16 (about 3 significant digits) with the
+// distances in float32 follows the float32 run closely; it is not the float32 run (the
+// autocast is on); weights stay float32 and a checkpoint encodes as it trained
+TEST(TrainerTest, Bf16AutocastStaysCloseToFloat32) {
+  json doc = testing::tiny_config((testing::temp_dir() / "prec-fp32").string());
+  auto fp32 = make(doc);
+  doc["train"]["precision"] = "bf16";
+  doc["output"] = (testing::temp_dir() / "prec-bf16").string();
+  auto bf16 = make(doc);
+  for (int i = 0; i < 6; ++i) {
+    const StepStats a = value_or_throw(fp32->step()), b = value_or_throw(bf16->step());
+    RecordProperty("loss_fp32_" + std::to_string(i + 1), std::to_string(a.loss));
+    RecordProperty("loss_bf16_" + std::to_string(i + 1), std::to_string(b.loss));
+    EXPECT_TRUE(std::isfinite(b.loss));
+    if (i == 0) {
+      EXPECT_NE(b.loss, a.loss);  // bfloat16 products ran
+      EXPECT_NEAR(b.rec_forward, a.rec_forward, 0.02 * a.rec_forward);
+      EXPECT_EQ(b.codes_used, a.codes_used);
+    }
+    // measured: within 0.01 % at step 1, 8 % at most over six steps
+    EXPECT_NEAR(b.loss, a.loss, 0.15 * a.loss) << "step " << i + 1;
+  }
+  const std::string ckpt = (testing::temp_dir() / "prec-bf16.pt").string();
+  throw_if_error(bf16->save_checkpoint(ckpt));
+  EXPECT_EQ(value_or_throw(read_checkpoint_info(ckpt)).config["train"]["precision"], "bf16");
+  for (const auto& [name, values] : bf16->model_state())
+    for (const float v : values) ASSERT_TRUE(std::isfinite(v)) << name;
 }
 
 TEST(TrainerTest, SameSeedSameLossesOtherSeedOthers) {
