@@ -9,6 +9,7 @@
 
 #include "core/file.h"
 #include "core/rng.h"
+#include "core/yaml.h"
 #include "embodiment/embodiment.h"
 #include "synth/synth.h"
 #include "synth/writers.h"
@@ -27,16 +28,68 @@ struct GroupDef {
   const char* spec;  // embodiment folder under embodiments_dir ("" for the MANO hand)
   Side side;         // the side a robot has; humans draw theirs per episode
   JointLogLayout layout;
+  // "": the shipped spec as it is; else the name of an arm-mounted embodiment whose spec
+  // gala-synth writes to OUT/embodiments/<arm>/ from the shipped `spec` (write_arm_spec)
+  const char* arm = "";
 };
-constexpr std::array<GroupDef, 7> kGroups = {{
+constexpr std::array<GroupDef, 8> kGroups = {{
     {"droid_robotiq_2f85", "droid", "robotiq_2f85", Side::kRight, JointLogLayout::kNamedColumns},
     {"joints_xhand_left", "joints", "xhand_left", Side::kLeft, JointLogLayout::kNamedColumns},
     {"joints_xhand_right", "joints", "xhand_right", Side::kRight, JointLogLayout::kNamedColumns},
+    {"joints_xhand_right_arm", "joints", "xhand_right", Side::kRight, JointLogLayout::kNamedColumns,
+     "xhand_right_arm"},
     {"joints_fourier_hand_left", "joints", "fourier_hand_left", Side::kLeft, JointLogLayout::kGr00tVector},
     {"joints_fourier_hand_right", "joints", "fourier_hand_right", Side::kRight, JointLogLayout::kGr00tVector},
     {"mano", "mano", "", Side::kRight, JointLogLayout::kNamedColumns},
     {"egodex", "egodex", "", Side::kRight, JointLogLayout::kNamedColumns},
 }};
+
+// the converted episodes' embodiment; also the raw folder and id stem of a joint log group
+std::string embodiment_of(const GroupDef& g) { return *g.arm ? g.arm : *g.spec ? g.spec : "mano"; }
+
+// The arm-mounted hand's pose columns: an arm controller's flange pose (TCP without
+// offset), millimetres and an x, y, z, w quaternion, as xArm and ROS drivers log them.
+constexpr std::array<const char*, 3> kFlangePosition = {"flange.x", "flange.y", "flange.z"};
+constexpr std::array<const char*, 4> kFlangeQuaternion = {"flange.qx", "flange.qy", "flange.qz", "flange.qw"};
+
+// Writes OUT/embodiments/<arm>/embodiment.yaml: the shipped spec of g.spec (read as it
+// is, so a change there carries over) renamed, with the hand's mount on the flange
+// (`flange_to_root`: a 35 mm adapter, the hand turned 90° about the flange axis), the
+// wrist pose from the flange columns and those columns appended to the state and action
+// names. Its relative `model` resolves against the shipped spec's folder (LoadOptions /
+// gala-convert --model-dir). JSON text: YAML reads it. Returns the spec file.
+Result<fs::path> write_arm_spec(const fs::path& out, const fs::path& embodiments_dir, const GroupDef& g) {
+  const fs::path shipped = embodiments_dir / g.spec / "embodiment.yaml";
+  GALA_ASSIGN_OR_RETURN(const std::string text, read_file(shipped.string()));
+  GALA_ASSIGN_OR_RETURN(YamlJson yaml, parse_yaml(text, "embodiment spec", {.path = shipped.string()}));
+  nlohmann::json& spec = yaml.doc;
+  const std::string side = to_string(g.side);
+  spec["name"] = g.arm;
+  spec["description"] = fmt::format("{}, mounted on an arm: the wrist pose is the logged flange pose (written by "
+                                    "gala-synth from the shipped spec '{}')",
+                                    spec.value("description", std::string(g.spec)), g.spec);
+  spec["sides"][side]["flange_to_root"] = {{"xyz", {0, 0, 0.035}}, {"rpy", {0, 0, 1.5707963267948966}}};
+  spec["sides"][side]["wrist_pose"] = {
+      {"from", "columns"},
+      {"of", "flange"},
+      {"position", {{"columns", kFlangePosition}, {"unit", "mm"}}},
+      {"rotation", {{"type", "quaternion"}, {"order", "xyzw"}, {"columns", kFlangeQuaternion}}}};
+  for (const char* key : {"state_names", "action_names"}) {
+    if (!spec.contains(key)) continue;
+    for (const char* c : kFlangePosition) spec[key].push_back(c);
+    for (const char* c : kFlangeQuaternion) spec[key].push_back(c);
+  }
+  const fs::path dir = out / "embodiments" / g.arm;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return io_error("cannot create the folder: " + ec.message(), {.path = dir.string()});
+  const fs::path file = dir / "embodiment.yaml";
+  GALA_RETURN_IF_ERROR(write_file_atomic(
+      file.string(), fmt::format("# {} on an arm, written by gala-synth from {}/embodiment.yaml; its model resolves\n"
+                                 "# against that folder: gala-convert --model-dir <embodiments>/{}\n{}\n",
+                                 g.spec, g.spec, g.spec, spec.dump(2))));
+  return file;
+}
 
 constexpr Purpose kHumanPurpose = Purpose(uint32_t(Purpose::kUser) + 2);  // side and dropouts of a human episode
 
@@ -52,10 +105,13 @@ std::vector<std::string> convert_args(const GroupDef& g, bool images) {
   if (images && fmt == "droid")
     a.insert(a.end(), {"--images", "--image-width", std::to_string(kDroidVideoWidth), "--intrinsics",
                        "raw/droid/intrinsics.json"});
+  const std::string raw = embodiment_of(g);
   if (fmt == "joints")
-    a = {"joints",       fmt::format("raw/{}/*.h5", g.spec),
-         "--descriptor", fmt::format("raw/{}/descriptor.json", g.spec),
-         "-e",           spec};
+    a = {"joints",       fmt::format("raw/{}/*.h5", raw),
+         "--descriptor", fmt::format("raw/{}/descriptor.json", raw),
+         "-e",           *g.arm ? fmt::format("embodiments/{}", g.arm) : spec};
+  // the written spec names the shipped model by a relative path
+  if (*g.arm) a.insert(a.end(), {"--model-dir", spec});
   if (fmt == "mano") a = {"mano", "raw/mano/*.h5", "--synthetic-mano"};
   if (fmt == "egodex") a = {"egodex", "raw/egodex/*/*/*.hdf5", "--synthetic-mano"};
   if (images && (fmt == "mano" || fmt == "egodex"))
@@ -68,9 +124,9 @@ EpisodeRecord make_episode(const GroupDef& g, int k, const SynthOptions& o, int 
   EpisodeRecord e;
   const std::string fmt = g.format;
   e.group = g.name;
-  e.embodiment = *g.spec ? g.spec : "mano";
+  e.embodiment = embodiment_of(g);
   if (fmt == "droid") e.id = fmt::format("droid-{:03d}", k);
-  if (fmt == "joints") e.id = fmt::format("{}-{:03d}", g.spec, k);
+  if (fmt == "joints") e.id = fmt::format("{}-{:03d}", e.embodiment, k);
   if (fmt == "mano") e.id = fmt::format("mano-{:03d}", k);
   // EgoDex ids are <split>_<task>_<k>: the task folder comes from the script, so the
   // script is keyed by a stand-in id first
@@ -78,7 +134,7 @@ EpisodeRecord make_episode(const GroupDef& g, int k, const SynthOptions& o, int 
   e.script = make_script(o.seed, key, frames);
   if (fmt == "egodex") e.id = fmt::format("synth_{}_{}", task_name(e.script.task), k);
   if (fmt == "droid") e.raw = "raw/droid/" + e.id;
-  if (fmt == "joints") e.raw = fmt::format("raw/{}/{}.h5", g.spec, e.id);
+  if (fmt == "joints") e.raw = fmt::format("raw/{}/{}.h5", e.embodiment, e.id);
   if (fmt == "mano") e.raw = "raw/mano/" + e.id + ".h5";
   if (fmt == "egodex") e.raw = fmt::format("raw/egodex/synth/{}/{}.hdf5", task_name(e.script.task), k);
   e.side = g.side;
@@ -135,11 +191,13 @@ Result<PresetSize> preset_size(const std::string& preset) {
 
 std::vector<nlohmann::json> SynthPlan::annotations() const {
   std::vector<nlohmann::json> out;
+  std::map<std::string, bool> wrist_pose;
+  for (const SynthGroup& g : groups) wrist_pose[g.name] = g.wrist_pose;
   for (const EpisodeRecord& e : episodes) {
-    const bool joints = e.group.rfind("joints_", 0) == 0;  // no wrist pose in the logs
+    const bool fixed_wrist = !wrist_pose[e.group];        // a hand's joint log without an arm
     const bool gripper = e.group.rfind("droid_", 0) == 0;  // no thumb
     for (const Span& s : e.script.spans) {
-      if ((s.label == "wrist_roll" && joints) || (s.label == "thumb_opposition" && gripper)) continue;
+      if ((s.label == "wrist_roll" && fixed_wrist) || (s.label == "thumb_opposition" && gripper)) continue;
       if (touches_dropout(e, s)) continue;
       out.push_back({{"episode", e.id},
                      {"start", s.start},
@@ -166,6 +224,7 @@ nlohmann::json SynthPlan::to_json() const {
     j["groups"].push_back({{"name", g.name},
                            {"format", g.format},
                            {"embodiment", g.embodiment},
+                           {"wrist_pose", g.wrist_pose},
                            {"output", g.name},
                            {"convert", g.convert_args},
                            {"episodes", g.episodes}});
@@ -216,12 +275,22 @@ Result<SynthPlan> write_benchmark(const fs::path& out, const SynthOptions& o) {
       const fs::path dir = o.embodiments_dir / g.spec;
       if (!fs::exists(dir / "embodiment.yaml"))
         return not_found("no embodiment spec (give the shipped embodiments folder)", {.path = dir.string()});
-      GALA_ASSIGN_OR_RETURN(spec, emb::Embodiment::load(dir));
+      if (*g.arm) {
+        GALA_ASSIGN_OR_RETURN(const fs::path arm, write_arm_spec(out, o.embodiments_dir, g));
+        emb::LoadOptions load;
+        load.model_dir = dir;
+        GALA_ASSIGN_OR_RETURN(spec, emb::Embodiment::load(arm, load));
+      } else {
+        GALA_ASSIGN_OR_RETURN(spec, emb::Embodiment::load(dir));
+      }
     }
-    SynthGroup group{g.name, g.format, *g.spec ? g.spec : "mano", convert_args(g, o.images), {}};
-    if (std::string(g.format) == "joints") {
-      fs::create_directories(out / "raw" / g.spec, ec);
-      GALA_RETURN_IF_ERROR(write_joint_log_descriptor(out / "raw" / g.spec, *spec, g.layout));
+    const std::string format = g.format;
+    // the joint logs of a hand alone store the identity; DROID, the humans and an arm move the wrist
+    SynthGroup group{g.name, g.format, embodiment_of(g), convert_args(g, o.images), {}, format != "joints" || *g.arm};
+    if (format == "joints") {
+      const fs::path folder = out / "raw" / embodiment_of(g);
+      fs::create_directories(folder, ec);
+      GALA_RETURN_IF_ERROR(write_joint_log_descriptor(folder, *spec, g.layout));
     }
     if (std::string(g.format) == "droid" && o.images) {
       const shard::CameraIntrinsics k = droid_video_intrinsics();

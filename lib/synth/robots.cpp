@@ -226,6 +226,9 @@ double source_value(const JointPlan& j, double c, double o, double noise) {
   return (q - j.offset) / j.scale;
 }
 
+// the sensor noise of a logged arm pose, a stream of its own
+constexpr Purpose kArmPoseNoise = Purpose(uint32_t(Purpose::kUser) + 4);
+
 // the state index of a GR1 source "<key>.<i>" (-1 when it is not one)
 int gr1_index(const std::string& source) {
   for (const Slice& s : kGr1Slices) {
@@ -235,7 +238,61 @@ int gr1_index(const std::string& source) {
   return -1;
 }
 
+// The column wrist-pose rule of the hand's side, when it has one gala-synth can log
+// (position + quaternion); nullptr for a hand alone. Errors: invalid_argument naming the
+// spec key of another form.
+Result<const emb::WristPoseSpec*> loggable_wrist_pose(const emb::Embodiment& hand, Side side) {
+  const emb::WristPoseSpec* w = hand.wrist_pose(side);
+  if (!w || w->from != emb::WristPoseSpec::From::kColumns) return nullptr;
+  if (!w->matrix.empty() || w->rotation != emb::RotationType::kQuaternion || w->position.size() != 3)
+    return invalid_argument("gala-synth logs a wrist pose as position + quaternion columns only",
+                            {.path = hand.spec().spec_path.string(),
+                             .field = fmt::format("/sides/{}/wrist_pose", to_string(side))});
+  return w;
+}
+
+// the names of the pose columns, in the (T, 7) datasets' order: position, then rotation
+std::vector<std::string> pose_column_names(const emb::WristPoseSpec& w) {
+  std::vector<std::string> names = w.position;
+  names.insert(names.end(), w.rotation_columns.begin(), w.rotation_columns.end());
+  return names;
+}
+
+// the side a one-sided hand has
+Side hand_side(const emb::Embodiment& hand) { return hand.has_side(Side::kRight) ? Side::kRight : Side::kLeft; }
+
+// T_X_common of the frame X the rule's logged pose places
+Eigen::Isometry3d T_logged_common(const emb::Embodiment& hand, Side side, const emb::WristPoseSpec& w) {
+  if (w.of == emb::WristPoseSpec::Of::kFlange) return hand.T_flange_common(side);
+  if (w.of == emb::WristPoseSpec::Of::kRootLink) return hand.spec().side(side).T_root_common;
+  return Eigen::Isometry3d::Identity();
+}
+
+// one logged pose row: position in the rule's unit, quaternion in its order; `previous`
+// (x, y, z, w) keeps the quaternion's sign continuous and is updated
+std::array<double, 7> pose_row(const Eigen::Isometry3d& T, const emb::WristPoseSpec& w, Eigen::Vector4d* previous) {
+  Eigen::Quaterniond q(T.rotation());
+  Eigen::Vector4d xyzw(q.x(), q.y(), q.z(), q.w());
+  if (xyzw.dot(*previous) < 0) xyzw = -xyzw;
+  *previous = xyzw;
+  const Eigen::Vector3d p = T.translation() / w.position_scale;
+  if (w.quaternion_wxyz) return {p.x(), p.y(), p.z(), xyzw[3], xyzw[0], xyzw[1], xyzw[2]};
+  return {p.x(), p.y(), p.z(), xyzw[0], xyzw[1], xyzw[2], xyzw[3]};
+}
+
 }  // namespace
+
+Eigen::Isometry3d arm_hand_wrist_pose(const EpisodeScript& s, int f) {
+  const Eigen::Vector3d fingers = Eigen::Vector3d(0.8, 0, -0.6), palm(-0.6, 0, -0.8);
+  Eigen::Matrix3d R;
+  R << fingers, palm.cross(fingers), palm;  // common x, y = z × x, z
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(s.roll_rad[size_t(f)], fingers).toRotationMatrix() * R;
+  // the hand turns about the object it holds: the grasp point stays where the script puts it
+  const Eigen::Vector3d grasp_base = Eigen::Vector3d(0.55, 0, 0) + s.position_m[size_t(f)];
+  T.translation() = grasp_base - T.linear() * kArmGraspPointCommon_m;
+  return T;
+}
 
 Status write_joint_log_descriptor(const fs::path& folder, const emb::Embodiment& hand, JointLogLayout layout) {
   nlohmann::json d = {{"time", {{"dataset", "timestamp"}, {"unit", "s"}}}, {"language_attribute", "task"}};
@@ -244,6 +301,11 @@ Status write_joint_log_descriptor(const fs::path& folder, const emb::Embodiment&
     for (const JointPlan& j : joint_plans(hand)) names.push_back(j.source);
     d["columns"] = {{{"dataset", "obs/joints"}, {"names", names}},
                     {{"dataset", "act/joints"}, {"prefix", "action."}, {"names", names}}};
+    GALA_ASSIGN_OR_RETURN(const emb::WristPoseSpec* w, loggable_wrist_pose(hand, hand_side(hand)));
+    if (w) {
+      d["columns"].push_back({{"dataset", "obs/wrist_pose"}, {"names", pose_column_names(*w)}});
+      d["columns"].push_back({{"dataset", "act/wrist_pose"}, {"prefix", "action."}, {"names", pose_column_names(*w)}});
+    }
   } else {
     nlohmann::json slices = nlohmann::json::object();
     for (const Slice& s : kGr1Slices) slices[s.key] = {{"start", s.start}, {"end", s.end}};
@@ -286,8 +348,35 @@ Status write_joint_log(const fs::path& file, const emb::Embodiment& hand, JointL
       action[size_t(f) * k + size_t(col)] = a;
     }
   }
+  // the arm: the logged frame placed so that the common frame follows the script
+  const emb::WristPoseSpec* w = nullptr;
+  if (layout == JointLogLayout::kNamedColumns) {
+    GALA_ASSIGN_OR_RETURN(w, loggable_wrist_pose(hand, e.side));
+  }
+  std::vector<double> pose, pose_action;
+  if (w) {
+    const Eigen::Isometry3d T_common_logged = T_logged_common(hand, e.side, *w).inverse();
+    Eigen::Vector4d sign_state(0, 0, 0, 1), sign_action(0, 0, 0, 1);
+    for (int f = 0; f < T; ++f) {
+      Rng rng(seed, e.id, f, e.side, kArmPoseNoise);
+      Eigen::Vector3d dp, dr;
+      for (int c = 0; c < 3; ++c) dp[c] = kArmPositionNoise_m * rng.uniform(-1.0, 1.0);
+      for (int c = 0; c < 3; ++c) dr[c] = kArmRotationNoise_rad * rng.uniform(-1.0, 1.0);
+      Eigen::Isometry3d logged = arm_hand_wrist_pose(s, f) * T_common_logged;
+      logged.linear() = geometry::rotation_from_axis_angle(dr) * logged.linear();
+      logged.translation() += dp;
+      const auto row = pose_row(logged, *w, &sign_state);
+      pose.insert(pose.end(), row.begin(), row.end());
+      const auto next = pose_row(arm_hand_wrist_pose(s, std::min(f + 1, T - 1)) * T_common_logged, *w, &sign_action);
+      pose_action.insert(pose_action.end(), next.begin(), next.end());
+    }
+  }
   GALA_ASSIGN_OR_RETURN(H5Writer h5, H5Writer::create(file.string()));
   GALA_RETURN_IF_ERROR(h5.f64("timestamp", {uint64_t(T)}, time_s));
+  if (w) {
+    GALA_RETURN_IF_ERROR(h5.f64("obs/wrist_pose", {uint64_t(T), 7}, pose));
+    GALA_RETURN_IF_ERROR(h5.f64("act/wrist_pose", {uint64_t(T), 7}, pose_action));
+  }
   const std::string sname = layout == JointLogLayout::kNamedColumns ? "obs/joints" : "observation.state";
   const std::string aname = layout == JointLogLayout::kNamedColumns ? "act/joints" : "action";
   GALA_RETURN_IF_ERROR(h5.f64(sname, {uint64_t(T), uint64_t(k)}, state));

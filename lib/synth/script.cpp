@@ -90,7 +90,7 @@ EpisodeScript make_script(uint64_t seed, const std::string& episode_id, int num_
   s.object = kObjects[object];
   s.location = rng.below(2) == 0 ? "left" : "right";
   s.closure_amplitude = std::clamp(kObjectClosure[object] + rng.uniform(-0.05, 0.05), 0.45, 0.95);
-  const double lift_m = rng.uniform(0.06, 0.14);
+  s.lift_m = rng.uniform(0.06, 0.14);
   const double roll = rng.uniform(0.5, 1.2);
   s.roll_amplitude_rad = s.task == Task::kPickRotate ? (rng.below(2) == 0 ? roll : -roll) : 0.0;
   const auto b = boundaries(rng, s.task, s.num_frames);
@@ -99,7 +99,7 @@ EpisodeScript make_script(uint64_t seed, const std::string& episode_id, int num_
   s.closure.assign(T, 0.0);
   s.opposition.assign(T, 0.0);
   s.roll_rad.assign(T, 0.0);
-  fill_signals(b, lift_m, &s);
+  fill_signals(b, s.lift_m, &s);
   const int grasp_mid = b[kGrasp] + int(std::lround(0.6 * (b[kLift] - b[kGrasp])));
   s.spans = {{"reach", b[kReach], b[kGrasp]},
              {"grasp", b[kGrasp], b[kLift]},

@@ -33,6 +33,7 @@ struct EpisodeScript {
   int num_frames = 0;
   double closure_amplitude = 1;             ///< peak closure, (0, 1]: smaller for wide objects
   double roll_amplitude_rad = 0;            ///< signed peak wrist roll (kPickRotate), radians
+  double lift_m = 0;                        ///< how far the lift raises the wrist, metres (0.06–0.14)
   std::vector<Eigen::Vector3d> position_m;  ///< per frame: the wrist (grasp point) in the task frame, metres
   std::vector<double> closure;              ///< per frame: 0 open … closure_amplitude
   std::vector<double> opposition;           ///< per frame: thumb opposition, 0 … 1 (hands)

@@ -67,6 +67,9 @@ struct SynthGroup {
   /// OUT, "-e {embodiments}/<spec>" (the placeholder the study driver substitutes).
   std::vector<std::string> convert_args;
   std::vector<std::string> episodes;  ///< ids, in order
+  /// Whether the converted episodes carry a moving wrist pose T_ref_wrist (DROID, the human
+  /// hands, an arm-mounted hand); false for the joint logs of a hand alone (the identity).
+  bool wrist_pose = true;
 };
 
 struct SynthPlan {
@@ -80,13 +83,14 @@ struct SynthPlan {
   /// synth.json (docs/tools/gala-synth.md).
   nlohmann::json to_json() const;
   /// The lines of annotations.jsonl (docs/formats/annotations.md): each script span the
-  /// embodiment shows ("thumb_opposition" on hands, "wrist_roll" where the wrist pose is
-  /// recorded), for the performing side, left out where it touches a dropout.
+  /// embodiment shows ("thumb_opposition" on hands, "wrist_roll" in groups with a
+  /// wrist_pose), for the performing side, left out where it touches a dropout.
   std::vector<nlohmann::json> annotations() const;
 };
 
 /// Writes the benchmark into `out` (created; a folder holding a synth.json has its raw/
-/// replaced): raw/<group>/…, annotations.jsonl, synth.json. Errors: invalid_argument for
+/// replaced): raw/<group>/…, the arm-mounted hand's spec embodiments/xhand_right_arm/,
+/// annotations.jsonl, synth.json. Errors: invalid_argument for
 /// bad options (field named) or a non-empty `out` without synth.json, not_found for a missing
 /// embodiment spec, io_error naming the file that could not be written.
 Result<SynthPlan> write_benchmark(const std::filesystem::path& out, const SynthOptions& options);

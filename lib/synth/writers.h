@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "core/status.h"
 #include "embodiment/embodiment.h"
 #include "io/camera_render.h"
@@ -76,14 +78,41 @@ enum class JointLogLayout {
   kGr00tVector,   ///< GR1's 44-value `observation.state` / `action` sliced by modality.json (Fourier)
 };
 
-/// The descriptor (and modality.json for kGr00tVector) every log of `folder` shares.
+/// The descriptor (and modality.json for kGr00tVector) every log of `folder` shares. A
+/// hand whose side has a `wrist_pose: {from: columns}` rule (an arm-mounted hand) also
+/// gets its pose columns: (T, 7) datasets `obs/wrist_pose` (the rule's position then
+/// rotation columns) and `act/wrist_pose` (the same names with the prefix `action.`).
 Status write_joint_log_descriptor(const std::filesystem::path& folder, const embodiment::Embodiment& hand,
                                   JointLogLayout layout);
 /// A joint log `file` of `hand` (one side): flexion joints follow the closure, thumb
 /// opposition joints the opposition, abduction joints stay near rest; every value inside
 /// the joint limits (0.004 rad noise, clamped). Action = the next frame's command.
+/// An arm-mounted hand (kNamedColumns, the side's `wrist_pose` from columns, position +
+/// quaternion) also logs the pose its rule reads: the frame `of` names (flange, root link
+/// or common frame) placed so that the common frame is at arm_hand_wrist_pose, in the
+/// rule's length unit and quaternion order (the sign kept continuous), with bounded sensor
+/// noise (kArmPositionNoise_m per axis, kArmRotationNoise_rad per rotation-vector
+/// component, uniform); its action is the next frame's noise-free pose. Errors:
+/// invalid_argument naming the spec key for another pose form.
 Status write_joint_log(const std::filesystem::path& file, const embodiment::Embodiment& hand, JointLogLayout layout,
                        const EpisodeRecord& episode, uint64_t seed);
+
+/// The scripted wrist pose of an arm-mounted hand, T_base_common (metres): the hand's
+/// common frame in the arm's base frame. Task frame → base as for DROID (the object 0.55 m
+/// in front of the base, table at z = 0). The fingers (common +x) point forward and down,
+/// (0.8, 0, −0.6), the palm (common +z) faces down, tilted toward the base, (−0.6, 0, −0.8);
+/// the script's grasp point (script.position_m, task → base) is the hand's point
+/// kArmGraspPointCommon_m, 9 cm along the fingers and 3 cm out of the palm. The script's
+/// wrist roll turns the hand about the fingers' direction through that point (a rotation
+/// by roll_rad about (0.8, 0, −0.6) in the base frame, applied to the unrolled hand), so
+/// the object stays put while the wrist turns.
+Eigen::Isometry3d arm_hand_wrist_pose(const EpisodeScript& script, int frame);
+/// The grasp point of the arm-mounted hand in its common frame, metres.
+inline const Eigen::Vector3d kArmGraspPointCommon_m{0.09, 0.0, 0.03};
+/// Bounds of the uniform sensor noise on the logged arm pose: per position axis (metres)
+/// and per rotation-vector component (radians), so a logged position is within
+/// √3 · kArmPositionNoise_m and its rotation within √3 · kArmRotationNoise_rad of the script.
+inline constexpr double kArmPositionNoise_m = 0.0005, kArmRotationNoise_rad = 0.002;
 
 /// Per-frame MANO parameters of both hands for a script (right-hand convention mirrored
 /// for left hands); the other hand rests beside the task. `noise` adds 0.01 rad pose and

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -15,6 +16,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -92,7 +94,7 @@ TEST(SynthBenchmark, SameSeedSameBytesOtherSeedOtherBytes) {
   (void)value_or_throw(write_benchmark(d / "b", tiny_with_images(3)));
   (void)value_or_throw(write_benchmark(d / "c", tiny_with_images(4)));
   const auto fa = files_under(d / "a"), fb = files_under(d / "b"), fc = files_under(d / "c");
-  ASSERT_EQ(a.episodes.size(), 14u);  // 7 groups × 2
+  ASSERT_EQ(a.episodes.size(), 16u);  // 8 groups × 2
   EXPECT_GT(fa.size(), 14u);
   // one video per DROID, MANO and EgoDex episode, none for the joint logs
   int videos = 0;
@@ -241,6 +243,12 @@ class SynthConverted : public ::testing::Test {
   static shard::Dataset dataset(const std::string& group) {
     return value_or_throw(shard::Dataset::open((out_ / "converted" / group).string()));
   }
+  // the arm-mounted XHand's spec that gala-synth wrote, its model the shipped one
+  static std::shared_ptr<const embodiment::Embodiment> arm_embodiment() {
+    embodiment::LoadOptions load;
+    load.model_dir = fs::path(GALA_SOURCE_DIR) / "embodiments" / "xhand_right";
+    return value_or_throw(embodiment::Embodiment::load(out_ / "embodiments" / "xhand_right_arm", load));
+  }
   static fs::path out_;
   static Converted c_;
 };
@@ -248,7 +256,7 @@ fs::path SynthConverted::out_;
 Converted SynthConverted::c_;
 
 TEST_F(SynthConverted, EveryGroupPassesGalaCheckWithThePlannedIdsAndEmbodiments) {
-  ASSERT_EQ(c_.plan["groups"].size(), 7u);
+  ASSERT_EQ(c_.plan["groups"].size(), 8u);
   std::map<std::string, json> episodes;
   for (const json& e : c_.plan["episodes"]) episodes[e["id"]] = e;
   for (const json& g : c_.plan["groups"]) {
@@ -276,7 +284,7 @@ TEST_F(SynthConverted, EveryGroupPassesGalaCheckWithThePlannedIdsAndEmbodiments)
   std::map<std::string, std::string> embodiment_of;
   for (const json& g : c_.plan["groups"])
     for (const std::string id : g["episodes"]) embodiment_of[id] = g["embodiment"];
-  ASSERT_GT(c_.annotations.size(), 7u * 3 * 5);
+  ASSERT_GT(c_.annotations.size(), 8u * 3 * 5);
   std::set<std::string> labels;
   for (const json& a : c_.annotations) {
     ASSERT_TRUE(embodiment_of.count(a["episode"])) << a.dump();
@@ -374,8 +382,10 @@ int part_index(const shard::EpisodeView& ep, const std::string& name) {
 }
 
 TEST_F(SynthConverted, DexterousFingersFlexDuringGraspWithinTheirLimits) {
-  for (const char* spec : {"xhand_left", "xhand_right", "fourier_hand_left", "fourier_hand_right"}) {
-    const auto e = value_or_throw(embodiment::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / spec));
+  for (const char* spec : {"xhand_left", "xhand_right", "xhand_right_arm", "fourier_hand_left", "fourier_hand_right"}) {
+    const auto e = std::string(spec) == "xhand_right_arm"
+                       ? arm_embodiment()
+                       : value_or_throw(embodiment::Embodiment::load(fs::path(GALA_SOURCE_DIR) / "embodiments" / spec));
     const shard::Dataset ds = dataset(std::string("joints_") + spec);
     const auto items = annotated(ds, c_.annotations, "grasp");
     ASSERT_EQ(items.size(), 3u) << spec;
@@ -390,6 +400,141 @@ TEST_F(SynthConverted, DexterousFingersFlexDuringGraspWithinTheirLimits) {
       const double closed = spread_about_palm(x.ep, x.goal, x.side, palm, tips);
       EXPECT_LT(closed, 0.85 * open) << spec << " " << a.dump() << ": fingertips " << open << " → " << closed << " m";
     }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// the arm-mounted XHand: wrist poses from the logged flange pose
+
+constexpr uint64_t kSuiteSeed = 5;  // SynthConverted::kArgs
+constexpr int kSuiteFrames = 40;
+
+Eigen::Isometry3d stored_pose(const shard::EpisodeView& ep, int f) {
+  return geometry::load_pose(ep.pose(f, Side::kRight));
+}
+
+// the logged noise bounds (uniform per axis / rotation-vector component)
+const double kMaxPosition_m = std::sqrt(3.0) * kArmPositionNoise_m;
+const double kMaxAngle_rad = std::sqrt(3.0) * kArmRotationNoise_rad;
+
+TEST_F(SynthConverted, ArmHandStoresTheScriptedWristPosesWithinTheNoiseBound) {
+  const shard::Dataset ds = dataset("joints_xhand_right_arm");
+  ASSERT_EQ(ds.num_episodes(), 3);
+  const auto arm = arm_embodiment();
+  const Eigen::Isometry3d T_common_flange = arm->T_flange_common(Side::kRight).inverse();
+  double worst_p = 0, worst_r = 0;
+  for (int64_t i = 0; i < ds.num_episodes(); ++i) {
+    const auto ep = value_or_throw(ds.episode(i));
+    SCOPED_TRACE(ep.id());
+    EXPECT_EQ(ep.info().pose_frame, "world");
+    EXPECT_EQ(ep.info().attributes["wrist_pose"]["right"]["from"], "columns");
+    EXPECT_EQ(ep.info().attributes["wrist_pose"]["right"]["of"], "flange");
+    const EpisodeScript script = make_script(kSuiteSeed, ep.id(), kSuiteFrames);
+    // the native state ends with the flange pose, its position converted from mm to metres
+    const auto& names = ep.info().state_names;
+    ASSERT_GE(names.size(), 7u);
+    EXPECT_EQ(names[names.size() - 7], "flange.x");
+    EXPECT_EQ(names.back(), "flange.qw");
+    for (int f = 0; f < ep.num_frames(); ++f) {
+      ASSERT_TRUE(ep.valid(f, Side::kRight));
+      EXPECT_FALSE(ep.valid(f, Side::kLeft));
+      const Eigen::Isometry3d got = stored_pose(ep, f), want = arm_hand_wrist_pose(script, f);
+      worst_p = std::max(worst_p, (got.translation() - want.translation()).norm());
+      worst_r = std::max(worst_r, geometry::rotation_angle_between(got.rotation(), want.rotation()));
+      const Eigen::Vector3d flange = (got * T_common_flange).translation();
+      const auto state = ep.state(f);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(state[names.size() - 7 + size_t(c)], flange[c], 1e-5) << "frame " << f << " axis " << c;
+    }
+  }
+  // every stored pose within the logged noise of the script, and the noise really there
+  EXPECT_LE(worst_p, kMaxPosition_m + 1e-6);
+  EXPECT_LE(worst_r, kMaxAngle_rad + 1e-6);
+  EXPECT_GT(worst_p, 0.3 * kMaxPosition_m);
+  EXPECT_GT(worst_r, 0.3 * kMaxAngle_rad);
+}
+
+TEST_F(SynthConverted, ArmHandWristLiftsRollsAndPlacesAsScripted) {
+  const shard::Dataset ds = dataset("joints_xhand_right_arm");
+  // a difference of two noisy poses
+  const double dp = 2 * kMaxPosition_m + 1e-6, dr = 2 * kMaxAngle_rad + 1e-6;
+  const auto script_of = [](const Annotated& x) { return make_script(kSuiteSeed, x.ep.id(), kSuiteFrames); };
+  const auto grasp_point = [](const Eigen::Isometry3d& T) -> Eigen::Vector3d { return T * kArmGraspPointCommon_m; };
+  // lift: straight up by the scripted height, the hand's orientation kept
+  const auto lifts = annotated(ds, c_.annotations, "lift");
+  ASSERT_EQ(lifts.size(), 3u);
+  for (const auto& [a, x] : lifts) {
+    const EpisodeScript s = script_of(x);
+    const Eigen::Isometry3d A = stored_pose(x.ep, x.start), B = stored_pose(x.ep, x.goal);
+    const Eigen::Vector3d d = B.translation() - A.translation();
+    EXPECT_NEAR(d.z(), s.lift_m, dp) << a.dump();
+    EXPECT_GT(d.z(), 0.06 - dp) << a.dump();
+    EXPECT_LT(d.head<2>().norm(), dp) << a.dump();
+    EXPECT_LT(geometry::rotation_angle_between(A.rotation(), B.rotation()), dr) << a.dump();
+    // the palm faces the table while it holds the object
+    EXPECT_LT(A.rotation().col(2).z(), -0.75) << a.dump();
+  }
+  // wrist roll: a rotation by the scripted angle about the fingers' direction (common +x,
+  // fixed in the base while the hand turns) through the grasp point
+  const auto rolls = annotated(ds, c_.annotations, "wrist_roll");
+  ASSERT_GE(rolls.size(), 1u) << "seed 5 draws no pick_rotate episode of the arm group: choose another seed";
+  for (const auto& [a, x] : rolls) {
+    const EpisodeScript s = script_of(x);
+    ASSERT_EQ(s.task, Task::kPickRotate);
+    const Eigen::Isometry3d A = stored_pose(x.ep, x.start), B = stored_pose(x.ep, x.goal);
+    const Eigen::AngleAxisd turn(Eigen::Matrix3d(B.rotation() * A.rotation().transpose()));
+    EXPECT_NEAR(turn.angle(), std::abs(s.roll_amplitude_rad), dr) << a.dump();
+    EXPECT_GT(turn.angle(), 0.5 - dr) << a.dump();
+    const Eigen::Vector3d fingers = A.rotation().col(0);
+    EXPECT_NEAR(fingers.dot(Eigen::Vector3d(0.8, 0, -0.6)), 1.0, 1e-3) << a.dump();
+    const double sign = s.roll_amplitude_rad > 0 ? 1 : -1;
+    EXPECT_GT(sign * turn.axis().dot(fingers), 1 - 1e-3) << a.dump() << ": axis " << turn.axis().transpose();
+    EXPECT_LT((grasp_point(B) - grasp_point(A)).norm(), dp) << a.dump();
+    EXPECT_GT((B.translation() - A.translation()).norm(), 0.01) << a.dump() << ": the wrist itself moves";
+  }
+  // place: over to the target side and down again, the hand held as it was
+  const auto places = annotated(ds, c_.annotations, "place");
+  ASSERT_EQ(places.size(), 3u);
+  for (const auto& [a, x] : places) {
+    const EpisodeScript s = script_of(x);
+    const Eigen::Isometry3d A = stored_pose(x.ep, x.start), B = stored_pose(x.ep, x.goal);
+    const Eigen::Vector3d d = B.translation() - A.translation();
+    EXPECT_NEAR(d.y(), s.location == "left" ? 0.16 : -0.16, dp) << a.dump();
+    EXPECT_NEAR(d.z(), -s.lift_m, dp) << a.dump();
+    EXPECT_NEAR(d.x(), 0.0, dp) << a.dump();
+    EXPECT_LT(geometry::rotation_angle_between(A.rotation(), B.rotation()), dr) << a.dump();
+  }
+  // the hand's own joint logs (no arm) keep the identity and get no wrist_roll label
+  for (const json& an : c_.annotations)
+    if (an["label"] == "wrist_roll")
+      EXPECT_TRUE(an["embodiment"] != "xhand_right" && an["embodiment"] != "xhand_left") << an.dump();
+  const auto hand = value_or_throw(dataset("joints_xhand_right").episode(0));
+  EXPECT_TRUE(stored_pose(hand, hand.num_frames() - 1).isApprox(Eigen::Isometry3d::Identity()));
+}
+
+// the arm group's clouds are wrist-centred: forward kinematics of the logged finger joints
+// alone gives the stored cloud, however far the arm has carried the hand
+TEST_F(SynthConverted, ArmHandCloudIsTheHandsOwnInTheCommonFrame) {
+  const auto arm = arm_embodiment();
+  const auto ep = value_or_throw(dataset("joints_xhand_right_arm").episode(0));
+  ASSERT_EQ(ep.num_points(), arm->num_points());
+  const auto& names = ep.info().state_names;
+  auto ws = arm->make_workspace();
+  std::vector<float> xyz(size_t(3 * arm->num_points()));
+  std::vector<uint8_t> parts(size_t(arm->num_points()));
+  for (const int f : {0, ep.num_frames() / 2, ep.num_frames() - 1}) {
+    std::vector<double> q = arm->neutral();
+    for (const auto& src : arm->joint_sources()) {
+      const auto it = std::find(names.begin(), names.end(), src.source);
+      ASSERT_NE(it, names.end()) << src.source;
+      q[size_t(arm->model().find_position(src.joint))] =
+          src.scale * double(ep.state(f)[size_t(it - names.begin())]) + src.offset;
+    }
+    ASSERT_TRUE(arm->compute_cloud(q, Side::kRight, *ws, xyz, parts).is_ok());
+    const auto stored = ep.points(f, Side::kRight);
+    double worst = 0;
+    for (size_t i = 0; i < xyz.size(); ++i) worst = std::max(worst, double(std::abs(stored[i] - xyz[i])));
+    EXPECT_LT(worst, 1e-3) << "frame " << f << ": the stored cloud is the hand's own, in its common frame";
   }
 }
 
