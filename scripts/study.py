@@ -74,6 +74,20 @@ RETRIEVAL_LABELS = ("grasp", "hold", "release")
 CAMERA = "ego"  # the stream gala-convert --render-camera adds to every converted episode  # the paper's three classes (Sec. IV-C)
 
 
+def retrieval_embodiment(name):
+    """The hand model an embodiment name stands for in retrieval: a trailing mount suffix
+    (`_arm`) and then a side suffix (`_left`, `_right`) are dropped, so xhand_left,
+    xhand_right and xhand_right_arm are all `xhand`. The arm-mounted hand has the same
+    fingers and the same wrist-centred cloud: counting it as another embodiment would
+    score matches between one hand model as cross-embodiment retrieval."""
+    for suffixes in (("_arm",), ("_left", "_right")):
+        for suffix in suffixes:
+            if name.endswith(suffix):
+                name = name[: -len(suffix)]
+                break
+    return name
+
+
 def fmt_seconds(s):
     s = int(round(s))
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -295,8 +309,8 @@ class Study:
 
     def retrieval_annotations(self):
         """The paper's three classes only (finer labels stay in synth/annotations.jsonl), and one
-        embodiment per hand model: the left and right XHand are one embodiment, as in the paper's
-        four (human hand, gripper, two dexterous hands)."""
+        embodiment per hand model (retrieval_embodiment): the left, right and arm-mounted XHand are
+        one embodiment, as in the paper's four (human hand, gripper, two dexterous hands)."""
         src = self.out / "synth" / "annotations.jsonl"
         dst = self.out / "annotations-retrieval.jsonl"
         out = []
@@ -306,10 +320,7 @@ class Study:
             a = json.loads(line)
             if a.get("label") not in RETRIEVAL_LABELS:
                 continue
-            name = a.get("embodiment", "")
-            for suffix in ("_left", "_right"):
-                if name.endswith(suffix):
-                    a["embodiment"] = name[: -len(suffix)]
+            a["embodiment"] = retrieval_embodiment(a.get("embodiment", ""))
             out.append(json.dumps(a))
         dst.write_text("\n".join(out) + "\n")
         return dst

@@ -28,7 +28,7 @@ struct SynthOptions {
   /// logs have none.
   bool images = false;
   /// The shipped embodiments folder (robotiq_2f85, xhand_*, fourier_hand_*): joint names
-  /// and limits come from these specs.
+  /// and limits come from these specs (the arm-mounted XHand's is written from xhand_right's).
   std::filesystem::path embodiments_dir = "embodiments";
   ProgressOptions progress;  ///< one line per group on stderr unless quiet
 };

@@ -111,7 +111,9 @@ Eigen::Isometry3d arm_hand_wrist_pose(const EpisodeScript& script, int frame);
 inline const Eigen::Vector3d kArmGraspPointCommon_m{0.09, 0.0, 0.03};
 /// Bounds of the uniform sensor noise on the logged arm pose: per position axis (metres)
 /// and per rotation-vector component (radians), so a logged position is within
-/// √3 · kArmPositionNoise_m and its rotation within √3 · kArmRotationNoise_rad of the script.
+/// √3 · kArmPositionNoise_m and its rotation within √3 · kArmRotationNoise_rad of the script
+/// (the wrist the pose places moves by that rotation noise times its distance from the
+/// logged frame as well).
 inline constexpr double kArmPositionNoise_m = 0.0005, kArmRotationNoise_rad = 0.002;
 
 /// Per-frame MANO parameters of both hands for a script (right-hand convention mirrored

@@ -47,11 +47,22 @@ def report_arithmetic():
     check(len(lines) == 1 and "ahead by 6.00" in lines[0] and "within" not in lines[0], f"ranking line: {lines}")
 
 
+def retrieval_names():
+    # one embodiment per hand model: sides and the arm mount are dropped
+    import study
+    names = {n: study.retrieval_embodiment(n) for n in
+             ("xhand_left", "xhand_right", "xhand_right_arm", "fourier_hand_right", "robotiq_2f85", "mano")}
+    check(names == {"xhand_left": "xhand", "xhand_right": "xhand", "xhand_right_arm": "xhand",
+                    "fourier_hand_right": "fourier_hand", "robotiq_2f85": "robotiq_2f85", "mano": "mano"},
+          f"retrieval embodiments: {names}")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--tools-dir", required=True)
     args = p.parse_args()
     report_arithmetic()
+    retrieval_names()
     out = Path(tempfile.mkdtemp(prefix="gala_study_"))
     try:
         run(args.tools_dir, out, "--steps", "3")
@@ -73,6 +84,14 @@ def main():
         full = results["gala"]["retrieval"]["all"][0]["pairs"]
         robot = results["gala"]["retrieval"]["robot-only"][0]["pairs"]
         check(len(robot) < len(full), f"robot-only has fewer directed pairs ({len(robot)} vs {len(full)})")
+        # the arm-mounted XHand is converted, probed with the other XHand groups and retrieved as `xhand`
+        retrieval = [json.loads(ln) for ln in (out / "annotations-retrieval.jsonl").read_text().splitlines() if ln]
+        arm = [a for a in retrieval if a["episode"].startswith("xhand_right_arm-")]
+        check(arm and all(a["embodiment"] == "xhand" for a in arm), "arm-mounted XHand transitions retrieved as xhand")
+        check(not any(a["embodiment"].endswith(("_left", "_right", "_arm")) for a in retrieval),
+              "no side or mount suffix left in the retrieval embodiments")
+        probe = json.loads((out / "data" / "probe" / "manifest.json").read_text())
+        check("xhand_right_arm" in json.dumps(probe), "the probe data holds the arm-mounted XHand")
         # resumption: nothing is redone
         again = run(args.tools_dir, out, "--steps", "3")
         ran = [ln for ln in again.splitlines() if ln.endswith(" ...")]

@@ -156,6 +156,23 @@ TEST(SynthBenchmark, ARunIntoAnEarlierOutputReplacesItsRawFiles) {
   for (const EpisodeRecord& e : again.episodes) EXPECT_TRUE(fs::exists(d / e.raw)) << e.raw;
 }
 
+TEST(SynthBenchmark, AnArmPoseFormItCannotLogNamesTheSpecKey) {
+  const fs::path d = test_support::scratch_dir("synth_arm_form");
+  std::ofstream(d / "embodiment.yaml") << "name: rotvec_arm\nkind: dexterous_hand\nmodel: model.urdf\n"
+                                          "sides:\n  right:\n    root_link: right_hand_link\n"
+                                          "    links: [right_hand_link]\n    frame: {xyz: [0, 0, 0]}\n"
+                                          "    wrist_pose: {from: columns, position: {columns: [x, y, z]},\n"
+                                          "                 rotation: {type: rotvec, columns: [r0, r1, r2]}}\n";
+  embodiment::LoadOptions load;
+  load.model_dir = fs::path(GALA_SOURCE_DIR) / "embodiments" / "xhand_right";
+  const auto hand = value_or_throw(embodiment::Embodiment::load(d, load));
+  const Status st = write_joint_log_descriptor(d, *hand, JointLogLayout::kNamedColumns);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(st.message(), "gala-synth logs a wrist pose as position + quaternion columns only");
+  EXPECT_EQ(st.where().field, "/sides/right/wrist_pose");
+  EXPECT_FALSE(fs::exists(d / "descriptor.json"));
+}
+
 // ---------------------------------------------------------------------------------------
 // converted with the real tools
 
@@ -413,9 +430,14 @@ Eigen::Isometry3d stored_pose(const shard::EpisodeView& ep, int f) {
   return geometry::load_pose(ep.pose(f, Side::kRight));
 }
 
-// the logged noise bounds (uniform per axis / rotation-vector component)
+// the logged noise bounds (uniform per axis / rotation-vector component): the flange's
+// position and rotation, and the wrist's position, which the flange's rotation noise also
+// moves by its lever arm (the mount, T_flange_common's translation)
 const double kMaxPosition_m = std::sqrt(3.0) * kArmPositionNoise_m;
 const double kMaxAngle_rad = std::sqrt(3.0) * kArmRotationNoise_rad;
+double max_wrist_position_m(const embodiment::Embodiment& arm) {
+  return kMaxPosition_m + kMaxAngle_rad * arm.T_flange_common(Side::kRight).translation().norm();
+}
 
 TEST_F(SynthConverted, ArmHandStoresTheScriptedWristPosesWithinTheNoiseBound) {
   const shard::Dataset ds = dataset("joints_xhand_right_arm");
@@ -447,8 +469,10 @@ TEST_F(SynthConverted, ArmHandStoresTheScriptedWristPosesWithinTheNoiseBound) {
         EXPECT_NEAR(state[names.size() - 7 + size_t(c)], flange[c], 1e-5) << "frame " << f << " axis " << c;
     }
   }
+  RecordProperty("worst_position_mm", fmt::format("{:.3f}", 1e3 * worst_p));
+  RecordProperty("worst_rotation_mrad", fmt::format("{:.3f}", 1e3 * worst_r));
   // every stored pose within the logged noise of the script, and the noise really there
-  EXPECT_LE(worst_p, kMaxPosition_m + 1e-6);
+  EXPECT_LE(worst_p, max_wrist_position_m(*arm) + 1e-6);
   EXPECT_LE(worst_r, kMaxAngle_rad + 1e-6);
   EXPECT_GT(worst_p, 0.3 * kMaxPosition_m);
   EXPECT_GT(worst_r, 0.3 * kMaxAngle_rad);
@@ -457,7 +481,7 @@ TEST_F(SynthConverted, ArmHandStoresTheScriptedWristPosesWithinTheNoiseBound) {
 TEST_F(SynthConverted, ArmHandWristLiftsRollsAndPlacesAsScripted) {
   const shard::Dataset ds = dataset("joints_xhand_right_arm");
   // a difference of two noisy poses
-  const double dp = 2 * kMaxPosition_m + 1e-6, dr = 2 * kMaxAngle_rad + 1e-6;
+  const double dp = 2 * max_wrist_position_m(*arm_embodiment()) + 1e-6, dr = 2 * kMaxAngle_rad + 1e-6;
   const auto script_of = [](const Annotated& x) { return make_script(kSuiteSeed, x.ep.id(), kSuiteFrames); };
   const auto grasp_point = [](const Eigen::Isometry3d& T) -> Eigen::Vector3d { return T * kArmGraspPointCommon_m; };
   // lift: straight up by the scripted height, the hand's orientation kept
