@@ -99,8 +99,13 @@ TEST(DistributedEnvTest, BadValuesNameTheVariable) {
   EXPECT_EQ(field({{"SLURM_NTASKS", "4"}}), "SLURM_PROCID");
   EXPECT_EQ(field({{"WORLD_SIZE", "2"}, {"RANK", "0"}, {"GALA_DIST_FILE", "f"}, {"GALA_DIST_TIMEOUT_S", "-3"}}),
             "GALA_DIST_TIMEOUT_S");
-  const auto r = from({{"WORLD_SIZE", "2"}, {"RANK", "1"}});
-  EXPECT_NE(r.status().message().find("GALA_DIST_FILE"), std::string::npos) << r.status().message();
+  // the messages docs/errors.md lists
+  const auto message = [](const Env& env) { return from(env).status().message(); };
+  EXPECT_EQ(message({{"WORLD_SIZE", "two"}, {"RANK", "0"}}), "WORLD_SIZE='two' is not an integer");
+  EXPECT_EQ(message({{"WORLD_SIZE", "2"}}), "WORLD_SIZE is set but RANK is not");
+  EXPECT_EQ(message({{"WORLD_SIZE", "2"}, {"RANK", "2"}, {"GALA_DIST_FILE", "f"}}), "rank 2 is outside a world of 2");
+  EXPECT_EQ(message({{"WORLD_SIZE", "2"}, {"RANK", "1"}}),
+            "a 2-process job (torchrun) needs MASTER_ADDR and MASTER_PORT, or GALA_DIST_FILE for a file rendezvous");
 }
 
 TEST(DistributedEnvTest, FirstHostOfNodelist) {
