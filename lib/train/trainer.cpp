@@ -254,8 +254,9 @@ struct Trainer::Impl {
 
   int image_size() const { return config.model.visual.enabled ? config.data.sampler.image_size : 0; }
 
-  // every rank must train the same model on the same data: the configuration (less the
-  // paths a rank may see under another name), the manifest and the initial weights agree
+  // every rank must train the same model on the same data: the configuration (as
+  // validated, command-line overrides included, less the paths a rank may see under
+  // another name), the manifest and the initial weights agree
   Status check_ranks_agree() {
     json same = config.source;
     same.erase("output");
@@ -268,19 +269,18 @@ struct Trainer::Impl {
     for (const auto& p : model->parameters()) weights += p.detach().to(torch::kDouble).abs().sum().item<double>();
     // XXH64 digests as two exact 32-bit halves each, and the weights' L1 norm, in doubles
     const uint64_t c = xxh64(same.dump()), d = xxh64(manifest_hash);
-    const auto mine = torch::tensor({double(c >> 32), double(c & 0xffffffffu), double(d >> 32),
-                                     double(d & 0xffffffffu), weights, double(config.train.steps)},
-                                    torch::kDouble);
+    const auto mine = torch::tensor(
+        {double(c >> 32), double(c & 0xffffffffu), double(d >> 32), double(d & 0xffffffffu), weights}, torch::kDouble);
     const auto all = comm->gather(mine);
-    const char* what[] = {"configuration", "configuration", "dataset manifest", "dataset manifest", "initial weights",
-                          "train.steps"};
+    const char* what[] = {"configuration", "configuration", "dataset manifest", "dataset manifest", "initial weights"};
+    const char* field[] = {"/", "/", "/data/dataset", "/data/dataset", "/model"};
     for (int r = 1; r < world; ++r) {
       for (int k = 0; k < int(mine.numel()); ++k) {
         if (all[size_t(r)][k].item<double>() != all[0][k].item<double>())
           return invalid_argument(fmt::format("rank {} has another {} than rank 0 (every rank needs the same "
                                               "configuration, dataset and gala build)",
                                               r, what[k]),
-                                  ErrorContext{.field = k < 2 ? "/" : k < 4 ? "/data/dataset" : k == 5 ? "/train/steps" : "/model"});
+                                  ErrorContext{.field = field[k]});
       }
     }
     return Status::ok();
@@ -297,11 +297,6 @@ struct Trainer::Impl {
     if (!comm) return;
     // data-parallel: the whole step's counts, summed over the ranks in a fixed key order
     // (every embodiment of the data, then every entry), zero counts left out as above
-    if (embodiment_names.empty()) {
-      std::set<std::string> names;
-      for (int64_t e = 0; e < sampler->num_episodes(); ++e) names.insert(sampler->embodiment(e));
-      embodiment_names.assign(names.begin(), names.end());
-    }
     const size_t E = embodiment_names.size(), D = config.data.datasets.size();
     auto counts = torch::zeros({int64_t(E + D)}, torch::kFloat);
     auto* c = counts.data_ptr<float>();
@@ -321,7 +316,7 @@ struct Trainer::Impl {
     for (size_t k = 0; k < D; ++k)
       if (c[E + k] > 0) st->datasets[config.data.datasets[k].name] = int(c[E + k]);
   }
-  std::vector<std::string> embodiment_names;  // of every episode, sorted (data-parallel counts)
+  std::vector<std::string> embodiment_names;  // of every episode, sorted (data-parallel counts; set in create)
 
   json meta() const {
     return {{"format", kCheckpointFormat},
@@ -400,6 +395,11 @@ Result<std::unique_ptr<Trainer>> Trainer::create(const TrainConfig& config, cons
   if (m.world > 1) {
     GALA_ASSIGN_OR_RETURN(m.comm, detail::Communicator::connect(distributed));
     GALA_RETURN_IF_ERROR(m.check_ranks_agree());
+    if (m.sampler) {
+      std::set<std::string> names;
+      for (int64_t e = 0; e < m.sampler->num_episodes(); ++e) names.insert(m.sampler->embodiment(e));
+      m.embodiment_names.assign(names.begin(), names.end());
+    }
   }
   m.start_loader();
   return t;
