@@ -147,10 +147,14 @@ SampleStencil make_sample_stencil(const Faces& faces, const SurfaceSamples& samp
 }
 
 void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, Points3f* out) {
+  out->resize(stencil.size(), 3);
+  interpolate_samples(vertices, stencil, out->data());
+}
+
+void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, float* out) {
   const int n = stencil.size();
-  out->resize(n, 3);
   if (n == 0) return;
-  interpolate_stencil(vertices.data(), vertices.rows(), stencil.vertex.data(), stencil.weight.data(), n, out->data());
+  interpolate_stencil(vertices.data(), vertices.rows(), stencil.vertex.data(), stencil.weight.data(), n, out);
 }
 
 Result<std::vector<int>> allocate_by_weight(const std::vector<double>& weights, int total) {

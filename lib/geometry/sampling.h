@@ -50,6 +50,9 @@ SampleStencil make_sample_stencil(const Faces& faces, const SurfaceSamples& samp
 /// faces, samples, out) for the faces and samples the stencil was made from, faster
 /// (no face lookup, AVX2 where the CPU has it). Vertex rows are not checked.
 void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, Points3f* out);
+/// The same into a caller's buffer of stencil.size() × 3 floats, row-major (e.g. a frame's
+/// slot of an episode array).
+void interpolate_samples(const Points3d& vertices, const SampleStencil& stencil, float* out);
 
 /// Splits `total` points across parts in proportion to `weights` (e.g. link areas):
 /// largest-remainder rounding, ties to the lower index, sums exactly to `total`. Parts

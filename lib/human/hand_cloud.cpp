@@ -95,8 +95,9 @@ bool HandCloudSampler::pose_frame(const ManoParams& params, ManoWorkspace* ws, H
   return true;
 }
 
-void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame) const {
+void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame, float* points) const {
   const ManoModel& m = *model_;
+  float* target = points != nullptr && out->valid ? points : out->points.data();
   if (options_.fps_oversample >= 2) {
     geometry::interpolate_samples(ws.vertices, stencil_, &out->dense);
     Rng rng(seed_, episode_, frame, m.side(), Purpose::kFarthestPoint);
@@ -104,11 +105,11 @@ void HandCloudSampler::finish_frame(const ManoWorkspace& ws, HandFrame* out, int
     const std::vector<int32_t> keep = geometry::farthest_point_sampling(out->dense, options_.num_points, start);
     out->part_ids.resize(keep.size());
     for (size_t i = 0; i < keep.size(); ++i) {
-      out->points.row(Eigen::Index(i)) = out->dense.row(keep[i]);
+      std::copy_n(out->dense.row(keep[i]).data(), 3, target + 3 * i);
       out->part_ids[i] = part_ids_[size_t(keep[i])];
     }
   } else {
-    geometry::interpolate_samples(ws.vertices, stencil_, &out->points);
+    geometry::interpolate_samples(ws.vertices, stencil_, target);
   }
   out->keypoints_camera = ws.keypoints;
   const Eigen::Isometry3d T_wrist_camera = out->T_camera_wrist.inverse();
@@ -123,7 +124,8 @@ void HandCloudSampler::compute(const ManoParams& params, ManoWorkspace* ws, Hand
 }
 
 void HandCloudSampler::compute_batch(std::span<const ManoParams* const> params, std::span<const int64_t> frames,
-                                     std::span<ManoWorkspace> ws, std::span<HandFrame> out) const {
+                                     std::span<ManoWorkspace> ws, std::span<HandFrame> out,
+                                     std::span<float* const> points_out) const {
   constexpr size_t kChunk = 16;  // frames skinned together (stack arrays, no allocation)
   for (size_t b0 = 0; b0 < params.size(); b0 += kChunk) {
     const size_t b1 = std::min(params.size(), b0 + kChunk);
@@ -137,18 +139,19 @@ void HandCloudSampler::compute_batch(std::span<const ManoParams* const> params, 
       slot[n++] = i;
     }
     mano_skin_batch(*model_, options_.lbs, std::span(T_out_camera.data(), n), std::span(live.data(), n));
-    for (size_t q = 0; q < n; ++q) finish_frame(*live[q], &out[slot[q]], frames[slot[q]]);
+    for (size_t q = 0; q < n; ++q)
+      finish_frame(*live[q], &out[slot[q]], frames[slot[q]], points_out.empty() ? nullptr : points_out[slot[q]]);
   }
 }
 
 namespace {
 
-// frame t of `out` from a computed (valid) HandFrame
+// frame t of `out` from a computed (valid) HandFrame whose points compute_batch wrote into
+// out->points already
 void store_frame(const HandFrame& f, int64_t t, HandSequence* out) {
   const size_t N = size_t(out->num_points), A = size_t(out->action_size);
   std::copy_n(f.part_ids.data(), N, &out->part_ids[size_t(t) * N]);
   out->valid[size_t(t)] = 1;
-  std::copy_n(f.points.data(), N * 3, &out->points[size_t(t) * N * 3]);
   geometry::store_pose(f.T_camera_wrist, std::span<double, 16>(&out->T_camera_wrist[size_t(t) * 16], 16));
   for (int k = 0; k < kNumKeypoints; ++k)
     for (int c = 0; c < 3; ++c)
@@ -197,6 +200,7 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
         for (size_t i = 0; i < B; ++i) f.push_back(sampler.make_frame());
         std::array<const ManoParams*, B> batch_params;
         std::array<int64_t, B> frames;
+        std::array<float*, B> points;
         for (int64_t t = begin; t < end;) {
           size_t n = 0;
           for (; t < end && n < B; ++t) {
@@ -204,10 +208,11 @@ Result<HandSequence> compute_hand_sequence(const HandCloudSampler& sampler, std:
                                  std::span<double, 16>(&out.T_camera_wrist[size_t(t) * 16], 16));
             if (!present.empty() && !present[size_t(t)]) continue;
             batch_params[n] = &params[size_t(t)];
+            points[n] = &out.points[size_t(t) * size_t(N) * 3];
             frames[n++] = t;
           }
           sampler.compute_batch(std::span(batch_params.data(), n), std::span(frames.data(), n), std::span(ws.data(), n),
-                                std::span(f.data(), n));
+                                std::span(f.data(), n), std::span(points.data(), n));
           for (size_t i = 0; i < n; ++i)
             if (f[i].valid) store_frame(f[i], frames[i], &out);
         }

@@ -82,17 +82,21 @@ class HandCloudSampler {
   /// compute() for several frames at once: out[i] is bit for bit what compute(*params[i],
   /// &ws[i], &out[i], frames[i]) gives, with the skinning done by mano_skin_batch (MANO's
   /// pose blend data read once per four frames instead of once per frame). All four spans
-  /// have one entry per frame; allocation-free like compute().
+  /// have one entry per frame; allocation-free like compute(). `points_out` (empty, or one
+  /// buffer of num_points × 3 floats per frame): a valid frame's points are written there
+  /// instead of out[i].points (the same bits, no copy; out[i].points is then left as it was).
   void compute_batch(std::span<const ManoParams* const> params, std::span<const int64_t> frames,
-                     std::span<ManoWorkspace> ws, std::span<HandFrame> out) const;
+                     std::span<ManoWorkspace> ws, std::span<HandFrame> out,
+                     std::span<float* const> points_out = {}) const;
 
  private:
   HandCloudSampler() = default;
   // compute() before the skinning: FK and the hand frame, out->T_camera_wrist, valid and
   // mirrored; false (out->valid false, points zero) for non-finite parameters
   bool pose_frame(const ManoParams& params, ManoWorkspace* ws, HandFrame* out, Eigen::Isometry3d* T_out_camera) const;
-  // compute() after the skinning: samples, keypoints and the native action
-  void finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame) const;
+  // compute() after the skinning: samples (into `points`, num_points × 3, when not null and
+  // the frame is valid, else out->points), keypoints and the native action
+  void finish_frame(const ManoWorkspace& ws, HandFrame* out, int64_t frame, float* points) const;
   const ManoModel* model_ = nullptr;
   HandCloudOptions options_;
   uint64_t seed_ = 0;

@@ -5,7 +5,7 @@ namespace gala::human {
 namespace {
 
 #if defined(__x86_64__) && defined(__GNUC__)
-#define GALA_HUMAN_CLONES __attribute__((target_clones("avx2", "default")))
+#define GALA_HUMAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define GALA_HUMAN_CLONES
 #endif

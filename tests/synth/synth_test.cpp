@@ -529,9 +529,11 @@ TEST_F(SynthConverted, ArmHandWristLiftsRollsAndPlacesAsScripted) {
     EXPECT_LT(geometry::rotation_angle_between(A.rotation(), B.rotation()), dr) << a.dump();
   }
   // the hand's own joint logs (no arm) keep the identity and get no wrist_roll label
-  for (const json& an : c_.annotations)
-    if (an["label"] == "wrist_roll")
+  for (const json& an : c_.annotations) {
+    if (an["label"] == "wrist_roll") {
       EXPECT_TRUE(an["embodiment"] != "xhand_right" && an["embodiment"] != "xhand_left") << an.dump();
+    }
+  }
   const auto hand = value_or_throw(dataset("joints_xhand_right").episode(0));
   EXPECT_TRUE(stored_pose(hand, hand.num_frames() - 1).isApprox(Eigen::Isometry3d::Identity()));
 }
