@@ -2,8 +2,14 @@
 // the float point-transform kernel.
 #include "geometry/transform.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define GALA_TRANSFORM_AVX512 1
+#endif
 
 namespace gala::geometry {
 
@@ -145,9 +151,93 @@ void store_pose(const Eigen::Matrix4d& T, std::span<double, 16> row_major) {
   Eigen::Map<RowMajor4d>(row_major.data()) = T;
 }
 
+namespace {
+
+#if GALA_TRANSFORM_AVX512
+// Sixteen interleaved points are 48 floats, three 16-lane registers. Output lane l of
+// register o is coordinate r = (16o + l) mod 3 of point p = (16o + l) div 3, so it needs
+// x, y and z of point p, which lie in at most two adjacent input registers: one
+// two-source permute per output register and coordinate gathers them.
+struct Avx512Tables {
+  int32_t index[3][3][16];  // [o][c]: source lane of coordinate c, 0–15 register lo, 16–31 lo + 1
+  int lo[3][3];             // [o][c]: first of the two input registers
+  int32_t row[3][16];       // [o]: r of each lane
+};
+
+constexpr Avx512Tables make_avx512_tables() {
+  Avx512Tables t{};
+  for (int o = 0; o < 3; ++o) {
+    for (int c = 0; c < 3; ++c) {
+      int lo = 2;
+      for (int l = 0; l < 16; ++l) lo = std::min(lo, (3 * ((16 * o + l) / 3) + c) / 16);
+      lo = std::min(lo, 1);
+      t.lo[o][c] = lo;
+      for (int l = 0; l < 16; ++l) t.index[o][c][l] = 3 * ((16 * o + l) / 3) + c - 16 * lo;
+    }
+    for (int l = 0; l < 16; ++l) t.row[o][l] = (16 * o + l) % 3;
+  }
+  return t;
+}
+constexpr Avx512Tables kAvx512 = make_avx512_tables();
+
+// the scalar loop's arithmetic per lane, ((R(r,0)·x + R(r,1)·y) + R(r,2)·z) + t(r), without
+// contraction (-ffp-contract=off and separate intrinsics), so the bytes are the same; a
+// last partial block goes through masked loads and stores
+__attribute__((target("avx512f"))) void transform_points_avx512(const float (&R)[3][3], const float (&t)[3],
+                                                               const float* in, float* out, int64_t n) {
+  __m512 A[3][3], B[3];  // the coefficient of each lane (maskz: GCC 12 warns on the unmasked form's undefined source)
+  for (int o = 0; o < 3; ++o) {
+    const __m512i row = _mm512_loadu_si512(kAvx512.row[o]);
+    for (int c = 0; c < 3; ++c)
+      A[o][c] = _mm512_maskz_permutexvar_ps(0xFFFF, row, _mm512_setr_ps(R[0][c], R[1][c], R[2][c], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+                                                          0, 0, 0));
+    B[o] = _mm512_maskz_permutexvar_ps(0xFFFF, row, _mm512_setr_ps(t[0], t[1], t[2], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0));
+  }
+  __m512i index[3][3];
+  for (int o = 0; o < 3; ++o)
+    for (int c = 0; c < 3; ++c) index[o][c] = _mm512_loadu_si512(kAvx512.index[o][c]);
+  for (int64_t i = 0; i < n; i += 16) {
+    const int64_t floats = 3 * std::min<int64_t>(16, n - i);
+    __mmask16 mask[3];
+    for (int o = 0; o < 3; ++o) {
+      const int64_t k = std::clamp<int64_t>(floats - 16 * o, 0, 16);
+      mask[o] = __mmask16(k == 16 ? 0xFFFFu : (1u << k) - 1u);
+    }
+    // every input register is loaded before anything is stored: in and out may alias
+    __m512 v[3];
+    for (int o = 0; o < 3; ++o) v[o] = _mm512_maskz_loadu_ps(mask[o], in + 3 * i + 16 * o);
+    for (int o = 0; o < 3; ++o) {
+      __m512 xyz[3];
+      for (int c = 0; c < 3; ++c) {
+        const int lo = kAvx512.lo[o][c];
+        xyz[c] = _mm512_permutex2var_ps(v[lo], index[o][c], v[lo + 1]);
+      }
+      __m512 s = _mm512_add_ps(_mm512_mul_ps(A[o][0], xyz[0]), _mm512_mul_ps(A[o][1], xyz[1]));
+      s = _mm512_add_ps(_mm512_add_ps(s, _mm512_mul_ps(A[o][2], xyz[2])), B[o]);
+      _mm512_mask_storeu_ps(out + 3 * i + 16 * o, mask[o], s);
+    }
+  }
+}
+
+bool have_avx512() {
+  static const bool have = __builtin_cpu_supports("avx512f");
+  return have;
+}
+#endif
+
+}  // namespace
+
 void transform_points(const Eigen::Isometry3f& T, const float* in, float* out, int64_t n) {
   const Eigen::Matrix3f R = T.linear();
   const Eigen::Vector3f t = T.translation();
+#if GALA_TRANSFORM_AVX512
+  if (n >= 4 && have_avx512()) {
+    const float Rm[3][3] = {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
+    const float tv[3] = {t[0], t[1], t[2]};
+    transform_points_avx512(Rm, tv, in, out, n);
+    return;
+  }
+#endif
   const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2);
   const float r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2);
   const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
@@ -233,6 +234,32 @@ TEST(TransformPointsTest, MatchesEigenAndWorksInPlace) {
   transform_points(T, inplace.data(), inplace.data(), n);
   EXPECT_EQ(inplace, out);
   transform_points(T, in.data(), out.data(), 0);  // nothing to do
+}
+
+// every count from 0 to 70 (whole and partial 16-point blocks of the vector path, and the
+// scalar path below 4 points) gives the bits of the scalar expression, out of place and in
+// place, and writes nothing past the last point
+TEST(TransformPointsTest, EveryCountGivesTheScalarBitsAndStaysInBounds) {
+  Rng rng = test_rng(7);
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.linear() = random_rotation(rng).cast<float>();
+  T.translation() = Eigen::Vector3f(-0.25f, 0.125f, 3.0f);
+  const Eigen::Matrix3f R = T.linear();
+  const Eigen::Vector3f t = T.translation();
+  constexpr float kGuard = -1234.5f;
+  for (int n = 0; n <= 70; ++n) {
+    std::vector<float> in(size_t(3 * n)), out(size_t(3 * n + 48), kGuard), expected(size_t(3 * n));
+    for (float& v : in) v = float(rng.uniform(-2, 2));
+    for (int i = 0; i < n; ++i) {
+      const float x = in[size_t(3 * i)], y = in[size_t(3 * i + 1)], z = in[size_t(3 * i + 2)];
+      for (int r = 0; r < 3; ++r) expected[size_t(3 * i + r)] = R(r, 0) * x + R(r, 1) * y + R(r, 2) * z + t[r];
+    }
+    transform_points(T, in.data(), out.data(), n);
+    ASSERT_EQ(0, std::memcmp(out.data(), expected.data(), expected.size() * sizeof(float))) << n << " points";
+    for (size_t k = size_t(3 * n); k < out.size(); ++k) ASSERT_EQ(out[k], kGuard) << n << " points, float " << k;
+    transform_points(T, in.data(), in.data(), n);
+    ASSERT_EQ(0, std::memcmp(in.data(), expected.data(), expected.size() * sizeof(float))) << n << " points in place";
+  }
 }
 
 }  // namespace
