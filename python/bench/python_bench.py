@@ -158,20 +158,26 @@ def main():
               f"{pairs_n / t:,.0f} pairs/s ({100 * pairs_n / t / rates[2]:.0f}% of the C++ sampler on 2 threads)")
 
         # steady state: persistent workers, timed from the second pass on (the first starts
-        # the workers, each of which opens the dataset and its own sampler)
-        loader = torch.utils.data.DataLoader(pairs, batch_size=None, num_workers=2, persistent_workers=True)
-        t0 = time.perf_counter()
-        for _ in loader:
-            pass
-        first = time.perf_counter() - t0
-
-        def epoch():
+        # the workers, each of which opens the dataset and its own sampler); batches reach
+        # the training process through the workers' shared-memory slots (the default) or
+        # through torch's queue path
+        for shared in (True, False):
+            dataset = PairDataset(path, config, shared_slots=shared)
+            loader = torch.utils.data.DataLoader(dataset, batch_size=None, num_workers=2, persistent_workers=True)
+            t0 = time.perf_counter()
             for _ in loader:
                 pass
-        t = best_of(args.repeats, epoch)
-        print(f"pairs, PairDataset + DataLoader(num_workers=2): {pairs_n / t:,.0f} pairs/s "
-              f"({100 * pairs_n / t / rates[2]:.0f}% of the C++ sampler on 2 threads); "
-              f"first pass incl. worker start-up {pairs_n / first:,.0f} pairs/s")
+            first = time.perf_counter() - t0
+
+            def epoch():
+                for _ in loader:
+                    pass
+            t = best_of(args.repeats, epoch)
+            how = "shared-memory slots" if shared else "shared_slots=False"
+            print(f"pairs, PairDataset + DataLoader(num_workers=2), {how}: {pairs_n / t:,.0f} pairs/s "
+                  f"({100 * pairs_n / t / rates[2]:.0f}% of the C++ sampler on 2 threads); "
+                  f"first pass incl. worker start-up {pairs_n / first:,.0f} pairs/s")
+            del loader
 
 
 if __name__ == "__main__":

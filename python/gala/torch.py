@@ -15,7 +15,11 @@ in order.
 """
 
 import json as _json
+import math as _math
+import mmap as _mmap
+import multiprocessing.util as _mp_util
 import os as _os
+import weakref as _weakref
 
 import numpy as _np
 import torch as _torch
@@ -44,10 +48,19 @@ def _merge(doc, patch):
 
 class PairBatch(dict):
     """One batch: a dict of tensors (the keys of PairDataset). Pickled, e.g. through a
-    DataLoader worker's queue, it travels as one buffer: torch moves every tensor through
-    its own shared-memory segment, and a dozen small tensors cost more than the batch."""
+    DataLoader worker's queue, a batch that a worker assembled in one of its shared-memory
+    slots (_SlotRing) travels as the slot's number; any other batch as one buffer (torch
+    moves every tensor through its own shared-memory segment, and a dozen small tensors
+    cost more than the batch)."""
+
+    def __copy__(self):  # torch 2's default_convert copies batches: no trip through __reduce__
+        return PairBatch(self)
 
     def __reduce__(self):
+        for ring in _worker_rings.values():
+            message = ring.message(self)
+            if message is not None:
+                return _unpack_slot, message
         layout, others, offset = [], {}, 0
         for key, value in self.items():
             if isinstance(value, _torch.Tensor):
@@ -67,6 +80,198 @@ def _unpack_batch(buffer, layout, others):
     batch = PairBatch(others)
     for key, dtype, shape, start, nbytes in layout:
         batch[key] = buffer[start:start + nbytes].view(dtype).reshape(shape)  # views of the one buffer
+    return batch
+
+
+# A DataLoader worker's batches cross to the training process through a ring of slots in
+# one shared-memory file (/dev/shm) that both processes map once: the worker writes batch
+# k into a free slot and sends only the slot's number and layout; the training process
+# builds the batch's tensors as views of the slot and marks the slot free again when the
+# last of them is gone (a finalizer on the slot's array, which every view keeps alive).
+# Without a free slot (the consumer holds every slot's batch), without /dev/shm or without
+# the space, a batch takes the one-buffer path above. The file is unlinked as soon as the
+# training process has mapped it, or when the worker exits.
+_SHM_DIR = "/dev/shm"
+_RING_MAGIC = 0x474C5231  # "GLR1"
+_RING_BYTES = 256 << 20   # at most this much shared memory per worker
+_RING_SLOTS = 8
+_worker_rings = {}        # this process's rings, by id of the dataset (workers)
+_mapped_rings = {}        # rings mapped from workers, by path (training process)
+
+
+_NUMPY_DTYPE = {_torch.float32: "<f4", _torch.float64: "<f8", _torch.float16: "<f2", _torch.int64: "<i8",
+                _torch.int32: "<i4", _torch.int16: "<i2", _torch.uint8: "|u1", _torch.int8: "|i1", _torch.bool: "|b1"}
+
+
+def _align(n, a):
+    return (n + a - 1) // a * a
+
+
+class _SlotRing:
+    """The slots of one worker process, or of one worker mapped in the training process.
+
+    Layout of the file: int32 magic, int32 slot count, int64 slot bytes, int32 flag per slot
+    from byte 64 (1 while a batch in the slot may be read), then the slots from
+    ``header`` = 64 + the flags rounded up to 64 bytes."""
+
+    def __init__(self, path, mm):
+        self.path, self.mm = path, mm
+        head = _np.frombuffer(mm, dtype=_np.int32, count=2)
+        if int(head[0]) != _RING_MAGIC:
+            raise RuntimeError(f"{path}: not a gala batch ring")
+        self.count = int(head[1])
+        self.slot = int(_np.frombuffer(mm, dtype=_np.int64, count=1, offset=8)[0])
+        self.flags = _np.frombuffer(mm, dtype=_np.int32, count=self.count, offset=64)
+        self.header = 64 + _align(4 * self.count, 64)
+        self.next = 0
+        self.views = {}  # slot → (layout signature, [(key, numpy view, tensor)])
+
+    @staticmethod
+    def create(slot_bytes):
+        """A new ring in /dev/shm for slots of ``slot_bytes``, or None where it cannot be made."""
+        slot = _align(slot_bytes, 64)
+        count = max(2, min(_RING_SLOTS, _RING_BYTES // max(slot, 1)))
+        header = 64 + _align(4 * count, 64)
+        total = header + count * slot
+        try:
+            st = _os.statvfs(_SHM_DIR)
+            if st.f_bavail * st.f_frsize < 2 * total:
+                return None
+            path = _os.path.join(_SHM_DIR, f"gala-batches-{_os.getpid()}-{_os.urandom(6).hex()}")
+            fd = _os.open(path, _os.O_RDWR | _os.O_CREAT | _os.O_EXCL, 0o600)
+        except OSError:
+            return None
+        try:
+            _os.posix_fallocate(fd, 0, total)  # the pages exist now: no SIGBUS on a full /dev/shm later
+            mm = _mmap.mmap(fd, total)
+        except OSError:
+            _os.unlink(path)
+            return None
+        finally:
+            _os.close(fd)
+        _np.frombuffer(mm, dtype=_np.int32, count=2)[:] = (_RING_MAGIC, count)
+        _np.frombuffer(mm, dtype=_np.int64, count=1, offset=8)[0] = slot
+        ring = _SlotRing(path, mm)
+        ring.owner = _os.getpid()
+        _mp_util.Finalize(ring, _unlink_quietly, args=(path,), exitpriority=10)
+        return ring
+
+    def fill(self, arrays):
+        """The C++ loader's arrays copied into a free slot, as a PairBatch of views; None
+        when no slot is free or the batch does not fit."""
+        layout, offset = [], 0
+        for key, a in arrays.items():
+            if a.dtype == _np.uint64:  # torch has no uint64: the same bits as int64
+                a = a.view(_np.int64)
+            offset = _align(offset, 8)  # every dtype's alignment
+            layout.append((key, a, offset))
+            offset += a.nbytes
+        if offset > self.slot:
+            return None
+        for step in range(self.count):
+            k = (self.next + step) % self.count
+            if self.flags[k] == 0:
+                break
+        else:
+            return None
+        self.next = (k + 1) % self.count
+        self.flags[k] = 1
+        # the views of a slot are made once per layout: the slot's previous batch is gone
+        # when its flag is 0, so its tensors can be handed out again
+        signature = tuple((key, a.dtype.str, a.shape) for key, a, _ in layout)
+        views = self.views.get(k)
+        if views is None or views[0] != signature:
+            base = self.header + k * self.slot
+            views = self.views[k] = (signature, [
+                (key, _np.frombuffer(self.mm, dtype=a.dtype, count=a.size, offset=base + start).reshape(a.shape))
+                for key, a, start in layout])
+            views[1][:] = [(key, view, _torch.from_numpy(view)) for key, view in views[1]]
+        out = PairBatch()
+        for (key, view, tensor), (_, a, _) in zip(views[1], layout):
+            view[...] = a
+            out[key] = tensor
+        return out
+
+    def message(self, batch):
+        """(path, slot, layout, others) when every tensor of ``batch`` lies in one slot of this
+        ring, else None."""
+        if getattr(self, "owner", None) != _os.getpid():
+            return None
+        origin = _np.frombuffer(self.mm, dtype=_np.uint8, count=1).ctypes.data
+        layout, others, k = [], {}, None
+        for key, value in batch.items():
+            if not isinstance(value, _torch.Tensor):
+                others[key] = value
+                continue
+            if not value.is_contiguous() or value.device.type != "cpu" or value.dtype not in _NUMPY_DTYPE:
+                return None
+            start = value.data_ptr() - origin - self.header
+            end = start + value.numel() * value.element_size()
+            slot = start // self.slot if start >= 0 else -1
+            if not 0 <= slot < self.count or end > (slot + 1) * self.slot or k not in (None, slot):
+                return None
+            k = slot
+            layout.append((key, _NUMPY_DTYPE[value.dtype], tuple(value.shape), start - slot * self.slot))
+        if k is None:
+            return None
+        return self.path, k, layout, others
+
+    def release(self, k):
+        self.flags[k] = 0
+
+
+class _NoRing:
+    """Stands for a ring that could not be made (no /dev/shm, or no space there)."""
+
+    def fill(self, arrays):
+        return None
+
+    def message(self, batch):
+        return None
+
+
+def _unlink_quietly(path):
+    try:
+        _os.unlink(path)
+    except OSError:
+        pass
+
+
+def _mapped_ring(path):
+    ring = _mapped_rings.get(path)
+    if ring is None:
+        # rings of workers that have exited go: their batches keep what they map alive
+        for p in [p for p in _mapped_rings if not _pid_alive(int(_os.path.basename(p).split("-")[2]))]:
+            del _mapped_rings[p]
+        fd = _os.open(path, _os.O_RDWR)
+        try:
+            mm = _mmap.mmap(fd, 0)
+        finally:
+            _os.close(fd)
+        _unlink_quietly(path)  # both processes have it mapped: nothing is left behind in /dev/shm
+        ring = _mapped_rings[path] = _SlotRing(path, mm)
+    return ring
+
+
+def _pid_alive(pid):
+    try:
+        _os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        pass
+    return True
+
+
+def _unpack_slot(path, k, layout, others):
+    ring = _mapped_ring(path)
+    base = _np.frombuffer(ring.mm, dtype=_np.uint8, count=ring.slot, offset=ring.header + k * ring.slot)
+    _weakref.finalize(base, ring.release, k)  # every view below keeps `base` alive
+    batch = PairBatch(others)
+    for key, dtype, shape, start in layout:
+        dt = _np.dtype(dtype)
+        n = _math.prod(shape) * dt.itemsize
+        batch[key] = _torch.from_numpy(base[start:start + n].view(dt).reshape(shape))
     return batch
 
 
@@ -90,7 +295,9 @@ class PairDataset(_torch.utils.data.IterableDataset):
     initialised, else 0 and 1. ``threads``: C++ threads that assemble batches ahead of
     the iteration in each iterating process (gala's PairLoader, GIL released); with
     ``num_workers=0`` they are the fast path (docs/python.md, "Speed"). ``prefetch``:
-    batches they keep ready or in flight.
+    batches they keep ready or in flight. ``shared_slots``: DataLoader workers hand batches
+    to the training process through slots of a shared-memory file that both map once
+    (docs/python.md, "Speed"); False sends every batch through torch's own queue path.
 
     A batch is a dict of tensors: ``start``, ``goal`` (B, 2, N, 3) float32 (normalised
     and augmented; side 0 left, 1 right; zero where invalid), ``valid`` and
@@ -102,7 +309,7 @@ class PairDataset(_torch.utils.data.IterableDataset):
     """
 
     def __init__(self, dataset, config=None, *, overrides=None, batch_size=None, num_batches=None, first_batch=0,
-                 rank=None, world_size=None, threads=1, prefetch=4):
+                 rank=None, world_size=None, threads=1, prefetch=4, shared_slots=True):
         super().__init__()
         self.dataset_path = dataset.path if isinstance(dataset, Dataset) else _os.fspath(dataset)
         path, doc = _config_document(config)
@@ -133,6 +340,7 @@ class PairDataset(_torch.utils.data.IterableDataset):
         if threads < 1 or prefetch < 1:
             raise ValueError(f"threads ({threads}) and prefetch ({prefetch}) must be at least 1")
         self.threads, self.prefetch = int(threads), int(prefetch)
+        self.shared_slots = bool(shared_slots)
         self._pid = None
         self._sampler = None
         s = self.sampler  # checks the configuration and the dataset now, in the caller's process
@@ -181,9 +389,20 @@ class PairDataset(_torch.utils.data.IterableDataset):
         loader = _gala.PairLoader(self.sampler, self.batch_size, indices.start, indices.step, self.threads,
                                   self.prefetch)
         for b in indices:
-            out = PairBatch((k, _tensor(v)) for k, v in loader.next().items())
+            arrays = loader.next()
+            out = self._worker_ring(arrays).fill(arrays) if info is not None and self.shared_slots else None
+            if out is None:
+                out = PairBatch((k, _tensor(v)) for k, v in arrays.items())
             out["batch_index"] = b
             yield out
+
+    def _worker_ring(self, arrays):
+        ring = _worker_rings.get(id(self))
+        if ring is None:
+            size = sum(_align(a.nbytes, 8) for a in arrays.values())
+            ring = _SlotRing.create(size) or _NoRing()
+            _worker_rings[id(self)] = ring
+        return ring
 
     def __getstate__(self):  # for spawned workers: the C++ sampler is reopened there
         state = dict(self.__dict__)

@@ -89,6 +89,68 @@ def test_dataloader_batches_do_not_depend_on_the_number_of_workers(example):
     assert not torch.equal(serial[0]["start"], serial[1]["start"])
 
 
+def in_ring(tensor, rings):
+    """The mapped worker ring whose shared memory holds ``tensor``, or None."""
+    for ring in rings:
+        origin = np.frombuffer(ring.mm, dtype=np.uint8, count=1).ctypes.data
+        if origin <= tensor.data_ptr() < origin + len(ring.mm):
+            return ring
+    return None
+
+
+def test_worker_batches_come_through_shared_memory_slots_freed_when_the_batch_goes(example):
+    import gc
+    import os
+
+    import gala.torch as gt
+    config = {**CONFIG, "train": {"batch_size": 8, "steps": 40}}
+    whole = PairDataset(example, config)
+    before = set(gt._mapped_rings)
+    loader = torch.utils.data.DataLoader(PairDataset(example, config), batch_size=None, num_workers=2,
+                                         persistent_workers=True)
+    # epoch 1 holds every batch: the 2 × 8 slots fill up, the other batches take torch's
+    # queue path, and no held batch is overwritten by a later one
+    held = list(loader)
+    rings = [gt._mapped_rings[p] for p in set(gt._mapped_rings) - before]
+    assert len(rings) == 2  # one ring per worker, mapped once
+    assert sum(in_ring(b["start"], rings) is not None for b in held) == 2 * gt._RING_SLOTS
+    assert sum(int(r.flags.sum()) for r in rings) == 2 * gt._RING_SLOTS  # every slot in use
+    for b in held:
+        ref = whole.batch(b["batch_index"])
+        for key in PAIR_KEYS + ["normalization", "augmentation"]:
+            assert torch.equal(b[key], ref[key]), key
+    # the files are gone from /dev/shm as soon as the training process has mapped them
+    assert not any(os.path.exists(r.path) for r in rings)
+    del held, b
+    gc.collect()
+    assert sum(int(r.flags.sum()) for r in rings) == 0  # the slots are free again
+    # epoch 2 lets each batch go: every one comes through a slot of the same rings
+    for b in loader:
+        assert in_ring(b["start"], rings) is not None
+        assert torch.equal(b["goal"], whole.batch(b["batch_index"])["goal"])
+    assert set(gt._mapped_rings) - before == {r.path for r in rings}
+    workers = [int(os.path.basename(r.path).split("-")[2]) for r in rings]
+    del loader
+    gc.collect()
+    assert not [f for f in os.listdir("/dev/shm") if any(f.startswith(f"gala-batches-{w}-") for w in workers)]
+
+
+def test_workers_without_shared_memory_send_the_same_batches_through_torchs_queue(example, monkeypatch):
+    import gala.torch as gt
+    monkeypatch.setattr(gt, "_SHM_DIR", "/nonexistent-gala-shm")  # the forked workers see it too
+    whole = PairDataset(example, CONFIG)
+    rings = list(gt._mapped_rings.values())
+    for shared in (True, False):
+        got = [b for b in torch.utils.data.DataLoader(PairDataset(example, CONFIG, shared_slots=shared),
+                                                      batch_size=None, num_workers=2)]
+        assert [b["batch_index"] for b in got] == list(range(6))
+        for b in got:
+            assert in_ring(b["start"], list(gt._mapped_rings.values())) is None
+            for key in PAIR_KEYS:
+                assert torch.equal(b[key], whole.batch(b["batch_index"])[key]), key
+    assert list(gt._mapped_rings.values()) == rings  # no ring was made
+
+
 def test_ranks_take_interleaved_batches(example):
     whole = PairDataset(example, CONFIG)
     ranks = [PairDataset(example, CONFIG, rank=r, world_size=2) for r in range(2)]
