@@ -2,8 +2,10 @@
 #include "fuzz_util.h"
 
 #include <hdf5.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <fstream>
 
@@ -19,6 +21,16 @@ struct Scratch {
     const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
     dir = base / ("gala-fuzz-" + std::to_string(::getpid()));
     fs::remove_all(dir, ec);
+    // a run that libFuzzer ended (crash, timeout, -max_total_time) exits without running
+    // this destructor: the folders of processes that no longer exist go now
+    for (const fs::directory_entry& e : fs::directory_iterator(base, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("gala-fuzz-", 0) != 0) continue;
+      char* end = nullptr;
+      const long pid = std::strtol(name.c_str() + 10, &end, 10);
+      if (end != nullptr && *end == '\0' && pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
+        fs::remove_all(e.path(), ec);
+    }
     fs::create_directories(dir);
   }
   ~Scratch() {
