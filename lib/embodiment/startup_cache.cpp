@@ -257,9 +257,14 @@ Status check_model(const KinematicModel& m) {
       for (int k = 0; k < 3; ++k)
         if (l.surface.faces(f, k) < 0 || l.surface.faces(f, k) >= l.surface.num_vertices())
           return data_loss("face index out of range");
+  for (const auto& l : m.links())
+    if (l.parent_joint < -1 || l.parent_joint >= int(m.joints().size())) return data_loss("link's joint out of range");
+  // an MJCF joint of a body on the world has no parent link (MuJoCo's forward kinematics
+  // does not read it); a URDF joint always has one
+  const int lowest_parent = m.format() == ModelFormat::kMjcf ? -1 : 0;
   for (const auto& j : m.joints())
-    if (j.parent_link < 0 || j.parent_link >= m.num_links() || j.child_link < 0 || j.child_link >= m.num_links() ||
-        j.position >= m.num_positions() || j.mimic_of >= m.num_positions())
+    if (j.parent_link < lowest_parent || j.parent_link >= m.num_links() || j.child_link < 0 ||
+        j.child_link >= m.num_links() || j.position >= m.num_positions() || j.mimic_of >= m.num_positions())
       return data_loss("joint index out of range");
   return Status::ok();
 }
