@@ -157,54 +157,98 @@ Status check_side_links(const EmbodimentSpec& spec, const KinematicModel& m, con
   return Status::ok();
 }
 
-// joints on the path from `link` up to the model's root link (URDF: one parent joint per link)
-std::vector<int> joints_to_root(const KinematicModel& m, int link) {
+// the links from `link` up to the top of its tree (the root link; MJCF: a body on the
+// world), `link` first
+std::vector<int> links_to_top(const KinematicModel& m, int link) {
   std::vector<int> out;
-  for (int guard = 0; link > 0 && m.link(link).parent_joint >= 0 && guard <= m.num_links(); ++guard) {
-    const int j = m.link(link).parent_joint;
-    out.push_back(j);
-    link = m.joints()[j].parent_link;
+  for (int guard = 0; link >= 0 && guard <= m.num_links(); ++guard) {
+    out.push_back(link);
+    link = m.parent_link(link);
   }
   return out;
 }
 
-// marks the joints between links a and b (the symmetric difference of their root paths)
-void mark_joints_between(const KinematicModel& m, int a, int b, std::vector<char>& joint_needed) {
-  const std::vector<int> pa = joints_to_root(m, a), pb = joints_to_root(m, b);
-  for (int j : pa)
-    if (std::find(pb.begin(), pb.end(), j) == pb.end()) joint_needed[size_t(j)] = 1;
-  for (int j : pb)
-    if (std::find(pa.begin(), pa.end(), j) == pa.end()) joint_needed[size_t(j)] = 1;
-}
+// Which joints move one link relative to another: those of the links on one link's path
+// to the top of the tree but not on the other's. A link's joints are every joint whose
+// child it is: one per URDF link (its parent joint), any number per MJCF body (several
+// hinges or slides all move it; a welded body has none, its parent link is still
+// followed). Ball and free joints (MJCF) have no position: one on such a path is an error.
+class JointsBetween {
+ public:
+  JointsBetween(const EmbodimentSpec& spec, const KinematicModel& m)
+      : spec_(spec), m_(m), link_joints_(size_t(m.num_links())), held_(mjcf_held_joints(m)),
+        needed_(m.joints().size(), 0) {
+    for (size_t j = 0; j < m.joints().size(); ++j) link_joints_[size_t(m.joints()[j].child_link)].push_back(int(j));
+  }
+
+  // marks the joints between links a and b; `field` and `what` name a and b in errors
+  Status mark(int a, int b, const std::string& field, const std::string& what) {
+    const std::vector<int> pa = links_to_top(m_, a), pb = links_to_top(m_, b);
+    for (const auto& [path, other] : {std::pair{&pa, &pb}, std::pair{&pb, &pa}})
+      for (int l : *path) {
+        if (std::find(other->begin(), other->end(), l) != other->end()) continue;  // a common ancestor
+        for (int j : link_joints_[size_t(l)]) needed_[size_t(j)] = 1;
+        for (const HeldJoint& h : held_)
+          if (h.link == l)
+            return spec_error(spec_, field,
+                              fmt::format("{} through {} joint '{}' (body '{}'), which gala holds at the model's pose: "
+                                          "it reads hinge and slide joints only",
+                                          what, h.type, h.name, m_.link(l).name));
+      }
+    return Status::ok();
+  }
+
+  // per position: its joint was marked, or it is the source of a marked one's mimic rule
+  // or coupling (closed transitively)
+  std::vector<char> positions() const {
+    std::vector<char> out(size_t(m_.num_positions()), 0);
+    for (int p = 0; p < m_.num_positions(); ++p)
+      out[size_t(p)] = needed_[size_t(&m_.position_joint(p) - m_.joints().data())];
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int p = 0; p < m_.num_positions(); ++p) {
+        const int src = m_.position_joint(p).mimic_of;
+        if (out[size_t(p)] && src >= 0 && !out[size_t(src)]) {
+          out[size_t(src)] = 1;
+          changed = true;
+        }
+      }
+    }
+    return out;
+  }
+
+ private:
+  const EmbodimentSpec& spec_;
+  const KinematicModel& m_;
+  std::vector<std::vector<int>> link_joints_;  // per link: the joints whose child it is
+  std::vector<HeldJoint> held_;
+  std::vector<char> needed_;  // per joint
+};
 
 // per position whether it moves a cloud link relative to its root link or the root link
-// relative to a kinematic wrist pose's base, closed over mimic sources; empty (all
-// needed) for MJCF, whose bodies may carry several joints or none
-std::vector<char> needed_positions(const EmbodimentSpec& spec, const KinematicModel& m, const int base_link[2]) {
-  if (m.format() != ModelFormat::kUrdf) return {};
-  std::vector<char> joint_needed(m.joints().size(), 0);
+// relative to a kinematic wrist pose's base, closed over mimic sources and couplings.
+// Errors: a ball or free joint (held at the model's pose) moves one of them.
+Result<std::vector<char>> needed_positions(const EmbodimentSpec& spec, const KinematicModel& m,
+                                           const int base_link[2]) {
+  JointsBetween between(spec, m);
   for (const Side s : kSides) {
     if (!spec.has_side(s)) continue;
     const SideSpec& side = spec.side(s);
+    const std::string base = std::string("/sides/") + to_string(s);
     const int root = m.find_link(side.root_link);
-    for (const auto& l : side.links) mark_joints_between(m, m.find_link(l), root, joint_needed);
-    if (side.wrist_pose && side.wrist_pose->from == WristPoseSpec::From::kKinematics)
-      mark_joints_between(m, base_link[size_t(index_of(s))], root, joint_needed);
-  }
-  std::vector<char> out(size_t(m.num_positions()), 0);
-  for (int p = 0; p < m.num_positions(); ++p)
-    out[size_t(p)] = joint_needed[size_t(&m.position_joint(p) - m.joints().data())];
-  for (bool changed = true; changed;) {  // a needed joint needs the joint it follows
-    changed = false;
-    for (int p = 0; p < m.num_positions(); ++p) {
-      const int src = m.position_joint(p).mimic_of;
-      if (out[size_t(p)] && src >= 0 && !out[size_t(src)]) {
-        out[size_t(src)] = 1;
-        changed = true;
-      }
+    for (size_t i = 0; i < side.links.size(); ++i)
+      GALA_RETURN_IF_ERROR(
+          between.mark(m.find_link(side.links[i]), root, fmt::format("{}/links/{}", base, i),
+                       fmt::format("link '{}' moves relative to root link '{}'", side.links[i], side.root_link)));
+    if (side.wrist_pose && side.wrist_pose->from == WristPoseSpec::From::kKinematics) {
+      const int b = base_link[size_t(index_of(s))];
+      GALA_RETURN_IF_ERROR(between.mark(
+          b, root, base + "/wrist_pose" + (side.wrist_pose->base_link.empty() ? "" : "/base_link"),
+          fmt::format("root link '{}' moves relative to the wrist pose's base link '{}'", side.root_link,
+                      m.link(b).name)));
     }
   }
-  return out;
+  return between.positions();
 }
 
 // a side's wrist pose base link (model root without one), checked against the model
@@ -247,6 +291,12 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     const std::string base = std::string("/sides/") + to_string(s);
     GALA_RETURN_IF_ERROR(check_side_links(spec, m, side, base));
     GALA_ASSIGN_OR_RETURN(e.base_link_[size_t(index_of(s))], wrist_base(spec, m, side, base));
+  }
+  GALA_ASSIGN_OR_RETURN(e.needed_position_, needed_positions(spec, m, e.base_link_));
+  for (const Side s : kSides) {
+    if (!spec.has_side(s)) continue;
+    const SideSpec& side = spec.side(s);
+    const std::string base = std::string("/sides/") + to_string(s);
     auto& slot = e.clouds_[size_t(index_of(s))];
     if (cached && cached->clouds[size_t(index_of(s))]) {
       slot = cached->clouds[size_t(index_of(s))];
@@ -257,7 +307,6 @@ Result<std::shared_ptr<const Embodiment>> Embodiment::from_spec(EmbodimentSpec s
     slot = std::move(cloud).value();
   }
   if (!cached) cache.finish_store({e.clouds_[0], e.clouds_[1]});
-  e.needed_position_ = needed_positions(spec, m, e.base_link_);
   e.model_ = std::move(model);
   e.spec_ = std::move(spec);
   return std::make_shared<const Embodiment>(std::move(e));

@@ -97,7 +97,10 @@ class Embodiment {
 
   /// Loads `path` (embodiment.yaml or its folder): spec, model, couplings, clouds.
   /// Every name in the spec is checked against the model; errors name the spec file and
-  /// the key (e.g. field "/joint_map/2/joint": unknown joint 'x'), or the model file.
+  /// the key (e.g. field "/joint_map/2/joint": unknown joint 'x'), or the model file; a
+  /// ball or free joint (MJCF, held at the model's pose) that moves a cloud link relative
+  /// to its root link, or the root link relative to a kinematic wrist pose's base, is an
+  /// error naming the joint, with field the link's key (or /sides/<side>/wrist_pose).
   static Result<std::shared_ptr<const Embodiment>> load(const std::filesystem::path& path,
                                                         const LoadOptions& options = {});
   /// As load() from an already parsed spec.
@@ -174,8 +177,9 @@ class Embodiment {
   /// the root link relative to a `from: kinematics` wrist pose's base (or is the source
   /// of a mimic rule or coupling of such a joint). Without a `joint_map`, joint_sources()
   /// lists only these joints, so a whole-robot model does not need its legs in the log.
-  /// MJCF models: every position (their link tree is MuJoCo's).
-  bool position_needed(int p) const { return needed_position_.empty() || needed_position_[size_t(p)]; }
+  /// MJCF: every hinge or slide joint of a body on the way moves it; a welded body (no
+  /// joint) moves with its parent; a floating base (free joint) is on neither way.
+  bool position_needed(int p) const { return needed_position_[size_t(p)]; }
 
  private:
   EmbodimentSpec spec_;
@@ -183,7 +187,7 @@ class Embodiment {
   std::shared_ptr<const EndEffectorCloud> clouds_[2];
   int num_points_ = 1024;
   std::vector<int> gripper_position_;
-  std::vector<char> needed_position_;  // per position; empty = all needed
+  std::vector<char> needed_position_;  // per position
   int base_link_[2] = {0, 0};           // per side: the wrist pose's base link
 };
 

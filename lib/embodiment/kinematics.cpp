@@ -23,6 +23,11 @@ int KinematicModel::find_joint(std::string_view name) const {
   return -1;
 }
 
+int KinematicModel::parent_link(int link) const {
+  const int j = links_[link].parent_joint;
+  return j < 0 ? -1 : joints_[j].parent_link;
+}
+
 int KinematicModel::find_position(std::string_view name) const {
   const int j = find_joint(name);
   return j < 0 ? -1 : joints_[j].position;

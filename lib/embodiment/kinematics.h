@@ -45,7 +45,9 @@ struct JointInfo {
 /// the link frame, metres; empty when the link has no geometry.
 struct LinkInfo {
   std::string name;
-  int parent_joint = -1;  ///< joint whose child this is (-1 for the root)
+  /// Joint whose child this is (-1 for the root); MJCF: the body's first hinge or slide
+  /// joint, -1 for a body without one (parent_link() gives its parent either way).
+  int parent_joint = -1;
   geometry::TriangleMesh surface;
   std::vector<std::string> sources;  ///< mesh files or primitive names, for messages
   bool closed = true;                ///< every part is a closed surface (primitives, or files that CGAL found closed)
@@ -97,6 +99,10 @@ class KinematicModel {
   int find_position(std::string_view joint_name) const;
   /// Joint index by name (any type), or -1.
   int find_joint(std::string_view joint_name) const;
+  /// The link `link` hangs from: its parent joint's parent link (URDF); MJCF: the parent
+  /// body, also for a body welded to it (no joint) or carrying several joints. -1 for the
+  /// root link and, in MJCF, for every body on the world.
+  virtual int parent_link(int link) const;
   /// Positions at rest: 0 clamped into each joint's limits.
   std::vector<double> neutral() const;
 
@@ -136,11 +142,13 @@ Result<std::shared_ptr<KinematicModel>> parse_urdf(const std::string& xml, const
                                                    const std::string& display_path, const ModelOptions& options = {});
 
 /// Loads an MJCF through MuJoCo: links are bodies, hinge and slide joints are positions
-/// (ball and free joints are rejected), geoms give the surfaces (mesh geoms from the
-/// compiled model's mesh arrays; box, sphere, cylinder, capsule and ellipsoid
-/// tessellated), linear joint equalities become mimic rules. forward() sets qpos by
-/// joint and runs mj_kinematics in a per-workspace mjData. Errors: not_found,
-/// invalid_argument with MuJoCo's message.
+/// (a body may carry several, each a JointInfo with that body as child link, or none),
+/// ball and free joints are held at the model's pose (qpos0: no JointInfo, no position;
+/// an Embodiment refuses a spec whose cloud or kinematic wrist pose they move), geoms give
+/// the surfaces (mesh geoms from the compiled model's mesh arrays; box, sphere, cylinder,
+/// capsule and ellipsoid tessellated), linear joint equalities become mimic rules.
+/// forward() sets qpos by joint and runs mj_kinematics in a per-workspace mjData. Errors:
+/// not_found, invalid_argument with MuJoCo's message.
 Result<std::shared_ptr<KinematicModel>> load_mjcf(const std::filesystem::path& path, const ModelOptions& options = {});
 
 /// load_urdf or load_mjcf by `format`.

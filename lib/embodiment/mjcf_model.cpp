@@ -1,6 +1,7 @@
 // MJCF → KinematicModel through MuJoCo 3 (the pinned wheel, cmake/FindGalaMuJoCo.cmake):
-// bodies are links, geoms their surfaces, linear joint and tendon equalities mimic
-// rules, and forward() runs mj_kinematics in a per-workspace mjData.
+// bodies are links, hinge and slide joints positions (ball and free joints held at
+// qpos0), geoms their surfaces, linear joint and tendon equalities mimic rules, and
+// forward() runs mj_kinematics in a per-workspace mjData.
 #include <mujoco/mujoco.h>
 
 // older releases write major * 100 + minor * 10 + patch (2.2.2: 222), newer ones
@@ -69,9 +70,15 @@ class MjcfModel : public KinematicModel {
     }
   }
 
+  // MuJoCo's body tree: a welded body (no joint) still has its parent body
+  int parent_link(int link) const override { return m_->body_parentid[link + 1] - 1; }
+
   mjModel* m_;
   std::vector<int> qpos_adr_;  // per position
 };
+
+// ball and free joints have no position: forward() leaves them at qpos0
+bool held(const mjModel* m, int j) { return m->jnt_type[j] == mjJNT_FREE || m->jnt_type[j] == mjJNT_BALL; }
 
 Eigen::Isometry3d pose_of(const mjtNum* pos, const mjtNum* quat) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -139,22 +146,34 @@ void add_bodies(const mjModel* m, ModelBuilder& b) {
   }
 }
 
-// hinge and slide joints, one position each, in MuJoCo's order
-Status add_joints(const mjModel* m, const ErrorContext& where, MjcfModel& model, ModelBuilder& b) {
+std::string joint_name(const mjModel* m, int j) {
+  const std::string name = name_of(m, m->name_jntadr[j]);
+  return name.empty() ? "joint" + std::to_string(j) : name;
+}
+
+// hinge and slide joints, one position each, in MuJoCo's order; a body with several has
+// one JointInfo per joint (all with that body as child link; the link's parent_joint is
+// the first). Ball and free joints get none: they are held at qpos0 (a floating base
+// moves its whole tree rigidly, so it moves no link relative to another of that tree; a
+// ball joint is noted here and refused by Embodiment where it moves a cloud). Returns,
+// per MuJoCo joint, its JointInfo index (-1 for held joints).
+std::vector<int> add_joints(const mjModel* m, const fs::path& path, MjcfModel& model, ModelBuilder& b) {
+  std::vector<int> index(size_t(m->njnt), -1);
   for (int j = 0; j < m->njnt; ++j) {
     const int type = m->jnt_type[j];
-    const std::string name = name_of(m, m->name_jntadr[j]);
-    if (type == mjJNT_FREE || type == mjJNT_BALL) {
-      ErrorContext w = where;
-      w.field = "joint " + name;
-      return unsupported(
-          "MJCF joint '" + name + "' is a ball or free joint; end-effector models use hinge and slide joints", w);
+    const int body = m->jnt_bodyid[j];
+    if (held(m, j)) {
+      if (type == mjJNT_BALL)
+        load_message(log::Level::kInfo,
+                     fmt::format("{}: ball joint '{}' of body '{}' is held at the model's pose (gala reads hinge and "
+                                 "slide joints)",
+                                 path.string(), joint_name(m, j), b.links()[size_t(body - 1)].name));
+      continue;
     }
     JointInfo info;
-    info.name = name.empty() ? "joint" + std::to_string(j) : name;
+    info.name = joint_name(m, j);
     info.type = type == mjJNT_SLIDE ? JointType::kPrismatic
                                     : (m->jnt_limited[j] ? JointType::kRevolute : JointType::kContinuous);
-    const int body = m->jnt_bodyid[j];
     info.child_link = body - 1;
     info.parent_link = m->body_parentid[body] - 1;
     info.T_parent_joint = pose_of(m->body_pos + 3 * body, m->body_quat + 4 * body);
@@ -164,12 +183,13 @@ Status add_joints(const mjModel* m, const ErrorContext& where, MjcfModel& model,
     info.lower = m->jnt_range[2 * j];
     info.upper = m->jnt_range[2 * j + 1];
     info.position = int(b.position_joint().size());
+    index[size_t(j)] = int(b.joints().size());
     if (b.links()[body - 1].parent_joint < 0) b.links()[body - 1].parent_joint = int(b.joints().size());
     b.position_joint().push_back(int(b.joints().size()));
     model.qpos_adr_.push_back(m->jnt_qposadr[j]);
     b.joints().push_back(info);
   }
-  return Status::ok();
+  return index;
 }
 
 // geoms: visual = no contacts (contype = conaffinity = 0), collision = the rest; if the
@@ -224,8 +244,12 @@ double linear_part(const mjtNum* c, const fs::path& path, const std::string& wha
   return c[1];
 }
 
-// follower = multiplier * leader + offset, in model positions
-void set_mimic(ModelBuilder& b, int follower_joint, int leader_joint, double multiplier, double offset) {
+// follower = multiplier * leader + offset, in model positions; `index` maps MuJoCo joint
+// ids to JointInfo indices (MuJoCo couples only hinge and slide joints, which all have one)
+void set_mimic(ModelBuilder& b, const std::vector<int>& index, int follower_mj, int leader_mj, double multiplier,
+               double offset) {
+  const int follower_joint = index[size_t(follower_mj)], leader_joint = index[size_t(leader_mj)];
+  if (follower_joint < 0 || leader_joint < 0) return;
   JointInfo& follower = b.joints()[follower_joint];
   follower.mimic_of = b.joints()[leader_joint].position;
   follower.multiplier = multiplier;
@@ -244,20 +268,22 @@ bool fixed_tendon(const mjModel* m, int t, std::vector<std::pair<int, double>>* 
 }
 
 // linear joint equalities become mimic rules: (q1 - q1_0) = c0 + c1 (q2 - q2_0)
-void add_joint_equality(const mjModel* m, int e, const fs::path& path, ModelBuilder& b) {
+void add_joint_equality(const mjModel* m, int e, const fs::path& path, const std::vector<int>& index,
+                        ModelBuilder& b) {
   const int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
   if (j2 < 0) return;  // a joint held at a constant: not a coupling
   const mjtNum* c = m->eq_data + mjNEQDATA * e;
-  const double c1 = linear_part(c, path, "joint equality on '" + b.joints()[j1].name + "'");
+  const double c1 = linear_part(c, path, "joint equality on '" + joint_name(m, j1) + "'");
   const double q1_0 = m->qpos0[m->jnt_qposadr[j1]], q2_0 = m->qpos0[m->jnt_qposadr[j2]];
-  set_mimic(b, j1, j2, c1, c[0] + q1_0 - c1 * q2_0);
+  set_mimic(b, index, j1, j2, c1, c[0] + q1_0 - c1 * q2_0);
 }
 
 // tendon equalities over fixed tendons, (L1 - L1_0) = c0 + c1 (L2 - L2_0), become mimic
 // rules where they couple two joints: two one-joint tendons (tendon1's joint follows
 // tendon2's), or tendon1 alone over two joints (held at its length: the second joint
 // follows the first). Other tendon equalities are not read: state them as couplings.
-void add_tendon_equality(const mjModel* m, int e, const fs::path& path, ModelBuilder& b) {
+void add_tendon_equality(const mjModel* m, int e, const fs::path& path, const std::vector<int>& index,
+                         ModelBuilder& b) {
   const int t1 = m->eq_obj1id[e], t2 = m->eq_obj2id[e];
   const std::string name = name_of(m, m->name_tendonadr[t1]);
   const mjtNum* c = m->eq_data + mjNEQDATA * e;
@@ -269,12 +295,12 @@ void add_tendon_equality(const mjModel* m, int e, const fs::path& path, ModelBui
     const auto [j1, ca] = a[0];
     const auto [j2, cb] = l[0];
     const double mult = linear_part(c, path, "tendon equality on '" + name + "'") * cb / ca;
-    set_mimic(b, j1, j2, mult, q0(j1) + c[0] / ca - mult * q0(j2));
+    set_mimic(b, index, j1, j2, mult, q0(j1) + c[0] / ca - mult * q0(j2));
   } else if (fixed && t2 < 0 && a.size() == 2 && a[1].second != 0) {
     // ca (qa - qa_0) + cb (qb - qb_0) = c0
     const auto [ja, ca] = a[0];
     const auto [jb, cb] = a[1];
-    set_mimic(b, jb, ja, -ca / cb, q0(jb) + c[0] / cb + ca / cb * q0(ja));
+    set_mimic(b, index, jb, ja, -ca / cb, q0(jb) + c[0] / cb + ca / cb * q0(ja));
   } else {
     load_message(log::Level::kWarning,
                  fmt::format("{}: tendon equality on '{}' does not couple two joints through fixed tendons; "
@@ -285,11 +311,11 @@ void add_tendon_equality(const mjModel* m, int e, const fs::path& path, ModelBui
 
 // active joint and tendon equalities; connect and weld constraints close loops that
 // forward kinematics does not solve: the spec's couplings state them
-void add_equality_mimics(const mjModel* m, const fs::path& path, ModelBuilder& b) {
+void add_equality_mimics(const mjModel* m, const fs::path& path, const std::vector<int>& index, ModelBuilder& b) {
   for (int e = 0; e < m->neq; ++e) {
     if (!m->eq_active0[e]) continue;
-    if (m->eq_type[e] == mjEQ_JOINT) add_joint_equality(m, e, path, b);
-    if (m->eq_type[e] == mjEQ_TENDON) add_tendon_equality(m, e, path, b);
+    if (m->eq_type[e] == mjEQ_JOINT) add_joint_equality(m, e, path, index, b);
+    if (m->eq_type[e] == mjEQ_TENDON) add_tendon_equality(m, e, path, index, b);
   }
 }
 
@@ -360,8 +386,20 @@ Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes)
   if (!raw) return invalid_argument(std::string("MuJoCo ") + mj_versionString() + " rejected the cached model");
   auto model = std::make_shared<MjcfModel>(raw);
   ModelBuilder{*model}.format() = ModelFormat::kMjcf;
-  for (int j = 0; j < raw->njnt; ++j) model->qpos_adr_.push_back(raw->jnt_qposadr[j]);
+  for (int j = 0; j < raw->njnt; ++j)  // per position, as add_joints made them
+    if (!held(raw, j)) model->qpos_adr_.push_back(raw->jnt_qposadr[j]);
   return std::shared_ptr<KinematicModel>(model);
+}
+
+std::vector<HeldJoint> mjcf_held_joints(const KinematicModel& model) {
+  std::vector<HeldJoint> out;
+  const auto* mm = dynamic_cast<const MjcfModel*>(&model);
+  if (!mm) return out;
+  const mjModel* m = mm->m_;
+  for (int j = 0; j < m->njnt; ++j)
+    if (held(m, j))
+      out.push_back({joint_name(m, j), m->jnt_type[j] == mjJNT_FREE ? "free" : "ball", m->jnt_bodyid[j] - 1});
+  return out;
 }
 
 namespace {
@@ -434,9 +472,9 @@ Result<std::shared_ptr<KinematicModel>> load_mjcf(const fs::path& path, const Mo
   b.source_path() = path;
 
   add_bodies(m, b);
-  GALA_RETURN_IF_ERROR(add_joints(m, where, *model, b));
+  const std::vector<int> joint_index = add_joints(m, path, *model, b);
   GALA_RETURN_IF_ERROR(add_geoms(m, path, options, b));
-  add_equality_mimics(m, path, b);
+  add_equality_mimics(m, path, joint_index, b);
   Status s = b.finalize();
   if (!s.is_ok()) return s.with(where);
   return std::shared_ptr<KinematicModel>(model);

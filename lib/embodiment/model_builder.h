@@ -93,6 +93,15 @@ Status mjcf_inputs(const std::filesystem::path& model_path, LoadInputs* inputs);
 
 /// An MJCF model's compiled MuJoCo model as MJB bytes; empty for other models.
 std::string mjcf_binary(const KinematicModel& model);
+/// An MJCF ball or free joint: no position, held at the model's pose (qpos0).
+struct HeldJoint {
+  std::string name;
+  std::string type;  ///< "ball" or "free"
+  int link = -1;     ///< the body it moves (relative to its parent body)
+};
+/// The held joints of an MJCF model, in MuJoCo's order; none for other models.
+std::vector<HeldJoint> mjcf_held_joints(const KinematicModel& model);
+
 /// A model of MJCF kind running on the MJB `bytes` (links and joints still empty: the
 /// caller fills them through ModelBuilder and finalizes). Errors: MuJoCo rejects the bytes.
 Result<std::shared_ptr<KinematicModel>> mjcf_from_binary(std::string_view bytes);

@@ -1,8 +1,9 @@
 // A small arm-mounted hand written by the tests (tests/embodiment/arm_hand_test.cpp,
-// tests/io/arm_hand_log_test.cpp): an arm of three revolute joints with box links (and
-// one arm link whose mesh file does not exist), a fixed mount to the palm (the hand's
-// root link), two fingers, and a leg branch off the base with a missing mesh; plus the
-// forward kinematics of the arm computed independently of gala, from the numbers below.
+// tests/embodiment/mjcf3_test.cpp, tests/io/arm_hand_log_test.cpp): an arm of three
+// revolute joints with box links (and one arm link whose mesh file does not exist), a
+// fixed mount to the palm (the hand's root link), two fingers, and a leg branch off the
+// base with a missing mesh, as URDF and as its MJCF twin; plus the forward kinematics of
+// the arm computed independently of gala, from the numbers below.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -51,6 +52,57 @@ inline std::string arm_hand_urdf(Finger2 finger2 = Finger2::kBox) {
 )";
 }
 
+/// The same robot as MJCF (MuJoCo 3): bodies for links, the fixed joints welded bodies
+/// (the palm on link3, finger2_tip on finger2), URDF origins as body pos and euler with
+/// eulerseq="XYZ" (fixed axes: R = Rz Ry Rx, URDF's rpy), box sizes halved; the arm and leg
+/// mesh assets name files that do not exist. `f2_follows_leg`: f2 = 0.5 leg by a joint
+/// equality (the twin of a URDF <mimic joint="leg" multiplier="0.5"/> on f2).
+inline std::string arm_hand_mjcf(bool f2_follows_leg = false) {
+  return std::string(R"(<mujoco model="toy_arm_hand">
+  <compiler angle="radian" eulerseq="XYZ" meshdir="meshes" autolimits="true"/>
+  <asset>
+    <mesh name="arm_cover" file="arm_cover_missing.obj"/>
+    <mesh name="leg_mesh" file="leg_missing.stl"/>
+  </asset>
+  <worldbody>
+    <body name="base">
+      <geom type="box" size="0.05 0.05 0.025"/>
+      <body name="link1" pos="0 0 0.1">
+        <joint name="a1" axis="0 0 1" range="-3 3"/>
+        <geom type="box" size="0.025 0.025 0.15" pos="0 0 0.15"/>
+        <body name="link2" pos="0 0 0.3" euler="0.3 0 0">
+          <joint name="a2" axis="0 1 0" range="-2 2"/>
+          <geom type="box" size="0.125 0.02 0.02" pos="0.125 0 0"/>
+          <body name="link3" pos="0.25 0 0" euler="0 0.2 -0.1">
+            <joint name="a3" axis="1 0 0" range="-3 3"/>
+            <geom type="mesh" mesh="arm_cover"/>
+            <body name="palm" pos="0.05 0 0" euler="0.1 -0.2 0.3">
+              <geom type="box" size="0.02 0.04 0.01" pos="0.02 0 0"/>
+              <body name="finger1" pos="0.04 0.02 0">
+                <joint name="f1" axis="0 1 0" range="0 1.5"/>
+                <geom type="box" size="0.02 0.0075 0.0075" pos="0.02 0 0"/>
+              </body>
+              <body name="finger2" pos="0.04 -0.02 0">
+                <joint name="f2" axis="0 1 0" range="0 1.5"/>
+                <geom type="box" size="0.02 0.0075 0.0075" pos="0.02 0 0"/>
+                <body name="finger2_tip" pos="0.04 0 0"/>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+      <body name="leg_link" pos="0 0 -0.05">
+        <joint name="leg" axis="1 0 0" range="-1 1"/>
+        <geom type="mesh" mesh="leg_mesh"/>
+      </body>
+    </body>
+  </worldbody>
+)") + (f2_follows_leg ? R"(  <equality><joint joint1="f2" joint2="leg" polycoef="0 0.5 0 0 0"/></equality>
+)"
+                                     : "") +
+         "</mujoco>\n";
+}
+
 /// The spec's common frame in the palm frame (`frame`) and the palm in the flange frame
 /// (`flange_to_root`), as in arm_hand_spec().
 inline Eigen::Isometry3d urdf_origin(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy) {
@@ -94,15 +146,10 @@ inline Eigen::Isometry3d xarm7_T_base_link7(const double (&q)[7]) {
   return T;
 }
 
-/// Writes robot.urdf and embodiment.yaml into `dir`; `wrist_pose` is the YAML of the
-/// side's wrist_pose block (indented by 4, empty: none). Returns the spec's path.
-inline std::filesystem::path write_arm_hand(const std::filesystem::path& dir, const std::string& wrist_pose,
-                                            Finger2 finger2 = Finger2::kBox, const std::string& name = "toy_arm_hand") {
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir / "robot.urdf") << arm_hand_urdf(finger2);
-  std::ofstream(dir / "embodiment.yaml") << "name: " << name << R"(
-kind: dexterous_hand
-model: robot.urdf
+/// The arm-hand spec over `model`; `wrist_pose` is the YAML of the side's wrist_pose
+/// block (indented by 4, empty: none).
+inline std::string arm_hand_spec(const std::string& name, const std::string& model, const std::string& wrist_pose) {
+  return "name: " + name + "\nkind: dexterous_hand\nmodel: " + model + R"(
 points: 256
 sides:
   right:
@@ -111,7 +158,26 @@ sides:
     tip_links: [finger2]
     frame: {xyz: [0.01, 0, 0], rpy: [0, 0, 0.2]}
     flange_to_root: {xyz: [0, 0, 0.02], rpy: [0.1, 0, 0]}
-)" << wrist_pose;
+)" + wrist_pose;
+}
+
+/// Writes robot.urdf and embodiment.yaml into `dir` (arm_hand_spec). Returns the spec's path.
+inline std::filesystem::path write_arm_hand(const std::filesystem::path& dir, const std::string& wrist_pose,
+                                            Finger2 finger2 = Finger2::kBox, const std::string& name = "toy_arm_hand") {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "robot.urdf") << arm_hand_urdf(finger2);
+  std::ofstream(dir / "embodiment.yaml") << arm_hand_spec(name, "robot.urdf", wrist_pose);
+  return dir / "embodiment.yaml";
+}
+
+/// Writes the MJCF twin, robot.xml (arm_hand_mjcf), and embodiment.yaml over it into `dir`.
+/// Returns the spec's path.
+inline std::filesystem::path write_arm_hand_mjcf(const std::filesystem::path& dir, const std::string& wrist_pose,
+                                                 bool f2_follows_leg = false,
+                                                 const std::string& name = "toy_arm_hand") {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "robot.xml") << arm_hand_mjcf(f2_follows_leg);
+  std::ofstream(dir / "embodiment.yaml") << arm_hand_spec(name, "robot.xml", wrist_pose);
   return dir / "embodiment.yaml";
 }
 

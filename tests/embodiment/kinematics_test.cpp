@@ -494,12 +494,28 @@ TEST(KinematicsTest, MjcfJointEqualityBecomesMimic) {
   q[m.find_position("ja")] = 0.6;
   m.forward(q, *ws);
   EXPECT_DOUBLE_EQ(ws->q[m.find_position("jb")], 0.1 - 0.5 * 0.6);
-  // ball and free joints are refused with the joint's name
-  const auto ball = dir.write("ball.xml", R"(<mujoco><worldbody><body name="x"><joint name="bj" type="ball"/>
-    <geom type="sphere" size="0.01"/></body></worldbody></mujoco>)");
-  auto refused = load_mjcf(ball);
-  ASSERT_FALSE(refused.is_ok());
-  EXPECT_THAT(refused.status().message(), ::testing::HasSubstr("'bj'"));
+  // ball and free joints have no position: held at the model's pose (qpos0), so x stays
+  // where the model puts it and y turns only by its hinge; y's parent is still x
+  const auto ball = dir.write("ball.xml", R"(<mujoco><compiler angle="radian"/><worldbody>
+    <body name="x" pos="0.1 0 0"><freejoint name="fj"/><geom type="sphere" size="0.01"/>
+      <body name="y" pos="0 0.2 0"><joint name="h" axis="0 0 1"/><joint name="bj" type="ball"/>
+        <geom type="sphere" size="0.01"/>
+        <body name="z" pos="0.3 0 0"><geom type="sphere" size="0.01"/></body></body></body></worldbody></mujoco>)");
+  auto held = load_mjcf(ball);
+  ASSERT_TRUE(held.is_ok()) << held.status().to_string();
+  const KinematicModel& h = **held;
+  ASSERT_EQ(h.num_positions(), 1);
+  EXPECT_EQ(h.position_joint(0).name, "h");
+  EXPECT_EQ(h.find_joint("bj"), -1);
+  EXPECT_EQ(h.find_joint("fj"), -1);
+  EXPECT_EQ(h.parent_link(h.find_link("y")), h.find_link("x"));
+  EXPECT_EQ(h.parent_link(h.find_link("z")), h.find_link("y"));
+  EXPECT_EQ(h.parent_link(h.find_link("x")), -1);
+  auto hws = h.make_workspace();
+  const std::vector<double> turn = {M_PI / 2};
+  h.forward(turn, *hws);
+  EXPECT_LT((hws->T_model_link[h.find_link("y")].translation() - Eigen::Vector3d(0.1, 0.2, 0)).norm(), 1e-12);
+  EXPECT_LT((hws->T_model_link[h.find_link("z")].translation() - Eigen::Vector3d(0.1, 0.5, 0)).norm(), 1e-12);
 }
 
 TEST(KinematicsTest, PlyMeshLoads) {

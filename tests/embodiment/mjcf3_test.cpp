@@ -1,7 +1,11 @@
 // MJCF in MuJoCo 3 syntax: default classes, position actuators with kp/kv, joint and
 // tendon equalities, OBJ and STL mesh assets, through an embodiment spec; the message of
-// a refused model; a whole robot whose non-cloud meshes are missing; MuJoCo Menagerie's Robotiq 2F-85 with the couplings that close its
-// four-bar linkage, checked against MuJoCo's own simulation.
+// a refused model; a whole robot whose non-cloud meshes are missing; a floating-base
+// humanoid whose log needs only the joints that move the hand (and the arm, for a
+// kinematic wrist pose), with bodies of several joints or none, equality-coupled fingers
+// and ball joints; the URDF/MJCF twin of the arm-mounted hand; MuJoCo Menagerie's
+// Robotiq 2F-85 with the couplings that close its four-bar linkage, checked against
+// MuJoCo's own simulation.
 #include <mujoco/mujoco.h>
 
 #include <gmock/gmock.h>
@@ -14,16 +18,20 @@
 
 #include <fmt/format.h>
 
+#include "arm_hand_model.h"
 #include "embodiment/kinematics.h"
 #include "embodiment/spec.h"
+#include "embodiment/startup_cache.h"
 #include "test_util.h"
 
 namespace gala::embodiment {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using testing::TempDir;
+namespace ts = gala::test_support;
 
 // a box [x0, x0 + lx] × [-ly/2, ly/2] × [-lz/2, lz/2] as OBJ text (outward faces)
 std::string box_obj(double x0, double lx, double ly, double lz) {
@@ -340,6 +348,365 @@ TEST(Mjcf3Test, WholeRobotReadsOnlyTheCloudBodiesMeshes) {
   auto broken = Embodiment::load(robot.path(), no_cache);
   ASSERT_FALSE(broken.is_ok());
   EXPECT_THAT(broken.status().to_string(), HasSubstr("link.obj"));
+}
+
+// ---- a floating-base humanoid: only the joints that move the hand are needed --------
+
+// A humanoid in MJCF: the pelvis floats (free joint) 1 m above the world; a leg (thigh
+// with two hinges, hip_pitch and hip_roll, then a knee hinge); a torso welded to the
+// pelvis (no joint); an arm whose upper_arm body carries two hinges (shoulder_pitch about
+// y, then shoulder_roll about x), an elbow hinge and a welded wrist_mount; the palm (the
+// hand's root link, welded, turned 90° about y) with an index finger whose tip follows it
+// (joint equality, 0.5×), a thumb body with two hinges (thumb_yaw about z, then
+// thumb_pitch about y), and a pinky driven by a hidden pinky_driver body outside the cloud
+// (pinky_joint = 1.2 pinky_drive, pinky_tip_joint = 0.8 pinky_joint). A second top-level
+// body after it, the table, is welded to the world. (The pelvis comes first: it is the
+// model's root link, the default base of a kinematic wrist pose.)
+constexpr const char* kHumanoidXml = R"(<mujoco model="mj3_humanoid">
+  <compiler angle="radian" meshdir="meshes" autolimits="true"/>
+  <asset>
+    <mesh name="palm" file="palm.stl"/>
+    <mesh name="link" file="link.obj"/>
+  </asset>
+  <worldbody>
+    <body name="pelvis" pos="0 0 1">
+      <freejoint name="floating_base"/>
+      <geom type="box" size="0.1 0.15 0.05"/>
+      <body name="thigh" pos="0 -0.1 -0.1">
+        <joint name="hip_pitch" axis="0 1 0" range="-2 2"/>
+        <joint name="hip_roll" axis="1 0 0" range="-1 1"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.4" size="0.05"/>
+        <body name="shin" pos="0 0 -0.4">
+          <joint name="knee" axis="0 1 0" range="0 2.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.4" size="0.04"/>
+        </body>
+      </body>
+      <body name="torso" pos="0 0 0.3">
+        <geom type="box" size="0.1 0.15 0.2"/>
+        <body name="upper_arm" pos="0 -0.2 0.15">
+          <joint name="shoulder_pitch" axis="0 1 0" range="-3 3"/>
+          <joint name="shoulder_roll" axis="1 0 0" range="-2 2"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.25" size="0.03"/>
+          <body name="forearm" pos="0 0 -0.25">
+            <joint name="elbow" axis="0 1 0" range="-2.5 0"/>
+            <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.025"/>
+            <body name="wrist_mount" pos="0 0 -0.2">
+              <body name="palm" euler="0 1.5707963267948966 0">
+                <geom type="mesh" mesh="palm"/>
+                <body name="index" pos="0.04 0.02 0">
+                  <joint name="index_joint" axis="0 1 0" range="0 1.5"/>
+                  <geom type="mesh" mesh="link"/>
+                  <body name="index_tip" pos="0.02 0 0">
+                    <joint name="index_tip_joint" axis="0 1 0" range="0 1.5"/>
+                    <geom type="mesh" mesh="link"/>
+                  </body>
+                </body>
+                <body name="thumb" pos="0 -0.03 0">
+                  <joint name="thumb_yaw" axis="0 0 1" range="-1 1"/>
+                  <joint name="thumb_pitch" axis="0 1 0" range="0 1.5"/>
+                  <geom type="mesh" mesh="link"/>
+                </body>
+                <body name="pinky_driver" pos="-0.02 0.025 0">
+                  <joint name="pinky_drive" axis="0 1 0" range="0 1.5"/>
+                  <geom type="sphere" size="0.005"/>
+                </body>
+                <body name="pinky" pos="0.04 -0.005 0">
+                  <joint name="pinky_joint" axis="0 1 0" range="0 2"/>
+                  <geom type="mesh" mesh="link"/>
+                  <body name="pinky_tip" pos="0.02 0 0">
+                    <joint name="pinky_tip_joint" axis="0 1 0" range="0 2"/>
+                    <geom type="mesh" mesh="link"/>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+    <body name="table" pos="1 0 0.4"><geom type="box" size="0.5 0.5 0.02"/></body>
+  </worldbody>
+  <equality>
+    <joint joint1="index_tip_joint" joint2="index_joint" polycoef="0 0.5 0 0 0"/>
+    <joint joint1="pinky_joint" joint2="pinky_drive" polycoef="0 1.2 0 0 0"/>
+    <joint joint1="pinky_tip_joint" joint2="pinky_joint" polycoef="0 0.8 0 0 0"/>
+  </equality>
+</mujoco>
+)";
+
+// the humanoid with `edit` applied to its MJCF (from → to, each once) and a spec whose
+// side has the wrist_pose block `wrist_pose` (indented by 4, empty: none)
+TempDir write_humanoid(const std::string& wrist_pose, const std::vector<std::pair<std::string, std::string>>& edit = {}) {
+  TempDir dir("mjcf3_humanoid");
+  dir.write("meshes/palm.stl", box_stl(0.04, 0.03, 0.01));
+  dir.write("meshes/link.obj", box_obj(0.0, 0.02, 0.01, 0.01));
+  std::string xml = kHumanoidXml;
+  for (const auto& [from, to] : edit) {
+    const size_t at = xml.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) xml.replace(at, from.size(), to);
+  }
+  dir.write("humanoid.xml", xml);
+  dir.write("embodiment.yaml", R"(name: mj3_humanoid
+kind: dexterous_hand
+model: humanoid.xml
+points: 512
+sides:
+  right:
+    root_link: palm
+    frame: {xyz: [0, 0, 0]}
+    links: [palm, index, index_tip, thumb, pinky, pinky_tip]
+)" + wrist_pose);
+  return dir;
+}
+
+constexpr const char* kKinematicWrist = "    wrist_pose: {from: kinematics}\n";
+
+std::shared_ptr<const Embodiment> load_humanoid(const TempDir& dir) {
+  LoadOptions o;
+  o.cache = false;
+  auto e = Embodiment::load(dir.path(), o);
+  EXPECT_TRUE(e.is_ok()) << e.status().to_string();
+  return e.is_ok() ? *e : nullptr;
+}
+
+std::vector<std::string> source_joints(const Embodiment& e) {
+  std::vector<std::string> out;
+  for (const JointSource& s : e.joint_sources()) out.push_back(s.joint);
+  return out;
+}
+
+TEST(Mjcf3HumanoidTest, OnlyTheHandsJointsAndTheArmsForAKinematicWristAreNeeded) {
+  const TempDir hand_dir = write_humanoid(""), fk_dir = write_humanoid(kKinematicWrist);
+  const auto hand = load_humanoid(hand_dir), fk = load_humanoid(fk_dir);
+  ASSERT_TRUE(hand && fk);
+  const KinematicModel& m = fk->model();
+  // the floating base is no position: the pelvis holds its model pose
+  EXPECT_EQ(m.find_position("floating_base"), -1);
+  EXPECT_EQ(m.num_positions(), 13);
+  // the hand: the index (its tip follows it), the thumb's two hinges on one body, and the
+  // pinky's hidden driver (the pinky and its tip follow it, transitively); the palm and
+  // wrist_mount are welded
+  EXPECT_THAT(hand->required_sources(), ElementsAre("index_joint", "thumb_yaw", "thumb_pitch", "pinky_drive"));
+  EXPECT_THAT(source_joints(*hand), ElementsAre("index_joint", "thumb_yaw", "thumb_pitch", "pinky_drive"));
+  // with a kinematic wrist pose from the model's root (the pelvis): the arm too, both of
+  // upper_arm's hinges; the torso is welded to the pelvis; never the leg
+  EXPECT_THAT(fk->required_sources(), ElementsAre("shoulder_pitch", "shoulder_roll", "elbow", "index_joint",
+                                                  "thumb_yaw", "thumb_pitch", "pinky_drive"));
+  EXPECT_EQ(fk->wrist_base_link(Side::kRight), m.find_link("pelvis"));
+  for (const char* j : {"hip_pitch", "hip_roll", "knee"}) {
+    EXPECT_FALSE(fk->position_needed(m.find_position(j))) << j;
+    EXPECT_FALSE(hand->position_needed(m.find_position(j))) << j;
+  }
+  for (const char* j : {"shoulder_pitch", "shoulder_roll", "elbow"})
+    EXPECT_FALSE(hand->position_needed(m.find_position(j))) << j;
+  // followers are needed (they move the cloud) but set by their rules, not from the log
+  for (const char* j : {"index_tip_joint", "pinky_joint", "pinky_tip_joint"}) {
+    EXPECT_TRUE(fk->position_needed(m.find_position(j))) << j;
+    EXPECT_GE(m.position_joint(m.find_position(j)).mimic_of, 0) << j;
+  }
+  // the parent of a welded body is its parent body
+  EXPECT_EQ(m.parent_link(m.find_link("palm")), m.find_link("wrist_mount"));
+  EXPECT_EQ(m.parent_link(m.find_link("wrist_mount")), m.find_link("forearm"));
+  EXPECT_EQ(m.parent_link(m.find_link("torso")), m.find_link("pelvis"));
+  EXPECT_EQ(m.parent_link(m.find_link("pelvis")), -1);
+
+  // a wrist pose from upper_arm: its two hinges move the base with the hand, so only the
+  // elbow of the arm is needed
+  const TempDir arm_dir = write_humanoid("    wrist_pose: {from: kinematics, base_link: upper_arm}\n");
+  const auto from_arm = load_humanoid(arm_dir);
+  ASSERT_TRUE(from_arm);
+  EXPECT_THAT(from_arm->required_sources(),
+              ElementsAre("elbow", "index_joint", "thumb_yaw", "thumb_pitch", "pinky_drive"));
+}
+
+TEST(Mjcf3HumanoidTest, LogWithOnlyTheNeededColumnsGivesTheSameCloudAndWristPose) {
+  const TempDir dir = write_humanoid(kKinematicWrist);
+  const auto e = load_humanoid(dir);
+  ASSERT_TRUE(e);
+  const KinematicModel& m = e->model();
+  const std::vector<std::string> needed = e->required_sources();
+  ASSERT_THAT(needed, ElementsAre("shoulder_pitch", "shoulder_roll", "elbow", "index_joint", "thumb_yaw",
+                                  "thumb_pitch", "pinky_drive"));
+  std::vector<std::string> every;  // every joint the log could set, legs included
+  for (int p = 0; p < m.num_positions(); ++p)
+    if (m.position_joint(p).mimic_of < 0) every.push_back(m.position_joint(p).name);
+  ASSERT_EQ(every.size(), 10u);
+  auto value = [](const std::string& joint) { return 0.1 + 0.05 * double(joint.size() % 7); };  // in every range
+  auto row = [&](const std::vector<std::string>& names) {
+    std::vector<double> v;
+    for (const auto& n : names) v.push_back(value(n));
+    return v;
+  };
+  auto only = e->bind(needed);
+  ASSERT_TRUE(only.is_ok()) << only.status().to_string();
+  auto all = e->bind(every);
+  ASSERT_TRUE(all.is_ok()) << all.status().to_string();
+  std::vector<double> q_only(size_t(m.num_positions())), q_all(size_t(m.num_positions()));
+  only->apply(row(needed), q_only);
+  all->apply(row(every), q_all);
+  EXPECT_EQ(q_only, q_all);
+  // the legs moved as well: nothing the embodiment writes changes
+  q_all = testing::set_joints(*e, q_all, {{"hip_pitch", -1.3}, {"hip_roll", 0.8}, {"knee", 2.1}});
+  auto ws_only = e->make_workspace(), ws_all = e->make_workspace();
+  std::vector<float> xyz_only(3 * 512), xyz_all(3 * 512);
+  std::vector<uint8_t> parts_only(512), parts_all(512);
+  ASSERT_TRUE(e->compute_cloud(q_only, Side::kRight, *ws_only, xyz_only, parts_only).is_ok());
+  ASSERT_TRUE(e->compute_cloud(q_all, Side::kRight, *ws_all, xyz_all, parts_all).is_ok());
+  EXPECT_EQ(xyz_only, xyz_all);
+  EXPECT_EQ(parts_only, parts_all);
+  const Eigen::Isometry3d T_only = e->T_base_common(Side::kRight, *ws_only);
+  EXPECT_EQ(T_only.matrix(), e->T_base_common(Side::kRight, *ws_all).matrix());
+  // T_pelvis_palm from the model's numbers: torso up 0.3, upper_arm at (0, −0.2, 0.15)
+  // turned by shoulder_pitch about y then shoulder_roll about x, the elbow 0.25 below
+  // about y, the palm 0.2 below it turned 90° about y (the common frame is the palm's)
+  auto rot = [](double a, const Eigen::Vector3d& axis) { return Eigen::Isometry3d(Eigen::AngleAxisd(a, axis)); };
+  auto shift = [](double x, double y, double z) { return Eigen::Isometry3d(Eigen::Translation3d(x, y, z)); };
+  const Eigen::Isometry3d want = shift(0, 0, 0.3) * shift(0, -0.2, 0.15) *
+                                 rot(value("shoulder_pitch"), Eigen::Vector3d::UnitY()) *
+                                 rot(value("shoulder_roll"), Eigen::Vector3d::UnitX()) * shift(0, 0, -0.25) *
+                                 rot(value("elbow"), Eigen::Vector3d::UnitY()) * shift(0, 0, -0.2) *
+                                 rot(1.5707963267948966, Eigen::Vector3d::UnitY());
+  EXPECT_LT((T_only.translation() - want.translation()).norm(), 1e-9);
+  EXPECT_LT(ts::rotation_angle_between(T_only.linear(), want.linear()), 1e-9);
+  // the followers took their rules: pinky = 1.2 drive, its tip 0.8 of that
+  const double drive = value("pinky_drive");
+  EXPECT_DOUBLE_EQ(ws_only->kinematics->q[size_t(m.find_position("pinky_tip_joint"))], 0.8 * 1.2 * drive);
+  // a log without a needed joint fails naming it
+  std::vector<std::string> no_elbow = needed;
+  no_elbow.erase(std::find(no_elbow.begin(), no_elbow.end(), "elbow"));
+  auto missing = e->bind(no_elbow);
+  ASSERT_FALSE(missing.is_ok());
+  EXPECT_THAT(missing.status().message(), HasSubstr("missing from the log for embodiment 'mj3_humanoid': elbow"));
+}
+
+TEST(Mjcf3HumanoidTest, CouplingFromTheSpecPullsInItsSource) {
+  // the thumb's yaw follows the knee by a spec coupling: the knee becomes a log source
+  const TempDir dir = write_humanoid("couplings:\n  - {joint: thumb_yaw, follows: knee, multiplier: 0.3}\n");
+  const auto e = load_humanoid(dir);
+  ASSERT_TRUE(e);
+  EXPECT_THAT(e->required_sources(), ElementsAre("knee", "index_joint", "thumb_pitch", "pinky_drive"));
+}
+
+TEST(Mjcf3HumanoidTest, BallJointsAreHeldAndRefusedWhereTheyMoveTheCloud) {
+  // a ball knee: held at the model's pose, and not needed
+  const TempDir leg_dir = write_humanoid(kKinematicWrist, {{R"(<joint name="knee" axis="0 1 0" range="0 2.5"/>)",
+                                                            R"(<joint name="knee" type="ball"/>)"}});
+  const auto leg = load_humanoid(leg_dir);
+  ASSERT_TRUE(leg);
+  EXPECT_EQ(leg->model().find_joint("knee"), -1);
+  EXPECT_EQ(leg->model().num_positions(), 12);
+  EXPECT_THAT(leg->required_sources(), ElementsAre("shoulder_pitch", "shoulder_roll", "elbow", "index_joint",
+                                                   "thumb_yaw", "thumb_pitch", "pinky_drive"));
+  // a ball thumb moves a cloud link: refused, naming the joint and the link's key
+  const TempDir hand_dir = write_humanoid("", {{R"(<joint name="thumb_pitch" axis="0 1 0" range="0 1.5"/>)",
+                                                R"(<joint name="thumb_ball" type="ball"/>)"}});
+  LoadOptions o;
+  o.cache = false;
+  auto hand = Embodiment::load(hand_dir.path(), o);
+  ASSERT_FALSE(hand.is_ok());
+  EXPECT_EQ(hand.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(hand.status().where().field, "/sides/right/links/3");
+  EXPECT_THAT(hand.status().message(),
+              HasSubstr("link 'thumb' moves relative to root link 'palm' through ball joint 'thumb_ball' (body "
+                        "'thumb'), which gala holds at the model's pose: it reads hinge and slide joints only"));
+  // a ball elbow moves the wrist pose: refused under its key
+  const TempDir arm_dir = write_humanoid(kKinematicWrist, {{R"(<joint name="elbow" axis="0 1 0" range="-2.5 0"/>)",
+                                                            R"(<joint name="elbow" type="ball"/>)"}});
+  auto arm = Embodiment::load(arm_dir.path(), o);
+  ASSERT_FALSE(arm.is_ok());
+  EXPECT_EQ(arm.status().where().field, "/sides/right/wrist_pose");
+  EXPECT_THAT(arm.status().message(), HasSubstr("root link 'palm' moves relative to the wrist pose's base link "
+                                                "'pelvis' through ball joint 'elbow' (body 'forearm')"));
+}
+
+TEST(Mjcf3HumanoidTest, FloatingBaseIsNeededOnlyAcrossTrees) {
+  // the wrist pose in the frame of the table, a body welded to the world: the pelvis's
+  // free joint now moves the hand relative to it, and it is held, so the spec is refused
+  const TempDir dir = write_humanoid("    wrist_pose: {from: kinematics, base_link: table}\n");
+  LoadOptions o;
+  o.cache = false;
+  auto e = Embodiment::load(dir.path(), o);
+  ASSERT_FALSE(e.is_ok());
+  EXPECT_EQ(e.status().where().field, "/sides/right/wrist_pose/base_link");
+  EXPECT_THAT(e.status().message(), HasSubstr("root link 'palm' moves relative to the wrist pose's base link 'table' "
+                                              "through free joint 'floating_base' (body 'pelvis')"));
+  // without the free joint the pelvis is welded to the world as well: the table is a fine base
+  const TempDir welded = write_humanoid("    wrist_pose: {from: kinematics, base_link: table}\n",
+                                        {{R"(<freejoint name="floating_base"/>)", ""}});
+  const auto ok = load_humanoid(welded);
+  ASSERT_TRUE(ok);
+  EXPECT_THAT(ok->required_sources(), ElementsAre("shoulder_pitch", "shoulder_roll", "elbow", "index_joint",
+                                                  "thumb_yaw", "thumb_pitch", "pinky_drive"));
+}
+
+TEST(Mjcf3HumanoidTest, NeededJointsComeFromTheCacheAsWell) {
+  // the floating base, and a hinge on the pelvis instead (a joint whose parent is the world)
+  for (const bool hinge : {false, true}) {
+    const TempDir dir = write_humanoid(
+        kKinematicWrist, hinge ? std::vector<std::pair<std::string, std::string>>{{R"(<freejoint name="floating_base"/>)",
+                                                                                  R"(<joint name="waist" axis="0 0 1"/>)"}}
+                               : std::vector<std::pair<std::string, std::string>>{});
+    ::setenv("GALA_CACHE_DIR", (dir.path() / "cache").c_str(), 1);
+    auto first = Embodiment::load(dir.path());
+    const StartupCacheCounts before = startup_cache_counts();
+    auto second = Embodiment::load(dir.path());  // from the entry the first load wrote
+    const StartupCacheCounts after = startup_cache_counts();
+    ::setenv("GALA_CACHE_DIR", "off", 1);
+    ASSERT_TRUE(first.is_ok() && second.is_ok()) << first.status().to_string() << second.status().to_string();
+    EXPECT_EQ(after.hits, before.hits + 1) << hinge;
+    EXPECT_EQ(after.rejected, before.rejected) << hinge;
+    EXPECT_EQ((*first)->required_sources(), (*second)->required_sources()) << hinge;
+    const KinematicModel& m = (*second)->model();
+    EXPECT_EQ(m.num_positions(), hinge ? 14 : 13);
+    EXPECT_EQ(m.parent_link(m.find_link("palm")), m.find_link("wrist_mount"));
+    EXPECT_EQ(m.find_position("waist") >= 0, hinge);
+    // the waist turns the whole robot: it moves nothing relative to the pelvis
+    if (hinge) {
+      EXPECT_FALSE((*second)->position_needed(m.find_position("waist")));
+    }
+  }
+}
+
+// ---- the arm-mounted hand as URDF and as MJCF ----------------------------------------
+
+TEST(Mjcf3TwinTest, UrdfAndMjcfOfOneRobotNeedTheSameJoints) {
+  for (const bool follows : {false, true}) {
+    for (const std::string& wrist : {std::string(kKinematicWrist), std::string()}) {
+      TempDir urdf_dir("twin_urdf"), mjcf_dir("twin_mjcf");
+      const auto urdf_spec = ts::write_arm_hand(urdf_dir.path(), wrist);
+      if (follows) {  // f2 follows the leg: <mimic> in the URDF, a joint equality in the MJCF
+        std::string urdf = ts::arm_hand_urdf();
+        const std::string f2_limit = R"(<limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
+  <link name="finger2">)";
+        const size_t at = urdf.find(f2_limit);
+        ASSERT_NE(at, std::string::npos);
+        urdf.insert(at + f2_limit.find("</joint>"), R"(<mimic joint="leg" multiplier="0.5"/>)");
+        std::ofstream(urdf_dir.path() / "robot.urdf") << urdf;
+      }
+      LoadOptions o;
+      o.cache = false;
+      auto u = Embodiment::load(urdf_spec, o);
+      auto j = Embodiment::load(ts::write_arm_hand_mjcf(mjcf_dir.path(), wrist, follows), o);
+      ASSERT_TRUE(u.is_ok()) << u.status().to_string();
+      ASSERT_TRUE(j.is_ok()) << j.status().to_string();
+      const std::string what = std::string(follows ? "f2 follows leg" : "independent") + (wrist.empty() ? "" : ", fk");
+      // the same names (the order is each model's joint order: URDF breadth-first, MJCF as written)
+      std::vector<std::string> sources = {"f1", follows ? "leg" : "f2"};
+      if (!wrist.empty()) sources.insert(sources.begin(), {"a1", "a2", "a3"});
+      EXPECT_EQ((*j)->required_sources(), sources) << what;
+      EXPECT_THAT((*u)->required_sources(), ::testing::UnorderedElementsAreArray(sources)) << what;
+      if (wrist.empty()) continue;
+      // the same robot: the MJCF wrist pose is the URDF's forward kinematics, computed in the test
+      auto ws = (*j)->make_workspace();
+      const double a[3] = {0.4, -0.3, 0.7};
+      (*j)->forward(testing::set_joints(**j, (*j)->neutral(), {{"a1", a[0]}, {"a2", a[1]}, {"a3", a[2]}}), *ws);
+      const Eigen::Isometry3d want = ts::arm_hand_T_base_palm(a[0], a[1], a[2]) * ts::arm_hand_T_root_common();
+      const Eigen::Isometry3d got = (*j)->T_base_common(Side::kRight, *ws);
+      EXPECT_LT((got.translation() - want.translation()).norm(), 1e-9) << what;
+      EXPECT_LT(ts::rotation_angle_between(got.linear(), want.linear()), 1e-9) << what;
+    }
+  }
 }
 
 // ---- MuJoCo Menagerie's Robotiq 2F-85 ----------------------------------------------

@@ -1,5 +1,6 @@
 // Joint logs of arm-mounted hands: T_ref_wrist from forward kinematics of the arm joints
-// (equal to FK composed in the test) with a wrist-centred cloud, or from pose columns in
+// (equal to FK composed in the test) with a wrist-centred cloud, also through gala-convert
+// over the robot's MJCF twin with only the needed columns, or from pose columns in
 // every declared representation (quaternion wxyz and xyzw, rotation vector, 6D by columns
 // and rows, 3×3, 3×4 and 4×4 matrices, m and mm) giving the same pose; pose columns in
 // the state in metres; bad columns and values named with their frame; an HDF5 (T, 4, 4)
@@ -188,6 +189,33 @@ TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
   auto ep = ds->episode(0);
   ASSERT_TRUE(ep.is_ok()) << ep.status().to_string();
   EXPECT_EQ(ep->header().at("pose_frame"), "world");
+  for (int f = 0; f < kT; ++f)
+    expect_pose_near(geometry::load_pose(ep->pose(f, Side::kRight)),
+                     ts::arm_hand_T_base_palm(0.3 * f, -0.2 * f, 0.4 * f) * ts::arm_hand_T_root_common(),
+                     fmt::format("frame {}", f));
+}
+
+// the MJCF twin of the robot through the tool: a log with only the arm and finger columns
+// (no leg) converts, and the poses are the same forward kinematics
+TEST(ArmHandLogTest, GalaConvertOverTheMjcfTwinReadsOnlyTheNeededColumns) {
+  const fs::path dir = scratch("tool_mjcf");
+  const auto spec = ts::write_arm_hand_mjcf(dir / "spec", "    wrist_pose: {from: kinematics}\n");
+  std::string csv = "time,a1,a2,a3,f1,f2\n";
+  for (int f = 0; f < kT; ++f)
+    csv += fmt::format("{},{},{},{},{},{}\n", 0.1 * f, 0.3 * f, -0.2 * f, 0.4 * f, 0.1 * f, 0.7 - 0.1 * f);
+  std::ofstream(dir / "log.csv") << csv;
+  const auto e = value_or_throw(emb::Embodiment::load(spec));
+  EXPECT_THAT(e->required_sources(), ElementsAre("a1", "a2", "a3", "f1", "f2"));  // the leg is not needed
+  const auto conv = ts::run_tool("gala-convert joints -q --num-points 1024 -e " + (dir / "spec").string() + " -o " +
+                                 (dir / "out").string() + " " + (dir / "log.csv").string());
+  ASSERT_EQ(conv.code, 0) << conv.out;
+  const auto check = ts::run_tool("gala-check -q " + (dir / "out").string());
+  EXPECT_EQ(check.code, 0) << check.out;
+  auto ds = shard::Dataset::open((dir / "out").string());
+  ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
+  auto ep = ds->episode(0);
+  ASSERT_TRUE(ep.is_ok()) << ep.status().to_string();
+  EXPECT_EQ(ep->info().state_names, (std::vector<std::string>{"a1", "a2", "a3", "f1", "f2"}));
   for (int f = 0; f < kT; ++f)
     expect_pose_near(geometry::load_pose(ep->pose(f, Side::kRight)),
                      ts::arm_hand_T_base_palm(0.3 * f, -0.2 * f, 0.4 * f) * ts::arm_hand_T_root_common(),
