@@ -147,13 +147,12 @@ EmbodimentDescription describe(const Embodiment& e) {
   for (const auto& l : model.links()) d.links.push_back(l.name);
   d.link_parent.assign(d.links.size(), -1);
   d.link_joint.assign(d.links.size(), -1);
+  for (size_t i = 0; i < d.links.size(); ++i) d.link_parent[i] = model.parent_link(int(i));  // MJCF: welded too
   const auto& joints = model.joints();
   for (size_t j = 0; j < joints.size(); ++j) {
     const JointInfo& ji = joints[j];
-    if (ji.child_link >= 0 && size_t(ji.child_link) < d.links.size() && d.link_joint[ji.child_link] < 0) {
-      d.link_parent[ji.child_link] = ji.parent_link;
+    if (ji.child_link >= 0 && size_t(ji.child_link) < d.links.size() && d.link_joint[ji.child_link] < 0)
       d.link_joint[ji.child_link] = int(j);
-    }
     JointDescription jd;
     jd.name = ji.name;
     jd.type = ji.type;
@@ -321,19 +320,8 @@ std::string format_description(const EmbodimentDescription& d) {
     const std::string next = root ? prefix : prefix + (last ? "    " : "|   ");
     for (size_t k = 0; k < children[link].size(); ++k) walk(children[link][k], next, k + 1 == children[link].size(), false);
   };
-  // the first root is the model's; a link without a recorded joint after it is an MJCF
-  // body welded to its parent (the loader keeps no joint, so no parent, for it)
-  std::vector<std::string> welded;
-  for (size_t r = 0; r < roots.size(); ++r) {
-    if (r > 0 && children[roots[r]].empty()) {
-      welded.push_back(d.links[roots[r]]);
-      continue;
-    }
-    walk(roots[r], "", true, true);
-  }
-  if (!welded.empty())
-    line(fmt::format("  welded bodies (no joint; their parent is not recorded by the {} loader): {}",
-                     d.model_format, fmt::join(welded, ", ")));
+  // the first root is the model's; MJCF: every other body on the world is a root too
+  for (const int r : roots) walk(r, "", true, true);
 
   // joints with limits
   line("");

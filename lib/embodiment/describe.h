@@ -61,8 +61,9 @@ struct EmbodimentDescription {
   int points = 0;
   uint64_t seed = 0;
   std::vector<std::string> links;  ///< model links, parents before children
-  /// Parent link of every link (-1: a root), by index into `links`, and the joint that
-  /// attaches it (-1: none recorded, e.g. an MJCF body welded to its parent).
+  /// Parent link of every link (-1: a root; MJCF: every body on the world), by index into
+  /// `links`, and the joint that attaches it (-1: none, an MJCF body welded to its parent
+  /// or held by a ball or free joint; MJCF: the body's first one when it has several).
   std::vector<int> link_parent, link_joint;
   std::vector<JointDescription> joints;
   std::optional<GripperSpec> gripper;

@@ -12,6 +12,7 @@
 #include <numbers>
 #include <random>
 
+#include "arm_hand_model.h"
 #include "core/rng.h"
 #include "embodiment/render.h"
 #include "test_util.h"
@@ -98,6 +99,24 @@ TEST(DescribeTest, JointsLimitsRulesAndTreeAreTheModels) {
   EXPECT_NE(text.find("ring_joint = 0.9 * middle_joint + 0.05   (model mimic)"), std::string::npos) << text;
   EXPECT_NE(text.find("pad_joint = 0.002 * middle_joint + 0   (spec couplings)"), std::string::npos) << text;
   EXPECT_NE(text.find("gripper: none"), std::string::npos);
+}
+
+TEST(DescribeTest, MjcfWeldedBodiesHangBelowTheirParents) {
+  TempDir dir("describe_mjcf_twin");
+  auto e = load_or_die(test_support::write_arm_hand_mjcf(dir.path(), ""));
+  ASSERT_TRUE(e);
+  const EmbodimentDescription d = describe(*e);
+  auto at = [&](const std::string& n) { return int(std::find(d.links.begin(), d.links.end(), n) - d.links.begin()); };
+  // the palm is welded to link3 and finger2_tip to finger2 (no joint), yet both have their parent
+  for (const auto& [child, parent] : {std::pair{"palm", "link3"}, std::pair{"finger2_tip", "finger2"}}) {
+    ASSERT_GE(d.link_parent[at(child)], 0) << child;
+    EXPECT_EQ(d.links[d.link_parent[at(child)]], parent) << child;
+    EXPECT_EQ(d.link_joint[at(child)], -1) << child;
+  }
+  EXPECT_EQ(d.link_parent[at("base")], -1);
+  const std::string text = format_description(d);
+  EXPECT_NE(text.find("a3 (revolute) -> link3\n  |           `-- (welded) -> palm\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("welded bodies"), std::string::npos) << text;
 }
 
 TEST(DescribeTest, PartsAndExtentAreTheClouds) {
