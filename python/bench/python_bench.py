@@ -104,6 +104,22 @@ def pairs_threads(sampler, batch, batches, threads):
     return run
 
 
+class _EmptyItems:
+    """An IterableDataset of payload-free dicts the size of a slot message: what torch's
+    DataLoader alone costs per item (built lazily: torch is imported after the readers)."""
+
+    def __new__(cls, count):
+        import torch
+
+        class Items(torch.utils.data.IterableDataset):
+            def __iter__(self):
+                info = torch.utils.data.get_worker_info()
+                layout = [("start", "<f4", (32, 2, 256, 3), 0)] * 11
+                for i in range(info.id, count, info.num_workers):
+                    yield {"batch_index": i, "path": "/dev/shm/gala-batches-0-0", "slot": 3, "layout": layout}
+        return Items()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=40, help="episodes (half grippers, half two-hand)")
@@ -178,6 +194,20 @@ def main():
                   f"({100 * pairs_n / t / rates[2]:.0f}% of the C++ sampler on 2 threads); "
                   f"first pass incl. worker start-up {pairs_n / first:,.0f} pairs/s")
             del loader
+
+        # torch's own cost per item: 2 workers that yield payload-free dicts
+        items = 10 * args.batches
+        loader = torch.utils.data.DataLoader(_EmptyItems(items), batch_size=None, num_workers=2,
+                                             persistent_workers=True)
+        for _ in loader:
+            pass
+
+        def drain():
+            for _ in loader:
+                pass
+        t = best_of(args.repeats, drain)
+        print(f"DataLoader(num_workers=2) of payload-free items (torch's per-item cost): {items / t:,.0f} items/s "
+              f"= {args.batch_size * items / t:,.0f} pairs/s at B = {args.batch_size} with no work per batch")
 
 
 if __name__ == "__main__":
