@@ -170,10 +170,9 @@ TEST(ArmHandLogTest, KinematicWristPoseIsTheArmsForwardKinematics) {
   EXPECT_GT((first_world - Eigen::Vector3d(p[0], p[1], p[2])).norm(), 0.1);
 }
 
-// the same through the tool: gala-convert joints writes the poses, gala-check finds nothing
-TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
-  const fs::path dir = scratch("tool");
-  ts::write_arm_hand(dir / "spec", "    wrist_pose: {from: kinematics}\n");
+// the arm-and-finger log of the tool tests (a1 a2 a3 f1 f2, no leg) converted by
+// gala-convert joints over the spec in dir/spec, checked by gala-check; its first episode
+shard::EpisodeView convert_arm_log_with_the_tool(const fs::path& dir) {
   std::string csv = "time,a1,a2,a3,f1,f2\n";
   for (int f = 0; f < kT; ++f)
     csv += fmt::format("{},{},{},{},{},{}\n", 0.1 * f, 0.3 * f, -0.2 * f, 0.4 * f, 0.1 * f, 0.7 - 0.1 * f);
@@ -181,18 +180,28 @@ TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
   // gala-check holds datasets to 1024-point clouds
   const auto conv = ts::run_tool("gala-convert joints -q --num-points 1024 -e " + (dir / "spec").string() + " -o " +
                                  (dir / "out").string() + " " + (dir / "log.csv").string());
-  ASSERT_EQ(conv.code, 0) << conv.out;
+  EXPECT_EQ(conv.code, 0) << conv.out;
   const auto check = ts::run_tool("gala-check -q " + (dir / "out").string());
   EXPECT_EQ(check.code, 0) << check.out;
-  auto ds = shard::Dataset::open((dir / "out").string());
-  ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
-  auto ep = ds->episode(0);
-  ASSERT_TRUE(ep.is_ok()) << ep.status().to_string();
-  EXPECT_EQ(ep->header().at("pose_frame"), "world");
+  const auto ds = value_or_throw(shard::Dataset::open((dir / "out").string()));
+  return value_or_throw(ds.episode(0));
+}
+
+// the kinematic wrist pose of every frame: the arm's forward kinematics of the logged joints
+void expect_the_arms_wrist_poses(const shard::EpisodeView& ep) {
   for (int f = 0; f < kT; ++f)
-    expect_pose_near(geometry::load_pose(ep->pose(f, Side::kRight)),
+    expect_pose_near(geometry::load_pose(ep.pose(f, Side::kRight)),
                      ts::arm_hand_T_base_palm(0.3 * f, -0.2 * f, 0.4 * f) * ts::arm_hand_T_root_common(),
                      fmt::format("frame {}", f));
+}
+
+// the same through the tool: gala-convert joints writes the poses, gala-check finds nothing
+TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
+  const fs::path dir = scratch("tool");
+  ts::write_arm_hand(dir / "spec", "    wrist_pose: {from: kinematics}\n");
+  const shard::EpisodeView ep = convert_arm_log_with_the_tool(dir);
+  EXPECT_EQ(ep.header().at("pose_frame"), "world");
+  expect_the_arms_wrist_poses(ep);
 }
 
 // the MJCF twin of the robot through the tool: a log with only the arm and finger columns
@@ -200,26 +209,11 @@ TEST(ArmHandLogTest, GalaConvertWritesTheKinematicWristPose) {
 TEST(ArmHandLogTest, GalaConvertOverTheMjcfTwinReadsOnlyTheNeededColumns) {
   const fs::path dir = scratch("tool_mjcf");
   const auto spec = ts::write_arm_hand_mjcf(dir / "spec", "    wrist_pose: {from: kinematics}\n");
-  std::string csv = "time,a1,a2,a3,f1,f2\n";
-  for (int f = 0; f < kT; ++f)
-    csv += fmt::format("{},{},{},{},{},{}\n", 0.1 * f, 0.3 * f, -0.2 * f, 0.4 * f, 0.1 * f, 0.7 - 0.1 * f);
-  std::ofstream(dir / "log.csv") << csv;
   const auto e = value_or_throw(emb::Embodiment::load(spec));
   EXPECT_THAT(e->required_sources(), ElementsAre("a1", "a2", "a3", "f1", "f2"));  // the leg is not needed
-  const auto conv = ts::run_tool("gala-convert joints -q --num-points 1024 -e " + (dir / "spec").string() + " -o " +
-                                 (dir / "out").string() + " " + (dir / "log.csv").string());
-  ASSERT_EQ(conv.code, 0) << conv.out;
-  const auto check = ts::run_tool("gala-check -q " + (dir / "out").string());
-  EXPECT_EQ(check.code, 0) << check.out;
-  auto ds = shard::Dataset::open((dir / "out").string());
-  ASSERT_TRUE(ds.is_ok()) << ds.status().to_string();
-  auto ep = ds->episode(0);
-  ASSERT_TRUE(ep.is_ok()) << ep.status().to_string();
-  EXPECT_EQ(ep->info().state_names, (std::vector<std::string>{"a1", "a2", "a3", "f1", "f2"}));
-  for (int f = 0; f < kT; ++f)
-    expect_pose_near(geometry::load_pose(ep->pose(f, Side::kRight)),
-                     ts::arm_hand_T_base_palm(0.3 * f, -0.2 * f, 0.4 * f) * ts::arm_hand_T_root_common(),
-                     fmt::format("frame {}", f));
+  const shard::EpisodeView ep = convert_arm_log_with_the_tool(dir);
+  EXPECT_EQ(ep.info().state_names, (std::vector<std::string>{"a1", "a2", "a3", "f1", "f2"}));
+  expect_the_arms_wrist_poses(ep);
 }
 
 // ---------------------------------------------------------------------------------------
