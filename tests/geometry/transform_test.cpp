@@ -254,11 +254,15 @@ TEST(TransformPointsTest, EveryCountGivesTheScalarBitsAndStaysInBounds) {
       const float x = in[size_t(3 * i)], y = in[size_t(3 * i + 1)], z = in[size_t(3 * i + 2)];
       for (int r = 0; r < 3; ++r) expected[size_t(3 * i + r)] = R(r, 0) * x + R(r, 1) * y + R(r, 2) * z + t[r];
     }
+    // bit patterns, not float ==: a −0 where the scalar code gives +0 would differ
+    const auto same_bits = [&](const std::vector<float>& got) {
+      return expected.empty() || std::memcmp(got.data(), expected.data(), expected.size() * sizeof(float)) == 0;
+    };
     transform_points(T, in.data(), out.data(), n);
-    ASSERT_EQ(0, std::memcmp(out.data(), expected.data(), expected.size() * sizeof(float))) << n << " points";
+    ASSERT_TRUE(same_bits(out)) << n << " points";
     for (size_t k = size_t(3 * n); k < out.size(); ++k) ASSERT_EQ(out[k], kGuard) << n << " points, float " << k;
     transform_points(T, in.data(), in.data(), n);
-    ASSERT_EQ(0, std::memcmp(in.data(), expected.data(), expected.size() * sizeof(float))) << n << " points in place";
+    ASSERT_TRUE(same_bits(in)) << n << " points in place";
   }
 }
 
