@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
 #include <set>
 
 #include "test_util.h"
@@ -345,14 +347,19 @@ TEST(HandSequence, BatchedSequenceEqualsFrameByFrame) {
   for (int i = 0; i < 37; ++i) ps.push_back(testing::example_params(m, 0.09 * i));
   std::vector<uint8_t> present(37, 1);
   present[3] = present[4] = present[30] = 0;
+  ps[10].trans.x() = std::numeric_limits<double>::quiet_NaN();  // present, but not a valid hand
   for (const int threads : {1, 2}) {
     const HandSequence q = value_or_throw(compute_hand_sequence(s, ps, present, threads));
     ManoWorkspace ws(m);
     HandFrame f = s.make_frame();
     for (int t = 0; t < 37; ++t) {
       SCOPED_TRACE(::testing::Message() << "threads " << threads << " frame " << t);
-      ASSERT_EQ(q.valid[size_t(t)], present[size_t(t)]);
-      if (!present[size_t(t)]) continue;
+      ASSERT_EQ(q.valid[size_t(t)], present[size_t(t)] && t != 10);
+      if (!q.valid[size_t(t)]) {  // absent or invalid: the frame's points stay zero
+        const auto first = q.points.begin() + ptrdiff_t(t) * 1024 * 3;
+        EXPECT_TRUE(std::all_of(first, first + 1024 * 3, [](float v) { return v == 0.0f; }));
+        continue;
+      }
       s.compute(ps[size_t(t)], &ws, &f, t);
       EXPECT_EQ(0, std::memcmp(f.points.data(), &q.points[size_t(t) * 1024 * 3], 1024 * 3 * sizeof(float)));
       EXPECT_EQ(0, std::memcmp(f.part_ids.data(), &q.part_ids[size_t(t) * 1024], 1024));
