@@ -58,9 +58,18 @@ class PairBatch(dict):
 
     def __reduce__(self):
         for ring in _worker_rings.values():
-            message = ring.message(self)
+            k, message = ring.locate(self)
             if message is not None:
                 return _unpack_slot, message
+            if k is not None:
+                # a slot's batch that code in the worker changed (a tensor added or
+                # replaced): it travels packed, and the packed copy no longer needs the slot
+                reduced = self._packed()
+                ring.release(k)
+                return reduced
+        return self._packed()
+
+    def _packed(self):
         layout, others, offset = [], {}, 0
         for key, value in self.items():
             if isinstance(value, _torch.Tensor):
@@ -182,39 +191,42 @@ class _SlotRing:
         views = self.views.get(k)
         if views is None or views[0] != signature:
             base = self.header + k * self.slot
-            views = self.views[k] = (signature, [
-                (key, _np.frombuffer(self.mm, dtype=a.dtype, count=a.size, offset=base + start).reshape(a.shape))
-                for key, a, start in layout])
-            views[1][:] = [(key, view, _torch.from_numpy(view)) for key, view in views[1]]
+            made = []
+            for key, a, start in layout:
+                view = _np.frombuffer(self.mm, dtype=a.dtype, count=a.size, offset=base + start).reshape(a.shape)
+                made.append((key, view, _torch.from_numpy(view)))
+            views = self.views[k] = (signature, made)
         out = PairBatch()
         for (key, view, tensor), (_, a, _) in zip(views[1], layout):
             view[...] = a
             out[key] = tensor
         return out
 
-    def message(self, batch):
-        """(path, slot, layout, others) when every tensor of ``batch`` lies in one slot of this
-        ring, else None."""
+    def locate(self, batch):
+        """(slot, message): the slot of this ring that holds a tensor of ``batch`` (None if
+        none does), and (path, slot, layout, others) when every tensor lies in that one slot
+        (else None)."""
         if getattr(self, "owner", None) != _os.getpid():
-            return None
+            return None, None
         origin = _np.frombuffer(self.mm, dtype=_np.uint8, count=1).ctypes.data
-        layout, others, k = [], {}, None
+        layout, others, k, whole = [], {}, None, True
         for key, value in batch.items():
             if not isinstance(value, _torch.Tensor):
                 others[key] = value
                 continue
-            if not value.is_contiguous() or value.device.type != "cpu" or value.dtype not in _NUMPY_DTYPE:
-                return None
             start = value.data_ptr() - origin - self.header
             end = start + value.numel() * value.element_size()
             slot = start // self.slot if start >= 0 else -1
-            if not 0 <= slot < self.count or end > (slot + 1) * self.slot or k not in (None, slot):
-                return None
-            k = slot
+            inside = value.device.type == "cpu" and 0 <= slot < self.count and end <= (slot + 1) * self.slot
+            if inside and k is None:
+                k = slot
+            if not (inside and slot == k and value.is_contiguous() and value.dtype in _NUMPY_DTYPE):
+                whole = False
+                continue
             layout.append((key, _NUMPY_DTYPE[value.dtype], tuple(value.shape), start - slot * self.slot))
-        if k is None:
-            return None
-        return self.path, k, layout, others
+        if k is None or not whole:
+            return k, None
+        return k, (self.path, k, layout, others)
 
     def release(self, k):
         self.flags[k] = 0
@@ -226,8 +238,8 @@ class _NoRing:
     def fill(self, arrays):
         return None
 
-    def message(self, batch):
-        return None
+    def locate(self, batch):
+        return None, None
 
 
 def _unlink_quietly(path):

@@ -135,6 +135,39 @@ def test_worker_batches_come_through_shared_memory_slots_freed_when_the_batch_go
     assert not [f for f in os.listdir("/dev/shm") if any(f.startswith(f"gala-batches-{w}-") for w in workers)]
 
 
+def test_a_slot_batch_changed_in_the_worker_travels_packed_and_frees_its_slot(example, monkeypatch):
+    # what a worker does, in this process: a batch filled into a slot travels as a slot
+    # message; one that code in the worker changed (a tensor added) travels packed, and
+    # its slot is free again at once, so such batches do not use up the ring
+    import gc
+    import pickle
+
+    import gala.torch as gt
+    pairs = PairDataset(example, CONFIG)
+    arrays = pairs.sampler.batch(0, 8)
+    ring = gt._SlotRing.create(sum(gt._align(a.nbytes, 8) for a in arrays.values()))
+    assert ring is not None
+    monkeypatch.setitem(gt._worker_rings, "test", ring)
+    plain = ring.fill(arrays)
+    plain["batch_index"] = 0
+    k = int(np.flatnonzero(ring.flags)[0])
+    received = pickle.loads(pickle.dumps(plain))
+    assert in_ring(received["start"], [gt._mapped_rings[ring.path]]) is not None
+    assert torch.equal(received["start"], pairs.batch(0)["start"]) and received["batch_index"] == 0
+    assert ring.flags[k] == 1
+    del received
+    gc.collect()
+    assert ring.flags[k] == 0  # the receiver's last view went: the slot is free
+    changed = ring.fill(arrays)
+    changed["batch_index"] = 0
+    changed["noise"] = torch.zeros(3)
+    assert int(ring.flags.sum()) == 1
+    received = pickle.loads(pickle.dumps(changed))
+    assert int(ring.flags.sum()) == 0  # packed: the slot was released when it was pickled
+    assert in_ring(received["start"], [gt._mapped_rings[ring.path]]) is None
+    assert torch.equal(received["goal"], pairs.batch(0)["goal"]) and torch.equal(received["noise"], torch.zeros(3))
+
+
 def test_workers_without_shared_memory_send_the_same_batches_through_torchs_queue(example, monkeypatch):
     import gala.torch as gt
     monkeypatch.setattr(gt, "_SHM_DIR", "/nonexistent-gala-shm")  # the forked workers see it too
