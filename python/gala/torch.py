@@ -37,6 +37,28 @@ def _config_document(config):
     raise TypeError(f"config must be a path to a gala-train configuration or a dict, not {type(config).__name__}")
 
 
+def _mixture_entries(entries):
+    """``data.datasets`` entries from PairDataset's list form (paths absolute)."""
+    out = []
+    for i, e in enumerate(entries):
+        if isinstance(e, dict):
+            if "path" not in e:
+                raise ValueError(f"mixture entry {i} has no 'path'")
+            entry = dict(e)
+        elif isinstance(e, tuple):
+            if len(e) != 2:
+                raise ValueError(f"mixture entry {i} is a tuple of {len(e)} values, not (path, weight)")
+            entry = {"path": e[0], "weight": float(e[1])}
+        else:
+            entry = {"path": e}
+        p = entry["path"]
+        entry["path"] = _os.path.abspath(p.path if isinstance(p, Dataset) else _os.fspath(p))
+        out.append(entry)
+    if not out:
+        raise ValueError("a mixture needs at least one dataset")
+    return out
+
+
 def _merge(doc, patch):
     for key, value in patch.items():
         if isinstance(value, dict) and isinstance(doc.get(key), dict):
@@ -296,12 +318,15 @@ def _tensor(array):
 class PairDataset(_torch.utils.data.IterableDataset):
     """Start-goal pair batches of a gala dataset.
 
-    ``dataset``: a :class:`gala.Dataset` or its path. ``config``: a gala-train YAML file
-    (read as gala-train reads it), a dict of gala-train keys (``seed``, ``data``,
-    ``train``, ``model``: docs/tools/gala-train.md), or None for gala-train's defaults;
-    ``overrides`` is merged into it (e.g. ``{"data": {"num_points": 1024}}``). The
-    configuration's data source (data.dataset, a data.datasets mixture or
-    data.fixed_pairs) is replaced by ``dataset``. ``batch_size`` defaults to
+    ``dataset``: a :class:`gala.Dataset` or its path; a list for a mixture as gala-train's
+    ``data.datasets``, each entry a path, a :class:`gala.Dataset`, a ``(path, weight)``
+    tuple or a dict with ``path`` and optionally ``weight``, ``interval`` and ``name``; or
+    None for the configuration's own data source (``data.dataset`` or ``data.datasets``).
+    ``config``: a gala-train YAML file (read as gala-train reads it), a dict of gala-train
+    keys (``seed``, ``data``, ``train``, ``model``: docs/tools/gala-train.md), or None for
+    gala-train's defaults; ``overrides`` is merged into it (e.g. ``{"data":
+    {"num_points": 1024}}``). A ``dataset`` given replaces the configuration's data source
+    (data.dataset, a data.datasets mixture or data.fixed_pairs). ``batch_size`` defaults to
     train.batch_size and ``num_batches`` to train.steps − first_batch (the batches of one
     gala-train run); ``rank`` and ``world_size`` default to torch.distributed's when it is
     initialised, else 0 and 1. ``threads``: C++ threads that assemble batches ahead of
@@ -313,7 +338,9 @@ class PairDataset(_torch.utils.data.IterableDataset):
 
     A batch is a dict of tensors: ``start``, ``goal`` (B, 2, N, 3) float32 (normalised
     and augmented; side 0 left, 1 right; zero where invalid), ``valid`` and
-    ``duplicated`` (B, 2) bool, ``episode`` (B,) int64 dataset ordinal, ``start_frame``,
+    ``duplicated`` (B, 2) bool, ``episode`` (B,) int64 sampler ordinal (the dataset
+    ordinal; in a mixture the entries' episodes counted in order), ``dataset`` (B,) int32
+    the mixture entry (0 with one dataset), ``start_frame``,
     ``goal_frame`` (B,) int32, ``reversed`` (B,) bool, ``normalization`` and
     ``augmentation`` (B, 2, 4, 4) float64 Sim(3) matrices, ``language_hash`` (B,) int64
     (the bits of XXH64), ``batch_index``; with a camera also ``start_image``,
@@ -323,21 +350,29 @@ class PairDataset(_torch.utils.data.IterableDataset):
     def __init__(self, dataset, config=None, *, overrides=None, batch_size=None, num_batches=None, first_batch=0,
                  rank=None, world_size=None, threads=1, prefetch=4, shared_slots=True):
         super().__init__()
-        self.dataset_path = dataset.path if isinstance(dataset, Dataset) else _os.fspath(dataset)
         path, doc = _config_document(config)
         patch = _merge({}, overrides or {})
         if batch_size is not None:
             _merge(patch, {"train": {"batch_size": int(batch_size)}})
-        # ``dataset`` is the one data source: a mixture (data.datasets) or pair file of the
-        # configuration is dropped (None is a merge patch's removal)
-        _merge(patch, {"data": {"dataset": _os.path.abspath(self.dataset_path), "datasets": None,
-                                "fixed_pairs": None}})
+        # a ``dataset`` given is the one data source: the configuration's others are dropped
+        # (None is a merge patch's removal); a single path is opened here, once per process
+        self.dataset_path = None
+        if isinstance(dataset, (list, tuple)):
+            source = {"dataset": None, "datasets": _mixture_entries(dataset), "fixed_pairs": None}
+        elif dataset is not None:
+            self.dataset_path = _os.path.abspath(dataset.path if isinstance(dataset, Dataset) else _os.fspath(dataset))
+            source = {"dataset": self.dataset_path, "datasets": None, "fixed_pairs": None}
+        else:
+            source = {}
+        if source:
+            _merge(patch, {"data": source})
         if path:
             self._config_path, self._config_json = path, _json.dumps(patch)
         else:
             doc = _merge(doc, patch)
-            for key in ("datasets", "fixed_pairs"):
-                doc["data"].pop(key)
+            for key in ("dataset", "datasets", "fixed_pairs"):
+                if doc.get("data", {}).get(key, 0) is None:
+                    doc["data"].pop(key)
             self._config_path, self._config_json = "", _json.dumps(doc)
         if rank is None or world_size is None:
             dist = _torch.distributed
@@ -364,10 +399,16 @@ class PairDataset(_torch.utils.data.IterableDataset):
     def sampler(self):
         """The C++ pair sampler (one per process: DataLoader workers open their own)."""
         if self._sampler is None or self._pid != _os.getpid():
-            ds = _gala.Dataset(self.dataset_path, True, False)
+            ds = _gala.Dataset(self.dataset_path, True, False) if self.dataset_path else None
             self._sampler = _gala.PairSampler(ds, self._config_path, self._config_json)
             self._pid = _os.getpid()
         return self._sampler
+
+    @property
+    def datasets(self):
+        """The mixture's entries as dicts (``path``, ``weight``, ``name``: the keys of
+        gala-train's log line counts); [] for one dataset."""
+        return self.sampler.datasets
 
     @property
     def pairs_per_epoch(self):

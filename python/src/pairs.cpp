@@ -45,6 +45,7 @@ nb::dict batch_dict(pairs::PairBatch b) {
   d["start_frame"] = per_pair<int32_t>(b, {B}, 1, [](const pairs::PairInfo& p, int32_t* o) { *o = p.spec.start_frame; });
   d["goal_frame"] = per_pair<int32_t>(b, {B}, 1, [](const pairs::PairInfo& p, int32_t* o) { *o = p.spec.goal_frame; });
   d["reversed"] = per_pair<bool>(b, {B}, 1, [](const pairs::PairInfo& p, uint8_t* o) { *o = p.spec.reversed; });
+  d["dataset"] = per_pair<int32_t>(b, {B}, 1, [](const pairs::PairInfo& p, int32_t* o) { *o = p.spec.dataset; });
   d["language_hash"] =
       per_pair<uint64_t>(b, {B}, 1, [](const pairs::PairInfo& p, uint64_t* o) { *o = p.language_hash; });
   const auto sim3s = [&](bool augmentation) {
@@ -112,10 +113,14 @@ void bind_pairs(nb::module_& m) {
             new (self) Sampler{};
             self->config = config_path.empty() ? value(train::config_from_json(doc, "<configuration>"))
                                                : value(train::load_config(config_path, doc));
+            // None: the configuration's own data source (data.dataset or a data.datasets
+            // mixture), opened as gala-train opens it
+            const shard::Dataset* ds = dataset.is_none() ? nullptr : &dataset_of(dataset);
             nb::gil_scoped_release release;
-            self->s = value(pairs::PairSampler::create(dataset_of(dataset), self->config.data.sampler));
+            self->s = ds ? value(pairs::PairSampler::create(*ds, self->config.data.sampler))
+                         : value(train::open_sampler(self->config.data));
           },
-          nb::arg("dataset"), nb::arg("config_path"), nb::arg("config_json"))
+          nb::arg("dataset").none(), nb::arg("config_path"), nb::arg("config_json"))
       .def("batch", &Sampler::batch, nb::arg("first"), nb::arg("count"))
       .def_prop_ro("batch_size", [](const Sampler& s) { return s.config.train.batch_size; })
       .def_prop_ro("steps", [](const Sampler& s) { return s.config.train.steps; })
@@ -125,6 +130,20 @@ void bind_pairs(nb::module_& m) {
       .def_prop_ro("num_points", [](const Sampler& s) { return s.s->num_points(); })
       .def_prop_ro("image_size", [](const Sampler& s) { return s.s->image_size(); })
       .def_prop_ro("dataset_path", [](const Sampler& s) { return s.config.data.dataset; })
+      .def_prop_ro("num_datasets", [](const Sampler& s) { return s.s->num_datasets(); })
+      // the mixture's entries as gala-train names them (path, weight, name); [] for one dataset
+      .def_prop_ro("datasets",
+                   [](const Sampler& s) {
+                     nb::list out;
+                     for (const train::DatasetEntry& e : s.config.data.datasets) {
+                       nb::dict d;
+                       d["path"] = e.path;
+                       d["weight"] = e.weight;
+                       d["name"] = e.name;
+                       out.append(d);
+                     }
+                     return out;
+                   })
       .def_prop_ro("options_json", [](const Sampler& s) { return pairs::options_to_json(s.s->options()).dump(); })
       .def("episode_id", [](const Sampler& s, int64_t i) {
         if (i < 0 || i >= s.s->num_episodes())

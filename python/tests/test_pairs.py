@@ -67,6 +67,82 @@ def test_the_dataset_given_replaces_a_mixture_or_pair_file_of_the_configuration(
         np.testing.assert_array_equal(with_pairs.batch(1)[key], plain.batch(1)[key], err_msg=key)
 
 
+@pytest.fixture(scope="module")
+def two_datasets(tmp_path_factory):
+    """A grippers-only and a hands-only dataset (another seed), for mixtures."""
+    root = tmp_path_factory.mktemp("mixture")
+    run_tool("gala-make-example", root / "grippers", "--grippers", 3, "--hands", 0, "--frames", 12, "--seed", 3)
+    run_tool("gala-make-example", root / "hands", "--grippers", 0, "--hands", 2, "--frames", 12, "--seed", 5)
+    return root / "grippers", root / "hands"
+
+
+def test_a_mixture_draws_each_dataset_by_its_weight(two_datasets):
+    grippers, hands = two_datasets
+    pairs = PairDataset([(grippers, 3), {"path": hands, "name": "humans"}], CONFIG, batch_size=500)
+    assert [(d["weight"], d["name"]) for d in pairs.datasets] == [(3.0, "grippers"), (1.0, "humans")]
+    ids = {i: gala.Dataset(p).episode_ids for i, p in enumerate(two_datasets)}
+    drawn = np.concatenate([pairs.batch(b)["dataset"].numpy() for b in range(20)])
+    assert drawn.shape == (10000,)
+    # 3 : 1 over 10 000 pairs, within the issue's 2 points
+    assert abs(np.mean(drawn == 0) - 0.75) < 0.02
+    # the episode ordinal counts the first entry's episodes, then the second's
+    batch = pairs.batch(0)
+    n0 = len(ids[0])
+    for d, e in zip(batch["dataset"].tolist(), batch["episode"].tolist()):
+        assert (e < n0) == (d == 0)
+        assert pairs.sampler.episode_id(e) == ids[d][e - (0 if d == 0 else n0)]
+
+
+def test_a_mixture_in_the_configuration_is_the_data_source_when_no_dataset_is_given(two_datasets, tmp_path):
+    grippers, hands = two_datasets
+    config = tmp_path / "mixture.yaml"
+    # relative paths resolve against the file's folder, as gala-train resolves them
+    rel = [__import__("os").path.relpath(p, tmp_path) for p in two_datasets]
+    config.write_text("seed: 7\n"
+                      f"data:\n  datasets:\n    - {{path: {rel[0]}, weight: 3}}\n"
+                      f"    - {{path: {rel[1]}, interval: {{min: 2, max: 3}}}}\n"
+                      "  num_points: 64\n  interval: {min: 1, max: 6}\n  reverse_probability: 0.3\n"
+                      "train: {batch_size: 8, steps: 6}\n")
+    from_file = PairDataset(None, config)
+    from_list = PairDataset([(grippers, 3), {"path": hands, "interval": {"min": 2, "max": 3}}], CONFIG)
+    assert from_file.dataset_path is None and len(from_file.datasets) == 2
+    for b in range(6):
+        x, y = from_file.batch(b), from_list.batch(b)
+        for key in PAIR_KEYS + ["dataset"]:
+            np.testing.assert_array_equal(x[key], y[key], err_msg=key)
+    # each entry keeps its own interval rule
+    both = [from_list.batch(b) for b in range(6)]
+    span = np.concatenate([(b["goal_frame"] - b["start_frame"]).abs().numpy() for b in both])
+    which = np.concatenate([b["dataset"].numpy() for b in both])
+    assert (span[which == 1] >= 2).all() and (span[which == 1] <= 3).all()
+    assert (span[which == 0] == 1).any()
+    # a DataLoader's workers open the mixture again and give the same batches
+    loaded = collect(torch.utils.data.DataLoader(from_file, batch_size=None, num_workers=2))
+    for b in loaded:
+        assert torch.equal(b["start"], from_list.batch(b["batch_index"])["start"])
+        assert torch.equal(b["dataset"], from_list.batch(b["batch_index"])["dataset"])
+
+
+def test_a_mixtures_batches_are_the_ones_gala_train_counts(two_datasets, tmp_path):
+    # gala-train logs each step's pairs per entry: PairDataset's batch k holds the same counts
+    grippers, hands = two_datasets
+    config = tmp_path / "train.yaml"
+    config.write_text("seed: 4\ndevice: cpu\nthreads: 1\n"
+                      f"data:\n  datasets:\n    - {{path: {grippers}}}\n    - {{path: {hands}, weight: 2}}\n"
+                      "  num_points: 32\n  interval: {min: 1, max: 4}\n  loader_threads: 1\n"
+                      "model:\n  encoder: {centroids: 8, neighbours: 8, width: 16}\n  dim: 16\n  heads: 2\n"
+                      "  layers: 1\n  latent_tokens: 2\n  code_dim: 8\n  codebook_size: 16\n  decoder_width: 16\n"
+                      "train: {steps: 3, batch_size: 8, log_every: 1, checkpoint_every: 0}\n")
+    out = tmp_path / "run"
+    run_tool("gala-train", config, "--output", out)
+    log = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    pairs = PairDataset(None, config)
+    assert [line["step"] for line in log] == [1, 2, 3] and len(pairs) == 3
+    for step, line in enumerate(log):
+        counts = np.bincount(pairs.batch(step)["dataset"].numpy(), minlength=2)
+        assert line["datasets"] == {k: int(n) for k, n in zip(("grippers", "hands"), counts) if n}, step
+
+
 def collect(loader):
     return [{k: v.clone() if hasattr(v, "clone") else v for k, v in b.items()} for b in loader]
 
