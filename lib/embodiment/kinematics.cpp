@@ -57,6 +57,22 @@ Status KinematicModel::add_coupling(const std::string& joint, const std::string&
 }
 
 Status KinematicModel::finalize() {
+  fk_steps_.clear();
+  fk_steps_.reserve(joints_.size());
+  for (const JointInfo& j : joints_) {
+    FkStep& f = fk_steps_.emplace_back();
+    f.R0 = j.T_parent_joint.linear();
+    f.t0 = j.T_parent_joint.translation();
+    Eigen::Matrix3d K;
+    K << 0, -j.axis.z(), j.axis.y(), j.axis.z(), 0, -j.axis.x(), -j.axis.y(), j.axis.x(), 0;
+    f.R0K = f.R0 * K;
+    f.R0K2 = f.R0K * K;
+    f.R0a = f.R0 * j.axis;
+    f.parent_link = j.parent_link;
+    f.child_link = j.child_link;
+    f.position = j.position;
+    f.type = j.type;
+  }
   // depth-first so that a mimic source is always computed before its followers
   mimic_order_.clear();
   const int n = num_positions();
@@ -100,18 +116,25 @@ void KinematicModel::forward(std::span<const double> q, Workspace& ws) const {
   apply_mimic(ws.q);
   ws.T_model_link.resize(num_links());
   ws.T_model_link[0].setIdentity();
-  for (size_t k = 0; k < joints_.size(); ++k) {
-    const JointInfo& j = joints_[k];
-    Eigen::Isometry3d T = ws.T_model_link[j.parent_link] * j.T_parent_joint;
-    if (j.position >= 0) {
-      const double v = ws.q[j.position];
-      if (j.type == JointType::kPrismatic) {
-        T.translate(j.axis * v);
-      } else {
-        T.rotate(Eigen::AngleAxisd(v, j.axis));
-      }
+  // T_model_child = T_model_parent * T_parent_joint * motion(q), with the joint's constant
+  // factors multiplied out at load (FkStep): one sincos and two 3x3 products per hinge
+  for (const FkStep& f : fk_steps_) {
+    const Eigen::Isometry3d& P = ws.T_model_link[size_t(f.parent_link)];
+    Eigen::Isometry3d& C = ws.T_model_link[size_t(f.child_link)];
+    Eigen::Vector3d t = f.t0;
+    if (f.position < 0) {
+      C.linear().noalias() = P.linear() * f.R0;
+    } else if (f.type == JointType::kPrismatic) {
+      C.linear().noalias() = P.linear() * f.R0;
+      t += ws.q[size_t(f.position)] * f.R0a;
+    } else {
+      double s = 0, c = 1;
+      ::sincos(ws.q[size_t(f.position)], &s, &c);
+      const Eigen::Matrix3d R = f.R0 + s * f.R0K + (1.0 - c) * f.R0K2;
+      C.linear().noalias() = P.linear() * R;
     }
-    ws.T_model_link[j.child_link] = T;
+    C.translation().noalias() = P.linear() * t;
+    C.translation() += P.translation();
   }
 }
 

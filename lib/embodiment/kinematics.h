@@ -126,6 +126,19 @@ class KinematicModel {
   std::vector<int> position_joint_;
   std::vector<int> mimic_order_;  // positions with a mimic rule, sources first
 
+  /// One joint of forward() with what does not depend on q multiplied out (finalize()):
+  /// T_model_child = T_model_parent * (T_parent_joint * motion(q)). With R0, t0 the joint
+  /// frame's rotation and origin and K = [axis]x, a revolute joint's rotation is
+  /// R0 * Rodrigues(axis, v) = R0 + sin v * R0 K + (1 - cos v) * R0 K² (`R0K`, `R0K2`); a
+  /// prismatic joint's origin moves by v * R0 axis (`R0a`).
+  struct FkStep {
+    Eigen::Matrix3d R0, R0K, R0K2;
+    Eigen::Vector3d t0, R0a;
+    int parent_link = 0, child_link = 0, position = -1;
+    JointType type = JointType::kFixed;
+  };
+  std::vector<FkStep> fk_steps_;  // joints_ in forward()'s order (URDF forward only)
+
   /// Orders mimic rules (sources first); errors on a cycle. Loaders call it last.
   Status finalize();
   void apply_mimic(std::vector<double>& q) const;

@@ -212,6 +212,65 @@ TEST(KinematicsTest, MimicFollowsMultiplierAndOffset) {
   EXPECT_DOUBLE_EQ(fws->q[m.find_position("R_thumb_distal_joint")], -0.53);
 }
 
+// forward() multiplies each joint's constant factors out at load (R0, R0·K, R0·K²); this
+// checks every link pose against the URDF definition composed directly: T_parent_joint,
+// then the rotation about the (oblique, unit) axis or the slide along it.
+TEST(KinematicsTest, ForwardEqualsTheJointChainComposedDirectly) {
+  const std::string xml = R"(<robot name="chain">
+  <link name="base"/><link name="a"/><link name="b"/><link name="c"/><link name="d"/><link name="e"/><link name="f"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0.01 -0.02 0.03" rpy="0.3 -0.2 1.1"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="a"/><child link="b"/>
+    <origin xyz="0.05 0 0" rpy="0 0.4 0"/><axis xyz="0 1 0"/>
+    <limit lower="-0.1" upper="0.1" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="fixed"><parent link="b"/><child link="c"/>
+    <origin xyz="0 0.02 -0.01" rpy="-0.7 0.1 0.2"/></joint>
+  <joint name="j4" type="continuous"><parent link="c"/><child link="d"/>
+    <origin xyz="0.004 0.003 0.02" rpy="0 0 -0.9"/><axis xyz="0 0.6 -0.8"/></joint>
+  <joint name="j5" type="revolute"><parent link="base"/><child link="e"/>
+    <origin xyz="-0.03 0 0" rpy="1.5 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j6" type="revolute"><parent link="e"/><child link="f"/>
+    <origin xyz="0 0.04 0" rpy="0 0 0.25"/><axis xyz="0 0 1"/><mimic joint="j1" multiplier="-0.5" offset="0.1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>)";
+  TempDir dir("fk_chain");
+  auto m = parse_urdf(xml, dir.path(), "chain.urdf");
+  ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+  const KinematicModel& model = **m;
+  auto ws = model.make_workspace();
+  Rng rng(3, "fk-chain", -1, 0, Purpose::kSynthetic);
+  double worst_t = 0, worst_R = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> q(size_t(model.num_positions()));
+    for (size_t i = 0; i < q.size(); ++i)
+      q[i] = rng.uniform(-3.0, 3.0) * (model.position_joint(int(i)).type == JointType::kPrismatic ? 0.03 : 1.0);
+    model.forward(q, *ws);
+    std::vector<Eigen::Isometry3d> T(size_t(model.num_links()), Eigen::Isometry3d::Identity());
+    for (const JointInfo& j : model.joints()) {
+      Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+      if (j.type == JointType::kPrismatic)
+        motion.translate(ws->q[size_t(j.position)] * j.axis);
+      else if (j.type != JointType::kFixed)
+        motion.rotate(Eigen::AngleAxisd(ws->q[size_t(j.position)], j.axis));
+      T[size_t(j.child_link)] = T[size_t(j.parent_link)] * j.T_parent_joint * motion;
+    }
+    for (int l = 0; l < model.num_links(); ++l) {
+      const Eigen::Isometry3d& got = ws->T_model_link[size_t(l)];
+      worst_t = std::max(worst_t, (got.translation() - T[size_t(l)].translation()).norm());
+      worst_R = std::max(worst_R, (got.linear() - T[size_t(l)].linear()).cwiseAbs().maxCoeff());
+      const double ortho =
+          (got.linear().transpose() * got.linear() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+      ASSERT_LT(ortho, 1e-13) << model.link(l).name;
+      ASSERT_EQ(got.matrix().row(3), Eigen::RowVector4d(0, 0, 0, 1)) << model.link(l).name;
+    }
+    EXPECT_DOUBLE_EQ(ws->q[size_t(model.find_position("j6"))], -0.5 * q[size_t(model.find_position("j1"))] + 0.1);
+  }
+  EXPECT_LT(worst_t, 1e-12);  // metres
+  EXPECT_LT(worst_R, 1e-12);
+}
+
 TEST(KinematicsTest, UrdfAndMjcfAgree) {
   auto urdf = load_urdf(shipped("xhand_right") / "model.urdf");
   auto mjcf = load_mjcf(shipped("xhand_right") / "model.xml");
