@@ -49,6 +49,16 @@ PRESETS = {
         # guesses for the ETA before a job of the kind has run (seconds)
         "guess": {"synth": 10, "convert": 5, "train": 30, "encode": 8, "probe": 10, "retrieve": 2, "features": 2},
     },
+    # the large benchmark with the small preset's model, trained 15 times as long: the
+    # largest study two cores finish in about an hour (docs/study.md has its tables)
+    "medium": {
+        "synth": ["--preset", "large"],
+        "steps": 1500,
+        "horizon": 15,
+        "probe_epochs": 100,
+        "train": None,  # the small preset's settings, below
+        "guess": {"synth": 5, "convert": 15, "train": 180, "encode": 20, "probe": 30, "retrieve": 2, "features": 5},
+    },
     "large": {
         "synth": ["--preset", "large"],
         "steps": 3000,
@@ -59,6 +69,9 @@ PRESETS = {
                   "features": 10},
     },
 }
+
+PRESETS["medium"]["train"] = [("data.interval.max=15" if k == "data.interval.max=10" else k)
+                              for k in PRESETS["small"]["train"]]
 
 # The methods of Tables I and II. `set`: gala-train settings; `clouds`: which conversion
 # the method trains and is scored on; `native`: no model, the joint-state change itself.
