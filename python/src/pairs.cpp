@@ -130,7 +130,6 @@ void bind_pairs(nb::module_& m) {
       .def_prop_ro("num_points", [](const Sampler& s) { return s.s->num_points(); })
       .def_prop_ro("image_size", [](const Sampler& s) { return s.s->image_size(); })
       .def_prop_ro("dataset_path", [](const Sampler& s) { return s.config.data.dataset; })
-      .def_prop_ro("num_datasets", [](const Sampler& s) { return s.s->num_datasets(); })
       // the mixture's entries as gala-train names them (path, weight, name); [] for one dataset
       .def_prop_ro("datasets",
                    [](const Sampler& s) {

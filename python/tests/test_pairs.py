@@ -123,6 +123,23 @@ def test_a_mixture_in_the_configuration_is_the_data_source_when_no_dataset_is_gi
         assert torch.equal(b["dataset"], from_list.batch(b["batch_index"])["dataset"])
 
 
+def test_a_bad_mixture_entry_is_named(two_datasets):
+    grippers, hands = two_datasets
+    with pytest.raises(ValueError, match="at least one dataset"):
+        PairDataset([], CONFIG)
+    with pytest.raises(ValueError, match="entry 1 is a tuple of 3 values"):
+        PairDataset([grippers, (hands, 1, 2)], CONFIG)
+    with pytest.raises(ValueError, match="entry 0 has no 'path'"):
+        PairDataset([{"weight": 2}], CONFIG)
+    # what gala-train refuses is refused with its key
+    with pytest.raises(gala.InvalidArgumentError) as e:
+        PairDataset([grippers, (hands, -1)], CONFIG)
+    assert e.value.field == "/data/datasets/1/weight"
+    with pytest.raises(gala.NotFoundError) as e:
+        PairDataset([grippers, hands.parent / "missing"], CONFIG)
+    assert e.value.field == "/data/datasets/1/path" and "missing" in str(e.value)
+
+
 def test_a_mixtures_batches_are_the_ones_gala_train_counts(two_datasets, tmp_path):
     # gala-train logs each step's pairs per entry: PairDataset's batch k holds the same counts
     grippers, hands = two_datasets
