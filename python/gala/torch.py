@@ -37,6 +37,11 @@ def _config_document(config):
     raise TypeError(f"config must be a path to a gala-train configuration or a dict, not {type(config).__name__}")
 
 
+def _dataset_path(d):
+    """The absolute path of a dataset given as a gala.Dataset or a path."""
+    return _os.path.abspath(d.path if isinstance(d, Dataset) else _os.fspath(d))
+
+
 def _mixture_entries(entries):
     """``data.datasets`` entries from PairDataset's list form (paths absolute)."""
     out = []
@@ -51,8 +56,7 @@ def _mixture_entries(entries):
             entry = {"path": e[0], "weight": float(e[1])}
         else:
             entry = {"path": e}
-        p = entry["path"]
-        entry["path"] = _os.path.abspath(p.path if isinstance(p, Dataset) else _os.fspath(p))
+        entry["path"] = _dataset_path(entry["path"])
         out.append(entry)
     if not out:
         raise ValueError("a mixture needs at least one dataset")
@@ -358,14 +362,10 @@ class PairDataset(_torch.utils.data.IterableDataset):
         # (None is a merge patch's removal); a single path is opened here, once per process
         self.dataset_path = None
         if isinstance(dataset, (list, tuple)):
-            source = {"dataset": None, "datasets": _mixture_entries(dataset), "fixed_pairs": None}
+            _merge(patch, {"data": {"dataset": None, "datasets": _mixture_entries(dataset), "fixed_pairs": None}})
         elif dataset is not None:
-            self.dataset_path = _os.path.abspath(dataset.path if isinstance(dataset, Dataset) else _os.fspath(dataset))
-            source = {"dataset": self.dataset_path, "datasets": None, "fixed_pairs": None}
-        else:
-            source = {}
-        if source:
-            _merge(patch, {"data": source})
+            self.dataset_path = _dataset_path(dataset)
+            _merge(patch, {"data": {"dataset": self.dataset_path, "datasets": None, "fixed_pairs": None}})
         if path:
             self._config_path, self._config_json = path, _json.dumps(patch)
         else:
