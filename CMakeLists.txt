@@ -40,6 +40,50 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(GalaHelpers)
 
+# HDF5 (the human, io and synth modules): GALA_HDF5_DIR, else the 1.14.5 that
+# scripts/build-hdf5.sh builds in .deps/ (scripts/setup.sh does), else the system's.
+# Debian 12's 1.10.8 crashes or hangs on some damaged files that 1.14.5 refuses with an
+# error (docs/building.md#hdf5).
+set(GALA_HDF5_DIR "" CACHE PATH "an HDF5 prefix to build against (default: .deps/hdf5-1.14.5 when present, else the system's)")
+set(GALA_HDF5_ROOT "${GALA_HDF5_DIR}")
+if(NOT GALA_HDF5_ROOT AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/.deps/hdf5-1.14.5/include/H5public.h")
+  set(GALA_HDF5_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/.deps/hdf5-1.14.5")
+endif()
+# a build folder configured with another HDF5 (or before this choice existed: the
+# system's) forgets what FindHDF5 cached then
+if(NOT "${GALA_HDF5_CONFIGURED_ROOT}" STREQUAL "${GALA_HDF5_ROOT}")
+  message(STATUS "gala: HDF5 changes from '${GALA_HDF5_CONFIGURED_ROOT}' to '${GALA_HDF5_ROOT}': finding it again")
+  get_cmake_property(_gala_cached CACHE_VARIABLES)
+  foreach(_gala_v IN LISTS _gala_cached)
+    if(_gala_v MATCHES "^HDF5_" AND NOT _gala_v STREQUAL "HDF5_ROOT")
+      unset(${_gala_v} CACHE)
+    endif()
+  endforeach()
+endif()
+set(GALA_HDF5_CONFIGURED_ROOT "${GALA_HDF5_ROOT}" CACHE INTERNAL "the HDF5 prefix this folder was configured with")
+# an HDF5 with gala's patches (scripts/hdf5-patches/) leaves a mark: tests and fuzz
+# regressions of the faults they fix are run only against it
+set(GALA_HDF5_PATCHED OFF)
+if(GALA_HDF5_ROOT AND EXISTS "${GALA_HDF5_ROOT}/share/gala-hdf5-patches.sha256")
+  set(GALA_HDF5_PATCHED ON)
+endif()
+if(GALA_HDF5_ROOT)
+  if(NOT EXISTS "${GALA_HDF5_ROOT}/include/H5public.h")
+    message(FATAL_ERROR "GALA_HDF5_DIR=${GALA_HDF5_ROOT} holds no HDF5 (include/H5public.h is missing)")
+  endif()
+  # the hint for the modules' own find_package(HDF5) (found there, as every package):
+  # its static libraries, linked without exporting their symbols. Debian's 1.10.8 is
+  # loaded beside it (PCL's VTK and OpenCV's GDAL link it, and h5py in a Python process
+  # calls it): were 1.14.5's functions exported, 1.10.8's calls to its own functions
+  # would bind to them.
+  set(HDF5_ROOT "${GALA_HDF5_ROOT}")
+  set(HDF5_USE_STATIC_LIBRARIES ON)
+  add_link_options(LINKER:--exclude-libs,libhdf5.a:libhdf5_cpp.a)
+  # its static target links ZLIB::ZLIB, which its package config does not find
+  find_package(ZLIB REQUIRED)
+  message(STATUS "gala: HDF5 from ${GALA_HDF5_ROOT} (gala's patches: ${GALA_HDF5_PATCHED})")
+endif()
+
 add_subdirectory(lib)
 # installed tools find MuJoCo's library where the build found it (the wheel in .venv,
 # cmake/FindGalaMuJoCo.cmake), as the built ones do through their build rpath

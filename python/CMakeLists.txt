@@ -42,6 +42,9 @@ target_include_directories(_gala SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(_gala PRIVATE gala::shard gala::pairs gala::embodiment gala::human gala::geometry gala::core
   opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(_gala PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+# the static libraries linked in (gala's, nanobind's, HDF5 1.14.5's) export nothing: h5py's
+# HDF5 1.10.8, in the same process, must bind to its own functions (top-level CMakeLists.txt)
+target_link_options(_gala PRIVATE LINKER:--exclude-libs,ALL)
 target_compile_definitions(_gala PRIVATE GALA_VERSION="${SKBUILD_PROJECT_VERSION}")
 # MuJoCo's shared library at run time: the mujoco package beside gala in site-packages
 # (the package's dependency), else where the build found it

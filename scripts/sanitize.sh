@@ -28,7 +28,7 @@ if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     -DGALA_SANITIZE=address,undefined -DGALA_BUILD_FUZZERS=ON -DGALA_BUILD_BENCHMARKS=OFF "${launcher[@]}"
 fi
 cmake --build "$build_dir" -j "${GALA_JOBS:-$(nproc)}"
-# HDF5 1.10 asks for absurd allocations on some damaged files and handles the failure;
+# HDF5 asks for absurd allocations on some damaged files and handles the failure;
 # tests/lsan.supp names third-party leaks only. install_export and install_shard_only
 # cannot link sanitized libraries into their plain downstream projects; the kill -9
 # trials are about timing.

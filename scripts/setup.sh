@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages gala needs and the project's Python virtual environment
 # .venv with the pinned packages of python/requirements.txt (MuJoCo 3, whose wheel the
-# C++ build links), idempotent and quick when all are present, then configures and
+# C++ build links) and HDF5 1.14.5 in .deps/ (scripts/build-hdf5.sh), idempotent and
+# quick when all are present, then configures and
 # builds the project (Release, ccache when available) and installs the Python package
 # `gala` (python/, bindings over the library) into .venv.
 #
@@ -24,7 +25,7 @@ done
 
 # one list, shared with docs/building.md
 packages=(
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git curl ca-certificates
   liburdfdom-dev libassimp-dev libeigen3-dev libpcl-dev libopencv-dev libcgal-dev
   libembree-dev libtorch-dev libgloo-dev libhdf5-dev
   nlohmann-json3-dev libvalijson-dev libcli11-dev libzstd-dev libtbb-dev
@@ -73,6 +74,12 @@ if [ ${#absent[@]} -gt 0 ]; then
   "$venv/bin/python" -m pip install --disable-pip-version-check -q "${pinned[@]}"
 else
   echo "setup: all ${#pinned[@]} pinned Python packages present in .venv"
+fi
+
+# HDF5 1.14.5 in .deps/, which the build prefers to Debian 12's 1.10.8 (that one crashes or
+# hangs on some damaged downloads; docs/building.md#hdf5); GALA_HDF5=system skips it
+if [ "${GALA_HDF5:-}" != system ]; then
+  "$root/scripts/build-hdf5.sh" "$root/.deps/hdf5-1.14.5"
 fi
 
 [ "$do_build" -eq 1 ] || exit 0

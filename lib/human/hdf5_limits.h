@@ -2,7 +2,8 @@
 // is a Status, and the size rule applied before allocating a dataset's values
 // (MANO model and sequence files here, the raw formats in io/hdf5_util.h): a damaged
 // header can claim a shape far larger than the file, which would otherwise end in an
-// allocation failure instead of an error naming the file and dataset.
+// allocation failure instead of an error naming the file and dataset. String attributes
+// are read through read_string_attribute, never H5Cpp's std::string read.
 #pragma once
 
 #include <hdf5.h>
@@ -46,6 +47,52 @@ inline Status check_readable_extent(hid_t dataset, const std::vector<hsize_t>& d
                     stored),
         {.path = path, .field = name});
   return Status::ok();
+}
+
+/// What read_string_attribute found.
+enum class StringAttribute { read, not_one_string, unreadable };
+
+/// Reads an attribute holding one string, fixed- or variable-length, into `out` (trailing
+/// NULs dropped). A variable-length string stored as a null pointer, which HDF5 allows and
+/// which H5Cpp's std::string read hands to strlen, reads as "". A fixed-length string
+/// whose header claims more than 1 MiB, and any HDF5 failure (a damaged file), is
+/// `unreadable`; an attribute of another class or with several values is `not_one_string`.
+inline StringAttribute read_string_attribute(hid_t attribute, std::string& out) {
+  out.clear();
+  const hid_t type = H5Aget_type(attribute);
+  if (type < 0) return StringAttribute::unreadable;
+  const hid_t space = H5Aget_space(attribute);
+  auto done = [&](StringAttribute r) {
+    if (space >= 0) H5Sclose(space);
+    H5Tclose(type);
+    return r;
+  };
+  if (space < 0) return done(StringAttribute::unreadable);
+  if (H5Tget_class(type) != H5T_STRING || H5Sget_simple_extent_npoints(space) != 1)
+    return done(StringAttribute::not_one_string);
+  const htri_t variable = H5Tis_variable_str(type);
+  if (variable < 0) return done(StringAttribute::unreadable);
+  if (variable > 0) {
+    const hid_t memory = H5Tcopy(H5T_C_S1);
+    if (memory < 0) return done(StringAttribute::unreadable);
+    H5Tset_size(memory, H5T_VARIABLE);
+    H5Tset_cset(memory, H5Tget_cset(type));
+    char* value = nullptr;
+    const herr_t r = H5Aread(attribute, memory, &value);
+    H5Tclose(memory);
+    if (r < 0) return done(StringAttribute::unreadable);
+    if (value != nullptr) {
+      out = value;
+      H5free_memory(value);
+    }
+  } else {
+    const size_t size = H5Tget_size(type);
+    if (size == 0 || size > (size_t(1) << 20)) return done(StringAttribute::unreadable);
+    out.assign(size, '\0');
+    if (H5Aread(attribute, type, out.data()) < 0) return done(StringAttribute::unreadable);
+  }
+  while (!out.empty() && out.back() == '\0') out.pop_back();
+  return done(StringAttribute::read);
 }
 
 }  // namespace gala::human

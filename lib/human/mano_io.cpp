@@ -64,12 +64,14 @@ struct Reader {
 
   std::string string_attr(const std::string& name) const {
     if (!file.attrExists(name)) return {};
-    H5::Attribute at = file.openAttribute(name);
-    if (at.getTypeClass() != H5T_STRING) return {};
+    const H5::Attribute at = file.openAttribute(name);
     std::string s;
-    at.read(at.getStrType(), s);
-    while (!s.empty() && s.back() == '\0') s.pop_back();
-    return s;
+    switch (read_string_attribute(at.getId(), s)) {
+      case StringAttribute::read: return s;
+      case StringAttribute::not_one_string: return {};
+      case StringAttribute::unreadable: break;
+    }
+    throw H5::AttributeIException("string_attr", "string attribute '" + name + "' cannot be read (damaged file?)");
   }
 };
 

@@ -101,14 +101,13 @@ std::optional<nlohmann::json> read_attribute(const H5::Attribute& a) {
   const H5::DataSpace sp = a.getSpace();
   const hssize_t n = sp.getSimpleExtentNpoints();
   if (cls == H5T_STRING) {
-    const H5::StrType st = a.getStrType();
-    if (n == 1) {
-      std::string s;
-      a.read(st, s);
-      while (!s.empty() && s.back() == '\0') s.pop_back();
-      return nlohmann::json(s);
+    std::string s;
+    switch (human::read_string_attribute(a.getId(), s)) {
+      case human::StringAttribute::read: return nlohmann::json(s);
+      case human::StringAttribute::not_one_string: return std::nullopt;
+      case human::StringAttribute::unreadable: break;
     }
-    return std::nullopt;
+    throw H5::AttributeIException("read_attribute", "string attribute '" + a.getName() + "' cannot be read (damaged file?)");
   }
   if (cls == H5T_INTEGER || cls == H5T_FLOAT || cls == H5T_ENUM) {
     if (n < 0 || n > (hssize_t(1) << 20)) return std::nullopt;  // a damaged or absurd attribute

@@ -87,12 +87,14 @@ struct SeqReader {
 
   std::optional<std::string> str_attr(const H5::H5Object& obj, const std::string& name) const {
     if (!obj.attrExists(name)) return std::nullopt;
-    H5::Attribute at = obj.openAttribute(name);
-    if (at.getTypeClass() != H5T_STRING) return std::nullopt;
+    const H5::Attribute at = obj.openAttribute(name);
     std::string s;
-    at.read(at.getStrType(), s);
-    while (!s.empty() && s.back() == '\0') s.pop_back();
-    return s;
+    switch (human::read_string_attribute(at.getId(), s)) {
+      case human::StringAttribute::read: return s;
+      case human::StringAttribute::not_one_string: return std::nullopt;
+      case human::StringAttribute::unreadable: break;
+    }
+    throw H5::AttributeIException("str_attr", "string attribute '" + name + "' cannot be read (damaged file?)");
   }
 
   Result<double> num_attr(const H5::H5Object& obj, const std::string& name) const {

@@ -16,6 +16,8 @@ target_include_directories(io_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_I
 # GALA_TEST_MODELS environment variable, else this default; tests skip where it is absent
 target_compile_definitions(io_test PRIVATE GALA_TEST_MODELS_DEFAULT="${CMAKE_SOURCE_DIR}/../shared/models")
 target_link_libraries(io_test PRIVATE ${PCL_LIBRARIES})
+# tests of HDF5 faults that only an HDF5 with gala's patches survives (top-level CMakeLists.txt)
+target_compile_definitions(io_test PRIVATE GALA_HDF5_PATCHED=$<BOOL:${GALA_HDF5_PATCHED}>)
 # the MANO sequence exporters, run by Debian's python (numpy, h5py); their output is then
 # converted by gala-convert mano
 foreach(exporter hoi4d hamer)

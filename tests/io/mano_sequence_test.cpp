@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <hdf5.h>
 #include <opencv2/videoio.hpp>
@@ -413,6 +414,80 @@ TEST(ManoConvert, BadInputsHaveClearMessages) {
   fs::remove_all(d);
 }
 
+// a variable-length string attribute stored as a null pointer, which HDF5 allows (h5py
+// writes one for None) and which H5Cpp's std::string read passes to strlen
+void put_null_vlen_str_attr(hid_t obj, const char* name) {
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const char* value = nullptr;
+  H5Awrite(a, t, &value);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+}
+
+TEST(ManoSequence, NullVariableLengthStringAttributeIsAnErrorNotACrash) {
+  // before: SIGSEGV in strlen inside H5::Attribute::read (a fuzz finding, fuzz/README.md)
+  const fs::path d = temp_dir("nullvlen");
+  const std::string p = write_seq(make_sequence(2), d / "a.h5");
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  put_null_vlen_str_attr(f, "format");
+  H5Fclose(f);
+  const auto r = read_mano_sequence(p);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().to_string().find("not a gala MANO sequence: format is '', expected 'gala-mano-sequence'"),
+            std::string::npos)
+      << r.status().to_string();
+  fs::remove_all(d);
+}
+
+TEST(ManoSequence, GlobalHeapWithAnEmptyFreeSpaceObjectIsAnErrorNotAHang) {
+#if !GALA_HDF5_PATCHED
+  GTEST_SKIP() << "built against an HDF5 without gala's patches (scripts/build-hdf5.sh): "
+                  "its global-heap reader loops for ever on this file";
+#endif
+  // the writer stores its string attributes as variable-length strings, in one global heap
+  // collection ("GCOL"): version, 3 reserved bytes, the collection size, then objects of
+  // index (2 bytes), reference count (2), reserved (4), size (8) and data padded to 8
+  // bytes; index 0 is the free space. Its size set to 0 made HDF5 1.14.5 loop for ever
+  // (1.10.8 as well), found by the fuzz harness `human`.
+  const fs::path d = temp_dir("heap");
+  const std::string p = write_seq(make_sequence(2), d / "a.h5");
+  std::string bytes = *read_file(p);
+  const size_t gcol = bytes.find("GCOL");
+  ASSERT_NE(gcol, std::string::npos);
+  uint64_t collection = 0;
+  std::memcpy(&collection, bytes.data() + gcol + 8, 8);
+  ASSERT_LE(gcol + collection, bytes.size());
+  size_t at = gcol + 16;
+  bool damaged = false;
+  while (at + 16 <= gcol + collection) {
+    uint16_t index = 0;
+    uint64_t size = 0;
+    std::memcpy(&index, bytes.data() + at, 2);
+    std::memcpy(&size, bytes.data() + at + 8, 8);
+    if (index == 0) {
+      std::memset(bytes.data() + at + 8, 0, 8);
+      damaged = true;
+      break;
+    }
+    at += 16 + (size + 7) / 8 * 8;
+  }
+  ASSERT_TRUE(damaged) << "no free-space object in the global heap";
+  ASSERT_TRUE(write_file_atomic(p, bytes).is_ok());
+  const auto r = read_mano_sequence(p);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().to_string().find("string attribute 'format' cannot be read (damaged file?)"),
+            std::string::npos)
+      << r.status().to_string();
+  EXPECT_NE(r.status().to_string().find(p), std::string::npos) << r.status().to_string();
+  fs::remove_all(d);
+}
+
 using gala::test_support::run_tool;
 using gala::test_support::ToolRun;
 
@@ -457,7 +532,8 @@ TEST(ManoConvertTool, PartsGiveTheBytesOfOneJobAndPassGalaCheck) {
 
 TEST(ManoConvertTool, IsolateKeepsABatchGoingPastAFileThatCrashesHdf5) {
   // a fuzz-found sequence file whose damaged global heap makes Debian's HDF5 1.10 crash
-  // while reading a string attribute: with --isolate only that input fails
+  // while reading a string attribute (the patched 1.14.5 refuses it with an error): with
+  // --isolate only that input fails, whichever HDF5 the build uses
   const fs::path d = temp_dir("isolate");
   fs::create_directories(d / "raw");
   fs::copy_file(fs::path(GALA_SOURCE_DIR) / "tests" / "fixtures" / "damaged-hdf5" / "mano-sequence-heap.h5",
