@@ -6,11 +6,13 @@
 // are read through read_string_attribute, never H5Cpp's std::string read.
 #pragma once
 
+#include <H5Cpp.h>
 #include <hdf5.h>
 
 #include <fmt/format.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -93,6 +95,19 @@ inline StringAttribute read_string_attribute(hid_t attribute, std::string& out) 
   }
   while (!out.empty() && out.back() == '\0') out.pop_back();
   return done(StringAttribute::read);
+}
+
+/// read_string_attribute for the H5Cpp readers: the string, or nullopt when the attribute
+/// is not one string; an unreadable one is thrown as H5::AttributeIException, which the
+/// readers turn into an error naming the file.
+inline std::optional<std::string> string_attribute(const H5::Attribute& attribute, const std::string& name) {
+  std::string s;
+  switch (read_string_attribute(attribute.getId(), s)) {
+    case StringAttribute::read: return s;
+    case StringAttribute::not_one_string: return std::nullopt;
+    case StringAttribute::unreadable: break;
+  }
+  throw H5::AttributeIException("string_attribute", "string attribute '" + name + "' cannot be read (damaged file?)");
 }
 
 }  // namespace gala::human

@@ -64,14 +64,7 @@ struct Reader {
 
   std::string string_attr(const std::string& name) const {
     if (!file.attrExists(name)) return {};
-    const H5::Attribute at = file.openAttribute(name);
-    std::string s;
-    switch (read_string_attribute(at.getId(), s)) {
-      case StringAttribute::read: return s;
-      case StringAttribute::not_one_string: return {};
-      case StringAttribute::unreadable: break;
-    }
-    throw H5::AttributeIException("string_attr", "string attribute '" + name + "' cannot be read (damaged file?)");
+    return string_attribute(file.openAttribute(name), name).value_or(std::string());
   }
 };
 

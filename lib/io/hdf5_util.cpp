@@ -101,13 +101,8 @@ std::optional<nlohmann::json> read_attribute(const H5::Attribute& a) {
   const H5::DataSpace sp = a.getSpace();
   const hssize_t n = sp.getSimpleExtentNpoints();
   if (cls == H5T_STRING) {
-    std::string s;
-    switch (human::read_string_attribute(a.getId(), s)) {
-      case human::StringAttribute::read: return nlohmann::json(s);
-      case human::StringAttribute::not_one_string: return std::nullopt;
-      case human::StringAttribute::unreadable: break;
-    }
-    throw H5::AttributeIException("read_attribute", "string attribute '" + a.getName() + "' cannot be read (damaged file?)");
+    const auto s = human::string_attribute(a, a.getName());
+    return s ? std::optional<nlohmann::json>(*s) : std::nullopt;
   }
   if (cls == H5T_INTEGER || cls == H5T_FLOAT || cls == H5T_ENUM) {
     if (n < 0 || n > (hssize_t(1) << 20)) return std::nullopt;  // a damaged or absurd attribute

@@ -87,14 +87,7 @@ struct SeqReader {
 
   std::optional<std::string> str_attr(const H5::H5Object& obj, const std::string& name) const {
     if (!obj.attrExists(name)) return std::nullopt;
-    const H5::Attribute at = obj.openAttribute(name);
-    std::string s;
-    switch (human::read_string_attribute(at.getId(), s)) {
-      case human::StringAttribute::read: return s;
-      case human::StringAttribute::not_one_string: return std::nullopt;
-      case human::StringAttribute::unreadable: break;
-    }
-    throw H5::AttributeIException("str_attr", "string attribute '" + name + "' cannot be read (damaged file?)");
+    return human::string_attribute(obj.openAttribute(name), name);
   }
 
   Result<double> num_attr(const H5::H5Object& obj, const std::string& name) const {
