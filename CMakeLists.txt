@@ -63,11 +63,28 @@ if(NOT "${GALA_HDF5_CONFIGURED_ROOT}" STREQUAL "${GALA_HDF5_ROOT}")
   endif()
 endif()
 set(GALA_HDF5_CONFIGURED_ROOT "${GALA_HDF5_ROOT}" CACHE INTERNAL "the HDF5 prefix this folder was configured with")
-# an HDF5 with gala's patches (scripts/hdf5-patches/) leaves a mark: tests and fuzz
-# regressions of the faults they fix are run only against it
+# an HDF5 with gala's patches (scripts/hdf5-patches/) leaves a mark, the SHA-256 of the
+# patches and of scripts/build-hdf5.sh: tests and fuzz regressions of the faults they fix
+# are run only against an HDF5 whose mark is that of the patches in this checkout
 set(GALA_HDF5_PATCHED OFF)
-if(GALA_HDF5_ROOT AND EXISTS "${GALA_HDF5_ROOT}/share/gala-hdf5-patches.sha256")
-  set(GALA_HDF5_PATCHED ON)
+set(_gala_mark "${GALA_HDF5_ROOT}/share/gala-hdf5-patches.sha256")
+if(GALA_HDF5_ROOT AND EXISTS "${_gala_mark}")
+  file(GLOB _gala_patches "${CMAKE_CURRENT_SOURCE_DIR}/scripts/hdf5-patches/*.patch")
+  list(SORT _gala_patches)
+  set(_gala_bytes "")
+  foreach(_gala_f IN LISTS _gala_patches ITEMS "${CMAKE_CURRENT_SOURCE_DIR}/scripts/build-hdf5.sh")
+    file(READ "${_gala_f}" _gala_text)
+    string(APPEND _gala_bytes "${_gala_text}")
+  endforeach()
+  string(SHA256 _gala_want "${_gala_bytes}")
+  file(STRINGS "${_gala_mark}" _gala_have LIMIT_COUNT 1)
+  if(_gala_have STREQUAL _gala_want)
+    set(GALA_HDF5_PATCHED ON)
+  else()
+    message(WARNING "gala: ${GALA_HDF5_ROOT} was built with other patches than scripts/hdf5-patches/ "
+                    "holds now; scripts/build-hdf5.sh (or scripts/setup.sh) rebuilds it")
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_gala_mark}" ${_gala_patches})
 endif()
 if(GALA_HDF5_ROOT)
   if(NOT EXISTS "${GALA_HDF5_ROOT}/include/H5public.h")

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Builds HDF5 1.14.5 (the C and C++ libraries only) from Debian 13's source package into
-# PREFIX as static libraries, for a gala build that reads untrusted HDF5 downloads. Debian 12's HDF5 1.10.8 is
-# still what the README's commands use; docs/building.md#a-newer-hdf5 says when to prefer
-# this one and how to point the build at it:
+# PREFIX as static libraries. scripts/setup.sh runs it, and the build then uses them in place
+# of Debian 12's 1.10.8, which crashes or hangs on some damaged files (docs/building.md#hdf5
+# says why, and how to choose another HDF5):
 #
 #   scripts/build-hdf5.sh [PREFIX]          (default: .deps/hdf5-1.14.5 in the checkout)
-#   scripts/setup.sh --build-dir build-hdf5-1.14 -- -DHDF5_ROOT=PREFIX
+#   cmake ... -DGALA_HDF5_DIR=PREFIX        (for a PREFIX elsewhere)
 #
 # The source is Debian's (deb.debian.org, checked against the SHA-256 that trixie's Sources
 # index gives), so it is reachable wherever the Debian archive is. gala's patches in

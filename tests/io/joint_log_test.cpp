@@ -148,6 +148,63 @@ TEST_F(JointLogTest, TruncatedHdf5LogFailsNamingItAndDoesNotHang) {
   fs::remove(cut_file);
 }
 
+/// Where the root group's object header continuation message (superblock version 0,
+/// object header version 1, 8-byte addresses: what the writer above makes) keeps the
+/// length of the chunk it points to; npos if the file is not laid out so.
+size_t root_continuation_length_offset(const std::string& h5) {
+  auto u = [&](size_t at, size_t n) {
+    uint64_t v = 0;
+    if (at + n <= h5.size()) std::memcpy(&v, h5.data() + at, n);
+    return v;
+  };
+  if (h5.compare(0, 8, "\x89HDF\r\n\x1a\n") != 0 || u(8, 1) != 0 || u(13, 1) != 8 || u(14, 1) != 8)
+    return std::string::npos;
+  const size_t header = size_t(u(64, 8));  // the root symbol table entry's object header address
+  if (u(header, 1) != 1) return std::string::npos;
+  const size_t end = header + 16 + size_t(u(header + 8, 4));
+  for (size_t m = header + 16; m + 8 <= end && m + 8 <= h5.size(); m += 8 + size_t(u(m + 2, 2)))
+    if (u(m, 2) == 0x10) return m + 8 + 8;  // type, size, flags, 3 reserved; then address, length
+  return std::string::npos;
+}
+
+/// Peak virtual memory of this process (VmPeak), bytes.
+uint64_t peak_virtual_bytes() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  uint64_t kib = 0;
+  while (in >> key)
+    if (key == "VmPeak:" && in >> kib) return kib * 1024;
+  return 0;
+}
+
+TEST_F(JointLogTest, ContinuationChunkPastTheEndOfTheFileIsAnErrorWithoutAllocatingIt) {
+#if !GALA_HDF5_PATCHED
+  GTEST_SKIP() << "built against an HDF5 without gala's patches (scripts/build-hdf5.sh): it "
+                  "allocates what a damaged continuation message claims before refusing it";
+#endif
+  // found by the fuzz harness `joint_log`: the root group's continuation message claims a
+  // chunk of 4 GiB in a file of a few KiB. HDF5 1.14.5 allocated a buffer of that size
+  // before finding the chunk past the end of the file (21 GiB for another input).
+  std::string bytes = value_or_throw(read_file((dir_ / "log.h5").string()));
+  const size_t at = root_continuation_length_offset(bytes);
+  ASSERT_NE(at, std::string::npos) << "the root group of the written log has no continuation message";
+  const uint64_t claimed = 0xff000060;  // bytes, as in the fuzz input
+  std::memcpy(bytes.data() + at, &claimed, 8);
+  const fs::path damaged = dir_ / "long-continuation.h5";
+  ASSERT_TRUE(write_file_atomic(damaged.string(), bytes).is_ok());
+  JointLogReadOptions h5_read;
+  h5_read.hdf5 = value_or_throw(load_hdf5_descriptor(dir_ / "log.json"));
+  const uint64_t peak_before = peak_virtual_bytes();
+  ASSERT_GT(peak_before, 0u) << "no VmPeak in /proc/self/status";
+  const Status st = read_joint_log_episode(damaged, h5_read, pair_options()).status();
+  const uint64_t peak_after = peak_virtual_bytes();
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.where().path, damaged.string()) << st.to_string();
+  EXPECT_LT(peak_after - peak_before, uint64_t(1) << 30)
+      << "the open reserved " << (peak_after - peak_before) << " bytes for a chunk that is not in the file";
+  fs::remove(damaged);
+}
+
 TEST_F(JointLogTest, CsvAndHdf5InRadiansAndDegreesGiveTheSameClouds) {
   auto rad = read_joint_log_episode(dir_ / "rad.csv", {}, pair_options());
   ASSERT_TRUE(rad.is_ok()) << rad.status().to_string();
