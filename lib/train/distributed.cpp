@@ -6,9 +6,15 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <sched.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
@@ -74,8 +80,14 @@ Result<DistributedOptions> distributed_from_environment(const std::function<cons
     if (env("LOCAL_RANK")) {
       GALA_ASSIGN_OR_RETURN(const int64_t local, integer("LOCAL_RANK"));
       o.local_rank = int(local);
+      o.local_world_size = 0;
     } else {
       o.local_rank = o.rank;
+      o.local_world_size = o.world_size;
+    }
+    if (env("LOCAL_WORLD_SIZE")) {
+      GALA_ASSIGN_OR_RETURN(const int64_t local, integer("LOCAL_WORLD_SIZE"));
+      o.local_world_size = int(local);
     }
   } else if (env("SLURM_NTASKS")) {
     o.source = "slurm";
@@ -90,6 +102,11 @@ Result<DistributedOptions> distributed_from_environment(const std::function<cons
       if (env("SLURM_LOCALID")) {
         GALA_ASSIGN_OR_RETURN(const int64_t local, integer("SLURM_LOCALID"));
         o.local_rank = int(local);
+      }
+      o.local_world_size = 0;
+      if (env("SLURM_NTASKS_PER_NODE")) {
+        GALA_ASSIGN_OR_RETURN(const int64_t local, integer("SLURM_NTASKS_PER_NODE"));
+        o.local_world_size = int(local);
       }
       if (!env("MASTER_ADDR") && env("SLURM_JOB_NODELIST")) o.master_addr = first_host_of_nodelist(env("SLURM_JOB_NODELIST"));
       if (!env("MASTER_PORT") && env("SLURM_JOB_ID")) {
@@ -107,6 +124,10 @@ Result<DistributedOptions> distributed_from_environment(const std::function<cons
     return invalid_argument("rank " + std::to_string(o.rank) + " is outside a world of " +
                                 std::to_string(o.world_size),
                             ErrorContext{.field = o.source == "slurm" ? "SLURM_PROCID" : "RANK"});
+  if (o.local_world_size < 0 || o.local_world_size > o.world_size)
+    return invalid_argument("a machine's share of " + std::to_string(o.local_world_size) + " processes in a world of " +
+                                std::to_string(o.world_size),
+                            ErrorContext{.field = o.source == "slurm" ? "SLURM_NTASKS_PER_NODE" : "LOCAL_WORLD_SIZE"});
   if (env("GALA_DIST_TIMEOUT_S")) {
     char* end = nullptr;
     const double t = std::strtod(env("GALA_DIST_TIMEOUT_S"), &end);
@@ -130,12 +151,58 @@ Result<DistributedOptions> distributed_from_environment(const std::function<cons
   return o;
 }
 
+Result<std::vector<int>> core_block(std::vector<int> cpus, int local_rank, int local_world) {
+  if (local_world < 1 || local_rank < 0 || local_rank >= local_world)
+    return invalid_argument("local rank " + std::to_string(local_rank) + " is outside a machine's " +
+                            std::to_string(local_world) + " processes");
+  std::ranges::sort(cpus);
+  const auto [first, last] = std::ranges::unique(cpus);
+  cpus.erase(first, last);
+  if (int(cpus.size()) < local_world)
+    return invalid_argument(std::to_string(local_world) + " processes on this machine share " +
+                            std::to_string(cpus.size()) + " CPUs: --bind-cores needs one CPU per process at least");
+  const size_t k = cpus.size() / size_t(local_world);
+  return std::vector<int>(cpus.begin() + std::ptrdiff_t(k * size_t(local_rank)),
+                          cpus.begin() + std::ptrdiff_t(k * size_t(local_rank + 1)));
+}
+
+Result<std::vector<int>> bind_to_cores(const DistributedOptions& o) {
+  if (o.local_world_size == 0)
+    return invalid_argument("--bind-cores needs the number of this job's processes on this machine: set "
+                            "LOCAL_WORLD_SIZE (SLURM_NTASKS_PER_NODE under Slurm), or bind with the launcher "
+                            "(srun --cpu-bind=cores)",
+                            ErrorContext{.field = o.source == "slurm" ? "SLURM_NTASKS_PER_NODE" : "LOCAL_WORLD_SIZE"});
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  if (::sched_getaffinity(0, sizeof now, &now) != 0)
+    return io_error(std::string("cannot read this process's CPUs: ") + std::strerror(errno));
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &now)) cpus.push_back(c);
+  GALA_ASSIGN_OR_RETURN(std::vector<int> mine, core_block(cpus, o.local_rank, o.local_world_size));
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int c : mine) CPU_SET(c, &set);
+  // every thread of the process (a thread's affinity is its own; those started later inherit it)
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    const auto tid = to_integer(task.path().filename().c_str());
+    if (tid && ::sched_setaffinity(pid_t(*tid), sizeof set, &set) != 0 && errno != ESRCH)
+      return io_error(std::string("cannot bind this process to CPUs: ") + std::strerror(errno));
+  }
+  if (ec || ::sched_setaffinity(0, sizeof set, &set) != 0)
+    return io_error(std::string("cannot bind this process to CPUs: ") +
+                    (ec ? ec.message() : std::string(std::strerror(errno))));
+  return mine;
+}
+
 namespace detail {
 
 struct Communicator::Impl {
   DistributedOptions options;
   c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
+  double seconds = 0;  // in the collectives so far
 
   // waits for a c10d operation; its failure names the operation
   void wait(const c10::intrusive_ptr<c10d::Work>& work, const char* what) {
@@ -152,6 +219,22 @@ Communicator::Communicator() : impl_(std::make_unique<Impl>()) {}
 Communicator::~Communicator() = default;
 int Communicator::rank() const { return impl_->options.rank; }
 int Communicator::world_size() const { return impl_->options.world_size; }
+double Communicator::seconds() const { return impl_->seconds; }
+
+namespace {
+// adds the wall time of its scope to `total`
+class Timed {
+ public:
+  explicit Timed(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  ~Timed() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  Timed(const Timed&) = delete;
+  Timed& operator=(const Timed&) = delete;
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point t0_;
+};
+}  // namespace
 
 Result<std::unique_ptr<Communicator>> Communicator::connect(const DistributedOptions& o) {
   std::unique_ptr<Communicator> c(new Communicator());
@@ -192,6 +275,7 @@ Result<std::unique_ptr<Communicator>> Communicator::connect(const DistributedOpt
 
 void Communicator::sum(const std::vector<torch::Tensor>& tensors) {
   if (tensors.empty()) return;
+  const Timed timed(impl_->seconds);
   std::vector<torch::Tensor> flat_parts;
   for (const auto& t : tensors) flat_parts.push_back(t.reshape({-1}));
   std::vector<torch::Tensor> buffer{torch::cat(flat_parts)};
@@ -205,6 +289,7 @@ void Communicator::sum(const std::vector<torch::Tensor>& tensors) {
 }
 
 std::vector<torch::Tensor> Communicator::gather(const torch::Tensor& t) {
+  const Timed timed(impl_->seconds);
   std::vector<torch::Tensor> input{t.contiguous()};
   std::vector<std::vector<torch::Tensor>> output(1);
   for (int r = 0; r < world_size(); ++r) output[0].push_back(torch::empty_like(input[0]));
@@ -212,7 +297,10 @@ std::vector<torch::Tensor> Communicator::gather(const torch::Tensor& t) {
   return output[0];
 }
 
-void Communicator::barrier() { impl_->wait(impl_->group->barrier(), "barrier"); }
+void Communicator::barrier() {
+  const Timed timed(impl_->seconds);
+  impl_->wait(impl_->group->barrier(), "barrier");
+}
 
 }  // namespace detail
 }  // namespace gala::train

@@ -29,6 +29,9 @@ class Communicator {
   /// Every rank's `t`, in rank order (same on every rank).
   std::vector<torch::Tensor> gather(const torch::Tensor& t);
   void barrier();
+  /// Wall time spent in the calls above so far, seconds: exchanging, and waiting for the
+  /// slowest rank to arrive.
+  double seconds() const;
 
  private:
   Communicator();

@@ -174,7 +174,8 @@ json StepStats::to_json() const {
   j.update({{"dead_code_restarts_total", total_restarts},
             {"step_s", step_s},
             {"pairs_per_s", step_s > 0 ? batch_size / step_s : 0.0},
-            {"data_wait_share", step_s > 0 ? data_wait_s / step_s : 0.0}});
+            {"data_wait_share", step_s > 0 ? data_wait_s / step_s : 0.0},
+            {"comm_share", step_s > 0 ? comm_s / step_s : 0.0}});
   return j;
 }
 
@@ -216,11 +217,9 @@ struct Trainer::Impl {
   torch::Tensor rows_of_all_ranks(const torch::Tensor& local, int64_t directions) {
     return comm ? detail::merge_rows(comm->gather(local), directions) : local;
   }
-  // assignments per code of this step's codes (summed over ranks)
-  torch::Tensor code_histogram(const std::vector<torch::Tensor>& codes, int codebook_size) {
-    auto hist = torch::bincount(torch::cat(codes).reshape({-1}).to(torch::kCPU), {}, codebook_size).to(torch::kFloat);
-    if (comm) comm->sum({hist});
-    return hist;
+  // assignments per code of this rank's codes of the step (the step's collective sums them)
+  static torch::Tensor code_histogram(const std::vector<torch::Tensor>& codes, int codebook_size) {
+    return torch::bincount(torch::cat(codes).reshape({-1}).to(torch::kCPU), {}, codebook_size).to(torch::kFloat);
   }
 
   // the batch of step `step`, and how long we waited for it
@@ -294,21 +293,31 @@ struct Trainer::Impl {
       ++st->embodiments[sampler->embodiment(info.spec.episode)];
       if (!config.data.datasets.empty()) ++st->datasets[config.data.datasets[size_t(info.spec.dataset)].name];
     }
-    if (!comm) return;
-    // data-parallel: the whole step's counts, summed over the ranks in a fixed key order
-    // (every embodiment of the data, then every entry), zero counts left out as above
+  }
+  // data-parallel: this rank's counts in a fixed key order (every embodiment of the data,
+  // then every entry), for the step's collective to sum; empty without sampled pairs
+  torch::Tensor pair_counts(const StepStats& st) const {
+    if (!sampler) return torch::zeros({0}, torch::kFloat);
     const size_t E = embodiment_names.size(), D = config.data.datasets.size();
     auto counts = torch::zeros({int64_t(E + D)}, torch::kFloat);
     auto* c = counts.data_ptr<float>();
     for (size_t k = 0; k < E; ++k) {
-      const auto it = st->embodiments.find(embodiment_names[k]);
-      c[k] = it == st->embodiments.end() ? 0.0f : float(it->second);
+      const auto it = st.embodiments.find(embodiment_names[k]);
+      c[k] = it == st.embodiments.end() ? 0.0f : float(it->second);
     }
     for (size_t k = 0; k < D; ++k) {
-      const auto it = st->datasets.find(config.data.datasets[k].name);
-      c[E + k] = it == st->datasets.end() ? 0.0f : float(it->second);
+      const auto it = st.datasets.find(config.data.datasets[k].name);
+      c[E + k] = it == st.datasets.end() ? 0.0f : float(it->second);
     }
-    comm->sum({counts});
+    return counts;
+  }
+  // the whole step's counts (summed over the ranks) back into `st`, zero counts left out
+  // as in count_pairs
+  void set_pair_counts(const torch::Tensor& summed, StepStats* st) const {
+    if (!sampler) return;
+    const size_t E = embodiment_names.size(), D = config.data.datasets.size();
+    const torch::Tensor counts = summed.to(torch::kCPU).contiguous();
+    const float* c = counts.data_ptr<float>();
     st->embodiments.clear();
     st->datasets.clear();
     for (size_t k = 0; k < E; ++k)
@@ -457,6 +466,7 @@ Status Trainer::save_checkpoint(const std::string& path) const {
 Result<StepStats> Trainer::step() {
   Impl& m = *impl_;
   const auto t0 = Clock::now();
+  const double comm_before = m.comm ? m.comm->seconds() : 0.0;
   StepStats st;
   GALA_ASSIGN_OR_RETURN(const pairs::PairBatch batch, m.next_batch(&st.data_wait_s));
   m.count_pairs(batch, &st);
@@ -517,10 +527,15 @@ Result<StepStats> Trainer::step() {
       if (restart_now) visual_z_flat.push_back(out.visual_z_flat);
     }
   }
+  // assignments per code, for the log's perplexity and usage
+  torch::Tensor hist, visual_hist;
+  if (mc.point_clouds) hist = m.code_histogram(codes, mc.codebook_size);
+  if (mc.visual.enabled) visual_hist = m.code_histogram(visual_codes, mc.visual.codebook_size);
   if (m.comm) {
     // data-parallel: each rank's gradient is the mean over its B / W pairs, so the step's
     // is their mean over ranks; codebook statistics are sums, so they add up; the losses
-    // of the log are means over the ranks' equal shares. One collective for all of it.
+    // of the log are means over the ranks' equal shares; code histograms and pair counts
+    // add up. One collective for all of it: every collective waits for the slowest rank.
     std::vector<torch::Tensor> grads, stats;
     for (const auto& p : m.model->parameters())
       if (p.grad().defined()) grads.push_back(p.grad());
@@ -532,10 +547,18 @@ Result<StepStats> Trainer::step() {
     auto losses = torch::stack({total, rec_forward, rec_backward, commitment, image_rec_forward, image_rec_backward,
                                 visual_commitment, visual_codebook_loss})
                       .to(torch::kFloat);
+    // the log's figures travel with the gradients, on their device
+    const auto& on = losses.device();
+    torch::Tensor counts = m.pair_counts(st).to(on);
+    if (hist.defined()) hist = hist.to(on);
+    if (visual_hist.defined()) visual_hist = visual_hist.to(on);
     std::vector<torch::Tensor> all = grads;
     all.insert(all.end(), stats.begin(), stats.end());
     all.push_back(losses);
+    for (const torch::Tensor& x : {counts, hist, visual_hist})
+      if (x.defined() && x.numel() > 0) all.push_back(x);
     m.comm->sum(all);
+    m.set_pair_counts(counts, &st);
     const double w = m.world;
     for (auto& g : grads) g.div_(w);
     losses.div_(w);
@@ -562,7 +585,7 @@ Result<StepStats> Trainer::step() {
                                            mc.dead_code_threshold,
                                            rng_key(m.config.seed, "restart", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(m.code_histogram(codes, mc.codebook_size));
+    const CodeUsage u = code_usage(hist);
     st.perplexity = u.perplexity;
     st.codes_used = u.used;
     st.usage = double(u.used) / mc.codebook_size;
@@ -576,7 +599,7 @@ Result<StepStats> Trainer::step() {
           m.rows_of_all_ranks(detail::merge_rows(visual_z_flat, directions), directions), mc.dead_code_threshold,
           rng_key(m.config.seed, "restart_visual", m.step, -1, Purpose::kModelInit));
     }
-    const CodeUsage u = code_usage(m.code_histogram(visual_codes, mc.visual.codebook_size));
+    const CodeUsage u = code_usage(visual_hist);
     st.visual_perplexity = u.perplexity;
     st.visual_codes_used = u.used;
     st.visual_usage = double(u.used) / mc.visual.codebook_size;
@@ -592,6 +615,7 @@ Result<StepStats> Trainer::step() {
   ++m.step;
   st.step = m.step;
   st.step_s = seconds_since(t0);
+  st.comm_s = m.comm ? m.comm->seconds() - comm_before : 0.0;
   if (!std::isfinite(st.loss))
     return internal_error("loss is not finite at step " + std::to_string(m.step) + " (lower train.learning_rate?)");
   return st;

@@ -50,6 +50,7 @@ struct StepStats {
   bool point_clouds = true;  ///< false: the geometric entries above are 0 and left out of JSONL
   double step_s = 0;         ///< wall time of the step, data included
   double data_wait_s = 0;    ///< of which waiting for the batch
+  double comm_s = 0;         ///< of which in collectives with the other ranks, waits for them included (0 in one process)
   int batch_size = 0;
   /// The step's pairs per embodiment (the episode header's name), when they are sampled
   /// from data.dataset or data.datasets; each map sums to batch_size.

@@ -60,7 +60,7 @@ TEST(CliTest, TrainWritesLogAndCheckpointsThenEncodeWritesCodes) {
   while (std::getline(log, line)) {
     const auto j = nlohmann::json::parse(line);
     for (const char* key : {"loss", "rec_forward", "rec_backward", "commitment", "perplexity", "codebook_usage",
-                            "dead_code_restarts", "pairs_per_s", "data_wait_share", "embodiments"})
+                            "dead_code_restarts", "pairs_per_s", "data_wait_share", "comm_share", "embodiments"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_FALSE(j.contains("datasets"));  // only a mixture counts pairs per dataset
     ++lines;

@@ -3,9 +3,12 @@
 #include "train/distributed.h"
 
 #include <gtest/gtest.h>
+#include <sched.h>
 
+#include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace gala::train {
 namespace {
@@ -114,6 +117,78 @@ TEST(DistributedEnvTest, FirstHostOfNodelist) {
   EXPECT_EQ(first_host_of_nodelist("gpu[003-010,012]"), "gpu003");
   EXPECT_EQ(first_host_of_nodelist("gpu[7,9],x[1-2]"), "gpu7");
   EXPECT_EQ(first_host_of_nodelist("rack2-n[10-11]"), "rack2-n10");
+}
+
+TEST(DistributedEnvTest, ProcessesOnThisMachine) {
+  // torchrun: LOCAL_WORLD_SIZE; a job started by hand without LOCAL_RANK is all here
+  EXPECT_EQ(value_or_throw(from({{"WORLD_SIZE", "8"}, {"RANK", "5"}, {"LOCAL_RANK", "1"}, {"LOCAL_WORLD_SIZE", "4"},
+                                 {"GALA_DIST_FILE", "/s"}}))
+                .local_world_size,
+            4);
+  EXPECT_EQ(value_or_throw(from({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"GALA_DIST_FILE", "/s"}})).local_world_size, 2);
+  EXPECT_EQ(value_or_throw(from({{"WORLD_SIZE", "8"}, {"RANK", "5"}, {"LOCAL_RANK", "1"}, {"GALA_DIST_FILE", "/s"}}))
+                .local_world_size,
+            0);  // not known
+  EXPECT_EQ(value_or_throw(from({{"SLURM_NTASKS", "8"}, {"SLURM_PROCID", "5"}, {"SLURM_LOCALID", "1"},
+                                 {"SLURM_NTASKS_PER_NODE", "4"}, {"GALA_DIST_FILE", "/s"}}))
+                .local_world_size,
+            4);
+  EXPECT_EQ(value_or_throw(from({})).local_world_size, 1);
+  const auto bad = from({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"LOCAL_WORLD_SIZE", "3"}, {"GALA_DIST_FILE", "/s"}});
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.status().where().field, "LOCAL_WORLD_SIZE");
+}
+
+TEST(BindCoresTest, EqualBlocksOfConsecutiveCpus) {
+  // 6 CPUs (unsorted, as a cpuset may list them) for 2 ranks: 3 each, in order
+  EXPECT_EQ(value_or_throw(core_block({5, 0, 1, 9, 3, 4}, 0, 2)), (std::vector<int>{0, 1, 3}));
+  EXPECT_EQ(value_or_throw(core_block({5, 0, 1, 9, 3, 4}, 1, 2)), (std::vector<int>{4, 5, 9}));
+  // 7 CPUs for 3 ranks: 2 each, the last CPU unused
+  EXPECT_EQ(value_or_throw(core_block({0, 1, 2, 3, 4, 5, 6}, 2, 3)), (std::vector<int>{4, 5}));
+  EXPECT_EQ(value_or_throw(core_block({2, 3}, 0, 1)), (std::vector<int>{2, 3}));
+  const auto few = core_block({0, 1}, 2, 3);
+  ASSERT_FALSE(few.is_ok());
+  EXPECT_NE(few.status().message().find("3 processes on this machine share 2 CPUs"), std::string::npos)
+      << few.status().message();
+  EXPECT_FALSE(core_block({0, 1}, 2, 2).is_ok());
+}
+
+std::vector<int> my_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  EXPECT_EQ(::sched_getaffinity(0, sizeof set, &set), 0);
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &set)) cpus.push_back(c);
+  return cpus;
+}
+
+void set_all_threads(const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int c : cpus) CPU_SET(c, &set);
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task"))
+    ::sched_setaffinity(pid_t(std::stoi(task.path().filename().string())), sizeof set, &set);
+}
+
+TEST(BindCoresTest, BindsThisProcessToItsBlock) {
+  const std::vector<int> before = my_cpus();
+  if (before.size() < 2) GTEST_SKIP() << "this process may run on " << before.size() << " CPU only";
+  DistributedOptions o;
+  o.world_size = 2, o.rank = 1, o.local_rank = 1, o.local_world_size = 2;
+  const auto bound = bind_to_cores(o);
+  const std::vector<int> after = my_cpus();
+  set_all_threads(before);  // the rest of the suite runs as before
+  ASSERT_TRUE(bound.is_ok()) << bound.status().to_string();
+  EXPECT_EQ(*bound, value_or_throw(core_block(before, 1, 2)));
+  EXPECT_EQ(after, *bound);
+  EXPECT_EQ(my_cpus(), before);
+  // the process count of the machine unknown: no guess
+  o.local_world_size = 0;
+  const auto unknown = bind_to_cores(o);
+  ASSERT_FALSE(unknown.is_ok());
+  EXPECT_EQ(unknown.status().where().field, "LOCAL_WORLD_SIZE");
+  EXPECT_EQ(my_cpus(), before);
 }
 
 }  // namespace

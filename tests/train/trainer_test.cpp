@@ -7,6 +7,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -503,7 +504,12 @@ TEST(TrainerTest, TwoProcessesTakeTheStepsOfOneProcess) {
   // rendezvous through a TCP store that rank 0 serves, as torchrun and srun jobs do
   const int port = free_port();
   ASSERT_GT(port, 0);
-  const auto ranks = run_ranks(doc, 2, "MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port));
+  // each rank bound to its own CPUs where there are two (the figures do not change)
+  cpu_set_t cpus;
+  CPU_ZERO(&cpus);
+  const bool bind = ::sched_getaffinity(0, sizeof cpus, &cpus) == 0 && CPU_COUNT(&cpus) >= 2;
+  const auto ranks =
+      run_ranks(doc, 2, "MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port), bind ? "--bind-cores" : "");
   for (size_t r = 0; r < ranks.size(); ++r) ASSERT_EQ(ranks[r].code, 0) << "rank " << r << ": " << ranks[r].out;
   const auto logged = log_lines(run_dir);
   ASSERT_EQ(logged.size(), 4u);  // rank 0's lines only, once each
@@ -523,6 +529,10 @@ TEST(TrainerTest, TwoProcessesTakeTheStepsOfOneProcess) {
     // the whole step's pairs per embodiment (both ranks' halves)
     const auto embodiments = d["embodiments"].get<std::map<std::string, int>>();
     EXPECT_EQ(embodiments, a.embodiments) << "step " << i + 1;
+    // the step's time in its collectives: some, not all of it; none in one process
+    EXPECT_GT(d["comm_share"].get<double>(), 0.0) << "step " << i + 1;
+    EXPECT_LT(d["comm_share"].get<double>(), 1.0) << "step " << i + 1;
+    EXPECT_EQ(a.comm_s, 0.0);
     restarts += a.dead_restarts;
   }
   EXPECT_GT(restarts, 0);  // the restarts drew from both ranks' rows
