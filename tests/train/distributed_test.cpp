@@ -137,6 +137,8 @@ TEST(DistributedEnvTest, ProcessesOnThisMachine) {
   const auto bad = from({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"LOCAL_WORLD_SIZE", "3"}, {"GALA_DIST_FILE", "/s"}});
   ASSERT_FALSE(bad.is_ok());
   EXPECT_EQ(bad.status().where().field, "LOCAL_WORLD_SIZE");
+  EXPECT_NE(bad.status().message().find("a machine's share of 3 processes in a world of 2"), std::string::npos)
+      << bad.status().message();
 }
 
 TEST(BindCoresTest, EqualBlocksOfConsecutiveCpus) {
@@ -148,7 +150,9 @@ TEST(BindCoresTest, EqualBlocksOfConsecutiveCpus) {
   EXPECT_EQ(value_or_throw(core_block({2, 3}, 0, 1)), (std::vector<int>{2, 3}));
   const auto few = core_block({0, 1}, 2, 3);
   ASSERT_FALSE(few.is_ok());
-  EXPECT_NE(few.status().message().find("3 processes on this machine share 2 CPUs"), std::string::npos)
+  EXPECT_NE(few.status().message().find(
+                "3 processes on this machine share 2 CPUs: --bind-cores needs one CPU per process at least"),
+            std::string::npos)
       << few.status().message();
   EXPECT_FALSE(core_block({0, 1}, 2, 2).is_ok());
 }
@@ -188,6 +192,9 @@ TEST(BindCoresTest, BindsThisProcessToItsBlock) {
   const auto unknown = bind_to_cores(o);
   ASSERT_FALSE(unknown.is_ok());
   EXPECT_EQ(unknown.status().where().field, "LOCAL_WORLD_SIZE");
+  EXPECT_NE(unknown.status().message().find("--bind-cores needs the number of this job's processes on this machine"),
+            std::string::npos)
+      << unknown.status().message();
   EXPECT_EQ(my_cpus(), before);
 }
 
