@@ -263,22 +263,33 @@ class Study:
     def run_dir(self, method, seed):
         return self.out / "runs" / method / f"seed{seed}"
 
+    def train_argv(self, m, seed):
+        """gala-train's arguments for method m and seed: the preset's settings, the method's,
+        then every --set of the command line."""
+        run = self.run_dir(m, seed)
+        data = self.datasets[METHODS[m]["clouds"]]["all"]
+        settings = list(self.preset["train"]) + list(METHODS[m]["set"]) + list(self.args.set or []) + [f"seed={seed}"]
+        if self.camera():
+            settings.append(f"data.camera={self.camera()}")
+        else:
+            settings.append("model.visual.enabled=false")
+        argv = [ROOT / "configs" / "paper.yaml", "--dataset", data, "--output", run, "--steps", self.steps,
+                "--threads", self.args.threads, "--quiet"]
+        for s in settings:
+            argv += ["--set", s]
+        return [str(a) for a in argv]
+
+    def trained_key(self, m, seed):
+        """What a stage that reads method m's model depends on: its training (nothing for native)."""
+        return [] if METHODS[m].get("native") else self.train_argv(m, seed) + [self.plan_key()]
+
     def train(self):
         trained = [m for m in self.active_methods() if not METHODS[m].get("native")]
         for m in trained:
             for seed in self.seeds:
                 run = self.run_dir(m, seed)
-                data = self.datasets[METHODS[m]["clouds"]]["all"]
-                settings = list(self.preset["train"]) + list(METHODS[m]["set"]) + [f"seed={seed}"]
-                if self.camera():
-                    settings.append(f"data.camera={self.camera()}")
-                else:
-                    settings.append("model.visual.enabled=false")
-                argv = [ROOT / "configs" / "paper.yaml", "--dataset", data, "--output", run, "--steps", self.steps,
-                        "--threads", self.args.threads, "--quiet"]
-                for s in settings:
-                    argv += ["--set", s]
-                self.job("train", f"train {m} seed {seed}", [str(a) for a in argv] + [self.plan_key()],
+                argv = self.train_argv(m, seed)
+                self.job("train", f"train {m} seed {seed}", self.trained_key(m, seed),
                          lambda run=run, argv=argv: self.fresh(run, "gala-train", *argv, log="gala-train.log"))
 
     def probe_group(self):
@@ -299,7 +310,7 @@ class Study:
                 run = self.run_dir(m, seed)
                 ckpt = run / "checkpoints" / "final.pt"
                 ds = self.datasets[METHODS[m]["clouds"]]
-                key = [str(ckpt), self.horizon, self.plan_key(), self.steps]
+                key = [str(ckpt), self.horizon, self.plan_key(), self.steps] + self.trained_key(m, seed)
                 self.job("encode", f"encode {m} seed {seed} (probe)", key,
                          lambda ckpt=ckpt, ds=ds, run=run: self.tool(
                              "gala-encode", ckpt, ds[group], "--horizon", self.horizon, "-o",
@@ -367,6 +378,7 @@ class Study:
                 run = self.run_dir(m, seed)
                 ds = self.datasets[METHODS[m]["clouds"]]
                 key = [self.plan_key(), self.steps, self.horizon, self.preset["probe_epochs"], str(run)]
+                key += self.trained_key(m, seed)
                 self.job("probe", f"probe {m} seed {seed}", key, lambda m=m, seed=seed, run=run, ds=ds: self.tool(
                     "gala-probe", ds[group], *self.inputs_of(m, seed, "probe"), "--horizon", self.horizon,
                     "--epochs", self.preset["probe_epochs"], "--seeds", 3, "--json", run / "probe.json", "-q"))
@@ -403,6 +415,9 @@ def main():
     p.add_argument("--threads", type=int, default=2, help="torch threads per job (default 2)")
     p.add_argument("--data-seed", type=int, default=0, help="seed of the synthetic benchmark (default 0)")
     p.add_argument("--methods", help="comma-separated subset of " + ",".join(METHODS))
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="a gala-train setting for every trained method, after the preset's and the method's "
+                   "(repeatable), e.g. --set model.latent_tokens=4")
     p.add_argument("--probe-group", default="xhand",
                    help="the motion probe runs on the groups whose name holds this (the paper's XHand split; "
                    "default xhand)")

@@ -198,7 +198,9 @@ def write_report(study, folder):
         "",
         f"Benchmark: gala-synth seed {study.args.data_seed}, "
         + ", ".join(f"{g['output']} ({len(g.get('episodes', []))} episodes)" for g in doc["groups"])
-        + f". Training: configs/paper.yaml with the preset's settings, {study.steps} steps, seeds "
+        + ". Training: configs/paper.yaml with the preset's settings"
+        + "".join(f", `{x}`" for x in (study.args.set or []))
+        + f", {study.steps} steps, seeds "
         f"{', '.join(map(str, study.seeds))}. Probe: `{study.args.probe_group}` episodes, horizon "
         f"{study.horizon} frames, 3 MLP seeds per model, held-out test episodes. Retrieval: annotated "
         f"{', '.join(RETRIEVAL_LABELS_TEXT)} transitions, strictly across embodiments, macro-averaged over "

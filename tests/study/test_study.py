@@ -101,6 +101,15 @@ def main():
         ran = [ln.split("] ", 1)[1] for ln in third.splitlines() if ln.endswith(" ...")]
         check(any(r.startswith("train gala seed 0") for r in ran), f"--steps 4 retrains: {ran}")
         check(not any(r.startswith(("synthesise", "convert", "combine")) for r in ran), f"data kept: {ran}")
+        # a setting for every method retrains, and everything that reads the models follows
+        fourth = run(args.tools_dir, out, "--steps", "4", "--set", "model.codebook_size=16")
+        ran = [ln.split("] ", 1)[1] for ln in fourth.splitlines() if ln.endswith(" ...")]
+        for stage in ("train gala seed 0", "train gala_no_uemr seed 1", "encode gala seed 0", "probe gala seed 1",
+                      "retrieve gala_no_uemr seed 0"):
+            check(any(r.startswith(stage) for r in ran), f"--set redoes '{stage}': {ran}")
+        check(not any(r.startswith(("convert", "native features", "probe native", "probe state only")) for r in ran),
+              f"--set keeps the data and what reads no model: {ran}")
+        check("`model.codebook_size=16`" in (out / "report" / "report.md").read_text(), "the report names the setting")
     finally:
         shutil.rmtree(out, ignore_errors=True)
     print("study: %d failures" % len(failures))
