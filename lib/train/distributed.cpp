@@ -190,9 +190,7 @@ Result<std::vector<int>> bind_to_cores(const DistributedOptions& o) {
     if (tid && ::sched_setaffinity(pid_t(*tid), sizeof set, &set) != 0 && errno != ESRCH)
       return io_error(std::string("cannot bind this process to CPUs: ") + std::strerror(errno));
   }
-  if (ec || ::sched_setaffinity(0, sizeof set, &set) != 0)
-    return io_error(std::string("cannot bind this process to CPUs: ") +
-                    (ec ? ec.message() : std::string(std::strerror(errno))));
+  if (ec) return io_error("cannot list this process's threads to bind them to CPUs: " + ec.message());
   return mine;
 }
 
