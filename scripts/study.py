@@ -310,7 +310,7 @@ class Study:
                 run = self.run_dir(m, seed)
                 ckpt = run / "checkpoints" / "final.pt"
                 ds = self.datasets[METHODS[m]["clouds"]]
-                key = [str(ckpt), self.horizon, self.plan_key(), self.steps] + self.trained_key(m, seed)
+                key = [self.horizon] + self.trained_key(m, seed)  # the training's key holds the data, steps and run
                 self.job("encode", f"encode {m} seed {seed} (probe)", key,
                          lambda ckpt=ckpt, ds=ds, run=run: self.tool(
                              "gala-encode", ckpt, ds[group], "--horizon", self.horizon, "-o",
@@ -377,8 +377,9 @@ class Study:
             for seed in self.seeds_of(m):
                 run = self.run_dir(m, seed)
                 ds = self.datasets[METHODS[m]["clouds"]]
-                key = [self.plan_key(), self.steps, self.horizon, self.preset["probe_epochs"], str(run)]
-                key += self.trained_key(m, seed)
+                # native: the plan and the run folder; a trained method: its training's key, which holds them
+                key = [self.horizon, self.preset["probe_epochs"]]
+                key += self.trained_key(m, seed) or [self.plan_key(), str(run)]
                 self.job("probe", f"probe {m} seed {seed}", key, lambda m=m, seed=seed, run=run, ds=ds: self.tool(
                     "gala-probe", ds[group], *self.inputs_of(m, seed, "probe"), "--horizon", self.horizon,
                     "--epochs", self.preset["probe_epochs"], "--seeds", 3, "--json", run / "probe.json", "-q"))
