@@ -13,6 +13,7 @@
 #include "geometry/transform.h"
 #include "io/droid.h"
 #include "synth/h5_writer.h"
+#include "synth/panda.h"
 #include "synth/writers.h"
 
 namespace gala::synth {
@@ -36,15 +37,12 @@ std::array<double, 6> flange_pose(const EpisodeScript& s, int f) {
           s.roll_rad[size_t(f)] + w * std::sin(0.13 * f + 2.0)};
 }
 
-// arm joints as a fixed linear function of the flange pose (a stand-in for a real IK)
-std::array<double, 7> arm_joints(const std::array<double, 6>& x) {
-  std::array<double, 7> q{};
-  for (int i = 0; i < 7; ++i) {
-    q[size_t(i)] = 0.3 * std::sin(1.0 + i);
-    for (int j = 0; j < 6; ++j)
-      q[size_t(i)] += 0.4 * std::sin(0.7 * i + 1.3 * j + 0.5) * (j < 3 ? x[size_t(j)] : 0.2 * std::sin(x[size_t(j)]));
-  }
-  return q;
+// T_base_flange of a DROID pose row (x, y, z m; roll, pitch, yaw rad), as io::droid reads it
+Eigen::Isometry3d flange_transform(const std::array<double, 6>& x) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = geometry::rotation_from_rpy(x[3], x[4], x[5]);
+  T.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
+  return T;
 }
 
 // the (T, k) action/observation arrays of a DROID trajectory
@@ -53,7 +51,23 @@ struct DroidArrays {
   std::vector<int64_t> seconds, nanos;
 };
 
-DroidArrays droid_arrays(const EpisodeRecord& e, uint64_t seed) {
+// the Panda's joints for every flange pose of `pose`, each solve seeded by the one before
+// (the first by the ready posture) so that the arm stays on one branch
+Result<std::vector<PandaJoints>> arm_trajectory(const EpisodeRecord& e,
+                                                const std::vector<std::array<double, 6>>& pose) {
+  std::vector<PandaJoints> q;
+  PandaJoints seed = kPandaReadyRad;
+  for (size_t f = 0; f < pose.size(); ++f) {
+    auto solved = panda_inverse(flange_transform(pose[f]), seed);
+    if (!solved.is_ok())
+      return internal_error(fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, solved.status().message()));
+    seed = *solved;
+    q.push_back(seed);
+  }
+  return q;
+}
+
+Result<DroidArrays> droid_arrays(const EpisodeRecord& e, uint64_t seed) {
   const EpisodeScript& s = e.script;
   const int T = s.num_frames;
   DroidArrays a;
@@ -63,13 +77,22 @@ DroidArrays droid_arrays(const EpisodeRecord& e, uint64_t seed) {
     pose[size_t(f)] = flange_pose(s, std::min(f, T - 1));
     grip[size_t(f)] = s.closure[size_t(std::min(f, T - 1))];
   }
+  // joint_positions are what the Panda needs for the logged (noisy) flange pose, as a real
+  // controller's encoders and forward kinematics agree; the action's are those of the next
+  // scripted pose
+  GALA_ASSIGN_OR_RETURN(const std::vector<PandaJoints> q_script, arm_trajectory(e, pose));
   const double dt = 1.0 / kDroidFps;
   for (int f = 0; f < T; ++f) {
     Rng rng(seed, e.id, f, Side::kRight, Purpose::kSynthetic);
     std::array<double, 6> x = pose[size_t(f)];
     for (int k = 0; k < 6; ++k) x[size_t(k)] += (k < 3 ? 0.0005 : 0.002) * rng.normal();
     const double g = std::clamp(grip[size_t(f)] + 0.004 * rng.normal(), 0.0, 1.0);
-    const auto q = arm_joints(x), q_next = arm_joints(pose[size_t(f) + 1]);
+    auto q_logged = panda_inverse(flange_transform(x), q_script[size_t(f)]);
+    if (!q_logged.is_ok())
+      return internal_error(
+          fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, q_logged.status().message()));
+    const PandaJoints& q = *q_logged;
+    const PandaJoints& q_next = q_script[size_t(f) + 1];
     for (int k = 0; k < 6; ++k) {
       a.cartesian.push_back(x[size_t(k)]);
       a.a_cartesian.push_back(pose[size_t(f) + 1][size_t(k)]);
@@ -149,7 +172,7 @@ Status write_droid_episode(const fs::path& folder, const EpisodeRecord& e, uint6
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) return io_error("cannot create the episode folder: " + ec.message(), {.path = folder.string()});
-  const DroidArrays a = droid_arrays(e, seed);
+  GALA_ASSIGN_OR_RETURN(const DroidArrays a, droid_arrays(e, seed));
   const fs::path trajectory = folder / "trajectory.h5";
   GALA_RETURN_IF_ERROR(write_trajectory(trajectory, e, a, nullptr));
   nlohmann::json meta = {{"uuid", e.id},

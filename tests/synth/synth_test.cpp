@@ -21,8 +21,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -32,7 +34,9 @@
 #include "geometry/transform.h"
 #include "render/image.h"
 #include "synth/synth.h"
+#include "synth/panda.h"
 #include "synth/writers.h"
+#include "io/hdf5_util.h"
 
 namespace gala::synth {
 namespace {
@@ -171,6 +175,69 @@ TEST(SynthBenchmark, AnArmPoseFormItCannotLogNamesTheSpecKey) {
   EXPECT_EQ(st.message(), "gala-synth logs a wrist pose as position + quaternion columns only");
   EXPECT_EQ(st.where().field, "/sides/right/wrist_pose");
   EXPECT_FALSE(fs::exists(d / "descriptor.json"));
+}
+
+// ---------------------------------------------------------------------------------------
+// the Panda arm under the synthetic DROID gripper
+
+Eigen::Isometry3d rot_z(double rad) { return Eigen::Isometry3d(Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitZ())); }
+
+TEST(PandaKinematics, AtZeroTheFlangeIsWhereTheDhTablePutsItPointingDown) {
+  const Eigen::Isometry3d T = panda_forward(PandaJoints{});
+  // x: a4 + a5 + a7 = 0.0825 − 0.0825 + 0.088; z: d1 + d3 + d5 − d_flange = 0.333 + 0.316 + 0.384 − 0.107
+  EXPECT_NEAR(T.translation().x(), 0.088, 1e-12);
+  EXPECT_NEAR(T.translation().y(), 0.0, 1e-12);
+  EXPECT_NEAR(T.translation().z(), 0.926, 1e-12);
+  // the alphas add up to π about x: flange x along base x, flange z straight down
+  EXPECT_TRUE(
+      T.linear().isApprox(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix(), 1e-12));
+}
+
+TEST(PandaKinematics, JointOneTurnsTheFlangeAboutTheBaseVerticalAndJointSevenAboutTheFlangeAxis) {
+  PandaJoints q = kPandaReadyRad;
+  const Eigen::Isometry3d ready = panda_forward(q);
+  q[0] += 0.7;
+  EXPECT_TRUE(panda_forward(q).isApprox(rot_z(0.7) * ready, 1e-12));
+  q = kPandaReadyRad;
+  q[6] += 0.4;
+  EXPECT_TRUE(panda_forward(q).isApprox(ready * rot_z(0.4), 1e-12));
+  // Franka's ready posture: the flange 0.307 m in front of the base, 0.590 m up, pointing down
+  EXPECT_NEAR(ready.translation().x(), 0.307, 1e-3);
+  EXPECT_NEAR(ready.translation().y(), 0.0, 1e-9);
+  EXPECT_NEAR(ready.translation().z(), 0.590, 1e-3);
+  EXPECT_NEAR(ready.linear().col(2).z(), -1.0, 1e-6);
+}
+
+TEST(PandaKinematics, InverseReachesPosesOfRandomPosturesWithinTheLimits) {
+  Rng rng(11, "panda-ik-test", 0, Side::kRight, Purpose::kSynthetic);
+  for (int trial = 0; trial < 50; ++trial) {
+    PandaJoints q;
+    for (size_t i = 0; i < 7; ++i) {  // a posture well inside the limits, near the ready one
+      const double span = 0.6 * (kPandaUpperRad[i] - kPandaLowerRad[i]) / 2;
+      q[i] = std::clamp(kPandaReadyRad[i] + span * (2 * rng.uniform() - 1) * 0.5, kPandaLowerRad[i] + 0.1,
+                        kPandaUpperRad[i] - 0.1);
+    }
+    const Eigen::Isometry3d target = panda_forward(q);
+    const auto solved = panda_inverse(target, kPandaReadyRad);
+    ASSERT_TRUE(solved.is_ok()) << trial << ": " << solved.status().message();
+    const Eigen::Isometry3d reached = panda_forward(*solved);
+    EXPECT_LT((reached.translation() - target.translation()).norm(), 1e-9) << trial;
+    EXPECT_LT(geometry::rotation_angle_between(reached.linear(), target.linear()), 1e-8) << trial;
+    for (size_t i = 0; i < 7; ++i) {
+      EXPECT_GE((*solved)[i], kPandaLowerRad[i]) << trial << " joint " << i;
+      EXPECT_LE((*solved)[i], kPandaUpperRad[i]) << trial << " joint " << i;
+    }
+  }
+}
+
+TEST(PandaKinematics, APoseOutOfReachIsAnErrorWithTheRemainingDistance) {
+  const auto solved = panda_inverse(Eigen::Isometry3d(Eigen::Translation3d(1.5, 0.0, 0.4)), kPandaReadyRad);
+  ASSERT_FALSE(solved.is_ok());
+  EXPECT_EQ(solved.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(solved.status().message().find("no Panda joint positions within the limits reach the flange pose at "
+                                           "(1.5000, 0.0000, 0.4000) m"),
+            std::string::npos)
+      << solved.status().message();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -368,6 +435,68 @@ TEST_F(SynthConverted, GripperClosesInsideEveryGraspAndOpensInsideEveryRelease) 
         EXPECT_LT(e - s, -0.35) << a.dump();
     }
   }
+}
+
+// Every DROID step logs the joint positions at which a Panda's flange is at the logged
+// cartesian_position, within the joint limits and without a jump between steps (one
+// inverse-kinematics branch); the action's joints reach the action's flange pose, and the
+// joint velocity is the change from the logged joints over one 15 Hz step.
+TEST_F(SynthConverted, DroidJointPositionsAreThePandasForTheLoggedFlangePoses) {
+  int files = 0;
+  double largest_step_rad = 0;
+  for (const auto& entry : fs::directory_iterator(out_ / "raw" / "droid")) {
+    if (!entry.is_directory()) continue;  // intrinsics.json beside the episode folders
+    const fs::path file = entry.path() / "trajectory.h5";
+    const io::H5Reader h5 = value_or_throw(io::H5Reader::open(file));
+    const io::H5Array cart = value_or_throw(h5.read("observation/robot_state/cartesian_position"));
+    const io::H5Array q = value_or_throw(h5.read("observation/robot_state/joint_positions"));
+    const io::H5Array a_cart = value_or_throw(h5.read("action/cartesian_position"));
+    const io::H5Array a_q = value_or_throw(h5.read("action/joint_position"));
+    const io::H5Array a_qd = value_or_throw(h5.read("action/joint_velocity"));
+    ASSERT_EQ(q.cols(), 7);
+    ASSERT_EQ(q.rows(), cart.rows());
+    const auto joints = [](const io::H5Array& a, int64_t f) {
+      PandaJoints j;
+      for (int64_t i = 0; i < 7; ++i) j[size_t(i)] = a.at(f, i);
+      return j;
+    };
+    const auto flange = [](const io::H5Array& a, int64_t f) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = geometry::rotation_from_rpy(a.at(f, 3), a.at(f, 4), a.at(f, 5));
+      T.translation() = Eigen::Vector3d(a.at(f, 0), a.at(f, 1), a.at(f, 2));
+      return T;
+    };
+    for (int64_t f = 0; f < q.rows(); ++f) {
+      for (const auto& [js, pose, what] : {std::tuple{&q, &cart, "observation"}, std::tuple{&a_q, &a_cart, "action"}}) {
+        const Eigen::Isometry3d fk = panda_forward(joints(*js, f)), logged = flange(*pose, f);
+        EXPECT_LT((fk.translation() - logged.translation()).norm(), 1e-8) << file << " " << what << " step " << f;
+        EXPECT_LT(geometry::rotation_angle_between(fk.linear(), logged.linear()), 1e-8)
+            << file << " " << what << " step " << f;
+        for (size_t i = 0; i < 7; ++i) {
+          EXPECT_GE(js->at(f, int64_t(i)), kPandaLowerRad[i]) << file << " step " << f << " joint " << i;
+          EXPECT_LE(js->at(f, int64_t(i)), kPandaUpperRad[i]) << file << " step " << f << " joint " << i;
+        }
+      }
+      double step_rad = 0;
+      for (int64_t i = 0; i < 7; ++i) {
+        EXPECT_NEAR(a_qd.at(f, i), (a_q.at(f, i) - q.at(f, i)) * kDroidFps, 1e-9) << file << " step " << f;
+        if (f > 0) step_rad = std::max(step_rad, std::abs(q.at(f, i) - q.at(f - 1, i)));
+      }
+      if (f > 0) {
+        // one branch: no joint moves by more than twice what the flange's own motion asks
+        // of a 0.25 m lever (measured: at most 1.1 times); an elbow or wrist flip would
+        // move one by a radian or more in a step of a few centimetres
+        const Eigen::Isometry3d a = flange(cart, f - 1), b = flange(cart, f);
+        const double flange_rad = (b.translation() - a.translation()).norm() / 0.25 +
+                                  geometry::rotation_angle_between(a.linear(), b.linear());
+        EXPECT_LE(step_rad, 2 * flange_rad + 0.01) << file << " step " << f;
+        largest_step_rad = std::max(largest_step_rad, step_rad);
+      }
+    }
+    ++files;
+  }
+  EXPECT_EQ(files, 3);
+  EXPECT_GT(largest_step_rad, 0.01);  // the arm does move
 }
 
 // mean distance (metres) of the points of `parts` to the centroid of the points of part `palm`
