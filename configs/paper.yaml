@@ -12,7 +12,7 @@ data:
   num_points: 1024          # paper: N = 1024 points per cloud
   normalization: per_hand   # paper: start and goal share one centre and scale
   centre: centroid
-  augment: {enabled: true, scale: [0.8, 1.2], max_rotation_deg: 180, translation: [0.1, 0.1, 0.1], shared: false}
+  augment: {enabled: true, scale: [0.8, 1.2], max_rotation_deg: 30, translation: [0.1, 0.1, 0.1], shared: false}
   reverse_probability: 0.0
   duplicate_single_arm: true  # paper: single-arm data feed the same cloud to both branches
   camera: ego

@@ -12,7 +12,7 @@ data:
   interval: {unit: frames, min: 2, max: 10}
   num_points: 128
   normalization: per_hand
-  augment: {enabled: true, scale: [0.8, 1.2], max_rotation_deg: 180, translation: [0.1, 0.1, 0.1]}
+  augment: {enabled: true, scale: [0.8, 1.2], max_rotation_deg: 30, translation: [0.1, 0.1, 0.1]}
   reverse_probability: 0.0
   duplicate_single_arm: true
   camera: synthetic_cam

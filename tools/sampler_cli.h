@@ -16,7 +16,7 @@ namespace gala::tools {
 /// Flags that are not SamplerOptions fields as they stand (names, degrees, negations).
 struct SamplerCli {
   std::string unit = "frames", normalization = "per_hand";
-  double rotation_deg = 180, translation = 0.1;
+  double rotation_deg = 30, translation = 0.1;
   bool no_augment = false, no_duplicate = false;
 };
 
@@ -32,7 +32,7 @@ inline void add_sampler_options(CLI::App* app, pairs::SamplerOptions* o, Sampler
   app->add_flag("--no-augment", c->no_augment, "no pair-consistent augmentation");
   app->add_option("--scale-min", o->augment_ranges.scale_min, "augmentation scale range")->capture_default_str();
   app->add_option("--scale-max", o->augment_ranges.scale_max, "augmentation scale range")->capture_default_str();
-  app->add_option("--max-rotation-deg", c->rotation_deg, "augmentation rotation bound (180 = uniform)")
+  app->add_option("--max-rotation-deg", c->rotation_deg, "augmentation rotation bound, degrees (180 = uniform on SO(3))")
       ->capture_default_str();
   app->add_option("--translation", c->translation, "augmentation translation bound per axis (normalised units)")
       ->capture_default_str();

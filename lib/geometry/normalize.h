@@ -41,8 +41,10 @@ struct AugmentRanges {
   double scale_min = 0.8;  ///< a drawn uniformly in [scale_min, scale_max]
   double scale_max = 1.2;
   /// Rotation about a uniform axis by an angle uniform in [-max, max] radians; a value
-  /// ≥ π draws R uniformly from SO(3) instead.
-  double max_rotation_rad = 3.14159265358979323846;
+  /// ≥ π draws R uniformly from SO(3) instead. Default 30° (0.5236 rad): on the medium
+  /// study a rotation uniform on SO(3) cost the trained model most of its fine motion
+  /// and alignment (docs/study.md).
+  double max_rotation_rad = 30.0 * 3.14159265358979323846 / 180.0;
   /// t drawn uniformly per axis in [-translation_max, translation_max] (normalised units).
   Eigen::Vector3d translation_max = Eigen::Vector3d::Constant(0.1);
 };

@@ -151,14 +151,20 @@ TEST(AugmentationTest, WithinRangesAndDeterministic) {
     ASSERT_LE(std::abs(a.translation.y()), 0.2);
     ASSERT_EQ(a.translation.z(), 0.0);
   }
-  // the default draws R from all of SO(3)
+  // the default bounds R by 30°, and uses the whole bound; π draws R from all of SO(3)
   Rng wide = test_rng(5);
-  double max_angle = 0;
+  AugmentRanges uniform;
+  uniform.max_rotation_rad = std::numbers::pi;
+  double max_default = 0, max_uniform = 0;
   for (int i = 0; i < 500; ++i) {
-    max_angle = std::max(max_angle,
-                         rotation_angle_between(Eigen::Matrix3d::Identity(), sample_augmentation({}, wide).rotation));
+    max_default = std::max(max_default, rotation_angle_between(Eigen::Matrix3d::Identity(),
+                                                               sample_augmentation({}, wide).rotation));
+    max_uniform = std::max(max_uniform, rotation_angle_between(Eigen::Matrix3d::Identity(),
+                                                               sample_augmentation(uniform, wide).rotation));
   }
-  EXPECT_GT(max_angle, 2.5);
+  EXPECT_LE(max_default, 30 * std::numbers::pi / 180 + 1e-12);
+  EXPECT_GT(max_default, 25 * std::numbers::pi / 180);
+  EXPECT_GT(max_uniform, 2.5);
 }
 
 TEST(AugmentationTest, ScalesChamferBySquareOfScaleOnly) {

@@ -39,6 +39,8 @@ TEST(ConfigTest, DefaultsAndValues) {
   EXPECT_EQ(c.model.codebook_size, 64);
   EXPECT_TRUE(c.model.bidirectional);
   EXPECT_TRUE(c.data.sampler.augment);
+  // gala's choice, measured in docs/study.md: rotations up to 30°, not all of SO(3)
+  EXPECT_NEAR(c.data.sampler.augment_ranges.max_rotation_rad, 30 * std::numbers::pi / 180, 1e-12);
   const TrainConfig t = value_or_throw(config_from_json(testing::tiny_config("/tmp/o"), "c.yaml"));
   EXPECT_EQ(t.model.latent_tokens, 2);
   EXPECT_EQ(t.data.sampler.num_points, 64);
@@ -181,6 +183,7 @@ TEST(ConfigTest, PaperPresetHoldsThePapersValues) {
   EXPECT_TRUE(c.model.uemr);
   EXPECT_TRUE(c.model.bidirectional);          // Eq. 6
   EXPECT_TRUE(c.data.sampler.augment);         // Eq. 4
+  EXPECT_NEAR(c.data.sampler.augment_ranges.max_rotation_rad, 30 * std::numbers::pi / 180, 1e-12);  // gala's
   EXPECT_TRUE(c.data.sampler.duplicate_single_arm);
   EXPECT_TRUE(c.model.visual.enabled);         // visual and geometric latents (Sec. III-A)
   EXPECT_GT(c.model.language_buckets, 0);      // E_G(X_s, X_g, ℓ)
