@@ -14,6 +14,13 @@
 
 namespace gala::io {
 
+Eigen::Isometry3d droid_pose(std::span<const double, 6> c) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
+  T.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
+  return T;
+}
+
 namespace emb = gala::embodiment;
 namespace fs = std::filesystem;
 
@@ -127,14 +134,6 @@ Result<DroidEpisodePaths> find_droid_episode(const fs::path& input) {
 }
 
 namespace {
-
-// DROID's 6-vectors (x, y, z metres, then extrinsic roll, pitch, yaw radians) as a pose.
-Eigen::Isometry3d pose_from_xyz_rpy(const double* c) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = geometry::rotation_from_rpy(c[3], c[4], c[5]);
-  T.translation() = Eigen::Vector3d(c[0], c[1], c[2]);
-  return T;
-}
 
 /// What every step reads: the episode's files, its id and the context of its errors.
 struct Source {
@@ -441,7 +440,8 @@ Status fill_steps(const Source& s, const DroidOptions& o, const RobotState& r, c
     ep.set_valid(int(f), Side::kRight);
 
     // wrist pose: T_base_wrist = T_base_flange · T_flange_common
-    geometry::store_pose(pose_from_xyz_rpy(c) * T_flange_common, ep.pose_at(int(f), Side::kRight));
+    geometry::store_pose(droid_pose(std::span<const double, 6>(c, 6)) * T_flange_common,
+                         ep.pose_at(int(f), Side::kRight));
     GALA_RETURN_IF_ERROR(store_state_action(s, r, actions, f, ep));
   }
   warn_clamped(tally, s.path, s.id);
@@ -518,7 +518,7 @@ Result<std::string> read_camera_poses(const Source& s, const Camera& cam, int64_
       if (!std::isfinite(c[k]))
         return s.fail(invalid_argument(fmt::format("camera extrinsic [{}] is not finite ({})", k, c[k]),
                                        {.frame = f, .field = extr}));
-    geometry::store_pose(pose_from_xyz_rpy(c), stream.pose_at(int(f)));  // T_base_camera
+    geometry::store_pose(droid_pose(std::span<const double, 6>(c, 6)), stream.pose_at(int(f)));  // T_base_camera
   }
   return extr;
 }

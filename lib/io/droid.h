@@ -4,10 +4,13 @@
 #pragma once
 
 #include <filesystem>
+#include <span>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "core/status.h"
 #include "embodiment/embodiment.h"
@@ -68,5 +71,9 @@ Result<DroidEpisodePaths> find_droid_episode(const std::filesystem::path& input)
 /// datasets, wrong shapes, NaN or Inf (a camera extrinsic too), limits (kReject),
 /// timestamps that do not increase.
 Result<shard::Episode> read_droid_episode(const std::filesystem::path& input, const DroidOptions& options);
+
+/// A DROID pose 6-vector (cartesian_position, camera extrinsics: x, y, z in metres, then
+/// extrinsic roll, pitch, yaw in radians) as the pose it stands for, e.g. T_base_flange.
+Eigen::Isometry3d droid_pose(std::span<const double, 6> xyz_rpy);
 
 }  // namespace gala::io

@@ -37,14 +37,6 @@ std::array<double, 6> flange_pose(const EpisodeScript& s, int f) {
           s.roll_rad[size_t(f)] + w * std::sin(0.13 * f + 2.0)};
 }
 
-// T_base_flange of a DROID pose row (x, y, z m; roll, pitch, yaw rad), as io::droid reads it
-Eigen::Isometry3d flange_transform(const std::array<double, 6>& x) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = geometry::rotation_from_rpy(x[3], x[4], x[5]);
-  T.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
-  return T;
-}
-
 // the (T, k) action/observation arrays of a DROID trajectory
 struct DroidArrays {
   std::vector<double> cartesian, gripper, joints, a_cartesian, a_cart_vel, a_gripper, a_grip_vel, a_joints, a_joint_vel;
@@ -58,7 +50,7 @@ Result<std::vector<PandaJoints>> arm_trajectory(const EpisodeRecord& e,
   std::vector<PandaJoints> q;
   PandaJoints seed = kPandaReadyRad;
   for (size_t f = 0; f < pose.size(); ++f) {
-    auto solved = panda_inverse(flange_transform(pose[f]), seed);
+    auto solved = panda_inverse(io::droid_pose(pose[f]), seed);
     if (!solved.is_ok())
       return internal_error(fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, solved.status().message()));
     seed = *solved;
@@ -87,7 +79,7 @@ Result<DroidArrays> droid_arrays(const EpisodeRecord& e, uint64_t seed) {
     std::array<double, 6> x = pose[size_t(f)];
     for (int k = 0; k < 6; ++k) x[size_t(k)] += (k < 3 ? 0.0005 : 0.002) * rng.normal();
     const double g = std::clamp(grip[size_t(f)] + 0.004 * rng.normal(), 0.0, 1.0);
-    auto q_logged = panda_inverse(flange_transform(x), q_script[size_t(f)]);
+    auto q_logged = panda_inverse(io::droid_pose(x), q_script[size_t(f)]);
     if (!q_logged.is_ok())
       return internal_error(
           fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, q_logged.status().message()));

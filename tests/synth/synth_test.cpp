@@ -36,6 +36,7 @@
 #include "synth/synth.h"
 #include "synth/panda.h"
 #include "synth/writers.h"
+#include "io/droid.h"
 #include "io/hdf5_util.h"
 
 namespace gala::synth {
@@ -460,11 +461,8 @@ TEST_F(SynthConverted, DroidJointPositionsAreThePandasForTheLoggedFlangePoses) {
       for (int64_t i = 0; i < 7; ++i) j[size_t(i)] = a.at(f, i);
       return j;
     };
-    const auto flange = [](const io::H5Array& a, int64_t f) {
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() = geometry::rotation_from_rpy(a.at(f, 3), a.at(f, 4), a.at(f, 5));
-      T.translation() = Eigen::Vector3d(a.at(f, 0), a.at(f, 1), a.at(f, 2));
-      return T;
+    const auto flange = [](const io::H5Array& a, int64_t f) {  // T_base_flange of row f
+      return io::droid_pose(std::span<const double, 6>(a.values.data() + 6 * f, 6));
     };
     for (int64_t f = 0; f < q.rows(); ++f) {
       for (const auto& [js, pose, what] : {std::tuple{&q, &cart, "observation"}, std::tuple{&a_q, &a_cart, "action"}}) {
