@@ -4,9 +4,9 @@
 #pragma once
 
 #include <filesystem>
-#include <span>
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 

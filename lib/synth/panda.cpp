@@ -77,6 +77,8 @@ Result<PandaJoints> panda_inverse(const Eigen::Isometry3d& T_base_flange, const 
   constexpr double kPostureGain = 0.05;  // share of the way to kPandaReadyRad per iteration
   Eigen::Matrix<double, 7, 1> q;
   for (int i = 0; i < 7; ++i) q[i] = std::clamp(seed[size_t(i)], kPandaLowerRad[size_t(i)], kPandaUpperRad[size_t(i)]);
+  Eigen::Matrix<double, 7, 1> ready;
+  for (int i = 0; i < 7; ++i) ready[i] = kPandaReadyRad[size_t(i)];
   Eigen::Matrix<double, 6, 1> e;
   for (int it = 0; it < kMaxIterations; ++it) {
     PandaJoints a;
@@ -92,8 +94,6 @@ Result<PandaJoints> panda_inverse(const Eigen::Isometry3d& T_base_flange, const 
                                 .minCoeff();
     if (smallest < kSingularEig) JJt += kDampingSq * Eigen::Matrix<double, 6, 6>::Identity();
     const Eigen::Matrix<double, 7, 6> pinv = J.transpose() * JJt.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
-    Eigen::Matrix<double, 7, 1> ready;
-    for (int i = 0; i < 7; ++i) ready[i] = kPandaReadyRad[size_t(i)];
     const Eigen::Matrix<double, 7, 7> null_space = Eigen::Matrix<double, 7, 7>::Identity() - pinv * J;
     Eigen::Matrix<double, 7, 1> dq = pinv * e + null_space * (kPostureGain * (ready - q));
     const double largest = dq.cwiseAbs().maxCoeff();

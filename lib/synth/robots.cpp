@@ -43,6 +43,16 @@ struct DroidArrays {
   std::vector<int64_t> seconds, nanos;
 };
 
+// the Panda's joints for flange pose `x` (a DROID 6-vector) of frame f, from `seed`; a pose
+// out of reach is gala-synth's own fault, named by episode and frame
+Result<PandaJoints> arm_joints(const EpisodeRecord& e, size_t f, const std::array<double, 6>& x,
+                               const PandaJoints& seed) {
+  auto solved = panda_inverse(io::droid_pose(x), seed);
+  if (!solved.is_ok())
+    return internal_error(fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, solved.status().message()));
+  return solved;
+}
+
 // the Panda's joints for every flange pose of `pose`, each solve seeded by the one before
 // (the first by the ready posture) so that the arm stays on one branch
 Result<std::vector<PandaJoints>> arm_trajectory(const EpisodeRecord& e,
@@ -50,10 +60,7 @@ Result<std::vector<PandaJoints>> arm_trajectory(const EpisodeRecord& e,
   std::vector<PandaJoints> q;
   PandaJoints seed = kPandaReadyRad;
   for (size_t f = 0; f < pose.size(); ++f) {
-    auto solved = panda_inverse(io::droid_pose(pose[f]), seed);
-    if (!solved.is_ok())
-      return internal_error(fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, solved.status().message()));
-    seed = *solved;
+    GALA_ASSIGN_OR_RETURN(seed, arm_joints(e, f, pose[f], seed));
     q.push_back(seed);
   }
   return q;
@@ -79,11 +86,7 @@ Result<DroidArrays> droid_arrays(const EpisodeRecord& e, uint64_t seed) {
     std::array<double, 6> x = pose[size_t(f)];
     for (int k = 0; k < 6; ++k) x[size_t(k)] += (k < 3 ? 0.0005 : 0.002) * rng.normal();
     const double g = std::clamp(grip[size_t(f)] + 0.004 * rng.normal(), 0.0, 1.0);
-    auto q_logged = panda_inverse(io::droid_pose(x), q_script[size_t(f)]);
-    if (!q_logged.is_ok())
-      return internal_error(
-          fmt::format("synthetic DROID episode {} frame {}: {}", e.id, f, q_logged.status().message()));
-    const PandaJoints& q = *q_logged;
+    GALA_ASSIGN_OR_RETURN(const PandaJoints q, arm_joints(e, size_t(f), x, q_script[size_t(f)]));
     const PandaJoints& q_next = q_script[size_t(f) + 1];
     for (int k = 0; k < 6; ++k) {
       a.cartesian.push_back(x[size_t(k)]);
